@@ -1,0 +1,90 @@
+//! `sphereshape check MESH [--json]`.
+
+use anyhow::Result;
+use serde::Serialize;
+use sphereshape::mesh::check::{check, CheckReport};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `check`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Mesh file (.obj, .ply, .off, .stl).
+    mesh: PathBuf,
+    /// Print the full report as JSON on stdout (all element indices included).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct JsonReport<'a> {
+    path: String,
+    valid: bool,
+    #[serde(flatten)]
+    report: &'a CheckReport,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let mesh = super::load_mesh(&a.mesh)?;
+    let r = check(&mesh);
+    let valid = r.is_valid_sphere();
+    if a.json {
+        let j = JsonReport {
+            path: a.mesh.display().to_string(),
+            valid,
+            report: &r,
+        };
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        let name = a.mesh.display();
+        if valid {
+            println!("{name}: OK, closed connected genus-0 surface");
+        } else {
+            println!("{name}: NOT a valid genus-0 surface");
+        }
+        let genus = r.genus.map_or("undefined".to_string(), |g| g.to_string());
+        println!(
+            "  vertices {}  edges {}  faces {}  Euler characteristic {}  genus {}  components {}",
+            r.vertices, r.edges, r.faces, r.euler_characteristic, genus, r.components
+        );
+        println!(
+            "  boundary edges {}  non-manifold edges {}  non-manifold vertices {}  orientation {}",
+            r.boundary_edges.len(),
+            r.non_manifold_edges.len(),
+            r.non_manifold_vertices.len(),
+            if r.consistently_oriented {
+                "consistent"
+            } else {
+                "INCONSISTENT"
+            }
+        );
+        println!(
+            "  degenerate faces {}  duplicate faces {}  unreferenced vertices {}",
+            r.degenerate_faces.len(),
+            r.duplicate_faces.len(),
+            r.unreferenced_vertices.len()
+        );
+        println!(
+            "  area {}  volume {}  bbox [{}, {}, {}] .. [{}, {}, {}]",
+            r.area,
+            r.volume,
+            r.bbox_min[0],
+            r.bbox_min[1],
+            r.bbox_min[2],
+            r.bbox_max[0],
+            r.bbox_max[1],
+            r.bbox_max[2]
+        );
+        for p in &r.problems {
+            println!("  problem: {p}");
+        }
+        for w in &r.warnings {
+            println!("  warning: {w}");
+        }
+    }
+    Ok(if valid {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

@@ -1,0 +1,122 @@
+//! `sphereshape decimate MESH --vertices N -o OUT [--json STATS] [--record REC.json]`.
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use sphereshape::decimate::{decimate, DecimateOptions, DecimateStats};
+use sphereshape::io::npy::write_npy_f64_matrix;
+use sphereshape::io::write_mesh;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `decimate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Input mesh: closed, connected, consistently oriented genus-0 surface.
+    mesh: PathBuf,
+    /// Number of vertices of the output level (4 = the tetrahedron). A closed genus-0 mesh with
+    /// V vertices has 2V − 4 faces.
+    #[arg(long, default_value_t = 4)]
+    vertices: usize,
+    /// Output mesh at that level (.obj, .ply or .off). Its vertices are a subset of the input's,
+    /// with bitwise identical positions, in increasing input order.
+    #[arg(short = 'o', long)]
+    out: PathBuf,
+    /// Stats JSON path (default: OUT.json). Includes `vertex_ids`: the input index of each
+    /// output vertex.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Also decimate all the way to the tetrahedron and write the full collapse record as JSON
+    /// (replayable by vertex splits back to the input). Then `time_s` covers the run to the
+    /// tetrahedron.
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Also write the collapse sequence as a #collapses by 4 float64 `.npy` table of
+    /// (removed, survivor, left, right) vertex indices (needs --record).
+    #[arg(long, requires = "record")]
+    record_npy: Option<PathBuf>,
+    /// Refuse a collapse that leaves a moved face with shape quality 4√3A/Σℓ² below this (and
+    /// below its quality before).
+    #[arg(long, default_value_t = DecimateOptions::default().min_quality)]
+    min_quality: f64,
+}
+
+#[derive(Serialize)]
+struct Stats<'a> {
+    input: String,
+    output: String,
+    vertices: usize,
+    faces: usize,
+    decimated_to: usize,
+    record: Option<String>,
+    options: &'a DecimateOptions,
+    #[serde(flatten)]
+    run: &'a DecimateStats,
+    collapses_per_second: f64,
+    vertex_ids: &'a [u32],
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let mesh = super::load_mesh(&a.mesh)?;
+    if a.vertices > mesh.num_vertices() {
+        anyhow::bail!(
+            "--vertices {} is more than the input's {} vertices",
+            a.vertices,
+            mesh.num_vertices()
+        );
+    }
+    let opts = DecimateOptions {
+        target_vertices: if a.record.is_some() {
+            4
+        } else {
+            a.vertices.max(4)
+        },
+        min_quality: a.min_quality,
+    };
+    let total = mesh.num_vertices().saturating_sub(opts.target_vertices) as u64;
+    let pb = super::progress_bar(total, "collapses");
+    let nv = mesh.num_vertices();
+    let (pm, stats) = decimate(&mesh, &opts, &mut |live| {
+        pb.set_position((nv - live) as u64)
+    })
+    .with_context(|| format!("decimating {}", a.mesh.display()))?;
+    pb.finish_and_clear();
+    let level = pm.level(a.vertices)?;
+    write_mesh(&a.out, &level.mesh)?;
+    if let Some(rec) = &a.record {
+        super::write_json(rec, &pm.record())?;
+    }
+    if let Some(path) = &a.record_npy {
+        let table: Vec<f64> = pm
+            .collapses
+            .iter()
+            .flat_map(|c| [c.removed, c.survivor, c.left, c.right].map(f64::from))
+            .collect();
+        write_npy_f64_matrix(path, pm.collapses.len(), 4, &table)?;
+    }
+    let out_stats = Stats {
+        input: a.mesh.display().to_string(),
+        output: a.out.display().to_string(),
+        vertices: level.mesh.num_vertices(),
+        faces: level.mesh.num_faces(),
+        decimated_to: pm.base_vertices(),
+        record: a.record.as_ref().map(|p| p.display().to_string()),
+        options: &opts,
+        run: &stats,
+        collapses_per_second: stats.collapses as f64 / stats.time_s.max(1e-12),
+        vertex_ids: &level.vertex_ids,
+    };
+    super::write_json(&super::stats_path(&a.out, a.json), &out_stats)?;
+    println!(
+        "{}: {} -> {} vertices ({} faces) in {:.3} s ({} collapses, {} fallback, {:.0} collapses/s) -> {}",
+        a.mesh.display(),
+        nv,
+        level.mesh.num_vertices(),
+        level.mesh.num_faces(),
+        stats.time_s,
+        stats.collapses,
+        stats.fallback_collapses,
+        out_stats.collapses_per_second,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

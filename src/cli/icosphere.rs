@@ -1,0 +1,54 @@
+//! `sphereshape icosphere --level L -o OUT`.
+
+use anyhow::Result;
+use serde::Serialize;
+use sphereshape::io::write_mesh;
+use sphereshape::sphere::icosphere::{icosphere, MAX_LEVEL};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `icosphere`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Subdivision level L (0..=8): 10·4^L + 2 vertices, 20·4^L faces.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=MAX_LEVEL as i64))]
+    level: u32,
+    /// Output mesh (.obj, .ply or .off; unit-norm vertices, faces oriented outward).
+    #[arg(short = 'o', long)]
+    out: PathBuf,
+    /// Stats JSON path (default: OUT.json).
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct Stats {
+    level: u32,
+    vertices: usize,
+    faces: usize,
+    output: String,
+    time_s: f64,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let t = std::time::Instant::now();
+    let m = icosphere(a.level)?;
+    let time_s = t.elapsed().as_secs_f64();
+    write_mesh(&a.out, &m)?;
+    let stats = Stats {
+        level: a.level,
+        vertices: m.num_vertices(),
+        faces: m.num_faces(),
+        output: a.out.display().to_string(),
+        time_s,
+    };
+    super::write_json(&super::stats_path(&a.out, a.json), &stats)?;
+    println!(
+        "icosphere level {}: {} vertices, {} faces -> {}",
+        a.level,
+        stats.vertices,
+        stats.faces,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,98 @@
+//! Command-line front end: argument parsing, error reporting and shared helpers. Each subcommand
+//! lives in its own file and only translates between files and the library API.
+
+mod check;
+mod decimate;
+mod demo;
+mod icosphere;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use sphereshape::io::{atomic::write_atomic, read_mesh};
+use sphereshape::mesh::Mesh;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Shape analysis of closed genus-zero surfaces: check, decimate, parametrize over the sphere,
+/// remesh, align, compare.
+#[derive(Parser)]
+#[command(name = "sphereshape", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Diagnose a mesh: counts, Euler characteristic, genus, components, boundary and
+    /// non-manifold elements, orientation, degenerate and duplicate faces, area, volume, bounding
+    /// box. Exit code 0 only for a closed, connected, consistently oriented genus-0 2-manifold
+    /// without degenerate faces; 1 when the mesh has problems (all listed); 2 when it cannot be read.
+    Check(check::Args),
+    /// Progressive decimation by quadric-ordered half-edge collapses down to N vertices
+    /// (the tetrahedron by default), with the collapse record for exact replay.
+    Decimate(decimate::Args),
+    /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
+    Icosphere(icosphere::Args),
+    /// Run the existing stages on built-in generated shapes and report what they did.
+    Demo(demo::Args),
+}
+
+/// Entry point: runs the subcommand, prints errors as one line, maps outcomes to exit codes.
+pub fn run() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check(a) => check::run(a),
+        Command::Decimate(a) => decimate::run(a),
+        Command::Icosphere(a) => icosphere::run(a),
+        Command::Demo(a) => demo::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("sphereshape: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Reads a mesh file (OBJ, PLY, OFF, STL) into the validated mesh type.
+pub(crate) fn load_mesh(path: &Path) -> Result<Mesh> {
+    Ok(read_mesh(path)?.mesh)
+}
+
+/// Writes `value` as pretty JSON, atomically. Floats keep full precision (serde_json prints the
+/// shortest representation that reads back to the same f64).
+pub(crate) fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    write_atomic(path, |w| {
+        use std::io::Write;
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// `OUT` + `.json`: where stats go when no `--json` path is given, next to the output.
+pub(crate) fn stats_path(out: &Path, explicit: Option<PathBuf>) -> PathBuf {
+    explicit.unwrap_or_else(|| {
+        let mut s = out.as_os_str().to_owned();
+        s.push(".json");
+        PathBuf::from(s)
+    })
+}
+
+/// A progress bar on stderr for `len` steps (hidden automatically when stderr is not a terminal).
+pub(crate) fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})")
+    {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_message(what.to_string());
+    pb
+}

@@ -1,0 +1,157 @@
+//! Stage 1a: progressive decimation of a genus-0 surface down to a tetrahedron.
+//!
+//! [`decimate`] performs quadric-ordered half-edge collapses (Hoppe 1996; Garland & Heckbert 1997)
+//! and records them in a [`ProgressiveMesh`], from which vertex splits replay the refinement
+//! exactly, coarse to fine — the hierarchy the spherical parametrization is built on
+//! (Praun & Hoppe 2003).
+
+pub mod progressive;
+pub mod quadric;
+pub mod record;
+
+pub use progressive::decimate;
+pub use record::{Level, ProgressiveMesh, Record};
+
+use crate::mesh::MeshError;
+use serde::Serialize;
+use thiserror::Error;
+
+/// Errors of the decimation stage.
+#[derive(Debug, Error)]
+pub enum DecimateError {
+    /// The input is not a closed, connected, consistently oriented genus-0 manifold.
+    #[error(transparent)]
+    Input(#[from] MeshError),
+    /// Asked for fewer than four vertices (the tetrahedron is the smallest closed surface).
+    #[error("target of {0} vertices is below 4 (the tetrahedron)")]
+    TargetTooSmall(usize),
+    /// Asked for a level finer than the input or coarser than the record's base.
+    #[error("no level with {requested} vertices: the record spans {coarsest} to {finest}")]
+    LevelOutOfRange {
+        /// Requested vertex count.
+        requested: usize,
+        /// Vertex count of the base mesh.
+        coarsest: usize,
+        /// Vertex count of the input mesh.
+        finest: usize,
+    },
+    /// No collapse satisfies the link condition although more than four vertices remain; cannot
+    /// happen on a genus-0 triangulation, so it signals an invalid input that slipped through.
+    #[error("no collapse satisfies the link condition with {vertices} vertices left")]
+    Stuck {
+        /// Vertices left.
+        vertices: usize,
+    },
+    /// A record does not fit the mesh it is replayed on (wrong mesh, or a corrupted file).
+    #[error("collapse record does not match the mesh: {0}")]
+    RecordMismatch(String),
+}
+
+/// Options of [`decimate`].
+#[derive(Debug, Clone, Serialize)]
+pub struct DecimateOptions {
+    /// Stop when this many vertices remain. Default 4: the tetrahedron, the base of the
+    /// parametrization hierarchy.
+    pub target_vertices: usize,
+    /// A collapse is refused when a moved face would end with shape quality
+    /// `4√3A/Σℓ²` below this *and* below its quality before the collapse. Default 1e-3 (roughly a
+    /// smallest angle under 0.1°): such slivers carry no reliable normal and would only hurt the
+    /// later stages, while faces that are already that thin in the input may stay so.
+    pub min_quality: f64,
+}
+
+impl Default for DecimateOptions {
+    fn default() -> Self {
+        DecimateOptions {
+            target_vertices: 4,
+            min_quality: 1e-3,
+        }
+    }
+}
+
+/// Statistics of one [`decimate`] run.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct DecimateStats {
+    /// Vertices of the input.
+    pub input_vertices: usize,
+    /// Faces of the input.
+    pub input_faces: usize,
+    /// Collapses performed.
+    pub collapses: usize,
+    /// Collapses taken from the fallback heap, i.e. that failed the geometric tests but were the
+    /// cheapest link-valid option left.
+    pub fallback_collapses: usize,
+    /// Popped candidates refused by the link condition.
+    pub link_rejections: usize,
+    /// Popped candidates refused by the geometric tests (moved to the fallback heap).
+    pub geometric_rejections: usize,
+    /// Candidates popped from the heaps, stale ones included (work measure).
+    pub heap_pops: usize,
+    /// Largest quadric cost among the performed collapses (in squared length × area units).
+    pub max_cost: f64,
+    /// Wall time of the decimation (quadrics, heap and collapses; no file I/O), seconds.
+    pub time_s: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::connectivity::Connectivity;
+    use crate::mesh::Mesh;
+
+    fn bumpy(level: u32) -> Mesh {
+        crate::mesh::shapes::bumpy_blob(level)
+    }
+
+    #[test]
+    fn reaches_tetrahedron_with_invariants_after_every_collapse_and_replays_exactly() {
+        let m = bumpy(3);
+        let (pm, stats) = decimate(&m, &DecimateOptions::default(), &mut |_| {}).unwrap();
+        assert_eq!(pm.base_vertices(), 4);
+        assert_eq!(pm.base_faces.len(), 4);
+        assert_eq!(stats.collapses, m.num_vertices() - 4);
+        let mut c = Connectivity::new(&m);
+        for rec in &pm.collapses {
+            c.collapse(rec.removed, rec.survivor).unwrap();
+            c.validate().unwrap();
+        }
+        pm.verify_replay().unwrap();
+        let lvl = pm.level(100).unwrap();
+        assert_eq!(lvl.mesh.num_vertices(), 100);
+        assert!(lvl.mesh.require_genus_zero().is_ok());
+        for (i, &id) in lvl.vertex_ids.iter().enumerate() {
+            assert_eq!(lvl.mesh.positions()[i], m.positions()[id as usize]);
+        }
+    }
+
+    #[test]
+    fn stopping_early_gives_a_prefix_of_the_full_sequence() {
+        let m = bumpy(2);
+        let (full, _) = decimate(&m, &DecimateOptions::default(), &mut |_| {}).unwrap();
+        let opts = DecimateOptions {
+            target_vertices: 50,
+            ..Default::default()
+        };
+        let (part, _) = decimate(&m, &opts, &mut |_| {}).unwrap();
+        assert_eq!(part.collapses[..], full.collapses[..part.collapses.len()]);
+        assert_eq!(part.base_vertices(), 50);
+    }
+
+    #[test]
+    fn rejects_bad_targets_and_inputs() {
+        let m = bumpy(1);
+        let opts = DecimateOptions {
+            target_vertices: 3,
+            ..Default::default()
+        };
+        assert!(matches!(
+            decimate(&m, &opts, &mut |_| {}),
+            Err(DecimateError::TargetTooSmall(3))
+        ));
+        let open = Mesh::new(m.positions().to_vec(), m.faces()[1..].to_vec()).unwrap();
+        assert!(matches!(
+            decimate(&open, &DecimateOptions::default(), &mut |_| {}),
+            Err(DecimateError::Input(_))
+        ));
+    }
+}

@@ -1,0 +1,308 @@
+//! Mesh and array file I/O: OBJ, PLY, OFF and STL meshes, NumPy `.npy` arrays.
+//!
+//! Readers return a [`LoadedMesh`]: the validated [`Mesh`] plus what the conversion did
+//! (polygons fan-triangulated, STL corners merged) and, for PLY, the extra per-vertex
+//! properties. Vertex order always equals the file's vertex order and faces keep their order
+//! and orientation, so per-vertex data computed later lines up with the source file.
+//!
+//! Every malformed input yields an [`IoError`] whose `Display` is one line naming the file and,
+//! where it helps, the 1-based line or the 0-based element index. No reader panics on any
+//! input; hand-written parsers are used where the crates could not guarantee that (see each
+//! module). Every writer goes through [`atomic::write_atomic`], so a target file is either the
+//! old one or the complete new one, never half-written.
+
+pub mod atomic;
+pub mod npy;
+pub mod obj;
+pub mod off;
+pub mod ply;
+pub mod stl;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::mesh::{Mesh, MeshError};
+
+pub use atomic::write_atomic;
+pub use npy::{
+    read_npy_f64_matrix, read_npy_faces, read_npy_points, write_npy_f64_matrix, write_npy_faces,
+    write_npy_positions, FaceDtype,
+};
+pub use ply::write_ply_with_properties;
+
+/// Every error of the I/O stage. `Display` is a single line starting with the path.
+///
+/// Variants with a `source` include its text in their own message (so `{}` alone is complete);
+/// printing the whole `source()` chain as well repeats it.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The operating system refused an open, read, write or rename.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// File concerned (for a failed rename: the target).
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// A text file is malformed at a given line.
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        /// File concerned.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong, one line.
+        message: String,
+    },
+    /// A record of a file (a PLY face, an STL triangle, an npy row) is malformed; used where
+    /// line numbers do not exist or do not help (binary files).
+    #[error("{}: {element} {index}: {message}", path.display())]
+    Element {
+        /// File concerned.
+        path: PathBuf,
+        /// Kind of record, e.g. `face`, `triangle`, `row`.
+        element: String,
+        /// 0-based index of the record among those of its kind, as stored in the file.
+        index: usize,
+        /// What is wrong, one line.
+        message: String,
+    },
+    /// The file as a whole is malformed (bad header, truncated, empty, no faces, ...).
+    #[error("{}: {message}", path.display())]
+    Format {
+        /// File concerned.
+        path: PathBuf,
+        /// What is wrong, one line.
+        message: String,
+    },
+    /// The extension does not name a supported format for this operation.
+    #[error("{}: unsupported extension '{extension}' (supported: {supported})", path.display())]
+    UnsupportedExtension {
+        /// File concerned.
+        path: PathBuf,
+        /// The extension as found (empty if none).
+        extension: String,
+        /// Comma-separated list of supported extensions.
+        supported: &'static str,
+    },
+    /// The data parsed fine but do not form a valid [`Mesh`] (non-finite coordinate, ...).
+    #[error("{}: {source}", path.display())]
+    Mesh {
+        /// File concerned.
+        path: PathBuf,
+        /// Error of [`Mesh::new`].
+        source: MeshError,
+    },
+    /// A writer was handed data it cannot store (wrong length, bad property name, ...); nothing
+    /// was written.
+    #[error("{}: cannot write: {message}", path.display())]
+    InvalidInput {
+        /// Target file.
+        path: PathBuf,
+        /// What is wrong, one line.
+        message: String,
+    },
+}
+
+impl IoError {
+    /// The file the error is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            IoError::Io { path, .. }
+            | IoError::Parse { path, .. }
+            | IoError::Element { path, .. }
+            | IoError::Format { path, .. }
+            | IoError::UnsupportedExtension { path, .. }
+            | IoError::Mesh { path, .. }
+            | IoError::InvalidInput { path, .. } => path,
+        }
+    }
+
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        IoError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub(crate) fn parse(path: &Path, line: usize, message: impl Into<String>) -> Self {
+        IoError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message: one_line(&message.into()),
+        }
+    }
+
+    pub(crate) fn element(
+        path: &Path,
+        element: &str,
+        index: usize,
+        message: impl Into<String>,
+    ) -> Self {
+        IoError::Element {
+            path: path.to_path_buf(),
+            element: element.to_string(),
+            index,
+            message: one_line(&message.into()),
+        }
+    }
+
+    pub(crate) fn format(path: &Path, message: impl Into<String>) -> Self {
+        IoError::Format {
+            path: path.to_path_buf(),
+            message: one_line(&message.into()),
+        }
+    }
+
+    pub(crate) fn invalid_input(path: &Path, message: impl Into<String>) -> Self {
+        IoError::InvalidInput {
+            path: path.to_path_buf(),
+            message: one_line(&message.into()),
+        }
+    }
+}
+
+/// A mesh read from a file, with what the reader had to do to produce it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedMesh {
+    /// The mesh: positions #V by 3 in file order, faces #F by 3 in file order (polygons
+    /// replaced in place by their fan triangles).
+    pub mesh: Mesh,
+    /// Extra per-vertex PLY properties (everything scalar but `x`, `y`, `z`, e.g. `quality`,
+    /// `red`, `nx`), each with #V values converted to f64. Empty for other formats.
+    pub vertex_properties: BTreeMap<String, Vec<f64>>,
+    /// Number of input polygons with more than 3 corners that were fan-triangulated
+    /// (a k-gon `v0 v1 ... v(k-1)` becomes `(v0, vi, vi+1)` for i = 1..k-2).
+    pub polygons_triangulated: usize,
+    /// STL only: corners minus unique vertices (3 #triangles − #V) after merging corners with
+    /// equal coordinates; 0 for indexed formats, which are never merged.
+    pub duplicate_vertices_merged: usize,
+}
+
+/// Extensions accepted by [`read_mesh`].
+pub const READ_EXTENSIONS: &str = "obj, ply, off, stl";
+/// Extensions accepted by [`write_mesh`].
+pub const WRITE_EXTENSIONS: &str = "obj, ply, off";
+
+/// Reads a mesh, choosing the format by extension (case-insensitive): obj, ply, off, stl.
+///
+/// The whole file is read into memory first. See the format modules for what each accepts.
+pub fn read_mesh(path: &Path) -> Result<LoadedMesh, IoError> {
+    match extension(path).as_str() {
+        "obj" => obj::read_obj(path),
+        "ply" => ply::read_ply(path),
+        "off" => off::read_off(path),
+        "stl" => stl::read_stl(path),
+        other => Err(IoError::UnsupportedExtension {
+            path: path.to_path_buf(),
+            extension: other.to_string(),
+            supported: READ_EXTENSIONS,
+        }),
+    }
+}
+
+/// Writes a mesh atomically, choosing the format by extension (case-insensitive): obj, ply
+/// (binary little endian, double coordinates), off. Coordinates round-trip bit for bit.
+pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+    match extension(path).as_str() {
+        "obj" => obj::write_obj(path, mesh),
+        "ply" => ply::write_ply(path, mesh),
+        "off" => off::write_off(path, mesh),
+        other => Err(IoError::UnsupportedExtension {
+            path: path.to_path_buf(),
+            extension: other.to_string(),
+            supported: WRITE_EXTENSIONS,
+        }),
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// Reads a whole file, mapping the OS error to [`IoError::Io`].
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    std::fs::read(path).map_err(|e| IoError::io(path, e))
+}
+
+/// Builds the mesh, turning the two "nothing there" cases into plain messages before
+/// [`Mesh::new`] checks finiteness and indices.
+pub(crate) fn build_mesh(
+    path: &Path,
+    positions: Vec<[f64; 3]>,
+    faces: Vec<[u32; 3]>,
+) -> Result<Mesh, IoError> {
+    if positions.is_empty() {
+        return Err(IoError::format(path, "file has no vertices"));
+    }
+    if faces.is_empty() {
+        return Err(IoError::format(
+            path,
+            format!("file has {} vertices but no faces", positions.len()),
+        ));
+    }
+    Mesh::new(positions, faces).map_err(|source| IoError::Mesh {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Collapses line breaks and tabs of foreign messages (ply-rs uses `\n\t`) so that every
+/// error stays on one line.
+pub(crate) fn one_line(s: &str) -> String {
+    if !s.contains(['\n', '\r', '\t']) {
+        return s.to_string();
+    }
+    s.split(['\n', '\r', '\t'])
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Shortens a piece of file content quoted in a message, so that one garbage line cannot make
+/// a message huge.
+pub(crate) fn quote(s: &str) -> String {
+    const MAX: usize = 40;
+    let mut out: String = s.chars().take(MAX).collect();
+    if s.chars().count() > MAX {
+        out.push_str("...");
+    }
+    format!("{out:?}")
+}
+
+/// Splits text into lines with their 1-based numbers, accepting `\n` and `\r\n` endings and a
+/// leading UTF-8 byte order mark.
+pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    text.split('\n')
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
+}
+
+/// Decodes a text file; a non-UTF-8 byte is reported with its line number.
+pub(crate) fn decode_text<'a>(path: &Path, bytes: &'a [u8]) -> Result<&'a str, IoError> {
+    match std::str::from_utf8(bytes) {
+        Ok(s) => Ok(s),
+        Err(e) => {
+            let offset = e.valid_up_to();
+            let line = 1 + bytes[..offset].iter().filter(|&&b| b == b'\n').count();
+            Err(IoError::parse(
+                path,
+                line,
+                "invalid UTF-8 (binary data in a text format?)",
+            ))
+        }
+    }
+}
+
+/// Empty or whitespace-only content gets this one message in every reader.
+pub(crate) fn check_not_empty(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    if bytes.iter().all(u8::is_ascii_whitespace) {
+        Err(IoError::format(path, "file is empty"))
+    } else {
+        Ok(())
+    }
+}

@@ -1,0 +1,230 @@
+//! Object File Format (OFF): hand-written line-based reader and writer (no crate needed).
+//!
+//! Accepted header keywords: `OFF` and the variants `COFF`, `NOFF`, `CNOFF`, `STOFF`, ...
+//! (`[ST][C][N]OFF`). Because the reader takes the first 3 numbers of each vertex line and the
+//! first `1 + n` numbers of each face line, the extra per-vertex colours, normals or texture
+//! coordinates of those variants and trailing face colours are skipped without being parsed.
+//! The counts `#V #F [#E]` may follow the keyword on the same line. `#` starts a comment
+//! anywhere; blank lines are skipped. Rejected with a clear error: `4OFF`/`nOFF` (not 3-D) and
+//! `OFF BINARY`. A vertex written across several lines is not supported.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+use super::{atomic, build_mesh, check_not_empty, decode_text, numbered_lines, quote};
+use super::{IoError, LoadedMesh};
+use crate::mesh::Mesh;
+
+/// Reads an OFF file (see the module doc for the accepted variants).
+pub fn read_off(path: &Path) -> Result<LoadedMesh, IoError> {
+    let bytes = super::read_bytes(path)?;
+    parse_off(path, &bytes)
+}
+
+/// Parses OFF content held in memory; `path` is only used in error messages.
+pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
+    check_not_empty(path, bytes)?;
+    let text = decode_text(path, bytes)?;
+    // Non-empty lines with comments removed.
+    let mut lines = numbered_lines(text).filter_map(|(n, l)| {
+        let content = l.split('#').next().unwrap_or_default();
+        let words: Vec<&str> = content.split_ascii_whitespace().collect();
+        (!words.is_empty()).then_some((n, words))
+    });
+    let last_line = numbered_lines(text).count();
+
+    let Some((header_line, header)) = lines.next() else {
+        return Err(IoError::format(path, "file contains only comments"));
+    };
+    let keyword = header[0];
+    let body = keyword
+        .strip_suffix("OFF")
+        .map(|p| p.strip_prefix("ST").unwrap_or(p));
+    match body {
+        Some("" | "C" | "N" | "CN") => {}
+        Some(p) if p.contains('4') || p.contains('n') => {
+            return Err(IoError::parse(
+                path,
+                header_line,
+                format!("{keyword} (non-3-D vertices) is not supported"),
+            ))
+        }
+        _ => {
+            return Err(IoError::parse(
+                path,
+                header_line,
+                format!(
+                    "expected an OFF header (OFF, COFF, NOFF, ...), found {}",
+                    quote(keyword)
+                ),
+            ))
+        }
+    }
+    if header.get(1) == Some(&"BINARY") {
+        return Err(IoError::parse(
+            path,
+            header_line,
+            "binary OFF is not supported",
+        ));
+    }
+    let (counts_line, counts) = if header.len() > 1 {
+        (header_line, header[1..].to_vec())
+    } else {
+        lines.next().ok_or_else(|| {
+            IoError::parse(
+                path,
+                last_line,
+                "file ends before the counts line '#V #F #E'",
+            )
+        })?
+    };
+    if counts.len() < 2 || counts.len() > 3 {
+        return Err(IoError::parse(
+            path,
+            counts_line,
+            format!(
+                "expected counts '#V #F [#E]', found {} numbers",
+                counts.len()
+            ),
+        ));
+    }
+    let mut parsed = [0usize; 2];
+    for (slot, word) in parsed.iter_mut().zip(&counts) {
+        *slot = word.parse().map_err(|_| {
+            IoError::parse(
+                path,
+                counts_line,
+                format!("cannot parse count {}", quote(word)),
+            )
+        })?;
+    }
+    let [nv, nf] = parsed;
+    // Counts come from the file: never pre-allocate more than the text could hold.
+    let cap = bytes.len() / 4;
+
+    let mut positions = Vec::with_capacity(nv.min(cap));
+    for i in 0..nv {
+        let (line, words) = lines.next().ok_or_else(|| {
+            IoError::parse(
+                path,
+                last_line,
+                format!("file ends after {i} of {nv} vertices"),
+            )
+        })?;
+        if words.len() < 3 {
+            return Err(IoError::parse(
+                path,
+                line,
+                format!("vertex {i} has {} coordinates, expected 3", words.len()),
+            ));
+        }
+        let mut p = [0.0f64; 3];
+        for (c, word) in p.iter_mut().zip(&words) {
+            *c = word.parse().map_err(|_| {
+                IoError::parse(
+                    path,
+                    line,
+                    format!("cannot parse coordinate {}", quote(word)),
+                )
+            })?;
+            if !c.is_finite() {
+                return Err(IoError::parse(
+                    path,
+                    line,
+                    format!("vertex {i} has a non-finite coordinate {c}"),
+                ));
+            }
+        }
+        positions.push(p);
+    }
+
+    let mut faces = Vec::with_capacity(nf.min(cap));
+    let mut polygons_triangulated = 0;
+    let mut polygon: Vec<u32> = Vec::with_capacity(8);
+    for i in 0..nf {
+        let (line, words) = lines.next().ok_or_else(|| {
+            IoError::parse(
+                path,
+                last_line,
+                format!("file ends after {i} of {nf} faces"),
+            )
+        })?;
+        let k: usize = words[0].parse().map_err(|_| {
+            IoError::parse(
+                path,
+                line,
+                format!("cannot parse vertex count {}", quote(words[0])),
+            )
+        })?;
+        if k < 3 {
+            return Err(IoError::parse(
+                path,
+                line,
+                format!("face has {k} vertices, at least 3 needed"),
+            ));
+        }
+        if words.len() < 1 + k {
+            return Err(IoError::parse(
+                path,
+                line,
+                format!("face announces {k} vertices but lists {}", words.len() - 1),
+            ));
+        }
+        polygon.clear();
+        for word in &words[1..=k] {
+            let v: u64 = word.parse().map_err(|_| {
+                IoError::parse(
+                    path,
+                    line,
+                    format!("cannot parse vertex index {}", quote(word)),
+                )
+            })?;
+            let v = u32::try_from(v)
+                .ok()
+                .filter(|&v| (v as usize) < nv)
+                .ok_or_else(|| {
+                    IoError::parse(
+                        path,
+                        line,
+                        format!("face refers to vertex {v}, but the file has {nv} vertices"),
+                    )
+                })?;
+            polygon.push(v);
+        }
+        if k > 3 {
+            polygons_triangulated += 1;
+        }
+        for pair in polygon[1..].windows(2) {
+            faces.push([polygon[0], pair[0], pair[1]]);
+        }
+    }
+
+    let mesh = build_mesh(path, positions, faces)?;
+    Ok(LoadedMesh {
+        mesh,
+        vertex_properties: BTreeMap::new(),
+        polygons_triangulated,
+        duplicate_vertices_merged: 0,
+    })
+}
+
+/// Writes an OFF file atomically: `OFF`, a `# sphereshape` comment, `#V #F 0`, vertices with
+/// the shortest decimal that parses back to the identical f64, then `3 a b c` faces (0-based).
+pub fn write_off(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+    atomic::write_atomic(path, |w| {
+        writeln!(
+            w,
+            "OFF\n# sphereshape\n{} {} 0",
+            mesh.num_vertices(),
+            mesh.num_faces()
+        )?;
+        for [x, y, z] in mesh.positions() {
+            writeln!(w, "{x:?} {y:?} {z:?}")?;
+        }
+        for [a, b, c] in mesh.faces() {
+            writeln!(w, "3 {a} {b} {c}")?;
+        }
+        Ok(())
+    })
+}

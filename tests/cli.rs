@@ -1,0 +1,168 @@
+//! End-to-end runs of the `sphereshape` binary: exit codes, one-line errors, outputs + JSON.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sphereshape"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sphereshape-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+#[test]
+fn check_exit_codes_and_one_line_errors() {
+    let d = tmpdir("check");
+    let good = d.join("k.obj");
+    let st = bin()
+        .args(["icosphere", "--level", "2", "-o"])
+        .arg(&good)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = bin().arg("check").arg(&good).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("OK"));
+
+    let json = bin()
+        .arg("check")
+        .arg(&good)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["valid"], true);
+    assert_eq!(v["vertices"], 162);
+    assert_eq!(v["euler_characteristic"], 2);
+
+    let open = write(
+        &d,
+        "open.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n",
+    );
+    let out = bin().arg("check").arg(&open).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("boundary edges"));
+
+    // Unreadable inputs: exit 2, exactly one line on stderr, no panic.
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("empty.obj", vec![]),
+        ("garbage.obj", b"this is not a mesh\n\x01\x02\x03".to_vec()),
+        ("nan.obj", b"v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n".to_vec()),
+        ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec()),
+        ("trunc.ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\x00\x00".to_vec()),
+        ("trunc.stl", vec![0u8; 90]),
+        ("mesh.xyz", b"1 2 3\n".to_vec()),
+    ];
+    for (name, bytes) in cases {
+        let p = write(&d, name, &bytes);
+        let out = bin().arg("check").arg(&p).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+        assert!(err.starts_with("sphereshape: error:"), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    let missing = bin().arg("check").arg(d.join("nope.obj")).output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+}
+
+#[test]
+fn decimate_writes_level_stats_and_record() {
+    let d = tmpdir("decimate");
+    let input = d.join("k.obj");
+    assert!(bin()
+        .args(["icosphere", "--level", "3", "-o"])
+        .arg(&input)
+        .status()
+        .unwrap()
+        .success());
+    let out = d.join("lod.ply");
+    let rec = d.join("rec.json");
+    let npy = d.join("rec.npy");
+    let st = bin()
+        .arg("decimate")
+        .arg(&input)
+        .args(["--vertices", "100", "-o"])
+        .arg(&out)
+        .arg("--record")
+        .arg(&rec)
+        .arg("--record-npy")
+        .arg(&npy)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let stats: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("lod.ply.json")).unwrap()).unwrap();
+    assert_eq!(stats["vertices"], 100);
+    assert_eq!(stats["faces"], 196);
+    assert_eq!(stats["decimated_to"], 4);
+    assert_eq!(stats["collapses"], 642 - 4);
+    assert_eq!(stats["vertex_ids"].as_array().unwrap().len(), 100);
+    let lod = sphereshape::io::read_mesh(&out).unwrap().mesh;
+    assert_eq!(lod.num_vertices(), 100);
+    lod.require_genus_zero().unwrap();
+    let record: sphereshape::decimate::Record =
+        serde_json::from_slice(&std::fs::read(&rec).unwrap()).unwrap();
+    let k = sphereshape::io::read_mesh(&input).unwrap().mesh;
+    let pm = sphereshape::decimate::ProgressiveMesh::from_record(k, record).unwrap();
+    assert_eq!(pm.base_vertices(), 4);
+    let (shape, table) = sphereshape::io::npy::read_npy_f64_matrix(&npy).unwrap();
+    assert_eq!(shape, vec![638, 4]);
+    assert_eq!(table[0] as u32, pm.collapses[0].removed);
+
+    // Not genus 0: clear error, exit 2, nothing written.
+    let torus = d.join("torus.obj");
+    sphereshape::io::write_mesh(&torus, &sphereshape::mesh::shapes::torus(12, 8)).unwrap();
+    let bad_out = d.join("never.obj");
+    let o = bin()
+        .arg("decimate")
+        .arg(&torus)
+        .arg("-o")
+        .arg(&bad_out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("genus 1"));
+    assert!(!bad_out.exists());
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in ["check", "decimate", "icosphere", "demo"] {
+        let o = bin().args([sub, "--help"]).output().unwrap();
+        assert!(o.status.success(), "{sub}");
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("Usage"),
+            "{sub}"
+        );
+    }
+}
+
+#[test]
+fn demo_runs_and_reports_exact_replay() {
+    let d = tmpdir("demo");
+    let o = bin()
+        .args(["demo", "--level", "3", "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("demo.json")).unwrap()).unwrap();
+    let shapes = summary.as_array().unwrap();
+    assert_eq!(shapes.len(), 3);
+    assert_eq!(shapes[0]["replay_exact"], true);
+    assert_eq!(shapes[2]["valid"], false);
+}

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Runs ALL tests from nothing: creates the Python venv from validation/requirements.txt, builds
+# the release binary, writes the Python reference outputs, runs cargo test (release: the numeric
+# tests are heavy) with the references required, then the Python cross-checks that call our CLI.
+# Usage: bash validation/test_all.sh            (from anywhere; works on a fresh clone)
+# Env:   SPHERESHAPE_VENV    venv folder (default validation/.venv)
+#        SPHERESHAPE_REQUIRE_DATA=1  fail instead of skipping when ../shared/data is absent
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+venv=${SPHERESHAPE_VENV:-$root/validation/.venv}
+py=$(command -v python3.11 || command -v python3)
+if ! "$py" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then
+  echo "test_all: Python 3.11 is required (found $("$py" --version 2>&1))" >&2
+  exit 2
+fi
+
+step() { printf '\n== %s (%ss)\n' "$1" "$SECONDS"; }
+
+step "python venv ($venv)"
+if [ ! -x "$venv/bin/python" ]; then
+  "$py" -m venv "$venv"
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r validation/requirements.txt
+export SPHERESHAPE_VENV=$venv
+
+step "format and lints"
+cargo fmt --all -- --check
+cargo clippy --release --all-targets --quiet -- -D warnings
+
+step "release build"
+cargo build --release --quiet
+
+data=$root/../shared/data
+if [ -f "$data/MANIFEST.md" ]; then
+  step "python references (trimesh, pymeshlab)"
+  "$venv/bin/python" validation/check_reference.py --data "$data" --out validation/out
+  export SPHERESHAPE_REQUIRE_REFERENCE=1
+elif [ "${SPHERESHAPE_REQUIRE_DATA:-0}" = "1" ]; then
+  echo "test_all: ../shared/data is required but missing" >&2
+  exit 2
+else
+  echo "SKIPPED python references: ../shared/data not found"
+fi
+
+step "cargo test --release"
+cargo test --release
+
+if [ -f "$data/MANIFEST.md" ]; then
+  step "decimation vs pymeshlab (validation/decimation_compare.py)"
+  "$venv/bin/python" validation/decimation_compare.py --bin target/release/sphereshape --data "$data" --out validation/out
+fi
+step "all tests passed"
