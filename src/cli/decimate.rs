@@ -38,6 +38,10 @@ pub struct Args {
     /// below its quality before).
     #[arg(long, default_value_t = DecimateOptions::default().min_quality)]
     min_quality: f64,
+    /// Weight each face's plane quadric by its area instead of 1 (Garland–Heckbert's
+    /// area-weighted variant).
+    #[arg(long)]
+    area_weighted: bool,
 }
 
 #[derive(Serialize)]
@@ -71,6 +75,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             a.vertices.max(4)
         },
         min_quality: a.min_quality,
+        area_weighted: a.area_weighted,
     };
     let total = mesh.num_vertices().saturating_sub(opts.target_vertices) as u64;
     let pb = super::progress_bar(total, "collapses");

@@ -58,6 +58,12 @@ pub struct DecimateOptions {
     /// smallest angle under 0.1°): such slivers carry no reliable normal and would only hurt the
     /// later stages, while faces that are already that thin in the input may stay so.
     pub min_quality: f64,
+    /// Weight each face's plane quadric by its area (true) or by 1 (false, the default).
+    /// Measured on `paper/bunny_hr` and `paper/armadillo` at 50/10/1 % of the faces
+    /// (validation/decimation_compare.py): uniform weights give the smaller two-sided Hausdorff
+    /// distance in 4 of 6 cases and a worst case 1.37× pymeshlab's instead of 1.83×, because area
+    /// weights make collapses among small triangles (fine details, tips) look cheap.
+    pub area_weighted: bool,
 }
 
 impl Default for DecimateOptions {
@@ -65,6 +71,7 @@ impl Default for DecimateOptions {
         DecimateOptions {
             target_vertices: 4,
             min_quality: 1e-3,
+            area_weighted: false,
         }
     }
 }

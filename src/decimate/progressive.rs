@@ -200,7 +200,12 @@ pub fn decimate(
     let nv = mesh.num_vertices();
     let mut quadrics = vec![Quadric::default(); nv];
     for f in mesh.faces() {
-        let q = Quadric::of_triangle(pos[f[0] as usize], pos[f[1] as usize], pos[f[2] as usize]);
+        let q = Quadric::of_triangle(
+            pos[f[0] as usize],
+            pos[f[1] as usize],
+            pos[f[2] as usize],
+            opts.area_weighted,
+        );
         for &v in f {
             quadrics[v as usize] = quadrics[v as usize].add(&q);
         }

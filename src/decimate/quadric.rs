@@ -1,8 +1,8 @@
 //! Garland–Heckbert (1997) error quadrics.
 //!
 //! The quadric of a plane n·x + d = 0 (|n| = 1) is Q = (n nᵀ, d n, d²); its value at x is the
-//! squared distance of x to the plane. A vertex accumulates the area-weighted quadrics of its
-//! incident faces; a collapse that moves vertex a onto b costs (Q_a + Q_b)(x_b).
+//! squared distance of x to the plane. A vertex accumulates the (optionally area-weighted)
+//! quadrics of its incident faces; a collapse that moves vertex a onto b costs (Q_a + Q_b)(x_b).
 
 use crate::mesh::geometry::{cross, dot, norm, sub};
 
@@ -17,9 +17,9 @@ pub struct Quadric {
 }
 
 impl Quadric {
-    /// Quadric of the plane of triangle (p0, p1, p2), weighted by the triangle's area, so that a
-    /// large flat region weighs more than a sliver. A degenerate triangle gives the zero quadric.
-    pub fn of_triangle(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3]) -> Self {
+    /// Quadric of the plane of triangle (p0, p1, p2), weighted by the triangle's area when
+    /// `area_weighted` (else by 1). A degenerate triangle gives the zero quadric.
+    pub fn of_triangle(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3], area_weighted: bool) -> Self {
         let c = cross(sub(p1, p0), sub(p2, p0));
         let len = norm(c);
         if len == 0.0 || !len.is_finite() {
@@ -27,7 +27,7 @@ impl Quadric {
         }
         let n = [c[0] / len, c[1] / len, c[2] / len];
         let d = -dot(n, p0);
-        let w = 0.5 * len;
+        let w = if area_weighted { 0.5 * len } else { 1.0 };
         Quadric {
             a: [
                 w * n[0] * n[0],
@@ -78,9 +78,11 @@ mod tests {
     #[test]
     fn quadric_is_squared_plane_distance_times_area() {
         // Triangle in the plane z = 1 with area 2.
-        let q = Quadric::of_triangle([0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 2.0, 1.0]);
+        let q = Quadric::of_triangle([0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 2.0, 1.0], true);
         assert!((q.eval([5.0, -3.0, 4.0]) - 2.0 * 9.0).abs() < 1e-12);
         assert_eq!(q.eval([0.3, 0.7, 1.0]), 0.0);
+        let u = Quadric::of_triangle([0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 2.0, 1.0], false);
+        assert!((u.eval([5.0, -3.0, 4.0]) - 9.0).abs() < 1e-12);
         let qq = q.add(&q);
         assert!((qq.eval([0.0, 0.0, 0.0]) - 4.0).abs() < 1e-12);
     }

@@ -32,17 +32,18 @@ pub use ply::write_ply_with_properties;
 
 /// Every error of the I/O stage. `Display` is a single line starting with the path.
 ///
-/// Variants with a `source` include its text in their own message (so `{}` alone is complete);
-/// printing the whole `source()` chain as well repeats it.
+/// The wrapped OS or mesh error is part of that line and deliberately not returned by
+/// `source()`, so that `{}` alone is complete and an anyhow `{:#}` chain does not print the
+/// cause twice; match on the variant to get at it.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
     /// The operating system refused an open, read, write or rename.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         /// File concerned (for a failed rename: the target).
         path: PathBuf,
         /// Underlying error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A text file is malformed at a given line.
     #[error("{}:{line}: {message}", path.display())]
@@ -86,12 +87,12 @@ pub enum IoError {
         supported: &'static str,
     },
     /// The data parsed fine but do not form a valid [`Mesh`] (non-finite coordinate, ...).
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Mesh {
         /// File concerned.
         path: PathBuf,
         /// Error of [`Mesh::new`].
-        source: MeshError,
+        error: MeshError,
     },
     /// A writer was handed data it cannot store (wrong length, bad property name, ...); nothing
     /// was written.
@@ -118,10 +119,10 @@ impl IoError {
         }
     }
 
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
         IoError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         }
     }
 
@@ -243,9 +244,9 @@ pub(crate) fn build_mesh(
             format!("file has {} vertices but no faces", positions.len()),
         ));
     }
-    Mesh::new(positions, faces).map_err(|source| IoError::Mesh {
+    Mesh::new(positions, faces).map_err(|error| IoError::Mesh {
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 

@@ -4,9 +4,10 @@
 //! accept C and Fortran order (Fortran data are reordered to C order) and either endianness.
 //!
 //! Before `npyz` sees a file, every `shape` tuple in its header is checked here: `npyz` 0.9
-//! multiplies the dimensions without overflow check (a panic in debug builds for a corrupt
-//! header), and the declared size is compared with the file size so that a truncated file is
-//! reported as such instead of as a short read.
+//! multiplies the dimensions (element count and strides) without overflow check, which panics
+//! in debug builds on a corrupt header such as `(2**32, 2**32, 2**32)` (verified). The
+//! declared data size is then compared with the file size, so that a truncated file is reported
+//! as such instead of as a short read.
 
 use std::path::Path;
 
@@ -14,7 +15,8 @@ use npyz::{DType, NpyFile, Order, TypeChar, TypeStr, WriterBuilder};
 
 use super::{atomic, quote, IoError};
 
-/// Integer type of a face array written by [`write_npy_faces`].
+/// Integer type of a face array written by [`write_npy_faces`]; (de)serialises as `"i64"` or
+/// `"u32"` so that configuration files can name it.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
 )]
@@ -288,7 +290,9 @@ fn prescan_header(path: &Path, bytes: &[u8]) -> Result<usize, IoError> {
                 return Err(bad_shape());
             }
             let d: u64 = dim.parse().map_err(|_| bad_shape())?;
-            product = product.checked_mul(d).ok_or_else(|| {
+            // Zero dimensions are skipped: npyz also forms partial products (strides) that a
+            // zero elsewhere in the shape does not bound.
+            product = product.checked_mul(d.max(1)).ok_or_else(|| {
                 IoError::format(path, "the npy header declares an impossibly large shape")
             })?;
         }

@@ -3,14 +3,16 @@
 //! The reader is hand-written rather than built on `tobj` because `tobj` 4 (checked in its
 //! source) re-indexes vertices in order of first use and splits them per `o`/`g`/`usemtl` group,
 //! drops unreferenced vertices, silently skips unknown lines (so random text loads as an empty
-//! model), turns 1- and 2-vertex faces into degenerate triangles, divides by `w`, and reports
-//! errors without a line number. Here vertex `i` is the i-th `v` line and every error names
-//! its line.
+//! model), with `triangulate` turns 1- and 2-vertex faces into degenerate triangles, divides
+//! by `w`, and reports errors without a line number. Here vertex `i` is the i-th `v` line and
+//! every error names its line.
 //!
 //! Accepted: `v x y z [w | r g b ...]` (values after z ignored); `f` with `i`, `i/t`, `i//n`
 //! or `i/t/n` corners, negative (relative) indices, forward references; polygons with more than
 //! 3 corners are fan-triangulated. Ignored statements: `vt vn vp o g s usemtl mtllib l p`,
-//! free-form geometry statements and `#` comments. Not supported: `\` line continuation.
+//! free-form geometry statements and `#` comments. Any other statement is an error (so that
+//! random text fails at line 1 instead of loading as nothing). Not supported: `\` line
+//! continuation.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -21,44 +23,12 @@ use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
 /// Statements that carry no surface geometry; skipped without checking their arguments.
+#[rustfmt::skip]
 const IGNORED: &[&str] = &[
-    "vt",
-    "vn",
-    "vp",
-    "o",
-    "g",
-    "s",
-    "usemtl",
-    "mtllib",
-    "l",
-    "p",
-    "cstype",
-    "deg",
-    "bmat",
-    "step",
-    "curv",
-    "curv2",
-    "surf",
-    "parm",
-    "trim",
-    "hole",
-    "scrv",
-    "sp",
-    "end",
-    "con",
-    "mg",
-    "bevel",
-    "c_interp",
-    "d_interp",
-    "lod",
-    "shadow_obj",
-    "trace_obj",
-    "maplib",
-    "usemap",
-    "ctech",
-    "stech",
-    "call",
-    "csh",
+    "vt", "vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l", "p", "cstype", "deg", "bmat",
+    "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con", "mg",
+    "bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "maplib", "usemap",
+    "ctech", "stech", "call", "csh",
 ];
 
 /// Reads an OBJ file (see the module doc for the accepted subset).
@@ -72,8 +42,8 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     check_not_empty(path, bytes)?;
     let text = decode_text(path, bytes)?;
 
-    // Rough pre-sizing from the byte count (~30 bytes per line) avoids most regrowth on large
-    // files without trusting any count written in the file.
+    // Capacity guessed from the byte count alone (a triangle OBJ has ~2 faces per vertex and
+    // ~25-35 bytes per line): avoids most regrowth without trusting anything in the file.
     let mut positions: Vec<[f64; 3]> = Vec::with_capacity(bytes.len() / 90);
     let mut faces: Vec<[u32; 3]> = Vec::with_capacity(bytes.len() / 45);
     let mut polygons_triangulated = 0usize;

@@ -32,7 +32,8 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         let words: Vec<&str> = content.split_ascii_whitespace().collect();
         (!words.is_empty()).then_some((n, words))
     });
-    let last_line = numbered_lines(text).count();
+    // Line number reported for "file ends ...": the last line, not the empty one after it.
+    let last_line = text.lines().count().max(1);
 
     let Some((header_line, header)) = lines.next() else {
         return Err(IoError::format(path, "file contains only comments"));
@@ -164,7 +165,7 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
                 format!("face has {k} vertices, at least 3 needed"),
             ));
         }
-        if words.len() < 1 + k {
+        if words.len() - 1 < k {
             return Err(IoError::parse(
                 path,
                 line,

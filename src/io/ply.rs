@@ -5,6 +5,7 @@
 //! is returned in [`LoadedMesh::vertex_properties`] converted to f64 (list-valued vertex
 //! properties are skipped). The `face` element needs an integer list `vertex_indices` (or
 //! `vertex_index`); polygons are fan-triangulated. Other elements are parsed and ignored.
+//! As in `ply-rs-bw`, values after the declared ones on an ascii element line are ignored.
 //!
 //! `ply-rs-bw` does the header grammar and payload decoding; its errors are converted to one
 //! line. Before decoding, element counts are checked against the bytes that follow the header,
@@ -20,7 +21,7 @@ use std::path::Path;
 
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{
-    ElementDef, Encoding, PropertyAccess, PropertyAccessResult, PropertyType, ScalarType,
+    ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult, PropertyType, ScalarType,
 };
 
 use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
@@ -137,6 +138,41 @@ fn min_binary_size(def: &ElementDef) -> u64 {
         .sum()
 }
 
+/// Every element needs at least one line (ascii) or its fixed-size fields, at least one byte
+/// (binary), so counts needing more than what follows the header are corrupt. Checked before
+/// decoding so that a bad count fails at once instead of looping over billions of elements.
+fn check_counts(path: &Path, header: &Header, rest: &[u8]) -> Result<(), IoError> {
+    let total: u64 = header
+        .elements
+        .values()
+        .map(|d| d.count as u64)
+        .fold(0, u64::saturating_add);
+    let (needed, capacity, unit) = match header.encoding {
+        Encoding::Ascii => {
+            let lines = rest.iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+            (total, lines, "lines")
+        }
+        _ => {
+            let bytes: u64 = header
+                .elements
+                .values()
+                .map(|d| (d.count as u64).saturating_mul(min_binary_size(d).max(1)))
+                .fold(0, u64::saturating_add);
+            (bytes, rest.len() as u64, "bytes")
+        }
+    };
+    if needed > capacity {
+        return Err(IoError::format(
+            path,
+            format!(
+                "file is truncated: the header declares {total} elements, which need at least \
+                 {needed} {unit}, but only {capacity} follow the header"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Parses PLY content held in memory; `path` is only used in error messages.
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     check_not_empty(path, bytes)?;
@@ -148,9 +184,18 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     }
     let parser = Parser::<Row>::new();
     let mut reader = Reader::new(Cursor::new(bytes));
-    let header = parser
-        .read_header(&mut reader)
-        .map_err(|e| IoError::format(path, format!("bad PLY header: {e}")))?;
+    let header = parser.read_header(&mut reader).map_err(|e| {
+        let full = super::one_line(&e.to_string());
+        let msg = strip_line_prefix(&full);
+        let message = match quoted_content(msg) {
+            Some(content) => format!("bad PLY header line {}", quote(content)),
+            None => format!("bad PLY header: {msg}"),
+        };
+        match e.line() {
+            Some(line) => IoError::parse(path, line, message),
+            None => IoError::format(path, message),
+        }
+    })?;
 
     let vertex_def = header
         .elements
@@ -202,58 +247,19 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         }
     }
 
-    let mut remaining_checked = false;
+    let pos = usize::try_from(reader.get_ref().position()).unwrap_or(usize::MAX);
+    check_counts(path, &header, bytes.get(pos..).unwrap_or_default())?;
+
     let mut vertex_rows: Vec<Row> = Vec::new();
     let mut face_rows: Vec<Row> = Vec::new();
     for def in header.elements.values() {
-        if !remaining_checked {
-            // Every element needs at least a byte (binary) or a line (ascii), so a count larger
-            // than what follows the header is corrupt; checking once up front covers all.
-            let pos = usize::try_from(reader.get_ref().position()).unwrap_or(usize::MAX);
-            let rest = bytes.get(pos..).unwrap_or_default();
-            let total: u64 = header.elements.values().map(|d| d.count as u64).sum();
-            let capacity = match header.encoding {
-                Encoding::Ascii => rest.iter().filter(|&&b| b == b'\n').count() as u64 + 1,
-                _ => rest.len() as u64,
-            };
-            let needed: u64 = match header.encoding {
-                Encoding::Ascii => total,
-                _ => header
-                    .elements
-                    .values()
-                    .map(|d| (d.count as u64).saturating_mul(min_binary_size(d).max(1)))
-                    .fold(0u64, u64::saturating_add),
-            };
-            if needed > capacity {
-                return Err(IoError::format(
-                    path,
-                    format!(
-                        "file is truncated: the header declares {total} elements, which need at \
-                         least {needed} {}, but only {capacity} follow the header",
-                        if header.encoding == Encoding::Ascii {
-                            "lines"
-                        } else {
-                            "bytes"
-                        }
-                    ),
-                ));
-            }
-            remaining_checked = true;
-        }
         let rows = parser
             .read_payload_for_element(&mut reader, def, &header)
             .map_err(|e| {
-                let msg = e.to_string();
-                match (e.line(), header.encoding == Encoding::Ascii) {
-                    (Some(line), true) => IoError::parse(
-                        path,
-                        line,
-                        format!("element '{}': {}", def.name, strip_line_prefix(&msg)),
-                    ),
-                    _ => IoError::format(
-                        path,
-                        format!("element '{}': {}", def.name, strip_line_prefix(&msg)),
-                    ),
+                let message = payload_error_message(&e, def);
+                match (e.line(), header.encoding) {
+                    (Some(line), Encoding::Ascii) => IoError::parse(path, line, message),
+                    _ => IoError::format(path, message),
                 }
             })?;
         match def.name.as_str() {
@@ -265,11 +271,14 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
 
     let n = vertex_rows.len();
     let mut positions = Vec::with_capacity(n);
-    let mut properties: BTreeMap<String, Vec<f64>> = scalar_names
+    // (slot in the row, name) of every extra scalar, and its column of values.
+    let extras: Vec<(usize, &str)> = scalar_names
         .iter()
-        .filter(|n| !matches!(**n, "x" | "y" | "z"))
-        .map(|n| (n.to_string(), Vec::with_capacity(vertex_rows.len())))
+        .copied()
+        .enumerate()
+        .filter(|(_, name)| !matches!(*name, "x" | "y" | "z"))
         .collect();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(n); extras.len()];
     for (i, row) in vertex_rows.iter().enumerate() {
         if row.scalars.len() != scalar_names.len() {
             return Err(IoError::element(
@@ -284,12 +293,15 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
             ));
         }
         positions.push(xyz_slot.map(|s| row.scalars[s]));
-        for (name, &v) in scalar_names.iter().zip(&row.scalars) {
-            if let Some(column) = properties.get_mut(*name) {
-                column.push(v);
-            }
+        for (column, &(slot, _)) in columns.iter_mut().zip(&extras) {
+            column.push(row.scalars[slot]);
         }
     }
+    let properties: BTreeMap<String, Vec<f64>> = extras
+        .iter()
+        .map(|&(_, name)| name.to_string())
+        .zip(columns)
+        .collect();
 
     let mut faces = Vec::with_capacity(face_rows.len());
     let mut polygons_triangulated = 0;
@@ -336,6 +348,40 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         polygons_triangulated,
         duplicate_vertices_merged: 0,
     })
+}
+
+/// Condenses a ply-rs payload error (multi-line, with nested "String: ... Error: ..." parts) to
+/// one short line.
+fn payload_error_message(e: &ply_rs_bw::parser::ParseError, def: &ElementDef) -> String {
+    if e.kind() == std::io::ErrorKind::UnexpectedEof {
+        return format!(
+            "file is truncated inside element '{}' ({} declared)",
+            def.name, def.count
+        );
+    }
+    let full = super::one_line(&e.to_string());
+    let msg = strip_line_prefix(&full);
+    if let Some(content) = quoted_content(msg) {
+        let mut out = format!(
+            "cannot parse element '{}' from {}",
+            def.name,
+            quote(content)
+        );
+        if let Some((_, cause)) = msg.rsplit_once("Error: ") {
+            if !cause.contains("expected one of") {
+                out.push_str(": ");
+                out.push_str(cause.trim_end_matches([',', ' ']));
+            }
+        }
+        return out;
+    }
+    format!("element '{}': {msg}", def.name)
+}
+
+/// The offending text ply-rs quotes as `String: '...'`.
+fn quoted_content(msg: &str) -> Option<&str> {
+    let (_, after) = msg.split_once("String: '")?;
+    Some(after.split_once('\'').map_or(after, |(c, _)| c).trim())
 }
 
 /// ply-rs prefixes located errors with `Line N: `; the line goes into our own format instead.

@@ -92,8 +92,8 @@ pub fn parse_stl(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let mut faces: Vec<[u32; 3]> = Vec::new();
     let mut index_of: HashMap<[u32; 3], u32> = HashMap::new();
     for (t, triangle) in triangles.enumerate() {
-        let triangle =
-            triangle.map_err(|e| IoError::element(path, "triangle", t, e.to_string()))?;
+        let triangle = triangle
+            .map_err(|e| IoError::element(path, "triangle", t, format!("malformed STL: {e}")))?;
         let mut face = [0u32; 3];
         for (slot, vertex) in face.iter_mut().zip(triangle.vertices.iter()) {
             // Adding 0.0 turns -0.0 into +0.0 and leaves every other value unchanged.
