@@ -14,5 +14,7 @@
 
 pub mod decimate;
 pub mod io;
+pub mod kendall;
 pub mod mesh;
+pub mod param;
 pub mod sphere;

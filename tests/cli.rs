@@ -140,7 +140,7 @@ fn decimate_writes_level_stats_and_record() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["check", "decimate", "icosphere", "demo"] {
+    for sub in ["check", "decimate", "icosphere", "param", "demo"] {
         let o = bin().args([sub, "--help"]).output().unwrap();
         assert!(o.status.success(), "{sub}");
         assert!(
@@ -165,4 +165,59 @@ fn demo_runs_and_reports_exact_replay() {
     assert_eq!(shapes.len(), 3);
     assert_eq!(shapes[0]["replay_exact"], true);
     assert_eq!(shapes[2]["valid"], false);
+}
+
+#[test]
+fn param_writes_sphere_points_with_the_input_faces_and_contract_stats() {
+    let d = tmpdir("param");
+    let input = d.join("blob.obj");
+    sphereshape::io::write_mesh(&input, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    let out = d.join("blob_sphere.obj");
+    let stats_path = d.join("stats.json");
+    let st = bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--stats")
+        .arg(&stats_path)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let a = sphereshape::io::read_mesh(&input).unwrap().mesh;
+    let b = sphereshape::io::read_mesh(&out).unwrap().mesh;
+    assert_eq!(a.faces(), b.faces());
+    for p in b.positions() {
+        assert!((sphereshape::mesh::geometry::norm(*p) - 1.0).abs() < 1e-14);
+    }
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&stats_path).unwrap()).unwrap();
+    for key in [
+        "energy_name",
+        "flatten",
+        "energy",
+        "levels",
+        "time_s",
+        "flips",
+        "cover_degree",
+        "l2_efficiency",
+        "energies",
+        "mean_angle_distortion",
+        "mean_abs_log_area_ratio",
+        "max_anisotropy",
+    ] {
+        assert!(s.get(key).is_some(), "missing stats key {key}");
+    }
+    assert_eq!(s["flips"], 0);
+    assert_eq!(s["energy_name"], "log2");
+    assert_eq!(s["flatten"], "exp");
+    let bad = bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args(["--energy", "nope"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
 }

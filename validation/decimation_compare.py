@@ -358,7 +358,9 @@ def main() -> int:
                     entry["pymeshlab_params"] = r["params"]
                 if name == "ours":
                     entry["wall_s"] = r["wall_s"]
-                    entry["json"] = r["json"]
+                    # our stats JSON, without long arrays such as vertex_ids
+                    entry["json"] = {k: (f"<list of {len(x)}>" if isinstance(x, list) and len(x) > 32 else x)
+                                     for k, x in r["json"].items()}
                     entry["command"] = r["cmd"]
                     dist, _ = tree.query(r["V"])
                     entry["fraction_vertices_at_input_vertex"] = float(np.mean(dist <= 1e-6 * diag))

@@ -43,11 +43,28 @@ else
   echo "SKIPPED python references: ../shared/data not found"
 fi
 
+step "python references (numpy, scipy, geomstats: Kendall shape space)"
+GEOMSTATS_BACKEND=numpy "$venv/bin/python" validation/kendall_reference.py --out validation/out/kendall
+
 step "cargo test --release"
 cargo test --release
 
 if [ -f "$data/MANIFEST.md" ]; then
+  # Enforced: counts, topology, and Hausdorff within 1.25x of pymeshlab with vertex-subset
+  # placement (the same family as our half-edge collapses). Reported, not enforced: the ratio to
+  # pymeshlab's default optimal placement, and the timings (noisy on shared machines).
   step "decimation vs pymeshlab (validation/decimation_compare.py)"
-  "$venv/bin/python" validation/decimation_compare.py --bin target/release/sphereshape --data "$data" --out validation/out
+  "$venv/bin/python" validation/decimation_compare.py --bin target/release/sphereshape --data "$data" --out validation/out --quality-ref subset
+fi
+if [ -f "$data/MANIFEST.md" ]; then
+  step "parametrization vs the independent Python recomputation (validation/param_reference.py)"
+  mkdir -p validation/out/param
+  for m in spot_keenan spot_low blub_low bunny_low hand_lowres_closed penguin wingnut; do
+    target/release/sphereshape param "$data/fixtures/$m.obj" -o "validation/out/param/$m.obj" --stats "validation/out/param/$m.json"
+    "$venv/bin/python" validation/param_reference.py "$data/fixtures/$m.obj" "validation/out/param/$m.obj" \
+      --stats "validation/out/param/$m.json" --rtol 1e-9 > "validation/out/param/$m.check.txt" \
+      || { cat "validation/out/param/$m.check.txt"; exit 1; }
+    tail -n 1 "validation/out/param/$m.check.txt"
+  done
 fi
 step "all tests passed"

@@ -5,6 +5,7 @@ mod check;
 mod decimate;
 mod demo;
 mod icosphere;
+mod param;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -34,6 +35,9 @@ enum Command {
     /// Progressive decimation by quadric-ordered half-edge collapses down to N vertices
     /// (the tetrahedron by default), with the collapse record for exact replay.
     Decimate(decimate::Args),
+    /// Parametrize a genus-0 surface over the unit sphere, minimizing a distortion energy
+    /// (default: the symmetric log² energy with exponential-map flattening), bijectively.
+    Param(param::Args),
     /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
     Icosphere(icosphere::Args),
     /// Run the existing stages on built-in generated shapes and report what they did.
@@ -47,6 +51,7 @@ pub fn run() -> ExitCode {
         Command::Check(a) => check::run(a),
         Command::Decimate(a) => decimate::run(a),
         Command::Icosphere(a) => icosphere::run(a),
+        Command::Param(a) => param::run(a),
         Command::Demo(a) => demo::run(a),
     };
     match result {

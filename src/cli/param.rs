@@ -1,0 +1,126 @@
+//! `sphereshape param MESH -o OUT [--energy E] [--flatten F] [--stats STATS.json] [--seed S]`.
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use sphereshape::io::write_mesh;
+use sphereshape::param::{parametrize, Energy, Flatten, LevelStats, MapMetrics, ParamOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `param`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Input mesh: closed, connected, outward-oriented genus-0 surface.
+    mesh: PathBuf,
+    /// Output mesh: same vertex order and faces as MESH, vertices on the unit sphere (.obj with
+    /// round-trip-exact numbers, or .ply with doubles).
+    #[arg(short = 'o', long)]
+    out: PathBuf,
+    /// Energy: log2 (seed paper, default), stretch, stretch6, symmetric_dirichlet, conformal.
+    #[arg(long, default_value = "log2", value_parser = parse_energy)]
+    energy: Energy,
+    /// Flattening of spherical triangles: exp (seed paper, default) or chord (Praun–Hoppe).
+    #[arg(long, default_value = "exp", value_parser = parse_flatten)]
+    flatten: Flatten,
+    /// Sliver guard: soft penalty on Γ/γ above this threshold, or `none` for the pure energy.
+    #[arg(long, default_value = "50")]
+    max_anisotropy: String,
+    /// Weight of the stretch6 compression term.
+    #[arg(long, default_value_t = ParamOptions::default().stretch6_weight)]
+    stretch6_weight: f64,
+    /// Seed of the base tetrahedron's rotation (0 = canonical).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Stats JSON path (default: OUT.json).
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+fn parse_energy(s: &str) -> Result<Energy, String> {
+    Energy::from_name(s).ok_or_else(|| {
+        format!("unknown energy `{s}` (log2, stretch, stretch6, symmetric_dirichlet, conformal)")
+    })
+}
+
+fn parse_flatten(s: &str) -> Result<Flatten, String> {
+    Flatten::from_name(s).ok_or_else(|| format!("unknown flattening `{s}` (exp, chord)"))
+}
+
+/// The stats JSON; key names are a contract (see the README).
+#[derive(Serialize)]
+struct Stats<'a> {
+    input: String,
+    output: String,
+    vertices: usize,
+    faces: usize,
+    energy_name: &'static str,
+    flatten: &'static str,
+    energy: f64,
+    #[serde(flatten)]
+    metrics: &'a MapMetrics,
+    max_anisotropy_threshold: Option<f64>,
+    levels: &'a [LevelStats],
+    decimation_time_s: f64,
+    time_s: f64,
+    options: &'a ParamOptions,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let mesh = super::load_mesh(&a.mesh)?;
+    let max_anisotropy = match a.max_anisotropy.as_str() {
+        "none" => None,
+        s => Some(
+            s.parse::<f64>()
+                .with_context(|| format!("--max-anisotropy {s}: expected a number or `none`"))?,
+        ),
+    };
+    let opts = ParamOptions {
+        energy: a.energy,
+        flatten: a.flatten,
+        stretch6_weight: a.stretch6_weight,
+        max_anisotropy,
+        seed: a.seed,
+        ..Default::default()
+    };
+    let pb = super::progress_bar(mesh.num_vertices() as u64, "vertex splits");
+    let result = parametrize(&mesh, &opts, &mut |done, _| pb.set_position(done as u64))
+        .with_context(|| format!("parametrizing {}", a.mesh.display()))?;
+    pb.finish_and_clear();
+    let out_mesh = mesh.with_positions(result.sphere.clone())?;
+    write_mesh(&a.out, &out_mesh)?;
+    let m = &result.metrics;
+    let stats = Stats {
+        input: a.mesh.display().to_string(),
+        output: a.out.display().to_string(),
+        vertices: mesh.num_vertices(),
+        faces: mesh.num_faces(),
+        energy_name: a.energy.name(),
+        flatten: a.flatten.name(),
+        energy: m.energies[a.energy.name()],
+        metrics: m,
+        max_anisotropy_threshold: max_anisotropy,
+        levels: &result.levels,
+        decimation_time_s: result.decimation_time_s,
+        time_s: result.time_s,
+        options: &opts,
+    };
+    super::write_json(&super::stats_path(&a.out, a.stats), &stats)?;
+    println!(
+        "{}: {} energy {:.4} ({} flattening), l2 efficiency {:.4}, max Γ/γ {:.1}, flips {}, cover degree {:.12}, {:.2} s -> {}",
+        a.mesh.display(),
+        a.energy.name(),
+        stats.energy,
+        a.flatten.name(),
+        m.l2_efficiency,
+        m.max_anisotropy,
+        m.flips,
+        m.cover_degree,
+        result.time_s,
+        a.out.display()
+    );
+    Ok(if m.flips == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

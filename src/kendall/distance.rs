@@ -1,0 +1,121 @@
+//! Shape distances: Riemannian `ρ`, full Procrustes `sin ρ`, partial Procrustes `2 sin(ρ/2)`, and
+//! the parallel pairwise matrix.
+//!
+//! `ρ = atan2(‖Q̂ − cP‖, c)` with `c = ⟨P, Q̂⟩` after optimal alignment ([`crate::kendall::align()`]).
+//! Both arguments of the atan2 are computed directly, so `ρ` keeps about 1e-11 relative accuracy
+//! down to `ρ ≈ 1e-9` and below; `arccos(c)` instead returns exactly 0 below `ρ ≈ 1e-8`, as `c`
+//! rounds to 1, and is off by about 1e-2 relative at `ρ ≈ 1e-7` (the seed paper and Dryden &
+//! Mardia 1998 write `ρ = arccos(tr Σ)`: the same quantity, not the same computation).
+
+use super::align::{fit_mapped, fit_raw, Group};
+use super::preshape::{check_len, scan, Affine};
+use super::KendallError;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Which Procrustes distance (the variants of R shapes' `procdist`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+pub enum Kind {
+    /// Riemannian distance `ρ ∈ [0, π/2]`, the geodesic distance in shape space.
+    #[default]
+    Riemannian,
+    /// Full Procrustes distance `sin ρ` (the residual after optimal similarity fit of `Q` to a
+    /// unit-size `P`).
+    Full,
+    /// Partial Procrustes distance `2 sin(ρ/2) = ‖P − Q̂‖` (rotation fit only, no scaling).
+    Partial,
+}
+
+impl Kind {
+    /// The distance of this kind for a Riemannian distance `rho`.
+    pub fn from_rho(self, rho: f64) -> f64 {
+        match self {
+            Kind::Riemannian => rho,
+            Kind::Full => rho.sin(),
+            Kind::Partial => 2.0 * (0.5 * rho).sin(),
+        }
+    }
+}
+
+/// Shape distance between two `n by 3` configurations in correspondence: pre-shapes, optimal
+/// alignment in `group`, then `kind` of `ρ = atan2(‖Q̂ − cP‖, c)`.
+///
+/// `d(X, X) = 0` exactly for equal inputs; a moved copy gives `~1e-16 √n` (the accuracy of the
+/// SVD's rotation), and `ρ` down to `1e-9` keeps ~`1e-8` relative accuracy or better. Invariant
+/// under translation, scale, rotation (and, for [`Group::O3`], reflection) of either input.
+/// About 0.3 ms for 40,962 points (one validation pass over each cloud, one fused
+/// cross-covariance pass, one residual pass). Errors (`shape` 0 for `p`, 1 for `q`): [`KendallError::Empty`],
+/// [`KendallError::NonFinite`], [`KendallError::Degenerate`], [`KendallError::SizeMismatch`].
+pub fn distance(
+    p: &[[f64; 3]],
+    q: &[[f64; 3]],
+    group: Group,
+    kind: Kind,
+) -> Result<f64, KendallError> {
+    let (f, _, _) = fit_raw(p, q, group)?;
+    // The SVD of P Pᵀ returns Û = I only to rounding, which would leave a residual of ~1e-16;
+    // equal inputs are recognised instead (the comparison stops at the first differing value).
+    if p == q {
+        return Ok(0.0);
+    }
+    Ok(kind.from_rho(f.rho))
+}
+
+/// Symmetric `k × k` matrix of shape distances between `k` configurations (each `n by 3`, all in
+/// correspondence): entry `[i][j]` is `distance(shapes[i], shapes[j], group, kind)`.
+///
+/// Every cloud is normalised once; the `k(k−1)/2` pairs then run in parallel (rayon) with one
+/// allocation-free alignment each. The diagonal is exactly 0 and `[i][j]` and `[j][i]` are the
+/// same number. Errors: those of [`distance`], `shape` being the index in `shapes`;
+/// [`KendallError::NoShapes`] for an empty slice.
+pub fn pairwise_distances<S>(
+    shapes: &[S],
+    group: Group,
+    kind: Kind,
+) -> Result<Vec<Vec<f64>>, KendallError>
+where
+    S: AsRef<[[f64; 3]]> + Sync,
+{
+    let k = shapes.len();
+    if k == 0 {
+        return Err(KendallError::NoShapes);
+    }
+    let n = shapes[0].as_ref().len();
+    let maps: Vec<Affine> = shapes
+        .par_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let x = s.as_ref();
+            let sc = scan(x, i)?;
+            check_len(n, x.len(), i)?;
+            let size = super::preshape::sum_sq(x, sc.centring()).sqrt();
+            sc.check_size(size, x.len(), i)?;
+            Ok(sc.to_preshape(size))
+        })
+        .collect::<Result<_, KendallError>>()?;
+    let pairs: Vec<(usize, usize)> = (0..k)
+        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+        .collect();
+    let values: Vec<f64> = pairs
+        .par_iter()
+        .map(|&(i, j)| {
+            if shapes[i].as_ref() == shapes[j].as_ref() {
+                return Ok(0.0);
+            }
+            let (f, _, _) = fit_mapped(
+                shapes[i].as_ref(),
+                maps[i],
+                shapes[j].as_ref(),
+                maps[j],
+                group,
+            )?;
+            Ok(kind.from_rho(f.rho))
+        })
+        .collect::<Result<_, KendallError>>()?;
+    let mut out = vec![vec![0.0; k]; k];
+    for (&(i, j), &d) in pairs.iter().zip(&values) {
+        out[i][j] = d;
+        out[j][i] = d;
+    }
+    Ok(out)
+}

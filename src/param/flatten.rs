@@ -1,0 +1,180 @@
+//! Flattening a spherical triangle and its surface triangle to the plane, giving the Jacobian
+//! invariants `(f, d)` that the energies consume.
+//!
+//! Both flattenings produce upper-triangular 2×2 edge matrices `[[m00, m01], [0, m11]]` whose
+//! columns are the edges from a start vertex k to k+1 and k+2: the sphere side `Md`, the surface
+//! side `Ms` (precomputed per face and per start vertex as `Ms⁻¹`, since the surface never
+//! changes). `K = Md Ms⁻¹` is then upper triangular too.
+//! Lengths and angles cannot see orientation: a flipped sphere triangle flattens to an unflipped
+//! planar one. Flips are excluded by the exact orientation test, never by the energy.
+
+use super::Scalar;
+use crate::mesh::geometry::{cross as cross64, dot as dot64, norm as norm64, sub as sub64};
+use serde::{Deserialize, Serialize};
+
+/// How a spherical triangle is flattened to measure its distortion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Flatten {
+    /// The seed paper's exponential map: at the vertex where the two longest geodesic sides meet
+    /// (opposite the shortest arc; ties to the lowest index), the planar triangle with those two
+    /// arc lengths and the spherical angle between them.
+    Exp,
+    /// Praun & Hoppe's: the planar triangle through the three sphere points (start vertex 0).
+    Chord,
+}
+
+impl Flatten {
+    /// The name used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Flatten::Exp => "exp",
+            Flatten::Chord => "chord",
+        }
+    }
+
+    /// Parses `exp` or `chord`.
+    pub fn from_name(s: &str) -> Option<Flatten> {
+        match s {
+            "exp" => Some(Flatten::Exp),
+            "chord" => Some(Flatten::Chord),
+            _ => None,
+        }
+    }
+}
+
+/// Per-face constants of the surface side: `Ms⁻¹ = [[i00, i01], [0, i11]]` for each start
+/// vertex k = 0, 1, 2 (stored as `[i00, i01, i11]`), and the face area (after scaling the
+/// surface), so that the energy loop only multiplies.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SurfaceFrame {
+    /// `Ms⁻¹` entries per start vertex.
+    pub inv: [[f64; 3]; 3],
+    /// Surface area of the face.
+    pub area: f64,
+}
+
+impl SurfaceFrame {
+    /// Frame of the surface triangle (x0, x1, x2), already scaled. A degenerate triangle gets
+    /// infinite inverse entries, so its energy is infinite rather than silently zero.
+    pub fn new(x: [[f64; 3]; 3]) -> Self {
+        let mut inv = [[0.0; 3]; 3];
+        for (k, slot) in inv.iter_mut().enumerate() {
+            let (a, b, c) = upper(x[k], x[(k + 1) % 3], x[(k + 2) % 3]);
+            // inverse of [[a, b], [0, c]] = [[1/a, −b/(ac)], [0, 1/c]]
+            *slot = [1.0 / a, -b / (a * c), 1.0 / c];
+        }
+        let area = 0.5 * norm64(cross64(sub64(x[1], x[0]), sub64(x[2], x[0])));
+        SurfaceFrame { inv, area }
+    }
+}
+
+/// `[[|e1|, e1·e2/|e1|], [0, |e1×e2|/|e1|]]` for e1 = b − a, e2 = c − a.
+fn upper(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f64, f64) {
+    let e1 = sub64(b, a);
+    let e2 = sub64(c, a);
+    let l1 = norm64(e1);
+    (l1, dot64(e1, e2) / l1, norm64(cross64(e1, e2)) / l1)
+}
+
+#[inline(always)]
+fn sub<D: Scalar>(a: [D; 3], b: [D; 3]) -> [D; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline(always)]
+fn dot<D: Scalar>(a: [D; 3], b: [D; 3]) -> D {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline(always)]
+fn cross<D: Scalar>(a: [D; 3], b: [D; 3]) -> [D; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline(always)]
+fn norm<D: Scalar>(a: [D; 3]) -> D {
+    dot(a, a).sqrt()
+}
+#[inline(always)]
+fn scale<D: Scalar>(a: [D; 3], s: D) -> [D; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+/// Sphere-side edge matrix `(k, m00, m01, m11)` of the spherical triangle `p` (unit vectors).
+#[inline(always)]
+pub fn sphere_edges<D: Scalar>(p: [[D; 3]; 3], flatten: Flatten) -> (usize, D, D, D) {
+    match flatten {
+        Flatten::Exp => {
+            // Arc opposite vertex i: atan2(|a×b|, a·b), accurate for tiny and large arcs.
+            #[inline(always)]
+            fn arc<D: Scalar>(a: [D; 3], b: [D; 3]) -> D {
+                norm(cross(a, b)).atan2(dot(a, b))
+            }
+            let l = [arc(p[1], p[2]), arc(p[2], p[0]), arc(p[0], p[1])];
+            let mut k = 0;
+            for i in 1..3 {
+                if l[i].re() < l[k].re() {
+                    k = i;
+                }
+            }
+            let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
+            // Sides from k: to k1 is opposite k2, to k2 is opposite k1.
+            let (l1, l2) = (l[k2], l[k1]);
+            let a = p[k];
+            let tb = sub(p[k1], scale(a, dot(a, p[k1])));
+            let tc = sub(p[k2], scale(a, dot(a, p[k2])));
+            let inv = (norm(tb) * norm(tc)).recip();
+            let cos = dot(tb, tc) * inv;
+            let sin = norm(cross(tb, tc)) * inv;
+            (k, l1, l2 * cos, l2 * sin)
+        }
+        Flatten::Chord => {
+            let e1 = sub(p[1], p[0]);
+            let e2 = sub(p[2], p[0]);
+            let l1 = norm(e1);
+            (0, l1, dot(e1, e2) / l1, norm(cross(e1, e2)) / l1)
+        }
+    }
+}
+
+/// Jacobian invariants `(f, d) = (‖K‖_F², det K)` of `K = Md Ms⁻¹` for the spherical triangle
+/// `p` and the surface frame `s`.
+#[inline(always)]
+pub fn invariants<D: Scalar>(p: [[D; 3]; 3], s: &SurfaceFrame, flatten: Flatten) -> (D, D) {
+    let (k, m00, m01, m11) = sphere_edges(p, flatten);
+    let [i00, i01, i11] = s.inv[k];
+    let k00 = m00 * i00;
+    let k01 = m00 * i01 + m01 * i11;
+    let k11 = m11 * i11;
+    (k00 * k00 + k01 * k01 + k11 * k11, k00 * k11)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::geometry::normalize;
+
+    #[test]
+    fn isometric_flattenings_give_identity_invariants() {
+        // A planar surface triangle equal to the chord triangle: K = I for chord.
+        let p = [
+            normalize([1.0, 0.1, 0.0]).unwrap(),
+            normalize([0.1, 1.0, 0.2]).unwrap(),
+            normalize([0.0, 0.2, 1.0]).unwrap(),
+        ];
+        let s = SurfaceFrame::new(p);
+        let (f, d) = invariants(p, &s, Flatten::Chord);
+        assert!((f - 2.0).abs() < 1e-12 && (d - 1.0).abs() < 1e-12);
+        // Exp flattening of a tiny triangle ≈ chord.
+        let q = [
+            [1.0, 0.0, 0.0],
+            normalize([1.0, 1e-4, 0.0]).unwrap(),
+            normalize([1.0, 0.3e-4, 1e-4]).unwrap(),
+        ];
+        let s = SurfaceFrame::new(q);
+        let (f, d) = invariants(q, &s, Flatten::Exp);
+        assert!((f - 2.0).abs() < 1e-7 && (d - 1.0).abs() < 1e-7, "{f} {d}");
+    }
+}

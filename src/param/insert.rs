@@ -1,0 +1,97 @@
+//! Flip-free insertion of a vertex split on the sphere.
+//!
+//! The collapse removed `n` into `s`; the split gives back `n` with the 1-ring
+//! `s, r, w…, l` (counter-clockwise), and around `s` it lies counter-clockwise after `r` and before
+//! `l`. Placing `n` at `normalize(p_s + ε t)`, with `t` the tangent direction bisecting the
+//! counter-clockwise sector from the direction of `r` to that of `l` at `p_s`, makes every new
+//! triangle a small perturbation of a positively oriented one, so for small enough ε all are
+//! positive: ε is halved from a quarter of the shortest arc at `s` until the exact predicate says
+//! so.
+
+use super::objective::Objective;
+use super::optimize::star_positive;
+use super::ParamError;
+use crate::mesh::connectivity::Collapse;
+use crate::mesh::geometry::{dot, scale, sub};
+use crate::sphere::spherical::{arc, tangent_frame};
+use std::f64::consts::TAU;
+
+fn norm3(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Halvings of ε before giving up (2^-60 of the local edge length is far below f64 resolution).
+const MAX_HALVINGS: usize = 60;
+
+/// Sphere position for the vertex restored by split `rec` (already applied to `obj.conn`),
+/// strictly inside the kernel of its star and with a finite objective: a position so close to
+/// `s` that the flattened triangles degenerate in floating point would be positive but
+/// unmovable (its energy and derivatives are infinite).
+pub fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamError> {
+    let (conn, sphere) = (obj.conn, obj.sphere);
+    let ps = sphere[rec.survivor as usize];
+    let (t1, t2) = tangent_frame(ps);
+    let dir = |q: [f64; 3]| {
+        let t = sub(q, scale(ps, dot(ps, q)));
+        dot(t, t2).atan2(dot(t, t1))
+    };
+    let a_r = dir(sphere[rec.right as usize]);
+    let a_l = dir(sphere[rec.left as usize]);
+    let sector = (a_l - a_r).rem_euclid(TAU);
+    let a = a_r + 0.5 * sector;
+    let t = [0, 1, 2].map(|i| a.cos() * t1[i] + a.sin() * t2[i]);
+    let mut eps = f64::INFINITY;
+    for &f in conn.vertex_faces(rec.survivor) {
+        for w in conn.face(f) {
+            if w != rec.survivor && w != rec.removed {
+                eps = eps.min(arc(ps, sphere[w as usize]));
+            }
+        }
+    }
+    eps *= 0.25;
+    // First candidates: points between s and the centroid of the new vertex's ring, which sit
+    // well inside the kernel when the star is roughly convex and avoid the thin triangles an
+    // ε-perturbation of s creates; the admissible one of lowest objective wins.
+    let mut c = [0.0; 3];
+    for &f in conn.vertex_faces(rec.removed) {
+        for w in conn.face(f) {
+            if w != rec.removed {
+                c = [0, 1, 2].map(|i| c[i] + sphere[w as usize][i]);
+            }
+        }
+    }
+    let mut best: Option<([f64; 3], f64)> = None;
+    for frac in [1.0, 0.5, 0.25, 0.125] {
+        let q0 = [0, 1, 2].map(|i| (1.0 - frac) * ps[i] + frac * c[i] / (norm3(c).max(1e-300)));
+        let n = norm3(q0);
+        if n < 1e-12 {
+            continue;
+        }
+        let q = q0.map(|x| x / n);
+        if star_positive(conn, sphere, rec.removed, q) {
+            let e: f64 = obj.vertex(rec.removed, q);
+            if e.is_finite() && best.is_none_or(|(_, b)| e < b) {
+                best = Some((q, e));
+            }
+        }
+    }
+    if let Some((q, _)) = best {
+        return Ok(q);
+    }
+    for _ in 0..MAX_HALVINGS {
+        let q0 = [0, 1, 2].map(|i| ps[i] + eps * t[i]);
+        let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
+        let q = q0.map(|x| x / n);
+        // The predicate substitutes q for the removed vertex; its old slot value is never read.
+        if star_positive(conn, sphere, rec.removed, q)
+            && obj.vertex::<f64>(rec.removed, q).is_finite()
+        {
+            return Ok(q);
+        }
+        eps *= 0.5;
+    }
+    Err(ParamError::Insertion {
+        vertex: rec.removed,
+        survivor: rec.survivor,
+    })
+}

@@ -1,0 +1,75 @@
+//! Distortion and bijectivity measures of a spherical map, computed the same way for every
+//! energy so that each result can be scored under all of them.
+
+use super::energy::{anisotropy, Energy};
+use super::flatten::{invariants, Flatten, SurfaceFrame};
+use crate::sphere::spherical::{orientation, signed_area};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+/// Measures of a map (surface scaled to area 4π; means are area-weighted over surface faces).
+#[derive(Debug, Clone, Serialize)]
+pub struct MapMetrics {
+    /// Faces with det[p0, p1, p2] ≤ 0 (exact predicate). Must be 0.
+    pub flips: usize,
+    /// Σ signed spherical areas / 4π (Van Oosterom–Strackee). Must be 1.
+    pub cover_degree: f64,
+    /// Every energy evaluated on the map (pure energies, no guard), by name.
+    pub energies: BTreeMap<String, f64>,
+    /// Praun–Hoppe L2 efficiency `4π / Σ_T A_T (Γ² + γ²)/2`, Γ, γ of the sphere → surface map
+    /// (= 2 / stretch energy).
+    pub l2_efficiency: f64,
+    /// Σ A_T (σ1/σ2 + σ2/σ1)/2 / Σ A_T (1 for a conformal map).
+    pub mean_angle_distortion: f64,
+    /// Σ A_T |ln(σ1σ2)| / Σ A_T (0 for an area-preserving map).
+    pub mean_abs_log_area_ratio: f64,
+    /// max_T σ1/σ2 (Γ/γ).
+    pub max_anisotropy: f64,
+}
+
+/// Measures the map `sphere` (per vertex) of the faces `faces` with surface frames `frames`
+/// (indexed like `faces`), flattened with `flatten`; `w6` is the stretch6 weight.
+pub fn measure(
+    faces: &[[u32; 3]],
+    frames: &[SurfaceFrame],
+    sphere: &[[f64; 3]],
+    flatten: Flatten,
+    w6: f64,
+) -> MapMetrics {
+    let mut flips = 0;
+    let mut omega = 0.0;
+    let mut sums = [0.0; 5];
+    let (mut area, mut angle, mut logarea, mut maxan) = (0.0, 0.0, 0.0, 0.0f64);
+    for (f, fr) in faces.iter().zip(frames) {
+        let p = f.map(|v| sphere[v as usize]);
+        if orientation(p[0], p[1], p[2]) <= 0 {
+            flips += 1;
+        }
+        omega += signed_area(p[0], p[1], p[2]);
+        let (ff, d): (f64, f64) = invariants(p, fr, flatten);
+        let a = fr.area;
+        area += a;
+        for (k, e) in Energy::ALL.iter().enumerate() {
+            sums[k] += a * e.eval(ff, d, w6);
+        }
+        angle += a * ff / (2.0 * d);
+        logarea += a * d.ln().abs();
+        maxan = maxan.max(anisotropy(ff, d));
+    }
+    let energies: BTreeMap<String, f64> = Energy::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, e)| (e.name().to_string(), sums[k] / area))
+        .collect();
+    let stretch = energies["stretch"];
+    MapMetrics {
+        flips,
+        cover_degree: omega / (4.0 * PI),
+        l2_efficiency: 2.0 / stretch,
+        energies,
+        mean_angle_distortion: angle / area,
+        mean_abs_log_area_ratio: logarea / area,
+        max_anisotropy: maxan,
+    }
+}

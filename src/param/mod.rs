@@ -1,0 +1,449 @@
+//! Stage 2: spherical parametrization minimizing a distortion energy (default: the seed paper's
+//! symmetric `log²` energy with exponential-map flattening), coarse to fine as in Praun & Hoppe
+//! (2003).
+//!
+//! The mesh is decimated to a tetrahedron ([`crate::decimate`]), the tetrahedron is embedded on
+//! the unit sphere, and the vertex splits are replayed coarse to fine: each restored vertex is
+//! inserted strictly inside the kernel of its star ([`insert`]), then it and its 1-ring are
+//! relaxed; every time the vertex count has grown by [`ParamOptions::growth`], all vertices are
+//! relaxed ([`optimize`]) until the energy stalls. Every step keeps every spherical triangle
+//! positively oriented (exact predicate), so the map stays bijective throughout.
+
+pub mod embed;
+pub mod energy;
+pub mod flatten;
+pub mod hyperdual;
+pub mod insert;
+pub mod metrics;
+pub mod objective;
+pub mod optimize;
+
+pub use energy::Energy;
+pub use flatten::Flatten;
+pub use hyperdual::{HyperDual2, Scalar};
+pub use metrics::MapMetrics;
+
+use crate::decimate::{decimate, DecimateError, DecimateOptions};
+use crate::mesh::connectivity::Connectivity;
+use crate::mesh::geometry::surface_area;
+use crate::mesh::{Mesh, MeshError};
+use flatten::SurfaceFrame;
+use objective::{Guard, Objective, Params};
+use optimize::{colour_classes, newton_step, sweep};
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Errors of the parametrization stage.
+#[derive(Debug, Error)]
+pub enum ParamError {
+    /// The input is not a valid genus-0 surface.
+    #[error(transparent)]
+    Input(#[from] MeshError),
+    /// Decimation failed.
+    #[error(transparent)]
+    Decimate(#[from] DecimateError),
+    /// Faces are oriented inward (negative volume); the sphere orientation would be mirrored.
+    #[error("faces are oriented inward (signed volume {0:e} < 0): flip every face first")]
+    InwardOrientation(f64),
+    /// The base mesh is not a tetrahedron (count of live vertices).
+    #[error("base mesh has {0} vertices, expected a tetrahedron")]
+    BaseNotTetrahedron(usize),
+    /// No flip-free position was found for a restored vertex.
+    #[error("could not insert vertex {vertex} next to {survivor} without a flip")]
+    Insertion {
+        /// Restored vertex.
+        vertex: u32,
+        /// Its survivor.
+        survivor: u32,
+    },
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    Option(String),
+}
+
+/// Options of [`parametrize`], with their defaults.
+#[derive(Debug, Clone, Serialize)]
+pub struct ParamOptions {
+    /// Energy minimized. Default [`Energy::Log2`].
+    pub energy: Energy,
+    /// Flattening of spherical triangles. Default [`Flatten::Exp`].
+    pub flatten: Flatten,
+    /// Weight w of the stretch6 compression term. Default 1/3 (see [`Energy::Stretch6`]).
+    pub stretch6_weight: f64,
+    /// Sliver guard threshold τ on Γ/γ: a soft penalty `λ (t/t_τ − 1)²` per triangle above it
+    /// (see [`objective::Guard`]). Default `Some(50)`; `None` gives the pure energy.
+    pub max_anisotropy: Option<f64>,
+    /// Guard weight λ (per triangle, relative to the mean energy, which is O(1)). Default 1000:
+    /// measured on `paper/bunny_hr`, λ = 10 / 100 / 1000 leave max Γ/γ at 74 / 53 / 50.4 for a
+    /// log2 energy of 0.288 / 0.298 / 0.299; the penalty only acts above the threshold, so a
+    /// steep one costs little elsewhere.
+    pub guard_weight: f64,
+    /// Over-relaxation ω of the per-vertex Newton step: the line search starts at step ω and
+    /// halves from there (nonlinear SOR). Default 1.6: on `paper/bunny_hr` the final log2 energy
+    /// for ω = 1 / 1.3 / 1.6 / 1.8 was 0.300 / 0.293 / 0.2875 / 0.288 (guard λ = 10, same
+    /// schedule), because plain Gauss–Seidel damps the smooth error modes slowly.
+    pub over_relaxation: f64,
+    /// Relax all vertices each time the vertex count grows by this factor. Default 1.5.
+    pub growth: f64,
+    /// Maximum full sweeps at an intermediate level. Default 8.
+    pub level_sweeps: usize,
+    /// Maximum full sweeps at the finest level. Default 60.
+    pub final_sweeps: usize,
+    /// A level's sweeps stop when one sweep lowers the objective by less than this fraction.
+    /// Default 1e-4.
+    pub tol: f64,
+    /// Newton passes over the restored vertex and its neighbours after each split. Default 2.
+    pub local_passes: usize,
+    /// Seed of the base tetrahedron's rotation: 0 = canonical position; other values a
+    /// deterministic pseudo-random rotation (same seed, same output).
+    pub seed: u64,
+}
+
+impl Default for ParamOptions {
+    fn default() -> Self {
+        ParamOptions {
+            energy: Energy::Log2,
+            flatten: Flatten::Exp,
+            stretch6_weight: 1.0 / 3.0,
+            max_anisotropy: Some(50.0),
+            guard_weight: 1000.0,
+            growth: 1.5,
+            level_sweeps: 8,
+            over_relaxation: 1.6,
+            final_sweeps: 60,
+            tol: 1e-4,
+            local_passes: 2,
+            seed: 0,
+        }
+    }
+}
+
+/// Statistics of one level of the coarse-to-fine schedule.
+#[derive(Debug, Clone, Serialize)]
+pub struct LevelStats {
+    /// Vertices at this level.
+    pub vertices: usize,
+    /// Chosen energy of the level map after its sweeps (pure energy, without the guard).
+    pub energy: f64,
+    /// Objective (energy + guard) after each sweep, the first entry before any sweep.
+    pub history: Vec<f64>,
+    /// Wall time spent since the previous level (insertions + sweeps), seconds.
+    pub time_s: f64,
+}
+
+/// Result of [`parametrize`].
+#[derive(Debug, Clone)]
+pub struct Parametrization {
+    /// Sphere point of every input vertex (#V by 3, unit norm), same order as the input.
+    pub sphere: Vec<[f64; 3]>,
+    /// Per-level statistics, coarse to fine.
+    pub levels: Vec<LevelStats>,
+    /// Measures of the final map.
+    pub metrics: MapMetrics,
+    /// Wall time of the decimation, seconds.
+    pub decimation_time_s: f64,
+    /// Total wall time (decimation included), seconds.
+    pub time_s: f64,
+}
+
+/// A deterministic rotation from a seed (0 gives the identity): a unit quaternion from a
+/// splitmix64 stream.
+fn seeded_rotation(seed: u64) -> [[f64; 3]; 3] {
+    if seed == 0 {
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    }
+    let mut s = seed;
+    let mut next = || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let q = [next(), next(), next(), next()];
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-12);
+    let [w, x, y, z] = q.map(|c| c / n);
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
+/// Surface frames of the live faces of `conn` with positions scaled by `s`; returns their total
+/// area.
+fn refresh_frames(
+    conn: &Connectivity,
+    x: &[[f64; 3]],
+    s: f64,
+    frames: &mut [SurfaceFrame],
+    faces: &[u32],
+) -> f64 {
+    let mut area = 0.0;
+    for &f in faces {
+        let c = conn.face(f);
+        let p = c.map(|v| x[v as usize].map(|t| t * s));
+        frames[f as usize] = SurfaceFrame::new(p);
+        area += frames[f as usize].area;
+    }
+    area
+}
+
+/// Objective total over the live faces.
+fn total_objective(obj: &Objective, faces: &[u32]) -> f64 {
+    faces
+        .iter()
+        .map(|&f| {
+            let p = obj.conn.face(f).map(|v| obj.sphere[v as usize]);
+            obj.face::<f64>(f, p)
+        })
+        .sum()
+}
+
+/// Parametrizes a closed genus-0, outward-oriented `mesh` over the unit sphere (see the module
+/// docs). `progress(done, total)` reports restored vertices.
+pub fn parametrize(
+    mesh: &Mesh,
+    opts: &ParamOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Parametrization, ParamError> {
+    let t0 = Instant::now();
+    let in_range = opts.growth > 1.0
+        && opts.stretch6_weight >= 0.0
+        && opts.guard_weight >= 0.0
+        && opts.over_relaxation > 0.0
+        && opts.over_relaxation < 2.0;
+    if !in_range {
+        return Err(ParamError::Option(
+            "growth must be > 1, weights ≥ 0 and over-relaxation in (0, 2)".into(),
+        ));
+    }
+    if let Some(t) = opts.max_anisotropy {
+        if t.is_nan() || t <= 1.0 {
+            return Err(ParamError::Option(format!(
+                "max anisotropy {t} must be > 1"
+            )));
+        }
+    }
+    let report = mesh.require_genus_zero()?;
+    if report.volume < 0.0 {
+        return Err(ParamError::InwardOrientation(report.volume));
+    }
+    let (pm, dstats) = decimate(mesh, &DecimateOptions::default(), &mut |_| {})?;
+    let nv = mesh.num_vertices();
+    let x = mesh.positions();
+    let input_scale = (4.0 * PI / surface_area(mesh)).sqrt();
+
+    let mut conn = pm.base_connectivity()?;
+    let mut sphere = vec![[0.0; 3]; nv];
+    embed::embed_base(&conn, &mut sphere, seeded_rotation(opts.seed))?;
+    let mut frames = vec![SurfaceFrame::default(); mesh.num_faces()];
+    let guard = opts.max_anisotropy.map(|tau| Guard {
+        t_max: 0.5 * (tau + 1.0 / tau),
+        weight: opts.guard_weight,
+    });
+
+    let mut levels = Vec::new();
+    let mut live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
+    // Each level is rescaled to area 4π so that its own isometry has zero energy.
+    let rescale = |conn: &Connectivity, frames: &mut [SurfaceFrame], live: &[u32]| -> (f64, f64) {
+        let a = refresh_frames(conn, x, 1.0, frames, live);
+        let s = (4.0 * PI / a).sqrt();
+        (s, refresh_frames(conn, x, s, frames, live))
+    };
+    let (mut level_scale, mut level_area) = rescale(&conn, &mut frames, &live_faces);
+    let mut next_level = 4.0 * opts.growth;
+    let mut t_level = Instant::now();
+    let total = pm.collapses.len();
+    let mut ring = Vec::new();
+    let mut local: Vec<u32> = Vec::new();
+
+    let relax_level = |conn: &Connectivity,
+                       sphere: &mut Vec<[f64; 3]>,
+                       frames: &[SurfaceFrame],
+                       live: &[u32],
+                       area: f64,
+                       max_sweeps: usize|
+     -> (f64, Vec<f64>) {
+        let params = Params {
+            frames,
+            energy: opts.energy,
+            flatten: opts.flatten,
+            w6: opts.stretch6_weight,
+            inv_area: 1.0 / area,
+            guard,
+            inv_faces: 1.0 / live.len() as f64,
+        };
+        let order: Vec<u32> = (0..conn.num_vertex_slots() as u32)
+            .filter(|&v| conn.is_vertex_alive(v))
+            .collect();
+        let classes = colour_classes(conn, &order);
+        let mut history = vec![total_objective(
+            &Objective {
+                params: &params,
+                conn,
+                sphere,
+            },
+            live,
+        )];
+        let mut active = vec![false; conn.num_vertex_slots()];
+        for &v in &order {
+            active[v as usize] = true;
+        }
+        for _ in 0..max_sweeps {
+            // A vertex whose step gains less than a tol-share of the objective is converged.
+            let threshold = opts.tol * history[history.len() - 1] / order.len() as f64;
+            let dec = sweep(
+                &params,
+                conn,
+                sphere,
+                &classes,
+                &mut active,
+                threshold,
+                opts.over_relaxation,
+            );
+            // Vertices of a colour class share no face, so the objective falls by exactly the
+            // sum of their decreases (up to rounding): no need to re-evaluate it.
+            let e = history[history.len() - 1] - dec;
+            history.push(e);
+            if dec <= opts.tol * e || !active.iter().any(|&a| a) {
+                break;
+            }
+        }
+        let pure = Params {
+            guard: None,
+            ..params
+        };
+        let energy = total_objective(
+            &Objective {
+                params: &pure,
+                conn,
+                sphere,
+            },
+            live,
+        );
+        (energy, history)
+    };
+
+    for (done, rec) in pm.collapses.iter().rev().enumerate() {
+        conn.split(rec)?;
+        live_faces.extend_from_slice(&rec.faces_removed);
+        level_area += refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_removed);
+        refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_changed);
+        // Insertion, then local relaxation of the new vertex, its survivor and their neighbours.
+        {
+            let params = Params {
+                frames: &frames,
+                energy: opts.energy,
+                flatten: opts.flatten,
+                w6: opts.stretch6_weight,
+                inv_area: 1.0 / level_area,
+                guard,
+                inv_faces: 1.0 / live_faces.len() as f64,
+            };
+            let q = insert::place_split(
+                &Objective {
+                    params: &params,
+                    conn: &conn,
+                    sphere: &sphere,
+                },
+                rec,
+            )?;
+            sphere[rec.removed as usize] = q;
+            conn.one_ring_into(rec.removed, &mut ring);
+            local.clear();
+            local.push(rec.removed);
+            local.extend_from_slice(&ring);
+            for _ in 0..opts.local_passes {
+                for &v in &local {
+                    let step = newton_step(
+                        &Objective {
+                            params: &params,
+                            conn: &conn,
+                            sphere: &sphere,
+                        },
+                        v,
+                        opts.over_relaxation,
+                    );
+                    sphere[v as usize] = step.position;
+                }
+            }
+        }
+
+        let live = conn.live_vertices();
+        if live as f64 >= next_level || live == nv {
+            next_level = live as f64 * opts.growth;
+            let (s, a) = rescale(&conn, &mut frames, &live_faces);
+            level_scale = s;
+            level_area = a;
+            let sweeps = if live == nv {
+                opts.final_sweeps
+            } else {
+                opts.level_sweeps
+            };
+            let (energy, history) =
+                relax_level(&conn, &mut sphere, &frames, &live_faces, level_area, sweeps);
+            levels.push(LevelStats {
+                vertices: live,
+                energy,
+                history,
+                time_s: t_level.elapsed().as_secs_f64(),
+            });
+            t_level = Instant::now();
+        }
+        if done % 256 == 0 || done + 1 == total {
+            progress(done + 1, total);
+        }
+    }
+    if total == 0 {
+        // The input is the tetrahedron itself.
+        let (energy, history) = relax_level(
+            &conn,
+            &mut sphere,
+            &frames,
+            &live_faces,
+            level_area,
+            opts.final_sweeps,
+        );
+        levels.push(LevelStats {
+            vertices: nv,
+            energy,
+            history,
+            time_s: t_level.elapsed().as_secs_f64(),
+        });
+    }
+    // Final measures on the input scaled to area 4π (level scale of the full mesh).
+    let all: Vec<u32> = (0..mesh.num_faces() as u32).collect();
+    let mut final_frames = vec![SurfaceFrame::default(); mesh.num_faces()];
+    let full = Connectivity::new(mesh);
+    refresh_frames(&full, x, input_scale, &mut final_frames, &all);
+    let metrics = metrics::measure(
+        mesh.faces(),
+        &final_frames,
+        &sphere,
+        opts.flatten,
+        opts.stretch6_weight,
+    );
+    Ok(Parametrization {
+        sphere,
+        levels,
+        metrics,
+        decimation_time_s: dstats.time_s,
+        time_s: t0.elapsed().as_secs_f64(),
+    })
+}

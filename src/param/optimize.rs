@@ -1,0 +1,225 @@
+//! Block-coordinate Newton descent: one vertex at a time, two degrees of freedom in its tangent
+//! plane, exact gradient and Hessian by forward-mode dual numbers, backtracking that refuses any
+//! step which would flip (or degenerate) an incident spherical triangle or fail to decrease the
+//! objective.
+//!
+//! Moving one vertex while its neighbours stay fixed keeps the map bijective as long as every
+//! incident triangle stays positively oriented: the admissible positions are the intersection
+//! of the open hemispheres `{q : det[q, r_i, r_i+1] > 0}`, a convex cell containing the current
+//! position, so the star cannot jump to a configuration that winds twice. Vertices of one colour
+//! class of a greedy graph colouring share no face, so a class is relaxed in parallel.
+
+use super::hyperdual::{HyperDual2, Scalar};
+use super::objective::{Objective, Params};
+use crate::mesh::connectivity::Connectivity;
+use crate::sphere::spherical::{orientation, tangent_frame};
+use rayon::prelude::*;
+
+/// Step halvings before a vertex gives up for this sweep (2^-30 ≈ 1e-9 of the Newton step).
+const MAX_HALVINGS: usize = 30;
+/// Armijo sufficient-decrease constant.
+const ARMIJO: f64 = 1e-4;
+
+/// Unit sphere point `normalize(p + u t1 + w t2)` as dual numbers in (u, w) at (0, 0).
+fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
+    let u = HyperDual2::var(0.0, 0);
+    let w = HyperDual2::var(0.0, 1);
+    let inv = (u * u + w * w + 1.0).sqrt().recip();
+    [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * inv)
+}
+
+/// Value, gradient and Hessian of the objective of vertex `v` with respect to the coordinates
+/// (u, w) of `normalize(p + u t1 + w t2)` at (0, 0), `(t1, t2)` = [`tangent_frame`] of p.
+pub fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
+    let p = obj.sphere[v as usize];
+    let (t1, t2) = tangent_frame(p);
+    obj.vertex(v, lifted(p, t1, t2))
+}
+
+/// The objective of vertex `v` moved to `normalize(p + u t1 + w t2)` (for finite differences).
+pub fn vertex_value_at(obj: &Objective, v: u32, u: f64, w: f64) -> f64 {
+    let p = obj.sphere[v as usize];
+    let (t1, t2) = tangent_frame(p);
+    let q0 = [0, 1, 2].map(|i| p[i] + u * t1[i] + w * t2[i]);
+    let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
+    obj.vertex(v, q0.map(|x| x / n))
+}
+
+/// Longest admissible great-circle arc of an edge, 2.5 rad (143°). The exponential map of the
+/// sphere is singular at the antipode: a spherical triangle with two sides near π is a degenerate
+/// lune that the `exp` flattening sees as a fat planar triangle, so an energy minimizer can park
+/// vertices there at almost no cost ("near-antipodal slivers"). Bounding arcs keeps every
+/// triangle where its flattening measures it; 2.5 rad is well above the base tetrahedron's
+/// 1.91 rad, so no sensible configuration is excluded.
+pub const MAX_ARC: f64 = 2.5;
+
+/// Is vertex `v` admissible at `q`: every face around it positively oriented (exact predicate)
+/// and every edge at it shorter than [`MAX_ARC`]?
+pub fn star_positive(conn: &Connectivity, sphere: &[[f64; 3]], v: u32, q: [f64; 3]) -> bool {
+    let min_dot = MAX_ARC.cos();
+    conn.vertex_faces(v).iter().all(|&f| {
+        let c = conn.face(f);
+        let p = c.map(|w| if w == v { q } else { sphere[w as usize] });
+        c.iter().all(|&w| {
+            w == v || {
+                let r = sphere[w as usize];
+                q[0] * r[0] + q[1] * r[1] + q[2] * r[2] > min_dot
+            }
+        }) && orientation(p[0], p[1], p[2]) > 0
+    })
+}
+
+/// Outcome of one vertex update.
+#[derive(Debug, Clone, Copy)]
+pub struct Step {
+    /// New position (equal to the old one when no step was accepted).
+    pub position: [f64; 3],
+    /// Objective decrease achieved (≥ 0).
+    pub decrease: f64,
+}
+
+/// One damped Newton step for vertex `v`, the line search starting at step `omega` (over-
+/// relaxation). The Hessian is made positive definite by raising its eigenvalues to at least
+/// 1e-8 × the largest magnitude.
+pub fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
+    let p = obj.sphere[v as usize];
+    let (t1, t2) = tangent_frame(p);
+    let e = vertex_taylor(obj, v);
+    let e0 = e.v;
+    let stay = Step {
+        position: p,
+        decrease: 0.0,
+    };
+    if !e0.is_finite() {
+        return stay;
+    }
+    let g = e.g;
+    let h = [[e.h[0], e.h[1]], [e.h[1], e.h[2]]];
+    if g[0] == 0.0 && g[1] == 0.0 {
+        return stay;
+    }
+    // Eigen-decomposition of the symmetric 2×2 Hessian.
+    let (a, b, c) = (h[0][0], 0.5 * (h[0][1] + h[1][0]), h[1][1]);
+    let mean = 0.5 * (a + c);
+    let rad = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (l1, l2) = (mean + rad, mean - rad);
+    let (v1x, v1y) = if b.abs() > 1e-300 {
+        let (x, y) = (l1 - c, b);
+        let n = (x * x + y * y).sqrt();
+        (x / n, y / n)
+    } else if a >= c {
+        (1.0, 0.0)
+    } else {
+        (0.0, 1.0)
+    };
+    let (v2x, v2y) = (-v1y, v1x);
+    let floor = 1e-8 * l1.abs().max(l2.abs()).max(1e-300);
+    let (m1, m2) = (l1.max(floor), l2.max(floor));
+    let g1 = g[0] * v1x + g[1] * v1y;
+    let g2 = g[0] * v2x + g[1] * v2y;
+    let d = [
+        -(g1 / m1) * v1x - (g2 / m2) * v2x,
+        -(g1 / m1) * v1y - (g2 / m2) * v2y,
+    ];
+    let slope = g[0] * d[0] + g[1] * d[1];
+    if slope >= 0.0 || !slope.is_finite() {
+        return stay;
+    }
+    // Never step further than a quarter radian: the tangent-plane lift distorts beyond that.
+    let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    let mut alpha = if len * omega > 0.25 {
+        0.25 / len
+    } else {
+        omega
+    };
+    for _ in 0..MAX_HALVINGS {
+        let q0 = [0, 1, 2].map(|i| p[i] + alpha * (d[0] * t1[i] + d[1] * t2[i]));
+        let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
+        let q = q0.map(|x| x / n);
+        if star_positive(obj.conn, obj.sphere, v, q) {
+            let e1: f64 = obj.vertex(v, q);
+            if e1.is_finite() && e1 <= e0 + ARMIJO * alpha * slope {
+                return Step {
+                    position: q,
+                    decrease: e0 - e1,
+                };
+            }
+        }
+        alpha *= 0.5;
+    }
+    stay
+}
+
+/// Greedy colouring of the live vertices in `order` so that adjacent vertices differ: returns
+/// the colour classes (each an independent set, safe to relax in parallel).
+pub fn colour_classes(conn: &Connectivity, order: &[u32]) -> Vec<Vec<u32>> {
+    let mut colour = vec![u32::MAX; conn.num_vertex_slots()];
+    let mut classes: Vec<Vec<u32>> = Vec::new();
+    let mut ring = Vec::new();
+    let mut used: Vec<bool> = Vec::new();
+    for &v in order {
+        conn.one_ring_into(v, &mut ring);
+        used.clear();
+        used.resize(classes.len() + 1, false);
+        for &w in &ring {
+            let c = colour[w as usize];
+            if (c as usize) < used.len() {
+                used[c as usize] = true;
+            }
+        }
+        let c = used.iter().position(|&u| !u).unwrap_or(classes.len());
+        if c == classes.len() {
+            classes.push(Vec::new());
+        }
+        classes[c].push(v);
+        colour[v as usize] = c as u32;
+    }
+    classes
+}
+
+/// One sweep over the colour classes, each class in parallel, visiting only the vertices
+/// marked in `active`. Afterwards `active` marks the vertices worth visiting next time: those
+/// whose step lowered the objective by more than `threshold`, and their neighbours (whose
+/// objective changed with them). Returns the total objective decrease.
+pub fn sweep(
+    params: &Params,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    classes: &[Vec<u32>],
+    active: &mut Vec<bool>,
+    threshold: f64,
+    omega: f64,
+) -> f64 {
+    let mut total = 0.0;
+    let mut next = vec![false; active.len()];
+    for class in classes {
+        let steps: Vec<(u32, Step)> = {
+            let obj = Objective {
+                params,
+                conn,
+                sphere,
+            };
+            let act: &[bool] = active;
+            class
+                .par_iter()
+                .with_min_len(64)
+                .filter(|&&v| act[v as usize])
+                .map(|&v| (v, newton_step(&obj, v, omega)))
+                .collect()
+        };
+        for (v, s) in steps {
+            sphere[v as usize] = s.position;
+            total += s.decrease;
+            if s.decrease > threshold {
+                next[v as usize] = true;
+                for &f in conn.vertex_faces(v) {
+                    for w in conn.face(f) {
+                        next[w as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+    *active = next;
+    total
+}
