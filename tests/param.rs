@@ -203,11 +203,8 @@ fn fixtures_are_bijective_under_every_energy_with_snapshots() {
     }
 }
 
-/// The full set takes minutes and still fails on a few meshes (a vertex split that finds no
-/// flip-free position; see README "Parametrization"), so it runs on demand:
-/// `cargo test --release --test param -- --ignored`.
+/// Every genus-0 mesh of `../shared/data`, `hard/` included (about 2–3 minutes in release).
 #[test]
-#[ignore = "minutes long; known insertion failures on 5 of 58 shared meshes (README)"]
 fn every_shared_genus0_mesh_is_parametrized_bijectively() {
     let Some(data) = common::shared_data("every_shared_genus0_mesh_is_parametrized_bijectively")
     else {
@@ -234,5 +231,5 @@ fn every_shared_genus0_mesh_is_parametrized_bijectively() {
         );
         count += 1;
     }
-    assert!(count >= 59, "{count}");
+    assert!(count >= 58, "{count}");
 }

@@ -1,6 +1,7 @@
 //! Command-line front end: argument parsing, error reporting and shared helpers. Each subcommand
 //! lives in its own file and only translates between files and the library API.
 
+mod ablate;
 mod check;
 mod decimate;
 mod demo;
@@ -40,6 +41,9 @@ enum Command {
     Param(param::Args),
     /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
     Icosphere(icosphere::Args),
+    /// Ablation: every energy × flattening × sliver-guard combination on every mesh, each result
+    /// scored under every energy (CSV, JSON, markdown table, convergence curves as CSV).
+    Ablate(ablate::Args),
     /// Run the existing stages on built-in generated shapes and report what they did.
     Demo(demo::Args),
 }
@@ -53,6 +57,7 @@ pub fn run() -> ExitCode {
         Command::Icosphere(a) => icosphere::run(a),
         Command::Param(a) => param::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Ablate(a) => ablate::run(a),
     };
     match result {
         Ok(code) => code,

@@ -9,12 +9,63 @@
 //! so.
 
 use super::objective::Objective;
-use super::optimize::star_positive;
+use super::optimize::{star_positive, INSERT_ARC_SLACK};
 use super::ParamError;
 use crate::mesh::connectivity::Collapse;
 use crate::mesh::geometry::{dot, scale, sub};
 use crate::sphere::spherical::{arc, tangent_frame};
 use std::f64::consts::TAU;
+
+/// Moves an admissible but shallow position `q` of vertex `v` towards the Chebyshev centre of
+/// its kernel: repeatedly step away from the great circle of the ring edge it is closest to
+/// (signed distance `q · (a × b)/|a × b|`), keeping only steps that are admissible and increase
+/// that smallest distance. An ε-perturbation of the survivor leaves the new vertex a hair from
+/// two great circles, and the thin triangles it makes are slow for the optimizer to open;
+/// starting from deep inside the kernel avoids that.
+fn deepen(obj: &Objective, v: u32, mut q: [f64; 3]) -> [f64; 3] {
+    let (conn, sphere) = (obj.conn, obj.sphere);
+    let closest = |q: [f64; 3]| -> (f64, [f64; 3]) {
+        let mut best = (f64::INFINITY, [0.0; 3]);
+        for &f in conn.vertex_faces(v) {
+            let c = conn.face(f);
+            let k = c.iter().position(|&w| w == v).unwrap_or(0);
+            let (a, b) = (
+                sphere[c[(k + 1) % 3] as usize],
+                sphere[c[(k + 2) % 3] as usize],
+            );
+            let n = crate::mesh::geometry::cross(a, b);
+            let l = norm3(n);
+            if l > 0.0 {
+                let nn = n.map(|x| x / l);
+                let d = dot(q, nn);
+                if d < best.0 {
+                    best = (d, nn);
+                }
+            }
+        }
+        best
+    };
+    let (mut depth, mut normal) = closest(q);
+    let mut step = depth.max(1e-300);
+    for _ in 0..40 {
+        let t = sub(normal, scale(q, dot(q, normal)));
+        let cand0 = [0, 1, 2].map(|i| q[i] + step * t[i]);
+        let cand = cand0.map(|x| x / norm3(cand0));
+        let (d, nrm) = closest(cand);
+        if d > depth
+            && star_positive(conn, sphere, v, q, cand, INSERT_ARC_SLACK)
+            && obj.vertex::<f64>(v, cand).is_finite()
+        {
+            q = cand;
+            depth = d;
+            normal = nrm;
+            step *= 2.0;
+        } else {
+            step *= 0.5;
+        }
+    }
+    q
+}
 
 fn norm3(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
@@ -68,7 +119,7 @@ pub fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamErr
             continue;
         }
         let q = q0.map(|x| x / n);
-        if star_positive(conn, sphere, rec.removed, q) {
+        if star_positive(conn, sphere, rec.removed, ps, q, INSERT_ARC_SLACK) {
             let e: f64 = obj.vertex(rec.removed, q);
             if e.is_finite() && best.is_none_or(|(_, b)| e < b) {
                 best = Some((q, e));
@@ -83,10 +134,10 @@ pub fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamErr
         let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
         let q = q0.map(|x| x / n);
         // The predicate substitutes q for the removed vertex; its old slot value is never read.
-        if star_positive(conn, sphere, rec.removed, q)
+        if star_positive(conn, sphere, rec.removed, ps, q, INSERT_ARC_SLACK)
             && obj.vertex::<f64>(rec.removed, q).is_finite()
         {
-            return Ok(q);
+            return Ok(deepen(obj, rec.removed, q));
         }
         eps *= 0.5;
     }

@@ -17,6 +17,8 @@ use rayon::prelude::*;
 
 /// Step halvings before a vertex gives up for this sweep (2^-30 ≈ 1e-9 of the Newton step).
 const MAX_HALVINGS: usize = 30;
+/// Longest tangent step of one update, a quarter radian: the tangent-plane lift distorts beyond.
+const MAX_STEP: f64 = 0.25;
 /// Armijo sufficient-decrease constant.
 const ARMIJO: f64 = 1e-4;
 
@@ -53,17 +55,34 @@ pub fn vertex_value_at(obj: &Objective, v: u32, u: f64, w: f64) -> f64 {
 /// 1.91 rad, so no sensible configuration is excluded.
 pub const MAX_ARC: f64 = 2.5;
 
-/// Is vertex `v` admissible at `q`: every face around it positively oriented (exact predicate)
-/// and every edge at it shorter than [`MAX_ARC`]?
-pub fn star_positive(conn: &Connectivity, sphere: &[[f64; 3]], v: u32, q: [f64; 3]) -> bool {
-    let min_dot = MAX_ARC.cos();
+/// Extra arc length allowed to a vertex just restored by a split (0.1 rad): it starts next to
+/// its survivor, whose edges may sit exactly at [`MAX_ARC`] (the optimizer pushes them there),
+/// and every direction into the kernel can lengthen one of them by O(ε). The band up to 2.6 rad
+/// is still far from the antipode, and later moves may only shorten such edges.
+pub const INSERT_ARC_SLACK: f64 = 0.1;
+
+/// Is moving vertex `v` from `from` to `q` admissible: every face around it positively oriented
+/// (exact predicate), and every edge at it shorter than [`MAX_ARC`] or at least not longer than
+/// it was at `from` (so that an edge already at the bound can always be repaired); `slack` is
+/// added to the bound (insertions use [`INSERT_ARC_SLACK`]).
+pub fn star_positive(
+    conn: &Connectivity,
+    sphere: &[[f64; 3]],
+    v: u32,
+    from: [f64; 3],
+    q: [f64; 3],
+    slack: f64,
+) -> bool {
+    let min_dot = (MAX_ARC + slack).cos();
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     conn.vertex_faces(v).iter().all(|&f| {
         let c = conn.face(f);
         let p = c.map(|w| if w == v { q } else { sphere[w as usize] });
         c.iter().all(|&w| {
             w == v || {
                 let r = sphere[w as usize];
-                q[0] * r[0] + q[1] * r[1] + q[2] * r[2] > min_dot
+                let d = dot(q, r);
+                d > min_dot || d >= dot(from, r)
             }
         }) && orientation(p[0], p[1], p[2]) > 0
     })
@@ -125,26 +144,50 @@ pub fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
     if slope >= 0.0 || !slope.is_finite() {
         return stay;
     }
-    // Never step further than a quarter radian: the tangent-plane lift distorts beyond that.
     let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    let mut alpha = if len * omega > 0.25 {
-        0.25 / len
+    let mut alpha = if len * omega > MAX_STEP {
+        MAX_STEP / len
     } else {
         omega
     };
-    for _ in 0..MAX_HALVINGS {
-        let q0 = [0, 1, 2].map(|i| p[i] + alpha * (d[0] * t1[i] + d[1] * t2[i]));
+    let lift = |a: f64| {
+        let q0 = [0, 1, 2].map(|i| p[i] + a * (d[0] * t1[i] + d[1] * t2[i]));
         let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
-        let q = q0.map(|x| x / n);
-        if star_positive(obj.conn, obj.sphere, v, q) {
+        q0.map(|x| x / n)
+    };
+    let mut first = true;
+    for _ in 0..MAX_HALVINGS {
+        let q = lift(alpha);
+        if star_positive(obj.conn, obj.sphere, v, p, q, 0.0) {
             let e1: f64 = obj.vertex(v, q);
             if e1.is_finite() && e1 <= e0 + ARMIJO * alpha * slope {
+                let mut best = (q, e1);
+                // Newton's step on a logarithmic barrier such as ln²(area ratio) only about
+                // doubles the distance to the barrier: a vertex a hair from a great circle (a
+                // fresh insertion) would need dozens of visits to move away. So when the first
+                // trial is accepted, keep doubling the step while that still lowers the objective.
+                if first {
+                    let mut a = alpha;
+                    while 2.0 * a * len <= MAX_STEP {
+                        a *= 2.0;
+                        let q = lift(a);
+                        if !star_positive(obj.conn, obj.sphere, v, p, q, 0.0) {
+                            break;
+                        }
+                        let e2: f64 = obj.vertex(v, q);
+                        if e2.is_nan() || e2 >= best.1 {
+                            break;
+                        }
+                        best = (q, e2);
+                    }
+                }
                 return Step {
-                    position: q,
-                    decrease: e0 - e1,
+                    position: best.0,
+                    decrease: e0 - best.1,
                 };
             }
         }
+        first = false;
         alpha *= 0.5;
     }
     stay
