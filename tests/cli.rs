@@ -164,6 +164,8 @@ fn demo_runs_and_reports_exact_replay() {
     let shapes = summary.as_array().unwrap();
     assert_eq!(shapes.len(), 3);
     assert_eq!(shapes[0]["replay_exact"], true);
+    assert_eq!(shapes[0]["param_flips"], 0);
+    assert!(shapes[0]["param_log2_energy"].as_f64().unwrap() < 1.0);
     assert_eq!(shapes[2]["valid"], false);
 }
 

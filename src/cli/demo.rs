@@ -7,6 +7,7 @@ use sphereshape::io::write_mesh;
 use sphereshape::mesh::check::check;
 use sphereshape::mesh::shapes::{bumpy_blob, peanut, torus};
 use sphereshape::mesh::Mesh;
+use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::sphere::icosphere;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,6 +37,11 @@ struct ShapeSummary {
     collapses_per_second: f64,
     replay_exact: bool,
     levels_written: Vec<String>,
+    param_log2_energy: Option<f64>,
+    param_l2_efficiency: Option<f64>,
+    param_flips: Option<usize>,
+    param_cover_degree: Option<f64>,
+    param_time_s: Option<f64>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -45,10 +51,22 @@ pub fn run(a: Args) -> Result<ExitCode> {
         ("peanut", peanut(a.level)),
         ("torus", torus(48, 24)),
     ];
-    println!("sphereshape demo: stages available now are check, decimate (progressive mesh) and the icosphere K");
+    println!("sphereshape demo: check, decimate (progressive mesh), spherical parametrization (log2 energy), icosphere K");
     println!(
-        "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10} {:>8}",
-        "shape", "V", "F", "genus", "valid", "collapses", "fallback", "time s", "replay"
+        "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10} {:>8} {:>8} {:>7} {:>6} {:>8}",
+        "shape",
+        "V",
+        "F",
+        "genus",
+        "valid",
+        "collapses",
+        "fallback",
+        "decim. s",
+        "replay",
+        "E log2",
+        "l2 eff",
+        "flips",
+        "param s"
     );
     let mut summaries = Vec::new();
     for (name, mesh) in shapes {
@@ -68,6 +86,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             collapses_per_second: 0.0,
             replay_exact: false,
             levels_written: vec![input_path.display().to_string()],
+            param_log2_energy: None,
+            param_l2_efficiency: None,
+            param_flips: None,
+            param_cover_degree: None,
+            param_time_s: None,
         };
         if s.valid {
             let (pm, stats) = decimate(&mesh, &DecimateOptions::default(), &mut |_| {})?;
@@ -84,9 +107,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     s.levels_written.push(p.display().to_string());
                 }
             }
+            let r = parametrize(&mesh, &ParamOptions::default(), &mut |_, _| {})?;
+            let p = a.out.join(format!("{name}_sphere.obj"));
+            write_mesh(&p, &mesh.with_positions(r.sphere.clone())?)?;
+            s.levels_written.push(p.display().to_string());
+            s.param_log2_energy = Some(r.metrics.energies["log2"]);
+            s.param_l2_efficiency = Some(r.metrics.l2_efficiency);
+            s.param_flips = Some(r.metrics.flips);
+            s.param_cover_degree = Some(r.metrics.cover_degree);
+            s.param_time_s = Some(r.time_s);
         }
+        let opt =
+            |x: Option<f64>, prec: usize| x.map_or("-".to_string(), |v| format!("{v:.prec$}"));
         println!(
-            "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10.4} {:>8}",
+            "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10.4} {:>8} {:>8} {:>7} {:>6} {:>8}",
             s.name,
             s.vertices,
             s.faces,
@@ -103,7 +137,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 }
             } else {
                 "-"
-            }
+            },
+            opt(s.param_log2_energy, 4),
+            opt(s.param_l2_efficiency, 3),
+            s.param_flips.map_or("-".to_string(), |f| f.to_string()),
+            opt(s.param_time_s, 2)
         );
         for p in &s.problems {
             println!("         rejected as expected: {p}");
@@ -121,7 +159,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let summary_path = a.out.join("demo.json");
     super::write_json(&summary_path, &summaries)?;
     println!("summary -> {}", summary_path.display());
-    let ok = summaries.iter().all(|s| !s.valid || s.replay_exact);
+    let ok = summaries
+        .iter()
+        .all(|s| !s.valid || (s.replay_exact && s.param_flips == Some(0)));
     Ok(if ok {
         ExitCode::SUCCESS
     } else {
