@@ -38,26 +38,12 @@ impl Rng {
 /// about 0.1–0.2 rad apart, like the reference script's), then rotated and translated.
 fn shape(rng: &mut Rng) -> Vec<[f64; 3]> {
     let coef: Vec<f64> = (0..27).map(|_| rng.normal() * 0.1).collect();
-    let q: Vec<f64> = (0..4).map(|_| rng.normal()).collect();
-    let nq = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let (w, x, y, z) = (q[0] / nq, q[1] / nq, q[2] / nq, q[3] / nq);
-    let r = [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ];
+    let r = sphereshape::sphere::rotation::quaternion_to_matrix([
+        rng.normal(),
+        rng.normal(),
+        rng.normal(),
+        rng.normal(),
+    ]);
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     (0..N)
         .map(|i| {

@@ -96,26 +96,12 @@ fn random_shape(n: usize, amp: f64, rng: &mut Rng) -> Cloud {
 
 /// Uniformly random rotation from a normalised Gaussian quaternion.
 fn random_rotation(rng: &mut Rng) -> [[f64; 3]; 3] {
-    let q: Vec<f64> = (0..4).map(|_| rng.normal()).collect();
-    let nq = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let (w, x, y, z) = (q[0] / nq, q[1] / nq, q[2] / nq, q[3] / nq);
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
+    sphereshape::sphere::rotation::quaternion_to_matrix([
+        rng.normal(),
+        rng.normal(),
+        rng.normal(),
+        rng.normal(),
+    ])
 }
 
 fn transform(x: &[[f64; 3]], r: &[[f64; 3]; 3], scale: f64, t: [f64; 3]) -> Cloud {

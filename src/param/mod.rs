@@ -163,26 +163,7 @@ fn seeded_rotation(seed: u64) -> [[f64; 3]; 3] {
         z ^= z >> 31;
         (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
-    let q = [next(), next(), next(), next()];
-    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-12);
-    let [w, x, y, z] = q.map(|c| c / n);
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
+    crate::sphere::rotation::quaternion_to_matrix([next(), next(), next(), next()])
 }
 
 /// Surface frames of the live faces of `conn` with positions scaled by `s`; returns their total

@@ -1,6 +1,7 @@
 //! Geometry on the unit sphere: the common spherical triangulation K (icosphere).
 
 pub mod icosphere;
+pub mod rotation;
 pub mod spherical;
 
 pub use icosphere::icosphere;
