@@ -140,7 +140,18 @@ fn decimate_writes_level_stats_and_record() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["check", "decimate", "icosphere", "param", "demo"] {
+    for sub in [
+        "check",
+        "decimate",
+        "icosphere",
+        "param",
+        "ablate",
+        "distance",
+        "geodesic",
+        "mean",
+        "pca",
+        "demo",
+    ] {
         let o = bin().args([sub, "--help"]).output().unwrap();
         assert!(o.status.success(), "{sub}");
         assert!(
@@ -222,4 +233,108 @@ fn param_writes_sphere_points_with_the_input_faces_and_contract_stats() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
+}
+
+#[test]
+fn shape_space_subcommands_on_a_pose_family() {
+    let Some(data) = common::shared_data("shape_space_subcommands_on_a_pose_family") else {
+        return;
+    };
+    let d = tmpdir("shape");
+    let fam = data.join("family/spot_arap");
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&fam)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    inputs.sort();
+    assert_eq!(inputs.len(), 6);
+    let csv = d.join("d.csv");
+    assert!(bin()
+        .arg("distance")
+        .args(&inputs)
+        .arg("-o")
+        .arg(&csv)
+        .status()
+        .unwrap()
+        .success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let m: Vec<Vec<f64>> = text
+        .lines()
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(m.len(), 6);
+    for (i, row) in m.iter().enumerate() {
+        assert_eq!(row[i], 0.0);
+        for (j, x) in row.iter().enumerate() {
+            assert_eq!(*x, m[j][i]);
+        }
+    }
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("d.csv.json")).unwrap()).unwrap();
+    for key in ["inputs", "matrix", "group", "kind"] {
+        assert!(json.get(key).is_some(), "{key}");
+    }
+    let rounded: Vec<Vec<f64>> = m
+        .iter()
+        .map(|r| r.iter().map(|x| (x * 1e4).round() / 1e4).collect())
+        .collect();
+    insta::assert_json_snapshot!("distance_spot_arap", rounded);
+
+    let mean = d.join("mean.obj");
+    assert!(bin()
+        .arg("mean")
+        .args(&inputs)
+        .arg("-o")
+        .arg(&mean)
+        .arg("--npy")
+        .arg(d.join("mean.npy"))
+        .status()
+        .unwrap()
+        .success());
+    let mj: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("mean.obj.json")).unwrap()).unwrap();
+    assert!(mj["gradient_norm"].as_f64().unwrap() <= 1e-12);
+    assert_eq!(mj["distances"].as_array().unwrap().len(), 6);
+    assert!(mj.get("iterations").is_some() && mj.get("time_s").is_some());
+    let mu = sphereshape::io::read_npy_points(&d.join("mean.npy")).unwrap();
+    let norm2: f64 = mu
+        .iter()
+        .map(|p| p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+        .sum();
+    assert!((norm2 - 1.0).abs() < 1e-12);
+
+    assert!(bin()
+        .arg("pca")
+        .args(&inputs)
+        .args(["--modes", "2", "-o"])
+        .arg(d.join("pca"))
+        .status()
+        .unwrap()
+        .success());
+    assert!(d.join("pca/mode1_+2sd.obj").is_file() && d.join("pca/variance.csv").is_file());
+    assert!(bin()
+        .arg("geodesic")
+        .arg(&inputs[0])
+        .arg(&inputs[1])
+        .args(["--frames", "3", "-o"])
+        .arg(d.join("geo"))
+        .status()
+        .unwrap()
+        .success());
+    let g: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("geo/geodesic.json")).unwrap()).unwrap();
+    assert!((g["rho"].as_f64().unwrap() - m[0][1]).abs() < 1e-12);
+
+    // Different connectivity: a clear error.
+    let other = data.join("fixtures/spot_low.obj");
+    let o = bin()
+        .arg("distance")
+        .arg(&inputs[0])
+        .arg(&other)
+        .arg("-o")
+        .arg(d.join("x.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
 }

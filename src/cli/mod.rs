@@ -5,8 +5,13 @@ mod ablate;
 mod check;
 mod decimate;
 mod demo;
+mod distance;
+mod geodesic;
 mod icosphere;
+mod mean;
 mod param;
+mod pca;
+mod shapes;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -44,6 +49,14 @@ enum Command {
     /// Ablation: every energy × flattening × sliver-guard combination on every mesh, each result
     /// scored under every energy (CSV, JSON, markdown table, convergence curves as CSV).
     Ablate(ablate::Args),
+    /// Kendall shape distances between shapes in correspondence (symmetric matrix, in parallel).
+    Distance(distance::Args),
+    /// Frames along the Kendall shape-space geodesic between two shapes (seed eq. 20).
+    Geodesic(geodesic::Args),
+    /// Fréchet (Karcher) mean shape (seed eq. 21), or the full Procrustes mean.
+    Mean(mean::Args),
+    /// Tangent PCA at the Fréchet mean: variance table and shapes along the principal modes.
+    Pca(pca::Args),
     /// Run the existing stages on built-in generated shapes and report what they did.
     Demo(demo::Args),
 }
@@ -58,6 +71,10 @@ pub fn run() -> ExitCode {
         Command::Param(a) => param::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Ablate(a) => ablate::run(a),
+        Command::Distance(a) => distance::run(a),
+        Command::Geodesic(a) => geodesic::run(a),
+        Command::Mean(a) => mean::run(a),
+        Command::Pca(a) => pca::run(a),
     };
     match result {
         Ok(code) => code,

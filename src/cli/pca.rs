@@ -1,0 +1,150 @@
+//! `sphereshape pca INPUTS... --modes k -o DIR`: tangent PCA at the Fréchet mean.
+
+use super::shapes::{group_name, load_shapes, parse_group, write_preshape_mesh};
+use anyhow::Result;
+use serde::Serialize;
+use sphereshape::io::atomic::write_atomic;
+use sphereshape::kendall::{karcher_mean, tangent_pca, Group, MeanOptions};
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `pca`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Shapes in correspondence: meshes sharing one connectivity, or `.npy` clouds (#points by 3).
+    #[arg(required = true, num_args = 2..)]
+    inputs: Vec<PathBuf>,
+    /// Number of principal modes to export (at most the number kept by the decomposition).
+    #[arg(long, default_value_t = 3)]
+    modes: usize,
+    /// Shapes written along each mode at these multiples of its standard deviation.
+    #[arg(long, default_value = "-2,-1,1,2", allow_hyphen_values = true)]
+    steps: String,
+    /// Orthogonal group: o3 (default) or so3.
+    #[arg(long, default_value = "o3", value_parser = parse_group)]
+    group: Group,
+    /// Mesh giving the faces when every input is an `.npy` cloud.
+    #[arg(long)]
+    template: Option<PathBuf>,
+    /// Output folder: variance.csv, variance.md, pca.json, mean.obj, mode{j}_{t}sd.obj.
+    #[arg(short = 'o', long)]
+    out: PathBuf,
+}
+
+#[derive(Serialize)]
+struct Json<'a> {
+    inputs: Vec<String>,
+    group: &'static str,
+    mean_iterations: usize,
+    mean_gradient_norm: f64,
+    eigenvalues: &'a [f64],
+    std_devs: &'a [f64],
+    explained: &'a [f64],
+    total_variance: f64,
+    scores: &'a [Vec<f64>],
+    tangent_mean_norm: f64,
+    mode_meshes: Vec<String>,
+    time_s: f64,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let steps: Vec<f64> = a
+        .steps
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|e| anyhow::anyhow!("--steps {s}: {e}"))
+        })
+        .collect::<Result<_>>()?;
+    let set = load_shapes(&a.inputs, a.template.as_deref())?;
+    std::fs::create_dir_all(&a.out)?;
+    let t = std::time::Instant::now();
+    let mean = karcher_mean(&set.clouds, a.group, &MeanOptions::default())?;
+    let pca = tangent_pca(&set.clouds, &mean.mean, a.group)?;
+    let time_s = t.elapsed().as_secs_f64();
+    write_preshape_mesh(
+        &a.out.join("mean.obj"),
+        &mean.mean,
+        set.mean_size,
+        &set.faces,
+    )?;
+    let k = a.modes.min(pca.modes.len());
+    let mut written = Vec::new();
+    for j in 0..k {
+        for &s in &steps {
+            let shape = pca.mode_shape(j, s)?;
+            let p = a.out.join(format!("mode{}_{:+}sd.obj", j + 1, s));
+            write_preshape_mesh(&p, &shape, set.mean_size, &set.faces)?;
+            written.push(p.display().to_string());
+        }
+    }
+    write_atomic(&a.out.join("variance.csv"), |w| {
+        writeln!(w, "mode,eigenvalue,std_dev,explained,cumulative")?;
+        let mut cum = 0.0;
+        for j in 0..pca.eigenvalues.len() {
+            cum += pca.explained[j];
+            writeln!(
+                w,
+                "{},{:?},{:?},{:?},{:?}",
+                j + 1,
+                pca.eigenvalues[j],
+                pca.std_devs[j],
+                pca.explained[j],
+                cum
+            )?;
+        }
+        Ok(())
+    })?;
+    write_atomic(&a.out.join("variance.md"), |w| {
+        writeln!(
+            w,
+            "| mode | variance | σ (rad) | explained | cumulative |\n|---|---|---|---|---|"
+        )?;
+        let mut cum = 0.0;
+        for j in 0..pca.eigenvalues.len() {
+            cum += pca.explained[j];
+            writeln!(
+                w,
+                "| {} | {:.4e} | {:.4} | {:.1} % | {:.1} % |",
+                j + 1,
+                pca.eigenvalues[j],
+                pca.std_devs[j],
+                100.0 * pca.explained[j],
+                100.0 * cum
+            )?;
+        }
+        Ok(())
+    })?;
+    let j = Json {
+        inputs: a.inputs.iter().map(|p| p.display().to_string()).collect(),
+        group: group_name(a.group),
+        mean_iterations: mean.iterations,
+        mean_gradient_norm: mean.gradient_norm,
+        eigenvalues: &pca.eigenvalues,
+        std_devs: &pca.std_devs,
+        explained: &pca.explained,
+        total_variance: pca.total_variance,
+        scores: &pca.scores,
+        tangent_mean_norm: pca.tangent_mean_norm,
+        mode_meshes: written,
+        time_s,
+    };
+    super::write_json(&a.out.join("pca.json"), &j)?;
+    let shown: Vec<String> = pca
+        .explained
+        .iter()
+        .take(k)
+        .map(|e| format!("{:.1} %", 100.0 * e))
+        .collect();
+    println!(
+        "tangent PCA of {} shapes: {} modes kept, first {k} explain {} ({:.3} s) -> {}",
+        set.clouds.len(),
+        pca.modes.len(),
+        shown.join(", "),
+        time_s,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
