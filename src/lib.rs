@@ -10,7 +10,11 @@
 //!   mutable connectivity with half-edge collapses and vertex splits;
 //! - [`io`]: OBJ, PLY, OFF, STL and `.npy` readers and writers (atomic writes);
 //! - [`decimate`]: progressive mesh by quadric-ordered half-edge collapses;
-//! - [`sphere`]: the icosphere K and geometry on the unit sphere.
+//! - [`sphere`]: the icosphere K and geometry on the unit sphere;
+//! - [`param`]: bijective spherical parametrization minimizing a distortion energy;
+//! - [`kendall`]: Kendall shape space of point clouds in correspondence.
+
+#![deny(missing_docs)]
 
 pub mod decimate;
 pub mod io;
