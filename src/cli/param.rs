@@ -28,6 +28,27 @@ pub struct Args {
     /// Weight of the stretch6 compression term.
     #[arg(long, default_value_t = ParamOptions::default().stretch6_weight)]
     stretch6_weight: f64,
+    /// Guard weight λ.
+    #[arg(long, default_value_t = ParamOptions::default().guard_weight)]
+    guard_weight: f64,
+    /// Relax all vertices each time the vertex count grows by this factor.
+    #[arg(long, default_value_t = ParamOptions::default().growth)]
+    growth: f64,
+    /// Maximum full sweeps at an intermediate level.
+    #[arg(long, default_value_t = ParamOptions::default().level_sweeps)]
+    level_sweeps: usize,
+    /// Maximum full sweeps at the finest level.
+    #[arg(long, default_value_t = ParamOptions::default().final_sweeps)]
+    final_sweeps: usize,
+    /// A level stops when a sweep lowers the objective by less than this fraction.
+    #[arg(long, default_value_t = ParamOptions::default().tol)]
+    tol: f64,
+    /// Newton passes over a restored vertex and its neighbours after each split.
+    #[arg(long, default_value_t = ParamOptions::default().local_passes)]
+    local_passes: usize,
+    /// Over-relaxation ω of the Newton step (0 < ω < 2).
+    #[arg(long, default_value_t = ParamOptions::default().over_relaxation)]
+    over_relaxation: f64,
     /// Seed of the base tetrahedron's rotation (0 = canonical).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -79,8 +100,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         flatten: a.flatten,
         stretch6_weight: a.stretch6_weight,
         max_anisotropy,
+        guard_weight: a.guard_weight,
+        growth: a.growth,
+        level_sweeps: a.level_sweeps,
+        final_sweeps: a.final_sweeps,
+        tol: a.tol,
+        local_passes: a.local_passes,
+        over_relaxation: a.over_relaxation,
         seed: a.seed,
-        ..Default::default()
     };
     let pb = super::progress_bar(mesh.num_vertices() as u64, "vertex splits");
     let result = parametrize(&mesh, &opts, &mut |done, _| pb.set_position(done as u64))
