@@ -148,6 +148,25 @@ pub(crate) fn preshape_maps<S: AsRef<[[f64; 3]]> + Sync>(
         .collect()
 }
 
+/// The per-shape fit used by [`fit_all`] and [`rotate_all`].
+type FitFn =
+    fn(&[[f64; 3]], Affine, &[[f64; 3]], Affine, Group) -> Result<(Fitted, f64, f64), KendallError>;
+
+/// Fits every shape to the pre-shape `mu` with `fit`, in parallel.
+fn fit_each<S: AsRef<[[f64; 3]]> + Sync>(
+    mu: &[[f64; 3]],
+    shapes: &[S],
+    maps: &[Affine],
+    group: Group,
+    fit: FitFn,
+) -> Result<Vec<Fitted>, KendallError> {
+    shapes
+        .par_iter()
+        .zip(maps)
+        .map(|(s, &m)| fit(mu, Affine::IDENTITY, s.as_ref(), m, group).map(|r| r.0))
+        .collect()
+}
+
 /// Align every shape to the pre-shape `mu` (in parallel), with exact residuals and `ρ`.
 pub(crate) fn fit_all<S: AsRef<[[f64; 3]]> + Sync>(
     mu: &[[f64; 3]],
@@ -155,11 +174,7 @@ pub(crate) fn fit_all<S: AsRef<[[f64; 3]]> + Sync>(
     maps: &[Affine],
     group: Group,
 ) -> Result<Vec<Fitted>, KendallError> {
-    shapes
-        .par_iter()
-        .zip(maps)
-        .map(|(s, &m)| fit_mapped(mu, Affine::IDENTITY, s.as_ref(), m, group).map(|r| r.0))
-        .collect()
+    fit_each(mu, shapes, maps, group, fit_mapped)
 }
 
 /// [`fit_all`] with the one-pass [`fit_rotation`]: `ρ` from `√(1 − c²)`, exact enough for the
@@ -170,11 +185,7 @@ fn rotate_all<S: AsRef<[[f64; 3]]> + Sync>(
     maps: &[Affine],
     group: Group,
 ) -> Result<Vec<Fitted>, KendallError> {
-    shapes
-        .par_iter()
-        .zip(maps)
-        .map(|(s, &m)| fit_rotation(mu, Affine::IDENTITY, s.as_ref(), m, group).map(|r| r.0))
-        .collect()
+    fit_each(mu, shapes, maps, group, fit_rotation)
 }
 
 /// `out = (1/r) Σᵢ wᵢ (Q̂ᵢ − cᵢ μ)` with `Q̂ᵢ`, `cᵢ` from `fits`, in parallel over blocks of
