@@ -1,10 +1,10 @@
 //! `sphereshape geodesic A B --frames N -o DIR`: frames along the shape-space geodesic Λ(t).
 
-use super::shapes::{group_name, load_shapes, parse_group, write_preshape_mesh};
+use super::shapes::{group_name, load_shapes, write_preshape_mesh, ShapeArgs};
 use anyhow::Result;
 use serde::Serialize;
 use sphereshape::io::write_npy_positions;
-use sphereshape::kendall::{geodesic, Group};
+use sphereshape::kendall::geodesic;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,12 +18,8 @@ pub struct Args {
     /// Number of frames, t = k/(N − 1).
     #[arg(long, default_value_t = 9)]
     frames: usize,
-    /// Orthogonal group: o3 (default) or so3.
-    #[arg(long, default_value = "o3", value_parser = parse_group)]
-    group: Group,
-    /// Mesh giving the faces when both inputs are `.npy` clouds.
-    #[arg(long)]
-    template: Option<PathBuf>,
+    #[command(flatten)]
+    shape: ShapeArgs,
     /// Output folder: frame_KKK.obj (scaled to the inputs' mean size), frame_KKK.npy (pre-shapes),
     /// geodesic.json.
     #[arg(short = 'o', long)]
@@ -44,10 +40,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.frames < 2 {
         anyhow::bail!("--frames must be at least 2");
     }
-    let set = load_shapes(&[a.a.clone(), a.b.clone()], a.template.as_deref())?;
+    let set = load_shapes(&[a.a.clone(), a.b.clone()], a.shape.template.as_deref())?;
     std::fs::create_dir_all(&a.out)?;
     let t = std::time::Instant::now();
-    let g = geodesic(&set.clouds[0], &set.clouds[1], a.group)?;
+    let g = geodesic(&set.clouds[0], &set.clouds[1], a.shape.group)?;
     let frames = g.frames(a.frames);
     let time_s = t.elapsed().as_secs_f64();
     let mut listed = Vec::new();
@@ -61,7 +57,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let j = Json {
         a: a.a.display().to_string(),
         b: a.b.display().to_string(),
-        group: group_name(a.group),
+        group: group_name(a.shape.group),
         rho: g.rho,
         frames: listed,
         time_s,
@@ -70,7 +66,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     println!(
         "geodesic of length ρ = {:.6} ({}), {} frames in {:.4} s -> {}",
         g.rho,
-        group_name(a.group),
+        group_name(a.shape.group),
         a.frames,
         time_s,
         a.out.display()

@@ -1,10 +1,10 @@
 //! `sphereshape mean INPUTS... -o MEAN.obj [--npy MEAN.npy] [--json M.json] [--method karcher|procrustes]`.
 
-use super::shapes::{group_name, load_shapes, parse_group, write_preshape_mesh};
+use super::shapes::{group_name, load_shapes, write_preshape_mesh, ShapeArgs};
 use anyhow::Result;
 use serde::Serialize;
 use sphereshape::io::write_npy_positions;
-use sphereshape::kendall::{karcher_mean, procrustes_mean, Group, MeanOptions, MeanResult};
+use sphereshape::kendall::{karcher_mean, procrustes_mean, MeanOptions, MeanResult};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -27,15 +27,11 @@ pub struct Args {
     /// / GPA mean, minimizes Σ sin²ρ).
     #[arg(long, default_value = "karcher")]
     method: String,
-    /// Orthogonal group: o3 (default) or so3.
-    #[arg(long, default_value = "o3", value_parser = parse_group)]
-    group: Group,
     /// Stop when the tangent-mean norm is at most this (radians, not scaled by dimension).
     #[arg(long, default_value_t = MeanOptions::default().tol)]
     tol: f64,
-    /// Mesh giving the faces when every input is an `.npy` cloud.
-    #[arg(long)]
-    template: Option<PathBuf>,
+    #[command(flatten)]
+    shape: ShapeArgs,
 }
 
 #[derive(Serialize)]
@@ -48,15 +44,15 @@ struct Json<'a> {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    let set = load_shapes(&a.inputs, a.template.as_deref())?;
+    let set = load_shapes(&a.inputs, a.shape.template.as_deref())?;
     let opts = MeanOptions {
         tol: a.tol,
         ..Default::default()
     };
     let t = std::time::Instant::now();
     let r = match a.method.as_str() {
-        "karcher" => karcher_mean(&set.clouds, a.group, &opts)?,
-        "procrustes" => procrustes_mean(&set.clouds, a.group, &opts)?,
+        "karcher" => karcher_mean(&set.clouds, a.shape.group, &opts)?,
+        "procrustes" => procrustes_mean(&set.clouds, a.shape.group, &opts)?,
         m => anyhow::bail!("unknown --method {m} (karcher, procrustes)"),
     };
     let time_s = t.elapsed().as_secs_f64();
@@ -66,7 +62,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let j = Json {
         inputs: a.inputs.iter().map(|p| p.display().to_string()).collect(),
-        group: group_name(a.group),
+        group: group_name(a.shape.group),
         result: &r,
         time_s,
     };

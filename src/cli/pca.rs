@@ -1,10 +1,10 @@
 //! `sphereshape pca INPUTS... --modes k -o DIR`: tangent PCA at the Fréchet mean.
 
-use super::shapes::{group_name, load_shapes, parse_group, write_preshape_mesh};
+use super::shapes::{group_name, load_shapes, write_preshape_mesh, ShapeArgs};
 use anyhow::Result;
 use serde::Serialize;
 use sphereshape::io::atomic::write_atomic;
-use sphereshape::kendall::{karcher_mean, tangent_pca, Group, MeanOptions};
+use sphereshape::kendall::{karcher_mean, tangent_pca, MeanOptions};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,12 +21,8 @@ pub struct Args {
     /// Shapes written along each mode at these multiples of its standard deviation.
     #[arg(long, default_value = "-2,-1,1,2", allow_hyphen_values = true)]
     steps: String,
-    /// Orthogonal group: o3 (default) or so3.
-    #[arg(long, default_value = "o3", value_parser = parse_group)]
-    group: Group,
-    /// Mesh giving the faces when every input is an `.npy` cloud.
-    #[arg(long)]
-    template: Option<PathBuf>,
+    #[command(flatten)]
+    shape: ShapeArgs,
     /// Output folder: variance.csv, variance.md, pca.json, mean.obj, mode{j}_{t}sd.obj.
     #[arg(short = 'o', long)]
     out: PathBuf,
@@ -58,11 +54,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .map_err(|e| anyhow::anyhow!("--steps {s}: {e}"))
         })
         .collect::<Result<_>>()?;
-    let set = load_shapes(&a.inputs, a.template.as_deref())?;
+    let set = load_shapes(&a.inputs, a.shape.template.as_deref())?;
     std::fs::create_dir_all(&a.out)?;
     let t = std::time::Instant::now();
-    let mean = karcher_mean(&set.clouds, a.group, &MeanOptions::default())?;
-    let pca = tangent_pca(&set.clouds, &mean.mean, a.group)?;
+    let mean = karcher_mean(&set.clouds, a.shape.group, &MeanOptions::default())?;
+    let pca = tangent_pca(&set.clouds, &mean.mean, a.shape.group)?;
     let time_s = t.elapsed().as_secs_f64();
     write_preshape_mesh(
         &a.out.join("mean.obj"),
@@ -80,11 +76,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
             written.push(p.display().to_string());
         }
     }
+    let cumulative: Vec<f64> = pca
+        .explained
+        .iter()
+        .scan(0.0, |c, e| {
+            *c += e;
+            Some(*c)
+        })
+        .collect();
     write_atomic(&a.out.join("variance.csv"), |w| {
         writeln!(w, "mode,eigenvalue,std_dev,explained,cumulative")?;
-        let mut cum = 0.0;
-        for j in 0..pca.eigenvalues.len() {
-            cum += pca.explained[j];
+        for (j, cum) in cumulative.iter().enumerate() {
             writeln!(
                 w,
                 "{},{:?},{:?},{:?},{:?}",
@@ -102,9 +104,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             w,
             "| mode | variance | σ (rad) | explained | cumulative |\n|---|---|---|---|---|"
         )?;
-        let mut cum = 0.0;
-        for j in 0..pca.eigenvalues.len() {
-            cum += pca.explained[j];
+        for (j, cum) in cumulative.iter().enumerate() {
             writeln!(
                 w,
                 "| {} | {:.4e} | {:.4} | {:.1} % | {:.1} % |",
@@ -119,7 +119,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     })?;
     let j = Json {
         inputs: a.inputs.iter().map(|p| p.display().to_string()).collect(),
-        group: group_name(a.group),
+        group: group_name(a.shape.group),
         mean_iterations: mean.iterations,
         mean_gradient_norm: mean.gradient_norm,
         eigenvalues: &pca.eigenvalues,

@@ -8,6 +8,17 @@ use sphereshape::kendall::{normalization, Group, Kind};
 use sphereshape::mesh::Mesh;
 use std::path::{Path, PathBuf};
 
+/// Options shared by the shape-space subcommands that write meshes.
+#[derive(clap::Args)]
+pub struct ShapeArgs {
+    /// Orthogonal group quotiented out: o3 (rotations and reflections, the seed's default) or so3.
+    #[arg(long, default_value = "o3", value_parser = parse_group)]
+    pub group: Group,
+    /// Mesh giving the faces when every input is an `.npy` cloud.
+    #[arg(long)]
+    pub template: Option<PathBuf>,
+}
+
 /// Clouds in correspondence, with the faces they share when they came from meshes.
 pub struct ShapeSet {
     /// One `n by 3` cloud per input, in input order.

@@ -409,10 +409,11 @@ pub fn parametrize(
         });
     }
     // Final measures on the input scaled to area 4π (level scale of the full mesh).
-    let all: Vec<u32> = (0..mesh.num_faces() as u32).collect();
-    let mut final_frames = vec![SurfaceFrame::default(); mesh.num_faces()];
-    let full = Connectivity::new(mesh);
-    refresh_frames(&full, x, input_scale, &mut final_frames, &all);
+    let final_frames: Vec<SurfaceFrame> = mesh
+        .faces()
+        .iter()
+        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * input_scale))))
+        .collect();
     let metrics = metrics::measure(
         mesh.faces(),
         &final_frames,
