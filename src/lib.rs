@@ -12,6 +12,8 @@
 //! - [`decimate`]: progressive mesh by quadric-ordered half-edge collapses;
 //! - [`sphere`]: the icosphere K and geometry on the unit sphere;
 //! - [`param`]: bijective spherical parametrization minimizing a distortion energy;
+//! - [`remesh`]: remeshing over a common icosphere K (point location, interpolation, normal
+//!   fields, distances and triangle quality);
 //! - [`kendall`]: Kendall shape space of point clouds in correspondence.
 
 #![deny(missing_docs)]
@@ -21,4 +23,5 @@ pub mod io;
 pub mod kendall;
 pub mod mesh;
 pub mod param;
+pub mod remesh;
 pub mod sphere;

@@ -145,6 +145,7 @@ fn every_subcommand_has_help() {
         "decimate",
         "icosphere",
         "param",
+        "remesh",
         "ablate",
         "distance",
         "geodesic",
@@ -337,4 +338,75 @@ fn shape_space_subcommands_on_a_pose_family() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn remesh_writes_ordered_points_normals_and_quality_stats() {
+    let d = tmpdir("remesh");
+    let input = d.join("blob.obj");
+    sphereshape::io::write_mesh(&input, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    let sphere = d.join("blob_sphere.obj");
+    assert!(bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&sphere)
+        .status()
+        .unwrap()
+        .success());
+    let out = d.join("blob_k3.obj");
+    let npy = d.join("blob_k3.npy");
+    let normals = d.join("blob_k3_normals.npy");
+    let o = bin()
+        .arg("remesh")
+        .arg(&input)
+        .arg(&sphere)
+        .args(["--level", "3", "-o"])
+        .arg(&out)
+        .arg("--npy")
+        .arg(&npy)
+        .arg("--normals")
+        .arg(&normals)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("Hausdorff"));
+    let r = sphereshape::io::read_mesh(&out).unwrap().mesh;
+    let k = sphereshape::sphere::icosphere(3).unwrap();
+    assert_eq!(r.faces(), k.faces());
+    let pts = sphereshape::io::npy::read_npy_points(&npy).unwrap();
+    assert_eq!(pts.as_slice(), r.positions());
+    let nrm = sphereshape::io::npy::read_npy_points(&normals).unwrap();
+    assert_eq!(nrm.len(), k.num_vertices());
+    for n in &nrm {
+        assert!((sphereshape::mesh::geometry::norm(*n) - 1.0).abs() < 1e-12);
+    }
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("blob_k3.obj.json")).unwrap()).unwrap();
+    for key in ["hausdorff_rel", "rms_rel", "time_s", "quality", "locate"] {
+        assert!(s.get(key).is_some(), "missing stats key {key}");
+    }
+    assert!(s["hausdorff_rel"].as_f64().unwrap() < 0.05);
+    assert_eq!(s["k_vertices"], 642);
+
+    // A sphere that is not the input's parametrization (another vertex count): one-line error,
+    // exit 2, nothing written.
+    let k2 = d.join("k2.obj");
+    sphereshape::io::write_mesh(&k2, &sphereshape::sphere::icosphere(1).unwrap()).unwrap();
+    let other = d.join("never.obj");
+    let o = bin()
+        .arg("remesh")
+        .arg(&input)
+        .arg(&k2)
+        .args(["--level", "3", "-o"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("vertices") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!other.exists());
 }

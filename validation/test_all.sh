@@ -66,5 +66,20 @@ if [ -f "$data/MANIFEST.md" ]; then
       || { cat "validation/out/param/$m.check.txt"; exit 1; }
     tail -n 1 "validation/out/param/$m.check.txt"
   done
+  step "remeshing vs the independent Python recomputation (validation/remesh_reference.py, libigl)"
+  mkdir -p validation/out/remesh
+  for l in 4 5 6; do target/release/sphereshape icosphere --level $l -o "validation/out/remesh/k$l.obj" > /dev/null; done
+  for m in spot_low bunny_low; do
+    target/release/sphereshape remesh "$data/fixtures/$m.obj" "validation/out/param/$m.obj" --level 5 \
+      -o "validation/out/remesh/${m}_k5.obj" > /dev/null
+    "$venv/bin/python" validation/remesh_reference.py --mesh "$data/fixtures/$m.obj" --sphere "validation/out/param/$m.obj" \
+      --k validation/out/remesh/k5.obj --remesh "validation/out/remesh/${m}_k5.obj" --name "${m}_k5" --out validation/out/remesh
+  done
+  # The target case: paper/bunny_hr over K level 6 (time and Hausdorff printed by the CLI).
+  target/release/sphereshape param "$data/paper/bunny_hr.obj" -o validation/out/remesh/bunny_hr_sphere.obj
+  target/release/sphereshape remesh "$data/paper/bunny_hr.obj" validation/out/remesh/bunny_hr_sphere.obj --level 6 \
+    -o validation/out/remesh/bunny_hr_k6.obj
+  "$venv/bin/python" validation/remesh_reference.py --mesh "$data/paper/bunny_hr.obj" --sphere validation/out/remesh/bunny_hr_sphere.obj \
+    --k validation/out/remesh/k6.obj --remesh validation/out/remesh/bunny_hr_k6.obj --name bunny_hr_k6 --out validation/out/remesh
 fi
 step "all tests passed"

@@ -11,6 +11,7 @@ mod icosphere;
 mod mean;
 mod param;
 mod pca;
+mod remesh;
 mod shapes;
 
 use anyhow::{Context, Result};
@@ -44,6 +45,10 @@ enum Command {
     /// Parametrize a genus-0 surface over the unit sphere, minimizing a distortion energy
     /// (default: the symmetric log² energy with exponential-map flattening), bijectively.
     Param(param::Args),
+    /// Remesh a parametrized surface over the icosphere K: φ(v) and the surface normal for every
+    /// vertex v of K (ordered point cloud in correspondence), with distances to the input and
+    /// triangle quality.
+    Remesh(remesh::Args),
     /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
     Icosphere(icosphere::Args),
     /// Ablation: every energy × flattening × sliver-guard combination on every mesh, each result
@@ -69,6 +74,7 @@ pub fn run() -> ExitCode {
         Command::Decimate(a) => decimate::run(a),
         Command::Icosphere(a) => icosphere::run(a),
         Command::Param(a) => param::run(a),
+        Command::Remesh(a) => remesh::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Ablate(a) => ablate::run(a),
         Command::Distance(a) => distance::run(a),

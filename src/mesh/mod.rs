@@ -6,6 +6,7 @@
 //! genus 0, ...) are checked separately by [`check::check`] so that a bad surface can still be
 //! loaded and diagnosed. Adjacency is derived ([`connectivity::Connectivity`]), never stored here.
 
+pub mod adjacency;
 pub mod check;
 pub mod connectivity;
 pub mod geometry;

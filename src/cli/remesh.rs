@@ -1,0 +1,160 @@
+//! `sphereshape remesh MESH SPHERE --level L -o OUT [--npy POINTS.npy] [--normals N.npy]
+//! [--normal-source vertex|face] [--json STATS.json] [--no-quality]`.
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use sphereshape::io::npy::write_npy_positions;
+use sphereshape::io::write_mesh;
+use sphereshape::remesh::locate::LocateCounters;
+use sphereshape::remesh::{quality_report, remesh, NormalSource, QualityReport};
+use sphereshape::sphere::icosphere::{icosphere, MAX_LEVEL};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `remesh`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The input surface (closed genus-0 mesh).
+    mesh: PathBuf,
+    /// Its spherical parametrization (`sphereshape param MESH -o SPHERE`: same vertex order and
+    /// faces, vertices on the unit sphere, every spherical triangle positively oriented).
+    sphere: PathBuf,
+    /// Level L of the icosphere K (10·4^L + 2 vertices, the order of `sphereshape icosphere`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=MAX_LEVEL as i64))]
+    level: u32,
+    /// Output mesh: φ(v) for every vertex v of K, with K's faces (.obj 17 digits, .ply doubles).
+    #[arg(short = 'o', long)]
+    out: PathBuf,
+    /// Also write the ordered point cloud φ(K) (#K by 3, float64 .npy).
+    #[arg(long)]
+    npy: Option<PathBuf>,
+    /// Also write the unit surface normals at φ(K) (#K by 3, float64 .npy).
+    #[arg(long)]
+    normals: Option<PathBuf>,
+    /// Normals carried to K: `vertex` (interpolated area-weighted vertex normals, continuous;
+    /// default) or `face` (normal of the containing input face, piecewise constant).
+    #[arg(long, default_value = "vertex", value_parser = parse_source)]
+    normal_source: NormalSource,
+    /// Stats JSON path (default: OUT.json).
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Skip the quality report (distances to the input and triangle quality; seconds on 100k
+    /// triangles).
+    #[arg(long)]
+    no_quality: bool,
+}
+
+fn parse_source(s: &str) -> Result<NormalSource, String> {
+    NormalSource::from_name(s).ok_or_else(|| format!("unknown normal source `{s}` (vertex, face)"))
+}
+
+#[derive(Serialize)]
+struct Stats {
+    input: String,
+    sphere: String,
+    level: u32,
+    k_vertices: usize,
+    k_faces: usize,
+    normal_source: NormalSource,
+    /// Location + interpolation, including building the locator; no file I/O.
+    time_s: f64,
+    index_time_s: f64,
+    locate_time_s: f64,
+    locate: LocateCounters,
+    mean_walk: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    hausdorff_rel: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rms_rel: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quality: Option<QualityReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quality_time_s: Option<f64>,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let surface = super::load_mesh(&a.mesh)?;
+    let sphere = super::load_mesh(&a.sphere)?;
+    let k = icosphere(a.level)?;
+    let r = remesh(&surface, &sphere, &k, a.normal_source).with_context(|| {
+        format!(
+            "remeshing {} over its parametrization {}",
+            a.mesh.display(),
+            a.sphere.display()
+        )
+    })?;
+    let time_s = r.index_time_s + r.locate_time_s;
+    let (quality, quality_time_s) = if a.no_quality {
+        (None, None)
+    } else {
+        let t = std::time::Instant::now();
+        let q = quality_report(&surface, &r.mesh);
+        (Some(q), Some(t.elapsed().as_secs_f64()))
+    };
+    write_mesh(&a.out, &r.mesh)?;
+    if let Some(p) = &a.npy {
+        write_npy_positions(p, r.mesh.positions())?;
+    }
+    if let Some(p) = &a.normals {
+        write_npy_positions(p, &r.normals)?;
+    }
+    let stats = Stats {
+        input: a.mesh.display().to_string(),
+        sphere: a.sphere.display().to_string(),
+        level: a.level,
+        k_vertices: k.num_vertices(),
+        k_faces: k.num_faces(),
+        normal_source: a.normal_source,
+        time_s,
+        index_time_s: r.index_time_s,
+        locate_time_s: r.locate_time_s,
+        locate: r.counters,
+        mean_walk: r.counters.steps as f64 / r.counters.queries.max(1) as f64,
+        hausdorff_rel: quality.as_ref().map(|q| q.hausdorff_rel),
+        rms_rel: quality.as_ref().map(|q| q.rms_rel),
+        quality,
+        quality_time_s,
+    };
+    super::write_json(&super::stats_path(&a.out, a.json), &stats)?;
+    println!(
+        "remesh over K level {} ({} vertices): {:.3} s (index {:.3} s, locate+interpolate {:.3} s), mean walk {:.2} faces, {} fallbacks -> {}",
+        a.level,
+        stats.k_vertices,
+        time_s,
+        r.index_time_s,
+        r.locate_time_s,
+        stats.mean_walk,
+        r.counters.fallbacks,
+        a.out.display()
+    );
+    if let Some(q) = &stats.quality {
+        println!(
+            "distance to input: Hausdorff {:.4e} ({:.4} % of bbox diagonal), RMS {:.4e} ({:.4} %)",
+            q.distances.hausdorff,
+            100.0 * q.hausdorff_rel,
+            q.distances.rms,
+            100.0 * q.rms_rel
+        );
+        for (name, t) in [("input", &q.input_quality), ("remesh", &q.remesh_quality)] {
+            println!(
+                "{name:>7}: {} triangles, min angle mean {:.2}° worst {:.2}°, aspect R/2r mean {:.3} worst {:.3}",
+                t.triangles, t.mean_min_angle_deg, t.worst_min_angle_deg, t.mean_aspect_ratio, t.worst_aspect_ratio
+            );
+            let hist: Vec<String> = t
+                .min_angle_hist
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    format!(
+                        "{:.0}-{:.0}°:{:.1}%",
+                        t.min_angle_bins_deg[i],
+                        t.min_angle_bins_deg[i + 1],
+                        100.0 * *c as f64 / t.triangles.max(1) as f64
+                    )
+                })
+                .collect();
+            println!("         min-angle histogram {}", hist.join(" "));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,285 @@
+//! Remeshing a parametrized surface over a common spherical triangulation K (an icosphere).
+//!
+//! Given a surface M (#V by 3 positions, #F faces) and its bijective spherical parametrization
+//! (the same faces, positions on the unit sphere, as written by `sphereshape param`), every
+//! vertex v of K is located in the spherical triangle of the parametrization that contains it
+//! ([`locate::SphereLocator`]); its barycentric coordinates, taken by central projection onto
+//! that triangle's chord plane, interpolate the surface position φ(v) and the surface normal
+//! N(v). Every surface remeshed over the same K is then an ordered point cloud (#K by 3) in
+//! correspondence through the sphere: the input of alignment and Kendall shape analysis.
+//!
+//! Quality: [`distance::compare_surfaces`] (two-sided sampled Hausdorff and RMS distance to the
+//! input) and [`quality::triangle_quality`] (min-angle histogram, aspect ratios).
+
+pub mod distance;
+pub mod locate;
+pub mod quality;
+
+use crate::mesh::geometry::{add, bbox_diagonal, normalize, scale, triangle_cross, vertex_normals};
+use crate::mesh::{Mesh, MeshError};
+use locate::{LocateCounters, Location, SphereLocator};
+use serde::Serialize;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Errors of the remeshing stage, each naming the offending element.
+#[derive(Debug, Error)]
+pub enum RemeshError {
+    /// A mesh given to the stage is malformed or not a closed oriented manifold.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// A parametrization point is not on the unit sphere.
+    #[error("sphere vertex {vertex} has radius {radius}, not 1: this is not a spherical parametrization")]
+    NotOnSphere {
+        /// Offending vertex.
+        vertex: usize,
+        /// Its distance to the origin.
+        radius: f64,
+    },
+    /// A spherical triangle of the parametrization is flipped or degenerate (exact predicate).
+    #[error("spherical triangle {face} of the parametrization is flipped or degenerate: the map is not bijective")]
+    Flipped {
+        /// Offending face.
+        face: usize,
+    },
+    /// The spherical triangles do not cover the sphere exactly once.
+    #[error("the parametrization covers the sphere {degree} times, not once")]
+    CoverDegree {
+        /// Σ signed spherical areas / 4π.
+        degree: f64,
+    },
+    /// Surface and parametrization disagree in size.
+    #[error("the surface has {surface} {what} but the parametrization has {sphere}")]
+    CountMismatch {
+        /// "vertices" or "faces".
+        what: &'static str,
+        /// Count in the surface.
+        surface: usize,
+        /// Count in the parametrization.
+        sphere: usize,
+    },
+    /// Surface and parametrization have different faces.
+    #[error("face {face} differs between the surface {surface:?} and the parametrization {sphere:?}: the sphere must keep the surface's vertex order and faces")]
+    FaceMismatch {
+        /// Offending face.
+        face: usize,
+        /// The face in the surface.
+        surface: [u32; 3],
+        /// The face in the parametrization.
+        sphere: [u32; 3],
+    },
+    /// A K vertex is not a usable direction (zero or non-finite).
+    #[error("K vertex {vertex} is not a nonzero finite direction")]
+    BadQuery {
+        /// Offending K vertex.
+        vertex: usize,
+    },
+}
+
+/// Which surface normal is carried over to K.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalSource {
+    /// Default. Area-weighted vertex normals of the input (Σ of incident face cross products,
+    /// normalized), interpolated with the barycentric coordinates of φ(v) and renormalized: a
+    /// continuous field over the sphere, so small rotations change it smoothly (what the
+    /// alignment's descent needs).
+    Vertex,
+    /// The unit normal of the input face that contains φ(v): piecewise constant, exact on flat
+    /// parts, discontinuous across edges (a point on an edge takes the face it was located in).
+    Face,
+}
+
+impl NormalSource {
+    /// Parses `vertex` or `face`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "vertex" => Some(NormalSource::Vertex),
+            "face" => Some(NormalSource::Face),
+            _ => None,
+        }
+    }
+}
+
+/// A surface remeshed over K.
+#[derive(Debug, Clone)]
+pub struct Remesh {
+    /// φ(v) for every vertex v of K, with K's faces (#K by 3 positions).
+    pub mesh: Mesh,
+    /// Unit outward surface normal at φ(v) (#K by 3), from the chosen [`NormalSource`].
+    pub normals: Vec<[f64; 3]>,
+    /// Containing face and barycentric coordinates of every K vertex.
+    pub locations: Vec<Location>,
+    /// Walk statistics of the point location.
+    pub counters: LocateCounters,
+    /// Seconds to build the locator (checks, adjacency, cube-map seeds).
+    pub index_time_s: f64,
+    /// Seconds to locate all K vertices and interpolate positions and normals.
+    pub locate_time_s: f64,
+}
+
+/// Checks that `sphere` is a parametrization of `surface`: same vertex count, same faces.
+pub fn check_pair(surface: &Mesh, sphere: &Mesh) -> Result<(), RemeshError> {
+    if surface.num_vertices() != sphere.num_vertices() {
+        return Err(RemeshError::CountMismatch {
+            what: "vertices",
+            surface: surface.num_vertices(),
+            sphere: sphere.num_vertices(),
+        });
+    }
+    if surface.num_faces() != sphere.num_faces() {
+        return Err(RemeshError::CountMismatch {
+            what: "faces",
+            surface: surface.num_faces(),
+            sphere: sphere.num_faces(),
+        });
+    }
+    for (f, (a, b)) in surface.faces().iter().zip(sphere.faces()).enumerate() {
+        if a != b {
+            return Err(RemeshError::FaceMismatch {
+                face: f,
+                surface: *a,
+                sphere: *b,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Σ λ_i values[corner i] for a location in a mesh with `faces`.
+#[inline]
+pub fn interpolate(loc: &Location, faces: &[[u32; 3]], values: &[[f64; 3]]) -> [f64; 3] {
+    let t = faces[loc.face as usize];
+    let mut out = [0.0; 3];
+    for k in 0..3 {
+        out = add(out, scale(values[t[k] as usize], loc.bary[k]));
+    }
+    out
+}
+
+/// A surface with its parametrization's locator and normals, ready to be sampled anywhere on
+/// the sphere (by [`remesh`], and repeatedly by the alignment stage).
+#[derive(Debug, Clone)]
+pub struct ParametrizedSurface {
+    /// The surface (#V by 3).
+    pub surface: Mesh,
+    /// Point locator over the parametrization.
+    pub locator: SphereLocator,
+    /// Area-weighted unit vertex normals of the surface (#V by 3).
+    pub vertex_normals: Vec<[f64; 3]>,
+}
+
+impl ParametrizedSurface {
+    /// Checks the pair and builds the locator (see [`SphereLocator::new`] for the checks).
+    pub fn new(surface: Mesh, sphere: &Mesh) -> Result<Self, RemeshError> {
+        check_pair(&surface, sphere)?;
+        let locator = SphereLocator::new(sphere)?;
+        let vertex_normals = vertex_normals(&surface);
+        Ok(ParametrizedSurface {
+            surface,
+            locator,
+            vertex_normals,
+        })
+    }
+
+    /// Surface position at a location.
+    #[inline]
+    pub fn position(&self, loc: &Location) -> [f64; 3] {
+        interpolate(loc, self.surface.faces(), self.surface.positions())
+    }
+
+    /// Unit surface normal at a location, from `source`.
+    #[inline]
+    pub fn normal(&self, loc: &Location, source: NormalSource) -> [f64; 3] {
+        let n = match source {
+            NormalSource::Vertex => interpolate(loc, self.surface.faces(), &self.vertex_normals),
+            NormalSource::Face => {
+                let p = self.surface.positions();
+                let t = self.surface.faces()[loc.face as usize];
+                triangle_cross(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize])
+            }
+        };
+        // Interpolated unit normals only cancel for a fold of the surface onto itself within
+        // one triangle's corners; the face normal is nonzero for a non-degenerate face.
+        normalize(n).unwrap_or([0.0; 3])
+    }
+}
+
+/// Remeshes `surface` over K (`k`: unit-sphere vertices and faces, e.g. [`crate::sphere::icosphere::icosphere`])
+/// through its parametrization `sphere` (same vertex order and faces as `surface`).
+///
+/// Cost: building the locator O(F log F), then per K vertex a walk of a few faces; in parallel.
+pub fn remesh(
+    surface: &Mesh,
+    sphere: &Mesh,
+    k: &Mesh,
+    normals: NormalSource,
+) -> Result<Remesh, RemeshError> {
+    let t0 = Instant::now();
+    let ps = ParametrizedSurface::new(surface.clone(), sphere)?;
+    let index_time_s = t0.elapsed().as_secs_f64();
+    let mut r = remesh_with(&ps, k, normals)?;
+    r.index_time_s = index_time_s;
+    Ok(r)
+}
+
+/// [`remesh`] with an already built [`ParametrizedSurface`] (its index time is reported as 0).
+pub fn remesh_with(
+    ps: &ParametrizedSurface,
+    k: &Mesh,
+    normals: NormalSource,
+) -> Result<Remesh, RemeshError> {
+    use rayon::prelude::*;
+    for (i, q) in k.positions().iter().enumerate() {
+        if q[0] == 0.0 && q[1] == 0.0 && q[2] == 0.0 {
+            return Err(RemeshError::BadQuery { vertex: i });
+        }
+    }
+    let t1 = Instant::now();
+    let (locations, counters) = ps.locator.locate_all(k.positions());
+    let (positions, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) = locations
+        .par_iter()
+        .map(|l| (ps.position(l), ps.normal(l, normals)))
+        .unzip();
+    let locate_time_s = t1.elapsed().as_secs_f64();
+    let mesh = Mesh::new(positions, k.faces().to_vec())?;
+    Ok(Remesh {
+        mesh,
+        normals,
+        locations,
+        counters,
+        index_time_s: 0.0,
+        locate_time_s,
+    })
+}
+
+/// Quality of a remesh against its input surface.
+#[derive(Debug, Clone, Serialize)]
+pub struct QualityReport {
+    /// Two-sided sampled Hausdorff distance / input bounding-box diagonal.
+    pub hausdorff_rel: f64,
+    /// Pooled RMS sample distance / input bounding-box diagonal.
+    pub rms_rel: f64,
+    /// Input bounding-box diagonal (absolute units).
+    pub bbox_diagonal: f64,
+    /// Absolute distances per direction (remesh → input and input → remesh).
+    pub distances: distance::SurfaceComparison,
+    /// Triangle quality of the input.
+    pub input_quality: quality::TriangleQuality,
+    /// Triangle quality of the remesh.
+    pub remesh_quality: quality::TriangleQuality,
+}
+
+/// Distances ([`distance::compare_surfaces`], remesh as A, input as B) and triangle quality.
+pub fn quality_report(input: &Mesh, remesh: &Mesh) -> QualityReport {
+    let diag = bbox_diagonal(input);
+    let d = distance::compare_surfaces(remesh, input);
+    QualityReport {
+        hausdorff_rel: d.hausdorff / diag,
+        rms_rel: d.rms / diag,
+        bbox_diagonal: diag,
+        distances: d,
+        input_quality: quality::triangle_quality(input),
+        remesh_quality: quality::triangle_quality(remesh),
+    }
+}
