@@ -14,10 +14,13 @@
 //! - [`param`]: bijective spherical parametrization minimizing a distortion energy;
 //! - [`remesh`]: remeshing over a common icosphere K (point location, interpolation, normal
 //!   fields, distances and triangle quality);
+//! - [`align`]: rotation of one parametrization onto another by their normal fields (coarse
+//!   search + geodesic descent on SO(3));
 //! - [`kendall`]: Kendall shape space of point clouds in correspondence.
 
 #![deny(missing_docs)]
 
+pub mod align;
 pub mod decimate;
 pub mod io;
 pub mod kendall;

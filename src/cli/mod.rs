@@ -2,6 +2,7 @@
 //! lives in its own file and only translates between files and the library API.
 
 mod ablate;
+mod align;
 mod check;
 mod decimate;
 mod demo;
@@ -49,6 +50,9 @@ enum Command {
     /// vertex v of K (ordered point cloud in correspondence), with distances to the input and
     /// triangle quality.
     Remesh(remesh::Args),
+    /// Align B's parametrization to A's by a rotation of the sphere that matches their normal
+    /// fields (coarse search over rotations, then geodesic gradient descent on SO(3)).
+    Align(align::Args),
     /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
     Icosphere(icosphere::Args),
     /// Ablation: every energy × flattening × sliver-guard combination on every mesh, each result
@@ -75,6 +79,7 @@ pub fn run() -> ExitCode {
         Command::Icosphere(a) => icosphere::run(a),
         Command::Param(a) => param::run(a),
         Command::Remesh(a) => remesh::run(a),
+        Command::Align(a) => align::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Ablate(a) => ablate::run(a),
         Command::Distance(a) => distance::run(a),

@@ -15,6 +15,7 @@ use super::RemeshError;
 use crate::mesh::adjacency::FaceAdjacency;
 use crate::mesh::geometry::{cross, dot};
 use crate::mesh::Mesh;
+use crate::sphere::cubemap::CubeMap;
 use crate::sphere::spherical::{orientation, signed_area};
 use rayon::prelude::*;
 
@@ -49,32 +50,11 @@ pub struct SphereLocator {
     points: Vec<[f64; 3]>,
     faces: Vec<[u32; 3]>,
     adj: FaceAdjacency,
-    /// Cells per cube-face side.
-    n: usize,
+    /// Cube map of the start faces.
+    grid: CubeMap,
     /// Start face of every cube-map cell (6 n² entries).
     seeds: Vec<u32>,
     max_steps: u64,
-}
-
-/// Cube-map cell of a nonzero direction: the cube face of the largest coordinate, then an
-/// n × n grid in the angles atan(u), atan(v) of the two other gnomonic coordinates (more uniform
-/// cell areas than a grid in u, v themselves).
-#[inline]
-fn cell_of(p: [f64; 3], n: usize) -> usize {
-    let (ax, ay, az) = (p[0].abs(), p[1].abs(), p[2].abs());
-    let (face, m, u, v) = if ax >= ay && ax >= az {
-        (if p[0] > 0.0 { 0 } else { 1 }, ax, p[1], p[2])
-    } else if ay >= az {
-        (if p[1] > 0.0 { 2 } else { 3 }, ay, p[2], p[0])
-    } else {
-        (if p[2] > 0.0 { 4 } else { 5 }, az, p[0], p[1])
-    };
-    let to_index = |t: f64| {
-        // atan(t) ∈ [-π/4, π/4] for t ∈ [-1, 1].
-        let s = (t / m).atan() * (2.0 / std::f64::consts::PI) + 0.5;
-        ((s * n as f64) as usize).min(n - 1)
-    };
-    (face * n + to_index(u)) * n + to_index(v)
 }
 
 impl SphereLocator {
@@ -117,10 +97,10 @@ impl SphereLocator {
             return Err(RemeshError::CoverDegree { degree });
         }
         // About two vertices per cell: walks from a seed then cross a handful of faces.
-        let n = ((points.len() as f64 / 12.0).sqrt().floor() as usize).max(1);
-        let mut seeds = vec![u32::MAX; 6 * n * n];
+        let grid = CubeMap::new((points.len() as f64 / 12.0).sqrt().floor() as usize);
+        let mut seeds = vec![u32::MAX; grid.num_cells()];
         for (v, p) in points.iter().enumerate() {
-            let c = cell_of(*p, n);
+            let c = grid.cell_of(*p);
             if seeds[c] == u32::MAX {
                 if let Some(&f) = adj.vertex_faces(v as u32).first() {
                     seeds[c] = f;
@@ -145,7 +125,7 @@ impl SphereLocator {
             points,
             faces,
             adj,
-            n,
+            grid,
             seeds,
             max_steps,
         })
@@ -226,7 +206,19 @@ impl SphereLocator {
     /// advanced. Returns the location, the number of faces visited and whether the exhaustive
     /// fallback answered.
     pub fn locate_counted(&self, p: [f64; 3], rng: &mut u64) -> (Location, u64, bool) {
-        let mut f = self.seeds[cell_of(p, self.n)];
+        self.walk_from(self.seeds[self.grid.cell_of(p)], p, rng)
+    }
+
+    /// Locates direction `p` walking from face `start` (e.g. where a nearby query landed: the
+    /// alignment stage re-locates K under slightly different rotations, and a walk from the
+    /// previous face is one or two steps). Same result guarantees as
+    /// [`SphereLocator::locate_counted`]; an out-of-range `start` falls back to the grid seed.
+    pub fn walk_from(&self, start: u32, p: [f64; 3], rng: &mut u64) -> (Location, u64, bool) {
+        let mut f = if (start as usize) < self.faces.len() {
+            start
+        } else {
+            self.seeds[self.grid.cell_of(p)]
+        };
         let mut came_from = u32::MAX;
         let mut steps = 0u64;
         while steps < self.max_steps {

@@ -1,5 +1,6 @@
 //! Geometry on the unit sphere: the common spherical triangulation K (icosphere).
 
+pub mod cubemap;
 pub mod icosphere;
 pub mod rotation;
 pub mod spherical;

@@ -1,0 +1,265 @@
+//! Automatic alignment of two spherical parametrizations by their normal fields (seed sections
+//! 3–4).
+//!
+//! B is reparametrized by a rotation of the sphere, φ_B,R(p) = φ_B(Rᵀp). For the vertices v of
+//! the common icosphere K, with N_A(v) the unit normal of A at φ_A(v) and N_B(v; R) the unit
+//! normal of B at φ_B(Rᵀv), the objective is
+//!
+//! H(R) = Σ_v ‖N_A(v) − U_R N_B(v; R)‖²,
+//!
+//! with U_R the closed-form orthogonal Procrustes solution (SVD of Σ_v N_A N_Bᵀ = U Σ Wᵀ,
+//! U_R = U Wᵀ; reflections allowed by default as in the seed, SO(3)-only as an option): U_R takes
+//! out the rigid rotation between the two surfaces *in space*, R the rotation of B's sphere.
+//!
+//! 1. **Coarse** ([`coarse`]): every rotation R(η, θ) with axes η at the vertices of an icosphere
+//!    (one per antipodal pair) and angles θ uniform in [0, 2π), scored with B's normal field
+//!    tabulated on a cube map ([`field::NormalGrid`]); the best `top` distinct ones are kept.
+//! 2. **Refinement** ([`refine`]): geodesic gradient descent from each candidate with the exact
+//!    normal field (B's point locator) and its analytic gradient ([`objective`]); the lowest H
+//!    wins.
+//! 3. **Evaluation** ([`truth`]): for surfaces sharing one connectivity (pose families), the
+//!    correspondence error of a rotation against the known vertex correspondence, and the oracle
+//!    rotation.
+
+pub mod coarse;
+pub mod field;
+pub mod objective;
+pub mod refine;
+pub mod truth;
+
+use crate::kendall::align::Group;
+use crate::kendall::KendallError;
+use crate::remesh::{NormalSource, ParametrizedSurface, RemeshError};
+use crate::sphere::rotation::{rotation_distance, Mat3, IDENTITY};
+use crate::sphere::SphereError;
+use serde::Serialize;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Errors of the alignment stage.
+#[derive(Debug, Error)]
+pub enum AlignError {
+    /// A surface/parametrization pair is invalid (see [`RemeshError`]).
+    #[error(transparent)]
+    Remesh(#[from] RemeshError),
+    /// The axes icosphere level is out of range.
+    #[error(transparent)]
+    Sphere(#[from] SphereError),
+    /// A non-finite normal reached the Procrustes step.
+    #[error(transparent)]
+    Kendall(#[from] KendallError),
+    /// An option is out of its range.
+    #[error("option {name} = {value}: {reason}")]
+    BadOption {
+        /// Option name.
+        name: &'static str,
+        /// Given value.
+        value: String,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The two surfaces of a ground-truth evaluation do not share their faces.
+    #[error("face {face} of A is {a:?} but of B is {b:?}: ground truth needs identical connectivity")]
+    NotSameConnectivity {
+        /// Offending face.
+        face: usize,
+        /// The face in A.
+        a: [u32; 3],
+        /// The face in B.
+        b: [u32; 3],
+    },
+    /// N_A does not have one normal per K vertex.
+    #[error("{normals} normals of A for {k} K vertices")]
+    CountMismatch {
+        /// Number of normals given.
+        normals: usize,
+        /// Number of K vertices.
+        k: usize,
+    },
+}
+
+/// Options of [`align`].
+#[derive(Debug, Clone, Serialize)]
+pub struct AlignOptions {
+    /// Icosphere level S of the coarse axes (default 2: 162 axes, 81 up to sign, ~17° apart).
+    pub axes_level: u32,
+    /// Number R of coarse angles in [0, 2π) (default 12: 30° apart).
+    pub angles: usize,
+    /// Number of coarse candidates refined (default 3).
+    pub top: usize,
+    /// O(3) (reflections allowed in U_R, the seed's choice, default) or SO(3).
+    pub group: Group,
+    /// Normal field of the surfaces (default: interpolated vertex normals, continuous).
+    pub normals: NormalSource,
+    /// Cube-map cells per face side of B's tabulated normal field for the coarse stage
+    /// (default 64: 24,576 cells, ~1.4° wide, far below the coarse spacing).
+    pub grid: usize,
+    /// Maximum descent steps per candidate (default 300).
+    pub max_iterations: usize,
+    /// Descent stops after a step rotating by less than this, radians (default 1e-9, i.e.
+    /// 6e-8°, three orders below the 0.05° recovery target).
+    pub step_tol: f64,
+}
+
+impl Default for AlignOptions {
+    fn default() -> Self {
+        AlignOptions {
+            axes_level: 2,
+            angles: 12,
+            top: 3,
+            group: Group::O3,
+            normals: NormalSource::Vertex,
+            grid: 64,
+            max_iterations: 300,
+            step_tol: 1e-9,
+        }
+    }
+}
+
+/// A coarse candidate and its score on the tabulated field.
+#[derive(Debug, Clone, Serialize)]
+pub struct Candidate {
+    /// The coarse rotation.
+    #[serde(flatten)]
+    pub rotation: coarse::CoarseRotation,
+    /// H(R) on the tabulated normal field.
+    pub h: f64,
+}
+
+/// Result of [`align`].
+#[derive(Debug, Clone, Serialize)]
+pub struct AlignResult {
+    /// R̂ (rows): B's aligned sphere points are R̂ s_B.
+    pub rotation: Mat3,
+    /// U_R̂ (rows): maps B's normals (and, up to translation, B itself) onto A's.
+    pub orthogonal: Mat3,
+    /// Whether U_R̂ is a reflection.
+    pub reflection: bool,
+    /// H(R̂) (exact field).
+    pub h: f64,
+    /// H(I) (exact field).
+    pub h_identity: f64,
+    /// H(R̂) / #K: mean squared normal mismatch per K vertex (0 to 4).
+    pub h_per_point: f64,
+    /// Angle of R̂, degrees.
+    pub rotation_angle_deg: f64,
+    /// The top coarse candidates, best first.
+    pub candidates: Vec<Candidate>,
+    /// The descent from each candidate (same order).
+    pub refinements: Vec<refine::Descent>,
+    /// Index of the winning candidate.
+    pub best: usize,
+    /// Number of coarse rotations evaluated.
+    pub coarse_evaluations: usize,
+    /// Descent steps summed over candidates.
+    pub iterations: usize,
+    /// Exact evaluations summed over candidates.
+    pub evaluations: usize,
+    /// Seconds: tabulating B's field + coarse scoring.
+    pub coarse_time_s: f64,
+    /// Seconds: refinement of all candidates.
+    pub refine_time_s: f64,
+    /// Seconds: coarse + refinement (no file I/O, no remesh of A).
+    pub time_s: f64,
+    /// The options used.
+    pub options: AlignOptions,
+}
+
+/// Aligns B to A: finds R̂ minimizing H (see the module documentation).
+///
+/// `a_normals`: N_A at the vertices of K (#K by 3, e.g. [`crate::remesh::Remesh::normals`]);
+/// `k`: K's unit vertices (#K by 3); `b`: surface B with its parametrization.
+/// `progress(done, total)` is called during the coarse search.
+pub fn align(
+    a_normals: &[[f64; 3]],
+    k: &[[f64; 3]],
+    b: &ParametrizedSurface,
+    opts: &AlignOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<AlignResult, AlignError> {
+    if a_normals.len() != k.len() {
+        return Err(AlignError::CountMismatch {
+            normals: a_normals.len(),
+            k: k.len(),
+        });
+    }
+    if opts.top == 0 {
+        return Err(AlignError::BadOption {
+            name: "top",
+            value: "0".into(),
+            reason: "at least one candidate must be refined",
+        });
+    }
+    let t0 = Instant::now();
+    let rotations = coarse::coarse_rotations(opts.axes_level, opts.angles)?;
+    let grid = field::NormalGrid::new(b, opts.grid, opts.normals);
+    // Scored in chunks so the progress bar moves; each chunk is parallel inside.
+    let mut scores = Vec::with_capacity(rotations.len());
+    let chunk = 64;
+    for (i, c) in rotations.chunks(chunk).enumerate() {
+        scores.extend(coarse::coarse_scores(c, a_normals, k, opts.group, |p| {
+            grid.lookup(p)
+        })?);
+        progress(((i + 1) * chunk).min(rotations.len()), rotations.len());
+    }
+    let mut order: Vec<usize> = (0..rotations.len()).collect();
+    order.sort_by(|&i, &j| scores[i].total_cmp(&scores[j]).then(i.cmp(&j)));
+    // Distinct candidates: skip one within 3/4 of the angular spacing of a better one (it would
+    // descend into the same basin).
+    let min_sep = 0.75 * 2.0 * std::f64::consts::PI / opts.angles as f64;
+    let mut candidates: Vec<Candidate> = Vec::new();
+    for &i in &order {
+        if candidates.len() == opts.top {
+            break;
+        }
+        let r = &rotations[i].rotation;
+        if candidates
+            .iter()
+            .all(|c| rotation_distance(&c.rotation.rotation, r) >= min_sep)
+        {
+            candidates.push(Candidate {
+                rotation: rotations[i],
+                h: scores[i],
+            });
+        }
+    }
+    let coarse_time_s = t0.elapsed().as_secs_f64();
+
+    let t1 = Instant::now();
+    let mut ev = objective::Evaluator::new(a_normals, k, b, opts.normals, opts.group);
+    let mut refinements = Vec::with_capacity(candidates.len());
+    for c in &candidates {
+        refinements.push(refine::descend(
+            &mut ev,
+            c.rotation.rotation,
+            opts.max_iterations,
+            opts.step_tol,
+        )?);
+    }
+    let refine_time_s = t1.elapsed().as_secs_f64();
+    let time_s = t0.elapsed().as_secs_f64();
+    let best = (0..refinements.len())
+        .min_by(|&i, &j| refinements[i].h.total_cmp(&refinements[j].h))
+        .unwrap_or(0);
+    let h_identity = ev.eval(&IDENTITY, false)?.h;
+    let d = &refinements[best];
+    Ok(AlignResult {
+        rotation: d.rotation,
+        orthogonal: d.orthogonal,
+        reflection: d.reflection,
+        h: d.h,
+        h_identity,
+        h_per_point: d.h / k.len().max(1) as f64,
+        rotation_angle_deg: crate::sphere::rotation::rotation_angle(&d.rotation).to_degrees(),
+        iterations: refinements.iter().map(|r| r.iterations).sum(),
+        evaluations: refinements.iter().map(|r| r.evaluations).sum(),
+        candidates,
+        refinements: refinements.clone(),
+        best,
+        coarse_evaluations: rotations.len(),
+        coarse_time_s,
+        refine_time_s,
+        time_s,
+        options: opts.clone(),
+    })
+}

@@ -1,0 +1,82 @@
+//! Ground-truth evaluation of an alignment for two surfaces with identical connectivity (pose
+//! families): vertex i of A corresponds to vertex i of B, so the true image of any point of A is
+//! known.
+//!
+//! For a K vertex v, φ_A(v) lies in face f of A with barycentric coordinates λ; its true image on
+//! B is Σ λ_i X_B[f_i] (the same face of B). The aligned parametrization sends v to φ_B(Rᵀv).
+//! The correspondence error of R is the mean over K of |φ_B(Rᵀv) − Σ λ_i X_B[f_i]|, divided by
+//! √(area of B) so that it does not depend on the size of the surface.
+//!
+//! Oracle rotation: the rotation that best maps B's sphere points onto A's for corresponding
+//! vertices, R_o = argmax_R Σ_i w_i ⟨s_A,i, R s_B,i⟩ over SO(3) (Kabsch, with w_i the vertex area
+//! of A, a third of the incident face areas), i.e. the least-squares best rotation given the
+//! ground truth; then R_o s_B,i ≈ s_A,i and φ_B(R_oᵀ s_A,i) ≈ X_B,i.
+
+use super::AlignError;
+use crate::kendall::align::{orthogonal_fit, Group};
+use crate::mesh::geometry::{norm, sub, surface_area, triangle_area};
+use crate::remesh::{interpolate, ParametrizedSurface, RemeshError};
+use crate::sphere::rotation::{mat_t_vec, Mat3};
+use rayon::prelude::*;
+
+/// Checks that A and B have the same faces (hence the same vertex correspondence).
+pub fn check_same_connectivity(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+) -> Result<(), AlignError> {
+    crate::remesh::check_pair(&a.surface, &b.surface).map_err(|e| match e {
+        RemeshError::FaceMismatch {
+            face,
+            surface,
+            sphere,
+        } => AlignError::NotSameConnectivity { face, a: surface, b: sphere },
+        other => AlignError::Remesh(other),
+    })
+}
+
+/// Mean correspondence error of rotation `r` over the K vertices `k`, relative to √(area B).
+pub fn correspondence_error(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+    k: &[[f64; 3]],
+    r: &Mat3,
+) -> Result<f64, AlignError> {
+    check_same_connectivity(a, b)?;
+    let scale = surface_area(&b.surface).sqrt();
+    let sum: f64 = k
+        .par_iter()
+        .map(|&v| {
+            let la = a.locator.locate(v);
+            let truth = interpolate(&la, b.surface.faces(), b.surface.positions());
+            let lb = b.locator.locate(mat_t_vec(r, v));
+            norm(sub(b.position(&lb), truth))
+        })
+        .sum();
+    Ok(sum / k.len().max(1) as f64 / scale)
+}
+
+/// The oracle rotation (see the module documentation).
+pub fn oracle_rotation(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+) -> Result<Mat3, AlignError> {
+    check_same_connectivity(a, b)?;
+    let pa = a.surface.positions();
+    let mut w = vec![0.0; pa.len()];
+    for f in a.surface.faces() {
+        let ar = triangle_area(pa[f[0] as usize], pa[f[1] as usize], pa[f[2] as usize]) / 3.0;
+        for &v in f {
+            w[v as usize] += ar;
+        }
+    }
+    let (sa, sb) = (a.locator.points(), b.locator.points());
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..sa.len() {
+        for r in 0..3 {
+            for c in 0..3 {
+                m[r][c] += w[i] * sa[i][r] * sb[i][c];
+            }
+        }
+    }
+    Ok(orthogonal_fit(&m, Group::SO3)?.rotation)
+}
