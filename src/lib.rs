@@ -12,7 +12,8 @@
 //! - [`decimate`]: progressive mesh by quadric-ordered half-edge collapses;
 //! - [`sphere`]: the icosphere K and geometry on the unit sphere;
 //! - [`param`]: bijective spherical parametrization minimizing a distortion energy;
-//! - [`kendall`]: Kendall shape space of point clouds in correspondence.
+//! - [`kendall`]: Kendall shape space of point clouds in correspondence;
+//! - [`plot`]: line charts and histograms as PNG (convergence curves, ablation summaries).
 
 #![deny(missing_docs)]
 
@@ -21,4 +22,5 @@ pub mod io;
 pub mod kendall;
 pub mod mesh;
 pub mod param;
+pub mod plot;
 pub mod sphere;
