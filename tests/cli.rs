@@ -338,3 +338,61 @@ fn shape_space_subcommands_on_a_pose_family() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn ablate_writes_tables_convergence_csv_and_png_plots() {
+    let d = tmpdir("ablate");
+    let blob = d.join("blob.obj");
+    sphereshape::io::write_mesh(&blob, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    // A second mesh with the same stem in another folder: its plot gets a distinct name.
+    std::fs::create_dir_all(d.join("other")).unwrap();
+    let blob2 = d.join("other").join("blob.obj");
+    sphereshape::io::write_mesh(&blob2, &sphereshape::mesh::shapes::bumpy_blob(1)).unwrap();
+    let out = d.join("out");
+    let o = bin()
+        .arg("ablate")
+        .arg(&blob)
+        .arg(&blob2)
+        .args(["--energies", "log2,stretch", "--flatten", "exp"])
+        .args(["--guards", "50,none", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "results.csv",
+        "results.json",
+        "results.md",
+        "convergence.csv",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    for (f, size) in [
+        ("convergence_blob_1.png", (1200, 800)),
+        ("convergence_blob_2.png", (1200, 800)),
+        ("summary.png", (1000, 700)),
+    ] {
+        let file = std::io::BufReader::new(std::fs::File::open(out.join(f)).unwrap());
+        let reader = png::Decoder::new(file).read_info().unwrap();
+        let info = reader.info();
+        assert_eq!((info.width, info.height), size, "{f}");
+    }
+    // Four runs per mesh: a line per combination in two colours (log2, stretch), the
+    // unguarded runs dashed in the same colours.
+    let file =
+        std::io::BufReader::new(std::fs::File::open(out.join("convergence_blob_1.png")).unwrap());
+    let mut reader = png::Decoder::new(file).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    reader.next_frame(&mut buf).unwrap();
+    for c in [sphereshape::plot::palette(0), sphereshape::plot::palette(1)] {
+        let n = buf.chunks_exact(3).filter(|p| **p == c).count();
+        assert!(n > 100, "colour {c:?}: {n} pixels");
+    }
+    let n = buf
+        .chunks_exact(3)
+        .filter(|p| **p == sphereshape::plot::palette(2))
+        .count();
+    assert_eq!(n, 0, "only two colours for two energies");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("summary.png"), "{stdout}");
+}

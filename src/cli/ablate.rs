@@ -5,8 +5,9 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 use sphereshape::io::atomic::write_atomic;
 use sphereshape::param::{parametrize, Energy, Flatten, LevelStats, MapMetrics, ParamOptions};
+use sphereshape::plot::{self, BarChart, LineChart, LineSeries, Panel};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `ablate`.
@@ -27,7 +28,10 @@ pub struct Args {
     /// Sliver-guard thresholds on Γ/γ, comma-separated; `none` for the pure energy.
     #[arg(long, default_value = "50,none")]
     guards: String,
-    /// Output folder: results.csv, results.json, results.md, convergence.csv.
+    /// Output folder: results.csv, results.json, results.md, convergence.csv, one
+    /// convergence_<mesh>.png per mesh (objective ÷ its final value, log scale, against
+    /// cumulative sweeps; one line per combination, a dot where each level starts) and
+    /// summary.png (final log2 energy and max Γ/γ per combination, one bar per mesh).
     #[arg(short = 'o', long)]
     out: PathBuf,
 }
@@ -195,14 +199,177 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         Ok(())
     })?;
+    let pngs = write_plots(&a.out, &rows, guards.len())?;
     println!(
-        "{} runs -> {}/results.{{csv,json,md}}, convergence.csv",
+        "{} runs -> {}/results.{{csv,json,md}}, convergence.csv, {}",
         rows.len(),
-        a.out.display()
+        a.out.display(),
+        pngs.join(", ")
     );
     Ok(if flips == 0 {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     })
+}
+
+/// File-name-safe short name of each mesh path (its stem, non-alphanumerics as `_`), made
+/// unique by a numeric suffix when two inputs share a stem.
+fn short_names(paths: &[&str]) -> Vec<String> {
+    let stems: Vec<String> = paths
+        .iter()
+        .map(|p| {
+            let stem = Path::new(p)
+                .file_stem()
+                .map_or_else(|| "mesh".into(), |s| s.to_string_lossy().into_owned());
+            stem.chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '-' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    stems
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            if stems.iter().filter(|t| *t == s).count() > 1 {
+                format!("{s}_{}", i + 1)
+            } else {
+                s.clone()
+            }
+        })
+        .collect()
+}
+
+/// Convergence curve of one run: (cumulative sweep, objective ÷ final objective) and the index
+/// of the first point of each level. A level's first entry shares its x with the previous
+/// level's last one, so the vertical step there is what the insertions changed.
+fn curve(levels: &[LevelStats]) -> (Vec<(f64, f64)>, Vec<usize>) {
+    let last = levels
+        .iter()
+        .rev()
+        .find_map(|l| l.history.last().copied())
+        .unwrap_or(f64::NAN);
+    let (mut points, mut starts, mut sweep) = (Vec::new(), Vec::new(), 0usize);
+    for l in levels.iter().filter(|l| !l.history.is_empty()) {
+        starts.push(points.len());
+        for (k, &e) in l.history.iter().enumerate() {
+            points.push(((sweep + k) as f64, e / last));
+        }
+        sweep += l.history.len() - 1;
+    }
+    (points, starts)
+}
+
+/// Writes convergence_<mesh>.png per mesh and summary.png; returns the file names.
+fn write_plots(out: &Path, rows: &[Row], n_guards: usize) -> Result<Vec<String>> {
+    let mut meshes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !meshes.contains(&r.mesh.as_str()) {
+            meshes.push(&r.mesh);
+        }
+    }
+    let short = short_names(&meshes);
+    let guard_str = |g: Option<f64>| g.map_or("none".to_string(), |t| t.to_string());
+    let label = |r: &Row| {
+        format!(
+            "{} {} {}",
+            r.energy_name,
+            r.flatten,
+            guard_str(r.max_anisotropy_threshold)
+        )
+    };
+    let mut written = Vec::new();
+    for (mesh, name) in meshes.iter().zip(&short) {
+        let runs: Vec<&Row> = rows.iter().filter(|r| r.mesh == *mesh).collect();
+        let mut chart = LineChart::new(format!("Convergence: {mesh}"));
+        chart.x_label = "sweeps, cumulative over levels (dot: a level starts)".into();
+        chart.y_label = "objective / its final value".into();
+        // The same guards run for every energy × flattening, so with one or two guards a
+        // colour is an energy × flattening and a dash the second guard (`none` by default).
+        let mut pairs: Vec<(&str, &str)> = Vec::new();
+        let mut guards: Vec<Option<f64>> = Vec::new();
+        for (i, r) in runs.iter().enumerate() {
+            let (points, markers) = curve(&r.levels);
+            let mut s = LineSeries::new(label(r), points);
+            s.markers = markers;
+            let pair = (r.energy_name, r.flatten);
+            if !pairs.contains(&pair) {
+                pairs.push(pair);
+            }
+            if !guards.contains(&r.max_anisotropy_threshold) {
+                guards.push(r.max_anisotropy_threshold);
+            }
+            if n_guards <= 2 {
+                let p = pairs.iter().position(|q| *q == pair).unwrap_or(0);
+                s.color = Some(plot::palette(p));
+                s.dashed = guards.first() != Some(&r.max_anisotropy_threshold);
+            } else {
+                s.color = Some(plot::palette(i));
+            }
+            chart.series.push(s);
+        }
+        // A log axis shows the early decay and the final approach alike; it needs every ratio
+        // positive, which a zero final objective would break.
+        chart.log_y = chart
+            .series
+            .iter()
+            .all(|s| s.points.iter().all(|p| p.1 > 0.0 && p.1.is_finite()));
+        let file = format!("convergence_{name}.png");
+        chart
+            .write_png(&out.join(&file), 1200, 800)
+            .with_context(|| format!("plotting {file}"))?;
+        written.push(file);
+    }
+
+    let combos: Vec<String> = {
+        let mut c: Vec<String> = Vec::new();
+        for r in rows {
+            if !c.contains(&label(r)) {
+                c.push(label(r));
+            }
+        }
+        c
+    };
+    let value = |mesh: &str, combo: &str, f: &dyn Fn(&Row) -> f64| {
+        rows.iter()
+            .find(|r| r.mesh == mesh && label(r) == combo)
+            .map_or(0.0, f)
+    };
+    let per_mesh = |f: &dyn Fn(&Row) -> f64| -> Vec<Vec<f64>> {
+        meshes
+            .iter()
+            .map(|m| combos.iter().map(|c| value(m, c, f)).collect())
+            .collect()
+    };
+    let log2 = per_mesh(&|r| r.metrics.energies.get("log2").copied().unwrap_or(f64::NAN));
+    let aniso = per_mesh(&|r| r.metrics.max_anisotropy);
+    let cats: Vec<&str> = combos.iter().map(String::as_str).collect();
+    let series = |v: &[Vec<f64>]| -> Vec<(String, Vec<f64>)> {
+        short.iter().cloned().zip(v.iter().cloned()).collect()
+    };
+    let make = |title: &str, y: &str, v: &[Vec<f64>]| {
+        let s = series(v);
+        let refs: Vec<(&str, &[f64])> = s.iter().map(|(n, v)| (n.as_str(), v.as_slice())).collect();
+        let mut c = BarChart::categories(title, &cats, &refs);
+        c.y_label = y.into();
+        c
+    };
+    let e = make("Final log2 energy (every map scored)", "log2 energy", &log2);
+    let g = make("Max anisotropy Γ/γ", "max Γ/γ", &aniso);
+    let width = (600 + 60 * combos.len() as u32).clamp(1000, 4000);
+    plot::write_row_png(
+        &out.join("summary.png"),
+        &[Panel::Bars(&e), Panel::Bars(&g)],
+        width,
+        700,
+    )
+    .context("plotting summary.png")?;
+    written.push("summary.png".into());
+    Ok(written)
 }

@@ -47,7 +47,8 @@ enum Command {
     /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
     Icosphere(icosphere::Args),
     /// Ablation: every energy × flattening × sliver-guard combination on every mesh, each result
-    /// scored under every energy (CSV, JSON, markdown table, convergence curves as CSV).
+    /// scored under every energy (CSV, JSON, markdown table, convergence curves as CSV and PNG,
+    /// summary bar chart PNG).
     Ablate(ablate::Args),
     /// Kendall shape distances between shapes in correspondence (symmetric matrix, in parallel).
     Distance(distance::Args),
