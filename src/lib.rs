@@ -16,7 +16,8 @@
 //!   fields, distances and triangle quality);
 //! - [`align`]: rotation of one parametrization onto another by their normal fields (coarse
 //!   search + geodesic descent on SO(3));
-//! - [`kendall`]: Kendall shape space of point clouds in correspondence.
+//! - [`kendall`]: Kendall shape space of point clouds in correspondence;
+//! - [`plot`]: line charts and histograms as PNG (convergence curves, ablation summaries).
 
 #![deny(missing_docs)]
 
@@ -26,5 +27,6 @@ pub mod io;
 pub mod kendall;
 pub mod mesh;
 pub mod param;
+pub mod plot;
 pub mod remesh;
 pub mod sphere;
