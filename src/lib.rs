@@ -12,7 +12,10 @@
 //! - [`decimate`]: progressive mesh by quadric-ordered half-edge collapses;
 //! - [`sphere`]: the icosphere K and geometry on the unit sphere;
 //! - [`param`]: bijective spherical parametrization minimizing a distortion energy;
-//! - [`kendall`]: Kendall shape space of point clouds in correspondence.
+//! - [`kendall`]: Kendall shape space of point clouds in correspondence;
+//! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
+//!   textured OBJ + MTL + PNG;
+//! - [`render`]: CPU rasterizer of meshes side by side into one RGB image (PNG).
 
 #![deny(missing_docs)]
 
@@ -21,4 +24,6 @@ pub mod io;
 pub mod kendall;
 pub mod mesh;
 pub mod param;
+pub mod render;
 pub mod sphere;
+pub mod texture;

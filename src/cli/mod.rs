@@ -11,7 +11,9 @@ mod icosphere;
 mod mean;
 mod param;
 mod pca;
+mod render;
 mod shapes;
+mod texture;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -59,6 +61,12 @@ enum Command {
     Pca(pca::Args),
     /// Run the existing stages on built-in generated shapes and report what they did.
     Demo(demo::Args),
+    /// Texture a surface through its spherical parametrization: equirectangular UVs split at
+    /// the seam and the poles, written as OBJ + MTL + PNG (procedural or user texture).
+    Texture(texture::Args),
+    /// Render meshes side by side into one PNG (CPU z-buffer, Lambert shading, optional
+    /// wireframe and texture, supersampled).
+    Render(render::Args),
 }
 
 /// Entry point: runs the subcommand, prints errors as one line, maps outcomes to exit codes.
@@ -75,6 +83,8 @@ pub fn run() -> ExitCode {
         Command::Geodesic(a) => geodesic::run(a),
         Command::Mean(a) => mean::run(a),
         Command::Pca(a) => pca::run(a),
+        Command::Texture(a) => texture::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(code) => code,
@@ -110,6 +120,18 @@ pub(crate) fn stats_path(out: &Path, explicit: Option<PathBuf>) -> PathBuf {
         s.push(".json");
         PathBuf::from(s)
     })
+}
+
+/// Parses `WxH` (e.g. `2048x1024`) into positive (width, height).
+pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("expected WxH with positive integers, e.g. 800x600, got `{s}`");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if w == 0 || h == 0 {
+        return Err(bad());
+    }
+    Ok((w, h))
 }
 
 /// A progress bar on stderr for `len` steps (hidden automatically when stderr is not a terminal).

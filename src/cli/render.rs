@@ -1,0 +1,221 @@
+//! `sphereshape render MESH... -o OUT.png [--texture T] [--wireframe] [--view AZ,EL] [--size WxH]`.
+
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use sphereshape::render::{render, Light, Panel, PanelStats, RenderOptions, Up, View};
+use sphereshape::texture::seam::check_unit;
+use sphereshape::texture::{read_textured_obj, textured_mesh, Image, Texture};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `render`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Meshes (OBJ, PLY, OFF, STL; an OBJ with `vt` and `mtllib`/`map_Kd` is drawn textured),
+    /// one panel each, left to right.
+    #[arg(required = true)]
+    meshes: Vec<PathBuf>,
+    /// Output PNG.
+    #[arg(short = 'o', long)]
+    out: PathBuf,
+    /// Texture for every mesh: checkerboard, latlong, octants, or a PNG. Applied through the
+    /// mesh's own UVs (textured OBJ), or through its vertex positions when it lies on the unit
+    /// sphere (a parametrization); overrides an OBJ's map_Kd.
+    #[arg(long)]
+    texture: Option<String>,
+    /// Draw the visible edges.
+    #[arg(long)]
+    wireframe: bool,
+    /// Camera azimuth,elevation in degrees.
+    #[arg(long, default_value = "30,20", value_parser = parse_view, allow_hyphen_values = true)]
+    view: (f64, f64),
+    /// World axis pointing up on screen: y or z.
+    #[arg(long, default_value = "y", value_parser = parse_up)]
+    up: Up,
+    /// Image size WxH (default: 600 × 600 per panel, in one row).
+    #[arg(long, value_parser = super::parse_size)]
+    size: Option<(u32, u32)>,
+    /// Panels per row (default: all in one row).
+    #[arg(long)]
+    columns: Option<u32>,
+    /// One scale for all meshes (the largest bounding sphere) instead of fitting each.
+    #[arg(long)]
+    same_scale: bool,
+    /// Supersampling factor s (s × s samples per pixel).
+    #[arg(long, default_value_t = 2)]
+    supersample: u32,
+    /// Light: key (upper left of the viewer) or headlight.
+    #[arg(long, default_value = "key", value_parser = parse_light)]
+    light: Light,
+    /// Stats JSON path (default: OUT.json).
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+fn parse_view(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("expected AZIMUTH,ELEVATION in degrees, e.g. 30,20, got `{s}`");
+    let (a, e) = s.split_once(',').ok_or_else(bad)?;
+    let a: f64 = a.trim().parse().map_err(|_| bad())?;
+    let e: f64 = e.trim().parse().map_err(|_| bad())?;
+    if !a.is_finite() || !e.is_finite() {
+        return Err(bad());
+    }
+    Ok((a, e))
+}
+
+fn parse_up(s: &str) -> Result<Up, String> {
+    match s {
+        "y" => Ok(Up::Y),
+        "z" => Ok(Up::Z),
+        _ => Err(format!("expected y or z, got `{s}`")),
+    }
+}
+
+fn parse_light(s: &str) -> Result<Light, String> {
+    match s {
+        "key" => Ok(Light::Key),
+        "headlight" => Ok(Light::Headlight),
+        _ => Err(format!("expected key or headlight, got `{s}`")),
+    }
+}
+
+#[derive(Serialize)]
+struct PanelOut<'a> {
+    input: String,
+    texture: Option<String>,
+    #[serde(flatten)]
+    stats: &'a PanelStats,
+}
+
+#[derive(Serialize)]
+struct Stats<'a> {
+    output: String,
+    width: u32,
+    height: u32,
+    supersample: u32,
+    view: View,
+    wireframe: bool,
+    same_scale: bool,
+    covered_fraction: f64,
+    panels: Vec<PanelOut<'a>>,
+    load_time_s: f64,
+    time_s: f64,
+}
+
+/// Loads one input as a panel; returns it and the name of the texture used.
+fn load_panel(
+    path: &Path,
+    texture: Option<&Texture>,
+    arg: Option<&str>,
+) -> Result<(Panel, Option<String>)> {
+    let is_obj = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let has_vt = is_obj
+        && std::fs::read(path)
+            .with_context(|| format!("reading {}", path.display()))?
+            .split(|&b| b == b'\n')
+            .any(|l| l.trim_ascii_start().starts_with(b"vt "));
+    if has_vt {
+        let obj = read_textured_obj(path)?;
+        if let Some(tm) = obj.textured {
+            let (tex, name) = match (texture, &obj.texture) {
+                (Some(t), _) => (Some(t.clone()), arg.map(str::to_string)),
+                (None, Some(png)) => (
+                    Some(Texture::Image(
+                        Image::read_png(png)
+                            .with_context(|| format!("texture of {}", path.display()))?,
+                    )),
+                    Some(png.display().to_string()),
+                ),
+                (None, None) => (None, None),
+            };
+            return Ok(match tex {
+                Some(t) => (Panel::textured(tm, t), name),
+                None => (Panel::new(obj.mesh), None),
+            });
+        }
+    }
+    let mesh = super::load_mesh(path)?;
+    let Some(t) = texture else {
+        return Ok((Panel::new(mesh), None));
+    };
+    if let Err(e) = check_unit(mesh.positions()) {
+        bail!(
+            "{}: no texture coordinates and not on the unit sphere ({e}); texture it with `sphereshape texture MESH SPHERE` first",
+            path.display()
+        );
+    }
+    let (tm, _) = textured_mesh(&mesh, mesh.positions())?;
+    Ok((Panel::textured(tm, t.clone()), arg.map(str::to_string)))
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let t0 = std::time::Instant::now();
+    let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
+    let mut panels = Vec::with_capacity(a.meshes.len());
+    let mut names = Vec::with_capacity(a.meshes.len());
+    for p in &a.meshes {
+        let (panel, name) = load_panel(p, texture.as_ref(), a.texture.as_deref())?;
+        panels.push(panel);
+        names.push(name);
+    }
+    let load_time_s = t0.elapsed().as_secs_f64();
+    let n = panels.len() as u32;
+    let cols = a.columns.unwrap_or(n).clamp(1, n.max(1));
+    let rows = n.div_ceil(cols);
+    let (width, height) = a.size.unwrap_or((600 * cols, 600 * rows));
+    let opts = RenderOptions {
+        width,
+        height,
+        columns: a.columns,
+        view: View {
+            azimuth_deg: a.view.0,
+            elevation_deg: a.view.1,
+            up: a.up,
+        },
+        wireframe: a.wireframe,
+        supersample: a.supersample,
+        light: a.light,
+        same_scale: a.same_scale,
+        ..RenderOptions::default()
+    };
+    let t = std::time::Instant::now();
+    let r = render(&panels, &opts)?;
+    let time_s = t.elapsed().as_secs_f64();
+    r.image.write_png(&a.out)?;
+    let stats = Stats {
+        output: a.out.display().to_string(),
+        width,
+        height,
+        supersample: a.supersample,
+        view: opts.view,
+        wireframe: a.wireframe,
+        same_scale: a.same_scale,
+        covered_fraction: r.covered_fraction,
+        panels: a
+            .meshes
+            .iter()
+            .zip(&r.panels)
+            .zip(names)
+            .map(|((p, s), name)| PanelOut {
+                input: p.display().to_string(),
+                texture: name,
+                stats: s,
+            })
+            .collect(),
+        load_time_s,
+        time_s,
+    };
+    super::write_json(&super::stats_path(&a.out, a.json), &stats)?;
+    println!(
+        "{} panel(s), {}x{}, covered {:.3}, render {:.3} s -> {}",
+        n,
+        width,
+        height,
+        r.covered_fraction,
+        time_s,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

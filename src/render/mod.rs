@@ -1,0 +1,37 @@
+//! A small CPU renderer: meshes side by side (a strip or a grid of panels) into one RGB
+//! [`Image`], for pictures of surfaces, parametrizations, geodesic frames and PCA modes.
+//!
+//! Each mesh is centred on its bounding-box centre and scaled so that its bounding sphere
+//! (about that centre) fills [`RenderOptions::fill`] of its panel's smaller side, or with one
+//! scale for all panels ([`RenderOptions::same_scale`]). The camera is orthographic, from an
+//! azimuth and elevation ([`camera::View`]). Triangles are rasterized with exact fixed-point
+//! edge functions and the top-left rule ([`raster`]), depth-tested in a z-buffer, shaded with
+//! Lambert + ambient from interpolated vertex normals, optionally textured and wireframed, and
+//! averaged over s × s samples per pixel ([`scene`]).
+
+pub mod camera;
+pub mod raster;
+pub mod scene;
+
+pub use crate::texture::Image;
+pub use camera::{Camera, Up, View};
+pub use scene::{grid_layout, render, Light, Panel, PanelStats, RenderOptions, Rendered};
+
+/// Errors of the renderer.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// Nothing to render.
+    #[error("no mesh to render")]
+    NoPanels,
+    /// An option is out of range (size, supersampling, ...).
+    #[error("invalid render option: {0}")]
+    InvalidOption(String),
+    /// A panel's texture data are inconsistent with its mesh.
+    #[error("panel {panel}: {message}")]
+    InvalidPanel {
+        /// 0-based panel index.
+        panel: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
