@@ -18,6 +18,9 @@
 //!   search + geodesic descent on SO(3));
 //! - [`kendall`]: Kendall shape space of point clouds in correspondence;
 //! - [`plot`]: line charts and histograms as PNG (convergence curves, ablation summaries).
+//! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
+//!   textured OBJ + MTL + PNG;
+//! - [`render`]: CPU rasterizer of meshes side by side into one RGB image (PNG).
 
 #![deny(missing_docs)]
 
@@ -29,4 +32,6 @@ pub mod mesh;
 pub mod param;
 pub mod plot;
 pub mod remesh;
+pub mod render;
 pub mod sphere;
+pub mod texture;

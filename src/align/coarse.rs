@@ -89,7 +89,10 @@ where
                     }
                 }
             }
-            let na2: f64 = a.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sum();
+            let na2: f64 = a
+                .iter()
+                .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+                .sum();
             Ok(h_from_cov(&m, na2, nb2, group)?.0)
         })
         .collect()

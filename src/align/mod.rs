@@ -59,7 +59,9 @@ pub enum AlignError {
         reason: &'static str,
     },
     /// The two surfaces of a ground-truth evaluation do not share their faces.
-    #[error("face {face} of A is {a:?} but of B is {b:?}: ground truth needs identical connectivity")]
+    #[error(
+        "face {face} of A is {a:?} but of B is {b:?}: ground truth needs identical connectivity"
+    )]
     NotSameConnectivity {
         /// Offending face.
         face: usize,

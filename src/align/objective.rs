@@ -66,7 +66,10 @@ impl<'a> Evaluator<'a> {
         source: NormalSource,
         group: Group,
     ) -> Self {
-        let na2 = a.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sum();
+        let na2 = a
+            .iter()
+            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .sum();
         Evaluator {
             a,
             k,
@@ -148,19 +151,18 @@ impl<'a> Evaluator<'a> {
                         let jt_c = mat_t_vec(j, c);
                         cross(*p, jt_c)
                     })
-                    .reduce(
-                        || [0.0; 3],
-                        |x, y| [x[0] + y[0], x[1] + y[1], x[2] + y[2]],
-                    );
+                    .reduce(|| [0.0; 3], |x, y| [x[0] + y[0], x[1] + y[1], x[2] + y[2]]);
                 grad = grad.map(|g| 2.0 * g);
             } else {
                 let step = 1e-3;
                 for axis in 0..3 {
                     let mut w = [0.0; 3];
                     w[axis] = step;
-                    let rp = crate::sphere::rotation::mat_mul(r, &crate::sphere::rotation::exp_so3(w));
+                    let rp =
+                        crate::sphere::rotation::mat_mul(r, &crate::sphere::rotation::exp_so3(w));
                     w[axis] = -step;
-                    let rm = crate::sphere::rotation::mat_mul(r, &crate::sphere::rotation::exp_so3(w));
+                    let rm =
+                        crate::sphere::rotation::mat_mul(r, &crate::sphere::rotation::exp_so3(w));
                     let hp = self.eval(&rp, false)?.h;
                     let hm = self.eval(&rm, false)?.h;
                     grad[axis] = (hp - hm) / (2.0 * step);

@@ -29,7 +29,11 @@ pub fn check_same_connectivity(
             face,
             surface,
             sphere,
-        } => AlignError::NotSameConnectivity { face, a: surface, b: sphere },
+        } => AlignError::NotSameConnectivity {
+            face,
+            a: surface,
+            b: sphere,
+        },
         other => AlignError::Remesh(other),
     })
 }

@@ -112,11 +112,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if opts.grid == 0 || opts.grid > 4096 {
         bail!("--grid must be between 1 and 4096 cells per cube-face side");
     }
-    let pa = ParametrizedSurface::new(
-        super::load_mesh(&a.a)?,
-        &super::load_mesh(&a.a_sphere)?,
-    )
-    .with_context(|| format!("{} with {}", a.a.display(), a.a_sphere.display()))?;
+    let pa = ParametrizedSurface::new(super::load_mesh(&a.a)?, &super::load_mesh(&a.a_sphere)?)
+        .with_context(|| format!("{} with {}", a.a.display(), a.a_sphere.display()))?;
     let b_sphere = super::load_mesh(&a.b_sphere)?;
     let pb = ParametrizedSurface::new(super::load_mesh(&a.b)?, &b_sphere)
         .with_context(|| format!("{} with {}", a.b.display(), a.b_sphere.display()))?;
@@ -124,10 +121,16 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let ra = remesh_with(&pa, &k, opts.normals)?;
     let remesh_a_time_s = ra.locate_time_s;
     let pb_bar = super::progress_bar(0, "coarse");
-    let result = align(&ra.normals, k.positions(), &pb, &opts, &mut |done, total| {
-        pb_bar.set_length(total as u64);
-        pb_bar.set_position(done as u64);
-    })?;
+    let result = align(
+        &ra.normals,
+        k.positions(),
+        &pb,
+        &opts,
+        &mut |done, total| {
+            pb_bar.set_length(total as u64);
+            pb_bar.set_position(done as u64);
+        },
+    )?;
     pb_bar.finish_and_clear();
     let ground_truth = if a.ground_truth {
         let kp = k.positions();

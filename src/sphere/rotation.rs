@@ -143,7 +143,10 @@ mod tests {
         ] {
             let r = exp_so3(w);
             let angle = rotation_angle(&r);
-            assert!((angle - expect).abs() < 1e-14 * (1.0 + expect), "{w:?}: {angle}");
+            assert!(
+                (angle - expect).abs() < 1e-14 * (1.0 + expect),
+                "{w:?}: {angle}"
+            );
             let rt = mat_mul(&transpose(&r), &r);
             for i in 0..3 {
                 for j in 0..3 {
@@ -158,6 +161,9 @@ mod tests {
         let r = exp_so3([0.0, 0.0, std::f64::consts::FRAC_PI_2]);
         let y = mat_vec(&r, [1.0, 0.0, 0.0]);
         assert!((y[1] - 1.0).abs() < 1e-15 && y[0].abs() < 1e-15);
-        assert_eq!(mat_t_vec(&r, y).map(|c| (c * 1e12).round()), [1e12, 0.0, 0.0]);
+        assert_eq!(
+            mat_t_vec(&r, y).map(|c| (c * 1e12).round()),
+            [1e12, 0.0, 0.0]
+        );
     }
 }
