@@ -146,6 +146,7 @@ fn every_subcommand_has_help() {
         "icosphere",
         "param",
         "remesh",
+        "align",
         "ablate",
         "distance",
         "geodesic",
@@ -467,4 +468,75 @@ fn ablate_writes_tables_convergence_csv_and_png_plots() {
     assert_eq!(n, 0, "only two colours for two energies");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("summary.png"), "{stdout}");
+}
+
+#[test]
+fn align_writes_the_rotated_sphere_and_contract_stats() {
+    let d = tmpdir("align");
+    let input = d.join("blob.obj");
+    sphereshape::io::write_mesh(&input, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    let sphere = d.join("blob_sphere.obj");
+    assert!(bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&sphere)
+        .status()
+        .unwrap()
+        .success());
+    // B: the same surface with its sphere rotated by 90° about z (s ↦ Rᵀs, R = Rz(90°)).
+    let s = sphereshape::io::read_mesh(&sphere).unwrap().mesh;
+    let rot: Vec<[f64; 3]> = s.positions().iter().map(|p| [p[1], -p[0], p[2]]).collect();
+    let b_sphere = d.join("blob_sphere_rot.obj");
+    sphereshape::io::write_mesh(&b_sphere, &s.with_positions(rot).unwrap()).unwrap();
+    let out = d.join("aligned.obj");
+    let o = bin()
+        .arg("align")
+        .arg(&input)
+        .arg(&sphere)
+        .arg(&input)
+        .arg(&b_sphere)
+        .args(["--level", "3", "--ground-truth", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let st: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("aligned.obj.json")).unwrap()).unwrap();
+    for key in [
+        "rotation",
+        "orthogonal",
+        "h",
+        "h_identity",
+        "candidates",
+        "iterations",
+        "time_s",
+        "ground_truth",
+    ] {
+        assert!(st.get(key).is_some(), "missing stats key {key}");
+    }
+    let r = &st["rotation"];
+    // R̂ ≈ Rz(90°): rows (0, −1, 0), (1, 0, 0), (0, 0, 1).
+    assert!((r[0][1].as_f64().unwrap() + 1.0).abs() < 1e-6, "{r}");
+    assert!((r[1][0].as_f64().unwrap() - 1.0).abs() < 1e-6, "{r}");
+    assert!(st["h"].as_f64().unwrap() < 1e-9 * st["h_identity"].as_f64().unwrap());
+    assert_eq!(st["candidates"].as_array().unwrap().len(), 3);
+    // The aligned sphere is the original one.
+    let aligned = sphereshape::io::read_mesh(&out).unwrap().mesh;
+    for (p, q) in aligned.positions().iter().zip(s.positions()) {
+        assert!(sphereshape::mesh::geometry::norm(sphereshape::mesh::geometry::sub(*p, *q)) < 1e-7);
+    }
+    // Bad option: one-line error, exit 2.
+    let o = bin()
+        .arg("align")
+        .arg(&input)
+        .arg(&sphere)
+        .arg(&input)
+        .arg(&b_sphere)
+        .args(["--level", "3", "--top", "0", "-o"])
+        .arg(d.join("never.obj"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!d.join("never.obj").exists());
 }

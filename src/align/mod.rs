@@ -96,11 +96,22 @@ pub struct AlignOptions {
     /// Cube-map cells per face side of B's tabulated normal field for the coarse stage
     /// (default 64: 24,576 cells, ~1.4° wide, far below the coarse spacing).
     pub grid: usize,
+    /// Number of K vertices used by the coarse search: the first `coarse_points` of K (default
+    /// 642; for an icosphere K in its fixed hierarchical order these are exactly the vertices
+    /// of the level-3 icosphere, ~8° apart, plenty for rotations 30° apart). All of K if K
+    /// has fewer.
+    pub coarse_points: usize,
+    /// Descent direction (default: the seed's plain geodesic gradient descent; Gauss–Newton
+    /// preconditioning is available but measured slower on real surfaces, see README).
+    pub method: refine::Method,
     /// Maximum descent steps per candidate (default 300).
     pub max_iterations: usize,
-    /// Descent stops after a step rotating by less than this, radians (default 1e-9, i.e.
-    /// 6e-8°, three orders below the 0.05° recovery target).
+    /// Descent of the winning candidate stops after a step rotating by less than this, radians
+    /// (default 1e-9, i.e. 6e-8°, far below the 0.05° recovery target).
     pub step_tol: f64,
+    /// Every candidate first descends until a step rotates by less than this, radians (default
+    /// 1e-5, 6e-4°: enough to rank the basins); only the best is then polished to `step_tol`.
+    pub screen_tol: f64,
 }
 
 impl Default for AlignOptions {
@@ -112,8 +123,11 @@ impl Default for AlignOptions {
             group: Group::O3,
             normals: NormalSource::Vertex,
             grid: 64,
+            coarse_points: 642,
+            method: refine::Method::Gradient,
             max_iterations: 300,
             step_tol: 1e-9,
+            screen_tol: 1e-5,
         }
     }
 }
@@ -198,10 +212,15 @@ pub fn align(
     // Scored in chunks so the progress bar moves; each chunk is parallel inside.
     let mut scores = Vec::with_capacity(rotations.len());
     let chunk = 64;
+    let nc = opts.coarse_points.clamp(1, k.len());
     for (i, c) in rotations.chunks(chunk).enumerate() {
-        scores.extend(coarse::coarse_scores(c, a_normals, k, opts.group, |p| {
-            grid.lookup(p)
-        })?);
+        scores.extend(coarse::coarse_scores(
+            c,
+            &a_normals[..nc],
+            &k[..nc],
+            opts.group,
+            |p| grid.lookup(p),
+        )?);
         progress(((i + 1) * chunk).min(rotations.len()), rotations.len());
     }
     let mut order: Vec<usize> = (0..rotations.len()).collect();
@@ -234,9 +253,28 @@ pub fn align(
         refinements.push(refine::descend(
             &mut ev,
             c.rotation.rotation,
+            opts.method,
             opts.max_iterations,
-            opts.step_tol,
+            opts.screen_tol.max(opts.step_tol),
         )?);
+    }
+    let lead = (0..refinements.len())
+        .min_by(|&i, &j| refinements[i].h.total_cmp(&refinements[j].h))
+        .unwrap_or(0);
+    if opts.screen_tol > opts.step_tol {
+        let first = refinements[lead].clone();
+        let mut polish = refine::descend(
+            &mut ev,
+            first.rotation,
+            opts.method,
+            opts.max_iterations.saturating_sub(first.iterations),
+            opts.step_tol,
+        )?;
+        // One record per candidate: the winner's covers both phases.
+        polish.h_start = first.h_start;
+        polish.iterations += first.iterations;
+        polish.evaluations += first.evaluations;
+        refinements[lead] = polish;
     }
     let refine_time_s = t1.elapsed().as_secs_f64();
     let time_s = t0.elapsed().as_secs_f64();

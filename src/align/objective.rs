@@ -7,7 +7,7 @@ use super::AlignError;
 use crate::kendall::align::{orthogonal_fit, Group};
 use crate::mesh::geometry::cross;
 use crate::remesh::{NormalSource, ParametrizedSurface};
-use crate::sphere::rotation::{mat_t_vec, mat_vec, Mat3};
+use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, mat_vec, Mat3};
 use rayon::prelude::*;
 
 /// H and U_R from the cross-covariance `m = Σ_v N_A(v) N_B(v; R)ᵀ` and the squared norms:
@@ -39,6 +39,10 @@ pub struct Evaluation {
     pub reflection: bool,
     /// dH/dω of H(R exp([ω]×)) at ω = 0 (zero when not requested).
     pub grad: [f64; 3],
+    /// Gauss–Newton approximation of the Hessian of H in ω, 2 Σ_v B_vᵀ B_v with
+    /// B_v = J_v [p_v]× the derivative of N_B(v; R exp([ω]×)) (U's variation neglected); zero
+    /// when the gradient is not requested or the field is piecewise constant.
+    pub gauss_newton: Mat3,
 }
 
 /// Exact evaluator of H over K for a fixed pair; keeps, per K vertex, the face where the last
@@ -140,29 +144,51 @@ impl<'a> Evaluator<'a> {
             );
         let (h, u, reflection) = h_from_cov(&m, self.na2, nb2, self.group)?;
         let mut grad = [0.0; 3];
+        let mut gauss_newton = [[0.0; 3]; 3];
         if gradient {
             if source == NormalSource::Vertex {
-                grad = self
+                let zero = || ([0.0; 3], [[0.0; 3]; 3]);
+                let (g, gn) = self
                     .work
                     .par_iter()
                     .zip(self.a.par_iter())
-                    .map(|((p, _, j), av)| {
+                    .fold(zero, |(mut g, mut gn), ((p, _, j), av)| {
                         let c = mat_t_vec(&u, *av);
                         let jt_c = mat_t_vec(j, c);
-                        cross(*p, jt_c)
+                        let d = cross(*p, jt_c);
+                        for i in 0..3 {
+                            g[i] += d[i];
+                        }
+                        // B = J [p]×: column i is J (p × e_i).
+                        let px = [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]];
+                        let b = mat_mul(j, &px);
+                        for r in 0..3 {
+                            for q in 0..3 {
+                                gn[r][q] +=
+                                    b[0][r] * b[0][q] + b[1][r] * b[1][q] + b[2][r] * b[2][q];
+                            }
+                        }
+                        (g, gn)
                     })
-                    .reduce(|| [0.0; 3], |x, y| [x[0] + y[0], x[1] + y[1], x[2] + y[2]]);
-                grad = grad.map(|g| 2.0 * g);
+                    .reduce(zero, |(mut g1, mut m1), (g2, m2)| {
+                        for i in 0..3 {
+                            g1[i] += g2[i];
+                            for q in 0..3 {
+                                m1[i][q] += m2[i][q];
+                            }
+                        }
+                        (g1, m1)
+                    });
+                grad = g.map(|x| 2.0 * x);
+                gauss_newton = gn.map(|row| row.map(|x| 2.0 * x));
             } else {
                 let step = 1e-3;
                 for axis in 0..3 {
                     let mut w = [0.0; 3];
                     w[axis] = step;
-                    let rp =
-                        crate::sphere::rotation::mat_mul(r, &crate::sphere::rotation::exp_so3(w));
+                    let rp = mat_mul(r, &exp_so3(w));
                     w[axis] = -step;
-                    let rm =
-                        crate::sphere::rotation::mat_mul(r, &crate::sphere::rotation::exp_so3(w));
+                    let rm = mat_mul(r, &exp_so3(w));
                     let hp = self.eval(&rp, false)?.h;
                     let hm = self.eval(&rm, false)?.h;
                     grad[axis] = (hp - hm) / (2.0 * step);
@@ -174,6 +200,7 @@ impl<'a> Evaluator<'a> {
             u,
             reflection,
             grad,
+            gauss_newton,
         })
     }
 

@@ -1,5 +1,9 @@
-//! Geodesic gradient descent on SO(3): R ← R · exp(−δ [g]×), with g = dH/dω the gradient of
-//! H(R exp([ω]×)) in the basis of the three infinitesimal rotations about x, y, z.
+//! Geodesic descent on SO(3): R ← R · exp(−δ [d]×), with g = dH/dω the gradient of
+//! H(R exp([ω]×)) in the basis of the three infinitesimal rotations about x, y, z, and the
+//! direction d = g ([`Method::Gradient`], the seed's gradient descent) or d = (G + μI)⁻¹ g with
+//! G the Gauss–Newton matrix of H ([`Method::GaussNewton`], default: H is a sum of squared
+//! residuals, so G is a good 3 × 3 metric on so(3); the step is the same geodesic update with a
+//! preconditioned direction, converging in a few steps instead of tens).
 //!
 //! The seed writes the step as exp(−δ A_R) with A_R = Σ_i (∂H/∂t_i) E_i/√2 in the orthonormal
 //! basis E_i/√2 of so(3) (Frobenius inner product); our [g]× is the same direction, its
@@ -17,6 +21,59 @@ use crate::sphere::rotation::{exp_so3, mat_mul, Mat3};
 /// apart, so a candidate's basin is reached in a few steps, while larger steps would jump
 /// between basins.
 pub const MAX_STEP_RAD: f64 = 0.1745;
+
+/// Direction of the geodesic descent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// d = g: plain geodesic gradient descent (seed section 4).
+    Gradient,
+    /// d = (G + μI)⁻¹ g with the Gauss–Newton matrix G (μ = 1e-9 tr G keeps the solve defined);
+    /// falls back to the gradient when G is unavailable (piecewise-constant face normals).
+    GaussNewton,
+}
+
+impl Method {
+    /// Parses `gradient` or `gauss-newton`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "gradient" => Some(Method::Gradient),
+            "gauss-newton" => Some(Method::GaussNewton),
+            _ => None,
+        }
+    }
+}
+
+/// (G + μI)⁻¹ g by Cramer's rule (3 × 3 SPD), or `None` if G is zero or singular.
+fn preconditioned(g: [f64; 3], m: &Mat3) -> Option<[f64; 3]> {
+    let tr = m[0][0] + m[1][1] + m[2][2];
+    if tr <= 0.0 || !tr.is_finite() {
+        return None;
+    }
+    let mu = 1e-9 * tr;
+    let a = [
+        [m[0][0] + mu, m[0][1], m[0][2]],
+        [m[1][0], m[1][1] + mu, m[1][2]],
+        [m[2][0], m[2][1], m[2][2] + mu],
+    ];
+    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    if det <= 0.0 || !det.is_finite() {
+        return None;
+    }
+    let col = |k: usize| {
+        let mut b = a;
+        for r in 0..3 {
+            b[r][k] = g[r];
+        }
+        (b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+            - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+            + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]))
+            / det
+    };
+    Some([col(0), col(1), col(2)])
+}
 
 /// Why and where a descent stopped.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -41,10 +98,16 @@ pub struct Descent {
     pub stop: &'static str,
 }
 
-/// Descends from `r0`.
+/// Descends from `r0` with `method`.
+///
+/// Step control: the trial step δ starts at 1 for Gauss–Newton (its natural length) and at a 2°
+/// rotation for the gradient, is doubled after an accepted step (gradient only), capped at
+/// [`MAX_STEP_RAD`] of rotation, and halved until Armijo's sufficient decrease
+/// H(new) ≤ H − 1e-4 δ ⟨g, d⟩ holds.
 pub fn descend(
     ev: &mut Evaluator<'_>,
     r0: Mat3,
+    method: Method,
     max_iterations: usize,
     step_tol: f64,
 ) -> Result<Descent, AlignError> {
@@ -53,10 +116,9 @@ pub fn descend(
     let h_start = e0.h;
     let mut r = r0;
     let mut e: Evaluation = e0;
-    let gnorm = |g: [f64; 3]| (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    // First trial: a 2° rotation.
-    let mut delta = if gnorm(e.grad) > 0.0 {
-        0.035 / gnorm(e.grad)
+    let norm3 = |g: [f64; 3]| (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    let mut delta_gradient = if norm3(e.grad) > 0.0 {
+        0.035 / norm3(e.grad)
     } else {
         0.0
     };
@@ -64,17 +126,26 @@ pub fn descend(
     let mut stop = "max_iterations";
     while iterations < max_iterations {
         let g = e.grad;
-        let gn = gnorm(g);
+        let gn = norm3(g);
         if gn == 0.0 || !gn.is_finite() {
             stop = "step";
             break;
         }
-        delta = delta.min(MAX_STEP_RAD / gn);
+        let (d, mut delta, newton) = match method {
+            Method::GaussNewton => match preconditioned(g, &e.gauss_newton) {
+                Some(d) if d[0] * g[0] + d[1] * g[1] + d[2] * g[2] > 0.0 => (d, 1.0, true),
+                _ => (g, delta_gradient, false),
+            },
+            Method::Gradient => (g, delta_gradient, false),
+        };
+        let dn = norm3(d);
+        let slope = d[0] * g[0] + d[1] * g[1] + d[2] * g[2];
+        delta = delta.min(MAX_STEP_RAD / dn);
         let mut accepted = None;
-        while delta * gn >= 1e-3 * step_tol {
-            let rt = mat_mul(&r, &exp_so3([-delta * g[0], -delta * g[1], -delta * g[2]]));
+        while delta * dn >= 1e-3 * step_tol {
+            let rt = mat_mul(&r, &exp_so3([-delta * d[0], -delta * d[1], -delta * d[2]]));
             let et = ev.eval(&rt, true)?;
-            if et.h <= e.h - 1e-4 * delta * gn * gn {
+            if et.h <= e.h - 1e-4 * delta * slope {
                 accepted = Some((rt, et));
                 break;
             }
@@ -84,7 +155,7 @@ pub fn descend(
             stop = "line_search";
             break;
         };
-        let angle = delta * gn;
+        let angle = delta * dn;
         r = rt;
         e = et;
         iterations += 1;
@@ -92,7 +163,9 @@ pub fn descend(
             stop = "step";
             break;
         }
-        delta *= 2.0;
+        if !newton {
+            delta_gradient = 2.0 * delta;
+        }
     }
     Ok(Descent {
         rotation: r,
@@ -102,7 +175,7 @@ pub fn descend(
         reflection: e.reflection,
         iterations,
         evaluations: ev.evaluations - start_evals,
-        gradient_norm: gnorm(e.grad),
+        gradient_norm: norm3(e.grad),
         stop,
     })
 }

@@ -3,6 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
+use sphereshape::align::refine::Method;
 use sphereshape::align::{align, truth, AlignOptions, AlignResult};
 use sphereshape::io::write_mesh;
 use sphereshape::kendall::align::Group;
@@ -52,6 +53,14 @@ pub struct Args {
     /// Cube-map cells per face side of B's tabulated field in the coarse search.
     #[arg(long, default_value_t = AlignOptions::default().grid)]
     grid: usize,
+    /// Number of K vertices scored in the coarse search (the first ones: for K in its fixed order,
+    /// 642 = the level-3 icosphere).
+    #[arg(long, default_value_t = AlignOptions::default().coarse_points)]
+    coarse_points: usize,
+    /// Descent direction: `gradient` (the seed's plain geodesic gradient descent, default) or
+    /// `gauss-newton` (preconditioned by the Gauss–Newton matrix of H).
+    #[arg(long, default_value = "gradient", value_parser = parse_method)]
+    descent: Method,
     /// Maximum descent steps per candidate.
     #[arg(long, default_value_t = AlignOptions::default().max_iterations)]
     max_iterations: usize,
@@ -59,6 +68,10 @@ pub struct Args {
     /// the identity, of R̂ and of the oracle rotation against the known vertex correspondence.
     #[arg(long)]
     ground_truth: bool,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    Method::from_name(s).ok_or_else(|| format!("unknown descent `{s}` (gauss-newton, gradient)"))
 }
 
 fn parse_source(s: &str) -> Result<NormalSource, String> {
@@ -106,6 +119,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         },
         normals: a.normal_source,
         grid: a.grid,
+        coarse_points: a.coarse_points,
+        method: a.descent,
         max_iterations: a.max_iterations,
         ..AlignOptions::default()
     };

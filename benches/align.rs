@@ -1,0 +1,69 @@
+//! Alignment of two parametrizations at K level 5 (10,242 points): the whole `align` (normal
+//! grid, coarse search, descent from the top candidates; the target is ≤ 1 s), and one
+//! exact evaluation of H with its gradient, the unit of work of the descent. Case: `paper/spot_hr`
+//! against itself with its sphere rotated by a fixed rotation.
+//!
+//! `cargo bench --bench align`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use sphereshape::align::objective::Evaluator;
+use sphereshape::align::{align, AlignOptions};
+use sphereshape::io::read_mesh;
+use sphereshape::kendall::align::Group;
+use sphereshape::param::{parametrize, ParamOptions};
+use sphereshape::remesh::{remesh_with, NormalSource, ParametrizedSurface};
+use sphereshape::sphere::icosphere;
+use sphereshape::sphere::rotation::{exp_so3, mat_t_vec};
+use std::hint::black_box;
+use std::path::Path;
+
+fn benches(c: &mut Criterion) {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let Ok(m) = read_mesh(&data.join("paper/spot_hr.obj")) else {
+        eprintln!("SKIPPED align bench: ../shared/data/paper/spot_hr.obj not found");
+        return;
+    };
+    let surf = m.mesh;
+    let p = parametrize(&surf, &ParamOptions::default(), &mut |_, _| {}).expect("genus 0");
+    let sphere = surf.with_positions(p.sphere).expect("same size");
+    let r_true = exp_so3([0.9, -1.4, 0.6]);
+    let rotated = sphere
+        .with_positions(
+            sphere
+                .positions()
+                .iter()
+                .map(|q| mat_t_vec(&r_true, *q))
+                .collect(),
+        )
+        .expect("same size");
+    let pa = ParametrizedSurface::new(surf.clone(), &sphere).expect("valid");
+    let pb = ParametrizedSurface::new(surf, &rotated).expect("valid");
+    let k = icosphere(5).expect("level 5");
+    let na = remesh_with(&pa, &k, NormalSource::Vertex)
+        .expect("valid")
+        .normals;
+    let mut g = c.benchmark_group("align_spot_hr_level5");
+    g.sample_size(10);
+    g.bench_function("coarse_and_refine", |b| {
+        b.iter(|| {
+            let r = align(
+                black_box(&na),
+                k.positions(),
+                &pb,
+                &AlignOptions::default(),
+                &mut |_, _| {},
+            )
+            .expect("aligns");
+            black_box(r.h)
+        })
+    });
+    let mut ev = Evaluator::new(&na, k.positions(), &pb, NormalSource::Vertex, Group::O3);
+    g.sample_size(30);
+    g.bench_function("exact_eval_with_gradient", |b| {
+        b.iter(|| black_box(ev.eval(&r_true, true).expect("finite").h))
+    });
+    g.finish();
+}
+
+criterion_group!(align_benches, benches);
+criterion_main!(align_benches);

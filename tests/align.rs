@@ -1,0 +1,218 @@
+//! Alignment of parametrizations by their normal fields: gradient, rotation recovery, the inner
+//! Procrustes, ground truth.
+
+mod common;
+
+use sphereshape::align::objective::Evaluator;
+use sphereshape::align::{align, truth, AlignOptions};
+use sphereshape::io::read_mesh;
+use sphereshape::kendall::align::Group;
+use sphereshape::mesh::shapes::bumpy_blob;
+use sphereshape::mesh::Mesh;
+use sphereshape::param::{parametrize, ParamOptions};
+use sphereshape::remesh::{remesh_with, NormalSource, ParametrizedSurface};
+use sphereshape::sphere::icosphere;
+use sphereshape::sphere::rotation::{
+    exp_so3, mat_mul, mat_t_vec, mat_vec, quaternion_to_matrix, rotation_distance, Mat3,
+};
+
+/// A seeded rotation (splitmix64 → quaternion), never the identity.
+fn seeded_rotation(seed: u64) -> Mat3 {
+    let mut s = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut next = || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    quaternion_to_matrix([next(), next(), next(), next()])
+}
+
+fn param(surf: &Mesh) -> Mesh {
+    let p = parametrize(surf, &ParamOptions::default(), &mut |_, _| {}).unwrap();
+    surf.with_positions(p.sphere).unwrap()
+}
+
+/// B = A with its sphere points s replaced by R_trueᵀ s: then φ_B,R(p) = φ_B(Rᵀp) =
+/// φ_A(R_true Rᵀ p) equals φ_A exactly at R = R_true, which alignment must recover.
+fn rotated_sphere(sphere: &Mesh, r_true: &Mat3) -> Mesh {
+    sphere
+        .with_positions(
+            sphere
+                .positions()
+                .iter()
+                .map(|p| {
+                    let q = mat_t_vec(r_true, *p);
+                    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                    [q[0] / n, q[1] / n, q[2] / n]
+                })
+                .collect(),
+        )
+        .unwrap()
+}
+
+fn recover(surf_a: &Mesh, sphere: &Mesh, surf_b: &Mesh, r_true: &Mat3, level: u32) -> (f64, f64) {
+    let pa = ParametrizedSurface::new(surf_a.clone(), sphere).unwrap();
+    let pb = ParametrizedSurface::new(surf_b.clone(), &rotated_sphere(sphere, r_true)).unwrap();
+    let k = icosphere(level).unwrap();
+    let na = remesh_with(&pa, &k, NormalSource::Vertex).unwrap().normals;
+    let res = align(
+        &na,
+        k.positions(),
+        &pb,
+        &AlignOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert!(res.h <= res.h_identity);
+    (
+        rotation_distance(&res.rotation, r_true).to_degrees(),
+        res.time_s,
+    )
+}
+
+#[test]
+fn analytic_gradient_matches_finite_differences() {
+    let surf = bumpy_blob(3);
+    let sphere = param(&surf);
+    let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
+    let k = icosphere(4).unwrap();
+    let na = remesh_with(&pa, &k, NormalSource::Vertex).unwrap().normals;
+    let pb = ParametrizedSurface::new(surf, &rotated_sphere(&sphere, &seeded_rotation(3))).unwrap();
+    for group in [Group::O3, Group::SO3] {
+        let mut ev = Evaluator::new(&na, k.positions(), &pb, NormalSource::Vertex, group);
+        let r = seeded_rotation(11);
+        let g = ev.eval(&r, true).unwrap().grad;
+        let h = 1e-6;
+        for axis in 0..3 {
+            let mut w = [0.0; 3];
+            w[axis] = h;
+            let hp = ev.eval(&mat_mul(&r, &exp_so3(w)), false).unwrap().h;
+            w[axis] = -h;
+            let hm = ev.eval(&mat_mul(&r, &exp_so3(w)), false).unwrap().h;
+            let fd = (hp - hm) / (2.0 * h);
+            // The field is piecewise smooth (C0 across faces), so central differences over
+            // 1e-6 rad are exact to O(h) only where no K point crosses an edge: a relative
+            // tolerance of 1e-3 of |g| still catches any sign or factor error.
+            let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            assert!(
+                (fd - g[axis]).abs() <= 1e-3 * gn,
+                "{group:?} axis {axis}: analytic {} vs FD {fd}",
+                g[axis]
+            );
+        }
+    }
+}
+
+#[test]
+fn recovers_a_known_rotation_of_a_generated_surface() {
+    let surf = bumpy_blob(3);
+    let sphere = param(&surf);
+    for seed in [1, 2, 3] {
+        let r_true = seeded_rotation(seed);
+        let (err, _) = recover(&surf, &sphere, &surf, &r_true, 4);
+        assert!(err < 0.05, "seed {seed}: {err}°");
+    }
+}
+
+#[test]
+fn the_inner_procrustes_absorbs_a_rigid_motion_of_b() {
+    // B is A rotated in space by Q (and its sphere rotated by R_true): R̂ = R_true and U = Q.
+    let surf = bumpy_blob(3);
+    let sphere = param(&surf);
+    let q = seeded_rotation(42);
+    let moved = surf
+        .with_positions(
+            surf.positions()
+                .iter()
+                .map(|p| {
+                    let x = mat_vec(&q, *p);
+                    [x[0] + 3.0, x[1] - 1.0, x[2]]
+                })
+                .collect(),
+        )
+        .unwrap();
+    let r_true = seeded_rotation(7);
+    let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
+    let pb = ParametrizedSurface::new(moved, &rotated_sphere(&sphere, &r_true)).unwrap();
+    let k = icosphere(4).unwrap();
+    let na = remesh_with(&pa, &k, NormalSource::Vertex).unwrap().normals;
+    let res = align(
+        &na,
+        k.positions(),
+        &pb,
+        &AlignOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert!(rotation_distance(&res.rotation, &r_true).to_degrees() < 0.05);
+    // U maps B's normals onto A's: U = Qᵀ.
+    let qt = sphereshape::sphere::rotation::transpose(&q);
+    assert!(rotation_distance(&res.orthogonal, &qt).to_degrees() < 0.05);
+    assert!(!res.reflection);
+    // Ground truth (same connectivity): the oracle is R_true and its error is ~0, far below
+    // the identity's.
+    let oracle = truth::oracle_rotation(&pa, &pb).unwrap();
+    assert!(rotation_distance(&oracle, &r_true).to_degrees() < 1e-6);
+    let e_id = truth::correspondence_error(
+        &pa,
+        &pb,
+        k.positions(),
+        &sphereshape::sphere::rotation::IDENTITY,
+    )
+    .unwrap();
+    let e_al = truth::correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
+    assert!(e_al < 1e-4 && e_id > 0.1, "aligned {e_al}, identity {e_id}");
+}
+
+#[test]
+fn rotation_recovery_on_the_fixtures_and_paper_meshes() {
+    let Some(data) = common::shared_data("rotation_recovery_on_the_fixtures_and_paper_meshes")
+    else {
+        return;
+    };
+    let mut worst = 0.0f64;
+    for (i, name) in [
+        "fixtures/spot_keenan",
+        "fixtures/spot_low",
+        "fixtures/blub_low",
+        "fixtures/bunny_low",
+        "fixtures/penguin",
+        "fixtures/hand_lowres_closed",
+        "fixtures/wingnut",
+        "paper/spot_hr",
+        "paper/bunny_hr",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let surf = read_mesh(&data.join(format!("{name}.obj"))).unwrap().mesh;
+        let sphere = param(&surf);
+        let r_true = seeded_rotation(100 + i as u64);
+        let (err, t) = recover(&surf, &sphere, &surf, &r_true, 5);
+        eprintln!("{name}: recovered within {err:.2e}° in {t:.3} s");
+        assert!(err < 0.05, "{name}: {err}°");
+        worst = worst.max(err);
+    }
+    eprintln!("worst recovery error {worst:.2e}°");
+}
+
+#[test]
+fn mismatched_connectivity_is_an_error_for_ground_truth() {
+    let a = icosphere(2).unwrap();
+    let b = icosphere(3).unwrap();
+    let pa = ParametrizedSurface::new(a.clone(), &a).unwrap();
+    let pb = ParametrizedSurface::new(b.clone(), &b).unwrap();
+    assert!(truth::oracle_rotation(&pa, &pb).is_err());
+    let k = icosphere(1).unwrap();
+    let e = align(
+        &[[0.0, 0.0, 1.0]],
+        k.positions(),
+        &pb,
+        &AlignOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("normals"), "{e}");
+}
