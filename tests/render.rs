@@ -221,6 +221,7 @@ fn near_triangle_occludes_far_one_in_either_draw_order() {
             mesh,
             uv: Some((vec![[0.25, 0.5], [0.75, 0.5]], vec![[ua; 3], [ub; 3]])),
             texture: Some(Texture::Image(tex.clone())),
+            wireframe: None,
         };
         let img = render(&[panel], &flat).unwrap().image;
         assert_eq!(

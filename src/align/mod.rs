@@ -110,8 +110,13 @@ pub struct AlignOptions {
     /// (default 1e-9, i.e. 6e-8°, far below the 0.05° recovery target).
     pub step_tol: f64,
     /// Every candidate first descends until a step rotates by less than this, radians (default
-    /// 1e-5, 6e-4°: enough to rank the basins); only the best is then polished to `step_tol`.
+    /// 1e-5, 6e-4°: enough to rank the basins); only the best is then polished to `step_tol`
+    /// with all of K.
     pub screen_tol: f64,
+    /// K vertices used while screening the candidates: the first `screen_points` (default 2562,
+    /// the level-4 icosphere for K in its fixed order: 4× cheaper evaluations at level 5, and
+    /// the polish on all of K then starts next to its minimum).
+    pub screen_points: usize,
 }
 
 impl Default for AlignOptions {
@@ -128,6 +133,7 @@ impl Default for AlignOptions {
             max_iterations: 300,
             step_tol: 1e-9,
             screen_tol: 1e-5,
+            screen_points: 2562,
         }
     }
 }
@@ -161,8 +167,11 @@ pub struct AlignResult {
     pub rotation_angle_deg: f64,
     /// The top coarse candidates, best first.
     pub candidates: Vec<Candidate>,
-    /// The descent from each candidate (same order).
+    /// The descent from each candidate (same order); H of the screening phases is on the
+    /// first `screen_points` of K, the winner's final H on all of K.
     pub refinements: Vec<refine::Descent>,
+    /// H of each candidate at the end of its screening descent (on the screening points).
+    pub screen_h: Vec<f64>,
     /// Index of the winning candidate.
     pub best: usize,
     /// Number of coarse rotations evaluated.
@@ -247,11 +256,13 @@ pub fn align(
     let coarse_time_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let mut ev = objective::Evaluator::new(a_normals, k, b, opts.normals, opts.group);
+    let ns = opts.screen_points.clamp(1, k.len());
+    let mut screen =
+        objective::Evaluator::new(&a_normals[..ns], &k[..ns], b, opts.normals, opts.group);
     let mut refinements = Vec::with_capacity(candidates.len());
     for c in &candidates {
         refinements.push(refine::descend(
-            &mut ev,
+            &mut screen,
             c.rotation.rotation,
             opts.method,
             opts.max_iterations,
@@ -261,26 +272,24 @@ pub fn align(
     let lead = (0..refinements.len())
         .min_by(|&i, &j| refinements[i].h.total_cmp(&refinements[j].h))
         .unwrap_or(0);
-    if opts.screen_tol > opts.step_tol {
-        let first = refinements[lead].clone();
-        let mut polish = refine::descend(
-            &mut ev,
-            first.rotation,
-            opts.method,
-            opts.max_iterations.saturating_sub(first.iterations),
-            opts.step_tol,
-        )?;
-        // One record per candidate: the winner's covers both phases.
-        polish.h_start = first.h_start;
-        polish.iterations += first.iterations;
-        polish.evaluations += first.evaluations;
-        refinements[lead] = polish;
-    }
+    let mut ev = objective::Evaluator::new(a_normals, k, b, opts.normals, opts.group);
+    let first = refinements[lead].clone();
+    let mut polish = refine::descend(
+        &mut ev,
+        first.rotation,
+        opts.method,
+        opts.max_iterations,
+        opts.step_tol,
+    )?;
+    // One record per candidate; the winner's covers both phases (its h_start is H on all of K
+    // where the polish started).
+    polish.iterations += first.iterations;
+    polish.evaluations += first.evaluations;
+    let screen_h: Vec<f64> = refinements.iter().map(|r| r.h).collect();
+    refinements[lead] = polish;
     let refine_time_s = t1.elapsed().as_secs_f64();
     let time_s = t0.elapsed().as_secs_f64();
-    let best = (0..refinements.len())
-        .min_by(|&i, &j| refinements[i].h.total_cmp(&refinements[j].h))
-        .unwrap_or(0);
+    let best = lead;
     let h_identity = ev.eval(&IDENTITY, false)?.h;
     let d = &refinements[best];
     Ok(AlignResult {
@@ -295,6 +304,7 @@ pub fn align(
         evaluations: refinements.iter().map(|r| r.evaluations).sum(),
         candidates,
         refinements: refinements.clone(),
+        screen_h,
         best,
         coarse_evaluations: rotations.len(),
         coarse_time_s,

@@ -1,15 +1,16 @@
 //! Geodesic descent on SO(3): R ← R · exp(−δ [d]×), with g = dH/dω the gradient of
 //! H(R exp([ω]×)) in the basis of the three infinitesimal rotations about x, y, z, and the
 //! direction d = g ([`Method::Gradient`], the seed's gradient descent) or d = (G + μI)⁻¹ g with
-//! G the Gauss–Newton matrix of H ([`Method::GaussNewton`], default: H is a sum of squared
-//! residuals, so G is a good 3 × 3 metric on so(3); the step is the same geodesic update with a
-//! preconditioned direction, converging in a few steps instead of tens).
+//! G the Gauss–Newton matrix of H ([`Method::GaussNewton`]: H is a sum of squared residuals, so
+//! G is the natural 3 × 3 metric for it; measured slower on real surfaces, whose piecewise-linear
+//! normal fields make G reflect the sharpest local variation rather than the landscape at the
+//! scale of degrees).
 //!
 //! The seed writes the step as exp(−δ A_R) with A_R = Σ_i (∂H/∂t_i) E_i/√2 in the orthonormal
 //! basis E_i/√2 of so(3) (Frobenius inner product); our [g]× is the same direction, its
 //! coordinates scaled by √2, which only rescales δ. Step control: Armijo backtracking
-//! (sufficient decrease 1e-4 δ|g|², halving), the next trial step doubled after an accepted one
-//! and capped at [`MAX_STEP_RAD`] of rotation. Stop rule, first met: an accepted step rotating by
+//! (sufficient decrease 1e-4 δ⟨g, d⟩, halving) from a Barzilai–Borwein trial step, capped at
+//! [`MAX_STEP_RAD`] of rotation. Stop rule, first met: an accepted step rotating by
 //! less than `step_tol` rad; a line search that needs a step below 1e-3 × `step_tol`; or
 //! `max_iterations`.
 
@@ -101,9 +102,11 @@ pub struct Descent {
 /// Descends from `r0` with `method`.
 ///
 /// Step control: the trial step δ starts at 1 for Gauss–Newton (its natural length) and at a 2°
-/// rotation for the gradient, is doubled after an accepted step (gradient only), capped at
-/// [`MAX_STEP_RAD`] of rotation, and halved until Armijo's sufficient decrease
-/// H(new) ≤ H − 1e-4 δ ⟨g, d⟩ holds.
+/// rotation for the gradient; after an accepted gradient step the next trial is the
+/// Barzilai–Borwein step (Barzilai & Borwein 1988, the secant curvature along the last step),
+/// kept within [0.1, 10] × the last step, or double the last step when the secant curvature is
+/// not positive; every trial is capped at [`MAX_STEP_RAD`] of rotation and halved until Armijo's
+/// sufficient decrease H(new) ≤ H − 1e-4 δ ⟨g, d⟩ holds.
 pub fn descend(
     ev: &mut Evaluator<'_>,
     r0: Mat3,
@@ -156,6 +159,7 @@ pub fn descend(
             break;
         };
         let angle = delta * dn;
+        let g_old = e.grad;
         r = rt;
         e = et;
         iterations += 1;
@@ -164,7 +168,20 @@ pub fn descend(
             break;
         }
         if !newton {
-            delta_gradient = 2.0 * delta;
+            // Barzilai–Borwein: with the step s = −δ d and y = g_new − g_old (both in body-frame
+            // coordinates of so(3); the frame turns by the step itself, a second-order effect),
+            // sᵀs / sᵀy as a multiple of d is δ |d|² / dᵀ(g_old − g_new).
+            let y = [
+                g_old[0] - e.grad[0],
+                g_old[1] - e.grad[1],
+                g_old[2] - e.grad[2],
+            ];
+            let dy = d[0] * y[0] + d[1] * y[1] + d[2] * y[2];
+            delta_gradient = if dy > 0.0 {
+                (delta * dn * dn / dy).clamp(0.1 * delta, 10.0 * delta)
+            } else {
+                2.0 * delta
+            };
         }
     }
     Ok(Descent {

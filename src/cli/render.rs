@@ -26,6 +26,10 @@ pub struct Args {
     /// Draw the visible edges.
     #[arg(long)]
     wireframe: bool,
+    /// Draw the visible edges on these panels only (1-based, comma-separated, e.g. `2,3`: a
+    /// dense input shaded next to its wireframed remesh).
+    #[arg(long, value_delimiter = ',')]
+    wireframe_panels: Vec<usize>,
     /// Camera azimuth,elevation in degrees.
     #[arg(long, default_value = "30,20", value_parser = parse_view, allow_hyphen_values = true)]
     view: (f64, f64),
@@ -155,8 +159,21 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
     let mut panels = Vec::with_capacity(a.meshes.len());
     let mut names = Vec::with_capacity(a.meshes.len());
-    for p in &a.meshes {
-        let (panel, name) = load_panel(p, texture.as_ref(), a.texture.as_deref())?;
+    if let Some(&bad) = a
+        .wireframe_panels
+        .iter()
+        .find(|&&i| i == 0 || i > a.meshes.len())
+    {
+        anyhow::bail!(
+            "--wireframe-panels {bad}: panels are numbered 1 to {}",
+            a.meshes.len()
+        );
+    }
+    for (i, p) in a.meshes.iter().enumerate() {
+        let (mut panel, name) = load_panel(p, texture.as_ref(), a.texture.as_deref())?;
+        if !a.wireframe_panels.is_empty() {
+            panel.wireframe = Some(a.wireframe_panels.contains(&(i + 1)));
+        }
         panels.push(panel);
         names.push(name);
     }

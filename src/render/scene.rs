@@ -24,6 +24,8 @@ pub struct Panel {
     pub uv: Option<UvLayer>,
     /// Texture sampled at the interpolated UVs (requires `uv`).
     pub texture: Option<Texture>,
+    /// Wireframe for this panel only: `None` follows [`RenderOptions::wireframe`].
+    pub wireframe: Option<bool>,
 }
 
 impl Panel {
@@ -33,6 +35,7 @@ impl Panel {
             mesh,
             uv: None,
             texture: None,
+            wireframe: None,
         }
     }
 
@@ -43,6 +46,7 @@ impl Panel {
             mesh,
             uv: Some((uvs, uv_faces)),
             texture: Some(texture),
+            wireframe: None,
         }
     }
 }
@@ -312,6 +316,7 @@ fn render_panel(
     let bg = opts.background.map(f64::from);
     let mut color = vec![bg; n];
     let wire_half = 0.5 * opts.wire_width * f64::from(s);
+    let wireframe = panel.wireframe.unwrap_or(opts.wireframe);
     let base = opts.base_color.map(f64::from);
     let wire = opts.wire_color.map(f64::from);
     let textured = panel.uv.is_some() && panel.texture.is_some();
@@ -328,7 +333,7 @@ fn render_panel(
                 return;
             }
             depth[idx] = z;
-            if opts.wireframe && fr.edge_dist.iter().any(|&d| d < wire_half) {
+            if wireframe && fr.edge_dist.iter().any(|&d| d < wire_half) {
                 color[idx] = wire;
                 return;
             }
