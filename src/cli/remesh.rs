@@ -38,6 +38,10 @@ pub struct Args {
     /// Stats JSON path (default: OUT.json).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Also draw the min-angle histograms of the input and the remesh (percent of triangles per
+    /// 5° bin) into this PNG (needs the quality report).
+    #[arg(long)]
+    histogram: Option<PathBuf>,
     /// Skip the quality report (distances to the input and triangle quality; seconds on 100k
     /// triangles).
     #[arg(long)]
@@ -73,6 +77,9 @@ struct Stats {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
+    if a.no_quality && a.histogram.is_some() {
+        anyhow::bail!("--histogram needs the quality report (drop --no-quality)");
+    }
     let surface = super::load_mesh(&a.mesh)?;
     let sphere = super::load_mesh(&a.sphere)?;
     let k = icosphere(a.level)?;
@@ -91,6 +98,27 @@ pub fn run(a: Args) -> Result<ExitCode> {
         let q = quality_report(&surface, &r.mesh);
         (Some(q), Some(t.elapsed().as_secs_f64()))
     };
+    if let (Some(path), Some(q)) = (&a.histogram, &quality) {
+        let pct = |t: &sphereshape::remesh::quality::TriangleQuality| -> Vec<f64> {
+            t.min_angle_hist
+                .iter()
+                .map(|&c| 100.0 * c as f64 / t.triangles.max(1) as f64)
+                .collect()
+        };
+        let (pi, pr) = (pct(&q.input_quality), pct(&q.remesh_quality));
+        let mut chart = sphereshape::plot::bars::BarChart::histogram(
+            format!(
+                "min angle per triangle: {} and its remesh over K level {}",
+                a.mesh.display(),
+                a.level
+            ),
+            &q.remesh_quality.min_angle_bins_deg,
+            &[("input", &pi), ("remesh", &pr)],
+        );
+        chart.x_label = "smallest angle of the triangle (degrees)".into();
+        chart.y_label = "% of triangles".into();
+        chart.write_png(path, 900, 500)?;
+    }
     write_mesh(&a.out, &r.mesh)?;
     if let Some(p) = &a.npy {
         write_npy_positions(p, r.mesh.positions())?;
