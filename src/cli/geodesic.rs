@@ -1,10 +1,14 @@
-//! `sphereshape geodesic A B --frames N -o DIR`: frames along the shape-space geodesic Λ(t).
+//! `sphereshape geodesic A B --frames N -o DIR [--texture T] [--view AZ,EL] [--size WxH]`:
+//! frames along the shape-space geodesic Λ(t), as meshes, pre-shapes and one PNG strip.
 
+use super::shape_pictures::{require_k, shape_mesh, write_picture, PictureArgs};
 use super::shapes::{group_name, load_shapes, write_preshape_mesh, ShapeArgs};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::Serialize;
 use sphereshape::io::write_npy_positions;
 use sphereshape::kendall::geodesic;
+use sphereshape::render::{Panel, PanelStats};
+use sphereshape::texture::{textured_mesh, write_textured, Texture, TexturedMesh};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -20,10 +24,32 @@ pub struct Args {
     frames: usize,
     #[command(flatten)]
     shape: ShapeArgs,
+    /// Texture the frames (checkerboard, latlong, octants, or an equirectangular PNG) through the
+    /// icosphere K's own sphere points: vertex v of every frame gets the UV of K's point v, so
+    /// the texture follows the correspondence. Needs shapes remeshed over K (K's vertex count
+    /// and faces); frame_KKK.obj then carries `vt` with frame_KKK.mtl and frame_KKK.png.
+    #[arg(long)]
+    texture: Option<String>,
+    /// Resolution WxH of the PNG written next to each textured frame (procedural textures; a
+    /// user PNG is re-encoded as is).
+    #[arg(long, default_value = "2048x1024", value_parser = super::parse_size)]
+    resolution: (u32, u32),
+    #[command(flatten)]
+    picture: PictureArgs,
     /// Output folder: frame_KKK.obj (scaled to the inputs' mean size), frame_KKK.npy (pre-shapes),
-    /// geodesic.json.
+    /// strip.png (one panel per frame, left to right, one scale, one view), geodesic.json.
     #[arg(short = 'o', long)]
     out: PathBuf,
+}
+
+#[derive(Serialize)]
+struct Strip {
+    path: String,
+    width: u32,
+    height: u32,
+    textured: bool,
+    panels: Vec<PanelStats>,
+    time_s: f64,
 }
 
 #[derive(Serialize)]
@@ -33,6 +59,12 @@ struct Json {
     group: &'static str,
     rho: f64,
     frames: Vec<(f64, String)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    k_level: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    texture: Option<String>,
+    strip: Strip,
+    /// Geodesic and frames only (no file I/O, no rendering).
     time_s: f64,
 }
 
@@ -40,36 +72,86 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.frames < 2 {
         anyhow::bail!("--frames must be at least 2");
     }
+    // Before any work, so a bad texture name or non-K input fails at once.
+    let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
     let set = load_shapes(&[a.a.clone(), a.b.clone()], a.shape.template.as_deref())?;
+    let k = match &texture {
+        Some(_) => Some(require_k(set.clouds[0].len(), set.faces.as_deref())?),
+        None => None,
+    };
     std::fs::create_dir_all(&a.out)?;
     let t = std::time::Instant::now();
     let g = geodesic(&set.clouds[0], &set.clouds[1], a.shape.group)?;
     let frames = g.frames(a.frames);
     let time_s = t.elapsed().as_secs_f64();
+    // The UVs depend on K only: computed once and shared by every frame.
+    let uv = match &k {
+        Some((_, km)) => Some(textured_mesh(km, km.positions())?.0.into_parts()),
+        None => None,
+    };
+    let image = match &texture {
+        Some(t) => Some(t.to_image(a.resolution)?),
+        None => None,
+    };
     let mut listed = Vec::new();
-    for (k, f) in frames.iter().enumerate() {
-        let tk = k as f64 / (a.frames - 1) as f64;
-        let p = a.out.join(format!("frame_{k:03}.obj"));
-        write_preshape_mesh(&p, f, set.mean_size, &set.faces)?;
-        write_npy_positions(&a.out.join(format!("frame_{k:03}.npy")), f)?;
+    let mut panels = Vec::with_capacity(frames.len());
+    for (i, f) in frames.iter().enumerate() {
+        let tk = i as f64 / (a.frames - 1) as f64;
+        let p = a.out.join(format!("frame_{i:03}.obj"));
+        match (&uv, &texture, &image, &set.faces) {
+            (Some((_, uvs, uv_faces)), Some(tex), Some(img), Some(faces)) => {
+                let mesh = shape_mesh(f, set.mean_size, faces)?;
+                let tm = TexturedMesh::new(mesh, uvs.clone(), uv_faces.clone())?;
+                write_textured(&p, &tm, img, false)
+                    .with_context(|| format!("writing {}", p.display()))?;
+                panels.push(Panel::textured(tm, tex.clone()));
+            }
+            _ => {
+                write_preshape_mesh(&p, f, set.mean_size, &set.faces)?;
+                if let Some(faces) = &set.faces {
+                    panels.push(Panel::new(shape_mesh(f, set.mean_size, faces)?));
+                }
+            }
+        }
+        write_npy_positions(&a.out.join(format!("frame_{i:03}.npy")), f)?;
         listed.push((tk, p.display().to_string()));
     }
+    let strip_path = a.out.join("strip.png");
+    let t = std::time::Instant::now();
+    let r = write_picture(&strip_path, &panels, panels.len() as u32, &a.picture)?;
+    let strip = Strip {
+        path: strip_path.display().to_string(),
+        width: r.image.width,
+        height: r.image.height,
+        textured: texture.is_some(),
+        panels: r.panels,
+        time_s: t.elapsed().as_secs_f64(),
+    };
     let j = Json {
         a: a.a.display().to_string(),
         b: a.b.display().to_string(),
         group: group_name(a.shape.group),
         rho: g.rho,
         frames: listed,
+        k_level: k.as_ref().map(|(l, _)| *l),
+        texture: a.texture.clone(),
+        strip,
         time_s,
     };
     super::write_json(&a.out.join("geodesic.json"), &j)?;
     println!(
-        "geodesic of length ρ = {:.6} ({}), {} frames in {:.4} s -> {}",
+        "geodesic of length ρ = {:.6} ({}), {} frames in {:.4} s{} -> {} (strip {}x{})",
         g.rho,
         group_name(a.shape.group),
         a.frames,
         time_s,
-        a.out.display()
+        a.texture
+            .as_deref()
+            .map(|t| format!(", textured with {t} through K"))
+            .unwrap_or_default(),
+        a.out.display(),
+        j.strip.width,
+        j.strip.height
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -14,6 +14,7 @@ mod param;
 mod pca;
 mod remesh;
 mod render;
+mod shape_pictures;
 mod shapes;
 mod texture;
 

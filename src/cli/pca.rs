@@ -1,10 +1,13 @@
 //! `sphereshape pca INPUTS... --modes k -o DIR`: tangent PCA at the Fréchet mean.
 
+use super::shape_pictures::{shape_mesh, write_picture, PictureArgs};
 use super::shapes::{group_name, load_shapes, write_preshape_mesh, ShapeArgs};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::Serialize;
 use sphereshape::io::atomic::write_atomic;
 use sphereshape::kendall::{karcher_mean, tangent_pca, MeanOptions};
+use sphereshape::plot::{BarChart, LegendPosition};
+use sphereshape::render::Panel;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,7 +26,12 @@ pub struct Args {
     steps: String,
     #[command(flatten)]
     shape: ShapeArgs,
-    /// Output folder: variance.csv, variance.md, pca.json, mean.obj, mode{j}_{t}sd.obj.
+    #[command(flatten)]
+    picture: PictureArgs,
+    /// Output folder: variance.csv, variance.md, variance.png (bar chart of the variance
+    /// explained per mode and cumulated), pca.json, mean.obj, mode{j}_{t}sd.obj, and modes.png:
+    /// one row per exported mode j (top to bottom), one column per step t in increasing order
+    /// with the mean μ (t = 0) inserted, i.e. the shapes exp_μ(t·σ_j·e_j), one scale, one view.
     #[arg(short = 'o', long)]
     out: PathBuf,
 }
@@ -41,6 +49,10 @@ struct Json<'a> {
     scores: &'a [Vec<f64>],
     tangent_mean_norm: f64,
     mode_meshes: Vec<String>,
+    /// The columns of modes.png: multiples of σ_j (0 = the mean).
+    picture_steps: Vec<f64>,
+    /// modes.png size, when written (not when no mode is kept).
+    picture_size: Option<(u32, u32)>,
     time_s: f64,
 }
 
@@ -54,6 +66,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .map_err(|e| anyhow::anyhow!("--steps {s}: {e}"))
         })
         .collect::<Result<_>>()?;
+    if let Some(s) = steps.iter().find(|s| !s.is_finite()) {
+        anyhow::bail!("--steps: {s} is not a finite number");
+    }
     let set = load_shapes(&a.inputs, a.shape.template.as_deref())?;
     std::fs::create_dir_all(&a.out)?;
     let t = std::time::Instant::now();
@@ -75,6 +90,30 @@ pub fn run(a: Args) -> Result<ExitCode> {
             write_preshape_mesh(&p, &shape, set.mean_size, &set.faces)?;
             written.push(p.display().to_string());
         }
+    }
+    let mut columns: Vec<f64> = steps.iter().copied().chain([0.0]).collect();
+    columns.sort_by(f64::total_cmp);
+    columns.dedup();
+    let mut picture_size = None;
+    if let (Some(faces), true) = (&set.faces, k > 0) {
+        let mut panels = Vec::with_capacity(k * columns.len());
+        for j in 0..k {
+            for &s in &columns {
+                let shape = if s == 0.0 {
+                    mean.mean.clone()
+                } else {
+                    pca.mode_shape(j, s)?
+                };
+                panels.push(Panel::new(shape_mesh(&shape, set.mean_size, faces)?));
+            }
+        }
+        let r = write_picture(
+            &a.out.join("modes.png"),
+            &panels,
+            columns.len() as u32,
+            &a.picture,
+        )?;
+        picture_size = Some((r.image.width, r.image.height));
     }
     let cumulative: Vec<f64> = pca
         .explained
@@ -117,6 +156,28 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         Ok(())
     })?;
+    if !pca.explained.is_empty() {
+        let names: Vec<String> = (1..=pca.explained.len()).map(|j| j.to_string()).collect();
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        let pct = |v: &[f64]| v.iter().map(|e| 100.0 * e).collect::<Vec<f64>>();
+        let (each, cum) = (pct(&pca.explained), pct(&cumulative));
+        let mut chart = BarChart::categories(
+            format!(
+                "tangent PCA of {} shapes: variance explained",
+                set.clouds.len()
+            ),
+            &names,
+            &[("per mode", &each), ("cumulative", &cum)],
+        );
+        chart.x_label = "mode".to_string();
+        chart.y_label = "% of the total variance".to_string();
+        // The cumulative bars reach 100 % on the right; the left is lower.
+        chart.legend = LegendPosition::UpperLeft;
+        let p = a.out.join("variance.png");
+        chart
+            .write_png(&p, 800, 500)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
     let j = Json {
         inputs: a.inputs.iter().map(|p| p.display().to_string()).collect(),
         group: group_name(a.shape.group),
@@ -129,6 +190,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         scores: &pca.scores,
         tangent_mean_norm: pca.tangent_mean_norm,
         mode_meshes: written,
+        picture_steps: columns,
+        picture_size,
         time_s,
     };
     super::write_json(&a.out.join("pca.json"), &j)?;

@@ -52,7 +52,7 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-fn parse_view(s: &str) -> Result<(f64, f64), String> {
+pub(crate) fn parse_view(s: &str) -> Result<(f64, f64), String> {
     let bad = || format!("expected AZIMUTH,ELEVATION in degrees, e.g. 30,20, got `{s}`");
     let (a, e) = s.split_once(',').ok_or_else(bad)?;
     let a: f64 = a.trim().parse().map_err(|_| bad())?;
@@ -63,7 +63,7 @@ fn parse_view(s: &str) -> Result<(f64, f64), String> {
     Ok((a, e))
 }
 
-fn parse_up(s: &str) -> Result<Up, String> {
+pub(crate) fn parse_up(s: &str) -> Result<Up, String> {
     match s {
         "y" => Ok(Up::Y),
         "z" => Ok(Up::Z),
