@@ -173,9 +173,8 @@ for c in "${SPHERESHAPE_VENV:-}/bin/python" "$root/validation/.venv/bin/python";
   if [ -z "$py" ] && [ -x "$c" ]; then py=$c; fi
 done
 if [ -n "$py" ]; then
-  sub=(); [ "$subset" = 1 ] && sub=(--subsample 40)
   GEOMSTATS_BACKEND=numpy "$py" validation/kendall_chain_check.py --bin "$bin" --dir "$h" \
-    --out "$out/check" "${sub[@]}" "${hn[@]}"
+    --out "$out/check" "${hn[@]}"
 else
   echo "SKIPPED kendall_chain_check.py: no Python venv (set PYTHON or SPHERESHAPE_VENV)"
 fi

@@ -18,7 +18,8 @@ pub struct Args {
     /// Shapes in correspondence: meshes sharing one connectivity, or `.npy` clouds (#points by 3).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// Output mesh of the mean shape, scaled to the inputs' mean centroid size.
+    /// Output mesh of the mean shape, scaled to the inputs' mean centroid size; an `.npy` path
+    /// gets the mean pre-shape instead (so `.npy` inputs need no --template).
     #[arg(short = 'o', long)]
     out: PathBuf,
     /// Also write the mean pre-shape (centred, unit Frobenius norm) as #points by 3 `.npy`.
@@ -68,7 +69,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         m => anyhow::bail!("unknown --method {m} (karcher, procrustes)"),
     };
     let time_s = t.elapsed().as_secs_f64();
-    write_preshape_mesh(&a.out, &r.mean, set.mean_size, &set.faces)?;
+    if a.out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    {
+        write_npy_positions(&a.out, &r.mean)?;
+    } else {
+        write_preshape_mesh(&a.out, &r.mean, set.mean_size, &set.faces)?;
+    }
     if let Some(p) = &a.npy {
         write_npy_positions(p, &r.mean)?;
     }
