@@ -92,20 +92,29 @@ fi
 h=$out/horse
 hk=(); for p in "${horses[@]}"; do hk+=("$h/${p}_k$level.obj"); done
 hn=(); for p in "${horses[@]}"; do hn+=("$h/${p}_k$level.npy"); done
-run "$bin" mean "${hk[@]}" -o "$h/mean.obj" --npy "$h/mean.npy" --png "$h/mean.png"
+run "$bin" mean "${hk[@]}" -o "$h/mean.obj" --npy "$h/mean.npy" --png "$h/mean.png" --view 75,10
 run "$bin" mean "${hk[@]}" --group so3 -o "$h/mean_so3.obj" --npy "$h/mean_so3.npy"
 run "$bin" distance "${hn[@]}" -o "$h/distance.csv"
 run "$bin" distance "${hn[@]}" --group so3 -o "$h/distance_so3.csv"
-run "$bin" pca "${hk[@]}" --modes 3 -o "$h/pca"
-run "$bin" geodesic "${hk[0]}" "${hk[${#hk[@]}-1]}" --frames 5 -o "$h/geodesic"
-run "$bin" geodesic "${hk[0]}" "${hk[${#hk[@]}-1]}" --frames 5 --texture checkerboard \
-  --resolution 1024x512 -o "$h/geodesic_textured"
+run "$bin" pca "${hk[@]}" --modes 3 --view 75,10 -o "$h/pca"
+# A side view of the horses (y up, the body along z); the geodesic runs from horse_ref to
+# horse-05 (the last pose in the subset).
+view=(--view 75,10)
+gb=${hk[5]:-${hk[${#hk[@]}-1]}}
+run "$bin" geodesic "${hk[0]}" "$gb" --frames 5 "${view[@]}" -o "$h/geodesic"
+run "$bin" geodesic "${hk[0]}" "$gb" --frames 5 --texture checkerboard \
+  --resolution 1024x512 "${view[@]}" --size 1000x220 -o "$h/geodesic_textured"
 if [ ${#cats[@]} -gt 0 ]; then
   all=("${hn[@]}")
   for p in "${cats[@]}"; do all+=("$out/cat/${p}_k$level.npy"); done
   run "$bin" distance "${all[@]}" -o "$out/distance21.csv"
-  # The picture of the README: 4 horse poses and their mean (seed Figure 9).
-  run "$bin" mean "${hk[1]}" "${hk[2]}" "${hk[3]}" "${hk[4]}" -o "$h/mean4.obj" --png "$h/mean4.png" --size 1000x200
+  # The pictures of the README (docs/img/): 4 horse poses and their mean (seed Figure 9), from
+  # the remeshes and, for comparison, from the raw poses (exact vertex correspondence).
+  run "$bin" mean "${hk[1]}" "${hk[2]}" "${hk[3]}" "${hk[4]}" -o "$h/mean4.obj" --png "$h/mean4.png" \
+    "${view[@]}" --size 1000x220
+  hf=$data/family/sumner_horse_closed
+  run "$bin" mean "$hf/horse-01.obj" "$hf/horse-02.obj" "$hf/horse-03.obj" "$hf/horse-04.obj" \
+    -o "$h/mean4_raw.obj" --png "$h/mean4_raw.png" "${view[@]}" --size 1000x220
 fi
 
 # Figures from the CLI's JSON outputs (plain python3, no third-party module).
@@ -142,7 +151,8 @@ fig["pca"] = {"time_s": p["time_s"], "explained": p["explained"][:3]}
 rows.append(("tangent PCA of the horses (mean + Gram)", "%.4f s" % p["time_s"],
              "first 3 modes explain " + ", ".join("%.1f %%" % (100 * e) for e in p["explained"][:3])))
 g = j(h, "geodesic", "geodesic.json")
-rows.append(("geodesic horse_ref → last pose, 5 frames", "%.4f s" % g["time_s"], "ρ = %.4f" % g["rho"]))
+name = lambda p: os.path.basename(p).rsplit("_k", 1)[0]
+rows.append(("geodesic %s → %s, 5 frames" % (name(g["a"]), name(g["b"])), "%.4f s" % g["time_s"], "ρ = %.4f" % g["rho"]))
 fig["geodesic"] = {"rho": g["rho"], "time_s": g["time_s"]}
 stage = {"param": [], "align": [], "remesh": []}
 for fam in ("horse", "cat"):

@@ -82,4 +82,8 @@ if [ -f "$data/MANIFEST.md" ]; then
   "$venv/bin/python" validation/remesh_reference.py --mesh "$data/paper/bunny_hr.obj" --sphere validation/out/remesh/bunny_hr_sphere.obj \
     --k validation/out/remesh/k6.obj --remesh validation/out/remesh/bunny_hr_k6.obj --name bunny_hr_k6 --out validation/out/remesh
 fi
+if [ -f "$data/MANIFEST.md" ]; then
+  step "Kendall chain on remeshed horse poses vs numpy, scipy, geomstats (validation/family_chain.sh --subset)"
+  PYTHON=$venv/bin/python bash validation/family_chain.sh --subset --bin target/release/sphereshape
+fi
 step "all tests passed"
