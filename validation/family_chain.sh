@@ -33,7 +33,7 @@ while [ $# -gt 0 ]; do
     --reuse) reuse=1 ;;
     --out) out=$2; shift ;;
     --bin) bin=$2; shift ;;
-    -h|--help) sed -n 2,22p "$0"; exit 0 ;;
+    -h|--help) sed -n "2,/^set -euo/p" "$0" | sed "$ d"; exit 0 ;;
     *) echo "family_chain: unknown argument $1" >&2; exit 2 ;;
   esac
   shift
