@@ -83,6 +83,12 @@ if [ -f "$data/MANIFEST.md" ]; then
     --k validation/out/remesh/k6.obj --remesh validation/out/remesh/bunny_hr_k6.obj --name bunny_hr_k6 --out validation/out/remesh
 fi
 if [ -f "$data/MANIFEST.md" ]; then
+  # Enforced: on every ground-truth pair the aligned correspondence error is within 1.5x of the
+  # oracle rotation's and below half the identity's; on the retriangulated bunny below half the
+  # identity's error.
+  step "alignment: ground truth on spot_arap + 2 horse poses, bunny_hr vs its isotropic remesh (validation/align_eval.py)"
+  "$venv/bin/python" validation/align_eval.py --bin target/release/sphereshape --data "$data" --out validation/out/align \
+    --spot-arap --horse-poses horse-01 horse-05 --retriangulated paper/bunny_hr.obj --enforce
   step "Kendall chain on remeshed horse poses vs numpy, scipy, geomstats (validation/family_chain.sh --subset)"
   PYTHON=$venv/bin/python bash validation/family_chain.sh --subset --bin target/release/sphereshape
 fi

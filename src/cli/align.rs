@@ -88,6 +88,9 @@ struct GroundTruth {
     oracle_error: f64,
     /// aligned_error / oracle_error.
     aligned_over_oracle: f64,
+    /// H at the oracle rotation (compare with `h`: lower means the search missed the oracle's
+    /// basin; higher means the normal fields genuinely match better at R̂).
+    oracle_h: f64,
     oracle_rotation: Mat3,
     /// Angle between R̂ and the oracle rotation, degrees.
     aligned_vs_oracle_deg: f64,
@@ -154,11 +157,21 @@ pub fn run(a: Args) -> Result<ExitCode> {
             truth::correspondence_error(&pa, &pb, kp, &sphereshape::sphere::rotation::IDENTITY)?;
         let aligned_error = truth::correspondence_error(&pa, &pb, kp, &result.rotation)?;
         let oracle_error = truth::correspondence_error(&pa, &pb, kp, &oracle)?;
+        let oracle_h = sphereshape::align::objective::Evaluator::new(
+            &ra.normals,
+            kp,
+            &pb,
+            opts.normals,
+            opts.group,
+        )
+        .eval(&oracle, false)?
+        .h;
         Some(GroundTruth {
             identity_error,
             aligned_error,
             oracle_error,
             aligned_over_oracle: aligned_error / oracle_error,
+            oracle_h,
             oracle_rotation: oracle,
             aligned_vs_oracle_deg: rotation_distance(&result.rotation, &oracle).to_degrees(),
         })
@@ -187,8 +200,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     );
     if let Some(g) = &ground_truth {
         println!(
-            "ground truth: correspondence error / sqrt(area): identity {:.5}, aligned {:.5}, oracle {:.5} (aligned/oracle {:.3}; R̂ is {:.3}° from the oracle)",
-            g.identity_error, g.aligned_error, g.oracle_error, g.aligned_over_oracle, g.aligned_vs_oracle_deg
+            "ground truth: correspondence error / sqrt(area): identity {:.5}, aligned {:.5}, oracle {:.5} (aligned/oracle {:.3}; R̂ is {:.3}° from the oracle, where H = {:.6e})",
+            g.identity_error, g.aligned_error, g.oracle_error, g.aligned_over_oracle, g.aligned_vs_oracle_deg, g.oracle_h
         );
     }
     let stats = Stats {
