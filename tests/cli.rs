@@ -180,6 +180,11 @@ fn demo_runs_and_reports_exact_replay() {
     assert_eq!(shapes[0]["param_flips"], 0);
     assert!(shapes[0]["param_log2_energy"].as_f64().unwrap() < 1.0);
     assert_eq!(shapes[2]["valid"], false);
+    // The later stages ran on the valid shapes: remesh close to the surface, known rotation
+    // recovered, picture written.
+    assert!(shapes[0]["remesh_hausdorff_rel"].as_f64().unwrap() < 0.05);
+    assert!(shapes[1]["align_recovery_error_deg"].as_f64().unwrap() < 0.05);
+    assert!(d.join("demo.png").is_file());
 }
 
 #[test]

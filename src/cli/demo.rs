@@ -2,13 +2,18 @@
 
 use anyhow::Result;
 use serde::Serialize;
+use sphereshape::align::{align, AlignOptions};
 use sphereshape::decimate::{decimate, DecimateOptions};
 use sphereshape::io::write_mesh;
+use sphereshape::kendall::align::Group;
 use sphereshape::mesh::check::check;
 use sphereshape::mesh::shapes::{bumpy_blob, peanut, torus};
 use sphereshape::mesh::Mesh;
 use sphereshape::param::{parametrize, ParamOptions};
+use sphereshape::remesh::{quality_report, remesh_with, NormalSource, ParametrizedSurface};
+use sphereshape::render::{render, Panel, RenderOptions};
 use sphereshape::sphere::icosphere;
+use sphereshape::sphere::rotation::{exp_so3, mat_t_vec, rotation_distance};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -42,7 +47,14 @@ struct ShapeSummary {
     param_flips: Option<usize>,
     param_cover_degree: Option<f64>,
     param_time_s: Option<f64>,
+    remesh_hausdorff_rel: Option<f64>,
+    align_recovery_error_deg: Option<f64>,
+    align_time_s: Option<f64>,
 }
+
+/// Remesh level of the demo (2562 points) and the known rotation the alignment must recover.
+const DEMO_K_LEVEL: u32 = 4;
+const DEMO_ROTATION: [f64; 3] = [0.7, -1.1, 0.4];
 
 pub fn run(a: Args) -> Result<ExitCode> {
     std::fs::create_dir_all(&a.out)?;
@@ -51,9 +63,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         ("peanut", peanut(a.level)),
         ("torus", torus(48, 24)),
     ];
-    println!("sphereshape demo: check, decimate (progressive mesh), spherical parametrization (log2 energy), icosphere K");
+    println!("sphereshape demo: check, decimate (progressive mesh), spherical parametrization (log2 energy), remesh over K level {DEMO_K_LEVEL}, alignment recovering a known rotation, Kendall distance");
     println!(
-        "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10} {:>8} {:>8} {:>7} {:>6} {:>8}",
+        "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10} {:>8} {:>8} {:>7} {:>6} {:>8} {:>9} {:>10}",
         "shape",
         "V",
         "F",
@@ -66,9 +78,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         "E log2",
         "l2 eff",
         "flips",
-        "param s"
+        "param s",
+        "Hausd. %",
+        "align err°"
     );
     let mut summaries = Vec::new();
+    let k = icosphere(DEMO_K_LEVEL)?;
+    let mut remeshes: Vec<(String, Mesh, Mesh)> = Vec::new();
     for (name, mesh) in shapes {
         let report = check(&mesh);
         let input_path = a.out.join(format!("{name}.obj"));
@@ -91,6 +107,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             param_flips: None,
             param_cover_degree: None,
             param_time_s: None,
+            remesh_hausdorff_rel: None,
+            align_recovery_error_deg: None,
+            align_time_s: None,
         };
         if s.valid {
             let (pm, stats) = decimate(&mesh, &DecimateOptions::default(), &mut |_| {})?;
@@ -116,11 +135,40 @@ pub fn run(a: Args) -> Result<ExitCode> {
             s.param_flips = Some(r.metrics.flips);
             s.param_cover_degree = Some(r.metrics.cover_degree);
             s.param_time_s = Some(r.time_s);
+
+            let sphere = mesh.with_positions(r.sphere.clone())?;
+            let ps = ParametrizedSurface::new(mesh.clone(), &sphere)?;
+            let rm = remesh_with(&ps, &k, NormalSource::Vertex)?;
+            s.remesh_hausdorff_rel = Some(quality_report(&mesh, &rm.mesh).hausdorff_rel);
+            let p = a.out.join(format!("{name}_k{DEMO_K_LEVEL}.obj"));
+            write_mesh(&p, &rm.mesh)?;
+            s.levels_written.push(p.display().to_string());
+            // B = the same surface with its sphere turned by Rᵀ: alignment must find R.
+            let r_true = exp_so3(DEMO_ROTATION);
+            let turned = sphere.with_positions(
+                sphere
+                    .positions()
+                    .iter()
+                    .map(|q| mat_t_vec(&r_true, *q))
+                    .collect(),
+            )?;
+            let pb = ParametrizedSurface::new(mesh.clone(), &turned)?;
+            let al = align(
+                &rm.normals,
+                k.positions(),
+                &pb,
+                &AlignOptions::default(),
+                &mut |_, _| {},
+            )?;
+            s.align_recovery_error_deg =
+                Some(rotation_distance(&al.rotation, &r_true).to_degrees());
+            s.align_time_s = Some(al.time_s);
+            remeshes.push((name.to_string(), mesh.clone(), rm.mesh));
         }
         let opt =
             |x: Option<f64>, prec: usize| x.map_or("-".to_string(), |v| format!("{v:.prec$}"));
         println!(
-            "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10.4} {:>8} {:>8} {:>7} {:>6} {:>8}",
+            "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>9} {:>10.4} {:>8} {:>8} {:>7} {:>6} {:>8} {:>9} {:>10}",
             s.name,
             s.vertices,
             s.faces,
@@ -141,27 +189,60 @@ pub fn run(a: Args) -> Result<ExitCode> {
             opt(s.param_log2_energy, 4),
             opt(s.param_l2_efficiency, 3),
             s.param_flips.map_or("-".to_string(), |f| f.to_string()),
-            opt(s.param_time_s, 2)
+            opt(s.param_time_s, 2),
+            opt(s.remesh_hausdorff_rel.map(|h| 100.0 * h), 3),
+            s.align_recovery_error_deg
+                .map_or("-".to_string(), |e| format!("{e:.1e}"))
         );
         for p in &s.problems {
             println!("         rejected as expected: {p}");
         }
         summaries.push(s);
     }
-    let k = icosphere(3)?;
-    let kp = a.out.join("icosphere_L3.obj");
+    let kp = a.out.join(format!("icosphere_L{DEMO_K_LEVEL}.obj"));
     write_mesh(&kp, &k)?;
     println!(
-        "icosphere K level 3: {} vertices -> {}",
+        "icosphere K level {DEMO_K_LEVEL}: {} vertices -> {}",
         k.num_vertices(),
         kp.display()
     );
+    if remeshes.len() >= 2 {
+        let d = sphereshape::kendall::align::align(
+            remeshes[0].2.positions(),
+            remeshes[1].2.positions(),
+            Group::O3,
+        )?;
+        println!(
+            "Kendall distance between the {} and {} remeshes over K: rho = {:.6}",
+            remeshes[0].0, remeshes[1].0, d.rho
+        );
+    }
+    if !remeshes.is_empty() {
+        let panels: Vec<Panel> = remeshes
+            .iter()
+            .flat_map(|(_, m, r)| [Panel::new(m.clone()), Panel::new(r.clone())])
+            .collect();
+        let opts = RenderOptions {
+            width: 300 * panels.len() as u32,
+            height: 300,
+            ..RenderOptions::default()
+        };
+        let pic = a.out.join("demo.png");
+        render(&panels, &opts)?.image.write_png(&pic)?;
+        println!(
+            "picture (each shape, then its remesh over K) -> {}",
+            pic.display()
+        );
+    }
     let summary_path = a.out.join("demo.json");
     super::write_json(&summary_path, &summaries)?;
     println!("summary -> {}", summary_path.display());
-    let ok = summaries
-        .iter()
-        .all(|s| !s.valid || (s.replay_exact && s.param_flips == Some(0)));
+    let ok = summaries.iter().all(|s| {
+        !s.valid
+            || (s.replay_exact
+                && s.param_flips == Some(0)
+                && s.align_recovery_error_deg.is_some_and(|e| e < 0.05))
+    });
     Ok(if ok {
         ExitCode::SUCCESS
     } else {
