@@ -27,6 +27,8 @@ export SPHERESHAPE_VENV=$venv
 step "format and lints"
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --quiet -- -D warnings
+# Doc comments are part of the API contract: broken intra-doc links fail too.
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --lib --quiet
 
 step "release build"
 cargo build --release --quiet

@@ -37,10 +37,10 @@ pub struct Evaluation {
     pub u: Mat3,
     /// Whether U_R is a reflection.
     pub reflection: bool,
-    /// dH/dω of H(R exp([ω]×)) at ω = 0 (zero when not requested).
+    /// dH/dω of H(R exp(\[ω\]×)) at ω = 0 (zero when not requested).
     pub grad: [f64; 3],
     /// Gauss–Newton approximation of the Hessian of H in ω, 2 Σ_v B_vᵀ B_v with
-    /// B_v = J_v [p_v]× the derivative of N_B(v; R exp([ω]×)) (U's variation neglected); zero
+    /// B_v = J_v \[p_v\]× the derivative of N_B(v; R exp(\[ω\]×)) (U's variation neglected); zero
     /// when the gradient is not requested or the field is piecewise constant.
     pub gauss_newton: Mat3,
 }
@@ -89,7 +89,7 @@ impl<'a> Evaluator<'a> {
 
     /// H(R), U_R and, when `gradient`, dH/dω. The gradient holds U fixed at U_R, which is exact
     /// because U_R minimizes H over the group (envelope theorem): with p_v = Rᵀv, the rotation
-    /// R exp([ω]×) moves p_v by −ω × p_v, so with |N_B| ≡ 1,
+    /// R exp(\[ω\]×) moves p_v by −ω × p_v, so with |N_B| ≡ 1,
     /// dH/dω = −2 Σ_v ⟨N_A(v), U_R dN_B/dp (p_v × ·)⟩ = 2 Σ_v p_v × (J_vᵀ U_Rᵀ N_A(v)).
     /// For [`NormalSource::Face`] (piecewise-constant field, J = 0 almost everywhere) the gradient
     /// is taken by central differences with a 1e-3 rad step (0.06°, several K spacings at the

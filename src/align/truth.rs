@@ -3,8 +3,8 @@
 //! known.
 //!
 //! For a K vertex v, φ_A(v) lies in face f of A with barycentric coordinates λ; its true image on
-//! B is Σ λ_i X_B[f_i] (the same face of B). The aligned parametrization sends v to φ_B(Rᵀv).
-//! The correspondence error of R is the mean over K of |φ_B(Rᵀv) − Σ λ_i X_B[f_i]|, divided by
+//! B is Σ λ_i X_B\[f_i\] (the same face of B). The aligned parametrization sends v to φ_B(Rᵀv).
+//! The correspondence error of R is the mean over K of |φ_B(Rᵀv) − Σ λ_i X_B\[f_i\]|, divided by
 //! √(area of B) so that it does not depend on the size of the surface.
 //!
 //! Oracle rotation: the rotation that best maps B's sphere points onto A's for corresponding

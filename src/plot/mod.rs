@@ -1,4 +1,4 @@
-//! Charts as PNG files: line charts ([`line`]) and histograms / grouped bar charts ([`bars`]),
+//! Charts as PNG files: line charts ([`mod@line`]) and histograms / grouped bar charts ([`bars`]),
 //! drawn with `plotters` into an in-memory RGB buffer, encoded with `png` and written with
 //! [`write_atomic`], so a reader never sees a half-written picture.
 //!

@@ -49,9 +49,9 @@ pub fn mat_t_vec(a: &Mat3, v: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// `exp([ω]×)`: the rotation by angle |ω| about ω/|ω| (Rodrigues' formula
+/// `exp(\[ω\]×)`: the rotation by angle |ω| about ω/|ω| (Rodrigues' formula
 /// `I + sin θ K + (1 − cos θ) K²` with K the unit axis' cross-product matrix). For |ω| below
-/// 1e-8 the series `I + [ω]× + [ω]×²/2` is used (its error, |ω|³/6 < 1e-24, is below rounding).
+/// 1e-8 the series `I + \[ω\]× + \[ω\]×²/2` is used (its error, |ω|³/6 < 1e-24, is below rounding).
 pub fn exp_so3(w: [f64; 3]) -> Mat3 {
     let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
     let t = t2.sqrt();
