@@ -233,3 +233,65 @@ fn every_shared_genus0_mesh_is_parametrized_bijectively() {
     }
     assert!(count >= 58, "{count}");
 }
+
+/// `ablate` keeps going past a failed combination: the failure is a row marked `failed` with its
+/// message, the other rows and files are written, and the exit code is non-zero (2) only when
+/// every combination failed.
+#[test]
+fn ablate_records_failed_combinations_and_keeps_going() {
+    let dir = std::env::temp_dir().join(format!("sphereshape_param_ablate_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let blob = dir.join("blob.obj");
+    let ring = dir.join("ring.obj");
+    sphereshape::io::write_mesh(&blob, &bumpy_blob(1)).unwrap();
+    // Genus 1: every combination on it fails.
+    sphereshape::io::write_mesh(&ring, &torus(12, 6)).unwrap();
+    let run = |meshes: &[&std::path::Path], out: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_sphereshape"))
+            .arg("ablate")
+            .args(meshes)
+            .args([
+                "--energies",
+                "log2",
+                "--flatten",
+                "exp",
+                "--guards",
+                "50",
+                "-o",
+            ])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let out = dir.join("mixed");
+    let o = run(&[&ring, &blob], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "{csv}");
+    let columns = lines[0].split(',').count();
+    assert!(
+        lines[1].contains(",failed,") && lines[1].contains("genus"),
+        "{csv}"
+    );
+    assert!(lines[2].contains(",ok,"), "{csv}");
+    assert!(
+        lines.iter().all(|l| l.split(',').count() == columns),
+        "{csv}"
+    );
+    assert!(std::fs::read_to_string(out.join("results.md"))
+        .unwrap()
+        .contains("failed:"));
+    for f in [
+        "results.json",
+        "convergence.csv",
+        "summary.png",
+        "convergence_blob.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let o = run(&[&ring], &dir.join("all_failed"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(dir.join("all_failed").join("results.csv").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,5 +1,11 @@
 //! `sphereshape ablate MESH... --energies E,... --flatten F,... --guards G,... -o DIR`: every
 //! combination on every mesh, each result scored under every energy.
+//!
+//! A combination that fails (a mesh that does not load or is not genus 0, an option out of range,
+//! a parametrization error) becomes a row with `status = failed` and its error message; the other
+//! rows, tables and plots are still written. Exit code: 0 when at least one combination succeeded
+//! (and no map has a flip), 1 when a successful map has a flip (cannot happen by construction; a
+//! tripwire), 2 when every combination failed.
 
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -43,10 +49,23 @@ struct Row {
     energy_name: &'static str,
     flatten: &'static str,
     max_anisotropy_threshold: Option<f64>,
+    /// `ok` or `failed`.
+    status: &'static str,
+    /// The error of a failed combination (with its causes), else absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<String>,
+    /// The map's measures (absent for a failed combination).
     #[serde(flatten)]
-    metrics: MapMetrics,
+    metrics: Option<MapMetrics>,
     time_s: f64,
     levels: Vec<LevelStats>,
+}
+
+/// One line of an error and its causes (`a: b: c`), for tables and CSV (commas become `;`).
+fn one_line(e: &anyhow::Error) -> String {
+    format!("{e:#}")
+        .replace(['\n', '\r'], " ")
+        .replace(',', ";")
 }
 
 fn list<T>(s: &str, parse: impl Fn(&str) -> Option<T>, what: &str) -> Result<Vec<T>> {
@@ -75,7 +94,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let mut rows = Vec::with_capacity(total);
     let mut flips = 0;
     for path in &a.meshes {
-        let mesh = super::load_mesh(path)?;
+        let loaded = super::load_mesh(path);
         for &energy in &energies {
             for &flatten in &flattens {
                 for &guard in &guards {
@@ -85,24 +104,51 @@ pub fn run(a: Args) -> Result<ExitCode> {
                         max_anisotropy: guard,
                         ..Default::default()
                     };
-                    let r = parametrize(&mesh, &opts, &mut |_, _| {}).with_context(|| {
-                        format!(
-                            "{} with {}/{}",
-                            path.display(),
-                            energy.name(),
-                            flatten.name()
-                        )
-                    })?;
-                    flips += r.metrics.flips;
-                    rows.push(Row {
+                    let run = loaded
+                        .as_ref()
+                        .map_err(|e| anyhow::anyhow!("{e:#}"))
+                        .and_then(|mesh| {
+                            parametrize(mesh, &opts, &mut |_, _| {}).map_err(anyhow::Error::from)
+                        })
+                        .with_context(|| {
+                            format!(
+                                "{} with {}/{}",
+                                path.display(),
+                                energy.name(),
+                                flatten.name()
+                            )
+                        });
+                    let vertices = loaded.as_ref().map_or(0, |m| m.num_vertices());
+                    let row = Row {
                         mesh: path.display().to_string(),
-                        vertices: mesh.num_vertices(),
+                        vertices,
                         energy_name: energy.name(),
                         flatten: flatten.name(),
                         max_anisotropy_threshold: guard,
-                        metrics: r.metrics,
-                        time_s: r.time_s,
-                        levels: r.levels,
+                        status: "ok",
+                        error: None,
+                        metrics: None,
+                        time_s: f64::NAN,
+                        levels: Vec::new(),
+                    };
+                    rows.push(match run {
+                        Ok(r) => {
+                            flips += r.metrics.flips;
+                            Row {
+                                metrics: Some(r.metrics),
+                                time_s: r.time_s,
+                                levels: r.levels,
+                                ..row
+                            }
+                        }
+                        Err(e) => {
+                            pb.suspend(|| eprintln!("sphereshape: ablate: failed: {e:#}"));
+                            Row {
+                                status: "failed",
+                                error: Some(one_line(&e)),
+                                ..row
+                            }
+                        }
                     });
                     pb.inc(1);
                 }
@@ -113,16 +159,30 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let names: Vec<&str> = Energy::ALL.iter().map(|e| e.name()).collect();
     let guard_str = |g: Option<f64>| g.map_or("none".to_string(), |t| t.to_string());
     write_atomic(&a.out.join("results.csv"), |w| {
-        write!(w, "mesh,vertices,energy,flatten,guard,flips,cover_degree,l2_efficiency,mean_angle_distortion,mean_abs_log_area_ratio,max_anisotropy,time_s")?;
+        write!(w, "mesh,vertices,energy,flatten,guard,status,error,flips,cover_degree,l2_efficiency,mean_angle_distortion,mean_abs_log_area_ratio,max_anisotropy,time_s")?;
         for n in &names {
             write!(w, ",E_{n}")?;
         }
         writeln!(w)?;
         for r in &rows {
-            let m = &r.metrics;
+            let Some(m) = &r.metrics else {
+                // A failed combination: its keys and error, the measures empty.
+                writeln!(
+                    w,
+                    "{},{},{},{},{},failed,{}{}",
+                    r.mesh,
+                    r.vertices,
+                    r.energy_name,
+                    r.flatten,
+                    guard_str(r.max_anisotropy_threshold),
+                    r.error.as_deref().unwrap_or(""),
+                    ",".repeat(7 + names.len())
+                )?;
+                continue;
+            };
             write!(
                 w,
-                "{},{},{},{},{},{},{:?},{:?},{:?},{:?},{:?},{:?}",
+                "{},{},{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
                 r.mesh,
                 r.vertices,
                 r.energy_name,
@@ -155,7 +215,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
         writeln!(w)?;
         writeln!(w, "|{}", "---|".repeat(8 + names.len()))?;
         for r in &rows {
-            let m = &r.metrics;
+            let Some(m) = &r.metrics else {
+                writeln!(
+                    w,
+                    "| {} | {} | {} | {} | failed: {} |{}",
+                    r.mesh,
+                    r.energy_name,
+                    r.flatten,
+                    guard_str(r.max_anisotropy_threshold),
+                    r.error.as_deref().unwrap_or("").replace('|', "/"),
+                    " |".repeat(3 + names.len())
+                )?;
+                continue;
+            };
             write!(
                 w,
                 "| {} | {} | {} | {} | {} | {:.4} | {:.1} | {:.2} |",
@@ -199,14 +271,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         Ok(())
     })?;
-    let pngs = write_plots(&a.out, &rows, guards.len())?;
+    // Plots show the successful runs only (a failed one has no curve and no measures).
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.metrics.is_some()).collect();
+    let failed = rows.len() - ok.len();
+    let pngs = if ok.is_empty() {
+        Vec::new()
+    } else {
+        write_plots(&a.out, &ok, guards.len())?
+    };
     println!(
-        "{} runs -> {}/results.{{csv,json,md}}, convergence.csv, {}",
+        "{} runs ({} failed) -> {}/results.{{csv,json,md}}, convergence.csv, {}",
         rows.len(),
+        failed,
         a.out.display(),
         pngs.join(", ")
     );
-    Ok(if flips == 0 {
+    Ok(if ok.is_empty() {
+        ExitCode::from(2)
+    } else if flips == 0 {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -267,7 +349,7 @@ fn curve(levels: &[LevelStats]) -> (Vec<(f64, f64)>, Vec<usize>) {
 }
 
 /// Writes convergence_<mesh>.png per mesh and summary.png; returns the file names.
-fn write_plots(out: &Path, rows: &[Row], n_guards: usize) -> Result<Vec<String>> {
+fn write_plots(out: &Path, rows: &[&Row], n_guards: usize) -> Result<Vec<String>> {
     let mut meshes: Vec<&str> = Vec::new();
     for r in rows {
         if !meshes.contains(&r.mesh.as_str()) {
@@ -286,7 +368,7 @@ fn write_plots(out: &Path, rows: &[Row], n_guards: usize) -> Result<Vec<String>>
     };
     let mut written = Vec::new();
     for (mesh, name) in meshes.iter().zip(&short) {
-        let runs: Vec<&Row> = rows.iter().filter(|r| r.mesh == *mesh).collect();
+        let runs: Vec<&Row> = rows.iter().copied().filter(|r| r.mesh == *mesh).collect();
         let mut chart = LineChart::new(format!("Convergence: {mesh}"));
         chart.x_label = "sweeps, cumulative over levels (dot: a level starts)".into();
         chart.y_label = "objective / its final value".into();
@@ -339,7 +421,7 @@ fn write_plots(out: &Path, rows: &[Row], n_guards: usize) -> Result<Vec<String>>
     let value = |mesh: &str, combo: &str, f: &dyn Fn(&Row) -> f64| {
         rows.iter()
             .find(|r| r.mesh == mesh && label(r) == combo)
-            .map_or(0.0, f)
+            .map_or(0.0, |r| f(r))
     };
     let per_mesh = |f: &dyn Fn(&Row) -> f64| -> Vec<Vec<f64>> {
         meshes
@@ -347,8 +429,13 @@ fn write_plots(out: &Path, rows: &[Row], n_guards: usize) -> Result<Vec<String>>
             .map(|m| combos.iter().map(|c| value(m, c, f)).collect())
             .collect()
     };
-    let log2 = per_mesh(&|r| r.metrics.energies.get("log2").copied().unwrap_or(f64::NAN));
-    let aniso = per_mesh(&|r| r.metrics.max_anisotropy);
+    let log2 = per_mesh(&|r| {
+        r.metrics
+            .as_ref()
+            .and_then(|m| m.energies.get("log2").copied())
+            .unwrap_or(f64::NAN)
+    });
+    let aniso = per_mesh(&|r| r.metrics.as_ref().map_or(f64::NAN, |m| m.max_anisotropy));
     let cats: Vec<&str> = combos.iter().map(String::as_str).collect();
     let series = |v: &[Vec<f64>]| -> Vec<(String, Vec<f64>)> {
         short.iter().cloned().zip(v.iter().cloned()).collect()

@@ -6,7 +6,8 @@
 //! counter-clockwise sector from the direction of `r` to that of `l` at `p_s`, makes every new
 //! triangle a small perturbation of a positively oriented one, so for small enough ε all are
 //! positive: ε is halved from a quarter of the shortest arc at `s` until the exact predicate says
-//! so.
+//! so. When `s` lies (to rounding) on the great circle of one of its ring edges, the bisector can
+//! be on the wrong side of it for every ε; other directions through the sector are then tried.
 
 use super::objective::Objective;
 use super::optimize::{star_positive, INSERT_ARC_SLACK};
@@ -71,6 +72,16 @@ fn norm3(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// Directions tried for the ε-perturbation, as fractions of the survivor's sector from r to l:
+/// the bisector, then the odd multiples of 1/32 from the middle outwards, alternating sides (the
+/// extremes 1/32 and 31/32 stay strictly inside the sector, where (n, s, r) and (n, l, s) are
+/// positive for small ε; 1/32 of a sector is fine enough to hit a half-plane's worth of
+/// admissible directions).
+const SECTOR_FRACTIONS: [f64; 17] = [
+    0.5, 0.46875, 0.53125, 0.40625, 0.59375, 0.34375, 0.65625, 0.28125, 0.71875, 0.21875, 0.78125,
+    0.15625, 0.84375, 0.09375, 0.90625, 0.03125, 0.96875,
+];
+
 /// Halvings of ε before giving up (2^-60 of the local edge length is far below f64 resolution).
 const MAX_HALVINGS: usize = 60;
 
@@ -89,8 +100,11 @@ pub fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamErr
     let a_r = dir(sphere[rec.right as usize]);
     let a_l = dir(sphere[rec.left as usize]);
     let sector = (a_l - a_r).rem_euclid(TAU);
-    let a = a_r + 0.5 * sector;
-    let t = [0, 1, 2].map(|i| a.cos() * t1[i] + a.sin() * t2[i]);
+    // Tangent direction at angle `frac` of the way through the sector (0.5 = its bisector).
+    let direction = |frac: f64| {
+        let a = a_r + frac * sector;
+        [0, 1, 2].map(|i| a.cos() * t1[i] + a.sin() * t2[i])
+    };
     let mut eps = f64::INFINITY;
     for &f in conn.vertex_faces(rec.survivor) {
         for w in conn.face(f) {
@@ -129,17 +143,31 @@ pub fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamErr
     if let Some((q, _)) = best {
         return Ok(q);
     }
-    for _ in 0..MAX_HALVINGS {
-        let q0 = [0, 1, 2].map(|i| ps[i] + eps * t[i]);
-        let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
-        let q = q0.map(|x| x / n);
-        // The predicate substitutes q for the removed vertex; its old slot value is never read.
-        if star_positive(conn, sphere, rec.removed, ps, q, INSERT_ARC_SLACK)
-            && obj.vertex::<f64>(rec.removed, q).is_finite()
-        {
-            return Ok(deepen(obj, rec.removed, q));
+    // The bisector makes the new triangles (n, s, r) and (n, l, s) as fat as possible, so it is
+    // tried first. It fails when s sits (to rounding) on the great circle of one of its own ring
+    // edges w–w′: det[s, w, w′] > 0 is then a few ulps, and every direction towards the wrong
+    // side of that circle flips (n, w, w′) however small ε is. An energy with no barrier at a
+    // spherical degeneracy leaves vertices there (the `chord` flattening: the planar triangle
+    // through three points of one great circle is not degenerate, so its energy is finite across
+    // a spherical flip and only the exact predicate stops the descent). The triangles (n, w, w′)
+    // only constrain the direction to a half-plane, and the sector is the other constraint, so
+    // other directions through the sector are tried next, nearest the bisector first.
+    for frac in SECTOR_FRACTIONS {
+        let t = direction(frac);
+        let mut e = eps;
+        for _ in 0..MAX_HALVINGS {
+            let q0 = [0, 1, 2].map(|i| ps[i] + e * t[i]);
+            let n = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
+            let q = q0.map(|x| x / n);
+            // The predicate substitutes q for the removed vertex; its old slot value is never
+            // read.
+            if star_positive(conn, sphere, rec.removed, ps, q, INSERT_ARC_SLACK)
+                && obj.vertex::<f64>(rec.removed, q).is_finite()
+            {
+                return Ok(deepen(obj, rec.removed, q));
+            }
+            e *= 0.5;
         }
-        eps *= 0.5;
     }
     Err(ParamError::Insertion {
         vertex: rec.removed,
