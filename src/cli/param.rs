@@ -46,6 +46,9 @@ pub struct Args {
     /// Newton passes over a restored vertex and its neighbours after each split.
     #[arg(long, default_value_t = ParamOptions::default().local_passes)]
     local_passes: usize,
+    /// Rounds of the final guard pass on the triangles still above the threshold (0 = off).
+    #[arg(long, default_value_t = ParamOptions::default().polish_rounds)]
+    polish_rounds: usize,
     /// Over-relaxation ω of the Newton step (0 < ω < 2).
     #[arg(long, default_value_t = ParamOptions::default().over_relaxation)]
     over_relaxation: f64,
@@ -106,6 +109,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         final_sweeps: a.final_sweeps,
         tol: a.tol,
         local_passes: a.local_passes,
+        polish_rounds: a.polish_rounds,
         over_relaxation: a.over_relaxation,
         seed: a.seed,
     };

@@ -96,6 +96,14 @@ pub struct ParamOptions {
     pub tol: f64,
     /// Newton passes over the restored vertex and its neighbours after each split. Default 2.
     pub local_passes: usize,
+    /// Rounds of the final guard pass (see [`polish_guard`]; only with a guard): after the finest level's sweeps, the
+    /// vertices of the triangles still above the threshold τ (and their neighbours) take Newton
+    /// steps under a guard
+    /// [`POLISH_STIFFNESS`] times stiffer whose knee is at [`POLISH_MARGIN`]·τ, until no
+    /// triangle is above τ or the rounds run out. The soft guard alone balances its penalty
+    /// against the energy's pull and leaves a few triangles slightly above τ (bunny_hr: 50.7);
+    /// the pass touches only those few stars. Default 10 (bunny_hr needs 2–3); 0 disables it.
+    pub polish_rounds: usize,
     /// Seed of the base tetrahedron's rotation: 0 = canonical position; other values a
     /// deterministic pseudo-random rotation (same seed, same output).
     pub seed: u64,
@@ -115,6 +123,7 @@ impl Default for ParamOptions {
             final_sweeps: 60,
             tol: 1e-4,
             local_passes: 2,
+            polish_rounds: 10,
             seed: 0,
         }
     }
@@ -125,7 +134,8 @@ impl Default for ParamOptions {
 pub struct LevelStats {
     /// Vertices at this level.
     pub vertices: usize,
-    /// Chosen energy of the level map after its sweeps (pure energy, without the guard).
+    /// Chosen energy of the level map after its sweeps and, at the finest level, the final guard
+    /// pass (pure energy, without the guard).
     pub energy: f64,
     /// Objective (energy + guard) after each sweep, the first entry before any sweep.
     pub history: Vec<f64>,
@@ -183,6 +193,87 @@ fn refresh_frames(
         area += frames[f as usize].area;
     }
     area
+}
+
+/// Stiffness of the final guard pass: its guard weight is this multiple of
+/// [`ParamOptions::guard_weight`]. 100 makes the penalty of a triangle 2 % past the knee
+/// (≈ 100·λ·0.02²/#F) outweigh the energy gradient that held it there under the soft guard, while
+/// the pass only moves the few vertices of offending triangles, so the energy barely changes.
+pub const POLISH_STIFFNESS: f64 = 100.0;
+
+/// Knee of the final guard pass as a fraction of τ (0.995): a knee exactly at τ leaves the
+/// triangles balanced a hair above τ again (bunny_hr, λ × 1000: 50.0008, and the pass did not
+/// settle); 0.5 % inside lands them below τ. Measured on bunny_hr (× 100, rings moved too): knee
+/// 0.98 / 0.99 / 0.995 τ give log2 0.3009 / 0.3001 / 0.2998 (0.2995 before the pass), each with
+/// max Γ/γ ≤ 50: the deeper knee squeezes the 309 offending triangles further than needed.
+pub const POLISH_MARGIN: f64 = 0.995;
+
+/// Final guard pass: for up to `rounds` rounds, every vertex of a live face whose Γ/γ exceeds
+/// `tau`, and every neighbour of such a vertex, takes one Newton step ([`newton_step`], over-relaxation `omega`) on the objective of
+/// `params` with its guard replaced by one [`POLISH_STIFFNESS`] times stiffer with knee
+/// [`POLISH_MARGIN`]·τ. Vertices are visited one at a time in increasing index (deterministic,
+/// independent of the thread count); each step is flip-free as every step of the optimizer is.
+/// Returns the number of faces still above τ.
+pub fn polish_guard(
+    params: &Params,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    live: &[u32],
+    tau: f64,
+    rounds: usize,
+    omega: f64,
+) -> usize {
+    let t_tau = 0.5 * (tau + 1.0 / tau);
+    let knee = POLISH_MARGIN * tau;
+    let Some(g) = params.guard else {
+        return 0;
+    };
+    let stiff = Params {
+        guard: Some(Guard {
+            t_max: 0.5 * (knee + 1.0 / knee),
+            weight: g.weight * POLISH_STIFFNESS,
+        }),
+        ..*params
+    };
+    let offending = |sphere: &[[f64; 3]]| -> Vec<u32> {
+        live.iter()
+            .copied()
+            .filter(|&f| {
+                let p = conn.face(f).map(|v| sphere[v as usize]);
+                let (ff, d) = flatten::invariants(p, &params.frames[f as usize], params.flatten);
+                ff / (2.0 * d) > t_tau
+            })
+            .collect()
+    };
+    let mut bad = offending(sphere);
+    for _ in 0..rounds {
+        if bad.is_empty() {
+            break;
+        }
+        let mut verts: Vec<u32> = bad.iter().flat_map(|&f| conn.face(f)).collect();
+        // Their neighbours move too, so that the energy around a squeezed sliver relaxes with it.
+        let mut ring = Vec::new();
+        for v in verts.clone() {
+            conn.one_ring_into(v, &mut ring);
+            verts.extend_from_slice(&ring);
+        }
+        verts.sort_unstable();
+        verts.dedup();
+        for v in verts {
+            let step = newton_step(
+                &Objective {
+                    params: &stiff,
+                    conn,
+                    sphere,
+                },
+                v,
+                omega,
+            );
+            sphere[v as usize] = step.position;
+        }
+        bad = offending(sphere);
+    }
+    bad.len()
 }
 
 /// Objective total over the live faces.
@@ -259,7 +350,8 @@ pub fn parametrize(
                        frames: &[SurfaceFrame],
                        live: &[u32],
                        area: f64,
-                       max_sweeps: usize|
+                       max_sweeps: usize,
+                       polish: bool|
      -> (f64, Vec<f64>) {
         let params = Params {
             frames,
@@ -305,6 +397,17 @@ pub fn parametrize(
             if dec <= opts.tol * e || !active.iter().any(|&a| a) {
                 break;
             }
+        }
+        if let (true, Some(tau)) = (polish, opts.max_anisotropy) {
+            polish_guard(
+                &params,
+                conn,
+                sphere,
+                live,
+                tau,
+                opts.polish_rounds,
+                opts.over_relaxation,
+            );
         }
         let pure = Params {
             guard: None,
@@ -377,8 +480,15 @@ pub fn parametrize(
             } else {
                 opts.level_sweeps
             };
-            let (energy, history) =
-                relax_level(&conn, &mut sphere, &frames, &live_faces, level_area, sweeps);
+            let (energy, history) = relax_level(
+                &conn,
+                &mut sphere,
+                &frames,
+                &live_faces,
+                level_area,
+                sweeps,
+                live == nv,
+            );
             levels.push(LevelStats {
                 vertices: live,
                 energy,
@@ -400,6 +510,7 @@ pub fn parametrize(
             &live_faces,
             level_area,
             opts.final_sweeps,
+            true,
         );
         levels.push(LevelStats {
             vertices: nv,
