@@ -545,3 +545,41 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!d.join("never.obj").exists());
 }
+
+#[test]
+fn ablate_remesh_level_scores_every_result_over_k() {
+    let d = tmpdir("ablate-remesh");
+    let blob = d.join("blob.obj");
+    sphereshape::io::write_mesh(&blob, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    let out = d.join("out");
+    let o = bin()
+        .arg("ablate")
+        .arg(&blob)
+        .args(["--energies", "log2,conformal", "--flatten", "exp"])
+        .args(["--guards", "50", "--remesh-level", "3", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (h, a45) = (
+        col("remesh_hausdorff_rel"),
+        col("remesh_above_45deg_percent"),
+    );
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        let hr: f64 = r[h].parse().unwrap();
+        assert!(hr > 0.0 && hr < 0.1, "{hr}");
+    }
+    // The conformal map keeps K's angles better than the log2 map (it ignores area).
+    let pct = |r: &Vec<&str>| r[a45].parse::<f64>().unwrap();
+    assert!(pct(&rows[1]) > pct(&rows[0]), "{csv}");
+    assert!(out.join("remesh_min_angle_blob.png").is_file());
+}

@@ -10,8 +10,11 @@
 use anyhow::{Context, Result};
 use serde::Serialize;
 use sphereshape::io::atomic::write_atomic;
+use sphereshape::mesh::Mesh;
 use sphereshape::param::{parametrize, Energy, Flatten, LevelStats, MapMetrics, ParamOptions};
 use sphereshape::plot::{self, BarChart, LineChart, LineSeries, Panel};
+use sphereshape::remesh::{quality_report, remesh_with, NormalSource, ParametrizedSurface};
+use sphereshape::sphere::icosphere;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -40,6 +43,56 @@ pub struct Args {
     /// summary.png (final log2 energy and max Γ/γ per combination, one bar per mesh).
     #[arg(short = 'o', long)]
     out: PathBuf,
+    /// Also remesh every result over the icosphere K of this level and score the remesh
+    /// (Hausdorff / bbox diagonal, min-angle statistics, aspect ratio): extra columns in the
+    /// tables and one remesh_min_angle_<mesh>.png per mesh (min-angle histogram per
+    /// combination). Shows how the energy shapes the triangles a common K pulls back.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=7))]
+    remesh_level: Option<u32>,
+}
+
+/// Triangle quality of one result remeshed over K.
+#[derive(Serialize)]
+struct RemeshScore {
+    level: u32,
+    hausdorff_rel: f64,
+    mean_min_angle_deg: f64,
+    /// Percent of remesh triangles with a min angle below 10°.
+    below_10deg_percent: f64,
+    /// Percent of remesh triangles with a min angle of at least 45°.
+    above_45deg_percent: f64,
+    mean_aspect_ratio: f64,
+    /// Percent of triangles per 5° min-angle bin (0–5°, …, 55–60°).
+    min_angle_hist_percent: Vec<f64>,
+}
+
+fn remesh_score(mesh: &Mesh, sphere: &[[f64; 3]], k: &Mesh, level: u32) -> Result<RemeshScore> {
+    let ps = ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sphere.to_vec())?)?;
+    let r = remesh_with(&ps, k, NormalSource::Vertex)?;
+    let q = quality_report(mesh, &r.mesh);
+    let t = &q.remesh_quality;
+    let pct: Vec<f64> = t
+        .min_angle_hist
+        .iter()
+        .map(|&c| 100.0 * c as f64 / t.triangles.max(1) as f64)
+        .collect();
+    let bins = &t.min_angle_bins_deg;
+    let sum_where = |keep: &dyn Fn(f64, f64) -> bool| -> f64 {
+        pct.iter()
+            .enumerate()
+            .filter(|(i, _)| keep(bins[*i], bins[*i + 1]))
+            .map(|(_, p)| p)
+            .sum()
+    };
+    Ok(RemeshScore {
+        level,
+        hausdorff_rel: q.hausdorff_rel,
+        mean_min_angle_deg: t.mean_min_angle_deg,
+        below_10deg_percent: sum_where(&|_, hi| hi <= 10.0),
+        above_45deg_percent: sum_where(&|lo, _| lo >= 45.0),
+        mean_aspect_ratio: t.mean_aspect_ratio,
+        min_angle_hist_percent: pct,
+    })
 }
 
 #[derive(Serialize)]
@@ -59,6 +112,9 @@ struct Row {
     metrics: Option<MapMetrics>,
     time_s: f64,
     levels: Vec<LevelStats>,
+    /// Quality of the result remeshed over K (with `--remesh-level`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    remesh: Option<RemeshScore>,
 }
 
 /// One line of an error and its causes (`a: b: c`), for tables and CSV (commas become `;`).
@@ -89,6 +145,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         "guard",
     )?;
     std::fs::create_dir_all(&a.out)?;
+    let k = a.remesh_level.map(icosphere).transpose()?;
     let total = a.meshes.len() * energies.len() * flattens.len() * guards.len();
     let pb = super::progress_bar(total as u64, "runs");
     let mut rows = Vec::with_capacity(total);
@@ -130,14 +187,35 @@ pub fn run(a: Args) -> Result<ExitCode> {
                         metrics: None,
                         time_s: f64::NAN,
                         levels: Vec::new(),
+                        remesh: None,
                     };
                     rows.push(match run {
                         Ok(r) => {
                             flips += r.metrics.flips;
+                            let remesh = match (&k, &loaded, a.remesh_level) {
+                                (Some(k), Ok(mesh), Some(level)) => {
+                                    // A map that cannot be remeshed (it would have to be
+                                    // non-bijective) keeps its row, without remesh columns.
+                                    match remesh_score(mesh, &r.sphere, k, level) {
+                                        Ok(q) => Some(q),
+                                        Err(e) => {
+                                            pb.suspend(|| {
+                                                eprintln!(
+                                                    "sphereshape: ablate: remesh of {} failed: {e:#}",
+                                                    path.display()
+                                                )
+                                            });
+                                            None
+                                        }
+                                    }
+                                }
+                                _ => None,
+                            };
                             Row {
                                 metrics: Some(r.metrics),
                                 time_s: r.time_s,
                                 levels: r.levels,
+                                remesh,
                                 ..row
                             }
                         }
@@ -163,6 +241,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         for n in &names {
             write!(w, ",E_{n}")?;
         }
+        if a.remesh_level.is_some() {
+            write!(w, ",remesh_level,remesh_hausdorff_rel,remesh_mean_min_angle_deg,remesh_below_10deg_percent,remesh_above_45deg_percent,remesh_mean_aspect_ratio")?;
+        }
         writeln!(w)?;
         for r in &rows {
             let Some(m) = &r.metrics else {
@@ -176,7 +257,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     r.flatten,
                     guard_str(r.max_anisotropy_threshold),
                     r.error.as_deref().unwrap_or(""),
-                    ",".repeat(7 + names.len())
+                    ",".repeat(7 + names.len() + if a.remesh_level.is_some() { 6 } else { 0 })
                 )?;
                 continue;
             };
@@ -199,6 +280,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
             for n in &names {
                 write!(w, ",{:?}", m.energies[*n])?;
             }
+            if let Some(q) = &r.remesh {
+                write!(
+                    w,
+                    ",{},{:?},{:?},{:?},{:?},{:?}",
+                    q.level,
+                    q.hausdorff_rel,
+                    q.mean_min_angle_deg,
+                    q.below_10deg_percent,
+                    q.above_45deg_percent,
+                    q.mean_aspect_ratio
+                )?;
+            }
             writeln!(w)?;
         }
         Ok(())
@@ -212,8 +305,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
         for n in &names {
             write!(w, " E {n} |")?;
         }
+        let extra = if a.remesh_level.is_some() {
+            write!(
+                w,
+                " remesh Hausdorff % | min angle mean | < 10° % | ≥ 45° % | mean R/2r |"
+            )?;
+            5
+        } else {
+            0
+        };
         writeln!(w)?;
-        writeln!(w, "|{}", "---|".repeat(8 + names.len()))?;
+        writeln!(w, "|{}", "---|".repeat(8 + names.len() + extra))?;
         for r in &rows {
             let Some(m) = &r.metrics else {
                 writeln!(
@@ -224,7 +326,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     r.flatten,
                     guard_str(r.max_anisotropy_threshold),
                     r.error.as_deref().unwrap_or("").replace('|', "/"),
-                    " |".repeat(3 + names.len())
+                    " |".repeat(3 + names.len() + extra)
                 )?;
                 continue;
             };
@@ -242,6 +344,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
             )?;
             for n in &names {
                 write!(w, " {:.4} |", m.energies[*n])?;
+            }
+            if let Some(q) = &r.remesh {
+                write!(
+                    w,
+                    " {:.3} | {:.1}° | {:.1} | {:.1} | {:.2} |",
+                    100.0 * q.hausdorff_rel,
+                    q.mean_min_angle_deg,
+                    q.below_10deg_percent,
+                    q.above_45deg_percent,
+                    q.mean_aspect_ratio
+                )?;
             }
             writeln!(w)?;
         }
@@ -274,11 +387,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     // Plots show the successful runs only (a failed one has no curve and no measures).
     let ok: Vec<&Row> = rows.iter().filter(|r| r.metrics.is_some()).collect();
     let failed = rows.len() - ok.len();
-    let pngs = if ok.is_empty() {
+    let mut pngs = if ok.is_empty() {
         Vec::new()
     } else {
         write_plots(&a.out, &ok, guards.len())?
     };
+    if a.remesh_level.is_some() && !ok.is_empty() {
+        pngs.extend(write_remesh_histograms(&a.out, &ok)?);
+    }
     println!(
         "{} runs ({} failed) -> {}/results.{{csv,json,md}}, convergence.csv, {}",
         rows.len(),
@@ -458,5 +574,58 @@ fn write_plots(out: &Path, rows: &[&Row], n_guards: usize) -> Result<Vec<String>
     )
     .context("plotting summary.png")?;
     written.push("summary.png".into());
+    Ok(written)
+}
+
+/// One `remesh_min_angle_<mesh>.png` per mesh: the min-angle histogram of the remesh over K of
+/// every successful combination (percent of triangles per 5° bin).
+fn write_remesh_histograms(out: &Path, rows: &[&Row]) -> Result<Vec<String>> {
+    let mut meshes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !meshes.contains(&r.mesh.as_str()) {
+            meshes.push(&r.mesh);
+        }
+    }
+    let short = short_names(&meshes);
+    let edges: Vec<f64> = (0..=12).map(|i| 5.0 * i as f64).collect();
+    let mut written = Vec::new();
+    for (mesh, name) in meshes.iter().zip(&short) {
+        let series: Vec<(String, &[f64])> = rows
+            .iter()
+            .filter(|r| r.mesh == *mesh)
+            .filter_map(|r| {
+                r.remesh.as_ref().map(|q| {
+                    (
+                        format!(
+                            "{}/{}/{}",
+                            r.energy_name,
+                            r.flatten,
+                            r.max_anisotropy_threshold
+                                .map_or("none".to_string(), |t| t.to_string())
+                        ),
+                        q.min_angle_hist_percent.as_slice(),
+                    )
+                })
+            })
+            .collect();
+        if series.is_empty() {
+            continue;
+        }
+        let refs: Vec<(&str, &[f64])> = series.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        let level = rows
+            .iter()
+            .find_map(|r| r.remesh.as_ref().map(|q| q.level))
+            .unwrap_or(0);
+        let mut chart = sphereshape::plot::bars::BarChart::histogram(
+            format!("{mesh}: min angle of the remesh over K level {level}"),
+            &edges,
+            &refs,
+        );
+        chart.x_label = "smallest angle of the triangle (degrees)".into();
+        chart.y_label = "% of triangles".into();
+        let file = format!("remesh_min_angle_{name}.png");
+        chart.write_png(&out.join(&file), 1200, 600)?;
+        written.push(file);
+    }
     Ok(written)
 }
