@@ -216,3 +216,84 @@ fn mismatched_connectivity_is_an_error_for_ground_truth() {
     .unwrap_err();
     assert!(e.to_string().contains("normals"), "{e}");
 }
+
+#[test]
+fn alignment_is_the_same_on_one_and_two_threads() {
+    let surf = bumpy_blob(3);
+    let sphere = param(&surf);
+    let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
+    let pb = ParametrizedSurface::new(surf, &rotated_sphere(&sphere, &seeded_rotation(9))).unwrap();
+    let k = icosphere(4).unwrap();
+    let na = remesh_with(&pa, &k, NormalSource::Vertex).unwrap().normals;
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                align(
+                    &na,
+                    k.positions(),
+                    &pb,
+                    &AlignOptions::default(),
+                    &mut |_, _| {},
+                )
+                .unwrap()
+            })
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.rotation, two.rotation);
+    assert_eq!(one.h.to_bits(), two.h.to_bits());
+    assert_eq!(one.evaluations, two.evaluations);
+}
+
+#[derive(serde::Serialize)]
+struct AlignSnapshot {
+    pair: String,
+    coarse_evaluations: usize,
+    candidates: usize,
+    best: usize,
+    h_per_point: f64,
+    h_identity_per_point: f64,
+    rotation_angle_deg: f64,
+    aligned_over_oracle: f64,
+}
+
+#[test]
+fn spot_arap_alignment_snapshot() {
+    let Some(data) = common::shared_data("spot_arap_alignment_snapshot") else {
+        return;
+    };
+    let fam = data.join("family/spot_arap");
+    let load = |n: &str| read_mesh(&fam.join(format!("{n}.obj"))).unwrap().mesh;
+    let a = load("spot-arap-00-reference");
+    let b = load("spot-arap-03-head-down");
+    let pa = ParametrizedSurface::new(a.clone(), &param(&a)).unwrap();
+    let pb = ParametrizedSurface::new(b.clone(), &param(&b)).unwrap();
+    let k = icosphere(4).unwrap();
+    let na = remesh_with(&pa, &k, NormalSource::Vertex).unwrap().normals;
+    let res = align(
+        &na,
+        k.positions(),
+        &pb,
+        &AlignOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let oracle = truth::oracle_rotation(&pa, &pb).unwrap();
+    let e_al = truth::correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
+    let e_or = truth::correspondence_error(&pa, &pb, k.positions(), &oracle).unwrap();
+    assert!(e_al <= 1.5 * e_or, "aligned {e_al} vs oracle {e_or}");
+    let n = k.num_vertices() as f64;
+    let snap = AlignSnapshot {
+        pair: "spot-arap-00-reference / spot-arap-03-head-down, K level 4".into(),
+        coarse_evaluations: res.coarse_evaluations,
+        candidates: res.candidates.len(),
+        best: res.best,
+        h_per_point: common::round_sig(res.h / n, 3),
+        h_identity_per_point: common::round_sig(res.h_identity / n, 3),
+        rotation_angle_deg: (res.rotation_angle_deg * 10.0).round() / 10.0,
+        aligned_over_oracle: common::round_sig(e_al / e_or, 2),
+    };
+    insta::assert_json_snapshot!("spot_arap_alignment", snap);
+}

@@ -10,6 +10,10 @@ use crate::remesh::{NormalSource, ParametrizedSurface};
 use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, mat_vec, Mat3};
 use rayon::prelude::*;
 
+/// K vertices per partial sum of the parallel reductions (fixed, so sums are combined in the
+/// same order on any number of threads).
+const CHUNK: usize = 512;
+
 /// H and U_R from the cross-covariance `m = Σ_v N_A(v) N_B(v; R)ᵀ` and the squared norms:
 /// H = Σ‖N_A‖² + Σ‖N_B‖² − 2 max_U tr(m Uᵀ) (the maximum from [`orthogonal_fit`]: σ₁+σ₂+σ₃ in
 /// O(3), σ₁+σ₂−σ₃ when SO(3) has to flip). Returns (H, U, whether U is a reflection).
@@ -115,70 +119,78 @@ impl<'a> Evaluator<'a> {
                 };
                 *w = (p, n, j);
             });
-        let (m, nb2) = self
+        // Partial sums over fixed chunks, combined in chunk order: the result does not depend on
+        // the thread count or on work stealing (a rayon fold/reduce tree would).
+        let partial: Vec<(Mat3, f64)> = self
             .work
-            .par_iter()
-            .zip(self.a.par_iter())
-            .fold(
-                || ([[0.0; 3]; 3], 0.0),
-                |(mut m, mut s), ((_, n, _), av)| {
+            .par_chunks(CHUNK)
+            .zip(self.a.par_chunks(CHUNK))
+            .map(|(ws, avs)| {
+                let mut m = [[0.0; 3]; 3];
+                let mut s = 0.0;
+                for ((_, n, _), av) in ws.iter().zip(avs) {
                     for i in 0..3 {
                         for j in 0..3 {
                             m[i][j] += av[i] * n[j];
                         }
                     }
                     s += n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-                    (m, s)
-                },
-            )
-            .reduce(
-                || ([[0.0; 3]; 3], 0.0),
-                |(mut m1, s1), (m2, s2)| {
-                    for i in 0..3 {
-                        for j in 0..3 {
-                            m1[i][j] += m2[i][j];
-                        }
-                    }
-                    (m1, s1 + s2)
-                },
-            );
+                }
+                (m, s)
+            })
+            .collect();
+        let mut m = [[0.0; 3]; 3];
+        let mut nb2 = 0.0;
+        for (pm, ps) in &partial {
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[i][j] += pm[i][j];
+                }
+            }
+            nb2 += ps;
+        }
         let (h, u, reflection) = h_from_cov(&m, self.na2, nb2, self.group)?;
         let mut grad = [0.0; 3];
         let mut gauss_newton = [[0.0; 3]; 3];
         if gradient {
             if source == NormalSource::Vertex {
-                let zero = || ([0.0; 3], [[0.0; 3]; 3]);
-                let (g, gn) = self
+                let partial: Vec<([f64; 3], Mat3)> = self
                     .work
-                    .par_iter()
-                    .zip(self.a.par_iter())
-                    .fold(zero, |(mut g, mut gn), ((p, _, j), av)| {
-                        let c = mat_t_vec(&u, *av);
-                        let jt_c = mat_t_vec(j, c);
-                        let d = cross(*p, jt_c);
-                        for i in 0..3 {
-                            g[i] += d[i];
-                        }
-                        // B = J [p]×: column i is J (p × e_i).
-                        let px = [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]];
-                        let b = mat_mul(j, &px);
-                        for r in 0..3 {
-                            for q in 0..3 {
-                                gn[r][q] +=
-                                    b[0][r] * b[0][q] + b[1][r] * b[1][q] + b[2][r] * b[2][q];
+                    .par_chunks(CHUNK)
+                    .zip(self.a.par_chunks(CHUNK))
+                    .map(|(ws, avs)| {
+                        let mut g = [0.0; 3];
+                        let mut gn = [[0.0; 3]; 3];
+                        for ((p, _, j), av) in ws.iter().zip(avs) {
+                            let c = mat_t_vec(&u, *av);
+                            let jt_c = mat_t_vec(j, c);
+                            let d = cross(*p, jt_c);
+                            for i in 0..3 {
+                                g[i] += d[i];
+                            }
+                            // B = J [p]×: column i is J (p × e_i).
+                            let px = [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]];
+                            let b = mat_mul(j, &px);
+                            for r in 0..3 {
+                                for q in 0..3 {
+                                    gn[r][q] +=
+                                        b[0][r] * b[0][q] + b[1][r] * b[1][q] + b[2][r] * b[2][q];
+                                }
                             }
                         }
                         (g, gn)
                     })
-                    .reduce(zero, |(mut g1, mut m1), (g2, m2)| {
-                        for i in 0..3 {
-                            g1[i] += g2[i];
-                            for q in 0..3 {
-                                m1[i][q] += m2[i][q];
-                            }
+                    .collect();
+                let mut g = [0.0; 3];
+                let mut gn = [[0.0; 3]; 3];
+                for (pg, pm) in &partial {
+                    for i in 0..3 {
+                        g[i] += pg[i];
+                        for q in 0..3 {
+                            gn[i][q] += pm[i][q];
                         }
-                        (g1, m1)
-                    });
+                    }
+                }
                 grad = g.map(|x| 2.0 * x);
                 gauss_newton = gn.map(|row| row.map(|x| 2.0 * x));
             } else {

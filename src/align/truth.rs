@@ -47,7 +47,8 @@ pub fn correspondence_error(
 ) -> Result<f64, AlignError> {
     check_same_connectivity(a, b)?;
     let scale = surface_area(&b.surface).sqrt();
-    let sum: f64 = k
+    // Per-point errors in parallel, summed in order: independent of the thread count.
+    let errors: Vec<f64> = k
         .par_iter()
         .map(|&v| {
             let la = a.locator.locate(v);
@@ -55,7 +56,8 @@ pub fn correspondence_error(
             let lb = b.locator.locate(mat_t_vec(r, v));
             norm(sub(b.position(&lb), truth))
         })
-        .sum();
+        .collect();
+    let sum: f64 = errors.iter().sum();
     Ok(sum / k.len().max(1) as f64 / scale)
 }
 
