@@ -583,3 +583,48 @@ fn ablate_remesh_level_scores_every_result_over_k() {
     assert!(pct(&rows[1]) > pct(&rows[0]), "{csv}");
     assert!(out.join("remesh_min_angle_blob.png").is_file());
 }
+
+#[test]
+fn shape_subcommands_take_raw_meshes_through_the_chain() {
+    let d = tmpdir("chain");
+    // Two surfaces with different connectivity: only the chain can put them in correspondence.
+    let a = d.join("blob.obj");
+    let b = d.join("peanut.obj");
+    sphereshape::io::write_mesh(&a, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    sphereshape::io::write_mesh(&b, &sphereshape::mesh::shapes::peanut(3)).unwrap();
+    let plain = bin()
+        .arg("distance")
+        .arg(&a)
+        .arg(&b)
+        .arg("-o")
+        .arg(d.join("plain.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(plain.status.code(), Some(2));
+    let out = d.join("d.csv");
+    let o = bin()
+        .arg("distance")
+        .arg(&a)
+        .arg(&b)
+        .args(["--chain", "3", "--chain-dir"])
+        .arg(d.join("chain"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: Vec<Vec<f64>> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(m[0][0], 0.0);
+    assert_eq!(m[0][1], m[1][0]);
+    assert!(m[0][1] > 0.05 && m[0][1] < 1.0, "{m:?}");
+    // Per-input outputs of the chain: remeshes over K level 3 (642 points).
+    let r = sphereshape::io::read_mesh(&d.join("chain/peanut_k3.obj"))
+        .unwrap()
+        .mesh;
+    assert_eq!(r.num_vertices(), 642);
+    assert!(d.join("chain/blob_aligned_sphere.obj").is_file());
+}

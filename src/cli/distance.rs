@@ -27,6 +27,9 @@ pub struct Args {
     /// JSON with keys `inputs`, `matrix`, `group`, `kind`, `time_s` (default: OUT.json).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Raw meshes through the whole pipeline first.
+    #[command(flatten)]
+    chain: super::chain::ChainArgs,
 }
 
 #[derive(Serialize)]
@@ -39,7 +42,7 @@ struct Json<'a> {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    let set = load_shapes(&a.inputs, None)?;
+    let set = load_shapes(&a.inputs, None, &a.chain)?;
     let t = std::time::Instant::now();
     let m = pairwise_distances(&set.clouds, a.group, a.kind)?;
     let time_s = t.elapsed().as_secs_f64();

@@ -74,7 +74,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     // Before any work, so a bad texture name or non-K input fails at once.
     let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
-    let set = load_shapes(&[a.a.clone(), a.b.clone()], a.shape.template.as_deref())?;
+    let set = load_shapes(
+        &[a.a.clone(), a.b.clone()],
+        a.shape.template.as_deref(),
+        &a.shape.chain,
+    )?;
     let k = match &texture {
         Some(_) => Some(require_k(set.clouds[0].len(), set.faces.as_deref())?),
         None => None,

@@ -57,7 +57,7 @@ struct Json<'a> {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    let set = load_shapes(&a.inputs, a.shape.template.as_deref())?;
+    let set = load_shapes(&a.inputs, a.shape.template.as_deref(), &a.shape.chain)?;
     let opts = MeanOptions {
         tol: a.tol,
         ..Default::default()

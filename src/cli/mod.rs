@@ -3,6 +3,7 @@
 
 mod ablate;
 mod align;
+mod chain;
 mod check;
 mod decimate;
 mod demo;

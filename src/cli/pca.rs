@@ -69,7 +69,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(s) = steps.iter().find(|s| !s.is_finite()) {
         anyhow::bail!("--steps: {s} is not a finite number");
     }
-    let set = load_shapes(&a.inputs, a.shape.template.as_deref())?;
+    let set = load_shapes(&a.inputs, a.shape.template.as_deref(), &a.shape.chain)?;
     std::fs::create_dir_all(&a.out)?;
     let t = std::time::Instant::now();
     let mean = karcher_mean(&set.clouds, a.shape.group, &MeanOptions::default())?;

@@ -2,6 +2,7 @@
 //! meshes sharing one connectivity or from `.npy` clouds (#points by 3), and writing pre-shapes
 //! back as meshes at the inputs' mean size.
 
+use super::chain::{run_chain, ChainArgs};
 use anyhow::{bail, Context, Result};
 use sphereshape::io::{read_mesh, read_npy_points, write_mesh};
 use sphereshape::kendall::{normalization, Group, Kind};
@@ -17,6 +18,9 @@ pub struct ShapeArgs {
     /// Mesh giving the faces when every input is an `.npy` cloud.
     #[arg(long)]
     pub template: Option<PathBuf>,
+    /// Raw meshes through the whole pipeline first.
+    #[command(flatten)]
+    pub chain: ChainArgs,
 }
 
 /// Clouds in correspondence, with the faces they share when they came from meshes.
@@ -29,8 +33,25 @@ pub struct ShapeSet {
     pub mean_size: f64,
 }
 
-/// Loads every input; meshes must share their faces, all clouds their point count.
-pub fn load_shapes(inputs: &[PathBuf], template: Option<&Path>) -> Result<ShapeSet> {
+/// Loads every input; meshes must share their faces, all clouds their point count. With
+/// `--chain L` the inputs are raw meshes, remeshed over K first ([`run_chain`]).
+pub fn load_shapes(
+    inputs: &[PathBuf],
+    template: Option<&Path>,
+    chain: &ChainArgs,
+) -> Result<ShapeSet> {
+    if let Some(level) = chain.chain {
+        if template.is_some() {
+            bail!("--template and --chain exclude each other: the chain's remeshes have K's faces");
+        }
+        let remeshes = run_chain(inputs, level, chain.chain_dir.as_deref())?;
+        let faces = remeshes.first().map(|m| m.faces().to_vec());
+        let clouds: Vec<Vec<[f64; 3]>> = remeshes
+            .into_iter()
+            .map(|m| m.positions().to_vec())
+            .collect();
+        return finish(inputs, clouds, faces);
+    }
     let mut clouds = Vec::with_capacity(inputs.len());
     let mut faces: Option<Vec<[u32; 3]>> = None;
     for p in inputs {
@@ -71,6 +92,15 @@ pub fn load_shapes(inputs: &[PathBuf], template: Option<&Path>) -> Result<ShapeS
         }
         faces = Some(m.faces().to_vec());
     }
+    finish(inputs, clouds, faces)
+}
+
+/// The [`ShapeSet`] of loaded clouds: their mean centroid size (each cloud checked).
+fn finish(
+    inputs: &[PathBuf],
+    clouds: Vec<Vec<[f64; 3]>>,
+    faces: Option<Vec<[u32; 3]>>,
+) -> Result<ShapeSet> {
     let mut size = 0.0;
     for (i, c) in clouds.iter().enumerate() {
         size += normalization(c)
