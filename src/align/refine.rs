@@ -177,6 +177,10 @@ pub fn descend(
                 g_old[2] - e.grad[2],
             ];
             let dy = d[0] * y[0] + d[1] * y[1] + d[2] * y[2];
+            // The secant curvature of a piecewise-smooth H can be far off after a step across
+            // many face boundaries; a factor-10 window around the last accepted step keeps one
+            // bad secant from stalling the descent or overshooting into another basin (the
+            // Armijo test would still catch it, at the price of many halvings).
             delta_gradient = if dy > 0.0 {
                 (delta * dn * dn / dy).clamp(0.1 * delta, 10.0 * delta)
             } else {
