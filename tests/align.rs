@@ -4,7 +4,7 @@
 mod common;
 
 use sphereshape::align::objective::Evaluator;
-use sphereshape::align::{align, truth, AlignOptions};
+use sphereshape::align::{align, align_with_shape, truth, AlignOptions, Select};
 use sphereshape::io::read_mesh;
 use sphereshape::kendall::align::Group;
 use sphereshape::mesh::shapes::bumpy_blob;
@@ -271,9 +271,11 @@ fn spot_arap_alignment_snapshot() {
     let pa = ParametrizedSurface::new(a.clone(), &param(&a)).unwrap();
     let pb = ParametrizedSurface::new(b.clone(), &param(&b)).unwrap();
     let k = icosphere(4).unwrap();
-    let na = remesh_with(&pa, &k, NormalSource::Vertex).unwrap().normals;
-    let res = align(
-        &na,
+    // The default rule (balanced) needs A's surface points too.
+    let ra = remesh_with(&pa, &k, NormalSource::Vertex).unwrap();
+    let res = align_with_shape(
+        &ra.normals,
+        Some(ra.mesh.positions()),
         k.positions(),
         &pb,
         &AlignOptions::default(),
@@ -296,4 +298,38 @@ fn spot_arap_alignment_snapshot() {
         aligned_over_oracle: common::round_sig(e_al / e_or, 2),
     };
     insta::assert_json_snapshot!("spot_arap_alignment", snap);
+}
+
+#[test]
+fn shape_selection_recovers_a_known_rotation_and_needs_positions() {
+    let surf = bumpy_blob(3);
+    let sphere = param(&surf);
+    let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
+    let r_true = seeded_rotation(5);
+    let pb = ParametrizedSurface::new(surf, &rotated_sphere(&sphere, &r_true)).unwrap();
+    let k = icosphere(4).unwrap();
+    let ra = remesh_with(&pa, &k, NormalSource::Vertex).unwrap();
+    let opts = AlignOptions {
+        select: Select::Shape,
+        top: 6,
+        ..AlignOptions::default()
+    };
+    let res = align_with_shape(
+        &ra.normals,
+        Some(ra.mesh.positions()),
+        k.positions(),
+        &pb,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert!(rotation_distance(&res.rotation, &r_true).to_degrees() < 0.05);
+    let rho = res.screen_rho.as_ref().unwrap();
+    assert_eq!(rho.len(), res.candidates.len());
+    // The winner has the smallest screened shape distance, ~0 for a pure reparametrization.
+    assert!(rho[res.best] < 1e-6, "{rho:?}");
+    assert!(rho.iter().all(|&r| r >= rho[res.best]));
+    let e =
+        align_with_shape(&ra.normals, None, k.positions(), &pb, &opts, &mut |_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("select"), "{e}");
 }

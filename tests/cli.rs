@@ -525,7 +525,7 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
     assert!((r[0][1].as_f64().unwrap() + 1.0).abs() < 1e-6, "{r}");
     assert!((r[1][0].as_f64().unwrap() - 1.0).abs() < 1e-6, "{r}");
     assert!(st["h"].as_f64().unwrap() < 1e-9 * st["h_identity"].as_f64().unwrap());
-    assert_eq!(st["candidates"].as_array().unwrap().len(), 3);
+    assert_eq!(st["candidates"].as_array().unwrap().len(), 6);
     // The aligned sphere is the original one.
     let aligned = sphereshape::io::read_mesh(&out).unwrap().mesh;
     for (p, q) in aligned.positions().iter().zip(s.positions()) {

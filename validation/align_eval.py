@@ -78,6 +78,9 @@ def seeded_rotation(seed):
     ])
 
 
+EXTRA = []  # extra `align` arguments (--align-args), e.g. ["--select", "balanced", "--top", "6"]
+
+
 def retriangulated(bin_, mesh, out, level, seed):
     import pymeshlab
 
@@ -103,7 +106,7 @@ def retriangulated(bin_, mesh, out, level, seed):
     for x in ("a", "b"):
         run([bin_, "param", os.path.join(d, f"{x}.obj"), "-o", os.path.join(d, f"{x}_sphere.obj")])
     run([bin_, "align", a_path, os.path.join(d, "a_sphere.obj"), b_path, os.path.join(d, "b_sphere.obj"),
-         "--level", str(level), "-o", os.path.join(d, "b_aligned.obj")])
+         "--level", str(level), "-o", os.path.join(d, "b_aligned.obj")] + EXTRA)
     st = json.load(open(os.path.join(d, "b_aligned.obj.json")))
     clouds = {}
     for tag, sph in [("a", "a_sphere.obj"), ("b_aligned", "b_aligned.obj"), ("b_identity", "b_sphere.obj")]:
@@ -139,7 +142,7 @@ def family(bin_, fam_dir, ref, poses, out, level):
     for p in poses:
         o = os.path.join(d, f"{p}_aligned.obj")
         run([bin_, "align", os.path.join(fam_dir, ref + ".obj"), sph[ref], os.path.join(fam_dir, p + ".obj"),
-             sph[p], "--level", str(level), "-o", o, "--ground-truth"])
+             sph[p], "--level", str(level), "-o", o, "--ground-truth"] + EXTRA)
         st = json.load(open(o + ".json"))
         g = st["ground_truth"]
         rows.append({
@@ -165,7 +168,9 @@ def main():
     ap.add_argument("--horse-poses", nargs="*", default=[], help="e.g. horse-01 horse-05")
     ap.add_argument("--spot-arap", action="store_true")
     ap.add_argument("--enforce", action="store_true")
+    ap.add_argument("--align-args", default="", help="extra arguments for every `align` run, e.g. '--select balanced --top 6'")
     a = ap.parse_args()
+    EXTRA.extend(a.align_args.split())
     os.makedirs(a.out, exist_ok=True)
     res = {"retriangulated": [], "ground_truth": []}
     for i, m in enumerate(a.retriangulated):

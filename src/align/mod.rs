@@ -87,7 +87,8 @@ pub struct AlignOptions {
     pub axes_level: u32,
     /// Number R of coarse angles in [0, 2π) (default 12: 30° apart).
     pub angles: usize,
-    /// Number of coarse candidates refined (default 3).
+    /// Number of coarse candidates refined (default 6: with 3 the balanced rule misses the
+    /// right basin on one of the 19 pose pairs measured, sumner_cat cat-05).
     pub top: usize,
     /// O(3) (reflections allowed in U_R, the seed's choice, default) or SO(3).
     pub group: Group,
@@ -104,6 +105,9 @@ pub struct AlignOptions {
     /// Descent direction (default: the seed's plain geodesic gradient descent; Gauss–Newton
     /// preconditioning is available but measured slower on real surfaces, see README).
     pub method: refine::Method,
+    /// How the winning candidate is chosen after screening (default [`Select::Balanced`]; the
+    /// seed's rule is [`Select::Objective`]). See README, Alignment, for the measurements.
+    pub select: Select,
     /// Maximum descent steps per candidate (default 300).
     pub max_iterations: usize,
     /// Descent of the winning candidate stops after a step rotating by less than this, radians
@@ -124,16 +128,46 @@ impl Default for AlignOptions {
         AlignOptions {
             axes_level: 2,
             angles: 12,
-            top: 3,
+            top: 6,
             group: Group::O3,
             normals: NormalSource::Vertex,
             grid: 64,
             coarse_points: 642,
             method: refine::Method::Gradient,
+            select: Select::Balanced,
             max_iterations: 300,
             step_tol: 1e-9,
             screen_tol: 1e-5,
             screen_points: 2562,
+        }
+    }
+}
+
+/// Rule choosing the winner among the screened candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Select {
+    /// Lowest H (normal-field mismatch), the seed's rule.
+    Objective,
+    /// Lowest Kendall distance ρ between A's and B's surface points over the screening points
+    /// (B at its candidate rotation): the shape-space distance the alignment feeds. Needs A's
+    /// positions on K ([`align_with_shape`]). Measured on sumner_cat cat-05, whose lowest-H
+    /// rotation is 99° from the oracle: with `top` 6 the lowest-ρ candidate is 15° from it.
+    Shape,
+    /// Between the lowest-H candidate (i) and the lowest-ρ one (j): j when its relative gain in
+    /// shape distance exceeds its relative loss in H, ρ_i / ρ_j > H_j / H_i, else i. Both
+    /// quantities are ratios of the same measure, so the rule has no constant to tune.
+    Balanced,
+}
+
+impl Select {
+    /// Parses `objective`, `shape` or `balanced`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "objective" => Some(Select::Objective),
+            "shape" => Some(Select::Shape),
+            "balanced" => Some(Select::Balanced),
+            _ => None,
         }
     }
 }
@@ -172,6 +206,9 @@ pub struct AlignResult {
     pub refinements: Vec<refine::Descent>,
     /// H of each candidate at the end of its screening descent (on the screening points).
     pub screen_h: Vec<f64>,
+    /// With [`Select::Shape`]: Kendall ρ of each screened candidate (on the screening points).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub screen_rho: Option<Vec<f64>>,
     /// Index of the winning candidate.
     pub best: usize,
     /// Number of coarse rotations evaluated.
@@ -194,7 +231,9 @@ pub struct AlignResult {
 ///
 /// `a_normals`: N_A at the vertices of K (#K by 3, e.g. [`crate::remesh::Remesh::normals`]);
 /// `k`: K's unit vertices (#K by 3); `b`: surface B with its parametrization.
-/// `progress(done, total)` is called during the coarse search.
+/// `progress(done, total)` is called during the coarse search. Without A's surface points the
+/// winner is always chosen by H ([`Select::Objective`], whatever `opts.select` says); use
+/// [`align_with_shape`] for the other rules.
 pub fn align(
     a_normals: &[[f64; 3]],
     k: &[[f64; 3]],
@@ -202,6 +241,30 @@ pub fn align(
     opts: &AlignOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<AlignResult, AlignError> {
+    let by_h = AlignOptions {
+        select: Select::Objective,
+        ..opts.clone()
+    };
+    align_with_shape(a_normals, None, k, b, &by_h, progress)
+}
+
+/// [`align`] with A's surface points on K (`a_positions`, #K by 3, e.g. A's remesh), needed by
+/// [`Select::Shape`] (an error without them).
+pub fn align_with_shape(
+    a_normals: &[[f64; 3]],
+    a_positions: Option<&[[f64; 3]]>,
+    k: &[[f64; 3]],
+    b: &ParametrizedSurface,
+    opts: &AlignOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<AlignResult, AlignError> {
+    if opts.select != Select::Objective && a_positions.is_none_or(|p| p.len() != k.len()) {
+        return Err(AlignError::BadOption {
+            name: "select",
+            value: format!("{:?}", opts.select).to_lowercase(),
+            reason: "needs A's surface points at every K vertex",
+        });
+    }
     if a_normals.len() != k.len() {
         return Err(AlignError::CountMismatch {
             normals: a_normals.len(),
@@ -269,9 +332,41 @@ pub fn align(
             opts.screen_tol.max(opts.step_tol),
         )?);
     }
-    let lead = (0..refinements.len())
-        .min_by(|&i, &j| refinements[i].h.total_cmp(&refinements[j].h))
-        .unwrap_or(0);
+    let screen_rho = match (opts.select, a_positions) {
+        (Select::Shape | Select::Balanced, Some(ap)) => {
+            let mut rhos = Vec::with_capacity(refinements.len());
+            for d in &refinements {
+                let q: Vec<[f64; 3]> = k[..ns]
+                    .iter()
+                    .map(|v| crate::sphere::rotation::mat_t_vec(&d.rotation, *v))
+                    .collect();
+                let (locs, _) = b.locator.locate_all(&q);
+                let bp: Vec<[f64; 3]> = locs.iter().map(|l| b.position(l)).collect();
+                rhos.push(crate::kendall::align::align(&ap[..ns], &bp, opts.group)?.rho);
+            }
+            Some(rhos)
+        }
+        _ => None,
+    };
+    let argmin = |key: &dyn Fn(usize) -> f64| {
+        (0..refinements.len())
+            .min_by(|&i, &j| key(i).total_cmp(&key(j)))
+            .unwrap_or(0)
+    };
+    let by_h = argmin(&|i| refinements[i].h);
+    let lead = match (&screen_rho, opts.select) {
+        (Some(r), Select::Shape) => argmin(&|i| r[i]),
+        (Some(r), Select::Balanced) => {
+            let by_rho = argmin(&|i| r[i]);
+            let (hi, hj) = (refinements[by_h].h, refinements[by_rho].h);
+            if r[by_rho] > 0.0 && hi > 0.0 && r[by_h] / r[by_rho] > hj / hi {
+                by_rho
+            } else {
+                by_h
+            }
+        }
+        _ => by_h,
+    };
     let mut ev = objective::Evaluator::new(a_normals, k, b, opts.normals, opts.group);
     let first = refinements[lead].clone();
     let mut polish = refine::descend(
@@ -305,6 +400,7 @@ pub fn align(
         candidates,
         refinements: refinements.clone(),
         screen_h,
+        screen_rho,
         best,
         coarse_evaluations: rotations.len(),
         coarse_time_s,

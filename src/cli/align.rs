@@ -4,7 +4,7 @@
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use sphereshape::align::refine::Method;
-use sphereshape::align::{align, truth, AlignOptions, AlignResult};
+use sphereshape::align::{align_with_shape, truth, AlignOptions, AlignResult, Select};
 use sphereshape::io::write_mesh;
 use sphereshape::kendall::align::Group;
 use sphereshape::remesh::{remesh_with, NormalSource, ParametrizedSurface};
@@ -61,6 +61,12 @@ pub struct Args {
     /// `gauss-newton` (preconditioned by the Gauss–Newton matrix of H).
     #[arg(long, default_value = "gradient", value_parser = parse_method)]
     descent: Method,
+    /// Winner among the screened candidates: `balanced` (default: the lowest-ρ one when its
+    /// relative gain in Kendall distance ρ between A's and B's surface points on K exceeds its
+    /// relative loss in H, else the lowest-H one), `objective` (lowest H, the seed's rule) or
+    /// `shape` (lowest ρ).
+    #[arg(long, default_value = "balanced", value_parser = parse_select)]
+    select: Select,
     /// Maximum descent steps per candidate.
     #[arg(long, default_value_t = AlignOptions::default().max_iterations)]
     max_iterations: usize,
@@ -68,6 +74,11 @@ pub struct Args {
     /// the identity, of R̂ and of the oracle rotation against the known vertex correspondence.
     #[arg(long)]
     ground_truth: bool,
+}
+
+fn parse_select(s: &str) -> Result<Select, String> {
+    Select::from_name(s)
+        .ok_or_else(|| format!("unknown selection `{s}` (objective, shape, balanced)"))
 }
 
 fn parse_method(s: &str) -> Result<Method, String> {
@@ -124,6 +135,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         grid: a.grid,
         coarse_points: a.coarse_points,
         method: a.descent,
+        select: a.select,
         max_iterations: a.max_iterations,
         ..AlignOptions::default()
     };
@@ -139,8 +151,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let ra = remesh_with(&pa, &k, opts.normals)?;
     let remesh_a_time_s = ra.locate_time_s;
     let pb_bar = super::progress_bar(0, "coarse");
-    let result = align(
+    let result = align_with_shape(
         &ra.normals,
+        Some(ra.mesh.positions()),
         k.positions(),
         &pb,
         &opts,

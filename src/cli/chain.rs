@@ -2,7 +2,7 @@
 //! pipeline (parametrize, align to the first input, remesh over K) before the shape analysis.
 
 use anyhow::{Context, Result};
-use sphereshape::align::{align, AlignOptions};
+use sphereshape::align::{align_with_shape, AlignOptions};
 use sphereshape::io::npy::write_npy_positions;
 use sphereshape::io::write_mesh;
 use sphereshape::mesh::Mesh;
@@ -39,7 +39,8 @@ pub fn run_chain(inputs: &[PathBuf], level: u32, dir: Option<&Path>) -> Result<V
     }
     let t0 = std::time::Instant::now();
     let pb = super::progress_bar(inputs.len() as u64, "chain");
-    let mut reference: Option<(Vec<[f64; 3]>, ParametrizedSurface)> = None;
+    // A's normals and surface points on the alignment K.
+    let mut reference: Option<(Vec<[f64; 3]>, Vec<[f64; 3]>)> = None;
     let mut out = Vec::with_capacity(inputs.len());
     for p in inputs {
         let mesh = super::load_mesh(p)?;
@@ -49,13 +50,14 @@ pub fn run_chain(inputs: &[PathBuf], level: u32, dir: Option<&Path>) -> Result<V
         let ps = ParametrizedSurface::new(mesh.clone(), &sphere)?;
         let aligned = match &reference {
             None => {
-                let na = remesh_with(&ps, &k_align, NormalSource::Vertex)?.normals;
-                reference = Some((na, ps.clone()));
+                let ra = remesh_with(&ps, &k_align, NormalSource::Vertex)?;
+                reference = Some((ra.normals, ra.mesh.positions().to_vec()));
                 sphere.clone()
             }
-            Some((na, _)) => {
-                let res = align(
+            Some((na, xa)) => {
+                let res = align_with_shape(
                     na,
+                    Some(xa),
                     k_align.positions(),
                     &ps,
                     &AlignOptions::default(),

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use serde::Serialize;
-use sphereshape::align::{align, AlignOptions};
+use sphereshape::align::{align_with_shape, AlignOptions};
 use sphereshape::decimate::{decimate, DecimateOptions};
 use sphereshape::io::write_mesh;
 use sphereshape::kendall::align::Group;
@@ -153,8 +153,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     .collect(),
             )?;
             let pb = ParametrizedSurface::new(mesh.clone(), &turned)?;
-            let al = align(
+            let al = align_with_shape(
                 &rm.normals,
+                Some(rm.mesh.positions()),
                 k.positions(),
                 &pb,
                 &AlignOptions::default(),
