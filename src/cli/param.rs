@@ -3,7 +3,9 @@
 use anyhow::{Context, Result};
 use serde::Serialize;
 use sphereshape::io::write_mesh;
-use sphereshape::param::{parametrize, Energy, Flatten, LevelStats, MapMetrics, ParamOptions};
+use sphereshape::param::{
+    parametrize, Energy, FinalSolver, Flatten, LevelStats, MapMetrics, ParamOptions,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -40,6 +42,16 @@ pub struct Args {
     /// Maximum full sweeps at the finest level.
     #[arg(long, default_value_t = ParamOptions::default().final_sweeps)]
     final_sweeps: usize,
+    /// Solver of the finest level: lbfgs (Newton warm-up sweeps, then global preconditioned
+    /// L-BFGS) or newton (per-vertex Newton sweeps only).
+    #[arg(long, default_value = ParamOptions::default().final_solver.name(), value_parser = parse_final_solver)]
+    final_solver: FinalSolver,
+    /// Newton sweeps at the finest level before the L-BFGS stage.
+    #[arg(long, default_value_t = ParamOptions::default().lbfgs_warmup_sweeps)]
+    lbfgs_warmup_sweeps: usize,
+    /// Iteration cap of the L-BFGS stage.
+    #[arg(long, default_value_t = ParamOptions::default().lbfgs_iterations)]
+    lbfgs_iterations: usize,
     /// A level stops when a sweep lowers the objective by less than this fraction.
     #[arg(long, default_value_t = ParamOptions::default().tol)]
     tol: f64,
@@ -64,6 +76,10 @@ fn parse_energy(s: &str) -> Result<Energy, String> {
     Energy::from_name(s).ok_or_else(|| {
         format!("unknown energy `{s}` (log2, stretch, stretch6, symmetric_dirichlet, conformal)")
     })
+}
+
+fn parse_final_solver(s: &str) -> Result<FinalSolver, String> {
+    FinalSolver::from_name(s).ok_or_else(|| format!("unknown final solver `{s}` (lbfgs, newton)"))
 }
 
 fn parse_flatten(s: &str) -> Result<Flatten, String> {
@@ -107,6 +123,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         growth: a.growth,
         level_sweeps: a.level_sweeps,
         final_sweeps: a.final_sweeps,
+        final_solver: a.final_solver,
+        lbfgs_warmup_sweeps: a.lbfgs_warmup_sweeps,
+        lbfgs_iterations: a.lbfgs_iterations,
         tol: a.tol,
         local_passes: a.local_passes,
         polish_rounds: a.polish_rounds,

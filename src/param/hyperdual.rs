@@ -267,6 +267,160 @@ impl Scalar for HyperDual2 {
     }
 }
 
+/// First-order dual number in two variables: value and gradient `[∂u, ∂w]`. The L-BFGS stage
+/// needs gradients at every iteration but Hessian blocks only for its preconditioner, which it
+/// refreshes rarely; this type costs about a third of [`HyperDual2`] per operation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dual2 {
+    /// Value.
+    pub v: f64,
+    /// Gradient.
+    pub g: [f64; 2],
+}
+
+impl Dual2 {
+    /// The variable number `i` (0 or 1) with value `x`.
+    #[inline]
+    pub fn var(x: f64, i: usize) -> Self {
+        let mut g = [0.0; 2];
+        g[i] = 1.0;
+        Dual2 { v: x, g }
+    }
+
+    /// Applies a scalar function with value `f0` and derivative `f1` at v.
+    #[inline]
+    fn chain(self, f0: f64, f1: f64) -> Self {
+        Dual2 {
+            v: f0,
+            g: [f1 * self.g[0], f1 * self.g[1]],
+        }
+    }
+}
+
+impl Add for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        Dual2 {
+            v: self.v + o.v,
+            g: [self.g[0] + o.g[0], self.g[1] + o.g[1]],
+        }
+    }
+}
+impl Sub for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        Dual2 {
+            v: self.v - o.v,
+            g: [self.g[0] - o.g[0], self.g[1] - o.g[1]],
+        }
+    }
+}
+impl Neg for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        Dual2 {
+            v: -self.v,
+            g: [-self.g[0], -self.g[1]],
+        }
+    }
+}
+impl Mul for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        Dual2 {
+            v: self.v * o.v,
+            g: [
+                self.v * o.g[0] + o.v * self.g[0],
+                self.v * o.g[1] + o.v * self.g[1],
+            ],
+        }
+    }
+}
+impl Div for Dual2 {
+    type Output = Self;
+    #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // a / b = a · (1/b), with the chain rule in recip
+    fn div(self, o: Self) -> Self {
+        self * o.recip()
+    }
+}
+impl AddAssign for Dual2 {
+    #[inline]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+impl Add<f64> for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, o: f64) -> Self {
+        self.v += o;
+        self
+    }
+}
+impl Sub<f64> for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn sub(mut self, o: f64) -> Self {
+        self.v -= o;
+        self
+    }
+}
+impl Mul<f64> for Dual2 {
+    type Output = Self;
+    #[inline]
+    fn mul(self, s: f64) -> Self {
+        Dual2 {
+            v: self.v * s,
+            g: [self.g[0] * s, self.g[1] * s],
+        }
+    }
+}
+
+impl Scalar for Dual2 {
+    #[inline]
+    fn cst(x: f64) -> Self {
+        Dual2 { v: x, g: [0.0; 2] }
+    }
+    #[inline]
+    fn re(&self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let s = self.v.sqrt();
+        self.chain(s, 0.5 / s)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        self.chain(self.v.ln(), 1.0 / self.v)
+    }
+    #[inline]
+    fn acosh(self) -> Self {
+        let s = (self.v * self.v - 1.0).sqrt();
+        self.chain(self.v.acosh(), 1.0 / s)
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        let y = self;
+        let r2 = x.v * x.v + y.v * y.v;
+        let (fy, fx) = (x.v / r2, -y.v / r2);
+        Dual2 {
+            v: y.v.atan2(x.v),
+            g: [fy * y.g[0] + fx * x.g[0], fy * y.g[1] + fx * x.g[1]],
+        }
+    }
+    #[inline]
+    fn recip(self) -> Self {
+        let r = 1.0 / self.v;
+        self.chain(r, -r * r)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -304,5 +458,9 @@ mod tests {
             "{:?} {fuu} {fuw} {fww}",
             r.h
         );
+        // The first-order type agrees with the second-order one to rounding.
+        let q = f(Dual2::var(u0, 0), Dual2::var(w0, 1));
+        assert!((q.v - r.v).abs() < 1e-14);
+        assert!((q.g[0] - r.g[0]).abs() < 1e-12 && (q.g[1] - r.g[1]).abs() < 1e-12);
     }
 }

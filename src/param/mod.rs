@@ -14,6 +14,7 @@ pub mod energy;
 pub mod flatten;
 pub mod hyperdual;
 pub mod insert;
+pub mod lbfgs;
 pub mod metrics;
 pub mod objective;
 pub mod optimize;
@@ -63,6 +64,56 @@ pub enum ParamError {
     Option(String),
 }
 
+/// Solver of the finest level (after its insertions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FinalSolver {
+    /// Per-vertex Newton sweeps only ([`ParamOptions::final_sweeps`] of them).
+    Newton,
+    /// [`ParamOptions::lbfgs_warmup_sweeps`] Newton sweeps, then the global preconditioned
+    /// L-BFGS stage ([`lbfgs::lbfgs`], at most [`ParamOptions::lbfgs_iterations`] iterations).
+    Lbfgs,
+}
+
+impl FinalSolver {
+    /// Name used on the command line and in the stats JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            FinalSolver::Newton => "newton",
+            FinalSolver::Lbfgs => "lbfgs",
+        }
+    }
+
+    /// Parses [`FinalSolver::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "newton" => Some(FinalSolver::Newton),
+            "lbfgs" => Some(FinalSolver::Lbfgs),
+            _ => None,
+        }
+    }
+}
+
+/// Curvature pairs kept by the L-BFGS stage (the "m" of Liu & Nocedal 1989): 3–20 is the usual
+/// range; 8 pairs of 3·#V doubles cost 1.4 MB at 30k vertices and the two-loop recursion
+/// stays below 5 % of an iteration (measured on `paper/bunny_hr`).
+pub const LBFGS_MEMORY: usize = 8;
+
+/// The L-BFGS stage stops after this many consecutive iterations that each lower the objective
+/// by less than [`ParamOptions::tol`] (relative): single iterations can stall on one vertex held
+/// at a barrier while the rest still has room to move.
+pub const LBFGS_PATIENCE: usize = 3;
+
+/// Vertices with an incident triangle whose `t = f/(2d)` exceeds this fraction of the guard's
+/// `t_τ` are held out of the L-BFGS variables and take one Newton step after each L-BFGS
+/// iteration instead. The guard is only C¹ at its knee (its curvature jumps from 0 to
+/// 2λ/(#F t_τ²)), so a global step sized for the smooth energy pushes triangles across the knee
+/// and the line search halves down to almost nothing (bunny_hr with every vertex free: steps of
+/// 1/32, relative decrease 3e-5 per iteration, stopped after 7 iterations at log2 0.3026). On
+/// bunny_hr a fraction of 0.7 (477 vertices held) reached log2 0.29998 and 0.4 (563 held)
+/// 0.2988–0.2982.
+pub const LBFGS_GUARD_FREEZE: f64 = 0.4;
+
 /// Options of [`parametrize`], with their defaults.
 #[derive(Debug, Clone, Serialize)]
 pub struct ParamOptions {
@@ -91,6 +142,20 @@ pub struct ParamOptions {
     pub level_sweeps: usize,
     /// Maximum full sweeps at the finest level. Default 60.
     pub final_sweeps: usize,
+    /// Solver of the finest level. Default [`FinalSolver::Newton`]: the L-BFGS stage lowers the
+    /// energy a little (bunny_hr log2 0.2998 → 0.2988, scorpion_low 2.384 → 2.365) but each of
+    /// its iterations costs a full gradient plus a full line search over all faces, where a late
+    /// Newton sweep only visits its active set, so the finest level took 2–3× longer (README).
+    pub final_solver: FinalSolver,
+    /// Newton sweeps at the finest level before the L-BFGS stage (with
+    /// [`FinalSolver::Lbfgs`]). Default 10: the first sweeps settle the vertices just inserted
+    /// (Newton's local steps are what a fresh insertion next to a barrier needs), after which the
+    /// per-sweep decrease has dropped to its slow tail (bunny_hr: 0.3025 after 10 sweeps, 0.2995
+    /// after 60).
+    pub lbfgs_warmup_sweeps: usize,
+    /// Iteration cap of the L-BFGS stage; it also stops after [`LBFGS_PATIENCE`] iterations in a
+    /// row each gaining less than [`ParamOptions::tol`] (relative). Default 200.
+    pub lbfgs_iterations: usize,
     /// A level's sweeps stop when one sweep lowers the objective by less than this fraction.
     /// Default 1e-4.
     pub tol: f64,
@@ -121,6 +186,9 @@ impl Default for ParamOptions {
             level_sweeps: 8,
             over_relaxation: 1.6,
             final_sweeps: 60,
+            final_solver: FinalSolver::Newton,
+            lbfgs_warmup_sweeps: 10,
+            lbfgs_iterations: 200,
             tol: 1e-4,
             local_passes: 2,
             polish_rounds: 10,
@@ -137,7 +205,8 @@ pub struct LevelStats {
     /// Chosen energy of the level map after its sweeps and, at the finest level, the final guard
     /// pass (pure energy, without the guard).
     pub energy: f64,
-    /// Objective (energy + guard) after each sweep, the first entry before any sweep.
+    /// Objective (energy + guard) after each sweep (and, with [`FinalSolver::Lbfgs`] at the
+    /// finest level, after each L-BFGS iteration), the first entry before any sweep.
     pub history: Vec<f64>,
     /// Wall time spent since the previous level (insertions + sweeps), seconds.
     pub time_s: f64,
@@ -378,6 +447,12 @@ pub fn parametrize(
         for &v in &order {
             active[v as usize] = true;
         }
+        let use_lbfgs = polish && opts.final_solver == FinalSolver::Lbfgs;
+        let max_sweeps = if use_lbfgs {
+            max_sweeps.min(opts.lbfgs_warmup_sweeps)
+        } else {
+            max_sweeps
+        };
         for _ in 0..max_sweeps {
             // A vertex whose step gains less than a tol-share of the objective is converged.
             let threshold = opts.tol * history[history.len() - 1] / order.len() as f64;
@@ -397,6 +472,52 @@ pub fn parametrize(
             if dec <= opts.tol * e || !active.iter().any(|&a| a) {
                 break;
             }
+        }
+        if use_lbfgs {
+            let mut stiff = vec![false; conn.num_vertex_slots()];
+            if let Some(g) = guard {
+                for &f in live {
+                    let c = conn.face(f);
+                    let p = c.map(|v| sphere[v as usize]);
+                    let (ff, d) = flatten::invariants(p, &frames[f as usize], opts.flatten);
+                    if ff / (2.0 * d) > LBFGS_GUARD_FREEZE * g.t_max {
+                        for v in c {
+                            stiff[v as usize] = true;
+                        }
+                    }
+                }
+            }
+            let free: Vec<u32> = order
+                .iter()
+                .copied()
+                .filter(|&v| !stiff[v as usize])
+                .collect();
+            let frozen: Vec<Vec<u32>> = classes
+                .iter()
+                .map(|c| {
+                    c.iter()
+                        .copied()
+                        .filter(|&v| stiff[v as usize])
+                        .collect::<Vec<u32>>()
+                })
+                .filter(|c| !c.is_empty())
+                .collect();
+            let h = lbfgs::lbfgs(
+                &params,
+                conn,
+                sphere,
+                &free,
+                live,
+                &frozen,
+                opts.over_relaxation,
+                &lbfgs::LbfgsOptions {
+                    max_iters: opts.lbfgs_iterations,
+                    memory: LBFGS_MEMORY,
+                    tol: opts.tol,
+                    patience: LBFGS_PATIENCE,
+                },
+            );
+            history.extend_from_slice(&h[1..]);
         }
         if let (true, Some(tau)) = (polish, opts.max_anisotropy) {
             polish_guard(
