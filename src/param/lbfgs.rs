@@ -63,6 +63,8 @@ pub struct LbfgsOptions {
     pub tol: f64,
     /// See `tol`.
     pub patience: usize,
+    /// Over-relaxation of the Newton steps of the held-out vertices.
+    pub omega: f64,
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -217,7 +219,7 @@ fn feasible(conn: &Connectivity, old: &[[f64; 3]], trial: &[[f64; 3]], faces: &[
 /// Runs L-BFGS on the vertices `verts` (all other vertices fixed) over the objective of `params`
 /// restricted to `faces` (which must contain every face around every vertex of `verts`).
 /// `frozen` are colour classes of vertices held out of the variables: after each accepted
-/// iteration they take one Newton step each ([`sweep`], over-relaxation `omega`), class by
+/// iteration they take one Newton step each ([`sweep`], over-relaxation `opts.omega`), class by
 /// class; their moves become part of the next curvature pair (a secant pair stays valid for any
 /// displacement). Returns the objective after each iteration (the first entry before any).
 pub fn lbfgs(
@@ -227,7 +229,6 @@ pub fn lbfgs(
     verts: &[u32],
     faces: &[u32],
     frozen: &[Vec<u32>],
-    omega: f64,
     opts: &LbfgsOptions,
 ) -> Vec<f64> {
     let n = verts.len();
@@ -286,7 +287,7 @@ pub fn lbfgs(
             .map(|(&x, &v)| project(x, sphere[v as usize]).map(|t| -t))
             .collect();
         let mut slope = field_dot(&g, &d);
-        if !(slope < 0.0) {
+        if slope >= 0.0 || !slope.is_finite() {
             if k == 0 {
                 break;
             }
@@ -300,7 +301,7 @@ pub fn lbfgs(
                 .map(|(&x, &v)| project(x, sphere[v as usize]).map(|t| -t))
                 .collect();
             slope = field_dot(&g, &d);
-            if !(slope < 0.0) {
+            if slope >= 0.0 || !slope.is_finite() {
                 break;
             }
         }
@@ -360,7 +361,7 @@ pub fn lbfgs(
                     act[v as usize] = true;
                 }
             }
-            e1 -= sweep(params, conn, sphere, frozen, &mut act, 0.0, omega);
+            e1 -= sweep(params, conn, sphere, frozen, &mut act, 0.0, opts.omega);
             for &v in verts {
                 trial[v as usize] = sphere[v as usize];
             }

@@ -509,12 +509,12 @@ pub fn parametrize(
                 &free,
                 live,
                 &frozen,
-                opts.over_relaxation,
                 &lbfgs::LbfgsOptions {
                     max_iters: opts.lbfgs_iterations,
                     memory: LBFGS_MEMORY,
                     tol: opts.tol,
                     patience: LBFGS_PATIENCE,
+                    omega: opts.over_relaxation,
                 },
             );
             history.extend_from_slice(&h[1..]);
