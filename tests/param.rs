@@ -11,7 +11,7 @@ use sphereshape::mesh::shapes::{bumpy_blob, torus};
 use sphereshape::param::flatten::SurfaceFrame;
 use sphereshape::param::objective::{Guard, Objective, Params};
 use sphereshape::param::optimize::{vertex_taylor, vertex_value_at};
-use sphereshape::param::{parametrize, Energy, Flatten, ParamError, ParamOptions};
+use sphereshape::param::{parametrize, Energy, FinalSolver, Flatten, ParamError, ParamOptions};
 use sphereshape::sphere::icosphere;
 
 #[test]
@@ -110,6 +110,42 @@ fn icosphere_onto_itself_has_near_zero_energy() {
         r.metrics.energies["log2"]
     );
     assert!(r.metrics.max_anisotropy < 1.1);
+}
+
+#[test]
+fn lbfgs_final_stage_is_bijective_and_independent_of_the_thread_count() {
+    let m = bumpy_blob(3);
+    let opts = ParamOptions {
+        final_solver: FinalSolver::Lbfgs,
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| parametrize(&m, &opts, &mut |_, _| {}).unwrap())
+    };
+    let (a, b) = (run(1), run(3));
+    let bits = |r: &sphereshape::param::Parametrization| {
+        r.sphere
+            .iter()
+            .map(|p| p.map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(a.metrics.flips, 0);
+    assert!((a.metrics.cover_degree - 1.0).abs() < 1e-9);
+    // The stage ran (iterations were recorded) and did not end above the Newton-only map.
+    let newton = parametrize(&m, &ParamOptions::default(), &mut |_, _| {}).unwrap();
+    let last =
+        |r: &sphereshape::param::Parametrization| *r.levels.last().unwrap().history.last().unwrap();
+    assert!(
+        last(&a) <= last(&newton) * (1.0 + 1e-3),
+        "{} {}",
+        last(&a),
+        last(&newton)
+    );
 }
 
 #[test]
