@@ -16,6 +16,9 @@ use std::path::{Path, PathBuf};
 /// alignment was evaluated (README, Alignment); finer K only costs time there.
 const ALIGN_LEVEL_MAX: u32 = 5;
 
+/// A point or unit vector in 3-D.
+type Point = [f64; 3];
+
 /// Options of the chain from raw meshes.
 #[derive(clap::Args, Clone, Debug)]
 pub struct ChainArgs {
@@ -40,7 +43,7 @@ pub fn run_chain(inputs: &[PathBuf], level: u32, dir: Option<&Path>) -> Result<V
     let t0 = std::time::Instant::now();
     let pb = super::progress_bar(inputs.len() as u64, "chain");
     // A's normals and surface points on the alignment K.
-    let mut reference: Option<(Vec<[f64; 3]>, Vec<[f64; 3]>)> = None;
+    let mut reference: Option<(Vec<Point>, Vec<Point>)> = None;
     let mut out = Vec::with_capacity(inputs.len());
     for p in inputs {
         let mesh = super::load_mesh(p)?;
