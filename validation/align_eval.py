@@ -166,6 +166,7 @@ def main():
     ap.add_argument("--level", type=int, default=5)
     ap.add_argument("--retriangulated", nargs="*", default=[], help="meshes relative to --data")
     ap.add_argument("--horse-poses", nargs="*", default=[], help="e.g. horse-01 horse-05")
+    ap.add_argument("--cat-poses", nargs="*", default=[], help="e.g. cat-01 cat-05 (family/sumner_cat)")
     ap.add_argument("--spot-arap", action="store_true")
     ap.add_argument("--enforce", action="store_true")
     ap.add_argument("--align-args", default="", help="extra arguments for every `align` run, e.g. '--select balanced --top 6'")
@@ -178,6 +179,9 @@ def main():
     if a.horse_poses:
         res["ground_truth"] += family(a.bin, os.path.join(a.data, "family/sumner_horse_closed"), "horse_ref",
                                       a.horse_poses, a.out, a.level)
+    if a.cat_poses:
+        res["ground_truth"] += family(a.bin, os.path.join(a.data, "family/sumner_cat"), "cat-reference",
+                                      a.cat_poses, a.out, a.level)
     if a.spot_arap:
         fam = os.path.join(a.data, "family/spot_arap")
         poses = sorted(os.path.splitext(f)[0] for f in os.listdir(fam) if f.endswith(".obj"))
