@@ -15,7 +15,7 @@
 //! pairs add the low-frequency (long-range) curvature that Gauss–Seidel damps slowly.
 //!
 //! Line search: backtracking Armijo from α = 1 (capped so that no vertex moves more than
-//! [`MAX_STEP`] radians), halving on every trial that fails the feasibility test — every live
+//! `MAX_STEP` = 0.25 radians), halving on every trial that fails the feasibility test — every live
 //! spherical triangle strictly positive by the exact predicate, every edge shorter than
 //! [`MAX_ARC`] or not longer than before (the rule of [`super::optimize::star_positive`]) — or
 //! fails to decrease enough. Every reduction that changes the result is a fixed-order sum
