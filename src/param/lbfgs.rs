@@ -24,7 +24,7 @@
 
 use super::hyperdual::{Dual2, HyperDual2, Scalar};
 use super::objective::{Objective, Params};
-use super::optimize::{sweep, vertex_taylor, MAX_ARC};
+use super::optimize::{sweep, sym2_eigen, vertex_taylor, MAX_ARC};
 use crate::mesh::connectivity::Connectivity;
 use crate::sphere::spherical::{orientation, tangent_frame};
 use rayon::prelude::*;
@@ -117,18 +117,7 @@ fn local(obj: &Objective, v: u32) -> Local {
     let (a, b, c) = (e.h[0], e.h[1], e.h[2]);
     // Eigen-decomposition, eigenvalues replaced by max(|λ|, floor): the modified block is
     // positive definite and keeps the scale of the true curvature.
-    let mean = 0.5 * (a + c);
-    let rad = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let (l1, l2) = (mean + rad, mean - rad);
-    let (x, y) = if b.abs() > 1e-300 {
-        let (x, y) = (l1 - c, b);
-        let n = (x * x + y * y).sqrt();
-        (x / n, y / n)
-    } else if a >= c {
-        (1.0, 0.0)
-    } else {
-        (0.0, 1.0)
-    };
+    let (l1, l2, (x, y)) = sym2_eigen(a, b, c);
     let top = l1.abs().max(l2.abs());
     let floor = (EIGEN_FLOOR * top).max(1e-300);
     let (m1, m2) = (l1.abs().max(floor), l2.abs().max(floor));

@@ -97,6 +97,26 @@ pub struct Step {
     pub decrease: f64,
 }
 
+/// Eigen-decomposition of the symmetric 2 × 2 matrix [[a, b], [b, c]]: eigenvalues
+/// λ1 ≥ λ2 and the unit eigenvector (x, y) of λ1 (that of λ2 is (−y, x)). Closed form: λ = m ± r
+/// with m = (a + c)/2, r = √((a − c)²/4 + b²); for |b| ≤ 1e-300 the matrix is diagonal to
+/// working precision and the axis of the larger diagonal entry is returned.
+pub fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, (f64, f64)) {
+    let mean = 0.5 * (a + c);
+    let rad = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (l1, l2) = (mean + rad, mean - rad);
+    let v = if b.abs() > 1e-300 {
+        let (x, y) = (l1 - c, b);
+        let n = (x * x + y * y).sqrt();
+        (x / n, y / n)
+    } else if a >= c {
+        (1.0, 0.0)
+    } else {
+        (0.0, 1.0)
+    };
+    (l1, l2, v)
+}
+
 /// One damped Newton step for vertex `v`, the line search starting at step `omega` (over-
 /// relaxation). The Hessian is made positive definite by raising its eigenvalues to at least
 /// 1e-8 × the largest magnitude.
@@ -117,20 +137,7 @@ pub fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
     if g[0] == 0.0 && g[1] == 0.0 {
         return stay;
     }
-    // Eigen-decomposition of the symmetric 2×2 Hessian.
-    let (a, b, c) = (h[0][0], 0.5 * (h[0][1] + h[1][0]), h[1][1]);
-    let mean = 0.5 * (a + c);
-    let rad = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let (l1, l2) = (mean + rad, mean - rad);
-    let (v1x, v1y) = if b.abs() > 1e-300 {
-        let (x, y) = (l1 - c, b);
-        let n = (x * x + y * y).sqrt();
-        (x / n, y / n)
-    } else if a >= c {
-        (1.0, 0.0)
-    } else {
-        (0.0, 1.0)
-    };
+    let (l1, l2, (v1x, v1y)) = sym2_eigen(h[0][0], 0.5 * (h[0][1] + h[1][0]), h[1][1]);
     let (v2x, v2y) = (-v1y, v1x);
     let floor = 1e-8 * l1.abs().max(l2.abs()).max(1e-300);
     let (m1, m2) = (l1.max(floor), l2.max(floor));

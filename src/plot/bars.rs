@@ -5,7 +5,7 @@
 //! Bins are either numeric, given by their edges (e.g. min-angle histograms in degrees: the x
 //! axis is the value axis), or named categories (e.g. one per ablation combination).
 
-use super::line::LegendPosition;
+use super::line::{draw_legend, LegendPosition};
 use super::{draw_err, finite, padded, palette, render_row, write_row_png, Area, Panel};
 use super::{PlotError, Rgb};
 use plotters::prelude::*;
@@ -310,22 +310,7 @@ impl BarChart {
                     .map_err(draw_err)?;
             }
         }
-        let position = match self.legend {
-            LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
-            LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
-            LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
-            LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
-            LegendPosition::Hidden => return Ok(()),
-        };
-        chart
-            .configure_series_labels()
-            .position(position)
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(draw_err)?;
-        Ok(())
+        draw_legend(&mut chart, self.legend)
     }
 }
 

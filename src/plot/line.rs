@@ -54,6 +54,33 @@ pub enum LegendPosition {
     Hidden,
 }
 
+/// Draws the series legend of `chart` at `position` (nothing for [`LegendPosition::Hidden`]):
+/// 13 px labels on a white box at 85 % opacity with a black border, shared by every chart kind.
+pub(crate) fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: LegendPosition,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    let position = match position {
+        LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
+        LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
+        LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
+        LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
+        LegendPosition::Hidden => return Ok(()),
+    };
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(draw_err)
+}
+
 /// A line chart; build it with [`LineChart::new`], push [`LineSeries`], then
 /// [`LineChart::write_png`] (or [`LineChart::render_png`] for the bytes).
 #[derive(Debug, Clone)]
@@ -222,22 +249,7 @@ impl LineChart {
                 )
                 .map_err(draw_err)?;
         }
-        let position = match self.legend {
-            LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
-            LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
-            LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
-            LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
-            LegendPosition::Hidden => return Ok(()),
-        };
-        chart
-            .configure_series_labels()
-            .position(position)
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(draw_err)?;
-        Ok(())
+        draw_legend(&mut chart, self.legend)
     }
 }
 
