@@ -15,6 +15,23 @@ fn tmpdir(name: &str) -> PathBuf {
     d
 }
 
+/// `dir/blob.obj` (a level-2 bumpy blob) and its parametrization `dir/blob_sphere.obj`, written
+/// by the binary's own `param`.
+fn blob_and_sphere(dir: &Path) -> (PathBuf, PathBuf) {
+    let input = dir.join("blob.obj");
+    sphereshape::io::write_mesh(&input, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
+    let sphere = dir.join("blob_sphere.obj");
+    let st = bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&sphere)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    (input, sphere)
+}
+
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
@@ -349,17 +366,7 @@ fn shape_space_subcommands_on_a_pose_family() {
 #[test]
 fn remesh_writes_ordered_points_normals_and_quality_stats() {
     let d = tmpdir("remesh");
-    let input = d.join("blob.obj");
-    sphereshape::io::write_mesh(&input, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
-    let sphere = d.join("blob_sphere.obj");
-    assert!(bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&sphere)
-        .status()
-        .unwrap()
-        .success());
+    let (input, sphere) = blob_and_sphere(&d);
     let out = d.join("blob_k3.obj");
     let npy = d.join("blob_k3.npy");
     let normals = d.join("blob_k3_normals.npy");
@@ -478,17 +485,7 @@ fn ablate_writes_tables_convergence_csv_and_png_plots() {
 #[test]
 fn align_writes_the_rotated_sphere_and_contract_stats() {
     let d = tmpdir("align");
-    let input = d.join("blob.obj");
-    sphereshape::io::write_mesh(&input, &sphereshape::mesh::shapes::bumpy_blob(2)).unwrap();
-    let sphere = d.join("blob_sphere.obj");
-    assert!(bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&sphere)
-        .status()
-        .unwrap()
-        .success());
+    let (input, sphere) = blob_and_sphere(&d);
     // B: the same surface with its sphere rotated by 90° about z (s ↦ Rᵀs, R = Rz(90°)).
     let s = sphereshape::io::read_mesh(&sphere).unwrap().mesh;
     let rot: Vec<[f64; 3]> = s.positions().iter().map(|p| [p[1], -p[0], p[2]]).collect();
