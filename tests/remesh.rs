@@ -72,7 +72,7 @@ fn unit_icosphere_remeshed_over_itself_is_the_identity() {
 
 #[test]
 fn every_k_vertex_is_located_in_a_face_that_contains_it() {
-    let (surf, sphere) = blob_with_param();
+    let (_, sphere) = blob_with_param();
     let loc = SphereLocator::new(&sphere).unwrap();
     let k = icosphere(4).unwrap();
     // Queries: K's vertices, the parametrization's own vertices (on three or more faces) and
@@ -110,8 +110,6 @@ fn every_k_vertex_is_located_in_a_face_that_contains_it() {
             );
         }
     }
-    // A single-triangle containment is the common case for K's vertices.
-    let _ = surf;
 }
 
 #[test]

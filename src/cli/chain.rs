@@ -9,7 +9,7 @@ use sphereshape::mesh::Mesh;
 use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::remesh::{remesh_with, NormalSource, ParametrizedSurface};
 use sphereshape::sphere::icosphere::icosphere;
-use sphereshape::sphere::rotation::mat_vec;
+use sphereshape::sphere::rotation::{mat_t_vec, mat_vec, IDENTITY};
 use std::path::{Path, PathBuf};
 
 /// Level of K on which the normal fields are matched: level 5 (10,242 points) is where the
@@ -51,11 +51,11 @@ pub fn run_chain(inputs: &[PathBuf], level: u32, dir: Option<&Path>) -> Result<V
             .with_context(|| format!("parametrizing {}", p.display()))?;
         let sphere = mesh.with_positions(r.sphere)?;
         let ps = ParametrizedSurface::new(mesh.clone(), &sphere)?;
-        let aligned = match &reference {
+        let rotation = match &reference {
             None => {
                 let ra = remesh_with(&ps, &k_align, NormalSource::Vertex)?;
                 reference = Some((ra.normals, ra.mesh.positions().to_vec()));
-                sphere.clone()
+                IDENTITY
             }
             Some((na, xa)) => {
                 let res = align_with_shape(
@@ -67,21 +67,30 @@ pub fn run_chain(inputs: &[PathBuf], level: u32, dir: Option<&Path>) -> Result<V
                     &mut |_, _| {},
                 )
                 .with_context(|| format!("aligning {} to {}", p.display(), inputs[0].display()))?;
-                let rotated = sphere
-                    .positions()
-                    .iter()
-                    .map(|q| mat_vec(&res.rotation, *q))
-                    .collect();
-                sphere.with_positions(rotated)?
+                res.rotation
             }
         };
-        let pa = ParametrizedSurface::new(mesh, &aligned)?;
-        let rm = remesh_with(&pa, &k, NormalSource::Vertex)?;
+        // The aligned parametrization R̂ s sampled at v is the original one sampled at R̂ᵀv: K is
+        // turned instead of building a second locator for the turned sphere.
+        let k_turned = k.with_positions(
+            k.positions()
+                .iter()
+                .map(|v| mat_t_vec(&rotation, *v))
+                .collect(),
+        )?;
+        let rm = remesh_with(&ps, &k_turned, NormalSource::Vertex)?;
         if let Some(d) = dir {
             let stem = p
                 .file_stem()
                 .map_or_else(|| "input".into(), |s| s.to_string_lossy().into_owned());
             write_mesh(&d.join(format!("{stem}_sphere.obj")), &sphere)?;
+            let aligned = sphere.with_positions(
+                sphere
+                    .positions()
+                    .iter()
+                    .map(|q| mat_vec(&rotation, *q))
+                    .collect(),
+            )?;
             write_mesh(&d.join(format!("{stem}_aligned_sphere.obj")), &aligned)?;
             write_mesh(&d.join(format!("{stem}_k{level}.obj")), &rm.mesh)?;
             write_npy_positions(&d.join(format!("{stem}_k{level}.npy")), rm.mesh.positions())?;

@@ -5,6 +5,29 @@
 
 use super::{Mesh, MeshError};
 
+/// Vertex → incident faces in compressed form for `nv` vertices: the faces around `v` are
+/// `faces_of[offsets[v]..offsets[v + 1]]`, in increasing face order. O(V + F), two passes.
+pub fn vertex_face_csr(nv: usize, faces: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut offsets = vec![0u32; nv + 1];
+    for t in faces {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..nv {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut faces_of = vec![0u32; faces.len() * 3];
+    for (f, t) in faces.iter().enumerate() {
+        for &v in t {
+            faces_of[fill[v as usize] as usize] = f as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (offsets, faces_of)
+}
+
 /// Face-to-face and vertex-to-face adjacency of a closed oriented 2-manifold triangle mesh.
 ///
 /// `neighbors[f][i]` is the face across the edge of face `f` *opposite corner i*, i.e. the edge
@@ -69,23 +92,7 @@ impl FaceAdjacency {
                 }
             }
         }
-        let mut offsets = vec![0u32; nv + 1];
-        for t in faces {
-            for &v in t {
-                offsets[v as usize + 1] += 1;
-            }
-        }
-        for v in 0..nv {
-            offsets[v + 1] += offsets[v];
-        }
-        let mut fill = offsets.clone();
-        let mut vertex_faces = vec![0u32; faces.len() * 3];
-        for (f, t) in faces.iter().enumerate() {
-            for &v in t {
-                vertex_faces[fill[v as usize] as usize] = f as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let (offsets, vertex_faces) = vertex_face_csr(nv, faces);
         Ok(FaceAdjacency {
             neighbors,
             offsets,

@@ -413,23 +413,7 @@ pub fn check(mesh: &Mesh) -> CheckReport {
 /// Vertices whose link is not connected: the faces around v, joined when they share an edge at v,
 /// form more than one group. Uses a CSR vertex→face incidence so that the work is O(F).
 fn non_manifold_vertices(nv: usize, faces: &[[u32; 3]]) -> Vec<u32> {
-    let mut start = vec![0u32; nv + 1];
-    for f in faces {
-        for &v in f {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..nv {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut inc = vec![0u32; 3 * faces.len()];
-    for (fi, f) in faces.iter().enumerate() {
-        for &v in f {
-            inc[fill[v as usize] as usize] = fi as u32;
-            fill[v as usize] += 1;
-        }
-    }
+    let (start, inc) = super::adjacency::vertex_face_csr(nv, faces);
     let mut out = Vec::new();
     // Scratch buffers reused across vertices (no allocation per vertex).
     let mut link: Vec<(u32, u32)> = Vec::new();

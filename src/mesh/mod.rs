@@ -81,6 +81,19 @@ pub enum MeshError {
     NotSphere(String),
 }
 
+/// The first difference between the connectivity of two meshes (see
+/// [`Mesh::connectivity_diff`]): what the stages that pair a surface with its parametrization,
+/// or two poses of one family, report with their own error types.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConnectivityDiff {
+    /// Different vertex counts (self, other).
+    VertexCount(usize, usize),
+    /// Different face counts (self, other).
+    FaceCount(usize, usize),
+    /// Face `face` differs: (index, self's face, other's face).
+    Face(usize, [u32; 3], [u32; 3]),
+}
+
 /// Indexed triangle mesh: `positions` is #V by 3 (f64), `faces` is #F by 3 (u32, 0-based,
 /// counter-clockwise seen from outside).
 ///
@@ -131,6 +144,28 @@ impl Mesh {
             }
         }
         Ok(Mesh { positions, faces })
+    }
+
+    /// `None` when `other` has the same vertex count and the same faces in the same order (its
+    /// vertices correspond one to one), else the first difference.
+    pub fn connectivity_diff(&self, other: &Mesh) -> Option<ConnectivityDiff> {
+        if self.num_vertices() != other.num_vertices() {
+            return Some(ConnectivityDiff::VertexCount(
+                self.num_vertices(),
+                other.num_vertices(),
+            ));
+        }
+        if self.num_faces() != other.num_faces() {
+            return Some(ConnectivityDiff::FaceCount(
+                self.num_faces(),
+                other.num_faces(),
+            ));
+        }
+        self.faces
+            .iter()
+            .zip(&other.faces)
+            .position(|(a, b)| a != b)
+            .map(|f| ConnectivityDiff::Face(f, self.faces[f], other.faces[f]))
     }
 
     /// Vertex positions, #V by 3.

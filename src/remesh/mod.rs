@@ -120,30 +120,25 @@ pub struct Remesh {
 
 /// Checks that `sphere` is a parametrization of `surface`: same vertex count, same faces.
 pub fn check_pair(surface: &Mesh, sphere: &Mesh) -> Result<(), RemeshError> {
-    if surface.num_vertices() != sphere.num_vertices() {
-        return Err(RemeshError::CountMismatch {
+    use crate::mesh::ConnectivityDiff as D;
+    match surface.connectivity_diff(sphere) {
+        None => Ok(()),
+        Some(D::VertexCount(a, b)) => Err(RemeshError::CountMismatch {
             what: "vertices",
-            surface: surface.num_vertices(),
-            sphere: sphere.num_vertices(),
-        });
-    }
-    if surface.num_faces() != sphere.num_faces() {
-        return Err(RemeshError::CountMismatch {
+            surface: a,
+            sphere: b,
+        }),
+        Some(D::FaceCount(a, b)) => Err(RemeshError::CountMismatch {
             what: "faces",
-            surface: surface.num_faces(),
-            sphere: sphere.num_faces(),
-        });
+            surface: a,
+            sphere: b,
+        }),
+        Some(D::Face(face, a, b)) => Err(RemeshError::FaceMismatch {
+            face,
+            surface: a,
+            sphere: b,
+        }),
     }
-    for (f, (a, b)) in surface.faces().iter().zip(sphere.faces()).enumerate() {
-        if a != b {
-            return Err(RemeshError::FaceMismatch {
-                face: f,
-                surface: *a,
-                sphere: *b,
-            });
-        }
-    }
-    Ok(())
 }
 
 /// Σ λ_i values[corner i] for a location in a mesh with `faces`.

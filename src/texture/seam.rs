@@ -143,26 +143,15 @@ pub struct SeamStats {
 /// Checks that `sphere` is a parametrization of `mesh`: same vertex count, identical faces,
 /// every point within [`UNIT_TOLERANCE`] of the unit sphere.
 pub fn check_parametrization(mesh: &Mesh, sphere: &Mesh) -> Result<(), TextureError> {
-    if sphere.num_vertices() != mesh.num_vertices() {
-        return Err(TextureError::VertexCountMismatch {
-            mesh: mesh.num_vertices(),
-            sphere: sphere.num_vertices(),
-        });
+    use crate::mesh::ConnectivityDiff as D;
+    match mesh.connectivity_diff(sphere) {
+        Some(D::VertexCount(mesh, sphere)) => {
+            Err(TextureError::VertexCountMismatch { mesh, sphere })
+        }
+        Some(D::FaceCount(mesh, sphere)) => Err(TextureError::FaceCountMismatch { mesh, sphere }),
+        Some(D::Face(face, mesh, sphere)) => Err(TextureError::FaceMismatch { face, mesh, sphere }),
+        None => check_unit(sphere.positions()),
     }
-    if sphere.num_faces() != mesh.num_faces() {
-        return Err(TextureError::FaceCountMismatch {
-            mesh: mesh.num_faces(),
-            sphere: sphere.num_faces(),
-        });
-    }
-    if let Some(f) = (0..mesh.num_faces()).find(|&f| mesh.faces()[f] != sphere.faces()[f]) {
-        return Err(TextureError::FaceMismatch {
-            face: f,
-            mesh: mesh.faces()[f],
-            sphere: sphere.faces()[f],
-        });
-    }
-    check_unit(sphere.positions())
 }
 
 /// Error for the first point farther than [`UNIT_TOLERANCE`] from the unit sphere.
