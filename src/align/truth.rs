@@ -17,7 +17,6 @@ use crate::kendall::align::{orthogonal_fit, Group};
 use crate::mesh::geometry::{norm, sub, surface_area, triangle_area};
 use crate::remesh::{interpolate, ParametrizedSurface, RemeshError};
 use crate::sphere::rotation::{mat_t_vec, Mat3};
-use rayon::prelude::*;
 
 /// Checks that A and B have the same faces (hence the same vertex correspondence).
 pub fn check_same_connectivity(
@@ -45,20 +44,37 @@ pub fn correspondence_error(
     k: &[[f64; 3]],
     r: &Mat3,
 ) -> Result<f64, AlignError> {
+    Ok(correspondence_errors(a, b, k, std::slice::from_ref(r))?[0])
+}
+
+/// [`correspondence_error`] of several rotations: the true images of φ_A(K) are located once.
+pub fn correspondence_errors(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+    k: &[[f64; 3]],
+    rotations: &[Mat3],
+) -> Result<Vec<f64>, AlignError> {
     check_same_connectivity(a, b)?;
     let scale = surface_area(&b.surface).sqrt();
-    // Per-point errors in parallel, summed in order: independent of the thread count.
-    let errors: Vec<f64> = k
-        .par_iter()
-        .map(|&v| {
-            let la = a.locator.locate(v);
-            let truth = interpolate(&la, b.surface.faces(), b.surface.positions());
-            let lb = b.locator.locate(mat_t_vec(r, v));
-            norm(sub(b.position(&lb), truth))
-        })
+    let (la, _) = a.locator.locate_all(k);
+    let truth: Vec<[f64; 3]> = la
+        .iter()
+        .map(|l| interpolate(l, b.surface.faces(), b.surface.positions()))
         .collect();
-    let sum: f64 = errors.iter().sum();
-    Ok(sum / k.len().max(1) as f64 / scale)
+    rotations
+        .iter()
+        .map(|r| {
+            let q: Vec<[f64; 3]> = k.iter().map(|v| mat_t_vec(r, *v)).collect();
+            let (lb, _) = b.locator.locate_all(&q);
+            // Per-point errors summed in order: independent of the thread count.
+            let sum: f64 = lb
+                .iter()
+                .zip(&truth)
+                .map(|(l, t)| norm(sub(b.position(l), *t)))
+                .sum();
+            Ok(sum / k.len().max(1) as f64 / scale)
+        })
+        .collect()
 }
 
 /// The oracle rotation (see the module documentation).

@@ -166,10 +166,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let ground_truth = if a.ground_truth {
         let kp = k.positions();
         let oracle = truth::oracle_rotation(&pa, &pb)?;
-        let identity_error =
-            truth::correspondence_error(&pa, &pb, kp, &sphereshape::sphere::rotation::IDENTITY)?;
-        let aligned_error = truth::correspondence_error(&pa, &pb, kp, &result.rotation)?;
-        let oracle_error = truth::correspondence_error(&pa, &pb, kp, &oracle)?;
+        let errors = truth::correspondence_errors(
+            &pa,
+            &pb,
+            kp,
+            &[
+                sphereshape::sphere::rotation::IDENTITY,
+                result.rotation,
+                oracle,
+            ],
+        )?;
+        let (identity_error, aligned_error, oracle_error) = (errors[0], errors[1], errors[2]);
         let oracle_h = sphereshape::align::objective::Evaluator::new(
             &ra.normals,
             kp,
