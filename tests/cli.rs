@@ -257,6 +257,45 @@ fn param_writes_sphere_points_with_the_input_faces_and_contract_stats() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
+    // --init refines an existing map (here the log2 map under stretch) and records it.
+    let refined = d.join("refined.obj");
+    let st = bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&refined)
+        .arg("--init")
+        .arg(&out)
+        .args(["--energy", "stretch"])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("refined.obj.json")).unwrap()).unwrap();
+    assert_eq!(r["flips"], 0);
+    assert_eq!(r["init"], out.display().to_string());
+    assert_eq!(r["levels"].as_array().unwrap().len(), 1);
+    assert!(r["energies"]["stretch"].as_f64() < s["energies"]["stretch"].as_f64());
+    // A map of another mesh is refused in one line, nothing written.
+    let other = d.join("other.obj");
+    sphereshape::io::write_mesh(&other, &sphereshape::mesh::shapes::bumpy_blob(1)).unwrap();
+    let never = d.join("never.obj");
+    let bad = bin()
+        .arg("param")
+        .arg(&input)
+        .arg("-o")
+        .arg(&never)
+        .arg("--init")
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("--init") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    assert!(!never.exists());
 }
 
 #[test]

@@ -11,7 +11,9 @@ use sphereshape::mesh::shapes::{bumpy_blob, torus};
 use sphereshape::param::flatten::SurfaceFrame;
 use sphereshape::param::objective::{Guard, Objective, Params};
 use sphereshape::param::optimize::{vertex_taylor, vertex_value_at};
-use sphereshape::param::{parametrize, Energy, FinalSolver, Flatten, ParamError, ParamOptions};
+use sphereshape::param::{
+    parametrize, refine, Energy, FinalSolver, Flatten, ParamError, ParamOptions,
+};
 use sphereshape::sphere::icosphere;
 
 #[test]
@@ -185,6 +187,56 @@ fn output_is_deterministic_and_rejects_bad_input() {
     assert!(matches!(
         parametrize(&inward, &ParamOptions::default(), &mut |_, _| {}),
         Err(ParamError::InwardOrientation(_))
+    ));
+}
+
+#[test]
+fn refine_descends_from_another_energy_and_rejects_bad_maps() {
+    let m = bumpy_blob(3);
+    let stretch = parametrize(
+        &m,
+        &ParamOptions {
+            energy: Energy::Stretch,
+            ..Default::default()
+        },
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let r = refine(
+        &m,
+        &stretch.sphere,
+        &ParamOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(r.metrics.flips, 0);
+    assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9);
+    // The log2 descent lowers the stretch map's log2 energy.
+    let (before, after) = (stretch.metrics.energies["log2"], r.metrics.energies["log2"]);
+    assert!(after < before * 0.99, "{before} -> {after}");
+    // Refining a converged map of the same energy changes it little.
+    let base = parametrize(&m, &ParamOptions::default(), &mut |_, _| {}).unwrap();
+    let again = refine(&m, &base.sphere, &ParamOptions::default(), &mut |_, _| {}).unwrap();
+    let e0 = base.metrics.energies["log2"];
+    let e1 = again.metrics.energies["log2"];
+    assert!(e1 <= e0 * (1.0 + 1e-9) && e1 >= e0 * 0.95, "{e0} -> {e1}");
+    // Bad initial maps are refused with the offending index.
+    let short = &base.sphere[1..];
+    assert!(matches!(
+        refine(&m, short, &ParamOptions::default(), &mut |_, _| {}),
+        Err(ParamError::InitSize { .. })
+    ));
+    let mut scaled = base.sphere.clone();
+    scaled[5] = scaled[5].map(|t| t * 1.1);
+    assert!(matches!(
+        refine(&m, &scaled, &ParamOptions::default(), &mut |_, _| {}),
+        Err(ParamError::InitNotUnit { vertex: 5, .. })
+    ));
+    // A mirrored map has every triangle flipped.
+    let mirrored: Vec<[f64; 3]> = base.sphere.iter().map(|p| [-p[0], p[1], p[2]]).collect();
+    assert!(matches!(
+        refine(&m, &mirrored, &ParamOptions::default(), &mut |_, _| {}),
+        Err(ParamError::InitFlipped { face: 0 })
     ));
 }
 

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 use sphereshape::io::write_mesh;
 use sphereshape::param::{
-    parametrize, Energy, FinalSolver, Flatten, LevelStats, MapMetrics, ParamOptions,
+    parametrize, refine, Energy, FinalSolver, Flatten, LevelStats, MapMetrics, ParamOptions,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,6 +70,11 @@ pub struct Args {
     /// Stats JSON path (default: OUT.json).
     #[arg(long)]
     stats: Option<PathBuf>,
+    /// Start from this bijective sphere map of MESH (same vertex order and faces, e.g. another
+    /// energy's output) instead of the coarse-to-fine schedule: only the finest-level solver
+    /// runs (its sweeps, the optional L-BFGS stage and the final guard pass).
+    #[arg(long)]
+    init: Option<PathBuf>,
 }
 
 fn parse_energy(s: &str) -> Result<Energy, String> {
@@ -91,6 +96,8 @@ fn parse_flatten(s: &str) -> Result<Flatten, String> {
 struct Stats<'a> {
     input: String,
     output: String,
+    /// The `--init` map refined, if any (then `levels` has one entry and no decimation ran).
+    init: Option<String>,
     vertices: usize,
     faces: usize,
     energy_name: &'static str,
@@ -132,16 +139,38 @@ pub fn run(a: Args) -> Result<ExitCode> {
         over_relaxation: a.over_relaxation,
         seed: a.seed,
     };
-    let pb = super::progress_bar(mesh.num_vertices() as u64, "vertex splits");
-    let result = parametrize(&mesh, &opts, &mut |done, _| pb.set_position(done as u64))
-        .with_context(|| format!("parametrizing {}", a.mesh.display()))?;
-    pb.finish_and_clear();
+    let result = match &a.init {
+        None => {
+            let pb = super::progress_bar(mesh.num_vertices() as u64, "vertex splits");
+            let r = parametrize(&mesh, &opts, &mut |done, _| pb.set_position(done as u64));
+            pb.finish_and_clear();
+            r
+        }
+        Some(path) => {
+            let init = super::load_mesh(path)?;
+            if let Some(d) = mesh.connectivity_diff(&init) {
+                anyhow::bail!(
+                    "--init {}: not a map of {} ({d:?})",
+                    path.display(),
+                    a.mesh.display()
+                );
+            }
+            let pb = super::progress_bar(1, "refining");
+            let r = refine(&mesh, init.positions(), &opts, &mut |done, _| {
+                pb.set_position(done as u64)
+            });
+            pb.finish_and_clear();
+            r
+        }
+    }
+    .with_context(|| format!("parametrizing {}", a.mesh.display()))?;
     let out_mesh = mesh.with_positions(result.sphere.clone())?;
     write_mesh(&a.out, &out_mesh)?;
     let m = &result.metrics;
     let stats = Stats {
         input: a.mesh.display().to_string(),
         output: a.out.display().to_string(),
+        init: a.init.as_ref().map(|p| p.display().to_string()),
         vertices: mesh.num_vertices(),
         faces: mesh.num_faces(),
         energy_name: a.energy.name(),

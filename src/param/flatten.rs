@@ -139,6 +139,103 @@ pub fn sphere_edges<D: Scalar>(p: [[D; 3]; 3], flatten: Flatten) -> (usize, D, D
     }
 }
 
+#[inline(always)]
+fn dot_vc<V: Scalar>(a: [V; 3], b: [f64; 3]) -> V {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline(always)]
+fn cross_vc<V: Scalar>(a: [V; 3], b: [f64; 3]) -> [V; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline(always)]
+fn arc64(a: [f64; 3], b: [f64; 3]) -> f64 {
+    norm64(cross64(a, b)).atan2(dot64(a, b))
+}
+
+/// [`sphere_edges`] for a triangle in which only vertex `j` varies: `pv` is its position (a dual
+/// number), `p` holds the two fixed vertices as plain `f64` (`p[j]` is ignored). Same formulas,
+/// same start vertex, same tie rule; every product of a varying and a fixed quantity is a
+/// scalar-by-dual product instead of a dual-by-dual one, and the arc between the fixed vertices is
+/// plain `f64`. This is the optimizer's inner loop (several times less arithmetic than promoting the
+/// fixed vertices to dual numbers; see the README for the measured speed-up). Only the `exp`
+/// flattening is specialized; `chord` promotes.
+#[inline(always)]
+pub fn sphere_edges_one<V: Scalar>(
+    j: usize,
+    pv: [V; 3],
+    p: [[f64; 3]; 3],
+    flatten: Flatten,
+) -> (usize, V, V, V) {
+    if flatten == Flatten::Chord {
+        let mut q = p.map(|x| x.map(V::cst));
+        q[j] = pv;
+        return sphere_edges(q, flatten);
+    }
+    let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+    // The arc between the fixed vertices does not vary; the two at j do.
+    let arc_v = |q: [f64; 3]| norm(cross_vc(pv, q)).atan2(dot_vc(pv, q));
+    let mut l = [V::cst(0.0); 3];
+    l[j] = V::cst(arc64(p[j1], p[j2]));
+    l[j1] = arc_v(p[j2]);
+    l[j2] = arc_v(p[j1]);
+    let mut k = 0;
+    for i in 1..3 {
+        if l[i].re() < l[k].re() {
+            k = i;
+        }
+    }
+    let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
+    let (l1, l2) = (l[k2], l[k1]);
+    // Tangent vectors at the start vertex toward k1 and k2, then cos and sin of their angle.
+    let (cos, sin) = if k == j {
+        let tangent = |q: [f64; 3]| {
+            let s = dot_vc(pv, q);
+            [0, 1, 2].map(|i| -(pv[i] * s - q[i]))
+        };
+        let (tb, tc) = (tangent(p[k1]), tangent(p[k2]));
+        let inv = (norm(tb) * norm(tc)).recip();
+        (dot(tb, tc) * inv, norm(cross(tb, tc)) * inv)
+    } else {
+        let a = p[k];
+        let fixed = |q: [f64; 3]| sub64(q, crate::mesh::geometry::scale(a, dot64(a, q)));
+        // The varying one of the two tangents, pv − a (a·pv), is linear in pv.
+        let s = dot_vc(pv, a);
+        let tv = [0, 1, 2].map(|i| pv[i] - s * a[i]);
+        if j == k1 {
+            let tc = fixed(p[k2]);
+            let inv = (norm(tv) * norm64(tc)).recip();
+            (dot_vc(tv, tc) * inv, norm(cross_vc(tv, tc)) * inv)
+        } else {
+            let tb = fixed(p[k1]);
+            let inv = (norm(tv) * norm64(tb)).recip();
+            // cross(tb, tv) = −cross(tv, tb): same norm.
+            (dot_vc(tv, tb) * inv, norm(cross_vc(tv, tb)) * inv)
+        }
+    };
+    (k, l1, l2 * cos, l2 * sin)
+}
+
+/// [`invariants`] for a triangle in which only vertex `j` varies (see [`sphere_edges_one`]).
+#[inline(always)]
+pub fn invariants_one<V: Scalar>(
+    j: usize,
+    pv: [V; 3],
+    p: [[f64; 3]; 3],
+    s: &SurfaceFrame,
+    flatten: Flatten,
+) -> (V, V) {
+    let (k, m00, m01, m11) = sphere_edges_one(j, pv, p, flatten);
+    let [i00, i01, i11] = s.inv[k];
+    let k00 = m00 * i00;
+    let k01 = m00 * i01 + m01 * i11;
+    let k11 = m11 * i11;
+    (k00 * k00 + k01 * k01 + k11 * k11, k00 * k11)
+}
+
 /// Jacobian invariants `(f, d) = (‖K‖_F², det K)` of `K = Md Ms⁻¹` for the spherical triangle
 /// `p` and the surface frame `s`.
 #[inline(always)]
@@ -176,5 +273,63 @@ mod tests {
         let s = SurfaceFrame::new(q);
         let (f, d) = invariants(q, &s, Flatten::Exp);
         assert!((f - 2.0).abs() < 1e-7 && (d - 1.0).abs() < 1e-7, "{f} {d}");
+    }
+
+    #[test]
+    fn one_varying_vertex_matches_the_promoted_evaluation() {
+        use crate::param::HyperDual2;
+        // Seeded LCG points: small, medium and large triangles, every varying position j.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut checked = 0;
+        for trial in 0..300 {
+            let size = [1e-3, 0.1, 1.0][trial % 3];
+            let c = normalize([rnd(), rnd(), rnd()]).unwrap();
+            let p: [[f64; 3]; 3] = std::array::from_fn(|_| {
+                normalize([
+                    c[0] + size * rnd(),
+                    c[1] + size * rnd(),
+                    c[2] + size * rnd(),
+                ])
+                .unwrap()
+            });
+            let x: [[f64; 3]; 3] = std::array::from_fn(|_| [rnd(), rnd(), rnd()]);
+            let s = SurfaceFrame::new(x);
+            for flatten in [Flatten::Exp, Flatten::Chord] {
+                for j in 0..3 {
+                    let (t1, t2) = crate::sphere::spherical::tangent_frame(p[j]);
+                    let u = HyperDual2::var(0.0, 0);
+                    let w = HyperDual2::var(0.0, 1);
+                    let inv = (u * u + w * w + 1.0).sqrt().recip();
+                    let pv = [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[j][i]) * inv);
+                    let mut full = p.map(|q| q.map(HyperDual2::cst));
+                    full[j] = pv;
+                    let (fa, da) = invariants(full, &s, flatten);
+                    let (fb, db) = invariants_one(j, pv, p, &s, flatten);
+                    let (f64a, d64a) = invariants(p, &s, flatten);
+                    let (f64b, d64b) = invariants_one(j, p[j], p, &s, flatten);
+                    let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
+                    assert!(close(f64a, f64b, f64a.abs()) && close(d64a, d64b, d64a.abs()));
+                    for (a, b) in [(fa, fb), (da, db)] {
+                        let scale =
+                            a.v.abs() + a.g.iter().chain(&a.h).map(|t| t.abs()).fold(0.0, f64::max);
+                        assert!(close(a.v, b.v, scale), "{trial} {j} {a:?} {b:?}");
+                        for i in 0..2 {
+                            assert!(close(a.g[i], b.g[i], scale), "{trial} {j} {a:?} {b:?}");
+                        }
+                        for i in 0..3 {
+                            assert!(close(a.h[i], b.h[i], scale), "{trial} {j} {a:?} {b:?}");
+                        }
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 1800);
     }
 }

@@ -151,7 +151,7 @@ fn gradients(obj: &Objective, verts: &[u32], old: &[Local]) -> Vec<Local> {
             let w = Dual2::var(0.0, 1);
             let inv = (u * u + w * w + 1.0).sqrt().recip();
             let q = [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * inv);
-            let e: Dual2 = obj.vertex(v, q);
+            let e: Dual2 = obj.vertex_local(v, q);
             let g = if e.g[0].is_finite() && e.g[1].is_finite() {
                 e.g
             } else {

@@ -62,6 +62,31 @@ pub enum ParamError {
     /// An option is out of range.
     #[error("invalid option: {0}")]
     Option(String),
+    /// The initial map of [`refine`] has the wrong number of points.
+    #[error("initial map has {got} points, the mesh has {expected} vertices")]
+    InitSize {
+        /// Points in the initial map.
+        got: usize,
+        /// Vertices of the mesh.
+        expected: usize,
+    },
+    /// A point of the initial map of [`refine`] is not on the unit sphere.
+    #[error("initial map point {vertex} has norm {norm} (must be 1 within 1e-9)")]
+    InitNotUnit {
+        /// Offending vertex.
+        vertex: u32,
+        /// Its norm.
+        norm: f64,
+    },
+    /// A spherical triangle of the initial map of [`refine`] is not positively oriented.
+    #[error("initial map face {face} is flipped or degenerate on the sphere")]
+    InitFlipped {
+        /// Offending face.
+        face: u32,
+    },
+    /// The initial map of [`refine`] covers the sphere more than once.
+    #[error("initial map has cover degree {0} (must be 1)")]
+    InitCover(f64),
 }
 
 /// Solver of the finest level (after its insertions).
@@ -140,7 +165,10 @@ pub struct ParamOptions {
     pub growth: f64,
     /// Maximum full sweeps at an intermediate level. Default 8.
     pub level_sweeps: usize,
-    /// Maximum full sweeps at the finest level. Default 60.
+    /// Maximum full sweeps at the finest level. Default 100, a cap that rarely binds: the level
+    /// normally stops on [`ParamOptions::tol`] (bunny_hr after 69 sweeps, 1.5 s); horse_ref runs
+    /// to the cap (its energy keeps creeping down: 1.2625 after 60 sweeps, 1.2584 after 100,
+    /// 1.2436 after 500).
     pub final_sweeps: usize,
     /// Solver of the finest level. Default [`FinalSolver::Newton`]: the L-BFGS stage lowers the
     /// energy a little (bunny_hr log2 0.2998 → 0.2988, scorpion_low 2.384 → 2.365) but each of
@@ -185,7 +213,7 @@ impl Default for ParamOptions {
             growth: 1.5,
             level_sweeps: 8,
             over_relaxation: 1.6,
-            final_sweeps: 60,
+            final_sweeps: 100,
             final_solver: FinalSolver::Newton,
             lbfgs_warmup_sweeps: 10,
             lbfgs_iterations: 200,
@@ -356,14 +384,246 @@ fn total_objective(obj: &Objective, faces: &[u32]) -> f64 {
         .sum()
 }
 
-/// Parametrizes a closed genus-0, outward-oriented `mesh` over the unit sphere (see the module
-/// docs). `progress(done, total)` reports restored vertices.
-pub fn parametrize(
+/// Relaxes every live vertex of one level: Newton sweeps over the colour classes until a sweep
+/// gains less than [`ParamOptions::tol`] (relative) or `max_sweeps` ran, then, at the finest
+/// level (`polish`), the optional L-BFGS stage and the final guard pass. Returns the pure energy
+/// (guard excluded) and the objective history.
+#[allow(clippy::too_many_arguments)]
+fn relax_level(
+    opts: &ParamOptions,
+    guard: Option<Guard>,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    frames: &[SurfaceFrame],
+    live: &[u32],
+    area: f64,
+    max_sweeps: usize,
+    polish: bool,
+) -> (f64, Vec<f64>) {
+    let params = Params {
+        frames,
+        energy: opts.energy,
+        flatten: opts.flatten,
+        w6: opts.stretch6_weight,
+        inv_area: 1.0 / area,
+        guard,
+        inv_faces: 1.0 / live.len() as f64,
+    };
+    let order: Vec<u32> = (0..conn.num_vertex_slots() as u32)
+        .filter(|&v| conn.is_vertex_alive(v))
+        .collect();
+    let classes = colour_classes(conn, &order);
+    let mut history = vec![total_objective(
+        &Objective {
+            params: &params,
+            conn,
+            sphere,
+        },
+        live,
+    )];
+    let mut active = vec![false; conn.num_vertex_slots()];
+    for &v in &order {
+        active[v as usize] = true;
+    }
+    let use_lbfgs = polish && opts.final_solver == FinalSolver::Lbfgs;
+    let max_sweeps = if use_lbfgs {
+        max_sweeps.min(opts.lbfgs_warmup_sweeps)
+    } else {
+        max_sweeps
+    };
+    for _ in 0..max_sweeps {
+        // A vertex whose step gains less than a tol-share of the objective is converged.
+        let threshold = opts.tol * history[history.len() - 1] / order.len() as f64;
+        let dec = sweep(
+            &params,
+            conn,
+            sphere,
+            &classes,
+            &mut active,
+            threshold,
+            opts.over_relaxation,
+        );
+        // Vertices of a colour class share no face, so the objective falls by exactly the
+        // sum of their decreases (up to rounding): no need to re-evaluate it.
+        let e = history[history.len() - 1] - dec;
+        history.push(e);
+        if dec <= opts.tol * e || !active.iter().any(|&a| a) {
+            break;
+        }
+    }
+    if use_lbfgs {
+        let mut stiff = vec![false; conn.num_vertex_slots()];
+        if let Some(g) = guard {
+            for &f in live {
+                let c = conn.face(f);
+                let p = c.map(|v| sphere[v as usize]);
+                let (ff, d) = flatten::invariants(p, &frames[f as usize], opts.flatten);
+                if ff / (2.0 * d) > LBFGS_GUARD_FREEZE * g.t_max {
+                    for v in c {
+                        stiff[v as usize] = true;
+                    }
+                }
+            }
+        }
+        let free: Vec<u32> = order
+            .iter()
+            .copied()
+            .filter(|&v| !stiff[v as usize])
+            .collect();
+        let frozen: Vec<Vec<u32>> = classes
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .copied()
+                    .filter(|&v| stiff[v as usize])
+                    .collect::<Vec<u32>>()
+            })
+            .filter(|c| !c.is_empty())
+            .collect();
+        let h = lbfgs::lbfgs(
+            &params,
+            conn,
+            sphere,
+            &free,
+            live,
+            &frozen,
+            &lbfgs::LbfgsOptions {
+                max_iters: opts.lbfgs_iterations,
+                memory: LBFGS_MEMORY,
+                tol: opts.tol,
+                patience: LBFGS_PATIENCE,
+                omega: opts.over_relaxation,
+            },
+        );
+        history.extend_from_slice(&h[1..]);
+    }
+    if let (true, Some(tau)) = (polish, opts.max_anisotropy) {
+        polish_guard(
+            &params,
+            conn,
+            sphere,
+            live,
+            tau,
+            opts.polish_rounds,
+            opts.over_relaxation,
+        );
+    }
+    let pure = Params {
+        guard: None,
+        ..params
+    };
+    let energy = total_objective(
+        &Objective {
+            params: &pure,
+            conn,
+            sphere,
+        },
+        live,
+    );
+    (energy, history)
+}
+
+/// Refines an existing bijective spherical map `init` of `mesh` (#V by 3 unit points, same vertex
+/// order, e.g. the output of another energy or another tool) by the finest-level solver of
+/// [`parametrize`] under `opts`: its Newton sweeps (up to [`ParamOptions::final_sweeps`]), the
+/// optional L-BFGS stage and the final guard pass. Every step is flip-free, so the result is
+/// bijective like the input. The input must have every spherical triangle positively oriented
+/// (exact predicate) and cover degree 1 (|Σ signed areas / 4π − 1| ≤ 1e-6); its points must
+/// have norm 1 within 1e-9 (they are renormalized). `progress(done, total)` reports the sweep.
+pub fn refine(
     mesh: &Mesh,
+    init: &[[f64; 3]],
     opts: &ParamOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Parametrization, ParamError> {
     let t0 = Instant::now();
+    check_options(opts)?;
+    let report = mesh.require_genus_zero()?;
+    if report.volume < 0.0 {
+        return Err(ParamError::InwardOrientation(report.volume));
+    }
+    let nv = mesh.num_vertices();
+    if init.len() != nv {
+        return Err(ParamError::InitSize {
+            got: init.len(),
+            expected: nv,
+        });
+    }
+    let mut sphere = Vec::with_capacity(nv);
+    for (v, p) in init.iter().enumerate() {
+        let norm = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        // NaN fails the test too.
+        if norm.is_nan() || (norm - 1.0).abs() > 1e-9 {
+            return Err(ParamError::InitNotUnit {
+                vertex: v as u32,
+                norm,
+            });
+        }
+        sphere.push(p.map(|t| t / norm));
+    }
+    let mut omega = 0.0;
+    for (f, c) in mesh.faces().iter().enumerate() {
+        let [a, b, d] = c.map(|v| sphere[v as usize]);
+        if crate::sphere::spherical::orientation(a, b, d) <= 0 {
+            return Err(ParamError::InitFlipped { face: f as u32 });
+        }
+        omega += crate::sphere::spherical::signed_area(a, b, d);
+    }
+    let degree = omega / (4.0 * PI);
+    if degree.is_nan() || (degree - 1.0).abs() > 1e-6 {
+        return Err(ParamError::InitCover(degree));
+    }
+    let conn = Connectivity::new(mesh);
+    let x = mesh.positions();
+    let scale = (4.0 * PI / surface_area(mesh)).sqrt();
+    let frames: Vec<SurfaceFrame> = mesh
+        .faces()
+        .iter()
+        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * scale))))
+        .collect();
+    let area: f64 = frames.iter().map(|s| s.area).sum();
+    let live: Vec<u32> = (0..mesh.num_faces() as u32).collect();
+    let guard = opts.max_anisotropy.map(|tau| Guard {
+        t_max: 0.5 * (tau + 1.0 / tau),
+        weight: opts.guard_weight,
+    });
+    progress(0, 1);
+    let (energy, history) = relax_level(
+        opts,
+        guard,
+        &conn,
+        &mut sphere,
+        &frames,
+        &live,
+        area,
+        opts.final_sweeps,
+        true,
+    );
+    progress(1, 1);
+    let metrics = metrics::measure(
+        mesh.faces(),
+        &frames,
+        &sphere,
+        opts.flatten,
+        opts.stretch6_weight,
+    );
+    let time_s = t0.elapsed().as_secs_f64();
+    Ok(Parametrization {
+        sphere,
+        levels: vec![LevelStats {
+            vertices: nv,
+            energy,
+            history,
+            time_s,
+        }],
+        metrics,
+        decimation_time_s: 0.0,
+        time_s,
+    })
+}
+
+/// Rejects out-of-range options (see [`ParamOptions`]).
+fn check_options(opts: &ParamOptions) -> Result<(), ParamError> {
     let in_range = opts.growth > 1.0
         && opts.stretch6_weight >= 0.0
         && opts.guard_weight >= 0.0
@@ -381,6 +641,18 @@ pub fn parametrize(
             )));
         }
     }
+    Ok(())
+}
+
+/// Parametrizes a closed genus-0, outward-oriented `mesh` over the unit sphere (see the module
+/// docs). `progress(done, total)` reports restored vertices.
+pub fn parametrize(
+    mesh: &Mesh,
+    opts: &ParamOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Parametrization, ParamError> {
+    let t0 = Instant::now();
+    check_options(opts)?;
     let report = mesh.require_genus_zero()?;
     if report.volume < 0.0 {
         return Err(ParamError::InwardOrientation(report.volume));
@@ -413,137 +685,6 @@ pub fn parametrize(
     let total = pm.collapses.len();
     let mut ring = Vec::new();
     let mut local: Vec<u32> = Vec::new();
-
-    let relax_level = |conn: &Connectivity,
-                       sphere: &mut Vec<[f64; 3]>,
-                       frames: &[SurfaceFrame],
-                       live: &[u32],
-                       area: f64,
-                       max_sweeps: usize,
-                       polish: bool|
-     -> (f64, Vec<f64>) {
-        let params = Params {
-            frames,
-            energy: opts.energy,
-            flatten: opts.flatten,
-            w6: opts.stretch6_weight,
-            inv_area: 1.0 / area,
-            guard,
-            inv_faces: 1.0 / live.len() as f64,
-        };
-        let order: Vec<u32> = (0..conn.num_vertex_slots() as u32)
-            .filter(|&v| conn.is_vertex_alive(v))
-            .collect();
-        let classes = colour_classes(conn, &order);
-        let mut history = vec![total_objective(
-            &Objective {
-                params: &params,
-                conn,
-                sphere,
-            },
-            live,
-        )];
-        let mut active = vec![false; conn.num_vertex_slots()];
-        for &v in &order {
-            active[v as usize] = true;
-        }
-        let use_lbfgs = polish && opts.final_solver == FinalSolver::Lbfgs;
-        let max_sweeps = if use_lbfgs {
-            max_sweeps.min(opts.lbfgs_warmup_sweeps)
-        } else {
-            max_sweeps
-        };
-        for _ in 0..max_sweeps {
-            // A vertex whose step gains less than a tol-share of the objective is converged.
-            let threshold = opts.tol * history[history.len() - 1] / order.len() as f64;
-            let dec = sweep(
-                &params,
-                conn,
-                sphere,
-                &classes,
-                &mut active,
-                threshold,
-                opts.over_relaxation,
-            );
-            // Vertices of a colour class share no face, so the objective falls by exactly the
-            // sum of their decreases (up to rounding): no need to re-evaluate it.
-            let e = history[history.len() - 1] - dec;
-            history.push(e);
-            if dec <= opts.tol * e || !active.iter().any(|&a| a) {
-                break;
-            }
-        }
-        if use_lbfgs {
-            let mut stiff = vec![false; conn.num_vertex_slots()];
-            if let Some(g) = guard {
-                for &f in live {
-                    let c = conn.face(f);
-                    let p = c.map(|v| sphere[v as usize]);
-                    let (ff, d) = flatten::invariants(p, &frames[f as usize], opts.flatten);
-                    if ff / (2.0 * d) > LBFGS_GUARD_FREEZE * g.t_max {
-                        for v in c {
-                            stiff[v as usize] = true;
-                        }
-                    }
-                }
-            }
-            let free: Vec<u32> = order
-                .iter()
-                .copied()
-                .filter(|&v| !stiff[v as usize])
-                .collect();
-            let frozen: Vec<Vec<u32>> = classes
-                .iter()
-                .map(|c| {
-                    c.iter()
-                        .copied()
-                        .filter(|&v| stiff[v as usize])
-                        .collect::<Vec<u32>>()
-                })
-                .filter(|c| !c.is_empty())
-                .collect();
-            let h = lbfgs::lbfgs(
-                &params,
-                conn,
-                sphere,
-                &free,
-                live,
-                &frozen,
-                &lbfgs::LbfgsOptions {
-                    max_iters: opts.lbfgs_iterations,
-                    memory: LBFGS_MEMORY,
-                    tol: opts.tol,
-                    patience: LBFGS_PATIENCE,
-                    omega: opts.over_relaxation,
-                },
-            );
-            history.extend_from_slice(&h[1..]);
-        }
-        if let (true, Some(tau)) = (polish, opts.max_anisotropy) {
-            polish_guard(
-                &params,
-                conn,
-                sphere,
-                live,
-                tau,
-                opts.polish_rounds,
-                opts.over_relaxation,
-            );
-        }
-        let pure = Params {
-            guard: None,
-            ..params
-        };
-        let energy = total_objective(
-            &Objective {
-                params: &pure,
-                conn,
-                sphere,
-            },
-            live,
-        );
-        (energy, history)
-    };
 
     for (done, rec) in pm.collapses.iter().rev().enumerate() {
         conn.split(rec)?;
@@ -602,6 +743,8 @@ pub fn parametrize(
                 opts.level_sweeps
             };
             let (energy, history) = relax_level(
+                opts,
+                guard,
                 &conn,
                 &mut sphere,
                 &frames,
@@ -625,6 +768,8 @@ pub fn parametrize(
     if total == 0 {
         // The input is the tetrahedron itself.
         let (energy, history) = relax_level(
+            opts,
+            guard,
             &conn,
             &mut sphere,
             &frames,

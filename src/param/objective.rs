@@ -2,7 +2,7 @@
 //! energy plus the sliver guard, as a function of that vertex's sphere position.
 
 use super::energy::Energy;
-use super::flatten::{invariants, Flatten, SurfaceFrame};
+use super::flatten::{invariants, invariants_one, Flatten, SurfaceFrame};
 use super::Scalar;
 use crate::mesh::connectivity::Connectivity;
 
@@ -50,9 +50,15 @@ impl Objective<'_> {
     /// Objective of one face given its three sphere points.
     #[inline(always)]
     pub fn face<D: Scalar>(&self, f: u32, p: [[D; 3]; 3]) -> D {
+        let (ff, d) = invariants(p, &self.params.frames[f as usize], self.params.flatten);
+        self.face_from_invariants(f, ff, d)
+    }
+
+    /// Area-weighted energy plus guard of face `f` from its Jacobian invariants.
+    #[inline(always)]
+    fn face_from_invariants<D: Scalar>(&self, f: u32, ff: D, d: D) -> D {
         let prm = self.params;
         let s = &prm.frames[f as usize];
-        let (ff, d) = invariants(p, s, prm.flatten);
         let mut e = prm.energy.eval(ff, d, prm.w6) * (s.area * prm.inv_area);
         if let Some(g) = prm.guard {
             let t = ff / (d * 2.0);
@@ -62,6 +68,38 @@ impl Objective<'_> {
             }
         }
         e
+    }
+
+    /// [`Objective::vertex`] for dual numbers: the same sum, with the neighbours kept as plain
+    /// `f64` so that only vertex `v`'s coordinates carry derivatives
+    /// ([`invariants_one`]); equal to `vertex` up to rounding.
+    #[inline]
+    pub fn vertex_local<V: Scalar>(&self, v: u32, pv: [V; 3]) -> V {
+        let mut total = V::cst(0.0);
+        for &f in self.conn.vertex_faces(v) {
+            let c = self.conn.face(f);
+            let j = if c[0] == v {
+                0
+            } else if c[1] == v {
+                1
+            } else {
+                2
+            };
+            let p = [
+                self.sphere[c[0] as usize],
+                self.sphere[c[1] as usize],
+                self.sphere[c[2] as usize],
+            ];
+            let (ff, d) = invariants_one(
+                j,
+                pv,
+                p,
+                &self.params.frames[f as usize],
+                self.params.flatten,
+            );
+            total += self.face_from_invariants(f, ff, d);
+        }
+        total
     }
 
     /// Objective of vertex `v` placed at `pv` (others at their current positions): the sum over

@@ -19,6 +19,14 @@ use rayon::prelude::*;
 const MAX_HALVINGS: usize = 30;
 /// Longest tangent step of one update, a quarter radian: the tangent-plane lift distorts beyond.
 const MAX_STEP: f64 = 0.25;
+/// The accepted first trial is extended (step doubling) only when its actual decrease exceeds
+/// the quadratic model's prediction by this factor, i.e. when the objective is flatter along the
+/// step than its Hessian says, as next to a logarithmic barrier. On a locally quadratic objective
+/// the ratio is 1 and doubling only costs an evaluation that fails: on `paper/bunny_hr` the
+/// unconditional doubling tried 1.22 M extra evaluations of which 0.17 % succeeded (about a fifth
+/// of the run time); with the test at 1.5 it tries 21 k and succeeds 1.9 k times (1.1 / 1.25 /
+/// 2.0 tried 104 k / 48 k / 6 k).
+const EXTRAPOLATE_RATIO: f64 = 1.5;
 /// Armijo sufficient-decrease constant.
 const ARMIJO: f64 = 1e-4;
 
@@ -35,7 +43,7 @@ fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
 pub fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
-    obj.vertex(v, lifted(p, t1, t2))
+    obj.vertex_local(v, lifted(p, t1, t2))
 }
 
 /// The objective of vertex `v` moved to `normalize(p + u t1 + w t2)` (for finite differences).
@@ -172,8 +180,10 @@ pub fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
                 // Newton's step on a logarithmic barrier such as ln²(area ratio) only about
                 // doubles the distance to the barrier: a vertex a hair from a great circle (a
                 // fresh insertion) would need dozens of visits to move away. So when the first
-                // trial is accepted, keep doubling the step while that still lowers the objective.
-                if first {
+                // trial is accepted and gained clearly more than the quadratic model predicts
+                // (the barrier case), keep doubling the step while that still lowers the objective.
+                let model = -slope * (alpha - 0.5 * alpha * alpha);
+                if first && (e0 - e1) > EXTRAPOLATE_RATIO * model {
                     let mut a = alpha;
                     while 2.0 * a * len <= MAX_STEP {
                         a *= 2.0;
