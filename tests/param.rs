@@ -151,6 +151,28 @@ fn lbfgs_final_stage_is_bijective_and_independent_of_the_thread_count() {
 }
 
 #[test]
+fn default_output_is_independent_of_the_thread_count() {
+    // Parallel colour classes and parallel insertion batches must not change a single bit.
+    let m = bumpy_blob(3);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| parametrize(&m, &ParamOptions::default(), &mut |_, _| {}).unwrap())
+    };
+    let bits = |r: &sphereshape::param::Parametrization| {
+        r.sphere
+            .iter()
+            .map(|p| p.map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    let one = bits(&run(1));
+    assert_eq!(one, bits(&run(2)));
+    assert_eq!(one, bits(&run(3)));
+}
+
+#[test]
 fn output_is_deterministic_and_rejects_bad_input() {
     let m = bumpy_blob(3);
     let a = parametrize(&m, &ParamOptions::default(), &mut |_, _| {}).unwrap();

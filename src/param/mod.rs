@@ -7,8 +7,11 @@
 //! inserted strictly inside the kernel of its star ([`insert`]), then it and its 1-ring are
 //! relaxed; every time the vertex count has grown by [`ParamOptions::growth`], all vertices are
 //! relaxed ([`optimize`]) until the energy stalls. Every step keeps every spherical triangle
-//! positively oriented (exact predicate), so the map stays bijective throughout.
+//! positively oriented (exact predicate), so the map stays bijective throughout. Consecutive
+//! splits whose neighbourhoods do not interact are inserted in parallel ([`batch`]), with the
+//! same result as one after another; [`refine`] runs the finest-level solver from a given map.
 
+pub mod batch;
 pub mod embed;
 pub mod energy;
 pub mod flatten;
@@ -683,56 +686,75 @@ pub fn parametrize(
     let mut next_level = 4.0 * opts.growth;
     let mut t_level = Instant::now();
     let total = pm.collapses.len();
-    let mut ring = Vec::new();
-    let mut local: Vec<u32> = Vec::new();
 
+    // Worker copies of the positions for parallel batches (none with one thread).
+    let threads = rayon::current_num_threads();
+    let mut copies: Vec<Vec<[f64; 3]>> = if threads > 1 {
+        vec![sphere.clone(); threads]
+    } else {
+        Vec::new()
+    };
+    let mut regions = batch::Regions::new(nv);
+    let mut pending: Vec<(&crate::mesh::connectivity::Collapse, f64, f64)> = Vec::new();
+    let flush = |pending: &mut Vec<(&crate::mesh::connectivity::Collapse, f64, f64)>,
+                 regions: &mut batch::Regions,
+                 conn: &Connectivity,
+                 frames: &[SurfaceFrame],
+                 sphere: &mut [[f64; 3]],
+                 copies: &mut [Vec<[f64; 3]>]|
+     -> Result<(), ParamError> {
+        let members: Vec<batch::Member> = pending
+            .iter()
+            .map(|&(rec, inv_area, inv_faces)| batch::Member {
+                rec,
+                inv_area,
+                inv_faces,
+            })
+            .collect();
+        let shared = batch::Shared {
+            frames,
+            energy: opts.energy,
+            flatten: opts.flatten,
+            w6: opts.stretch6_weight,
+            guard,
+            local_passes: opts.local_passes,
+            omega: opts.over_relaxation,
+        };
+        batch::run(&shared, conn, sphere, copies, &members)?;
+        pending.clear();
+        regions.clear();
+        Ok(())
+    };
     for (done, rec) in pm.collapses.iter().rev().enumerate() {
+        // Insertions are deferred into a batch of splits that do not interact ([`batch`]).
+        if !regions.try_claim(&conn, rec) {
+            flush(
+                &mut pending,
+                &mut regions,
+                &conn,
+                &frames,
+                &mut sphere,
+                &mut copies,
+            )?;
+            let claimed = regions.try_claim(&conn, rec);
+            debug_assert!(claimed);
+        }
         conn.split(rec)?;
         live_faces.extend_from_slice(&rec.faces_removed);
         level_area += refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_removed);
         refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_changed);
-        // Insertion, then local relaxation of the new vertex, its survivor and their neighbours.
-        {
-            let params = Params {
-                frames: &frames,
-                energy: opts.energy,
-                flatten: opts.flatten,
-                w6: opts.stretch6_weight,
-                inv_area: 1.0 / level_area,
-                guard,
-                inv_faces: 1.0 / live_faces.len() as f64,
-            };
-            let q = insert::place_split(
-                &Objective {
-                    params: &params,
-                    conn: &conn,
-                    sphere: &sphere,
-                },
-                rec,
-            )?;
-            sphere[rec.removed as usize] = q;
-            conn.one_ring_into(rec.removed, &mut ring);
-            local.clear();
-            local.push(rec.removed);
-            local.extend_from_slice(&ring);
-            for _ in 0..opts.local_passes {
-                for &v in &local {
-                    let step = newton_step(
-                        &Objective {
-                            params: &params,
-                            conn: &conn,
-                            sphere: &sphere,
-                        },
-                        v,
-                        opts.over_relaxation,
-                    );
-                    sphere[v as usize] = step.position;
-                }
-            }
-        }
+        pending.push((rec, 1.0 / level_area, 1.0 / live_faces.len() as f64));
 
         let live = conn.live_vertices();
         if live as f64 >= next_level || live == nv {
+            flush(
+                &mut pending,
+                &mut regions,
+                &conn,
+                &frames,
+                &mut sphere,
+                &mut copies,
+            )?;
             next_level = live as f64 * opts.growth;
             let (s, a) = rescale(&conn, &mut frames, &live_faces);
             level_scale = s;
@@ -760,6 +782,9 @@ pub fn parametrize(
                 time_s: t_level.elapsed().as_secs_f64(),
             });
             t_level = Instant::now();
+            for c in copies.iter_mut() {
+                c.copy_from_slice(&sphere);
+            }
         }
         if done % 256 == 0 || done + 1 == total {
             progress(done + 1, total);
