@@ -2,11 +2,11 @@
 //! with exactly the result of inserting them one after another.
 //!
 //! Inserting split j ([`insert::place_split`], then [`ParamOptions::local_passes`] Newton passes
-//! over the restored vertex n and its 1-ring) writes the positions of the closed 1-ring N[n] and
-//! reads those of the closed 2-ring N²[n] (a Newton step at w reads w's star). The split itself
-//! only changes adjacency inside N[s] of its survivor s (new edges all end at n), so N²[n] after
-//! the split lies inside N²[s] ∪ {n} before it. Splits are taken in the progressive mesh's order
-//! and a split joins the current batch only if its region R = N²[s] ∪ {n}, taken just before the
+//! over the restored vertex n and its 1-ring) writes the positions of the closed 1-ring N(n) and
+//! reads those of the closed 2-ring N²(n) (a Newton step at w reads w's star). The split itself
+//! only changes adjacency inside N(s) of its survivor s (new edges all end at n), so N²(n) after
+//! the split lies inside N²(s) ∪ {n} before it. Splits are taken in the progressive mesh's order
+//! and a split joins the current batch only if its region R = N²(s) ∪ {n}, taken just before the
 //! split, is disjoint from the regions of the batch's members. Then no member reads what another
 //! writes, no split of the batch changes the adjacency, faces or frames another member reads, and
 //! the members commute: running them in parallel gives bit for bit what the sequential order
