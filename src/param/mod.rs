@@ -532,7 +532,14 @@ fn relax_level(
 /// optional L-BFGS stage and the final guard pass. Every step is flip-free, so the result is
 /// bijective like the input. The input must have every spherical triangle positively oriented
 /// (exact predicate) and cover degree 1 (|Σ signed areas / 4π − 1| ≤ 1e-6); its points must
-/// have norm 1 within 1e-9 (they are renormalized). `progress(done, total)` reports the sweep.
+/// have norm 1 within 1e-9 (they are renormalized). `progress(done, total)` is called with (0, 1)
+/// before the solver and (1, 1) after it.
+///
+/// Tolerances: 1e-9 on the norm accepts maps written by other tools with 10 significant digits
+/// (ours round-trip exactly); the cover degree of a closed map is an integer (with every triangle
+/// positive, the number of times the sphere is covered), and the rounding of the signed-area sum
+/// stays below 1e-10 at a million triangles, so 1e-6 separates 1 from every other value with a
+/// wide margin.
 pub fn refine(
     mesh: &Mesh,
     init: &[[f64; 3]],
@@ -555,7 +562,7 @@ pub fn refine(
     let mut sphere = Vec::with_capacity(nv);
     for (v, p) in init.iter().enumerate() {
         let norm = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        // NaN fails the test too.
+        // Written so that NaN fails too.
         if norm.is_nan() || (norm - 1.0).abs() > 1e-9 {
             return Err(ParamError::InitNotUnit {
                 vertex: v as u32,
