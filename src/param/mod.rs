@@ -702,22 +702,14 @@ pub fn parametrize(
         Vec::new()
     };
     let mut regions = batch::Regions::new(nv);
-    let mut pending: Vec<(&crate::mesh::connectivity::Collapse, f64, f64)> = Vec::new();
-    let flush = |pending: &mut Vec<(&crate::mesh::connectivity::Collapse, f64, f64)>,
+    let mut pending: Vec<batch::Member> = Vec::new();
+    let flush = |pending: &mut Vec<batch::Member>,
                  regions: &mut batch::Regions,
                  conn: &Connectivity,
                  frames: &[SurfaceFrame],
                  sphere: &mut [[f64; 3]],
                  copies: &mut [Vec<[f64; 3]>]|
      -> Result<(), ParamError> {
-        let members: Vec<batch::Member> = pending
-            .iter()
-            .map(|&(rec, inv_area, inv_faces)| batch::Member {
-                rec,
-                inv_area,
-                inv_faces,
-            })
-            .collect();
         let shared = batch::Shared {
             frames,
             energy: opts.energy,
@@ -727,7 +719,7 @@ pub fn parametrize(
             local_passes: opts.local_passes,
             omega: opts.over_relaxation,
         };
-        batch::run(&shared, conn, sphere, copies, &members)?;
+        batch::run(&shared, conn, sphere, copies, pending)?;
         pending.clear();
         regions.clear();
         Ok(())
@@ -750,7 +742,11 @@ pub fn parametrize(
         live_faces.extend_from_slice(&rec.faces_removed);
         level_area += refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_removed);
         refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_changed);
-        pending.push((rec, 1.0 / level_area, 1.0 / live_faces.len() as f64));
+        pending.push(batch::Member {
+            rec,
+            inv_area: 1.0 / level_area,
+            inv_faces: 1.0 / live_faces.len() as f64,
+        });
 
         let live = conn.live_vertices();
         if live as f64 >= next_level || live == nv {
