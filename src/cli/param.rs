@@ -150,7 +150,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let init = super::load_mesh(path)?;
             if let Some(d) = mesh.connectivity_diff(&init) {
                 anyhow::bail!(
-                    "--init {}: not a map of {} ({d:?})",
+                    "--init {}: not a map of {} ({d})",
                     path.display(),
                     a.mesh.display()
                 );

@@ -94,6 +94,16 @@ pub enum ConnectivityDiff {
     Face(usize, [u32; 3], [u32; 3]),
 }
 
+impl std::fmt::Display for ConnectivityDiff {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ConnectivityDiff::VertexCount(a, b) => write!(f, "{a} vertices against {b}"),
+            ConnectivityDiff::FaceCount(a, b) => write!(f, "{a} faces against {b}"),
+            ConnectivityDiff::Face(i, a, b) => write!(f, "face {i} is {a:?} against {b:?}"),
+        }
+    }
+}
+
 /// Indexed triangle mesh: `positions` is #V by 3 (f64), `faces` is #F by 3 (u32, 0-based,
 /// counter-clockwise seen from outside).
 ///
