@@ -39,7 +39,7 @@ pub struct Member<'a> {
 
 /// Region bookkeeping: stamps of the vertices claimed by the current batch.
 #[derive(Debug, Clone)]
-pub struct Regions {
+struct Regions {
     stamp: Vec<u32>,
     generation: u32,
     ring: Vec<u32>,
@@ -49,7 +49,7 @@ pub struct Regions {
 
 impl Regions {
     /// Bookkeeping for `slots` vertex slots.
-    pub fn new(slots: usize) -> Self {
+    fn new(slots: usize) -> Self {
         Regions {
             stamp: vec![0; slots],
             generation: 1,
@@ -60,7 +60,7 @@ impl Regions {
     }
 
     /// Starts a new (empty) batch.
-    pub fn clear(&mut self) {
+    fn clear(&mut self) {
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
             self.stamp.fill(0);
@@ -70,7 +70,7 @@ impl Regions {
 
     /// Called before `rec` is applied to `conn`: `true` and its region claimed if it is disjoint
     /// from the batch's, else `false` and nothing claimed.
-    pub fn try_claim(&mut self, conn: &Connectivity, rec: &Collapse) -> bool {
+    fn try_claim(&mut self, conn: &Connectivity, rec: &Collapse) -> bool {
         self.region.clear();
         self.region.push(rec.survivor);
         self.region.push(rec.removed);
@@ -163,7 +163,7 @@ fn insert_one(
 /// copy, in parallel otherwise: the result is the same), writing the results into `sphere` and
 /// every array of `copies` (which must equal `sphere` on entry and do on exit). An empty
 /// `copies` runs on `sphere` directly.
-pub fn run(
+fn run(
     shared: &Shared,
     conn: &Connectivity,
     sphere: &mut [[f64; 3]],
@@ -204,6 +204,78 @@ pub fn run(
         }
     }
     Ok(())
+}
+
+/// The pending batch of the coarse-to-fine replay: call [`Batcher::admit`] before applying a
+/// split to the connectivity and [`Batcher::push`] after, [`Batcher::flush`] before anything that
+/// reads all positions (a level's relaxation), and [`Batcher::resync`] after anything that moved
+/// them outside the batcher.
+#[derive(Debug)]
+pub struct Batcher<'a> {
+    regions: Regions,
+    pending: Vec<Member<'a>>,
+    /// One position array per worker thread (none with one thread).
+    copies: Vec<Vec<[f64; 3]>>,
+}
+
+impl<'a> Batcher<'a> {
+    /// An empty batch for the positions `sphere` (#V slots), with one worker copy per rayon
+    /// thread when there is more than one.
+    pub fn new(sphere: &[[f64; 3]]) -> Self {
+        let threads = rayon::current_num_threads();
+        Batcher {
+            regions: Regions::new(sphere.len()),
+            pending: Vec::new(),
+            copies: if threads > 1 {
+                vec![sphere.to_vec(); threads]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// Makes room for `rec` before it is applied to `conn`: if its region meets the batch's, the
+    /// batch is inserted first ([`Batcher::flush`]); then the region is claimed.
+    pub fn admit(
+        &mut self,
+        shared: &Shared,
+        conn: &Connectivity,
+        sphere: &mut [[f64; 3]],
+        rec: &Collapse,
+    ) -> Result<(), ParamError> {
+        if !self.regions.try_claim(conn, rec) {
+            self.flush(shared, conn, sphere)?;
+            let claimed = self.regions.try_claim(conn, rec);
+            debug_assert!(claimed, "a region always fits an empty batch");
+        }
+        Ok(())
+    }
+
+    /// Adds a split admitted and applied to the connectivity.
+    pub fn push(&mut self, m: Member<'a>) {
+        self.pending.push(m);
+    }
+
+    /// Inserts and relaxes every pending split (in parallel, see the module docs) and empties
+    /// the batch.
+    pub fn flush(
+        &mut self,
+        shared: &Shared,
+        conn: &Connectivity,
+        sphere: &mut [[f64; 3]],
+    ) -> Result<(), ParamError> {
+        run(shared, conn, sphere, &mut self.copies, &self.pending)?;
+        self.pending.clear();
+        self.regions.clear();
+        Ok(())
+    }
+
+    /// Copies `sphere` into the worker copies (after positions moved outside the batcher).
+    pub fn resync(&mut self, sphere: &[[f64; 3]]) {
+        for c in &mut self.copies {
+            c.copy_from_slice(sphere);
+        }
+    }
 }
 
 #[cfg(test)]

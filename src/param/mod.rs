@@ -169,9 +169,10 @@ pub struct ParamOptions {
     /// Maximum full sweeps at an intermediate level. Default 8.
     pub level_sweeps: usize,
     /// Maximum full sweeps at the finest level. Default 100, a cap that rarely binds: the level
-    /// normally stops on [`ParamOptions::tol`] (bunny_hr after 69 sweeps, 1.5 s); horse_ref runs
-    /// to the cap (its energy keeps creeping down: 1.2625 after 60 sweeps, 1.2584 after 100,
-    /// 1.2436 after 500).
+    /// normally stops on [`ParamOptions::tol`] (the ten meshes of the README's table after 16–74
+    /// sweeps, bunny_hr after 69). The tolerance stops horse_ref after 36 although its objective
+    /// keeps creeping down with more (1.2625 after 60 sweeps, 1.2584 after 100, 1.2436 after 500
+    /// with `tol` 1e-8): a tighter `tol` buys that slowly.
     pub final_sweeps: usize,
     /// Solver of the finest level. Default [`FinalSolver::Newton`]: the L-BFGS stage lowers the
     /// energy a little (bunny_hr log2 0.2998 → 0.2988, scorpion_low 2.384 → 2.365) but each of
@@ -547,11 +548,7 @@ pub fn refine(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Parametrization, ParamError> {
     let t0 = Instant::now();
-    check_options(opts)?;
-    let report = mesh.require_genus_zero()?;
-    if report.volume < 0.0 {
-        return Err(ParamError::InwardOrientation(report.volume));
-    }
+    check_input(mesh, opts)?;
     let nv = mesh.num_vertices();
     if init.len() != nv {
         return Err(ParamError::InitSize {
@@ -584,19 +581,10 @@ pub fn refine(
         return Err(ParamError::InitCover(degree));
     }
     let conn = Connectivity::new(mesh);
-    let x = mesh.positions();
-    let scale = (4.0 * PI / surface_area(mesh)).sqrt();
-    let frames: Vec<SurfaceFrame> = mesh
-        .faces()
-        .iter()
-        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * scale))))
-        .collect();
+    let frames = input_frames(mesh);
     let area: f64 = frames.iter().map(|s| s.area).sum();
     let live: Vec<u32> = (0..mesh.num_faces() as u32).collect();
-    let guard = opts.max_anisotropy.map(|tau| Guard {
-        t_max: 0.5 * (tau + 1.0 / tau),
-        weight: opts.guard_weight,
-    });
+    let guard = guard_of(opts);
     progress(0, 1);
     let (energy, history) = relax_level(
         opts,
@@ -632,6 +620,51 @@ pub fn refine(
     })
 }
 
+/// The constants of an insertion batch under `opts`.
+fn batch_shared<'a>(
+    opts: &ParamOptions,
+    guard: Option<Guard>,
+    frames: &'a [SurfaceFrame],
+) -> batch::Shared<'a> {
+    batch::Shared {
+        frames,
+        energy: opts.energy,
+        flatten: opts.flatten,
+        w6: opts.stretch6_weight,
+        guard,
+        local_passes: opts.local_passes,
+        omega: opts.over_relaxation,
+    }
+}
+
+/// The sliver guard of `opts` (see [`ParamOptions::max_anisotropy`]).
+fn guard_of(opts: &ParamOptions) -> Option<Guard> {
+    opts.max_anisotropy.map(|tau| Guard {
+        t_max: 0.5 * (tau + 1.0 / tau),
+        weight: opts.guard_weight,
+    })
+}
+
+/// Surface frames of every face of `mesh` scaled to total area 4π (the finest level's scale).
+fn input_frames(mesh: &Mesh) -> Vec<SurfaceFrame> {
+    let x = mesh.positions();
+    let scale = (4.0 * PI / surface_area(mesh)).sqrt();
+    mesh.faces()
+        .iter()
+        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * scale))))
+        .collect()
+}
+
+/// Checks the options and that `mesh` is a closed, outward-oriented genus-0 surface.
+fn check_input(mesh: &Mesh, opts: &ParamOptions) -> Result<(), ParamError> {
+    check_options(opts)?;
+    let report = mesh.require_genus_zero()?;
+    if report.volume < 0.0 {
+        return Err(ParamError::InwardOrientation(report.volume));
+    }
+    Ok(())
+}
+
 /// Rejects out-of-range options (see [`ParamOptions`]).
 fn check_options(opts: &ParamOptions) -> Result<(), ParamError> {
     let in_range = opts.growth > 1.0
@@ -662,24 +695,16 @@ pub fn parametrize(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Parametrization, ParamError> {
     let t0 = Instant::now();
-    check_options(opts)?;
-    let report = mesh.require_genus_zero()?;
-    if report.volume < 0.0 {
-        return Err(ParamError::InwardOrientation(report.volume));
-    }
+    check_input(mesh, opts)?;
     let (pm, dstats) = decimate(mesh, &DecimateOptions::default(), &mut |_| {})?;
     let nv = mesh.num_vertices();
     let x = mesh.positions();
-    let input_scale = (4.0 * PI / surface_area(mesh)).sqrt();
 
     let mut conn = pm.base_connectivity()?;
     let mut sphere = vec![[0.0; 3]; nv];
     embed::embed_base(&conn, &mut sphere, seeded_rotation(opts.seed))?;
     let mut frames = vec![SurfaceFrame::default(); mesh.num_faces()];
-    let guard = opts.max_anisotropy.map(|tau| Guard {
-        t_max: 0.5 * (tau + 1.0 / tau),
-        weight: opts.guard_weight,
-    });
+    let guard = guard_of(opts);
 
     let mut levels = Vec::new();
     let mut live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
@@ -694,55 +719,15 @@ pub fn parametrize(
     let mut t_level = Instant::now();
     let total = pm.collapses.len();
 
-    // Worker copies of the positions for parallel batches (none with one thread).
-    let threads = rayon::current_num_threads();
-    let mut copies: Vec<Vec<[f64; 3]>> = if threads > 1 {
-        vec![sphere.clone(); threads]
-    } else {
-        Vec::new()
-    };
-    let mut regions = batch::Regions::new(nv);
-    let mut pending: Vec<batch::Member> = Vec::new();
-    let flush = |pending: &mut Vec<batch::Member>,
-                 regions: &mut batch::Regions,
-                 conn: &Connectivity,
-                 frames: &[SurfaceFrame],
-                 sphere: &mut [[f64; 3]],
-                 copies: &mut [Vec<[f64; 3]>]|
-     -> Result<(), ParamError> {
-        let shared = batch::Shared {
-            frames,
-            energy: opts.energy,
-            flatten: opts.flatten,
-            w6: opts.stretch6_weight,
-            guard,
-            local_passes: opts.local_passes,
-            omega: opts.over_relaxation,
-        };
-        batch::run(&shared, conn, sphere, copies, pending)?;
-        pending.clear();
-        regions.clear();
-        Ok(())
-    };
+    let mut batcher = batch::Batcher::new(&sphere);
     for (done, rec) in pm.collapses.iter().rev().enumerate() {
         // Insertions are deferred into a batch of splits that do not interact ([`batch`]).
-        if !regions.try_claim(&conn, rec) {
-            flush(
-                &mut pending,
-                &mut regions,
-                &conn,
-                &frames,
-                &mut sphere,
-                &mut copies,
-            )?;
-            let claimed = regions.try_claim(&conn, rec);
-            debug_assert!(claimed);
-        }
+        batcher.admit(&batch_shared(opts, guard, &frames), &conn, &mut sphere, rec)?;
         conn.split(rec)?;
         live_faces.extend_from_slice(&rec.faces_removed);
         level_area += refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_removed);
         refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_changed);
-        pending.push(batch::Member {
+        batcher.push(batch::Member {
             rec,
             inv_area: 1.0 / level_area,
             inv_faces: 1.0 / live_faces.len() as f64,
@@ -750,14 +735,7 @@ pub fn parametrize(
 
         let live = conn.live_vertices();
         if live as f64 >= next_level || live == nv {
-            flush(
-                &mut pending,
-                &mut regions,
-                &conn,
-                &frames,
-                &mut sphere,
-                &mut copies,
-            )?;
+            batcher.flush(&batch_shared(opts, guard, &frames), &conn, &mut sphere)?;
             next_level = live as f64 * opts.growth;
             let (s, a) = rescale(&conn, &mut frames, &live_faces);
             level_scale = s;
@@ -785,9 +763,7 @@ pub fn parametrize(
                 time_s: t_level.elapsed().as_secs_f64(),
             });
             t_level = Instant::now();
-            for c in copies.iter_mut() {
-                c.copy_from_slice(&sphere);
-            }
+            batcher.resync(&sphere);
         }
         if done % 256 == 0 || done + 1 == total {
             progress(done + 1, total);
@@ -814,14 +790,9 @@ pub fn parametrize(
         });
     }
     // Final measures on the input scaled to area 4π (level scale of the full mesh).
-    let final_frames: Vec<SurfaceFrame> = mesh
-        .faces()
-        .iter()
-        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * input_scale))))
-        .collect();
     let metrics = metrics::measure(
         mesh.faces(),
-        &final_frames,
+        &input_frames(mesh),
         &sphere,
         opts.flatten,
         opts.stretch6_weight,

@@ -23,9 +23,9 @@ const MAX_STEP: f64 = 0.25;
 /// the quadratic model's prediction by this factor, i.e. when the objective is flatter along the
 /// step than its Hessian says, as next to a logarithmic barrier. On a locally quadratic objective
 /// the ratio is 1 and doubling only costs an evaluation that fails: on `paper/bunny_hr` the
-/// unconditional doubling tried 1.22 M extra evaluations of which 0.17 % succeeded (about a fifth
-/// of the run time); with the test at 1.5 it tries 21 k and succeeds 1.9 k times (1.1 / 1.25 /
-/// 2.0 tried 104 k / 48 k / 6 k).
+/// unconditional doubling tried 1.22 M extra evaluations of which 0.17 % succeeded; with the
+/// test at 1.5 it tries 21 k and succeeds 1.9 k times (1.1 / 1.25 / 2.0 tried 104 k / 48 k /
+/// 6 k), and the whole run went from 4.9–5.1 s to 3.9–4.3 s in the same period.
 const EXTRAPOLATE_RATIO: f64 = 1.5;
 /// Armijo sufficient-decrease constant.
 const ARMIJO: f64 = 1e-4;
