@@ -26,31 +26,14 @@ import sys
 
 import numpy as np
 
+from objio import read_obj, write_obj
+
 
 def run(cmd):
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"command failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
     return r.stdout
-
-
-def read_obj(path):
-    v, f = [], []
-    with open(path) as fh:
-        for line in fh:
-            if line.startswith("v "):
-                v.append([float(x) for x in line.split()[1:4]])
-            elif line.startswith("f "):
-                f.append([int(t.split("/")[0]) - 1 for t in line.split()[1:4]])
-    return np.array(v), np.array(f)
-
-
-def write_obj(path, v, f):
-    with open(path, "w") as fh:
-        for p in v:
-            fh.write("v %.17g %.17g %.17g\n" % tuple(p))
-        for t in f:
-            fh.write("f %d %d %d\n" % tuple(t + 1))
 
 
 def area(v, f):

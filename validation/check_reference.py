@@ -110,6 +110,8 @@ try:
 except ImportError as exc:  # pragma: no cover
     die(f"{exc}. Install the pinned stack: pip install -r validation/requirements.txt")
 
+import objio  # noqa: E402
+
 
 def pymeshlab_bunny_path() -> Path:
     p = Path(pymeshlab.__file__).resolve().parent / "tests" / "sample_meshes" / "bunny.obj"
@@ -118,28 +120,12 @@ def pymeshlab_bunny_path() -> Path:
     return p
 
 
-def parse_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Minimal OBJ reader (v and f lines; f may be a/b/c; 1-based or negative)."""
-    verts: list[list[float]] = []
-    faces: list[list[int]] = []
-    with open(path, "r", encoding="utf-8", errors="replace") as fh:
-        for line in fh:
-            if line.startswith("v "):
-                verts.append([float(t) for t in line.split()[1:4]])
-            elif line.startswith("f "):
-                idx = []
-                for tok in line.split()[1:]:
-                    i = int(tok.split("/")[0])
-                    idx.append(i - 1 if i > 0 else len(verts) + i)
-                if len(idx) != 3:
-                    die(f"{path}: non-triangle face with {len(idx)} vertices")
-                faces.append(idx)
-    return np.asarray(verts, dtype=np.float64).reshape(-1, 3), np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-
-
 def load_mesh(path: Path) -> trimesh.Trimesh:
     m = trimesh.load(str(path), process=False, force="mesh", maintain_order=True)
-    v, f = parse_obj(path)
+    try:
+        v, f = objio.read_obj(path)
+    except objio.ObjError as exc:
+        die(str(exc))
     if m.vertices.shape != v.shape or not np.array_equal(np.asarray(m.vertices), v) or not np.array_equal(
         np.asarray(m.faces, dtype=np.int64), f
     ):

@@ -94,6 +94,8 @@ try:
 except ImportError:  # pragma: no cover
     igl = None
 
+from objio import read_obj  # noqa: E402
+
 DEFAULT_MESHES = ["paper/bunny_hr.obj", "paper/armadillo.obj"]
 
 # pymeshlab keeps the last value given to a filter parameter as that
@@ -122,29 +124,6 @@ DEFAULT_RATIOS = [0.5, 0.1, 0.01]
 
 # ----------------------------------------------------------------------------
 # helpers
-
-
-def parse_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Minimal OBJ reader (v and f lines; f may be a/b/c; 1-based or negative)."""
-    verts: list[list[float]] = []
-    faces: list[list[int]] = []
-    with open(path, "r", encoding="utf-8", errors="replace") as fh:
-        for line in fh:
-            if line.startswith("v "):
-                verts.append([float(t) for t in line.split()[1:4]])
-            elif line.startswith("f "):
-                idx = []
-                for tok in line.split()[1:]:
-                    i = int(tok.split("/")[0])
-                    idx.append(i - 1 if i > 0 else len(verts) + i)
-                if len(idx) != 3:
-                    raise ValueError(f"{path}: non-triangle face with {len(idx)} vertices")
-                faces.append(idx)
-    v = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
-    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    if len(f) and (f.min() < 0 or f.max() >= len(v)):
-        raise ValueError(f"{path}: face index out of range")
-    return v, f
 
 
 def target_faces(ratio: float, n_faces: int) -> int:
@@ -201,7 +180,7 @@ def run_ours(binary: str, mesh: Path, vt: int, obj_out: Path, json_out: Path, ru
             if key not in stats:
                 raise RuntimeError(f"{json_out} lacks the key '{key}' (has: {sorted(stats)})")
         times.append(float(stats["time_s"]))
-    v, f = parse_obj(obj_out)
+    v, f = read_obj(obj_out)
     return {"time_s": min(times), "times_s": times, "wall_s": walls, "json": stats, "V": v, "F": f, "cmd": cmd}
 
 
@@ -321,7 +300,7 @@ def main() -> int:
     hjobs = []  # Hausdorff measurements, run after all timings (in parallel with --jobs)
     t_start = time.perf_counter()
     for rel, path in mesh_paths:
-        v0, f0 = parse_obj(path)
+        v0, f0 = read_obj(path)
         lo, hi = v0.min(axis=0), v0.max(axis=0)
         diag = float(np.linalg.norm(hi - lo))
         samplenum = int(args.sample_factor * len(v0))

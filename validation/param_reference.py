@@ -67,6 +67,8 @@ from fractions import Fraction
 
 import numpy as np
 
+import objio
+
 FOUR_PI = 4.0 * math.pi
 ENERGY_NAMES = ("log2", "stretch", "stretch6", "symmetric_dirichlet", "conformal")
 FLATTENS = ("exp", "chord")
@@ -89,58 +91,13 @@ class InvalidParam(Exception):
 
 
 def read_obj(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (n, 3) float64 and triangles (m, 3) int64 (0-based) of an OBJ file.
-
-    Only ``v`` and ``f`` lines are read; numbers go through float() so a full-precision
-    file round-trips exactly.  Polygons with more than 3 corners are rejected."""
+    """Vertices (n, 3) float64 and triangles (m, 3) int64 (0-based) of an OBJ file
+    (``objio.read_obj``: numbers through float(), so a full-precision file round-trips
+    exactly; polygons rejected); a malformed file is ``BadInput``."""
     try:
-        with open(path, "r", encoding="utf-8", errors="strict") as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BadInput(f"cannot read {path}: {exc}") from exc
-    verts: list[tuple[float, float, float]] = []
-    faces: list[tuple[int, int, int]] = []
-    for lineno, line in enumerate(text.splitlines(), 1):
-        parts = line.split()
-        if not parts:
-            continue
-        tag = parts[0]
-        try:
-            if tag == "v":
-                verts.append((float(parts[1]), float(parts[2]), float(parts[3])))
-            elif tag == "f":
-                if len(parts) != 4:
-                    raise BadInput(f"{path}:{lineno}: not a triangle ({len(parts) - 1} corners)")
-                nv = len(verts)
-                tri = []
-                for tok in parts[1:]:
-                    i = int(tok.split("/", 1)[0])
-                    if i > 0:
-                        tri.append(i - 1)
-                    elif i < 0:
-                        tri.append(nv + i)
-                    else:
-                        raise ValueError("index 0")
-                faces.append((tri[0], tri[1], tri[2]))
-        except (ValueError, IndexError) as exc:
-            raise BadInput(f"{path}:{lineno}: cannot parse {line.strip()!r} ({exc})") from exc
-    V = np.array(verts, dtype=np.float64).reshape(-1, 3)
-    F = np.array(faces, dtype=np.int64).reshape(-1, 3)
-    if len(F) == 0:
-        raise BadInput(f"{path}: no faces")
-    if F.min() < 0 or F.max() >= len(V):
-        raise BadInput(f"{path}: face index out of range (1..{len(V)})")
-    if not np.all(np.isfinite(V)):
-        raise BadInput(f"{path}: non-finite vertex coordinates")
-    return V, F
-
-
-def write_obj(path: str, V: np.ndarray, F: np.ndarray) -> None:
-    """Full-precision OBJ (repr of each float), 1-based faces.  Used by the self-test."""
-    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in V.tolist()]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in F.tolist()]
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write("\n".join(lines) + "\n")
+        return objio.read_obj(path)
+    except objio.ObjError as exc:
+        raise BadInput(str(exc)) from exc
 
 
 def check_param(Vm: np.ndarray, Fm: np.ndarray, Vo: np.ndarray, Fo: np.ndarray) -> None:
@@ -830,8 +787,8 @@ def self_test() -> bool:
     # 5. comparison path and CLI, with an independently computed stats JSON
     with tempfile.TemporaryDirectory(prefix="param_reference_selftest_") as tmp:
         mesh_p, out_p = os.path.join(tmp, "mesh.obj"), os.path.join(tmp, "out.obj")
-        write_obj(mesh_p, ell_V, F)
-        write_obj(out_p, Vo, F)
+        objio.write_obj(mesh_p, ell_V, F)
+        objio.write_obj(out_p, Vo, F)
         for fl in FLATTENS:
             for en in ("log2", "stretch6"):
                 st = reference_stats(ell_V, F, Vo, fl, DEFAULT_STRETCH6_WEIGHT, en)
@@ -859,12 +816,12 @@ def self_test() -> bool:
                   quiet=True)
         check("CLI: --flatten chord against exp stats -> exit 1", rc == 1)
         # OUT off the sphere, faces changed, missing file, garbage
-        write_obj(os.path.join(tmp, "off.obj"), Vo * (1 + 1e-11), F)
+        objio.write_obj(os.path.join(tmp, "off.obj"), Vo * (1 + 1e-11), F)
         rc = main([mesh_p, os.path.join(tmp, "off.obj")], quiet=True)
         check("CLI: OUT off the unit sphere by 1e-11 -> exit 1", rc == 1)
         F2 = F.copy()
         F2[5] = F2[5, [0, 2, 1]]
-        write_obj(os.path.join(tmp, "faces.obj"), Vo, F2)
+        objio.write_obj(os.path.join(tmp, "faces.obj"), Vo, F2)
         rc = main([mesh_p, os.path.join(tmp, "faces.obj")], quiet=True)
         check("CLI: OUT with a reoriented face -> exit 1", rc == 1)
         rc = main([mesh_p, os.path.join(tmp, "nonexistent.obj")], quiet=True)

@@ -28,16 +28,7 @@ import igl
 import numpy as np
 from scipy.spatial import cKDTree
 
-
-def read_obj(path):
-    v, f = [], []
-    with open(path) as fh:
-        for line in fh:
-            if line.startswith("v "):
-                v.append([float(x) for x in line.split()[1:4]])
-            elif line.startswith("f "):
-                f.append([int(t.split("/")[0]) - 1 for t in line.split()[1:4]])
-    return np.array(v, dtype=np.float64), np.array(f, dtype=np.int64)
+from objio import read_obj
 
 
 def locate(S, F, K):

@@ -99,7 +99,12 @@ pub fn write_npy_f64_matrix(
 /// Reads an (n, 3) array of `f8` or `f4` (widened exactly) as points, #n by 3.
 pub fn read_npy_points(path: &Path) -> Result<Vec<[f64; 3]>, IoError> {
     let bytes = super::read_bytes(path)?;
-    let (shape, data) = parse_f64_array(path, &bytes)?;
+    parse_npy_points(path, &bytes)
+}
+
+/// [`read_npy_points`] on `.npy` content held in memory; `path` is only used in error messages.
+pub fn parse_npy_points(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>, IoError> {
+    let (shape, data) = parse_f64_array(path, bytes)?;
     require_n_by_3(path, &shape)?;
     Ok(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
@@ -108,7 +113,12 @@ pub fn read_npy_points(path: &Path) -> Result<Vec<[f64; 3]>, IoError> {
 /// faces, #n by 3. A negative index or one that does not fit u32 is an error naming its row.
 pub fn read_npy_faces(path: &Path) -> Result<Vec<[u32; 3]>, IoError> {
     let bytes = super::read_bytes(path)?;
-    let (npy, shape) = open(path, &bytes)?;
+    parse_npy_faces(path, &bytes)
+}
+
+/// [`read_npy_faces`] on `.npy` content held in memory; `path` is only used in error messages.
+pub fn parse_npy_faces(path: &Path, bytes: &[u8]) -> Result<Vec<[u32; 3]>, IoError> {
+    let (npy, shape) = open(path, bytes)?;
     require_n_by_3(path, &shape)?;
     let ts = scalar_type(path, &npy)?;
     let order = npy.order();
@@ -153,7 +163,13 @@ pub fn read_npy_faces(path: &Path) -> Result<Vec<[u32; 3]>, IoError> {
 /// C (row-major) order as f64, whatever the file's order.
 pub fn read_npy_f64_matrix(path: &Path) -> Result<(Vec<usize>, Vec<f64>), IoError> {
     let bytes = super::read_bytes(path)?;
-    parse_f64_array(path, &bytes)
+    parse_npy_f64_matrix(path, &bytes)
+}
+
+/// [`read_npy_f64_matrix`] on `.npy` content held in memory; `path` is only used in error
+/// messages.
+pub fn parse_npy_f64_matrix(path: &Path, bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), IoError> {
+    parse_f64_array(path, bytes)
 }
 
 fn widen<T: Into<i128>>(v: Vec<T>) -> Vec<i128> {

@@ -49,8 +49,9 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let mut polygons_triangulated = 0usize;
     let mut polygon: Vec<u32> = Vec::with_capacity(8);
     // Positive indices beyond the vertices seen so far (forward references) are legal only if
-    // the vertex appears later; the first such (line, index) is checked at the end.
-    let mut forward: Vec<(usize, u64)> = Vec::new();
+    // the vertex appears later. Only the largest one is kept (memory independent of how many
+    // there are); if it is out of range at the end, a second pass finds the first bad line.
+    let mut max_forward: u64 = 0;
 
     for (line_no, line) in numbered_lines(text) {
         let mut words = line.split_ascii_whitespace();
@@ -90,7 +91,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
                 for word in words {
                     let index = parse_corner(path, line_no, word, positions.len())?;
                     if index as usize >= positions.len() {
-                        forward.push((line_no, u64::from(index) + 1));
+                        max_forward = max_forward.max(u64::from(index) + 1);
                     }
                     polygon.push(index);
                 }
@@ -120,10 +121,9 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         }
     }
 
-    if let Some(&(line, index)) = forward
-        .iter()
-        .find(|&&(_, index)| index > positions.len() as u64)
-    {
+    if max_forward > positions.len() as u64 {
+        let (line, index) =
+            first_reference_beyond(text, positions.len() as u64).unwrap_or((0, max_forward));
         return Err(IoError::parse(
             path,
             line,
@@ -140,6 +140,21 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         vertex_properties: BTreeMap::new(),
         polygons_triangulated,
         duplicate_vertices_merged: 0,
+    })
+}
+
+/// The first `(line, 1-based index)` of a face corner with a positive vertex index above
+/// `count` (the file was parsed once already, so every corner is well-formed).
+fn first_reference_beyond(text: &str, count: u64) -> Option<(usize, u64)> {
+    numbered_lines(text).find_map(|(line_no, line)| {
+        let mut words = line.split_ascii_whitespace();
+        if words.next() != Some("f") {
+            return None;
+        }
+        words
+            .filter_map(|w| w.split('/').next()?.parse::<i64>().ok())
+            .find(|&i| i > 0 && i as u64 > count)
+            .map(|i| (line_no, i as u64))
     })
 }
 

@@ -9,104 +9,205 @@
 //!
 //! `ply-rs-bw` does the header grammar and payload decoding; its errors are converted to one
 //! line. Before decoding, element counts are checked against the bytes that follow the header,
-//! so a corrupt count fails at once instead of looping or allocating for billions of elements.
+//! so a corrupt count fails at once instead of looping or allocating for billions of elements;
+//! during decoding, a list count larger than the bytes after the header is refused before
+//! `ply-rs-bw` reserves room for it. Only the `vertex` scalars and the `face` index lists are
+//! kept; other elements are decoded into a zero-sized row and dropped. So what the reader holds
+//! stays within a small multiple of the file's size (at most 21 bytes per input byte measured,
+//! for a face listing one-byte indices, each of which becomes a 12-byte triangle).
 //!
 //! Writing is hand-written (a dozen header lines and `to_le_bytes`): binary little endian,
 //! `double x, y, z` plus optional extra `double` properties, faces as
 //! `list uchar int vertex_indices`.
 
+use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::io::{Cursor, Write};
 use std::path::Path;
 
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{
-    ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult, PropertyType, ScalarType,
+    BeginList, ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult, PropertyType,
+    ScalarType,
 };
 
 use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
-/// One decoded element of any kind. The parser calls the setters in header order, so
-/// `scalars[k]` is the k-th scalar property of the element; the face list is kept only under
-/// the names we use.
+/// A decoded `vertex` element: its scalar values in header order (the parser calls the setters
+/// in header order, so `self.0[k]` is the k-th scalar property); lists are skipped.
 #[derive(Debug, Default)]
-struct Row {
-    scalars: Vec<f64>,
-    indices: Option<Vec<i64>>,
-}
+struct VertexRow(Vec<f64>);
+
+/// A decoded `face` element: the first index list under the names we use; scalars are skipped.
+#[derive(Debug, Default)]
+struct FaceRow(Option<Vec<i64>>);
+
+/// Any other element: decoded (to keep the reader in step) and dropped. Zero-sized, so a
+/// vector of them allocates nothing, whatever count the header declares.
+#[derive(Debug, Default)]
+struct Skip;
 
 fn is_index_list(name: &str) -> bool {
     name == "vertex_indices" || name == "vertex_index"
 }
 
-impl Row {
+/// What each row type keeps of a scalar value and of an integer list.
+trait Keep {
+    fn scalar(&mut self, _v: f64) -> PropertyAccessResult {
+        PropertyAccessResult::Ignored
+    }
+    fn list<T: Copy + Into<i64>>(&mut self, _name: &str, _v: &[T]) -> PropertyAccessResult {
+        PropertyAccessResult::Ignored
+    }
+}
+
+impl Keep for VertexRow {
     fn scalar(&mut self, v: f64) -> PropertyAccessResult {
-        self.scalars.push(v);
+        self.0.push(v);
         PropertyAccessResult::Set
     }
+}
 
+impl Keep for FaceRow {
     fn list<T: Copy + Into<i64>>(&mut self, name: &str, v: &[T]) -> PropertyAccessResult {
-        if is_index_list(name) && self.indices.is_none() {
-            self.indices = Some(v.iter().map(|&x| x.into()).collect());
+        if is_index_list(name) && self.0.is_none() {
+            self.0 = Some(v.iter().map(|&x| x.into()).collect());
         }
         PropertyAccessResult::Ignored
     }
 }
 
-impl PropertyAccess for Row {
-    fn new() -> Self {
-        Row::default()
-    }
-    fn set_char(&mut self, _: &str, v: i8) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_uchar(&mut self, _: &str, v: u8) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_short(&mut self, _: &str, v: i16) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_ushort(&mut self, _: &str, v: u16) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_int(&mut self, _: &str, v: i32) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_uint(&mut self, _: &str, v: u32) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_float(&mut self, _: &str, v: f32) -> PropertyAccessResult {
-        self.scalar(f64::from(v))
-    }
-    fn set_double(&mut self, _: &str, v: f64) -> PropertyAccessResult {
-        self.scalar(v)
-    }
-    fn set_list_char(&mut self, name: &str, v: Vec<i8>) -> PropertyAccessResult {
-        self.list(name, &v)
-    }
-    fn set_list_uchar(&mut self, name: &str, v: Vec<u8>) -> PropertyAccessResult {
-        self.list(name, &v)
-    }
-    fn set_list_short(&mut self, name: &str, v: Vec<i16>) -> PropertyAccessResult {
-        self.list(name, &v)
-    }
-    fn set_list_ushort(&mut self, name: &str, v: Vec<u16>) -> PropertyAccessResult {
-        self.list(name, &v)
-    }
-    fn set_list_int(&mut self, name: &str, v: Vec<i32>) -> PropertyAccessResult {
-        self.list(name, &v)
-    }
-    fn set_list_uint(&mut self, name: &str, v: Vec<u32>) -> PropertyAccessResult {
-        self.list(name, &v)
-    }
-    fn set_list_float(&mut self, _: &str, _: Vec<f32>) -> PropertyAccessResult {
-        PropertyAccessResult::Ignored
-    }
-    fn set_list_double(&mut self, _: &str, _: Vec<f64>) -> PropertyAccessResult {
-        PropertyAccessResult::Ignored
+impl Keep for Skip {}
+
+thread_local! {
+    /// Longest list the payload being decoded on this thread can hold: every list value takes
+    /// at least one byte (binary) or one character (ascii), so a list cannot have more values
+    /// than there are bytes after the header. Set by [`parse_ply`] around the payload.
+    static LIST_LIMIT: Cell<usize> = const { Cell::new(usize::MAX) };
+    /// The first list count refused by [`list_guard`] during the current payload.
+    static LIST_REFUSED: Cell<Option<usize>> = const { Cell::new(None) };
+}
+
+/// `ply-rs-bw` reserves room for a list's declared count (up to 65,536 values) before it
+/// reads the values, so a corrupt count of a few bytes would cost up to half a megabyte; the
+/// `begin_list_*` hooks see the count first and refuse one larger than [`LIST_LIMIT`] (the
+/// parser then stops with an error, which [`parse_ply`] rewords).
+fn list_guard<'a, T>(len: usize) -> BeginList<'a, T> {
+    if len > LIST_LIMIT.get() {
+        if LIST_REFUSED.get().is_none() {
+            LIST_REFUSED.set(Some(len));
+        }
+        BeginList::UnsupportedType
+    } else {
+        BeginList::UseSetter
     }
 }
+
+/// Sets [`LIST_LIMIT`] for the payload of one file and resets both cells when dropped (also on
+/// an early return).
+struct ListLimit;
+
+impl ListLimit {
+    fn set(limit: usize) -> Self {
+        LIST_LIMIT.set(limit);
+        LIST_REFUSED.set(None);
+        ListLimit
+    }
+}
+
+impl Drop for ListLimit {
+    fn drop(&mut self) {
+        LIST_LIMIT.set(usize::MAX);
+        LIST_REFUSED.set(None);
+    }
+}
+
+/// The `PropertyAccess` of a row type: every scalar widened to f64 and every integer list to
+/// i64 go through [`Keep`]; float lists are skipped; list counts pass [`list_guard`] first.
+macro_rules! property_access {
+    ($($row:ty),*) => {$(
+        impl PropertyAccess for $row {
+            fn new() -> Self {
+                <$row>::default()
+            }
+            fn begin_list_char(&mut self, _: &str, len: usize) -> BeginList<'_, i8> {
+                list_guard(len)
+            }
+            fn begin_list_uchar(&mut self, _: &str, len: usize) -> BeginList<'_, u8> {
+                list_guard(len)
+            }
+            fn begin_list_short(&mut self, _: &str, len: usize) -> BeginList<'_, i16> {
+                list_guard(len)
+            }
+            fn begin_list_ushort(&mut self, _: &str, len: usize) -> BeginList<'_, u16> {
+                list_guard(len)
+            }
+            fn begin_list_int(&mut self, _: &str, len: usize) -> BeginList<'_, i32> {
+                list_guard(len)
+            }
+            fn begin_list_uint(&mut self, _: &str, len: usize) -> BeginList<'_, u32> {
+                list_guard(len)
+            }
+            fn begin_list_float(&mut self, _: &str, len: usize) -> BeginList<'_, f32> {
+                list_guard(len)
+            }
+            fn begin_list_double(&mut self, _: &str, len: usize) -> BeginList<'_, f64> {
+                list_guard(len)
+            }
+            fn set_char(&mut self, _: &str, v: i8) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_uchar(&mut self, _: &str, v: u8) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_short(&mut self, _: &str, v: i16) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_ushort(&mut self, _: &str, v: u16) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_int(&mut self, _: &str, v: i32) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_uint(&mut self, _: &str, v: u32) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_float(&mut self, _: &str, v: f32) -> PropertyAccessResult {
+                self.scalar(f64::from(v))
+            }
+            fn set_double(&mut self, _: &str, v: f64) -> PropertyAccessResult {
+                self.scalar(v)
+            }
+            fn set_list_char(&mut self, name: &str, v: Vec<i8>) -> PropertyAccessResult {
+                self.list(name, &v)
+            }
+            fn set_list_uchar(&mut self, name: &str, v: Vec<u8>) -> PropertyAccessResult {
+                self.list(name, &v)
+            }
+            fn set_list_short(&mut self, name: &str, v: Vec<i16>) -> PropertyAccessResult {
+                self.list(name, &v)
+            }
+            fn set_list_ushort(&mut self, name: &str, v: Vec<u16>) -> PropertyAccessResult {
+                self.list(name, &v)
+            }
+            fn set_list_int(&mut self, name: &str, v: Vec<i32>) -> PropertyAccessResult {
+                self.list(name, &v)
+            }
+            fn set_list_uint(&mut self, name: &str, v: Vec<u32>) -> PropertyAccessResult {
+                self.list(name, &v)
+            }
+            fn set_list_float(&mut self, _: &str, _: Vec<f32>) -> PropertyAccessResult {
+                PropertyAccessResult::Ignored
+            }
+            fn set_list_double(&mut self, _: &str, _: Vec<f64>) -> PropertyAccessResult {
+                PropertyAccessResult::Ignored
+            }
+        }
+    )*};
+}
+
+property_access!(VertexRow, FaceRow, Skip);
 
 /// Reads a PLY file (see the module doc for what is accepted).
 pub fn read_ply(path: &Path) -> Result<LoadedMesh, IoError> {
@@ -182,7 +283,7 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
             "not a PLY file: it must start with 'ply'",
         ));
     }
-    let parser = Parser::<Row>::new();
+    let parser = Parser::<Skip>::new();
     let mut reader = Reader::new(Cursor::new(bytes));
     let header = parser.read_header(&mut reader).map_err(|e| {
         let full = super::one_line(&e.to_string());
@@ -248,24 +349,44 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     }
 
     let pos = usize::try_from(reader.get_ref().position()).unwrap_or(usize::MAX);
-    check_counts(path, &header, bytes.get(pos..).unwrap_or_default())?;
+    let rest = bytes.get(pos..).unwrap_or_default();
+    check_counts(path, &header, rest)?;
 
-    let mut vertex_rows: Vec<Row> = Vec::new();
-    let mut face_rows: Vec<Row> = Vec::new();
+    let mut vertex_rows: Vec<VertexRow> = Vec::new();
+    let mut face_rows: Vec<FaceRow> = Vec::new();
+    let _limit = ListLimit::set(rest.len());
+    let payload_error = |e: ply_rs_bw::parser::ParseError, def: &ElementDef| {
+        let message = match LIST_REFUSED.get() {
+            Some(len) => format!(
+                "element '{}' has a list of {len} values, more than the {} bytes after the \
+                 header can hold",
+                def.name,
+                rest.len()
+            ),
+            None => payload_error_message(&e, def),
+        };
+        match (e.line(), header.encoding) {
+            (Some(line), Encoding::Ascii) => IoError::parse(path, line, message),
+            _ => IoError::format(path, message),
+        }
+    };
     for def in header.elements.values() {
-        let rows = parser
-            .read_payload_for_element(&mut reader, def, &header)
-            .map_err(|e| {
-                let message = payload_error_message(&e, def);
-                match (e.line(), header.encoding) {
-                    (Some(line), Encoding::Ascii) => IoError::parse(path, line, message),
-                    _ => IoError::format(path, message),
-                }
-            })?;
         match def.name.as_str() {
-            "vertex" => vertex_rows = rows,
-            "face" => face_rows = rows,
-            _ => {}
+            "vertex" => {
+                vertex_rows = Parser::<VertexRow>::new()
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(|e| payload_error(e, def))?;
+            }
+            "face" => {
+                face_rows = Parser::<FaceRow>::new()
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(|e| payload_error(e, def))?;
+            }
+            _ => {
+                parser
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(|e| payload_error(e, def))?;
+            }
         }
     }
 
@@ -280,21 +401,21 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         .collect();
     let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(n); extras.len()];
     for (i, row) in vertex_rows.iter().enumerate() {
-        if row.scalars.len() != scalar_names.len() {
+        if row.0.len() != scalar_names.len() {
             return Err(IoError::element(
                 path,
                 "vertex",
                 i,
                 format!(
                     "has {} scalar values, the header declares {}",
-                    row.scalars.len(),
+                    row.0.len(),
                     scalar_names.len()
                 ),
             ));
         }
-        positions.push(xyz_slot.map(|s| row.scalars[s]));
+        positions.push(xyz_slot.map(|s| row.0[s]));
         for (column, &(slot, _)) in columns.iter_mut().zip(&extras) {
-            column.push(row.scalars[slot]);
+            column.push(row.0[slot]);
         }
     }
     let properties: BTreeMap<String, Vec<f64>> = extras
@@ -306,7 +427,7 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let mut faces = Vec::with_capacity(face_rows.len());
     let mut polygons_triangulated = 0;
     for (i, row) in face_rows.iter().enumerate() {
-        let list = row.indices.as_deref().unwrap_or_default();
+        let list = row.0.as_deref().unwrap_or_default();
         if list.len() < 3 {
             return Err(IoError::element(
                 path,

@@ -356,17 +356,36 @@ impl Connectivity {
     /// Vertex split: the exact inverse of the collapse `rec`, which must be the last collapse not
     /// yet undone. Restores the removed vertex, the two deleted face slots with their corners, and
     /// the changed faces' corners.
+    ///
+    /// The record is checked against the structure before anything changes, so a record that
+    /// does not fit (read from a corrupted file, or replayed on the wrong mesh) is an error and
+    /// leaves the structure as it was: every index in range; `removed` dead and `survivor` live;
+    /// the two face slots distinct and dead, their corners the faces `(survivor, removed, left)`
+    /// and `(removed, survivor, right)` up to rotation with four distinct vertices, `left` and
+    /// `right` live; the changed faces distinct, live and containing `survivor`. Whether the
+    /// result is again a closed manifold is the caller's to check ([`Connectivity::validate`],
+    /// or the comparison with the input in a full replay).
     pub fn split(&mut self, rec: &Collapse) -> Result<(), MeshError> {
         let (n, s) = (rec.removed, rec.survivor);
-        if self.is_vertex_alive(n) || !self.is_vertex_alive(s) {
-            return Err(MeshError::InvalidCollapse {
-                removed: n,
-                survivor: s,
-                reason: "split: removed vertex is live or survivor is not",
-            });
+        let invalid = |reason| MeshError::InvalidCollapse {
+            removed: n,
+            survivor: s,
+            reason,
+        };
+        let nv = self.vertex_alive.len();
+        let (left, right) = (rec.left, rec.right);
+        if [n, s, left, right].iter().any(|&v| v as usize >= nv) {
+            return Err(invalid("split: vertex index out of range"));
         }
+        if self.is_vertex_alive(n) || !self.is_vertex_alive(s) {
+            return Err(invalid("split: removed vertex is live or survivor is not"));
+        }
+        if !self.is_vertex_alive(left) || !self.is_vertex_alive(right) || left == right {
+            return Err(invalid("split: apexes are not two distinct live vertices"));
+        }
+        let [f_left, f_right] = rec.faces_removed;
         for &f in &rec.faces_removed {
-            if self.is_face_alive(f) || f as usize >= self.faces.len() {
+            if f as usize >= self.faces.len() || self.is_face_alive(f) {
                 return Err(MeshError::Inconsistent {
                     element: "face",
                     index: f,
@@ -374,23 +393,42 @@ impl Connectivity {
                 });
             }
         }
-        let s_faces = &mut self.vertex_faces[s as usize];
-        s_faces.retain(|f| !rec.faces_changed.contains(f));
-        for &f in &rec.faces_changed {
-            let corners = &mut self.faces[f as usize];
-            let mut hit = false;
-            for c in corners.iter_mut() {
-                if *c == s {
-                    *c = n;
-                    hit = true;
-                }
-            }
-            if !hit || !self.face_alive[f as usize] {
+        let rotation_of = |c: [u32; 3], want: [u32; 3]| {
+            (0..3).any(|k| [c[k], c[(k + 1) % 3], c[(k + 2) % 3]] == want)
+        };
+        if f_left == f_right
+            || !rotation_of(rec.removed_face_corners[0], [s, n, left])
+            || !rotation_of(rec.removed_face_corners[1], [n, s, right])
+        {
+            return Err(invalid(
+                "split: restored faces are not (survivor, removed, left) and (removed, survivor, right)",
+            ));
+        }
+        for (i, &f) in rec.faces_changed.iter().enumerate() {
+            if !self.is_face_alive(f) || !self.faces[f as usize].contains(&s) {
                 return Err(MeshError::Inconsistent {
                     element: "face",
                     index: f,
-                    message: format!("split: changed face does not contain survivor {s}"),
+                    message: format!(
+                        "split: changed face is not a live face containing survivor {s}"
+                    ),
                 });
+            }
+            if rec.faces_changed[..i].contains(&f) {
+                return Err(MeshError::Inconsistent {
+                    element: "face",
+                    index: f,
+                    message: "split: changed face listed twice".into(),
+                });
+            }
+        }
+
+        self.vertex_faces[s as usize].retain(|f| !rec.faces_changed.contains(f));
+        for &f in &rec.faces_changed {
+            for c in self.faces[f as usize].iter_mut() {
+                if *c == s {
+                    *c = n;
+                }
             }
         }
         self.vertex_faces[n as usize] = rec.faces_changed.clone();

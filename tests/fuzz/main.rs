@@ -1,0 +1,265 @@
+//! Fuzzing of every reader inside `cargo test` (bolero's random engine, stable Rust).
+//!
+//! Per target (see `targets.rs`): first the committed corpus `fixtures/fuzz/<target>/` is
+//! replayed (seed files `ok-*` must be accepted, `crash-*` files are inputs that once made a
+//! reader panic or over-allocate, kept as regressions), then [`ITERATIONS`] random inputs are
+//! generated as mutations of the corpus (`mutate.rs`). Every input must give `Ok` or a typed
+//! error without a panic, and the reader may hold at most [`ALLOC_FACTOR`] times the input's
+//! size plus [`ALLOC_SLACK`] at once (measured by the tracking allocator of `alloc.rs`).
+//!
+//! Deeper runs: `BOLERO_RANDOM_ITERATIONS=1000000 cargo test --release --test fuzz`, or the
+//! coverage-guided `cargo fuzz` setup of `fuzz/` (see validation/README.md). A failing input
+//! is written to `target/fuzz-failures/<target>/`; commit it as `crash-<what>` in the corpus.
+
+mod alloc;
+mod mutate;
+mod targets;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Random inputs per target and run (bolero's `BOLERO_RANDOM_ITERATIONS` overrides it).
+const ITERATIONS: usize = 20_000;
+
+/// Bound on the bytes a reader holds at once, per input byte. What a reader must hold can
+/// exceed its input: a triangle takes 12 bytes and a PLY face with a list of one-byte indices
+/// yields one triangle per input byte, which with the list's two decoded copies (ply-rs-bw's
+/// and the widened one) costs 21 bytes per input byte, the costliest input found
+/// (`costliest_inputs_per_byte_stay_within_the_bound` prints each reader's); 32 leaves a
+/// margin of 1.5. A header claiming more elements than the file holds would cost thousands.
+const ALLOC_FACTOR: usize = 32;
+
+/// Input-independent allocation allowed on top: the fixed buffers of the parsers, the error
+/// message, and for `record` and `init_map` the structures of their fixed target mesh (42
+/// vertices).
+const ALLOC_SLACK: usize = 64 << 10;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = root().join("fixtures/fuzz").join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "{}: empty corpus", dir.display());
+    files
+        .into_iter()
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect()
+}
+
+fn failure_path(target: &str, data: &[u8]) -> String {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    data.hash(&mut h);
+    root()
+        .join("target/fuzz-failures")
+        .join(target)
+        .join(format!("{:016x}", h.finish()))
+        .display()
+        .to_string()
+}
+
+/// Runs one input under the allocation bound; returns the outcome and the peak bytes held.
+/// A panic or a breach saves the input under `target/fuzz-failures/` first.
+fn run_one(target: &str, data: &[u8]) -> (Result<(), String>, usize) {
+    let limit = ALLOC_FACTOR * data.len() + ALLOC_SLACK;
+    let save_to = failure_path(target, data);
+    let result = std::panic::catch_unwind(|| {
+        alloc::measure(data, limit, &save_to, || targets::run(target, data))
+    });
+    match result {
+        Ok((outcome, peak)) => {
+            assert!(
+                peak <= limit,
+                "{target}: the reader held {peak} bytes for a {}-byte input (limit {limit}); \
+                 input saved to {save_to}",
+                data.len()
+            );
+            (outcome, peak)
+        }
+        Err(panic) => {
+            let _ = std::fs::create_dir_all(Path::new(&save_to).parent().unwrap());
+            let _ = std::fs::write(&save_to, data);
+            eprintln!("{target}: panic; input saved to {save_to}");
+            std::panic::resume_unwind(panic)
+        }
+    }
+}
+
+fn fuzz(target: &str) {
+    let files = corpus(target);
+    let mut seeds_ok = 0;
+    for (path, bytes) in &files {
+        let name = path.file_name().unwrap().to_string_lossy();
+        let (outcome, _) = run_one(target, bytes);
+        if name.starts_with("ok-") {
+            assert!(outcome.is_ok(), "{}: {outcome:?}", path.display());
+            seeds_ok += 1;
+        }
+    }
+    assert!(seeds_ok > 0, "{target}: no ok-* seed in the corpus");
+
+    let seeds: Vec<Vec<u8>> = files.into_iter().map(|(_, b)| b).collect();
+    let runs = AtomicUsize::new(0);
+    let accepted = AtomicUsize::new(0);
+    // Largest peak of any input, and largest peak/len (in hundredths) over inputs of at least
+    // 2 KiB, where the fixed overhead no longer dominates; that input is kept for inspection.
+    let (max_peak, max_ratio) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    bolero::check!()
+        .with_generator(mutate::Plan::generator())
+        .with_iterations(ITERATIONS)
+        .for_each(|plan| {
+            let data = plan.apply(&seeds);
+            let (outcome, peak) = run_one(target, &data);
+            runs.fetch_add(1, Ordering::Relaxed);
+            if outcome.is_ok() {
+                accepted.fetch_add(1, Ordering::Relaxed);
+            }
+            max_peak.fetch_max(peak, Ordering::Relaxed);
+            if data.len() >= 2048 {
+                let ratio = 100 * peak / data.len();
+                if max_ratio.fetch_max(ratio, Ordering::Relaxed) < ratio {
+                    let p = root().join("target/fuzz-largest").join(target);
+                    let _ = std::fs::create_dir_all(p.parent().unwrap());
+                    let _ = std::fs::write(p, &data);
+                }
+            }
+        });
+    let runs = runs.into_inner();
+    eprintln!(
+        "fuzz {target}: {} corpus files, {runs} random inputs, {} accepted; peak held: max \
+         {} bytes, max {:.2} bytes per input byte (inputs >= 2 KiB)",
+        seeds.len(),
+        accepted.into_inner(),
+        max_peak.into_inner(),
+        max_ratio.into_inner() as f64 / 100.0
+    );
+    let expected = std::env::var("BOLERO_RANDOM_ITERATIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(ITERATIONS);
+    assert!(
+        runs >= expected,
+        "{target}: {runs} random inputs, {expected} asked"
+    );
+}
+
+macro_rules! fuzz_tests {
+    ($($name:ident => $target:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $name() {
+                fuzz($target);
+            }
+        )*
+
+        #[test]
+        fn every_target_has_a_test() {
+            let tested = [$($target),*];
+            assert_eq!(tested.as_slice(), targets::TARGETS);
+        }
+    };
+}
+
+fuzz_tests! {
+    obj => "obj",
+    ply_ascii => "ply_ascii",
+    ply_binary => "ply_binary",
+    off => "off",
+    stl_ascii => "stl_ascii",
+    stl_binary => "stl_binary",
+    npy_points => "npy_points",
+    npy_faces => "npy_faces",
+    npy_matrix => "npy_matrix",
+    record => "record",
+    init_map => "init_map",
+}
+
+/// Rewrites the seed files (`ok-*` and `fixture-*`) of `fixtures/fuzz/` from `fixtures/io` and
+/// the generated meshes; `crash-*` regressions are left alone.
+/// `cargo test --release --test fuzz -- --ignored write_seed_corpus`
+#[test]
+#[ignore]
+fn write_seed_corpus() {
+    targets::write_seed_corpus(&root().join("fixtures/io"), &root().join("fixtures/fuzz"));
+}
+
+/// Inputs built to cost the most memory per byte in each reader (long polygon lines, forward
+/// references, many tiny elements, repeated corners, lists as long as the file allows); each
+/// must stay within the bound, which these ratios justify (printed).
+#[test]
+fn costliest_inputs_per_byte_stay_within_the_bound() {
+    let n = 30_000;
+    let mut cases: Vec<(&str, &str, Vec<u8>)> = vec![
+        ("obj", "forward references", format!("f {}\n", "9 ".repeat(n)).into_bytes()),
+        (
+            "obj",
+            "one long polygon",
+            format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nf {}\n", "1 ".repeat(n)).into_bytes(),
+        ),
+        ("obj", "short vertices", "v 0 0 0\n".repeat(n / 4).into_bytes()),
+        (
+            "off",
+            "short faces",
+            format!("OFF\n3 {} 0\n0 0 0\n1 0 0\n0 1 0\n{}", n / 8, "3 0 1 2\n".repeat(n / 8))
+                .into_bytes(),
+        ),
+        (
+            "ply_ascii",
+            "empty elements",
+            format!("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement nothing {n}\nend_header\n0 0 0\n{}", "\n".repeat(n)).into_bytes(),
+        ),
+        (
+            "ply_ascii",
+            "one-value elements",
+            format!("ply\nformat ascii 1.0\nelement vertex {}\nproperty uchar x\nproperty uchar y\nproperty uchar z\nend_header\n{}", n / 6, "0 0 0\n".repeat(n / 6)).into_bytes(),
+        ),
+        (
+            "ply_ascii",
+            "long face list",
+            format!("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list int int vertex_indices\nend_header\n0 0 0\n{n} {}", "0 ".repeat(n)).into_bytes(),
+        ),
+        (
+            "stl_ascii",
+            "short vertex lines",
+            format!("solid s\n{}endsolid s\n", "facet normal 0 0 0\nouter loop\nvertex 1 2 3\nvertex 2 3 4\nvertex 5 6 7\nendloop\nendfacet\n".repeat(n / 100)).into_bytes(),
+        ),
+    ];
+    // Binary PLY: a byte-sized element repeated, and one face with a list as long as the file.
+    let mut b = format!("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement tiny {n}\nproperty uchar v\nend_header\n").into_bytes();
+    b.extend_from_slice(&[0u8; 12]);
+    b.extend(std::iter::repeat_n(0u8, n));
+    cases.push(("ply_binary", "byte-sized elements", b));
+    let mut b = format!("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uint uchar vertex_indices\nend_header\n").into_bytes();
+    b.extend_from_slice(&[0u8; 12]);
+    b.extend_from_slice(&(n as u32).to_le_bytes());
+    b.extend(std::iter::repeat_n(0u8, n));
+    cases.push(("ply_binary", "long uchar list", b));
+    let mut over = Vec::new();
+    for (target, what, data) in &cases {
+        let (outcome, peak) = alloc::measure(data, usize::MAX, "", || targets::run(target, data));
+        let ratio = peak as f64 / data.len() as f64;
+        eprintln!(
+            "{target} {what}: {} bytes, peak {peak} ({ratio:.2} per byte), {}",
+            data.len(),
+            if outcome.is_ok() {
+                "accepted"
+            } else {
+                "refused"
+            }
+        );
+        if peak > ALLOC_FACTOR * data.len() + ALLOC_SLACK {
+            over.push(format!("{target} {what}: {ratio:.2} per byte"));
+        }
+    }
+    assert!(over.is_empty(), "{over:?}");
+}
