@@ -417,16 +417,21 @@ fn demo_runs_and_writes_the_teaching_picture() {
     assert_eq!(shapes.len(), 3);
     assert_eq!(shapes[0]["replay_exact"], true);
     assert_eq!(shapes[0]["param_flips"], 0);
-    // The blob at level 3 (642 vertices): the log² energy of its map is 0.06 (a nearly
-    // isometric blob); 0.2 is three times that, far below the 0.5 of an unrelaxed map.
-    assert!(shapes[0]["param_log2_energy"].as_f64().unwrap() < 0.2);
+    // The blob at level 3 (642 vertices): every base rotation (param --seed 0 to 7) converges to
+    // a log² energy of 0.065070 to 0.065072, so 0.066 (1.4 % above, 50 times that spread)
+    // fails a map that stopped short of the minimum.
+    let e = shapes[0]["param_log2_energy"].as_f64().unwrap();
+    assert!(e < 0.066, "{e}");
     assert_eq!(shapes[2]["valid"], false);
-    // The later stages ran on the valid shapes: remesh close to the surface, known rotation
-    // recovered to the documented 0.05°.
-    assert!(shapes[0]["remesh_hausdorff_rel"].as_f64().unwrap() < 0.02);
+    // The later stages ran on the valid shapes: the remesh over K level 3 is within 0.0050 of
+    // the blob's size (Hausdorff, relative; the peanut's 0.0055), bound 0.0075; the known
+    // rotation is recovered to 3e-7° and 4e-6° (the descent stops at steps below 1e-9 rad), so
+    // 1e-3° fails an early stop or a wrong candidate long before the documented 0.05°.
+    let h = shapes[0]["remesh_hausdorff_rel"].as_f64().unwrap();
+    assert!(h < 0.0075, "{h}");
     for s in &shapes[..2] {
         assert!(
-            s["align_recovery_error_deg"].as_f64().unwrap() < 0.05,
+            s["align_recovery_error_deg"].as_f64().unwrap() < 1e-3,
             "{s}"
         );
     }
@@ -1031,8 +1036,11 @@ fn shape_subcommands_take_raw_meshes_through_the_chain() {
         .collect();
     assert_eq!(m[0][0], 0.0);
     assert_eq!(m[0][1], m[1][0]);
-    // The demo's blob and peanut are ρ ≈ 0.22 apart; a wrong correspondence would be > 0.5.
-    assert!(m[0][1] > 0.1 && m[0][1] < 0.4, "{m:?}");
+    // The blob and the peanut are ρ = 0.2120 apart. Both are nearly symmetric, and the rotations
+    // that compete with the chosen alignment give ρ 0.2110 to 0.2123 (the ambiguity warning
+    // lists them): any of them is a right answer, a wrong correspondence is not. The bounds are
+    // that span widened by three times its width on each side.
+    assert!(m[0][1] > 0.2071 && m[0][1] < 0.2162, "{m:?}");
     // Per-input outputs of the chain: remeshes over K level 3 (642 points).
     let r = sphereshape::io::read_mesh(&d.join("chain/peanut_k3.obj"))
         .unwrap()

@@ -15,13 +15,19 @@ fn icosphere_onto_itself_has_near_zero_energy() {
     let r = parametrize(&k, &ParamOptions::default()).unwrap();
     assert_eq!(r.metrics.flips, 0);
     assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9);
-    // The icosphere's flat faces differ from their exp-flattened spherical triangles by ~1e-4.
+    // K's flat faces differ from their exp-flattened spherical triangles by a log² energy of
+    // 4.5e-6 and a max Γ/γ of 1.0053 (level 3); the map found must be that close to the
+    // identity: bounds 1e-5 (2.2 times the measured energy) and 1.01.
     assert!(
-        r.metrics.energies["log2"] < 1e-3,
+        r.metrics.energies["log2"] < 1e-5,
         "{}",
         r.metrics.energies["log2"]
     );
-    assert!(r.metrics.max_anisotropy < 1.1);
+    assert!(
+        r.metrics.max_anisotropy < 1.01,
+        "{}",
+        r.metrics.max_anisotropy
+    );
 }
 
 #[test]
@@ -170,7 +176,7 @@ struct Rounded {
     flips: usize,
     cover_degree: f64,
     l2_efficiency: f64,
-    max_anisotropy_below_threshold: bool,
+    max_anisotropy_within_guard: bool,
     energies: Vec<(String, f64)>,
 }
 
@@ -198,16 +204,23 @@ fn fixtures_are_bijective_under_every_energy_with_snapshots() {
                 "{name} {energy:?}: {}",
                 m.cover_degree
             );
+            // Three significant digits: the map is bit-identical across thread counts and runs
+            // (default_output_is_independent_of_the_thread_count), so the rounding only hides
+            // the last bits while any change of the converged map shows (one digit let a
+            // stretch6 energy move between 2500 and 3500 unseen).
             let s = Rounded {
-                energy: round_sig(m.energies[energy.name()], 2),
+                energy: round_sig(m.energies[energy.name()], 3),
                 flips: m.flips,
                 cover_degree: (m.cover_degree * 1e6).round() / 1e6,
-                l2_efficiency: round_sig(m.l2_efficiency, 2),
-                max_anisotropy_below_threshold: m.max_anisotropy < 60.0,
+                l2_efficiency: round_sig(m.l2_efficiency, 3),
+                // The final guard pass squeezes every triangle below the guard's threshold τ = 50
+                // unless its rounds run out (ParamOptions::polish_rounds): what the code aims at,
+                // not a looser 60.
+                max_anisotropy_within_guard: m.max_anisotropy <= 50.0,
                 energies: m
                     .energies
                     .iter()
-                    .map(|(k, v)| (k.clone(), round_sig(*v, 1)))
+                    .map(|(k, v)| (k.clone(), round_sig(*v, 3)))
                     .collect(),
             };
             insta::assert_json_snapshot!(format!("param_{name}_{}", energy.name()), s);
@@ -251,15 +264,14 @@ fn every_shared_genus0_mesh_is_parametrized_bijectively() {
 /// every combination failed.
 #[test]
 fn ablate_records_failed_combinations_and_keeps_going() {
-    let dir = std::env::temp_dir().join(format!("sphereshape_param_ablate_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::tmpdir("param", "ablate");
     let blob = dir.join("blob.obj");
     let ring = dir.join("ring.obj");
     sphereshape::io::write_mesh(&blob, &bumpy_blob(1)).unwrap();
     // Genus 1: every combination on it fails.
     sphereshape::io::write_mesh(&ring, &torus(12, 6)).unwrap();
     let run = |meshes: &[&std::path::Path], out: &std::path::Path| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_sphereshape"))
+        common::bin()
             .arg("ablate")
             .args(meshes)
             .args([

@@ -5,7 +5,7 @@ mod common;
 use common::round_sig;
 use serde::Serialize;
 use sphereshape::io::read_mesh;
-use sphereshape::mesh::geometry::{dot, norm, normalize, sub, vertex_normals};
+use sphereshape::mesh::geometry::{cross, dot, norm, normalize, sub, vertex_normals};
 use sphereshape::mesh::Mesh;
 use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::remesh::locate::SphereLocator;
@@ -71,11 +71,24 @@ fn unit_icosphere_remeshed_over_itself_is_the_identity() {
     let coarse = icosphere(2).unwrap();
     let fine = icosphere(4).unwrap();
     let r = remesh_pair(&coarse, &coarse, &fine, NormalSource::Face).unwrap();
+    // A point on a chord triangle is no closer to the centre than the nearest face plane.
+    let inner = coarse
+        .faces()
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|v| coarse.positions()[v as usize]);
+            dot(normalize(cross(sub(b, a), sub(c, a))).unwrap(), a)
+        })
+        .fold(f64::INFINITY, f64::min);
     for (i, p) in r.mesh.positions().iter().enumerate() {
         if i < coarse.num_vertices() {
             assert!(norm(sub(*p, coarse.positions()[i])) <= 1e-15);
         } else {
-            assert!(norm(*p) < 1.0 + 1e-15 && norm(*p) > 0.9, "point {i}");
+            assert!(
+                norm(*p) < 1.0 + 1e-15 && norm(*p) >= inner - 1e-15,
+                "point {i}: radius {} below the nearest face plane {inner}",
+                norm(*p)
+            );
         }
     }
     // Face normals of a convex polyhedron point outward: along the position, roughly.

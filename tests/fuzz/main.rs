@@ -12,6 +12,8 @@
 //! is written to `target/fuzz-failures/<target>/`; commit it as `crash-<what>` in the corpus.
 
 mod alloc;
+#[path = "../common/mod.rs"]
+mod common;
 mod mutate;
 mod targets;
 
@@ -34,12 +36,8 @@ const ALLOC_FACTOR: usize = 32;
 /// vertices).
 const ALLOC_SLACK: usize = 64 << 10;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
-    let dir = root().join("fixtures/fuzz").join(target);
+    let dir = common::root().join("fixtures/fuzz").join(target);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
@@ -60,7 +58,7 @@ fn failure_path(target: &str, data: &[u8]) -> String {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
     data.hash(&mut h);
-    root()
+    common::root()
         .join("target/fuzz-failures")
         .join(target)
         .join(format!("{:016x}", h.finish()))
@@ -128,7 +126,7 @@ fn fuzz(target: &str) {
             if data.len() >= 2048 {
                 let ratio = 100 * peak / data.len();
                 if max_ratio.fetch_max(ratio, Ordering::Relaxed) < ratio {
-                    let p = root().join("target/fuzz-largest").join(target);
+                    let p = common::root().join("target/fuzz-largest").join(target);
                     let _ = std::fs::create_dir_all(p.parent().unwrap());
                     let _ = std::fs::write(p, &data);
                 }
@@ -190,7 +188,10 @@ fuzz_tests! {
 #[test]
 #[ignore]
 fn write_seed_corpus() {
-    targets::write_seed_corpus(&root().join("fixtures/io"), &root().join("fixtures/fuzz"));
+    targets::write_seed_corpus(
+        &common::root().join("fixtures/io"),
+        &common::root().join("fixtures/fuzz"),
+    );
 }
 
 /// Inputs built to cost the most memory per byte in each reader (long polygon lines, forward
