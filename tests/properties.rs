@@ -14,9 +14,9 @@
 //! face flipped by the exact predicate, cover degree 1, recomputed here); remesh puts every K
 //! point in a face that contains it (exact predicate); alignment recovers a random rotation to
 //! 0.05°; Kendall's distance is symmetric, zero on similar copies, and invariant to rotation,
-//! scale and translation of either input. Case counts are set per property (below) so that the
-//! whole file stays within about a minute in release on 2 cores; proptest shrinks a failure to
-//! the smallest point set, field and spike list that still fail.
+//! scale and translation of either input. Case counts are set per property (below): the whole
+//! file takes about 11 s in release on 2 cores; proptest shrinks a failure to the smallest point
+//! set, field and spike list that still fail.
 
 use proptest::prelude::*;
 use proptest::test_runner::Config;
@@ -154,8 +154,8 @@ fn field(max_terms: usize, max_amplitude: f64) -> impl Strategy<Value = Field> {
     .prop_map(Field)
 }
 
-/// One random surface: the hull points on the sphere (its bijective map), the displaced
-/// surface, and what made it (for the report of a failing case).
+/// One random surface: the hull points on the sphere (its bijective map) and the displaced
+/// surface (printed in full for a failing case).
 #[derive(Debug, Clone)]
 struct Surface {
     sphere: Vec<[f64; 3]>,
@@ -260,10 +260,20 @@ fn flips_and_degree(faces: &[[u32; 3]], sphere: &[[f64; 3]]) -> (usize, f64) {
 // ------------------------------------------------------------------------------------------
 // Properties
 
+/// `n` cases, or `PROPTEST_CASES` when set (deeper runs: `PROPTEST_CASES=1000`); proptest's own
+/// reading of that variable is overridden by an explicit case count.
+fn cases(n: u32) -> Config {
+    let n = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(n);
+    Config::with_cases(n)
+}
+
 proptest! {
     // A few milliseconds per case (decimation of up to 300 vertices and two replays, location
     // of 1,284 points).
-    #![proptest_config(Config::with_cases(128))]
+    #![proptest_config(cases(128))]
 
     /// Decimation to the tetrahedron replays exactly, from the record too.
     #[test]
@@ -303,7 +313,7 @@ proptest! {
 
 proptest! {
     // 0.02–0.05 s per case at 200 vertices (a full coarse-to-fine parametrization).
-    #![proptest_config(Config::with_cases(48))]
+    #![proptest_config(cases(48))]
 
     /// The parametrization is bijective: no face flipped (exact predicate), cover degree 1.
     #[test]
@@ -321,24 +331,35 @@ proptest! {
 
 proptest! {
     // 0.1–0.8 s per case (alignment over K level 4, 2,562 points).
-    #![proptest_config(Config::with_cases(24))]
+    #![proptest_config(cases(24))]
 
     /// Alignment of a surface to a copy of itself with its sphere turned by a random rotation
-    /// recovers that rotation to the documented 0.05°. The field has a term of amplitude at
-    /// least 0.1 so that the shape has no rotational symmetry that makes the answer ambiguous.
+    /// recovers that rotation to the documented 0.05°. A shape with a rotational symmetry
+    /// (e.g. a field varying along one direction only) has several right answers, so the
+    /// random field is added to an asymmetric base: the bumpy blob's
+    /// `0.25 sin 3x cos 2y + 0.1 sin 5z` (as three sines), with the surface stretched by 2
+    /// along x (a linear map of positive determinant keeps it embedded, so the hull points stay
+    /// a bijective map of it).
     #[test]
     fn align_recovers_a_random_rotation(
         pts in points(150..=300, 0),
-        base in ([-3.0..3.0f64, -3.0..3.0f64, -3.0..3.0f64], 0.1..0.2f64, 0.0..(2.0 * PI)),
-        extra in field(3, 0.15),
+        extra in field(3, 0.1),
         r in rotation(),
     ) {
         let mut terms = extra.0.clone();
-        terms.push(base);
+        terms.extend([
+            ([3.0, 2.0, 0.0], 0.125, 0.0),
+            ([3.0, -2.0, 0.0], 0.125, 0.0),
+            ([0.0, 0.0, 5.0], 0.1, 0.0),
+        ]);
         let Some(s) = build(pts, &Field(terms), &[]) else {
             return Err(TestCaseError::reject("degenerate hull"));
         };
-        let ps = ParametrizedSurface::from_points(s.mesh.clone(), s.sphere.clone()).unwrap();
+        let stretched = s
+            .mesh
+            .with_positions(s.mesh.positions().iter().map(|p| [2.0 * p[0], p[1], p[2]]).collect())
+            .unwrap();
+        let ps = ParametrizedSurface::from_points(stretched, s.sphere.clone()).unwrap();
         let opts = sphereshape::align::AlignOptions { level: 4, ..Default::default() };
         let rec = sphereshape::pipeline::rotation_recovery(&ps, &r, &opts).unwrap();
         prop_assert!(rec.error_deg <= 0.05, "recovered to {}°", rec.error_deg);
@@ -360,7 +381,7 @@ fn similar(x: &[[f64; 3]], r: &Mat3, scale: f64, t: [f64; 3]) -> Vec<[f64; 3]> {
 }
 
 proptest! {
-    #![proptest_config(Config::with_cases(256))]
+    #![proptest_config(cases(256))]
 
     /// Kendall's distance between two random surfaces over the same directions (shapes in
     /// correspondence): symmetric, zero on similar copies, invariant to similarity transforms

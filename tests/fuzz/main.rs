@@ -1,15 +1,17 @@
 //! Fuzzing of every reader inside `cargo test` (bolero's random engine, stable Rust).
 //!
 //! Per target (see `targets.rs`): first the committed corpus `fixtures/fuzz/<target>/` is
-//! replayed (seed files `ok-*` must be accepted, `crash-*` files are inputs that once made a
-//! reader panic or over-allocate, kept as regressions), then [`ITERATIONS`] random inputs are
+//! replayed (seed files `ok-*` must be accepted; `crash-*` and `alloc-*` files are inputs that
+//! once made a reader panic or hold far more memory than the bound, kept as regressions), then
+//! [`ITERATIONS`] random inputs are
 //! generated as mutations of the corpus (`mutate.rs`). Every input must give `Ok` or a typed
 //! error without a panic, and the reader may hold at most [`ALLOC_FACTOR`] times the input's
 //! size plus [`ALLOC_SLACK`] at once (measured by the tracking allocator of `alloc.rs`).
 //!
 //! Deeper runs: `BOLERO_RANDOM_ITERATIONS=1000000 cargo test --release --test fuzz`, or the
 //! coverage-guided `cargo fuzz` setup of `fuzz/` (see validation/README.md). A failing input
-//! is written to `target/fuzz-failures/<target>/`; commit it as `crash-<what>` in the corpus.
+//! is written to `target/fuzz-failures/<target>/`; commit it as `crash-<what>` (a panic) or
+//! `alloc-<what>` (over the bound) in the corpus once the reader is fixed.
 
 mod alloc;
 #[path = "../common/mod.rs"]
@@ -20,8 +22,9 @@ mod targets;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Random inputs per target and run (bolero's `BOLERO_RANDOM_ITERATIONS` overrides it).
-const ITERATIONS: usize = 20_000;
+/// Random inputs per target and run (bolero's `BOLERO_RANDOM_ITERATIONS` overrides it):
+/// 0.3 to 2 s per target in release on 2 cores, 3 to 10 s in a debug build.
+const ITERATIONS: usize = 50_000;
 
 /// Bound on the bytes a reader holds at once, per input byte. What a reader must hold can
 /// exceed its input: a triangle takes 12 bytes and a PLY face with a list of one-byte indices
@@ -183,7 +186,7 @@ fuzz_tests! {
 }
 
 /// Rewrites the seed files (`ok-*` and `fixture-*`) of `fixtures/fuzz/` from `fixtures/io` and
-/// the generated meshes; `crash-*` regressions are left alone.
+/// the generated meshes; the `crash-*` and `alloc-*` regressions are left alone.
 /// `cargo test --release --test fuzz -- --ignored write_seed_corpus`
 #[test]
 #[ignore]
@@ -194,57 +197,108 @@ fn write_seed_corpus() {
     );
 }
 
+/// A PLY header: `format` line, then `body` (element and property lines), then `end_header`.
+fn ply_header(format: &str, body: &str) -> Vec<u8> {
+    format!("ply\nformat {format} 1.0\n{body}end_header\n").into_bytes()
+}
+
+/// A vertex element of one float point (header lines).
+const ONE_VERTEX: &str = "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n";
+
 /// Inputs built to cost the most memory per byte in each reader (long polygon lines, forward
 /// references, many tiny elements, repeated corners, lists as long as the file allows); each
 /// must stay within the bound, which these ratios justify (printed).
 #[test]
 fn costliest_inputs_per_byte_stay_within_the_bound() {
     let n = 30_000;
-    let mut cases: Vec<(&str, &str, Vec<u8>)> = vec![
-        ("obj", "forward references", format!("f {}\n", "9 ".repeat(n)).into_bytes()),
+    let cat = |mut a: Vec<u8>, b: &[u8]| {
+        a.extend_from_slice(b);
+        a
+    };
+    let tiny = format!("element tiny {n}\nproperty uchar v\n");
+    let nothing = format!("element nothing {n}\n");
+    let face_list = "element face 1\nproperty list int int vertex_indices\n";
+    let uchar_list = "element face 1\nproperty list uint uchar vertex_indices\n";
+    let ascii_points = format!(
+        "element vertex {}\nproperty uchar x\nproperty uchar y\nproperty uchar z\n",
+        n / 6
+    );
+    let facet = "facet normal 0 0 0\nouter loop\nvertex 1 2 3\nvertex 2 3 4\nvertex 5 6 7\n\
+                 endloop\nendfacet\n";
+    let mut long_uchar_list = cat(
+        ply_header("binary_little_endian", &format!("{ONE_VERTEX}{uchar_list}")),
+        &[0u8; 12],
+    );
+    long_uchar_list.extend_from_slice(&(n as u32).to_le_bytes());
+    long_uchar_list.extend(std::iter::repeat_n(0u8, n));
+    let cases: Vec<(&str, &str, Vec<u8>)> = vec![
+        (
+            "obj",
+            "forward references",
+            format!("f {}\n", "9 ".repeat(n)).into_bytes(),
+        ),
         (
             "obj",
             "one long polygon",
             format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nf {}\n", "1 ".repeat(n)).into_bytes(),
         ),
-        ("obj", "short vertices", "v 0 0 0\n".repeat(n / 4).into_bytes()),
+        (
+            "obj",
+            "short vertices",
+            "v 0 0 0\n".repeat(n / 4).into_bytes(),
+        ),
         (
             "off",
             "short faces",
-            format!("OFF\n3 {} 0\n0 0 0\n1 0 0\n0 1 0\n{}", n / 8, "3 0 1 2\n".repeat(n / 8))
-                .into_bytes(),
+            format!(
+                "OFF\n3 {} 0\n0 0 0\n1 0 0\n0 1 0\n{}",
+                n / 8,
+                "3 0 1 2\n".repeat(n / 8)
+            )
+            .into_bytes(),
         ),
         (
             "ply_ascii",
             "empty elements",
-            format!("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement nothing {n}\nend_header\n0 0 0\n{}", "\n".repeat(n)).into_bytes(),
+            cat(
+                ply_header("ascii", &format!("{ONE_VERTEX}{nothing}")),
+                format!("0 0 0\n{}", "\n".repeat(n)).as_bytes(),
+            ),
         ),
         (
             "ply_ascii",
-            "one-value elements",
-            format!("ply\nformat ascii 1.0\nelement vertex {}\nproperty uchar x\nproperty uchar y\nproperty uchar z\nend_header\n{}", n / 6, "0 0 0\n".repeat(n / 6)).into_bytes(),
+            "three-byte vertices",
+            cat(
+                ply_header("ascii", &ascii_points),
+                "0 0 0\n".repeat(n / 6).as_bytes(),
+            ),
         ),
         (
             "ply_ascii",
             "long face list",
-            format!("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list int int vertex_indices\nend_header\n0 0 0\n{n} {}", "0 ".repeat(n)).into_bytes(),
+            cat(
+                ply_header("ascii", &format!("{ONE_VERTEX}{face_list}")),
+                format!("0 0 0\n{n} {}", "0 ".repeat(n)).as_bytes(),
+            ),
         ),
         (
             "stl_ascii",
             "short vertex lines",
-            format!("solid s\n{}endsolid s\n", "facet normal 0 0 0\nouter loop\nvertex 1 2 3\nvertex 2 3 4\nvertex 5 6 7\nendloop\nendfacet\n".repeat(n / 100)).into_bytes(),
+            format!("solid s\n{}endsolid s\n", facet.repeat(n / 100)).into_bytes(),
         ),
+        (
+            "ply_binary",
+            "byte-sized elements",
+            cat(
+                cat(
+                    ply_header("binary_little_endian", &format!("{ONE_VERTEX}{tiny}")),
+                    &[0u8; 12],
+                ),
+                &vec![0u8; n],
+            ),
+        ),
+        ("ply_binary", "long uchar list", long_uchar_list),
     ];
-    // Binary PLY: a byte-sized element repeated, and one face with a list as long as the file.
-    let mut b = format!("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement tiny {n}\nproperty uchar v\nend_header\n").into_bytes();
-    b.extend_from_slice(&[0u8; 12]);
-    b.extend(std::iter::repeat_n(0u8, n));
-    cases.push(("ply_binary", "byte-sized elements", b));
-    let mut b = format!("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uint uchar vertex_indices\nend_header\n").into_bytes();
-    b.extend_from_slice(&[0u8; 12]);
-    b.extend_from_slice(&(n as u32).to_le_bytes());
-    b.extend(std::iter::repeat_n(0u8, n));
-    cases.push(("ply_binary", "long uchar list", b));
     let mut over = Vec::new();
     for (target, what, data) in &cases {
         let (outcome, peak) = alloc::measure(data, usize::MAX, "", || targets::run(target, data));
