@@ -208,13 +208,15 @@ const ONE_VERTEX: &str = "element vertex 1\nproperty float x\nproperty float y\n
 /// Inputs built to cost the most memory per byte in each reader (long polygon lines, forward
 /// references, many tiny elements, repeated corners, lists as long as the file allows); each
 /// must stay within the bound, which these ratios justify (printed).
+/// `a` followed by `b`.
+fn cat(mut a: Vec<u8>, b: &[u8]) -> Vec<u8> {
+    a.extend_from_slice(b);
+    a
+}
+
 #[test]
 fn costliest_inputs_per_byte_stay_within_the_bound() {
     let n = 30_000;
-    let cat = |mut a: Vec<u8>, b: &[u8]| {
-        a.extend_from_slice(b);
-        a
-    };
     let tiny = format!("element tiny {n}\nproperty uchar v\n");
     let nothing = format!("element nothing {n}\n");
     let face_list = "element face 1\nproperty list int int vertex_indices\n";
@@ -317,4 +319,56 @@ fn costliest_inputs_per_byte_stay_within_the_bound() {
         }
     }
     assert!(over.is_empty(), "{over:?}");
+}
+
+/// Headers that announce billions of elements (PLY ascii and binary, binary STL, `.npy`) are
+/// refused before anything is allocated for them.
+#[test]
+fn headers_announcing_billions_of_elements_are_refused_before_allocation() {
+    let big = 4_000_000_000u64;
+    let mut stl = vec![0u8; 80];
+    stl.extend_from_slice(&u32::MAX.to_le_bytes());
+    stl.extend_from_slice(&[0u8; 50]);
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        (
+            "ply_ascii",
+            cat(
+                ply_header("ascii", &format!("element vertex {big}\nproperty float x\nproperty float y\nproperty float z\n")),
+                b"0 0 0\n",
+            ),
+        ),
+        (
+            "ply_binary",
+            cat(
+                ply_header("binary_little_endian", &format!("element vertex {big}\nproperty float x\nproperty float y\nproperty float z\n")),
+                &[0u8; 12],
+            ),
+        ),
+        ("stl_binary", stl),
+        (
+            "npy_points",
+            targets::npy_bytes("<f8", false, &format!("({big}, 3)"), &[0u8; 24]),
+        ),
+        (
+            "npy_faces",
+            targets::npy_bytes("<i8", false, &format!("({big}, 3)"), &[0u8; 24]),
+        ),
+        (
+            "npy_matrix",
+            targets::npy_bytes("<f4", true, &format!("({big}, {big}, {big})"), &[0u8; 24]),
+        ),
+    ];
+    for (target, data) in &cases {
+        let (outcome, peak) = run_one(target, data);
+        assert!(outcome.is_err(), "{target}: accepted");
+        // Parsing the header and writing the message only (no buffer for the elements).
+        assert!(
+            peak < 32 << 10,
+            "{target}: {peak} bytes held for a refused header"
+        );
+        eprintln!(
+            "{target}: refused holding {peak} bytes: {}",
+            outcome.unwrap_err()
+        );
+    }
 }

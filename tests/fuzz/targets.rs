@@ -343,7 +343,7 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
 }
 
 /// A `.npy` file (version 1.0) with the given descr, order and shape text around `data`.
-fn npy_bytes(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
+pub fn npy_bytes(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
     let mut header = format!(
         "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
         if fortran { "True" } else { "False" }
