@@ -185,7 +185,7 @@ fuzz_tests! {
     init_map => "init_map",
 }
 
-/// Rewrites the seed files (`ok-*` and `fixture-*`) of `fixtures/fuzz/` from `fixtures/io` and
+/// Rewrites the corpus seeds (`ok-*` and `fixture-*`) of `fixtures/fuzz/` from `fixtures/io` and
 /// the generated meshes; the `crash-*` and `alloc-*` regressions are left alone.
 /// `cargo test --release --test fuzz -- --ignored write_seed_corpus`
 #[test]

@@ -12,7 +12,7 @@
 use bolero::{produce, TypeGenerator, ValueGenerator};
 
 /// What one random input is: seed `seed` of the corpus (modulo its size) with `edits` applied
-/// in order; `other` names the seed spliced in by [`Edit::Splice`].
+/// in order; `other` names the corpus file spliced in by [`Edit::Splice`].
 #[derive(Debug, Clone, TypeGenerator)]
 pub struct Plan {
     seed: u16,
