@@ -7,7 +7,9 @@
 //! multiplies the dimensions (element count and strides) without overflow check, which panics
 //! in debug builds on a corrupt header such as `(2**32, 2**32, 2**32)` (verified). The
 //! declared data size is then compared with the file size, so that a truncated file is reported
-//! as such instead of as a short read.
+//! as such instead of as a short read. A header nesting brackets deeper than a plain or simple
+//! structured array needs is refused before `npyz` parses it (its parse time grows
+//! exponentially with the nesting).
 
 use std::path::Path;
 
@@ -280,6 +282,16 @@ fn prescan_header(path: &Path, bytes: &[u8]) -> Result<usize, IoError> {
         .get(start..start.saturating_add(len))
         .ok_or_else(|| IoError::format(path, "truncated npy header"))?;
     let text = String::from_utf8_lossy(header);
+    let depth = bracket_depth(&text);
+    if depth > MAX_HEADER_DEPTH {
+        return Err(IoError::format(
+            path,
+            format!(
+                "the npy header nests brackets {depth} deep (at most {MAX_HEADER_DEPTH}; a plain \
+                 array's header needs 2)"
+            ),
+        ));
+    }
     let bad_shape = || IoError::format(path, "cannot parse the shape in the npy header");
     let mut rest: &str = &text;
     while let Some(at) = rest.find("shape") {
@@ -314,6 +326,30 @@ fn prescan_header(path: &Path, bytes: &[u8]) -> Result<usize, IoError> {
         }
     }
     Ok(start + len)
+}
+
+/// Deepest bracket nesting accepted in a header. `npyz` 0.9 parses the header with a Python
+/// literal grammar whose time grows about 3.3 times per nesting level of `{` (measured: 8
+/// levels 0.1 s, 12 levels 10 s, so a 200-byte file could hang the reader). A plain array's
+/// header nests 2 deep (the dict and its shape tuple), a structured dtype's list of field tuples
+/// 3 to 4; 4 costs at most 7 ms.
+const MAX_HEADER_DEPTH: usize = 4;
+
+/// Maximum nesting of `(`, `[` and `{`, counted everywhere (also inside quotes: the grammar
+/// may try to read a broken string as brackets, and field names never need them).
+fn bracket_depth(text: &str) -> usize {
+    let (mut depth, mut max) = (0usize, 0usize);
+    for c in text.chars() {
+        match c {
+            '(' | '[' | '{' => {
+                depth += 1;
+                max = max.max(depth);
+            }
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    max
 }
 
 /// Reorders Fortran-order data (first index fastest) to C order (last index fastest).

@@ -1,17 +1,20 @@
 //! Fuzzing of every reader inside `cargo test` (bolero's random engine, stable Rust).
 //!
 //! Per target (see `targets.rs`): first the committed corpus `fixtures/fuzz/<target>/` is
-//! replayed (seed files `ok-*` must be accepted; `crash-*` and `alloc-*` files are inputs that
-//! once made a reader panic or hold far more memory than the bound, kept as regressions), then
+//! replayed (seed files `ok-*` must be accepted; `crash-*`, `alloc-*` and `slow-*` files are
+//! inputs that once made a reader panic, hold far more memory than the bound or take far longer
+//! than [`MAX_INPUT_TIME`], kept as regressions), then
 //! [`ITERATIONS`] random inputs are
 //! generated as mutations of the corpus (`mutate.rs`). Every input must give `Ok` or a typed
-//! error without a panic, and the reader may hold at most [`ALLOC_FACTOR`] times the input's
-//! size plus [`ALLOC_SLACK`] at once (measured by the tracking allocator of `alloc.rs`).
+//! error without a panic within [`MAX_INPUT_TIME`], and the reader may hold at most
+//! [`ALLOC_FACTOR`] times the input's size plus [`ALLOC_SLACK`] at once (measured by the
+//! tracking allocator of `alloc.rs`).
 //!
 //! Deeper runs: `BOLERO_RANDOM_ITERATIONS=1000000 cargo test --release --test fuzz`, or the
 //! coverage-guided `cargo fuzz` setup of `fuzz/` (see validation/README.md). A failing input
-//! is written to `target/fuzz-failures/<target>/`; commit it as `crash-<what>` (a panic) or
-//! `alloc-<what>` (over the bound) in the corpus once the reader is fixed.
+//! is written to `target/fuzz-failures/<target>/`; commit it as `crash-<what>` (a panic),
+//! `alloc-<what>` (over the memory bound) or `slow-<what>` (over the time bound) in the corpus
+//! once the reader is fixed.
 
 mod alloc;
 #[path = "../common/mod.rs"]
@@ -69,14 +72,31 @@ fn failure_path(target: &str, data: &[u8]) -> String {
         .to_string()
 }
 
-/// Runs one input under the allocation bound; returns the outcome and the peak bytes held.
-/// A panic or a breach saves the input under `target/fuzz-failures/` first.
+/// Longest time one input may take. Inputs are at most 64 KiB and take microseconds to a few
+/// milliseconds (the init_map target refines accepted maps); a reader whose time grows
+/// exponentially with some feature of its input takes seconds on a few hundred bytes (an npy
+/// header nesting 12 brackets took 10 s). Ten times more in a debug build.
+const MAX_INPUT_TIME: std::time::Duration = if cfg!(debug_assertions) {
+    std::time::Duration::from_secs(10)
+} else {
+    std::time::Duration::from_secs(1)
+};
+
+/// Runs one input under the allocation and time bounds; returns the outcome and the peak bytes
+/// held. A panic or a breach saves the input under `target/fuzz-failures/` first.
 fn run_one(target: &str, data: &[u8]) -> (Result<(), String>, usize) {
     let limit = ALLOC_FACTOR * data.len() + ALLOC_SLACK;
     let save_to = failure_path(target, data);
+    let start = std::time::Instant::now();
     let result = std::panic::catch_unwind(|| {
         alloc::measure(data, limit, &save_to, || targets::run(target, data))
     });
+    let elapsed = start.elapsed();
+    if elapsed > MAX_INPUT_TIME {
+        let _ = std::fs::create_dir_all(Path::new(&save_to).parent().unwrap());
+        let _ = std::fs::write(&save_to, data);
+        panic!("{target}: one input took {elapsed:?}; input saved to {save_to}");
+    }
     match result {
         Ok((outcome, peak)) => {
             assert!(
@@ -186,7 +206,7 @@ fuzz_tests! {
 }
 
 /// Rewrites the corpus seeds (`ok-*` and `fixture-*`) of `fixtures/fuzz/` from `fixtures/io` and
-/// the generated meshes; the `crash-*` and `alloc-*` regressions are left alone.
+/// the generated meshes; the `crash-*`, `alloc-*` and `slow-*` regressions are left alone.
 /// `cargo test --release --test fuzz -- --ignored write_seed_corpus`
 #[test]
 #[ignore]

@@ -4,7 +4,8 @@
 //! inputs of the harness are seed files from the committed corpus with a few edits, chosen as
 //! a [`Plan`] by bolero (which also shrinks a failing plan to a minimal one). The edits are the
 //! classic mutation operators of coverage-guided fuzzers (bit flips, byte writes, inserts,
-//! deletions, block copies, truncation, splicing of two seeds) plus two that keep a file
+//! deletions, block copies, runs of one repeated byte, truncation, splicing of two corpus
+//! files) plus two that keep a file
 //! well-formed while changing what it declares: replacing a decimal number of a text format
 //! (counts, indices, coordinates, JSON fields) and writing an integer field of a binary format
 //! (element counts, list lengths, shape dimensions), each from a table of boundary values.
@@ -44,6 +45,11 @@ enum Edit {
     Duplicate {
         from: u32,
         len: u16,
+        to: u32,
+    },
+    Repeat {
+        from: u32,
+        count: u8,
         to: u32,
     },
     Truncate {
@@ -222,6 +228,15 @@ impl Edit {
                     let block = data[from..end].to_vec();
                     let to = pos(*to, n + 1);
                     data.splice(to..to, block);
+                }
+            }
+            Edit::Repeat { from, count, to } => {
+                // One byte of the input (a bracket, a digit, a newline...) repeated up to 255
+                // times: deep nesting, long numbers, many empty lines.
+                if n > 0 {
+                    let byte = data[pos(*from, n)];
+                    let to = pos(*to, n + 1);
+                    data.splice(to..to, std::iter::repeat_n(byte, *count as usize));
                 }
             }
             Edit::Truncate { at } => data.truncate(pos(*at, n + 1)),
