@@ -138,6 +138,9 @@ fn fuzz(target: &str) {
     bolero::check!()
         .with_generator(mutate::Plan::generator())
         .with_iterations(ITERATIONS)
+        // Shrinking replays variants of a failing plan; an input whose time explodes would
+        // keep it going for long, and the first failing input is saved before it starts.
+        .with_shrink_time(std::time::Duration::from_secs(30))
         .for_each(|plan| {
             let data = plan.apply(&seeds);
             let (outcome, peak) = run_one(target, &data);
