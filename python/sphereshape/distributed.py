@@ -40,7 +40,11 @@ def _load(c: Cloud) -> np.ndarray:
 
 def _tile(rows: Sequence[Cloud], first_row: int, cols: Sequence[Cloud], first_col: int,
           group: str, kind: str) -> np.ndarray:
-    """One tile: the distances of ``rows`` (global indices from ``first_row``) against ``cols``."""
+    """One tile: the distances of ``rows`` (global indices from ``first_row``) against ``cols``.
+    A tile on the diagonal (the same clouds both ways) computes its upper triangle only, by the
+    in-process matrix function: the same bits, half the work."""
+    if first_row == first_col and len(rows) == len(cols):
+        return _rs.distance_matrix([_load(c) for c in rows], group, kind)
     return _rs.distance_block([_load(c) for c in rows], first_row, [_load(c) for c in cols], first_col,
                               group, kind)
 

@@ -1,21 +1,37 @@
 //! Many distances at once: the `k × k` (or `r × c`) matrix of shape distances by a cache-blocked
 //! cross-covariance kernel, for collections of hundreds to thousands of clouds.
 //!
-//! Every cloud is mapped once to its pre-shape, stored coordinate-major (`x`, `y`, `z` rows,
-//! padded with zeros to a multiple of [`LANES`]). The 3 × 3 cross-covariance of a pair,
-//! `M = Σ_k p_k q_kᵀ`, is accumulated chunk by chunk over the points ([`CHUNK`] points at a
-//! time, in point order): within a chunk in [`LANES`] independent lane sums per entry, reduced at
-//! the chunk's end in a fixed order and added to the pair's total. A tile of row clouds × column
-//! clouds streams each chunk of its clouds once from memory while all its pairs use it (the
-//! chunks of a 64 × 64 tile fit in L2), so the kernel is bound by arithmetic, not memory
-//! traffic: 9 multiply-adds per point and pair, 1.8 × 10⁵ flops for a pair of 10,242-point
-//! clouds, 9 × 10¹⁰ for the 499,500 pairs of 1,000 clouds.
+//! **Layout.** Every cloud is mapped once to its pre-shape. Clouds are stored in groups of
+//! [`GROUP`] = 8: for every point `k`, the 24 values `x, y, z` of the group's 8 clouds are
+//! contiguous (three 64-byte cache lines). Seen as a matrix, a group is 24 rows (cloud,
+//! coordinate) by `n` columns (points), and the cross-covariances of all 64 pairs of a row group
+//! and a column group are one 24 × 24 block `C = A Bᵀ`: `M_ij[r][c] = C[3a + r][3b + c]` for
+//! clouds `i = 8g + a`, `j = 8h + b`. All pairwise `M` are then the symmetric product of a
+//! `3k × n` matrix with its transpose, computed as a matrix product is (Goto & van de Geijn,
+//! "Anatomy of high-performance matrix multiplication", ACM TOMS 34(3), 2008, §4–6): points in
+//! chunks of [`CHUNK`], a panel of 8 columns of `B` (one cache line per point, 16 KB) stays in
+//! L1 while the row groups of a tile stream past it from L2, and a register micro-kernel of
+//! 24 × 8 entries (24 AVX-512 accumulators, 3 loads and 8 broadcasts per point and 24 fused
+//! multiply-adds) does the arithmetic. Written here rather than calling a BLAS because of the
+//! determinism contract below, which a BLAS does not make (its summation order depends on its
+//! blocking, the matrix sizes and the machine).
 //!
-//! **Determinism**: a pair's `M` is computed by exactly the same sequence of floating-point
-//! operations whatever the tile it falls in, the tile size, the thread count or the position of
-//! the pair in a register block (every pair has its own accumulators; the chunk size and lane
-//! count are constants). So the whole matrix, any tile of it computed apart (e.g. by a
-//! distributed worker), and a different thread count give bitwise identical numbers.
+//! **Cost.** 9 multiply-adds per point and pair: 1.8 × 10⁵ flops for a pair of 10,242-point
+//! clouds, 9.2 × 10¹⁰ for the 499,500 pairs of 1,000 clouds (plus the lower half of the 24 × 24
+//! blocks on the diagonal). Per point the micro-kernel issues 24 FMAs against 11 loads, so it is
+//! bound by the FMA ports (2 per cycle, 32 flops per cycle per core with AVX-512), not by memory:
+//! a 64-cloud tile reads its `2 × 64 × n × 24` bytes once per 64² pairs, 24 flops per byte.
+//! Measured figures are in `docs/distributed.md`.
+//!
+//! **Determinism**: every entry of every pair's `M` is one sequential chain of fused
+//! multiply-adds over the points in order, `m ← fma(p_k[r], q_k[c], m)` for `k = 0..n` from
+//! `m = 0` (the chunks continue the chain; `f64::mul_add` and the FMA instructions are
+//! correctly rounded, so every code path, AVX-512, AVX2 or scalar, gives the same bits). A pair's
+//! `M` is thus the same whatever the tile it falls in, the tile size, the thread count, the
+//! instruction set or the machine: the whole matrix, any block of it computed apart (e.g. by a
+//! distributed worker), and a different thread count give bitwise identical numbers. Entry
+//! `M_ji[c][r]` is the chain of the same products in the same order as `M_ij[r][c]`, so
+//! `M_ji = M_ijᵀ` exactly.
 //!
 //! **Accuracy**: from `M`, the optimal orthogonal fit ([`crate::procrustes::orthogonal_fit`])
 //! gives `c = ⟨P, Q̂⟩` and `ρ = atan2(√(1 − c²), c)`. `1 − c²` cancels for close pairs: with `c`
@@ -30,16 +46,25 @@ use super::{Group, KendallError, Kind};
 use crate::procrustes::orthogonal_fit;
 use rayon::prelude::*;
 
-/// Lane sums per cross-covariance entry within a chunk: 8 doubles, one AVX-512 register (two
-/// AVX2 registers); the lanes are points `k ≡ l mod 8`.
-pub const LANES: usize = 8;
+/// Clouds per group: 8 clouds × 3 coordinates are the 24 rows of a micro-kernel, three AVX-512
+/// registers of 8 doubles.
+pub const GROUP: usize = 8;
 
-/// Points per chunk: 512 points of a cloud are 12 KB (3 × 512 doubles), so a 64 × 64 tile's
-/// chunks (1.5 MB) stay in L2 while its 4,096 pairs use them, and the per-chunk lane reduction
-/// (9 × 7 additions) is negligible against the chunk's 9 × 512 multiply-adds.
-pub const CHUNK: usize = 512;
+/// Rows of a group (cloud, coordinate), the values stored per point.
+const ROWS: usize = 3 * GROUP;
 
-/// Clouds per tile side of [`distance_matrix`]'s parallel work units.
+/// Entries of a 24 × 24 block of cross-covariances (column-major: `[col * ROWS + row]`).
+const BLOCK: usize = ROWS * ROWS;
+
+/// Points per chunk: a panel of 8 columns is one 64-byte line per point, 256 points are 16 KB
+/// and stay in a 48 KB L1 data cache beside the streaming rows; the 8 row groups of a tile are
+/// 8 × 256 × 192 B = 384 KB, resident in L2 (2 MB per core) while every column panel passes.
+/// The chunk size does not change any result (the chains continue across chunks).
+pub const CHUNK: usize = 128;
+
+/// Clouds per tile side of [`distance_matrix`]'s and [`distance_block`]'s parallel work units
+/// (a multiple of [`GROUP`]): 4,096 pairs per task keep the per-task overhead negligible, and a
+/// 1,000-cloud matrix still has 136 tasks to share among threads.
 pub const TILE: usize = 64;
 
 /// Pairs estimated closer than this (radians) are recomputed by the exact residual path (see
@@ -48,15 +73,22 @@ pub const TILE: usize = 64;
 /// down to `ρ = 1e-9`.
 pub const CLOSE_RHO: f64 = 1e-2;
 
-/// Pre-shapes of a collection of clouds, coordinate-major and padded, with the maps that made
-/// them (for the exact path of close pairs).
+/// One cache line of the bank: the storage is 64-byte aligned so that every point's 24 values
+/// are exactly three lines and a column panel touches one line per point.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Line([f64; 8]);
+
+/// Pre-shapes of a collection of clouds, in groups of [`GROUP`] interleaved per point (see the
+/// module documentation), with the maps that made them (for the exact path of close pairs).
 pub struct PreshapeBank<'a, S: AsRef<[[f64; 3]]>> {
     shapes: &'a [S],
     /// Index of `shapes[0]` in the caller's numbering (for errors).
     first: usize,
-    padded: usize,
-    /// Per cloud, `3 × padded` values: x row, y row, z row.
-    data: Vec<f64>,
+    /// Points per cloud.
+    n: usize,
+    /// `⌈len / 8⌉ × n × 3` lines (the last group padded with zero clouds): group g, point k, values `[x_a, y_a, z_a]` for a = 0..8.
+    data: Vec<Line>,
     maps: Vec<Affine>,
 }
 
@@ -67,7 +99,6 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
         let n = n
             .or_else(|| shapes.first().map(|s| s.as_ref().len()))
             .unwrap_or(0);
-        let padded = n.div_ceil(LANES) * LANES;
         let maps: Vec<Affine> = shapes
             .par_iter()
             .enumerate()
@@ -80,21 +111,26 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
                 Ok(sc.to_preshape(size))
             })
             .collect::<Result<_, KendallError>>()?;
-        let mut data = vec![0.0; shapes.len() * 3 * padded];
-        data.par_chunks_mut(3 * padded)
-            .zip(shapes.par_iter().zip(maps.par_iter()))
-            .for_each(|(out, (s, m))| {
-                for (k, p) in s.as_ref().iter().enumerate() {
-                    let q = m.apply(p);
-                    out[k] = q[0];
-                    out[padded + k] = q[1];
-                    out[2 * padded + k] = q[2];
+        let groups = shapes.len().div_ceil(GROUP);
+        let mut data = vec![Line([0.0; 8]); groups * n * 3];
+        data.par_chunks_mut((n * 3).max(1))
+            .enumerate()
+            .for_each(|(g, lines)| {
+                let vals = lines_as_mut(lines);
+                for a in 0..GROUP.min(shapes.len() - g * GROUP) {
+                    let (s, m) = (shapes[g * GROUP + a].as_ref(), &maps[g * GROUP + a]);
+                    for (k, p) in s.iter().enumerate() {
+                        for (r, x) in m.apply(p).into_iter().enumerate() {
+                            let (v, i) = ((3 * a + r) / 8, (3 * a + r) % 8);
+                            vals[(v * n + k) * 8 + i] = x;
+                        }
+                    }
                 }
             });
         Ok(PreshapeBank {
             shapes,
             first,
-            padded,
+            n,
             data,
             maps,
         })
@@ -110,124 +146,219 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
         self.shapes.is_empty()
     }
 
-    fn cloud(&self, i: usize) -> &[f64] {
-        &self.data[i * 3 * self.padded..(i + 1) * 3 * self.padded]
+    /// The values of group `g` for points `at..at + len`: its three panels of 8 rows, each
+    /// `len × 8`, point-major.
+    fn rows(&self, g: usize, at: usize, len: usize) -> [&[f64]; 3] {
+        let vals = lines_as(&self.data);
+        [0, 1, 2].map(|v| {
+            let base = ((3 * g + v) * self.n + at) * 8;
+            &vals[base..base + len * 8]
+        })
     }
 }
 
-/// One chunk of pre-shape data: the x, y and z rows of `len` points from offset `at`.
-#[derive(Clone, Copy)]
-struct Rows<'a> {
-    x: &'a [f64],
-    y: &'a [f64],
-    z: &'a [f64],
+fn lines_as(lines: &[Line]) -> &[f64] {
+    // SAFETY: `Line` is `repr(C)` over `[f64; 8]` with no padding (64 bytes, align 64), so a
+    // slice of lines is a contiguous slice of 8 × len doubles.
+    unsafe { std::slice::from_raw_parts(lines.as_ptr().cast::<f64>(), lines.len() * 8) }
 }
 
-impl<'a> Rows<'a> {
-    fn of(cloud: &'a [f64], stride: usize, at: usize, len: usize) -> Self {
-        Rows {
-            x: &cloud[at..at + len],
-            y: &cloud[stride + at..stride + at + len],
-            z: &cloud[2 * stride + at..2 * stride + at + len],
+fn lines_as_mut(lines: &mut [Line]) -> &mut [f64] {
+    // SAFETY: as in `lines_as`; the borrow is exclusive.
+    unsafe { std::slice::from_raw_parts_mut(lines.as_mut_ptr().cast::<f64>(), lines.len() * 8) }
+}
+
+/// A panel micro-kernel: continues the chains of the 24 × 8 block `c[u * 24 + row]` (columns
+/// `u = 0..8` of a 24 × 24 block, each 24 rows) over `len` points, `c[u][8v + i] ←
+/// fma(a[v][8k + i], b[8k + u], c[u][8v + i])` in point order: `a` is a row group's three
+/// panels and `b` one column panel, each `len × 8`, point-major.
+pub type Panel = fn(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]);
+
+/// The fastest panel kernel this processor runs; all of them give the same bits.
+pub fn panel_kernel() -> Panel {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return simd::panel_avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return simd::panel_avx2;
+        }
+    }
+    panel_scalar
+}
+
+/// Checks the slice lengths every panel kernel relies on: the panels hold `len` points of 8
+/// values and `c` at least 8 columns of 24.
+#[inline(always)]
+fn check_panel(a: [&[f64]; 3], b: &[f64], len: usize, c: &[f64]) {
+    assert!(a.iter().all(|x| x.len() >= 8 * len) && b.len() >= 8 * len && c.len() >= 8 * ROWS);
+}
+
+/// The portable panel kernel (and the definition of the others' arithmetic).
+pub fn panel_scalar(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]) {
+    check_panel(a, b, len, c);
+    for u in 0..8 {
+        for row in 0..ROWS {
+            let (v, i) = (row / 8, row % 8);
+            let mut s = c[u * ROWS + row];
+            for k in 0..len {
+                s = a[v][8 * k + i].mul_add(b[8 * k + u], s);
+            }
+            c[u * ROWS + row] = s;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    //! The x86-64 panel kernels. Each entry's chain is the scalar kernel's: one FMA per point in
+    //! point order, only several entries at once.
+    use super::{check_panel, ROWS};
+    use std::arch::x86_64::*;
+
+    /// 24 × 8 with AVX-512: one 8-row vector of each of `a`'s panels per point, each of the 8
+    /// columns of `b` broadcast, 24 accumulators (of 32 registers).
+    pub(super) fn panel_avx512(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]) {
+        check_panel(a, b, len, c);
+        // SAFETY: selected only where AVX-512F is detected; the lengths are checked above and
+        // every access below is within them (8 values per point 0..len of each panel, 8
+        // columns of 24 of `c`).
+        unsafe { avx512(a.map(|x| x.as_ptr()), b.as_ptr(), len, c.as_mut_ptr()) }
+    }
+
+    #[target_feature(enable = "avx512f")]
+    unsafe fn avx512(a: [*const f64; 3], b: *const f64, len: usize, c: *mut f64) {
+        unsafe {
+            let mut acc = [[_mm512_setzero_pd(); 3]; 8];
+            for (u, col) in acc.iter_mut().enumerate() {
+                for (v, x) in col.iter_mut().enumerate() {
+                    *x = _mm512_loadu_pd(c.add(u * ROWS + 8 * v));
+                }
+            }
+            for k in 0..len {
+                let x = a.map(|p| _mm512_loadu_pd(p.add(8 * k)));
+                let pb = b.add(8 * k);
+                for (u, col) in acc.iter_mut().enumerate() {
+                    let s = _mm512_set1_pd(*pb.add(u));
+                    for (v, y) in col.iter_mut().enumerate() {
+                        *y = _mm512_fmadd_pd(x[v], s, *y);
+                    }
+                }
+            }
+            for (u, col) in acc.iter().enumerate() {
+                for (v, x) in col.iter().enumerate() {
+                    _mm512_storeu_pd(c.add(u * ROWS + 8 * v), *x);
+                }
+            }
         }
     }
 
-    #[inline(always)]
-    fn load(&self, k: usize) -> [[f64; LANES]; 3] {
-        let mut a = [[0.0f64; LANES]; 3];
-        a[0].copy_from_slice(&self.x[k..k + LANES]);
-        a[1].copy_from_slice(&self.y[k..k + LANES]);
-        a[2].copy_from_slice(&self.z[k..k + LANES]);
-        a
+    /// 24 × 8 with AVX2 + FMA, as four 12 × 4 micro-tiles: 12 accumulators, three 4-row
+    /// vectors and one broadcast (16 registers).
+    pub(super) fn panel_avx2(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]) {
+        check_panel(a, b, len, c);
+        // SAFETY: selected only where AVX2 and FMA are detected; lengths as in `panel_avx512`.
+        // Rows 12h..12h + 12 are the 4-value quarters 3h..3h + 3 of the panels' 8-value rows.
+        unsafe {
+            for h in 0..2 {
+                let quarters = [0, 1, 2].map(|j| {
+                    let q = 3 * h + j;
+                    a[q / 2].as_ptr().add(4 * (q % 2))
+                });
+                for t in 0..2 {
+                    avx2(
+                        quarters,
+                        b.as_ptr().add(4 * t),
+                        len,
+                        c.as_mut_ptr().add(4 * t * ROWS + 12 * h),
+                    );
+                }
+            }
+        }
     }
-}
 
-/// `acc[3r + c][l] += a[r][l] · b[c][l]`, fused (one rounding per term: `f64::mul_add` is
-/// correctly rounded on every machine, a single instruction where FMA exists).
-#[inline(always)]
-fn accumulate(acc: &mut [[f64; LANES]; 9], a: &[[f64; LANES]; 3], b: &[[f64; LANES]; 3]) {
-    for r in 0..3 {
-        for c in 0..3 {
-            let s = &mut acc[3 * r + c];
-            for l in 0..LANES {
-                s[l] = a[r][l].mul_add(b[c][l], s[l]);
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn avx2(a: [*const f64; 3], b: *const f64, len: usize, c: *mut f64) {
+        unsafe {
+            let mut acc = [[_mm256_setzero_pd(); 3]; 4];
+            for (u, col) in acc.iter_mut().enumerate() {
+                for (v, x) in col.iter_mut().enumerate() {
+                    *x = _mm256_loadu_pd(c.add(u * ROWS + 4 * v));
+                }
+            }
+            for k in 0..len {
+                let x = a.map(|p| _mm256_loadu_pd(p.add(8 * k)));
+                let pb = b.add(8 * k);
+                for (u, col) in acc.iter_mut().enumerate() {
+                    let s = _mm256_broadcast_sd(&*pb.add(u));
+                    for (v, y) in col.iter_mut().enumerate() {
+                        *y = _mm256_fmadd_pd(x[v], s, *y);
+                    }
+                }
+            }
+            for (u, col) in acc.iter().enumerate() {
+                for (v, x) in col.iter().enumerate() {
+                    _mm256_storeu_pd(c.add(u * ROWS + 4 * v), *x);
+                }
             }
         }
     }
 }
 
-/// Adds the lane sums of a chunk to a pair's total, reduced in a fixed (pairwise) order.
-#[inline(always)]
-fn reduce(acc: &[[f64; LANES]; 9], m: &mut [f64; 9]) {
-    for (e, s) in m.iter_mut().zip(acc) {
-        let h = [s[0] + s[4], s[1] + s[5], s[2] + s[6], s[3] + s[7]];
-        *e += (h[0] + h[2]) + (h[1] + h[3]);
-    }
-}
-
-/// Adds one chunk's cross-covariances of `p` with `q1` and `q2` to `m1` and `m2`: the two pairs
-/// share the loads of `p`, and each pair's arithmetic is exactly that of [`chunk_cov1`].
-#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+fma", "x86_64+avx2+fma"))]
-fn chunk_cov2<'a>(p: Rows<'a>, q1: Rows<'a>, q2: Rows<'a>, m1: &mut [f64; 9], m2: &mut [f64; 9]) {
-    let mut acc1 = [[0.0f64; LANES]; 9];
-    let mut acc2 = [[0.0f64; LANES]; 9];
-    let mut k = 0;
-    while k < p.x.len() {
-        let a = p.load(k);
-        accumulate(&mut acc1, &a, &q1.load(k));
-        accumulate(&mut acc2, &a, &q2.load(k));
-        k += LANES;
-    }
-    reduce(&acc1, m1);
-    reduce(&acc2, m2);
-}
-
-/// Adds one chunk's cross-covariance of `p` and `q` to `m`.
-#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+fma", "x86_64+avx2+fma"))]
-fn chunk_cov1<'a>(p: Rows<'a>, q: Rows<'a>, m: &mut [f64; 9]) {
-    let mut acc = [[0.0f64; LANES]; 9];
-    let mut k = 0;
-    while k < p.x.len() {
-        accumulate(&mut acc, &p.load(k), &q.load(k));
-        k += LANES;
-    }
-    reduce(&acc, m);
-}
-
-/// The cross-covariances of every pair of a tile: rows `r0..r1` of `rows` against columns
-/// `c0..c1` of `cols`, chunk by chunk so each chunk of the tile's clouds is read from memory
-/// once. Returns them row-major.
+/// The 24 × 24 cross-covariance blocks of a tile: row groups `g0..g1` of `rows` against column
+/// groups `h0..h1` of `cols`, row-major over (row group, column group). With `upper`, blocks
+/// whose row group is after their column group are skipped (left zero): `rows` and `cols` are
+/// then the same bank and only pairs `i < j` are wanted.
 fn tile_cov<S: AsRef<[[f64; 3]]> + Sync>(
     rows: &PreshapeBank<'_, S>,
     cols: &PreshapeBank<'_, S>,
-    (r0, r1): (usize, usize),
-    (c0, c1): (usize, usize),
-) -> Vec<[f64; 9]> {
-    let (nr, nc) = (r1 - r0, c1 - c0);
-    let mut m = vec![[0.0f64; 9]; nr * nc];
-    let stride = rows.padded;
+    (g0, g1): (usize, usize),
+    (h0, h1): (usize, usize),
+    upper: bool,
+) -> Vec<[f64; BLOCK]> {
+    let panel = panel_kernel();
+    let nh = h1 - h0;
+    let mut blocks = vec![[0.0f64; BLOCK]; (g1 - g0) * nh];
+    let n = rows.n;
     let mut at = 0;
-    while at < stride {
-        let len = CHUNK.min(stride - at);
-        for i in 0..nr {
-            let p = Rows::of(rows.cloud(r0 + i), stride, at, len);
-            let row = &mut m[i * nc..(i + 1) * nc];
-            let mut pairs = row.chunks_exact_mut(2);
-            let mut j = 0;
-            for two in &mut pairs {
-                let (a, b) = two.split_at_mut(1);
-                let q1 = Rows::of(cols.cloud(c0 + j), stride, at, len);
-                let q2 = Rows::of(cols.cloud(c0 + j + 1), stride, at, len);
-                chunk_cov2(p, q1, q2, &mut a[0], &mut b[0]);
-                j += 2;
-            }
-            if let [last] = pairs.into_remainder() {
-                chunk_cov1(p, Rows::of(cols.cloud(c0 + j), stride, at, len), last);
+    while at < n {
+        let len = CHUNK.min(n - at);
+        for g in g0..g1 {
+            let a = rows.rows(g, at, len);
+            for h in h0.max(if upper { g } else { 0 })..h1 {
+                let b = cols.rows(h, at, len);
+                let c = &mut blocks[(g - g0) * nh + (h - h0)];
+                for t in 0..3 {
+                    panel(a, b[t], len, &mut c[8 * t * ROWS..]);
+                }
             }
         }
         at += len;
     }
+    blocks
+}
+
+/// Pair `(a, b)`'s cross-covariance `M[r][c] = Σ_k p_k[r] q_k[c]` from its 24 × 24 block.
+#[inline]
+fn pair_cov(block: &[f64; BLOCK], a: usize, b: usize) -> [f64; 9] {
+    let mut m = [0.0; 9];
+    for r in 0..3 {
+        for c in 0..3 {
+            m[3 * r + c] = block[(3 * b + c) * ROWS + 3 * a + r];
+        }
+    }
     m
+}
+
+/// Tiles of `TILE` clouds of a bank of `len` clouds, as group ranges.
+fn tile_groups(len: usize) -> Vec<(usize, usize)> {
+    let per = TILE / GROUP;
+    let groups = len.div_ceil(GROUP);
+    (0..groups.div_ceil(per))
+        .map(|t| (t * per, ((t + 1) * per).min(groups)))
+        .collect()
 }
 
 /// The distance of one pair from its cross-covariance, or by the exact path when close.
@@ -287,37 +418,35 @@ pub fn distance_block<S: AsRef<[[f64; 3]]> + Sync>(
         .ok_or(KendallError::NoShapes)?;
     let rb = PreshapeBank::new(rows, first_row, Some(n))?;
     let cb = PreshapeBank::new(cols, first_col, Some(n))?;
-    let tiles: Vec<(usize, usize)> = (0..rows.len().div_ceil(TILE))
-        .flat_map(|a| (0..cols.len().div_ceil(TILE)).map(move |b| (a, b)))
+    let (rt, ct) = (tile_groups(rows.len()), tile_groups(cols.len()));
+    let tiles: Vec<((usize, usize), (usize, usize))> = rt
+        .iter()
+        .flat_map(|&r| ct.iter().map(move |&c| (r, c)))
         .collect();
-    let blocks: Vec<Vec<f64>> = tiles
+    let blocks: Vec<Vec<(usize, usize, f64)>> = tiles
         .par_iter()
-        .map(|&(a, b)| {
-            let (r0, r1) = (a * TILE, ((a + 1) * TILE).min(rows.len()));
-            let (c0, c1) = (b * TILE, ((b + 1) * TILE).min(cols.len()));
-            let m = tile_cov(&rb, &cb, (r0, r1), (c0, c1));
-            let nc = c1 - c0;
-            let mut out = Vec::with_capacity(m.len());
-            for (idx, mm) in m.iter().enumerate() {
-                out.push(pair_distance(
-                    &rb,
-                    r0 + idx / nc,
-                    &cb,
-                    c0 + idx % nc,
-                    mm,
-                    group,
-                    kind,
-                )?);
+        .map(|&((g0, g1), (h0, h1))| {
+            let m = tile_cov(&rb, &cb, (g0, g1), (h0, h1), false);
+            let mut out = Vec::with_capacity(m.len() * GROUP * GROUP);
+            for g in g0..g1 {
+                for h in h0..h1 {
+                    let block = &m[(g - g0) * (h1 - h0) + (h - h0)];
+                    for a in 0..GROUP.min(rows.len() - g * GROUP) {
+                        for b in 0..GROUP.min(cols.len() - h * GROUP) {
+                            let (i, j) = (g * GROUP + a, h * GROUP + b);
+                            let mm = pair_cov(block, a, b);
+                            out.push((i, j, pair_distance(&rb, i, &cb, j, &mm, group, kind)?));
+                        }
+                    }
+                }
             }
             Ok(out)
         })
         .collect::<Result<_, KendallError>>()?;
     let mut out = vec![vec![0.0; cols.len()]; rows.len()];
-    for ((a, b), block) in tiles.iter().zip(blocks) {
-        let (r0, c0) = (a * TILE, b * TILE);
-        let nc = ((b + 1) * TILE).min(cols.len()) - c0;
-        for (idx, d) in block.into_iter().enumerate() {
-            out[r0 + idx / nc][c0 + idx % nc] = d;
+    for block in blocks {
+        for (i, j, d) in block {
+            out[i][j] = d;
         }
     }
     Ok(out)
@@ -338,20 +467,32 @@ pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
         return Err(KendallError::NoShapes);
     }
     let bank = PreshapeBank::new(shapes, 0, None)?;
-    let nt = k.div_ceil(TILE);
-    let tiles: Vec<(usize, usize)> = (0..nt).flat_map(|a| (a..nt).map(move |b| (a, b))).collect();
+    let ts = tile_groups(k);
+    let tiles: Vec<((usize, usize), (usize, usize))> = (0..ts.len())
+        .flat_map(|a| (a..ts.len()).map(move |b| (a, b)))
+        .map(|(a, b)| (ts[a], ts[b]))
+        .collect();
     let blocks: Vec<Vec<(usize, usize, f64)>> = tiles
         .par_iter()
-        .map(|&(a, b)| {
-            let (r0, r1) = (a * TILE, ((a + 1) * TILE).min(k));
-            let (c0, c1) = (b * TILE, ((b + 1) * TILE).min(k));
-            let m = tile_cov(&bank, &bank, (r0, r1), (c0, c1));
-            let nc = c1 - c0;
+        .map(|&((g0, g1), (h0, h1))| {
+            let m = tile_cov(&bank, &bank, (g0, g1), (h0, h1), true);
             let mut out = Vec::new();
-            for (idx, mm) in m.iter().enumerate() {
-                let (i, j) = (r0 + idx / nc, c0 + idx % nc);
-                if j > i {
-                    out.push((i, j, pair_distance(&bank, i, &bank, j, mm, group, kind)?));
+            for g in g0..g1 {
+                for h in h0.max(g)..h1 {
+                    let block = &m[(g - g0) * (h1 - h0) + (h - h0)];
+                    for a in 0..GROUP.min(k - g * GROUP) {
+                        for b in 0..GROUP.min(k - h * GROUP) {
+                            let (i, j) = (g * GROUP + a, h * GROUP + b);
+                            if j > i {
+                                let mm = pair_cov(block, a, b);
+                                out.push((
+                                    i,
+                                    j,
+                                    pair_distance(&bank, i, &bank, j, &mm, group, kind)?,
+                                ));
+                            }
+                        }
+                    }
                 }
             }
             Ok(out)
@@ -365,4 +506,139 @@ pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reproducible stream of uniform numbers in [-1, 1) (SplitMix64).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    fn clouds(k: usize, n: usize, seed: u64) -> Vec<Vec<[f64; 3]>> {
+        let mut rng = Rng(seed);
+        let base: Vec<[f64; 3]> = (0..n)
+            .map(|_| [rng.next(), rng.next(), rng.next()])
+            .collect();
+        (0..k)
+            .map(|_| {
+                base.iter()
+                    .map(|p| p.map(|x| x + 0.3 * rng.next()))
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_panel_kernel_gives_the_scalar_bits() {
+        let mut rng = Rng(1);
+        // 37 points: not a multiple of any vector width, and two calls continue one chain.
+        let len = 37;
+        let a: Vec<Vec<f64>> = (0..3)
+            .map(|_| (0..8 * len).map(|_| rng.next()).collect())
+            .collect();
+        let b: Vec<Vec<f64>> = (0..3)
+            .map(|_| (0..8 * len).map(|_| rng.next()).collect())
+            .collect();
+        let start: Vec<f64> = (0..BLOCK).map(|_| rng.next()).collect();
+        let run = |panel: Panel| {
+            let mut c = start.clone();
+            for t in 0..3 {
+                let head = [0, 1, 2].map(|v| &a[v][..8 * 20]);
+                let tail = [0, 1, 2].map(|v| &a[v][8 * 20..]);
+                panel(head, &b[t][..8 * 20], 20, &mut c[8 * t * ROWS..]);
+                panel(tail, &b[t][8 * 20..], len - 20, &mut c[8 * t * ROWS..]);
+            }
+            c
+        };
+        let reference = run(panel_scalar);
+        // The definition, entry by entry: one FMA chain per entry in point order.
+        for col in 0..ROWS {
+            for row in 0..ROWS {
+                let mut s = start[col * ROWS + row];
+                for k in 0..len {
+                    s = a[row / 8][8 * k + row % 8].mul_add(b[col / 8][8 * k + col % 8], s);
+                }
+                assert_eq!(s.to_bits(), reference[col * ROWS + row].to_bits());
+            }
+        }
+        let same = |c: &[f64]| {
+            c.iter()
+                .zip(&reference)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        assert!(same(&run(panel_kernel())));
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                assert!(same(&run(simd::panel_avx2)));
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                assert!(same(&run(simd::panel_avx512)));
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_equal_the_matrix_bitwise_and_match_single_distances() {
+        // 75 clouds: a partial last group and a partial second tile.
+        let cs = clouds(75, 301, 2);
+        for (group, kind) in [(Group::O3, Kind::Riemannian), (Group::SO3, Kind::Full)] {
+            let full = distance_matrix(&cs, group, kind).unwrap();
+            for (r0, r1, c0, c1) in [(0, 75, 0, 75), (5, 42, 30, 75), (70, 75, 0, 9)] {
+                let b = distance_block(&cs[r0..r1], r0, &cs[c0..c1], c0, group, kind).unwrap();
+                for i in r0..r1 {
+                    for j in c0..c1 {
+                        assert_eq!(
+                            b[i - r0][j - c0].to_bits(),
+                            full[i][j].to_bits(),
+                            "({i}, {j})"
+                        );
+                    }
+                }
+            }
+            for i in 0..75 {
+                assert_eq!(full[i][i], 0.0);
+                for j in 0..75 {
+                    assert_eq!(full[i][j].to_bits(), full[j][i].to_bits());
+                    let d = super::super::distance(&cs[i], &cs[j], group, kind).unwrap();
+                    // Different summation orders of the same M: a few ulps of the distance.
+                    assert!(
+                        (d - full[i][j]).abs() <= 1e-14,
+                        "({i}, {j}): {d} vs {}",
+                        full[i][j]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn thread_count_does_not_change_a_bit() {
+        let cs = clouds(70, 260, 3);
+        let with = |t: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+                .install(|| distance_matrix(&cs, Group::O3, Kind::Riemannian).unwrap())
+        };
+        let (one, three) = (with(1), with(3));
+        assert!(one
+            .iter()
+            .flatten()
+            .zip(three.iter().flatten())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
 }

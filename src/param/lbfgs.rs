@@ -366,7 +366,7 @@ pub fn lbfgs(
             conn,
             sphere,
         };
-        let new_loc = if iter % PRECOND_REFRESH == 0 {
+        let new_loc = if iter.is_multiple_of(PRECOND_REFRESH) {
             derivatives(&obj, verts)
         } else {
             gradients(&obj, verts, &loc)

@@ -91,7 +91,7 @@ pub fn points_to_bytes(p: &[[f64; 3]]) -> Vec<u8> {
 /// The inverse of [`points_to_bytes`]; `None` for a length that is not a whole number of
 /// points (a damaged entry, recomputed by the caller).
 pub fn points_from_bytes(b: &[u8]) -> Option<Vec<[f64; 3]>> {
-    if b.len() % 24 != 0 {
+    if !b.len().is_multiple_of(24) {
         return None;
     }
     Some(

@@ -57,7 +57,7 @@ impl CubeMap {
         let j = c % n;
         let g = |k: usize| (((k as f64 + 0.5) / n as f64 - 0.5) * 2.0 * FRAC_PI_4).tan();
         let (u, v) = (g(i), g(j));
-        let s = if face % 2 == 0 { 1.0 } else { -1.0 };
+        let s = if face.is_multiple_of(2) { 1.0 } else { -1.0 };
         let p = match face / 2 {
             0 => [s, u, v],
             1 => [v, s, u],
