@@ -496,6 +496,16 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
     assert_eq!(s["flips"], 0);
     assert_eq!(s["energy_name"], "log2");
     assert_eq!(s["flatten"], "exp");
+    // The process's own peak memory (Linux): at least the mesh it read, far below a gigabyte for
+    // this fixture (a few thousand vertices).
+    if cfg!(target_os = "linux") {
+        let peak = s["peak_memory_bytes"].as_u64().expect("peak_memory_bytes");
+        let bytes_in = std::fs::metadata(&input).unwrap().len();
+        assert!(
+            peak > bytes_in && peak < 1 << 30,
+            "peak {peak} for {bytes_in} bytes of input"
+        );
+    }
     // The phases add up to the total up to bookkeeping.
     let phases: f64 = s["phases"]
         .as_object()

@@ -22,7 +22,7 @@ Stages (see docs/python.md for a tour and docs/pipeline.md for the methods):
 - ``distance``, ``distance_matrix``, ``mean``, ``geodesic``, ``pca``: Kendall's shape space
   (Kendall 1984; Dryden & Mardia 1998).
 - ``chain``, ``ablate``, ``load_shapes``, ``k_level``, ``rotation_recovery``: the pipeline.
-- ``render``, ``write_png``, ``bar_chart``: pictures without matplotlib.
+- ``render``, ``write_png``, ``bar_chart``, ``scatter_chart``: pictures without matplotlib.
 
 Errors are :class:`SphereshapeError` (a ``ValueError``) for bad input, :class:`MeshFileError`
 (an ``OSError``) for files that cannot be read or written, and the built-in ``OSError``
@@ -65,6 +65,7 @@ __all__ = [
     "render",
     "write_png",
     "bar_chart",
+    "scatter_chart",
     "defaults",
     "study",
 ]
@@ -498,6 +499,25 @@ def bar_chart(
     _rs.bar_chart(
         str(path), title, [str(c) for c in categories],
         [(str(k), [float(x) for x in v]) for k, v in series.items()], y_label,
+    )
+
+
+def scatter_chart(
+    path: Union[str, "os.PathLike[str]"],
+    title: str,
+    series: Dict[str, Tuple[Sequence[float], Sequence[float]]],
+    x_label: str = "",
+    y_label: str = "",
+    log_x: bool = False,
+    log_y: bool = False,
+) -> None:
+    """Writes a scatter chart PNG (900 × 600): one marker series per entry of ``series``
+    (``name: (xs, ys)``), optional log axes (values must then be positive), with the charts of the
+    library (no matplotlib)."""
+    _rs.scatter_chart(
+        str(path), title,
+        [(str(k), [float(x) for x in xs], [float(y) for y in ys]) for k, (xs, ys) in series.items()],
+        x_label, y_label, bool(log_x), bool(log_y),
     )
 
 

@@ -607,6 +607,40 @@ fn bar_chart(
     })
 }
 
+#[pyfunction]
+#[pyo3(signature = (path, title, series, x_label="", y_label="", log_x=false, log_y=false))]
+#[allow(clippy::too_many_arguments)]
+fn scatter_chart(
+    py: Python<'_>,
+    path: PathBuf,
+    title: &str,
+    series: Vec<(String, Vec<f64>, Vec<f64>)>,
+    x_label: &str,
+    y_label: &str,
+    log_x: bool,
+    log_y: bool,
+) -> PyResult<()> {
+    let mut c = sphereshape::plot::ScatterChart::new(title);
+    c.x_label = x_label.to_string();
+    c.y_label = y_label.to_string();
+    c.log_x = log_x;
+    c.log_y = log_y;
+    for (name, xs, ys) in series {
+        if xs.len() != ys.len() {
+            return Err(PyErr::from(value(format!(
+                "series {name}: {} x values but {} y values",
+                xs.len(),
+                ys.len()
+            ))));
+        }
+        c.series.push(sphereshape::plot::ScatterSeries::new(
+            name,
+            xs.into_iter().zip(ys).collect(),
+        ));
+    }
+    detached(py, || c.write_png(&path, 900, 600).map_err(value))
+}
+
 /// Per member: sphere points, aligned sphere points, remesh positions, remesh normals.
 type MemberArrays<'py> = (
     Bound<'py, PyArray2<f64>>,
@@ -896,6 +930,7 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(write_png, m)?)?;
     m.add_function(wrap_pyfunction!(bar_chart, m)?)?;
+    m.add_function(wrap_pyfunction!(scatter_chart, m)?)?;
     m.add_function(wrap_pyfunction!(chain, m)?)?;
     m.add_function(wrap_pyfunction!(ablate, m)?)?;
     m.add_function(wrap_pyfunction!(load_shapes, m)?)?;

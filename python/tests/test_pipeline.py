@@ -60,5 +60,13 @@ def test_render_and_charts(tmp_path):
     assert (np.abs(right[:, 0] - right[:, 2]) > 60).sum() > 1000
     ss.bar_chart(tmp_path / "c.png", "t", ["a", "b"], {"x": [1.0, 2.0], "y": [2.0, 1.0]})
     assert (tmp_path / "c.png").stat().st_size > 1000
+    ss.scatter_chart(tmp_path / "s.png", "t", {"a": ([1.0, 10.0], [2.0, 20.0])}, log_x=True, log_y=True)
+    import struct
+    png = (tmp_path / "s.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", png[16:24]) == (900, 600)
+    # A log axis refuses a value that is not positive, with the library's message.
+    with pytest.raises(ss.SphereshapeError, match="positive"):
+        ss.scatter_chart(tmp_path / "bad.png", "t", {"a": ([0.0, 1.0], [1.0, 2.0])}, log_x=True)
+    assert not (tmp_path / "bad.png").exists()
     d = ss.defaults()
     assert d["parametrize"]["energy"] == "log2" and d["align"]["level"] == 5

@@ -92,6 +92,9 @@ struct Stats {
     ground_truth: Option<GroundTruth>,
     /// Why the result may be wrong (an ambiguous choice between candidates), in words.
     warnings: Vec<String>,
+    /// Peak resident memory of the process, bytes (Linux; absent elsewhere).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_memory_bytes: Option<u64>,
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
@@ -167,6 +170,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         remesh_a_time_s,
         ground_truth,
         warnings,
+        peak_memory_bytes: super::peak_memory_bytes(),
     };
     super::write_json(&stats_path, &stats)?;
     Ok(ExitCode::SUCCESS)

@@ -107,6 +107,9 @@ struct Stats {
     init: Option<String>,
     #[serde(flatten)]
     report: ParamReport,
+    /// Peak resident memory of the process, bytes (Linux; absent elsewhere).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_memory_bytes: Option<u64>,
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
@@ -154,6 +157,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         output: a.out.display().to_string(),
         init: a.init.as_ref().map(|p| p.display().to_string()),
         report: result.report(mesh.num_faces(), &opts),
+        peak_memory_bytes: super::peak_memory_bytes(),
     };
     super::write_json(&stats_path, &stats)?;
     let m = &result.metrics;

@@ -53,6 +53,9 @@ struct Stats {
     sphere: String,
     #[serde(flatten)]
     report: RemeshReport,
+    /// Peak resident memory of the process, bytes (Linux; absent elsewhere).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_memory_bytes: Option<u64>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -112,6 +115,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         input: a.mesh.display().to_string(),
         sphere: a.sphere.display().to_string(),
         report,
+        peak_memory_bytes: super::peak_memory_bytes(),
     };
     super::write_json(&stats_path, &stats)?;
     println!(
