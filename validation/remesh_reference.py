@@ -15,6 +15,12 @@ the icosphere K (the output of `sphereshape remesh M S --level L -o R`, with its
    every face centroid) of R against M and of M against R, with libigl's exact
    point_mesh_squared_distance; two-sided Hausdorff (max) and pooled RMS, divided by M's
    bounding-box diagonal; must agree with R.json's hausdorff_rel and rms_rel to 1e-6 relative.
+3. slivers: the smallest interior angle of every triangle of R, from its three corner angles
+   (each arccos of the normalized dot product of the two edge vectors, clipped to [-1, 1]);
+   the percentages of triangles with a smallest angle below 5 degrees and below 10 degrees must
+   equal R.json's quality.remesh_quality.below_5deg_percent / below_10deg_percent, up to the
+   triangles whose smallest angle lies within 1e-9 degrees of the threshold (where two correct
+   angle formulas may round to opposite sides).
 
 Writes validation/out/remesh_reference_<name>.json and exits 1 on any disagreement.
 """
@@ -91,6 +97,26 @@ def samples(V, F):
     return np.concatenate([V, mid, cen])
 
 
+def min_angles_deg(V, F):
+    """Smallest interior angle of every triangle (degrees), from arccos of the corner cosines."""
+    P = V[F]
+    out = []
+    for i in range(3):
+        u = P[:, (i + 1) % 3] - P[:, i]
+        v = P[:, (i + 2) % 3] - P[:, i]
+        c = np.einsum("ij,ij->i", u, v) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        out.append(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+    return np.min(np.stack(out, axis=1), axis=1)
+
+
+def share_check(m, threshold, rust_percent):
+    """Percent below `threshold` and whether rust's value is within the borderline triangles."""
+    n = len(m)
+    ref = 100.0 * np.count_nonzero(m < threshold) / n
+    borderline = 100.0 * np.count_nonzero(np.abs(m - threshold) <= 1e-9) / n
+    return ref, abs(ref - rust_percent) <= borderline + 1e-12
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--mesh", required=True)
@@ -123,7 +149,12 @@ def main():
     rel_h = abs(haus - st["hausdorff_rel"]) / haus
     rel_r = abs(rms - st["rms_rel"]) / rms
 
-    ok = pos_err <= 1e-10 and rel_h <= 1e-6 and rel_r <= 1e-6
+    q = st["quality"]["remesh_quality"]
+    m = min_angles_deg(R, FR)
+    b5, ok5 = share_check(m, 5.0, q["below_5deg_percent"])
+    b10, ok10 = share_check(m, 10.0, q["below_10deg_percent"])
+
+    ok = pos_err <= 1e-10 and rel_h <= 1e-6 and rel_r <= 1e-6 and ok5 and ok10
     res = {
         "name": a.name,
         "k_vertices": len(K),
@@ -135,6 +166,10 @@ def main():
         "rms_rel_reference": rms,
         "rms_rel_rust": st["rms_rel"],
         "rms_rel_diff": rel_r,
+        "below_5deg_percent_reference": b5,
+        "below_5deg_percent_rust": q["below_5deg_percent"],
+        "below_10deg_percent_reference": b10,
+        "below_10deg_percent_rust": q["below_10deg_percent"],
         "ok": bool(ok),
     }
     os.makedirs(a.out, exist_ok=True)
@@ -143,7 +178,8 @@ def main():
     print(
         f"{a.name}: positions max err {pos_err:.2e} of diag; Hausdorff {haus:.6e} "
         f"(rust {st['hausdorff_rel']:.6e}, rel diff {rel_h:.1e}); RMS {rms:.6e} "
-        f"(rel diff {rel_r:.1e}) -> {'OK' if ok else 'MISMATCH'}"
+        f"(rel diff {rel_r:.1e}); min angle < 5 deg {b5:.4f} % (rust {q['below_5deg_percent']:.4f} %), "
+        f"< 10 deg {b10:.4f} % (rust {q['below_10deg_percent']:.4f} %) -> {'OK' if ok else 'MISMATCH'}"
     )
     return 0 if ok else 1
 

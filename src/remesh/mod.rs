@@ -289,10 +289,10 @@ pub const SLIVER_WARN_PERCENT: f64 = 20.0;
 pub const HAUSDORFF_WARN_REL: f64 = 0.02;
 
 impl QualityReport {
-    /// Percent of remesh triangles with a min angle below 5°.
+    /// Percent of remesh triangles with a min angle below 5°
+    /// ([`quality::TriangleQuality::below_5deg_percent`] of the remesh).
     pub fn remesh_below_5deg_percent(&self) -> f64 {
-        let t = &self.remesh_quality;
-        100.0 * t.min_angle_hist.first().copied().unwrap_or(0) as f64 / t.triangles.max(1) as f64
+        self.remesh_quality.below_5deg_percent
     }
 
     /// Warnings for a person when the remesh is poor: many slivers
@@ -354,6 +354,9 @@ pub struct RemeshReport {
     /// Percent of remesh triangles with a min angle below 5° (with the quality report).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub below_5deg_percent: Option<f64>,
+    /// Percent of remesh triangles with a min angle below 10° (with the quality report).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub below_10deg_percent: Option<f64>,
     /// The quality report.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quality: Option<QualityReport>,
@@ -394,6 +397,7 @@ impl Remesh {
             hausdorff_rel: q.as_ref().map(|q| q.hausdorff_rel),
             rms_rel: q.as_ref().map(|q| q.rms_rel),
             below_5deg_percent: q.as_ref().map(|q| q.remesh_below_5deg_percent()),
+            below_10deg_percent: q.as_ref().map(|q| q.remesh_quality.below_10deg_percent),
             warnings: q.as_ref().map_or_else(Vec::new, |q| q.warnings()),
             quality: q,
             quality_time_s,

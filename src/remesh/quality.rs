@@ -9,6 +9,12 @@ use crate::mesh::Mesh;
 /// of a triangle is at most 60°).
 pub const MIN_ANGLE_BIN_DEG: f64 = 5.0;
 
+/// Min-angle threshold of a sliver in [`TriangleQuality::below_5deg_percent`], degrees.
+pub const SLIVER_DEG: f64 = 5.0;
+
+/// Min-angle threshold of [`TriangleQuality::below_10deg_percent`], degrees.
+pub const THIN_DEG: f64 = 10.0;
+
 /// Quality summary of a triangle mesh.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TriangleQuality {
@@ -22,6 +28,12 @@ pub struct TriangleQuality {
     pub mean_min_angle_deg: f64,
     /// Smallest angle over all triangles, degrees.
     pub worst_min_angle_deg: f64,
+    /// Percent of the triangles whose smallest angle is below [`SLIVER_DEG`] (5°): slivers.
+    /// Equals the first histogram bin as a percentage.
+    pub below_5deg_percent: f64,
+    /// Percent of the triangles whose smallest angle is below [`THIN_DEG`] (10°). Equals the
+    /// first two histogram bins as a percentage.
+    pub below_10deg_percent: f64,
     /// Mean aspect ratio R / (2r) over non-degenerate triangles.
     pub mean_aspect_ratio: f64,
     /// Largest aspect ratio over non-degenerate triangles.
@@ -63,6 +75,7 @@ pub fn triangle_quality(mesh: &Mesh) -> TriangleQuality {
     let mut hist = vec![0usize; nb];
     let (mut sum_min, mut worst_min) = (0.0, f64::INFINITY);
     let (mut sum_ar, mut worst_ar, mut n_ar, mut degenerate) = (0.0, 0.0f64, 0usize, 0usize);
+    let (mut below5, mut below10) = (0usize, 0usize);
     for f in mesh.faces() {
         let (a, b, c) = (p[f[0] as usize], p[f[1] as usize], p[f[2] as usize]);
         let m = triangle_angles(a, b, c)
@@ -72,6 +85,8 @@ pub fn triangle_quality(mesh: &Mesh) -> TriangleQuality {
             .to_degrees();
         sum_min += m;
         worst_min = worst_min.min(m);
+        below5 += usize::from(m < SLIVER_DEG);
+        below10 += usize::from(m < THIN_DEG);
         hist[((m / MIN_ANGLE_BIN_DEG) as usize).min(nb - 1)] += 1;
         match aspect_ratio(a, b, c) {
             Some(r) if r.is_finite() => {
@@ -89,6 +104,8 @@ pub fn triangle_quality(mesh: &Mesh) -> TriangleQuality {
         min_angle_hist: hist,
         mean_min_angle_deg: sum_min / nf,
         worst_min_angle_deg: worst_min,
+        below_5deg_percent: 100.0 * below5 as f64 / nf,
+        below_10deg_percent: 100.0 * below10 as f64 / nf,
         mean_aspect_ratio: if n_ar > 0 {
             sum_ar / n_ar as f64
         } else {
@@ -118,6 +135,41 @@ mod tests {
     }
 
     #[test]
+    fn sliver_shares_count_min_angles_below_5_and_10_degrees() {
+        // Four triangles with min angles ≈ 2°, 7°, 30°, 60° (apex angle θ of an isosceles
+        // triangle with unit legs is its smallest angle for θ < 60°).
+        let apex = |deg: f64, base: usize| {
+            let t = deg.to_radians();
+            let o = base as f64 * 10.0;
+            vec![
+                [o, 0.0, 0.0],
+                [o + 1.0, 0.0, 0.0],
+                [o + t.cos(), t.sin(), 0.0],
+            ]
+        };
+        let mut pos = Vec::new();
+        let mut faces = Vec::new();
+        for (i, deg) in [2.0, 7.0, 30.0, 60.0].into_iter().enumerate() {
+            pos.extend(apex(deg, i));
+            let b = 3 * i as u32;
+            faces.push([b, b + 1, b + 2]);
+        }
+        let m = Mesh::new(pos, faces).unwrap();
+        let q = triangle_quality(&m);
+        assert_eq!(q.below_5deg_percent, 25.0);
+        assert_eq!(q.below_10deg_percent, 50.0);
+        let nf = q.triangles as f64;
+        assert_eq!(
+            q.below_5deg_percent,
+            100.0 * q.min_angle_hist[0] as f64 / nf
+        );
+        assert_eq!(
+            q.below_10deg_percent,
+            100.0 * (q.min_angle_hist[0] + q.min_angle_hist[1]) as f64 / nf
+        );
+    }
+
+    #[test]
     fn histogram_counts_every_triangle() {
         let m = crate::sphere::icosphere::icosphere(3).unwrap();
         let q = triangle_quality(&m);
@@ -125,6 +177,7 @@ mod tests {
         assert_eq!(q.min_angle_bins_deg.len(), q.min_angle_hist.len() + 1);
         // Icosphere triangles are close to equilateral.
         assert!(q.worst_min_angle_deg > 45.0, "{}", q.worst_min_angle_deg);
+        assert_eq!((q.below_5deg_percent, q.below_10deg_percent), (0.0, 0.0));
         assert!(q.mean_aspect_ratio < 1.1);
     }
 }
