@@ -1,4 +1,5 @@
-//! Charts as PNG files: line charts ([`mod@line`]) and histograms / grouped bar charts ([`bars`]),
+//! Charts as PNG files: line charts ([`mod@line`]), histograms / grouped bar charts ([`bars`]) and
+//! scatter charts ([`scatter`]),
 //! drawn with `plotters` into an in-memory RGB buffer, encoded with `png` and written with
 //! [`write_atomic`], so a reader never sees a half-written picture.
 //!
@@ -12,9 +13,11 @@
 
 pub mod bars;
 pub mod line;
+pub mod scatter;
 
 pub use bars::{bin_counts, BarChart, BarLayout, BarSeries, Bins};
 pub use line::{LegendPosition, LineChart, LineSeries};
+pub use scatter::{Marker, ScatterChart, ScatterSeries};
 
 use crate::io::atomic::write_atomic;
 use crate::io::IoError;
@@ -108,6 +111,8 @@ pub enum Panel<'a> {
     Line(&'a LineChart),
     /// A histogram / bar chart.
     Bars(&'a BarChart),
+    /// A scatter chart.
+    Scatter(&'a ScatterChart),
 }
 
 /// The drawing area every chart draws into.
@@ -190,6 +195,7 @@ pub fn render_row(panels: &[Panel<'_>], width: u32, height: u32) -> Result<Vec<u
         match p {
             Panel::Line(c) => c.validate()?,
             Panel::Bars(c) => c.validate()?,
+            Panel::Scatter(c) => c.validate()?,
         }
     }
     ensure_font()?;
@@ -202,6 +208,7 @@ pub fn render_row(panels: &[Panel<'_>], width: u32, height: u32) -> Result<Vec<u
             match p {
                 Panel::Line(c) => c.draw(area)?,
                 Panel::Bars(c) => c.draw(area)?,
+                Panel::Scatter(c) => c.draw(area)?,
             }
         }
         root.present().map_err(draw_err)?;
