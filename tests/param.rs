@@ -138,9 +138,14 @@ fn refine_descends_from_another_energy_and_rejects_bad_maps() {
     // The log2 descent lowers the stretch map's log2 energy.
     let (before, after) = (stretch.metrics.energies["log2"], r.metrics.energies["log2"]);
     assert!(after < before * 0.99, "{before} -> {after}");
-    // Refining a converged map of the same energy changes it little.
-    let base = parametrize(&m, &ParamOptions::default()).unwrap();
-    let again = refine(&m, &base.sphere, &ParamOptions::default()).unwrap();
+    // Refining a converged map of the same energy changes it little (the pure energy: under the
+    // remesh terms the energy alone need not fall).
+    let pure = ParamOptions {
+        remesh: None,
+        ..Default::default()
+    };
+    let base = parametrize(&m, &pure).unwrap();
+    let again = refine(&m, &base.sphere, &pure).unwrap();
     let e0 = base.metrics.energies["log2"];
     let e1 = again.metrics.energies["log2"];
     assert!(e1 <= e0 * (1.0 + 1e-9) && e1 >= e0 * 0.95, "{e0} -> {e1}");
@@ -306,4 +311,48 @@ fn ablate_records_failed_combinations_and_keeps_going() {
     assert_eq!(o.status.code(), Some(2));
     assert!(dir.join("all_failed").join("results.csv").is_file());
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The default remesh-aware terms against the pure energy (`remesh: None`, the default before
+/// them) on two shared fixtures remeshed over K level 4: far fewer remesh slivers (min angle below
+/// 5°) and a smaller Hausdorff distance, for a log2 energy a few per cent higher; both bijective.
+/// Measured: spot_low 2.17 % → 0 % slivers, Hausdorff 1.89 → 1.33 %, log2 0.391 → 0.399;
+/// bunny_low 2.85 → 0.08 %, 2.04 → 1.38 %, 0.311 → 0.342.
+#[test]
+fn remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh() {
+    use sphereshape::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
+    let Some(data) =
+        common::shared_data("remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh")
+    else {
+        return;
+    };
+    let k = icosphere(4).unwrap();
+    for name in ["spot_low", "bunny_low"] {
+        let mesh = read_mesh(&data.join(format!("fixtures/{name}.obj")))
+            .unwrap()
+            .mesh;
+        let score = |opts: &ParamOptions| {
+            let r = parametrize(&mesh, opts).unwrap();
+            assert_eq!(r.metrics.flips, 0, "{name}");
+            assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9, "{name}");
+            let ps = ParametrizedSurface::from_points(mesh.clone(), r.sphere).unwrap();
+            let q = quality_report(&mesh, &remesh(&ps, &k, NormalSource::Vertex).unwrap().mesh);
+            (
+                r.metrics.energies["log2"],
+                q.hausdorff_rel,
+                q.remesh_quality.below_5deg_percent,
+            )
+        };
+        let (e0, h0, s0) = score(&ParamOptions {
+            remesh: None,
+            ..Default::default()
+        });
+        let (e1, h1, s1) = score(&ParamOptions::default());
+        assert!(
+            s0 > 2.0 && s1 < 0.1 * s0,
+            "{name}: slivers {s0} % -> {s1} %"
+        );
+        assert!(h1 < 0.8 * h0, "{name}: Hausdorff {h0} -> {h1}");
+        assert!(e1 > e0 && e1 < 1.12 * e0, "{name}: log2 {e0} -> {e1}");
+    }
 }

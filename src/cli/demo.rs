@@ -71,12 +71,28 @@ const RECOVERY_TOL_DEG: f64 = 0.05;
 /// Frames of the geodesic strip.
 const STRIP_FRAMES: usize = 5;
 
+/// The peanut bent off its axis: a surface of revolution has a continuous symmetry that a
+/// near-conformal map carries over to the sphere, and then a known rotation of its sphere cannot
+/// be told apart from a rotation about the symmetry axis (the alignment reports the ambiguity).
+/// The bend `y += 0.12 (x + 0.9)²` leaves only the mirror symmetry z ↦ −z, which no rotation
+/// reproduces, so the recovery check has one answer.
+fn bent_peanut(level: u32) -> Mesh {
+    let m = peanut(level);
+    let bent = m
+        .positions()
+        .iter()
+        .map(|p| [p[0], p[1] + 0.12 * (p[0] + 0.9) * (p[0] + 0.9), p[2]])
+        .collect();
+    m.with_positions(bent)
+        .expect("a bend keeps the vertex count and the faces")
+}
+
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let t0 = std::time::Instant::now();
     sphereshape::io::prepare_output_dir(&a.out)?;
     let shapes: Vec<(&str, Mesh)> = vec![
         ("blob", bumpy_blob(a.level)),
-        ("peanut", peanut(a.level)),
+        ("peanut", bent_peanut(a.level)),
         ("torus", torus(48, 24)),
     ];
     println!(

@@ -5,7 +5,7 @@ use serde::Serialize;
 use sphereshape::io::write_mesh;
 use sphereshape::param::{
     parametrize_with_progress, refine_with_progress, Energy, FinalSolver, Flatten, ParamOptions,
-    ParamReport,
+    ParamReport, RemeshTerms,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -71,6 +71,13 @@ pub struct Args {
     /// Over-relaxation ω of the Newton step (0 < ω < 2).
     #[arg(long, default_value_t = ParamOptions::default().over_relaxation)]
     over_relaxation: f64,
+    /// Remesh-aware terms added to the energy: `default` (a curvature-weighted stretch and the
+    /// sphere-area share of triangles with Γ/γ above a knee; fewer slivers and a smaller
+    /// Hausdorff distance in the remesh over the icosphere, see docs/parametrization-quality.md),
+    /// `none` (the pure energy), or overrides of the default such as
+    /// `feature=0.03:sliver=0.4:knee=8:epsilon=0.005`.
+    #[arg(long, default_value = "default", value_parser = parse_remesh_terms)]
+    remesh_terms: RemeshArg,
     /// Random seed of the base tetrahedron's rotation on the sphere (0 = canonical position).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -95,6 +102,16 @@ fn parse_guard(s: &str) -> Result<Guard, String> {
     s.parse::<f64>()
         .map(|t| Guard(Some(t)))
         .map_err(|_| format!("expected a number > 1 or `none`, got `{s}`"))
+}
+
+/// `--remesh-terms`: a specification of [`RemeshTerms::parse_spec`].
+#[derive(Clone, Copy)]
+struct RemeshArg(Option<RemeshTerms>);
+
+fn parse_remesh_terms(s: &str) -> Result<RemeshArg, String> {
+    RemeshTerms::parse_spec(s)
+        .map(RemeshArg)
+        .map_err(|e| e.to_string())
 }
 
 /// The stats JSON: the library's report with the files; key names are a contract
@@ -129,6 +146,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         polish_rounds: a.polish_rounds,
         over_relaxation: a.over_relaxation,
         seed: a.seed,
+        remesh: a.remesh_terms.0,
     };
     opts.validate()?;
     let mesh = super::load_mesh(&a.mesh)?;

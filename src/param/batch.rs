@@ -110,6 +110,8 @@ pub struct Shared<'a> {
     pub guard: Option<Guard>,
     /// Newton passes after each insertion.
     pub local_passes: usize,
+    /// Remesh-aware terms at the price of the last relaxed level, if on.
+    pub remesh: Option<super::remesh_terms::Active<'a>>,
     /// Over-relaxation.
     pub omega: f64,
 }
@@ -130,6 +132,7 @@ fn insert_one(
         inv_area: m.inv_area,
         guard: shared.guard,
         inv_faces: m.inv_faces,
+        remesh: shared.remesh,
     };
     let q = place_split(
         &Objective {

@@ -5,6 +5,7 @@ use super::objective::{Guard, Objective, Params};
 use super::optimize::{colour_classes, sweep};
 use super::options::{FinalSolver, ParamOptions, LBFGS_GUARD_FREEZE, LBFGS_MEMORY, LBFGS_PATIENCE};
 use super::polish::polish_guard;
+use super::remesh_terms::Prepared;
 use super::{flatten, lbfgs};
 use crate::mesh::connectivity::Connectivity;
 use crate::progress::Progress;
@@ -13,9 +14,9 @@ use std::time::Instant;
 
 /// What one level's relaxation did.
 pub(crate) struct Relaxed {
-    /// Pure energy (guard excluded) at the end.
+    /// Pure energy (guard and remesh terms excluded) at the end.
     pub energy: f64,
-    /// Objective (energy + guard) before the first sweep and after each sweep / L-BFGS
+    /// Objective (energy + remesh terms + guard) before the first sweep and after each sweep / L-BFGS
     /// iteration.
     pub history: Vec<f64>,
     /// Seconds in Newton sweeps.
@@ -37,7 +38,8 @@ pub(crate) fn total_objective(obj: &Objective, faces: &[u32]) -> f64 {
         .sum()
 }
 
-/// Relaxes every live vertex of one level: Newton sweeps over the colour classes until a sweep
+/// Relaxes every live vertex of one level (objective: the energy, the remesh terms `remesh` if on,
+/// and the guard): Newton sweeps over the colour classes until a sweep
 /// gains less than [`ParamOptions::tol`] (relative) or `max_sweeps` ran, then, at the finest
 /// level (`polish`), the optional L-BFGS stage and the final guard pass. At the finest level the
 /// sweeps are reported to `progress` as the phase "final sweeps" (one step per sweep, the
@@ -46,6 +48,7 @@ pub(crate) fn total_objective(obj: &Objective, faces: &[u32]) -> f64 {
 pub(crate) fn relax_level(
     opts: &ParamOptions,
     guard: Option<Guard>,
+    remesh: Option<&Prepared>,
     conn: &Connectivity,
     sphere: &mut [[f64; 3]],
     frames: &[SurfaceFrame],
@@ -63,6 +66,9 @@ pub(crate) fn relax_level(
         inv_area: 1.0 / area,
         guard,
         inv_faces: 1.0 / live.len() as f64,
+        // The sliver share's price is linearized at the level's starting map (majorize–minimize,
+        // see remesh_terms).
+        remesh: remesh.map(|r| r.active(r.price_at(conn, sphere, frames, live, opts.flatten))),
     };
     let order: Vec<u32> = (0..conn.num_vertex_slots() as u32)
         .filter(|&v| conn.is_vertex_alive(v))
@@ -180,6 +186,7 @@ pub(crate) fn relax_level(
     }
     let pure = Params {
         guard: None,
+        remesh: None,
         ..params
     };
     let energy = total_objective(

@@ -14,7 +14,10 @@
 //! stalls. Every step keeps every spherical triangle positively oriented (exact predicate), so
 //! the map stays bijective throughout. Consecutive splits whose neighbourhoods do not interact
 //! are inserted in parallel (`batch.rs`, with its correctness argument), with the same result as
-//! one after another. The finest level ends with the final guard pass (`polish.rs`).
+//! one after another. The finest level ends with the final guard pass (`polish.rs`). By default
+//! the objective adds the [`remesh_terms`] to the energy (a curvature-weighted stretch and the
+//! sphere-area share of anisotropic triangles), so that the map's remesh over an icosphere has
+//! fewer slivers and lies closer to the surface.
 //!
 //! Symbols: for a triangle, K is the 2 × 2 Jacobian of the affine map from the flattened surface
 //! triangle to the flattened sphere triangle, σ1 ≥ σ2 its singular values, `d = det K = σ1σ2`,
@@ -34,6 +37,7 @@ mod optimize;
 mod options;
 mod polish;
 mod refine;
+pub mod remesh_terms;
 mod report;
 mod schedule;
 #[cfg(test)]
@@ -45,6 +49,7 @@ pub use hyperdual::{HyperDual2, Scalar};
 pub use metrics::MapMetrics;
 pub use options::{FinalSolver, ParamOptions};
 pub use refine::{refine, refine_with_progress};
+pub use remesh_terms::RemeshTerms;
 pub use report::ParamReport;
 pub use schedule::{parametrize, parametrize_with_progress};
 

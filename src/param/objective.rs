@@ -1,8 +1,10 @@
 //! The objective restricted to one vertex: the sum, over the faces around it, of the area-weighted
-//! energy plus the sliver guard, as a function of that vertex's sphere position.
+//! energy (plus the optional [`remesh_terms`](super::remesh_terms)) plus the sliver guard, as a
+//! function of that vertex's sphere position.
 
 use super::energy::Energy;
 use super::flatten::{invariants, invariants_one, Flatten, SurfaceFrame};
+use super::remesh_terms::Active;
 use super::Scalar;
 use crate::mesh::connectivity::Connectivity;
 
@@ -34,6 +36,9 @@ pub struct Params<'a> {
     pub guard: Option<Guard>,
     /// 1 / #live faces (the guard's per-triangle weight).
     pub inv_faces: f64,
+    /// The remesh-aware terms of the level, if on (added to the energy density, area-weighted
+    /// like it).
+    pub remesh: Option<Active<'a>>,
 }
 
 /// The objective over one level: constants, connectivity and current sphere positions.
@@ -51,15 +56,20 @@ impl Objective<'_> {
     #[inline(always)]
     pub fn face<D: Scalar>(&self, f: u32, p: [[D; 3]; 3]) -> D {
         let (ff, d) = invariants(p, &self.params.frames[f as usize], self.params.flatten);
-        self.face_from_invariants(f, ff, d)
+        self.face_from_invariants(f, self.conn.face(f), ff, d)
     }
 
-    /// Area-weighted energy plus guard of face `f` from its Jacobian invariants.
+    /// Area-weighted energy (plus remesh terms) plus guard of face `f` with corners `c` from its
+    /// Jacobian invariants.
     #[inline(always)]
-    fn face_from_invariants<D: Scalar>(&self, f: u32, ff: D, d: D) -> D {
+    fn face_from_invariants<D: Scalar>(&self, f: u32, c: [u32; 3], ff: D, d: D) -> D {
         let prm = self.params;
         let s = &prm.frames[f as usize];
-        let mut e = prm.energy.eval(ff, d, prm.w6) * (s.area * prm.inv_area);
+        let mut density = prm.energy.eval(ff, d, prm.w6);
+        if let Some(r) = &prm.remesh {
+            density += r.density(ff, d, c);
+        }
+        let mut e = density * (s.area * prm.inv_area);
         if let Some(g) = prm.guard {
             let t = ff / (d * 2.0);
             if t.re() > g.t_max {
@@ -97,7 +107,7 @@ impl Objective<'_> {
                 &self.params.frames[f as usize],
                 self.params.flatten,
             );
-            total += self.face_from_invariants(f, ff, d);
+            total += self.face_from_invariants(f, c, ff, d);
         }
         total
     }

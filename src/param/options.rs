@@ -1,7 +1,7 @@
 //! Options of the parametrization stage ([`ParamOptions`]) and the constants of its solvers.
 
 use super::objective::Guard;
-use super::{Energy, Flatten};
+use super::{Energy, Flatten, RemeshTerms};
 use crate::options::{require, OptionError};
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +103,16 @@ pub struct ParamOptions {
     /// Seed of the base tetrahedron's rotation: 0 = canonical position; other values a
     /// deterministic pseudo-random rotation (same seed, same output).
     pub seed: u64,
+    /// Remesh-aware terms added to the energy at every level ([`RemeshTerms`]); `None` gives the
+    /// pure energy (with the guard), as before these terms existed. Default
+    /// `Some(RemeshTerms::default())`: on `paper/bunny_hr`, `paper/spot_hr`,
+    /// `family/sumner_horse_closed/horse_ref` and `hard/hammer` remeshed over K level 6 the
+    /// share of remesh triangles with a min angle below 5° goes from 5.45 / 10.8 / 25.3 / 45.6 %
+    /// to 0 / 0 / 9.8 / 27.0 % and the Hausdorff distance from 0.310 / 0.308 / 0.732 / 0.273 %
+    /// to 0.245 / 0.192 / 0.351 / 0.171 % of the diagonal, for a log2 energy of 0.339 / 0.394 /
+    /// 1.425 / 1.623 instead of 0.300 / 0.355 / 1.260 / 1.469: below the Praun–Hoppe map's on
+    /// all three counts on all four meshes (docs/parametrization-quality.md).
+    pub remesh: Option<RemeshTerms>,
 }
 
 impl Default for ParamOptions {
@@ -124,13 +134,15 @@ impl Default for ParamOptions {
             local_passes: 2,
             polish_rounds: 10,
             seed: 0,
+            remesh: Some(RemeshTerms::default()),
         }
     }
 }
 
 impl ParamOptions {
     /// Rejects out-of-range options: `growth > 1`, weights ≥ 0, over-relaxation in (0, 2),
-    /// `max_anisotropy > 1` when given, `tol` finite and ≥ 0, at least one final sweep.
+    /// `max_anisotropy > 1` when given, `tol` finite and ≥ 0, at least one final sweep, the
+    /// remesh terms' ranges ([`RemeshTerms::validate`]).
     pub fn validate(&self) -> Result<(), OptionError> {
         require(self.growth > 1.0, "growth", self.growth, "must be > 1")?;
         require(
@@ -160,6 +172,9 @@ impl ParamOptions {
             self.tol,
             "must be finite and ≥ 0",
         )?;
+        if let Some(r) = &self.remesh {
+            r.validate()?;
+        }
         Ok(())
     }
 

@@ -1,6 +1,7 @@
 //! Refinement of an existing bijective spherical map by the finest-level solver.
 
 use super::level::relax_level;
+use super::remesh_terms::Prepared;
 use super::{
     check_input, input_frames, metrics, LevelStats, ParamError, ParamOptions, Parametrization,
     PhaseTimes,
@@ -77,9 +78,11 @@ pub fn refine_with_progress(
     let frames = input_frames(mesh);
     let area: f64 = frames.iter().map(|s| s.area).sum();
     let live: Vec<u32> = (0..mesh.num_faces() as u32).collect();
+    let remesh = opts.remesh.map(|t| Prepared::new(mesh, t));
     let relaxed = relax_level(
         opts,
         opts.guard(),
+        remesh.as_ref(),
         &conn,
         &mut sphere,
         &frames,

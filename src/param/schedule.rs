@@ -7,6 +7,7 @@ use super::embed;
 use super::flatten::SurfaceFrame;
 use super::level::relax_level;
 use super::objective::Guard;
+use super::remesh_terms::{Active, Prepared};
 use super::{
     check_input, input_frames, metrics, LevelStats, ParamError, ParamOptions, Parametrization,
     PhaseTimes,
@@ -60,6 +61,7 @@ fn batch_shared<'a>(
     opts: &ParamOptions,
     guard: Option<Guard>,
     frames: &'a [SurfaceFrame],
+    remesh: Option<Active<'a>>,
 ) -> batch::Shared<'a> {
     batch::Shared {
         frames,
@@ -69,6 +71,7 @@ fn batch_shared<'a>(
         guard,
         local_passes: opts.local_passes,
         omega: opts.over_relaxation,
+        remesh,
     }
 }
 
@@ -111,6 +114,7 @@ pub fn parametrize_with_progress(
     embed::embed_base(&conn, &mut sphere, seeded_rotation(opts.seed))?;
     let mut frames = vec![SurfaceFrame::default(); mesh.num_faces()];
     let guard = opts.guard();
+    let remesh = opts.remesh.map(|t| Prepared::new(mesh, t));
 
     let mut levels = Vec::new();
     let mut live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
@@ -128,11 +132,22 @@ pub fn parametrize_with_progress(
     progress.begin("vertex splits", Some(total as u64));
     let mut splits_open = true;
 
+    // Price of the remesh terms' sliver share for the insertions, linearized at the last relaxed
+    // map (first at the base tetrahedron).
+    let mut price = remesh.as_ref().map_or(0.0, |r| {
+        r.price_at(&conn, &sphere, &frames, &live_faces, opts.flatten)
+    });
     let mut batcher = batch::Batcher::new(&sphere);
     for (done, rec) in pm.collapses.iter().rev().enumerate() {
         let t_split = Instant::now();
+        let active = remesh.as_ref().map(|r| r.active(price));
         // Insertions are deferred into a batch of splits that do not interact ([`batch`]).
-        batcher.admit(&batch_shared(opts, guard, &frames), &conn, &mut sphere, rec)?;
+        batcher.admit(
+            &batch_shared(opts, guard, &frames, active),
+            &conn,
+            &mut sphere,
+            rec,
+        )?;
         conn.split(rec)?;
         live_faces.extend_from_slice(&rec.faces_removed);
         level_area += refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_removed);
@@ -145,7 +160,11 @@ pub fn parametrize_with_progress(
 
         let live = conn.live_vertices();
         if live as f64 >= next_level || live == nv {
-            batcher.flush(&batch_shared(opts, guard, &frames), &conn, &mut sphere)?;
+            batcher.flush(
+                &batch_shared(opts, guard, &frames, active),
+                &conn,
+                &mut sphere,
+            )?;
             insertion_s += t_split.elapsed().as_secs_f64();
             next_level = live as f64 * opts.growth;
             let (s, a) = rescale(&conn, &mut frames, &live_faces);
@@ -168,6 +187,7 @@ pub fn parametrize_with_progress(
             let relaxed = relax_level(
                 opts,
                 guard,
+                remesh.as_ref(),
                 &conn,
                 &mut sphere,
                 &frames,
@@ -177,6 +197,9 @@ pub fn parametrize_with_progress(
                 finest,
                 progress,
             );
+            if let Some(r) = &remesh {
+                price = r.price_at(&conn, &sphere, &frames, &live_faces, opts.flatten);
+            }
             if finest {
                 phases.final_sweeps_s = relaxed.sweeps_s;
                 phases.lbfgs_s = relaxed.lbfgs_s;
@@ -209,6 +232,7 @@ pub fn parametrize_with_progress(
         let relaxed = relax_level(
             opts,
             guard,
+            remesh.as_ref(),
             &conn,
             &mut sphere,
             &frames,

@@ -1,8 +1,10 @@
-//! Unit tests of the solver internals: exact derivatives of the per-vertex objective.
+//! Unit tests of the solver internals: exact derivatives of the per-vertex objective (energies,
+//! guard, remesh terms).
 
-use super::flatten::SurfaceFrame;
+use super::flatten::{invariants, SurfaceFrame};
 use super::objective::{Guard, Objective, Params};
 use super::optimize::{vertex_taylor, vertex_value_at};
+use super::remesh_terms::{feature_weights, Active};
 use super::{Energy, Flatten};
 use crate::mesh::connectivity::Connectivity;
 use crate::mesh::geometry::normalize;
@@ -34,14 +36,39 @@ fn vertex_gradients_and_hessians_match_finite_differences() {
         .map(|f| SurfaceFrame::new(f.map(|v| surf.positions()[v as usize])))
         .collect();
     let area: f64 = frames.iter().map(|f| f.area).sum();
+    // Remesh terms with a knee low enough (Γ/γ 1.2) that the sliver step is active on many faces.
+    let weights = feature_weights(&surf);
+    let terms = Active {
+        weights: &weights,
+        feature_weight: 0.3,
+        t_knee: 0.5 * (1.2 + 1.0 / 1.2),
+        price: 2.0,
+    };
+    let above = surf
+        .faces()
+        .iter()
+        .zip(&frames)
+        .filter(|(f, fr)| {
+            let (ff, d): (f64, f64) = invariants(f.map(|v| sphere[v as usize]), fr, Flatten::Exp);
+            ff / (2.0 * d) > terms.t_knee
+        })
+        .count();
+    assert!(
+        above * 5 > surf.num_faces(),
+        "sliver step active on {above} faces only"
+    );
     for &energy in Energy::ALL {
         for flatten in [Flatten::Exp, Flatten::Chord] {
-            for guard in [
-                None,
-                Some(Guard {
-                    t_max: 1.01,
-                    weight: 5.0,
-                }),
+            for (guard, remesh) in [
+                (None, None),
+                (
+                    Some(Guard {
+                        t_max: 1.01,
+                        weight: 5.0,
+                    }),
+                    None,
+                ),
+                (None, Some(terms)),
             ] {
                 let params = Params {
                     frames: &frames,
@@ -51,6 +78,7 @@ fn vertex_gradients_and_hessians_match_finite_differences() {
                     inv_area: 1.0 / area,
                     guard,
                     inv_faces: 1.0 / frames.len() as f64,
+                    remesh,
                 };
                 let obj = Objective {
                     params: &params,
@@ -68,7 +96,11 @@ fn vertex_gradients_and_hessians_match_finite_differences() {
                     let huw = (f(h, h) - f(h, -h) - f(-h, h) + f(-h, -h)) / (4.0 * h * h);
                     let scale_g = t.g[0].abs().max(t.g[1].abs()).max(1e-6);
                     let scale_h = t.h.iter().fold(1e-4f64, |m, x| m.max(x.abs()));
-                    let ctx = format!("{energy:?} {flatten:?} guard={} v={v}", guard.is_some());
+                    let ctx = format!(
+                        "{energy:?} {flatten:?} guard={} remesh={} v={v}",
+                        guard.is_some(),
+                        remesh.is_some()
+                    );
                     assert!(
                         (t.v - f(0.0, 0.0)).abs() <= 1e-14 * t.v.abs().max(1e-12),
                         "{ctx}"
