@@ -994,6 +994,56 @@ fn ablate_remesh_level_scores_every_result_over_k() {
 }
 
 #[test]
+fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
+    let d = tmpdir("ablate-pareto");
+    let blob = d.join("blob.obj");
+    sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let out = d.join("out");
+    let o = bin()
+        .arg("ablate")
+        .arg(&blob)
+        .args(["--energies", "log2", "--flatten", "exp", "--guards", "50"])
+        .args(["--remesh-terms", "default,none,sliver=0:feature=0"])
+        .args(["--remesh-level", "3", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, s5) = (col("remesh_terms"), col("remesh_below_5deg_percent"));
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let terms: Vec<&str> = rows.iter().map(|r| r[t]).collect();
+    assert_eq!(terms, vec!["default", "none", "feature=0:sliver=0"]);
+    for r in &rows {
+        let p: f64 = r[s5].parse().unwrap();
+        assert!((0.0..=100.0).contains(&p), "{p}");
+    }
+    // One Pareto section with a table row per front member, the default marked.
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert_eq!(md.matches("### Pareto front:").count(), 1, "{md}");
+    assert!(md.contains("| log2 exp 50 default (default) |"), "{md}");
+    let file = std::io::BufReader::new(std::fs::File::open(out.join("pareto_blob.png")).unwrap());
+    let reader = png::Decoder::new(file).read_info().unwrap();
+    assert_eq!((reader.info().width, reader.info().height), (1600, 650));
+    // A bad specification is refused before any work.
+    let o = bin()
+        .arg("ablate")
+        .arg(&blob)
+        .args(["--remesh-terms", "knee=0.5", "-o"])
+        .arg(d.join("never"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sliver_knee"));
+}
+
+#[test]
 fn shape_subcommands_take_raw_meshes_through_the_chain() {
     let d = tmpdir("chain");
     // Two surfaces with different connectivity: only the chain can put them in correspondence.

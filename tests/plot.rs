@@ -233,3 +233,43 @@ fn unwritable_target_is_an_io_error() {
         Err(PlotError::Io(_))
     ));
 }
+
+#[test]
+fn scatter_chart_png_has_every_series_colour_and_refuses_bad_points() {
+    use sphereshape::plot::{Marker, ScatterChart, ScatterSeries};
+    let d = common::tmpdir("plot", "scatter");
+    let mut c = ScatterChart::new("Pareto front");
+    c.x_label = "log2 energy".into();
+    c.y_label = "Hausdorff %".into();
+    let mut grey = ScatterSeries::new(
+        "dominated",
+        (0..20)
+            .map(|i| (0.3 + 0.01 * i as f64, 0.5 - 0.01 * i as f64))
+            .collect(),
+    );
+    grey.color = Some([150, 150, 150]);
+    let mut front = ScatterSeries::new("front", vec![(0.3, 0.3), (0.35, 0.25), (0.4, 0.2)]);
+    front.labels = vec!["1".into(), "2".into(), "3".into()];
+    let mut ring = ScatterSeries::new("default", vec![(0.35, 0.25)]);
+    ring.marker = Marker::Ring;
+    ring.size = 9;
+    c.series = vec![grey, front, ring];
+    let path = d.join("scatter.png");
+    c.write_png(&path, 640, 420).unwrap();
+    let img = Image::read(&path);
+    assert_eq!((img.width, img.height), (640, 420));
+    for i in 0..c.series.len() {
+        let n = img.count(c.color_of(i));
+        assert!(n > 40, "series {i} colour {:?}: {n} pixels", c.color_of(i));
+    }
+    // A NaN point is an error naming the series and index, and nothing is written.
+    c.series[1].points[2].1 = f64::NAN;
+    let bad = d.join("bad.png");
+    match c.write_png(&bad, 640, 420) {
+        Err(PlotError::NonFinite { series, index, .. }) => {
+            assert_eq!((series.as_str(), index), ("front", 2))
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(!bad.exists());
+}

@@ -7,7 +7,7 @@
 
 use anyhow::Result;
 use serde::Serialize;
-use sphereshape::param::{Energy, Flatten, ParamOptions};
+use sphereshape::param::{Energy, Flatten, ParamOptions, RemeshTerms};
 use sphereshape::pipeline::{ablate_with_progress, load_inputs, AblationOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +28,10 @@ pub struct Args {
     /// pure energy.
     #[arg(long, value_delimiter = ',', default_value = "50,none", value_parser = parse_guard)]
     guards: Vec<GuardArg>,
+    /// Remesh-aware terms, comma-separated: `default`, `none` (the pure energy) or overrides
+    /// such as `feature=0.03:knee=10` (as `param --remesh-terms`).
+    #[arg(long, value_delimiter = ',', default_value = "default", value_parser = parse_terms)]
+    remesh_terms: Vec<TermsArg>,
     /// Output folder: results.csv, results.json, results.md, convergence.csv, one
     /// convergence_<mesh>.png per mesh (objective ÷ its final value, log scale, against
     /// cumulative sweeps; one line per combination, a dot where each level starts),
@@ -41,7 +45,9 @@ pub struct Args {
     /// Also remesh every result over the icosphere K of this level and score the remesh
     /// (Hausdorff / bbox diagonal, min-angle statistics, aspect ratio): extra columns in the
     /// tables and one remesh_min_angle_<mesh>.png per mesh (min-angle histogram per
-    /// combination). Shows how the energy shapes the triangles a common K pulls back.
+    /// combination), and per mesh the Pareto front over (log2 energy, remesh Hausdorff, share
+    /// below 5°): a table in results.md and pareto_<mesh>.png, the default marked. Shows how the
+    /// energy shapes the triangles a common K pulls back.
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=7))]
     remesh_level: Option<u32>,
 }
@@ -59,6 +65,16 @@ fn parse_guard(s: &str) -> Result<GuardArg, String> {
         Ok(t) if t > 1.0 => Ok(GuardArg(Some(t))),
         _ => Err(format!("expected a number > 1 or `none`, got `{s}`")),
     }
+}
+
+/// One `--remesh-terms` entry.
+#[derive(Clone, Copy)]
+struct TermsArg(Option<RemeshTerms>);
+
+fn parse_terms(s: &str) -> Result<TermsArg, String> {
+    RemeshTerms::parse_spec(s)
+        .map(TermsArg)
+        .map_err(|e| e.to_string())
 }
 
 #[derive(Serialize)]
@@ -79,6 +95,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         energies: a.energies.clone(),
         flattens: a.flatten.clone(),
         guards: a.guards.iter().map(|g| g.0).collect(),
+        remesh_terms: a.remesh_terms.iter().map(|t| t.0).collect(),
         remesh_level: a.remesh_level,
         base: ParamOptions::default(),
     };

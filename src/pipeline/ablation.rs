@@ -1,4 +1,4 @@
-//! The ablation grid: every energy × flattening × sliver guard combination of the
+//! The ablation grid: every energy × flattening × sliver guard × remesh-terms combination of the
 //! parametrization on every mesh, each map scored under every energy and, optionally, by the
 //! quality of its remesh over the icosphere K (Hausdorff distance to the input, min-angle
 //! statistics, aspect ratios).
@@ -10,7 +10,10 @@
 use super::PipelineError;
 use crate::io::read_mesh;
 use crate::mesh::Mesh;
-use crate::param::{parametrize, Energy, Flatten, LevelStats, MapMetrics, ParamOptions};
+use crate::param::pareto::RemeshTradeoff;
+use crate::param::{
+    parametrize, Energy, Flatten, LevelStats, MapMetrics, ParamOptions, RemeshTerms,
+};
 use crate::progress::{Progress, Silent};
 use crate::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
 use crate::sphere::icosphere;
@@ -27,6 +30,10 @@ pub struct AblationOptions {
     pub flattens: Vec<Flatten>,
     /// Sliver-guard thresholds on Γ/γ, `None` for the pure energy (default: 50 and none).
     pub guards: Vec<Option<f64>>,
+    /// Remesh-aware terms ([`RemeshTerms`]), `None` for the pure energy (default: only
+    /// [`RemeshTerms::default`], the parametrization's default). They replace
+    /// `base.remesh`.
+    pub remesh_terms: Vec<Option<RemeshTerms>>,
     /// Remesh every result over the icosphere K of this level and score the remesh (default:
     /// none).
     pub remesh_level: Option<u32>,
@@ -41,6 +48,7 @@ impl Default for AblationOptions {
             energies: Energy::ALL.to_vec(),
             flattens: Flatten::ALL.to_vec(),
             guards: vec![Some(50.0), None],
+            remesh_terms: vec![Some(RemeshTerms::default())],
             remesh_level: None,
             base: ParamOptions::default(),
         }
@@ -98,8 +106,8 @@ pub fn remesh_score(
         level,
         hausdorff_rel: q.hausdorff_rel,
         mean_min_angle_deg: t.mean_min_angle_deg,
-        below_5deg_percent: sum_where(&|_, hi| hi <= 5.0),
-        below_10deg_percent: sum_where(&|_, hi| hi <= 10.0),
+        below_5deg_percent: t.below_5deg_percent,
+        below_10deg_percent: t.below_10deg_percent,
         above_45deg_percent: sum_where(&|lo, _| lo >= 45.0),
         mean_aspect_ratio: t.mean_aspect_ratio,
         worst_aspect_ratio: t.worst_aspect_ratio,
@@ -120,6 +128,8 @@ pub struct AblationRow {
     pub flatten: Flatten,
     /// The guard threshold (none: the pure energy).
     pub max_anisotropy_threshold: Option<f64>,
+    /// The remesh-aware terms (none: the pure energy).
+    pub remesh_terms: Option<RemeshTerms>,
     /// `ok` or `failed`.
     pub status: &'static str,
     /// The error of a failed combination (with its causes, one line), else absent.
@@ -142,15 +152,42 @@ pub struct AblationRow {
 }
 
 impl AblationRow {
-    /// `energy flatten guard`, the label of the combination in charts.
+    /// `energy flatten guard remesh-terms`, the label of the combination in charts and tables.
     pub fn label(&self) -> String {
         format!(
-            "{} {} {}",
+            "{} {} {} {}",
             self.energy_name,
             self.flatten,
-            guard_name(self.max_anisotropy_threshold)
+            guard_name(self.max_anisotropy_threshold),
+            remesh_terms_name(self.remesh_terms)
         )
     }
+
+    /// The row's (log² energy, remesh Hausdorff, share below 5°), when it has a map and a remesh
+    /// score.
+    pub fn tradeoff(&self) -> Option<RemeshTradeoff> {
+        let (m, q) = (self.metrics.as_ref()?, self.remesh.as_ref()?);
+        Some(RemeshTradeoff {
+            log2_energy: *m.energies.get("log2")?,
+            hausdorff_rel: q.hausdorff_rel,
+            below_5deg_percent: q.below_5deg_percent,
+        })
+    }
+
+    /// Whether the row is the parametrization's default ([`ParamOptions::default`]'s energy,
+    /// flattening, guard and remesh terms).
+    pub fn is_default(&self) -> bool {
+        let d = ParamOptions::default();
+        self.energy_name == d.energy
+            && self.flatten == d.flatten
+            && self.max_anisotropy_threshold == d.max_anisotropy
+            && self.remesh_terms == d.remesh
+    }
+}
+
+/// [`RemeshTerms::spec`], or `none`.
+pub fn remesh_terms_name(t: Option<RemeshTerms>) -> String {
+    t.map_or("none".to_string(), |t| t.spec())
 }
 
 /// `50` or `none`.
@@ -158,7 +195,7 @@ pub fn guard_name(g: Option<f64>) -> String {
     g.map_or("none".to_string(), |t| t.to_string())
 }
 
-/// The rows of an ablation, in mesh-major, then energy, flattening, guard order.
+/// The rows of an ablation, in mesh-major, then energy, flattening, guard, remesh-terms order.
 #[derive(Debug, Clone, Serialize)]
 pub struct Ablation {
     /// The options used.
@@ -214,26 +251,43 @@ pub fn ablate_with_progress(
 ) -> Result<Ablation, PipelineError> {
     opts.base.validate()?;
     let k = opts.remesh_level.map(icosphere).transpose()?;
-    let total = inputs.len() * opts.energies.len() * opts.flattens.len() * opts.guards.len();
+    for t in opts.remesh_terms.iter().flatten() {
+        t.validate()?;
+    }
+    let total = inputs.len()
+        * opts.energies.len()
+        * opts.flattens.len()
+        * opts.guards.len()
+        * opts.remesh_terms.len();
     progress.begin("ablation", Some(total as u64));
     let mut rows = Vec::with_capacity(total);
     for (name, loaded) in inputs {
         for &energy in &opts.energies {
             for &flatten in &opts.flattens {
-                for &guard in &opts.guards {
+                for (&guard, &remesh) in opts
+                    .guards
+                    .iter()
+                    .flat_map(|g| opts.remesh_terms.iter().map(move |t| (g, t)))
+                {
                     let popts = ParamOptions {
                         energy,
                         flatten,
                         max_anisotropy: guard,
+                        remesh,
                         ..opts.base.clone()
                     };
-                    progress.note(&format!("{name}: {energy} {flatten} {}", guard_name(guard)));
+                    progress.note(&format!(
+                        "{name}: {energy} {flatten} {} {}",
+                        guard_name(guard),
+                        remesh_terms_name(remesh)
+                    ));
                     let mut row = AblationRow {
                         mesh: name.clone(),
                         vertices: loaded.as_ref().map_or(0, |m| m.num_vertices()),
                         energy_name: energy,
                         flatten,
                         max_anisotropy_threshold: guard,
+                        remesh_terms: remesh,
                         status: "ok",
                         error: None,
                         metrics: None,

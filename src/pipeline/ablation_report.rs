@@ -1,11 +1,14 @@
 //! The report of an ablation: `results.csv`, `results.json`, `results.md`, `convergence.csv`,
 //! one `convergence_<mesh>.png` per mesh, `summary.png` and, with remesh scores, one
-//! `remesh_min_angle_<mesh>.png` per mesh. Every file is written atomically.
+//! `remesh_min_angle_<mesh>.png` and one `pareto_<mesh>.png` per mesh (the Pareto front over log²
+//! energy, remesh Hausdorff and share of remesh slivers, also tabulated in `results.md`, see
+//! [`crate::param::pareto`]). Every file is written atomically.
 
-use super::ablation::{guard_name, Ablation, AblationRow};
+use super::ablation::{guard_name, remesh_terms_name, Ablation, AblationRow};
 use super::PipelineError;
 use crate::io::atomic::write_atomic;
 use crate::io::IoError;
+use crate::param::pareto::{self, Labelled};
 use crate::param::{Energy, LevelStats};
 use crate::plot::{self, BarChart, LineChart, LineSeries, Panel};
 use serde::Serialize;
@@ -33,12 +36,12 @@ impl Ablation {
         })?;
         let names: Vec<&str> = Energy::ALL.iter().map(|e| e.name()).collect();
         write_atomic(&dir.join("results.csv"), |w| {
-            write!(w, "mesh,vertices,energy,flatten,guard,status,error,flips,cover_degree,l2_efficiency,mean_angle_distortion,mean_abs_log_area_ratio,max_anisotropy,time_s")?;
+            write!(w, "mesh,vertices,energy,flatten,guard,remesh_terms,status,error,flips,cover_degree,l2_efficiency,mean_angle_distortion,mean_abs_log_area_ratio,max_anisotropy,time_s")?;
             for n in &names {
                 write!(w, ",E_{n}")?;
             }
             if self.options.remesh_level.is_some() {
-                write!(w, ",remesh_level,remesh_hausdorff_rel,remesh_mean_min_angle_deg,remesh_below_10deg_percent,remesh_above_45deg_percent,remesh_mean_aspect_ratio")?;
+                write!(w, ",remesh_level,remesh_hausdorff_rel,remesh_mean_min_angle_deg,remesh_below_5deg_percent,remesh_below_10deg_percent,remesh_above_45deg_percent,remesh_mean_aspect_ratio")?;
             }
             writeln!(w)?;
             for r in &self.rows {
@@ -46,17 +49,18 @@ impl Ablation {
                     // A failed combination: its keys and error, the measures empty.
                     writeln!(
                         w,
-                        "{},{},{},{},{},failed,{}{}",
+                        "{},{},{},{},{},{},failed,{}{}",
                         r.mesh,
                         r.vertices,
                         r.energy_name.name(),
                         r.flatten.name(),
                         guard_name(r.max_anisotropy_threshold),
+                        remesh_terms_name(r.remesh_terms),
                         r.error.as_deref().unwrap_or(""),
                         ",".repeat(
                             7 + names.len()
                                 + if self.options.remesh_level.is_some() {
-                                    6
+                                    7
                                 } else {
                                     0
                                 }
@@ -66,12 +70,13 @@ impl Ablation {
                 };
                 write!(
                     w,
-                    "{},{},{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
+                    "{},{},{},{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
                     r.mesh,
                     r.vertices,
                     r.energy_name.name(),
                     r.flatten.name(),
                     guard_name(r.max_anisotropy_threshold),
+                    remesh_terms_name(r.remesh_terms),
                     m.flips,
                     m.cover_degree,
                     m.l2_efficiency,
@@ -86,10 +91,11 @@ impl Ablation {
                 if let Some(q) = &r.remesh {
                     write!(
                         w,
-                        ",{},{:?},{:?},{:?},{:?},{:?}",
+                        ",{},{:?},{:?},{:?},{:?},{:?},{:?}",
                         q.level,
                         q.hausdorff_rel,
                         q.mean_min_angle_deg,
+                        q.below_5deg_percent,
                         q.below_10deg_percent,
                         q.above_45deg_percent,
                         q.mean_aspect_ratio
@@ -100,10 +106,11 @@ impl Ablation {
             Ok(())
         })?;
         write_json(&dir.join("results.json"), &self.rows)?;
+        let fronts = self.pareto_fronts();
         write_atomic(&dir.join("results.md"), |w| {
             write!(
                 w,
-                "| mesh | minimized | flatten | guard | flips | l2 eff | max Γ/γ | time s |"
+                "| mesh | minimized | flatten | guard | remesh terms | flips | l2 eff | max Γ/γ | time s |"
             )?;
             for n in &names {
                 write!(w, " E {n} |")?;
@@ -111,23 +118,24 @@ impl Ablation {
             let extra = if self.options.remesh_level.is_some() {
                 write!(
                     w,
-                    " remesh Hausdorff % | min angle mean | < 10° % | ≥ 45° % | mean R/2r |"
+                    " remesh Hausdorff % | min angle mean | < 5° % | < 10° % | ≥ 45° % | mean R/2r |"
                 )?;
-                5
+                6
             } else {
                 0
             };
             writeln!(w)?;
-            writeln!(w, "|{}", "---|".repeat(8 + names.len() + extra))?;
+            writeln!(w, "|{}", "---|".repeat(9 + names.len() + extra))?;
             for r in &self.rows {
                 let Some(m) = &r.metrics else {
                     writeln!(
                         w,
-                        "| {} | {} | {} | {} | failed: {} |{}",
+                        "| {} | {} | {} | {} | {} | failed: {} |{}",
                         r.mesh,
                         r.energy_name.name(),
                         r.flatten.name(),
                         guard_name(r.max_anisotropy_threshold),
+                        remesh_terms_name(r.remesh_terms),
                         r.error.as_deref().unwrap_or("").replace('|', "/"),
                         " |".repeat(3 + names.len() + extra)
                     )?;
@@ -135,11 +143,12 @@ impl Ablation {
                 };
                 write!(
                     w,
-                    "| {} | {} | {} | {} | {} | {:.4} | {:.1} | {:.2} |",
+                    "| {} | {} | {} | {} | {} | {} | {:.4} | {:.1} | {:.2} |",
                     r.mesh,
                     r.energy_name.name(),
                     r.flatten.name(),
                     guard_name(r.max_anisotropy_threshold),
+                    remesh_terms_name(r.remesh_terms),
                     m.flips,
                     m.l2_efficiency,
                     m.max_anisotropy,
@@ -151,9 +160,10 @@ impl Ablation {
                 if let Some(q) = &r.remesh {
                     write!(
                         w,
-                        " {:.3} | {:.1}° | {:.1} | {:.1} | {:.2} |",
+                        " {:.3} | {:.1}° | {:.2} | {:.1} | {:.1} | {:.2} |",
                         100.0 * q.hausdorff_rel,
                         q.mean_min_angle_deg,
+                        q.below_5deg_percent,
                         q.below_10deg_percent,
                         q.above_45deg_percent,
                         q.mean_aspect_ratio
@@ -161,23 +171,27 @@ impl Ablation {
                 }
                 writeln!(w)?;
             }
+            for (mesh, _, items, front) in &fronts {
+                pareto::write_markdown(w, mesh, items, front)?;
+            }
             Ok(())
         })?;
         write_atomic(&dir.join("convergence.csv"), |w| {
             writeln!(
                 w,
-                "mesh,energy,flatten,guard,level_vertices,sweep,objective"
+                "mesh,energy,flatten,guard,remesh_terms,level_vertices,sweep,objective"
             )?;
             for r in &self.rows {
                 for l in &r.levels {
                     for (k, e) in l.history.iter().enumerate() {
                         writeln!(
                             w,
-                            "{},{},{},{},{},{},{:?}",
+                            "{},{},{},{},{},{},{},{:?}",
                             r.mesh,
                             r.energy_name.name(),
                             r.flatten.name(),
                             guard_name(r.max_anisotropy_threshold),
+                            remesh_terms_name(r.remesh_terms),
                             l.vertices,
                             k,
                             e
@@ -192,12 +206,62 @@ impl Ablation {
         let mut pngs = if ok.is_empty() {
             Vec::new()
         } else {
-            write_plots(dir, &ok, self.options.guards.len())?
+            // Colours by energy × flattening and dashes by guard only with one remesh setting.
+            let styles = if self.options.remesh_terms.len() > 1 {
+                usize::MAX
+            } else {
+                self.options.guards.len()
+            };
+            write_plots(dir, &ok, styles)?
         };
         if self.options.remesh_level.is_some() && !ok.is_empty() {
             pngs.extend(write_remesh_histograms(dir, &ok)?);
         }
+        for (mesh, name, items, front) in fronts.iter().filter(|f| !f.2.is_empty()) {
+            let [h, s] = pareto::charts(mesh, items, front);
+            let file = format!("pareto_{name}.png");
+            plot::write_row_png(
+                &dir.join(&file),
+                &[Panel::Scatter(&h), Panel::Scatter(&s)],
+                1600,
+                650,
+            )?;
+            pngs.push(file);
+        }
         Ok(pngs)
+    }
+
+    /// Per mesh with remesh scores: its name, its short file name, its scored rows as
+    /// [`Labelled`] results and the indices of their Pareto front ([`pareto::pareto_front`]).
+    pub fn pareto_fronts(&self) -> Vec<(String, String, Vec<Labelled>, Vec<usize>)> {
+        let mut meshes: Vec<&str> = Vec::new();
+        for r in self.rows.iter().filter(|r| r.tradeoff().is_some()) {
+            if !meshes.contains(&r.mesh.as_str()) {
+                meshes.push(&r.mesh);
+            }
+        }
+        let short = short_names(&meshes);
+        meshes
+            .iter()
+            .zip(short)
+            .map(|(&mesh, name)| {
+                let items: Vec<Labelled> = self
+                    .rows
+                    .iter()
+                    .filter(|r| r.mesh == mesh)
+                    .filter_map(|r| {
+                        Some(Labelled {
+                            label: r.label(),
+                            tradeoff: r.tradeoff()?,
+                            is_default: r.is_default(),
+                        })
+                    })
+                    .collect();
+                let points: Vec<_> = items.iter().map(|i| i.tradeoff).collect();
+                let front = pareto::pareto_front(&points);
+                (mesh.to_string(), name, items, front)
+            })
+            .collect()
     }
 }
 
@@ -380,18 +444,9 @@ fn write_remesh_histograms(
             .iter()
             .filter(|r| r.mesh == *mesh)
             .filter_map(|r| {
-                r.remesh.as_ref().map(|q| {
-                    (
-                        format!(
-                            "{}/{}/{}",
-                            r.energy_name,
-                            r.flatten,
-                            r.max_anisotropy_threshold
-                                .map_or("none".to_string(), |t| t.to_string())
-                        ),
-                        q.min_angle_hist_percent.as_slice(),
-                    )
-                })
+                r.remesh
+                    .as_ref()
+                    .map(|q| (r.label(), q.min_angle_hist_percent.as_slice()))
             })
             .collect();
         if series.is_empty() {
