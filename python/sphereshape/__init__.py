@@ -189,7 +189,10 @@ def parametrize(
     ``guard_weight`` (1000), ``growth`` (1.5), ``level_sweeps`` (8), ``final_sweeps`` (100),
     ``final_solver`` ("newton"), ``tol`` (1e-4), ``local_passes`` (2), ``polish_rounds`` (10),
     ``over_relaxation`` (1.6), ``stretch6_weight`` (1/3), ``lbfgs_warmup_sweeps``,
-    ``lbfgs_iterations``.
+    ``lbfgs_iterations``, ``remesh`` (the remesh-aware terms added to the energy, a dict
+    ``{"feature_weight": 0.045, "sliver_weight": 0.33, "sliver_knee": 8.0, "sliver_epsilon":
+    0.005}`` by default, missing keys taking these values; ``None`` for the pure energy; see
+    docs/parametrization-quality.md).
 
     Returns ``(S, stats)``: ``S`` ``#V by 3`` unit sphere points in the input's vertex order
     (every spherical triangle positively oriented by the exact predicate, cover degree 1), and
@@ -370,21 +373,25 @@ def ablate(
     guards: Sequence[Optional[float]] = _UNSET,
     remesh_level: Optional[int] = None,
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    remesh_terms: Sequence[Optional[Dict[str, float]]] = _UNSET,
 ) -> Dict[str, Any]:
     """The ablation grid of ``sphereshape ablate``: every energy × flattening × sliver guard
-    (threshold on Γ/γ, ``None`` for the pure energy) on every mesh, each map scored under every
-    energy and, with ``remesh_level``, by its remesh over K (Hausdorff distance, min-angle
-    shares, aspect ratios). A combination that fails becomes a row with ``status`` ``"failed"``
+    (threshold on Γ/γ, ``None`` for the pure energy) × remesh terms (dicts as the ``remesh``
+    option of :func:`parametrize`, ``None`` for none; default: the default terms only) on every
+    mesh, each map scored under every energy and, with ``remesh_level``, by its remesh over K
+    (Hausdorff distance, min-angle shares, aspect ratios). A combination that fails becomes a row with ``status`` ``"failed"``
     and its ``error``.
 
     Returns ``{"rows": [...], "options": ..., "pictures": [...]}``; with ``out`` the report
-    (results.csv/json/md, convergence.csv, convergence and summary PNGs) is written there too.
+    (results.csv/json/md, convergence.csv, convergence and summary PNGs and, with
+    ``remesh_level``, the Pareto fronts) is written there too.
     """
     names = [f"mesh {i}" for i in range(len(meshes))] if names is None else [str(n) for n in names]
     o = _opts({
         "energies": energies if energies is _UNSET else list(energies),
         "flattens": flattens if flattens is _UNSET else list(flattens),
         "guards": guards if guards is _UNSET else list(guards),
+        "remesh_terms": remesh_terms if remesh_terms is _UNSET else list(remesh_terms),
         "remesh_level": remesh_level,
     })
     ms = [(_points(v, f"mesh {i} V"), _faces(f, f"mesh {i} F")) for i, (v, f) in enumerate(meshes)]

@@ -23,8 +23,8 @@
 //!   spacing of K's points on the surface, `h/σ2` in the worst direction (h = K's spacing on the
 //!   sphere), where the surface bends. The L2 stretch of the sphere → surface map,
 //!   `(1/σ1² + 1/σ2²)/2 = f/(2d²)` (Sander, Snyder, Gortler & Hoppe 2001, "Texture mapping
-//!   progressive meshes", Eq. 2; Praun & Hoppe 2003, "Spherical parametrization and
-//!   remeshing", §3), is the mean squared spacing; weighting it by a measure of the local
+//!   progressive meshes"; the energy Praun & Hoppe 2003, "Spherical parametrization and
+//!   remeshing", minimize), is the mean squared spacing; weighting it by a measure of the local
 //!   curvature, as Sander, Gortler, Snyder & Hoppe (2002, "Signal-specialized parametrization")
 //!   weight stretch by a signal, spends sphere area where the surface bends and takes it from
 //!   flat parts. The feature term is `F = Σ_T (A_T / A) w_T (f/(2d²) − 1)`, with `w_T` the mean
@@ -46,6 +46,15 @@
 //!
 //! The reported energy ([`super::LevelStats::energy`], [`super::MapMetrics`]) is always the pure
 //! energy, without these terms or the guard.
+//!
+//! Costs (measured in `docs/parametrization-quality.md`): the curvature κ is extrinsic, so two
+//! poses of one shape get different weights where a joint bends, and their maps agree less than
+//! the log² maps do (the best-rotation correspondence error of 19 horse and cat pose pairs is
+//! 1.23× the log² maps' in geometric mean; one of them, cat-09, is then aligned 180° off by the
+//! balanced selection). Intrinsic weights (the Gaussian curvature) cost more energy on
+//! horse_ref and hammer and agreed little better. And a near-isotropic map of a shape with a
+//! continuous symmetry (a surface of revolution) is nearly equivariant under it, so the
+//! alignment of two such maps is ambiguous about that rotation (it reports so).
 
 use super::flatten::{invariants, Flatten, SurfaceFrame};
 use super::Scalar;
@@ -57,41 +66,49 @@ use serde::{Deserialize, Serialize};
 
 /// Exponent p of the curvature ratio in [`feature_weights`]: `w_v ∝ (κ_v / κ̄)^p`. With p = 2 the
 /// term concentrates on the most curved parts (tips, creases), where the Hausdorff distance is
-/// taken. Measured (K level 6, the other settings at their defaults): p = 1 with μ = 0.09 gave
-/// Hausdorff 0.295 / 0.216 / 0.380 / 0.233 % on bunny_hr / spot_hr / horse_ref / hammer at log2
-/// 0.337 / 0.390 / 1.405 / 1.568; p = 2 with μ = 0.045 gave 0.261 / 0.170 / 0.442 / 0.187 % at
-/// 0.338 / 0.394 / 1.421 / 1.619 (hammer's Hausdorff is at a crease, which p = 1 under-weights);
-/// p = 3 with μ = 0.03 gave 0.231 / 0.177 / 0.425 / 0.206 %.
+/// taken. Measured at K level 6 with λ = 0.3 (an earlier form of the price, normalized by the
+/// flattened sphere area): p = 1 with μ = 0.09 gave Hausdorff 0.295 / 0.216 / 0.380 / 0.233 % on
+/// bunny_hr / spot_hr / horse_ref / hammer at log2 0.337 / 0.390 / 1.405 / 1.568; p = 2 with
+/// μ = 0.045 gave 0.261 / 0.170 / 0.442 / 0.187 % at 0.338 / 0.394 / 1.421 / 1.619 (hammer's
+/// Hausdorff distance is taken at a crease, which p = 1 under-weights); p = 3 with μ = 0.03 gave
+/// 0.231 / 0.177 / 0.425 / 0.206 %.
 pub const FEATURE_POWER: i32 = 2;
 
 /// Weights of the remesh-aware terms (see the module docs), with their defaults. Every default
 /// was chosen on `paper/bunny_hr`, `paper/spot_hr`, `family/sumner_horse_closed/horse_ref` and
 /// `hard/hammer` remeshed over K level 6 (`sphereshape ablate --remesh-level 6 --remesh-terms
-/// ...`; the figures are in `docs/parametrization-quality.md`).
+/// ...`, the other settings at their defaults; the figures are in
+/// `docs/parametrization-quality.md`), where the Praun–Hoppe map's remesh has Hausdorff 0.305 /
+/// 0.269 / 0.523 / 0.208 % of the diagonal, 0.81 / 0.002 / 18.9 / 29.75 % of its triangles below
+/// 5° and log2 0.368 / 0.407 / 1.464 / 1.676. Of the eight settings one step from the default
+/// (each weight alone moved), six beat that map on all three counts on all four meshes too;
+/// λ = 0.2 leaves hammer 34.7 % below 5° and τ_k = 10 leaves spot_hr 16 remesh slivers.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RemeshTerms {
-    /// Weight μ of the curvature-weighted stretch F. Default 0.045: 0.03 / 0.045 / 0.06 gave
-    /// Hausdorff 0.282 / 0.261 / 0.220 % on bunny_hr and 0.391 / 0.442 / 0.341 % on horse_ref
-    /// (the max over the surface is noisy at ± 20 % between neighbouring settings) at horse log2
-    /// 1.415 / 1.421 / 1.449, and on spot_hr log2 0.389 / 0.394 / 0.399 (the Praun–Hoppe map's
-    /// is 0.4066): 0.045 keeps a margin on both.
+    /// Weight μ of the curvature-weighted stretch F. Default 0.045: μ = 0.03 / 0.045 / 0.06 gave
+    /// Hausdorff 0.282 / 0.245 / 0.217 % on bunny_hr and 0.492 / 0.351 / 0.388 % on horse_ref
+    /// (the maximum over the surface moves by ± 20 % between neighbouring settings) for a log2
+    /// energy of 1.402 / 1.425 / 1.460 on horse_ref and 0.389 / 0.394 / 0.399 on spot_hr, where
+    /// the Praun–Hoppe map has 1.4644 and 0.4066: 0.045 keeps a margin on both. Without the term
+    /// (μ = 0) the sliver step alone compresses thin parts: horse_ref's Hausdorff distance is
+    /// 1.173 %.
     pub feature_weight: f64,
-    /// Weight λ of the sliver share, in units of the energy (`2λ√(S + ε)`). Default 0.3: 0.2 /
-    /// 0.3 / 0.35 / 0.4 left 36.8 / 27.9 / 26.0 / 19.3 % of hammer's remesh triangles below 5°
-    /// at log2 1.547 / 1.619 / 1.647 / 1.670 (the Praun–Hoppe map: 29.75 % at 1.6755), and no
-    /// bunny_hr or spot_hr triangle below 5° from 0.2 on; with the base rotations `--seed 1, 2`
-    /// hammer is at 29.0 / 27.6 % and log2 1.620 / 1.628 with 0.3.
+    /// Weight λ of the sliver share, in units of the energy (`2λ√(S + ε)`). Default 0.33:
+    /// λ = 0 / 0.2 / 0.33 / 0.4 left 42.9 / 34.7 / 27.0 / 23.0 % of hammer's remesh triangles
+    /// below 5° at log2 1.549 / 1.572 / 1.623 / 1.648 (the Praun–Hoppe map: 29.75 % at 1.6755),
+    /// and none on bunny_hr and spot_hr from 0.2 on (6.7 and 11.2 % at λ = 0). With the base
+    /// rotations `seed` 1 and 2, hammer is at 24.8 / 26.7 % below 5° and log2 1.641 / 1.626.
     pub sliver_weight: f64,
     /// Knee τ_k of the sliver step on Γ/γ. Default 8: below the ≈ 13 where the affine pullback
-    /// of an equilateral triangle first has a 5° angle, because K triangles straddling two or
-    /// three spherical triangles across a bend lose a few degrees more (spot_hr with the knee at
-    /// 10 kept 46 remesh triangles below 5°, all straddling faces with Γ/γ 8–11); knees 7 / 8 / 9
-    /// gave hammer 29.7 / 27.9 / 28.8 % below 5° at log2 1.601 / 1.619 / 1.616.
+    /// of an equilateral triangle first has a 5° angle, because K triangles that straddle two or
+    /// three spherical triangles across a bend lose a few degrees more. Knees 7 / 8 / 10 left
+    /// 0 / 0 / 16 of spot_hr's 81,920 remesh triangles below 5° (the Praun–Hoppe map: 2) and
+    /// gave hammer 28.7 / 27.0 / 27.5 % at log2 1.630 / 1.623 / 1.622.
     pub sliver_knee: f64,
-    /// ε of `√(S + ε)`: the price at S = 0 is λ/√ε. Default 0.005 (a share of 0.5 %): 0.002 and
-    /// 0.01 gave hammer 29.8 % / 28.4 % below 5° (the Praun–Hoppe map: 29.75 %), bunny_hr and
-    /// spot_hr none either way.
+    /// ε of `√(S + ε)`: the price at S = 0 is λ/√ε. Default 0.005 (a share of 0.5 %): ε = 0.002 /
+    /// 0.005 / 0.01 gave hammer 26.1 / 27.0 / 28.0 % below 5° at log2 1.637 / 1.623 / 1.614,
+    /// bunny_hr and spot_hr none either way.
     pub sliver_epsilon: f64,
 }
 

@@ -279,8 +279,9 @@ pub struct QualityReport {
 }
 
 /// A remesh whose share of triangles with a min angle below 5° reaches this percentage gets a
-/// warning ([`QualityReport::warnings`]): on the shared meshes a default map remeshed at level 6
-/// has 5–11 % (bunny_hr, spot_hr), the hard thin shapes 25–46 % (horse_ref, hammer).
+/// warning ([`QualityReport::warnings`]): remeshed at level 6, the default map of bunny_hr and
+/// spot_hr has none, the hard thin shapes 10 % (horse_ref) and 27 % (hammer); the pure log²
+/// map (`param --remesh-terms none`) has 5–11 % and 25–46 %.
 pub const SLIVER_WARN_PERCENT: f64 = 20.0;
 
 /// A remesh whose Hausdorff distance to the input reaches this fraction of the input's
@@ -305,8 +306,8 @@ impl QualityReport {
             out.push(format!(
                 "{slivers:.1} % of the remesh triangles have a min angle below 5° (worst aspect \
                  ratio {:.3e}): the parametrization is strongly anisotropic on thin parts. A \
-                 parametrization with a lower anisotropy bound helps (param --max-anisotropy 10, \
-                 or --energy symmetric_dirichlet), at some cost in distortion",
+                 parametrization with a higher price on slivers helps (param --remesh-terms \
+                 sliver=0.6, or --max-anisotropy 10), at some cost in distortion",
                 self.remesh_quality.worst_aspect_ratio
             ));
         }
