@@ -61,7 +61,11 @@ GEOMSTATS_BACKEND=numpy "$venv/bin/python" validation/kendall_reference.py --out
 step "cargo test --release"
 cargo test --release
 
-step "python module: pytest (python/tests) and the examples on a subset"
+step "python module: pytest (python/tests, with a 2-worker Dask LocalCluster and headless Chromium) and the examples on a subset"
+# The study's report is opened in a real browser; Debian's Chromium when absent.
+if ! command -v chromium >/dev/null 2>&1; then
+  (apt-get update -qq && apt-get install -y -qq chromium >/dev/null) || echo "test_all: could not install chromium"
+fi
 export SPHERESHAPE_BIN=$root/target/release/sphereshape
 (cd "$root" && "$venv/bin/python" -m pytest -q python/tests)
 if [ -f "$data/MANIFEST.md" ]; then
@@ -95,7 +99,7 @@ if [ -f "$data/MANIFEST.md" ]; then
     "$venv/bin/python" validation/remesh_reference.py --mesh "$data/fixtures/$m.obj" --sphere "validation/out/param/$m.obj" \
       --k validation/out/remesh/k5.obj --remesh "validation/out/remesh/${m}_k5.obj" --name "${m}_k5" --out validation/out/remesh
   done
-  # The target case: paper/bunny_hr over K level 6 (time and Hausdorff printed by the CLI).
+  # The remesh target case: paper/bunny_hr over K level 6 (time and Hausdorff printed by the CLI).
   target/release/sphereshape param "$data/paper/bunny_hr.obj" -o validation/out/remesh/bunny_hr_sphere.obj
   target/release/sphereshape remesh "$data/paper/bunny_hr.obj" validation/out/remesh/bunny_hr_sphere.obj --level 6 \
     -o validation/out/remesh/bunny_hr_k6.obj

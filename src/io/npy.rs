@@ -7,7 +7,9 @@
 //! multiplies the dimensions (element count and strides) without overflow check, which panics
 //! in debug builds on a corrupt header such as `(2**32, 2**32, 2**32)` (verified). The
 //! declared data size is then compared with the file size, so that a truncated file is reported
-//! as such instead of as a short read.
+//! as such instead of as a short read. A header nesting brackets deeper than a plain or simple
+//! structured array needs is refused before `npyz` parses it (its parse time grows
+//! exponentially with the nesting).
 
 use std::path::Path;
 
@@ -99,7 +101,12 @@ pub fn write_npy_f64_matrix(
 /// Reads an (n, 3) array of `f8` or `f4` (widened exactly) as points, #n by 3.
 pub fn read_npy_points(path: &Path) -> Result<Vec<[f64; 3]>, IoError> {
     let bytes = super::read_bytes(path)?;
-    let (shape, data) = parse_f64_array(path, &bytes)?;
+    parse_npy_points(path, &bytes)
+}
+
+/// [`read_npy_points`] on `.npy` content held in memory; `path` is only used in error messages.
+pub fn parse_npy_points(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>, IoError> {
+    let (shape, data) = parse_f64_array(path, bytes)?;
     require_n_by_3(path, &shape)?;
     Ok(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
@@ -108,7 +115,12 @@ pub fn read_npy_points(path: &Path) -> Result<Vec<[f64; 3]>, IoError> {
 /// faces, #n by 3. A negative index or one that does not fit u32 is an error naming its row.
 pub fn read_npy_faces(path: &Path) -> Result<Vec<[u32; 3]>, IoError> {
     let bytes = super::read_bytes(path)?;
-    let (npy, shape) = open(path, &bytes)?;
+    parse_npy_faces(path, &bytes)
+}
+
+/// [`read_npy_faces`] on `.npy` content held in memory; `path` is only used in error messages.
+pub fn parse_npy_faces(path: &Path, bytes: &[u8]) -> Result<Vec<[u32; 3]>, IoError> {
+    let (npy, shape) = open(path, bytes)?;
     require_n_by_3(path, &shape)?;
     let ts = scalar_type(path, &npy)?;
     let order = npy.order();
@@ -153,7 +165,13 @@ pub fn read_npy_faces(path: &Path) -> Result<Vec<[u32; 3]>, IoError> {
 /// C (row-major) order as f64, whatever the file's order.
 pub fn read_npy_f64_matrix(path: &Path) -> Result<(Vec<usize>, Vec<f64>), IoError> {
     let bytes = super::read_bytes(path)?;
-    parse_f64_array(path, &bytes)
+    parse_npy_f64_matrix(path, &bytes)
+}
+
+/// [`read_npy_f64_matrix`] on `.npy` content held in memory; `path` is only used in error
+/// messages.
+pub fn parse_npy_f64_matrix(path: &Path, bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), IoError> {
+    parse_f64_array(path, bytes)
 }
 
 fn widen<T: Into<i128>>(v: Vec<T>) -> Vec<i128> {
@@ -264,6 +282,16 @@ fn prescan_header(path: &Path, bytes: &[u8]) -> Result<usize, IoError> {
         .get(start..start.saturating_add(len))
         .ok_or_else(|| IoError::format(path, "truncated npy header"))?;
     let text = String::from_utf8_lossy(header);
+    let depth = bracket_depth(&text);
+    if depth > MAX_HEADER_DEPTH {
+        return Err(IoError::format(
+            path,
+            format!(
+                "the npy header nests brackets {depth} deep (at most {MAX_HEADER_DEPTH}; a plain \
+                 array's header needs 2)"
+            ),
+        ));
+    }
     let bad_shape = || IoError::format(path, "cannot parse the shape in the npy header");
     let mut rest: &str = &text;
     while let Some(at) = rest.find("shape") {
@@ -298,6 +326,30 @@ fn prescan_header(path: &Path, bytes: &[u8]) -> Result<usize, IoError> {
         }
     }
     Ok(start + len)
+}
+
+/// Deepest bracket nesting accepted in a header. `npyz` 0.9 parses the header with a Python
+/// literal grammar whose time grows about 3.3 times per nesting level of `{` (measured: 8
+/// levels 0.1 s, 12 levels 10 s, so a 200-byte file could hang the reader). A plain array's
+/// header nests 2 deep (the dict and its shape tuple), a structured dtype's list of field tuples
+/// 3 to 4; 4 costs at most 7 ms.
+const MAX_HEADER_DEPTH: usize = 4;
+
+/// Maximum nesting of `(`, `[` and `{`, counted everywhere (also inside quotes: the grammar
+/// may try to read a broken string as brackets, and field names never need them).
+fn bracket_depth(text: &str) -> usize {
+    let (mut depth, mut max) = (0usize, 0usize);
+    for c in text.chars() {
+        match c {
+            '(' | '[' | '{' => {
+                depth += 1;
+                max = max.max(depth);
+            }
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    max
 }
 
 /// Reorders Fortran-order data (first index fastest) to C order (last index fastest).

@@ -2,22 +2,26 @@
 //!
 //! A *configuration* is a cloud of `n` points in correspondence with the other clouds of a study,
 //! given as an `n by 3` slice `&[[f64; 3]]` (row `i` is point `i`); this is the format that the
-//! remeshing stages produce. The seed paper (section 5) writes the same data as a `3 × n` matrix;
-//! every formula below is the seed paper's with `P Qᵀ = Σᵢ pᵢ qᵢᵀ`.
+//! remeshing stages produce. Mio, Bowers et al., "Parametrization, alignment and shape of spherical surfaces"
+//! (section 5) write the same data as a `3 × n` matrix; every formula below is theirs with
+//! `P Qᵀ = Σᵢ pᵢ qᵢᵀ`.
 //!
 //! * [`preshape`](mod@preshape): the *pre-shape* of a configuration is the centred cloud scaled to unit
 //!   Frobenius norm, a point of the sphere `S^{3n-4}` of centred `n by 3` arrays.
 //! * [`align`](mod@align): optimal orthogonal alignment of one pre-shape onto another. From the SVD
 //!   `P Qᵀ = V₁ Σ V₂ᵀ` the optimal transform is `Û = V₁ V₂ᵀ` (group [`Group::O3`], reflections
-//!   allowed, the seed paper's default) or, for [`Group::SO3`], `V₁ diag(1, 1, -1) V₂ᵀ` when
+//!   allowed, the default of Mio, Bowers et al.) or, for [`Group::SO3`], `V₁ diag(1, 1, -1) V₂ᵀ` when
 //!   `det(V₁)·det(V₂) < 0`. The aligned pre-shape is `Q̂ = Û Q`.
 //! * [`distance`](mod@distance): Riemannian distance `ρ = atan2(‖Q̂ − cP‖, c)` with `c = ⟨P, Q̂⟩` (never a bare
 //!   `arccos c`, which loses half the digits near 0), full Procrustes `sin ρ` and partial Procrustes
-//!   `2 sin(ρ/2)` distances, and the parallel pairwise matrix.
+//!   `2 sin(ρ/2)` distances, and the parallel pairwise matrix ([`blocked`](mod@blocked): a
+//!   cache-blocked kernel for collections of thousands of clouds, tiles bitwise reproducible).
 //! * [`geodesic`](mod@geodesic): log and exp maps on the pre-shape sphere and the shape-space geodesic
 //!   `Λ(t) = cos(ρt) P + sin(ρt) (Q̂ − cP)/‖Q̂ − cP‖`.
 //! * [`mean`](mod@mean): Fréchet (Karcher) mean by gradient descent and the full Procrustes (GPA) mean.
 //! * [`pca`](mod@pca): tangent PCA at the mean (Dryden & Mardia 1998).
+//! * [`mds`](mod@mds): classical multidimensional scaling of a distance matrix (a 2-D map of who
+//!   is close to whom).
 //!
 //! Every output says which group it was computed in: shape spaces with and without reflections
 //! differ whenever `det(P Qᵀ) < 0`.
@@ -31,8 +35,10 @@
 //! mollifier smoothing*, CPAM 30 (1977).
 
 pub mod align;
+pub mod blocked;
 pub mod distance;
 pub mod geodesic;
+pub mod mds;
 pub mod mean;
 pub mod pca;
 pub mod preshape;
@@ -40,8 +46,10 @@ pub mod preshape;
 pub use align::{
     align, aligned_preshape, cross_covariance, orthogonal_fit, Alignment, Group, OrthogonalFit,
 };
+pub use blocked::distance_block;
 pub use distance::{distance, pairwise_distances, Kind};
 pub use geodesic::{exp_map, geodesic, log_aligned, log_map, Geodesic};
+pub use mds::{classical_mds, Mds};
 pub use mean::{karcher_mean, procrustes_mean, MeanMethod, MeanOptions, MeanResult, MeanStatus};
 pub use pca::{tangent_pca, TangentPca};
 pub use preshape::{check_preshape, normalization, preshape, Normalization, PRESHAPE_TOL};
