@@ -18,7 +18,7 @@
 //!
 //! **Cost.** 9 multiply-adds per point and pair: 1.8 × 10⁵ flops for a pair of 10,242-point
 //! clouds, 9.2 × 10¹⁰ for the 499,500 pairs of 1,000 clouds (plus the lower half of the 24 × 24
-//! blocks on the diagonal). Per point the micro-kernel issues 24 FMAs against 11 loads, so it is
+//! blocks on the diagonal). Per point the micro-kernel performs 24 FMAs against 11 loads, so it is
 //! bound by the FMA ports (2 per cycle, 32 flops per cycle per core with AVX-512), not by memory:
 //! a 64-cloud tile reads its `2 × 64 × n × 24` bytes once per 64² pairs, 24 flops per byte.
 //! Measured figures are in `docs/distributed.md`.
