@@ -417,14 +417,16 @@ fn demo_runs_and_writes_the_teaching_picture() {
     assert_eq!(shapes.len(), 3);
     assert_eq!(shapes[0]["replay_exact"], true);
     assert_eq!(shapes[0]["param_flips"], 0);
-    // The blob at level 3 (642 vertices): every base rotation (param --seed 0 to 7) converges to
+    // The blob at level 3 (642 vertices), parametrized as the chain does (the pure log² energy,
+    // `pipeline::family_param_options`): every base rotation (param --seed 0 to 7) converges to
     // a log² energy of 0.065070 to 0.065072, so 0.066 (1.4 % above, 50 times that spread)
-    // fails a map that stopped short of the minimum.
+    // fails a map that stopped short of the minimum; with the remesh-aware terms of `param`'s
+    // default the blob's map has 0.066627 to 0.066656, so 0.0655 fails a demo that used them.
     let e = shapes[0]["param_log2_energy"].as_f64().unwrap();
-    assert!(e < 0.066, "{e}");
+    assert!(e > 0.0650 && e < 0.0655, "{e}");
     assert_eq!(shapes[2]["valid"], false);
-    // The later stages ran on the valid shapes: the remesh over K level 3 is within 0.0050 of
-    // the blob's size (Hausdorff, relative; the peanut's 0.0055), bound 0.0075; the known
+    // The later stages ran on the valid shapes: the remesh over K level 4 is within 0.0054 of
+    // the blob's size (Hausdorff, relative; the bent peanut's 0.0049), bound 0.0075; the known
     // rotation is recovered to 3e-7° and 4e-6° (the descent stops at steps below 1e-9 rad), so
     // 1e-3° fails an early stop or a wrong candidate long before the documented 0.05°.
     let h = shapes[0]["remesh_hausdorff_rel"].as_f64().unwrap();
@@ -1006,6 +1008,56 @@ fn ablate_remesh_level_scores_every_result_over_k() {
     let pct = |r: &Vec<&str>| r[a45].parse::<f64>().unwrap();
     assert!(pct(&rows[1]) > pct(&rows[0]), "{csv}");
     assert!(out.join("remesh_min_angle_blob.png").is_file());
+}
+
+#[test]
+fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
+    let d = tmpdir("ablate-pareto");
+    let blob = d.join("blob.obj");
+    sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let out = d.join("out");
+    let o = bin()
+        .arg("ablate")
+        .arg(&blob)
+        .args(["--energies", "log2", "--flatten", "exp", "--guards", "50"])
+        .args(["--remesh-terms", "default,none,sliver=0:feature=0"])
+        .args(["--remesh-level", "3", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, s5) = (col("remesh_terms"), col("remesh_below_5deg_percent"));
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let terms: Vec<&str> = rows.iter().map(|r| r[t]).collect();
+    assert_eq!(terms, vec!["default", "none", "feature=0:sliver=0"]);
+    for r in &rows {
+        let p: f64 = r[s5].parse().unwrap();
+        assert!((0.0..=100.0).contains(&p), "{p}");
+    }
+    // One Pareto section with a table row per front member, the default marked.
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert_eq!(md.matches("### Pareto front:").count(), 1, "{md}");
+    assert!(md.contains("| log2 exp 50 default (default) |"), "{md}");
+    let file = std::io::BufReader::new(std::fs::File::open(out.join("pareto_blob.png")).unwrap());
+    let reader = png::Decoder::new(file).read_info().unwrap();
+    assert_eq!((reader.info().width, reader.info().height), (1600, 650));
+    // A bad specification is refused before any work.
+    let o = bin()
+        .arg("ablate")
+        .arg(&blob)
+        .args(["--remesh-terms", "knee=0.5", "-o"])
+        .arg(d.join("never"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sliver_knee"));
 }
 
 #[test]

@@ -62,6 +62,10 @@ def seeded_rotation(seed):
 
 
 EXTRA = []  # extra `align` arguments (--align-args), e.g. ["--select", "balanced", "--top", "6"]
+# `param` arguments of every map (--param-args). Default: the pure log² energy, the maps the chain
+# and the study make for shapes they put in correspondence (`param`'s own default adds
+# remesh-aware terms weighted by the extrinsic curvature, which differ between poses).
+PARAM = []
 
 
 def retriangulated(bin_, mesh, out, level, seed):
@@ -87,7 +91,7 @@ def retriangulated(bin_, mesh, out, level, seed):
     if chk.returncode != 0:
         return {"mesh": name, "skipped": "isotropic remeshing is not a closed genus-0 surface: " + chk.stdout.strip().splitlines()[-1]}
     for x in ("a", "b"):
-        run([bin_, "param", os.path.join(d, f"{x}.obj"), "-o", os.path.join(d, f"{x}_sphere.obj")])
+        run([bin_, "param", os.path.join(d, f"{x}.obj"), "-o", os.path.join(d, f"{x}_sphere.obj")] + PARAM)
     run([bin_, "align", a_path, os.path.join(d, "a_sphere.obj"), b_path, os.path.join(d, "b_sphere.obj"),
          "--level", str(level), "-o", os.path.join(d, "b_aligned.obj")] + EXTRA)
     st = json.load(open(os.path.join(d, "b_aligned.json")))
@@ -121,7 +125,7 @@ def family(bin_, fam_dir, ref, poses, out, level):
         src = os.path.join(fam_dir, p + ".obj")
         sph[p] = os.path.join(d, p + "_sphere.obj")
         if not os.path.exists(sph[p]):
-            run([bin_, "param", src, "-o", sph[p]])
+            run([bin_, "param", src, "-o", sph[p]] + PARAM)
     for p in poses:
         o = os.path.join(d, f"{p}_aligned.obj")
         run([bin_, "align", os.path.join(fam_dir, ref + ".obj"), sph[ref], os.path.join(fam_dir, p + ".obj"),
@@ -152,9 +156,12 @@ def main():
     ap.add_argument("--cat-poses", nargs="*", default=[], help="e.g. cat-01 cat-05 (family/sumner_cat)")
     ap.add_argument("--spot-arap", action="store_true")
     ap.add_argument("--enforce", action="store_true")
+    ap.add_argument("--param-args", default="--remesh-terms none",
+                    help="arguments for every `param` run (default '--remesh-terms none': the maps of the chain and the study)")
     ap.add_argument("--align-args", default="", help="extra arguments for every `align` run, e.g. '--select balanced --top 6'")
     a = ap.parse_args()
     EXTRA.extend(a.align_args.split())
+    PARAM.extend(a.param_args.split())
     os.makedirs(a.out, exist_ok=True)
     res = {"retriangulated": [], "ground_truth": []}
     for i, m in enumerate(a.retriangulated):

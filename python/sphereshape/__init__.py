@@ -191,7 +191,10 @@ def parametrize(
     ``guard_weight`` (1000), ``growth`` (1.5), ``level_sweeps`` (8), ``final_sweeps`` (100),
     ``final_solver`` ("newton"), ``tol`` (1e-4), ``local_passes`` (2), ``polish_rounds`` (10),
     ``over_relaxation`` (1.6), ``stretch6_weight`` (1/3), ``lbfgs_warmup_sweeps``,
-    ``lbfgs_iterations``.
+    ``lbfgs_iterations``, ``remesh`` (the remesh-aware terms added to the energy, a dict
+    ``{"feature_weight": 0.045, "sliver_weight": 0.33, "sliver_knee": 8.0, "sliver_epsilon":
+    0.005}`` by default, missing keys taking these values; ``None`` for the pure energy; see
+    docs/parametrization-quality.md).
 
     Returns ``(S, stats)``: ``S`` ``#V by 3`` unit sphere points in the input's vertex order
     (every spherical triangle positively oriented by the exact predicate, cover degree 1), and
@@ -344,7 +347,9 @@ def chain(
     normals: str = "vertex",
 ) -> Tuple[List[Dict[str, Any]], Mesh, Dict[str, Any]]:
     """Raw meshes of any connectivity through the pipeline: each is parametrized (``param``:
-    options of :func:`parametrize`), its parametrization aligned to the first mesh's (``align``:
+    options of :func:`parametrize`, except that ``remesh`` defaults to ``None``, the pure log²
+    energy, whose maps of different poses correspond; see ``family_param_options`` in the Rust
+    docs), its parametrization aligned to the first mesh's (``align``:
     options of :func:`align`, on K of level min(level, 5)) and remeshed over the icosphere K of
     ``level``. Vertex indices are never compared across meshes.
 
@@ -355,7 +360,7 @@ def chain(
     """
     o = {"level": int(level), "normals": normals}
     if param:
-        o["param"] = dict(param)
+        o["param"] = {"remesh": None, **dict(param)}
     if align:
         o["align"] = dict(align)
     ms = [(_points(v, f"mesh {i} V"), _faces(f, f"mesh {i} F")) for i, (v, f) in enumerate(meshes)]
@@ -372,21 +377,25 @@ def ablate(
     guards: Sequence[Optional[float]] = _UNSET,
     remesh_level: Optional[int] = None,
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    remesh_terms: Sequence[Optional[Dict[str, float]]] = _UNSET,
 ) -> Dict[str, Any]:
     """The ablation grid of ``sphereshape ablate``: every energy × flattening × sliver guard
-    (threshold on Γ/γ, ``None`` for the pure energy) on every mesh, each map scored under every
-    energy and, with ``remesh_level``, by its remesh over K (Hausdorff distance, min-angle
-    shares, aspect ratios). A combination that fails becomes a row with ``status`` ``"failed"``
+    (threshold on Γ/γ, ``None`` for the pure energy) × remesh terms (dicts as the ``remesh``
+    option of :func:`parametrize`, ``None`` for none; default: the default terms only) on every
+    mesh, each map scored under every energy and, with ``remesh_level``, by its remesh over K
+    (Hausdorff distance, min-angle shares, aspect ratios). A combination that fails becomes a row with ``status`` ``"failed"``
     and its ``error``.
 
     Returns ``{"rows": [...], "options": ..., "pictures": [...]}``; with ``out`` the report
-    (results.csv/json/md, convergence.csv, convergence and summary PNGs) is written there too.
+    (results.csv/json/md, convergence.csv, convergence and summary PNGs and, with
+    ``remesh_level``, the Pareto fronts) is written there too.
     """
     names = [f"mesh {i}" for i in range(len(meshes))] if names is None else [str(n) for n in names]
     o = _opts({
         "energies": energies if energies is _UNSET else list(energies),
         "flattens": flattens if flattens is _UNSET else list(flattens),
         "guards": guards if guards is _UNSET else list(guards),
+        "remesh_terms": remesh_terms if remesh_terms is _UNSET else list(remesh_terms),
         "remesh_level": remesh_level,
     })
     ms = [(_points(v, f"mesh {i} V"), _faces(f, f"mesh {i} F")) for i, (v, f) in enumerate(meshes)]
@@ -535,12 +544,17 @@ def study(
 
     ``options``: ``level`` (5), ``reference`` (a member's name or path; default the first good
     one), ``group`` ("o3"), ``jobs`` (0), ``pca_modes`` (3), ``geodesic_frames`` (5),
-    ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options). With a
+    ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options; ``param``'s
+    ``remesh`` defaults to ``None`` as in :func:`chain`). With a
     ``dask.distributed.Client``, the parametrizations run one task per mesh and the distance
     matrix tile by tile on the cluster (:mod:`sphereshape.distributed`); the results are bitwise
     identical to the in-process study. Returns ``summary.json`` as a dict.
     """
-    o = _opts(dict(options))
+    options = dict(options)
+    if options.get("param"):
+        # As the chain: the pure log² energy unless the remesh terms are asked for.
+        options["param"] = {"remesh": None, **dict(options["param"])}
+    o = _opts(options)
     ins = [str(p) for p in inputs]
     outs = str(out)
     if client is None:

@@ -114,12 +114,15 @@ def param_many(
     in-process one after the other), storing each map in the study cache of ``out_dir``
     (``out_dir/cache``, the cache of :func:`sphereshape.study`: a study of the same meshes and
     options into ``out_dir`` then reuses them). ``options``: those of
-    :func:`sphereshape.parametrize`. Returns one dict per path, in order: ``name``, ``status``
+    :func:`sphereshape.parametrize`, except that ``remesh`` defaults to ``None`` as in the study's
+    own parametrizations. Returns one dict per path, in order: ``name``, ``status``
     (``"ok"`` or ``"failed"``), ``param`` (energy, flips, cover degree, time) or ``error``.
     """
     out = os.fspath(out_dir)
     os.makedirs(out, exist_ok=True)
-    o = _opts(dict(options))
+    # The study's parametrization options, so that the maps land under the study's cache keys:
+    # the pure log² energy unless ``remesh`` is given.
+    o = _opts({"remesh": None, **dict(options)})
     ps = [os.fspath(p) for p in paths]
     if client is None:
         return [_param_one(p, out, o) for p in ps]

@@ -57,7 +57,8 @@ pub struct StudyOptions {
     /// Members processed at once (each stage's members in parallel); 0 = one per worker thread.
     /// Default 0. Results do not depend on it.
     pub jobs: usize,
-    /// Parametrization options (default [`ParamOptions::default`]).
+    /// Parametrization options (default [`super::chain::family_param_options`]: the pure log²
+    /// energy, whose maps of different poses correspond).
     pub param: ParamOptions,
     /// Alignment options (default [`AlignOptions::default`]); the normal fields are matched on
     /// K of level `min(level, align.level)`.
@@ -78,7 +79,7 @@ impl Default for StudyOptions {
             reference: None,
             group: Group::O3,
             jobs: 0,
-            param: ParamOptions::default(),
+            param: super::chain::family_param_options(),
             align: AlignOptions::default(),
             pca_modes: 3,
             geodesic_frames: 5,

@@ -279,8 +279,9 @@ pub struct QualityReport {
 }
 
 /// A remesh whose share of triangles with a min angle below 5° reaches this percentage gets a
-/// warning ([`QualityReport::warnings`]): on the shared meshes a default map remeshed at level 6
-/// has 5–11 % (bunny_hr, spot_hr), the hard thin shapes 25–46 % (horse_ref, hammer).
+/// warning ([`QualityReport::warnings`]): remeshed at level 6, the default map of bunny_hr and
+/// spot_hr has none, the hard thin shapes 10 % (horse_ref) and 27 % (hammer); the pure log²
+/// map (`param --remesh-terms none`) has 5–11 % and 25–46 %.
 pub const SLIVER_WARN_PERCENT: f64 = 20.0;
 
 /// A remesh whose Hausdorff distance to the input reaches this fraction of the input's
@@ -289,10 +290,10 @@ pub const SLIVER_WARN_PERCENT: f64 = 20.0;
 pub const HAUSDORFF_WARN_REL: f64 = 0.02;
 
 impl QualityReport {
-    /// Percent of remesh triangles with a min angle below 5°.
+    /// Percent of remesh triangles with a min angle below 5°
+    /// ([`quality::TriangleQuality::below_5deg_percent`] of the remesh).
     pub fn remesh_below_5deg_percent(&self) -> f64 {
-        let t = &self.remesh_quality;
-        100.0 * t.min_angle_hist.first().copied().unwrap_or(0) as f64 / t.triangles.max(1) as f64
+        self.remesh_quality.below_5deg_percent
     }
 
     /// Warnings for a person when the remesh is poor: many slivers
@@ -305,8 +306,8 @@ impl QualityReport {
             out.push(format!(
                 "{slivers:.1} % of the remesh triangles have a min angle below 5° (worst aspect \
                  ratio {:.3e}): the parametrization is strongly anisotropic on thin parts. A \
-                 parametrization with a lower anisotropy bound helps (param --max-anisotropy 10, \
-                 or --energy symmetric_dirichlet), at some cost in distortion",
+                 parametrization with a higher price on slivers helps (param --remesh-terms \
+                 sliver=0.6, or --max-anisotropy 10), at some cost in distortion",
                 self.remesh_quality.worst_aspect_ratio
             ));
         }
@@ -354,6 +355,9 @@ pub struct RemeshReport {
     /// Percent of remesh triangles with a min angle below 5° (with the quality report).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub below_5deg_percent: Option<f64>,
+    /// Percent of remesh triangles with a min angle below 10° (with the quality report).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub below_10deg_percent: Option<f64>,
     /// The quality report.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quality: Option<QualityReport>,
@@ -394,6 +398,7 @@ impl Remesh {
             hausdorff_rel: q.as_ref().map(|q| q.hausdorff_rel),
             rms_rel: q.as_ref().map(|q| q.rms_rel),
             below_5deg_percent: q.as_ref().map(|q| q.remesh_below_5deg_percent()),
+            below_10deg_percent: q.as_ref().map(|q| q.remesh_quality.below_10deg_percent),
             warnings: q.as_ref().map_or_else(Vec::new, |q| q.warnings()),
             quality: q,
             quality_time_s,
