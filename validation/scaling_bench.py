@@ -148,10 +148,10 @@ def main() -> int:
     if len(rows) > 1:
         ss.scatter_chart(out / "scaling_time.png", "time per stage against mesh size (log-log)",
                          {s: (ns, [r[s]["time_s"] for r in rows]) for s in stages},
-                         x_label="input vertices", y_label="seconds", log_x=True, log_y=True)
+                         x_label="input vertices", y_label="seconds", log_x=True, log_y=True, legend="lower-right")
         ss.scatter_chart(out / "scaling_memory.png", "peak memory per input vertex",
                          {s: (ns, [r[s]["peak_bytes"] / r["vertices"] for r in rows]) for s in stages},
-                         x_label="input vertices", y_label="bytes per vertex", log_x=True)
+                         x_label="input vertices", y_label="bytes per vertex", log_x=True, legend="upper-right")
     return 0
 
 

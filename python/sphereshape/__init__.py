@@ -519,14 +519,17 @@ def scatter_chart(
     y_label: str = "",
     log_x: bool = False,
     log_y: bool = False,
+    legend: str = "upper-right",
 ) -> None:
     """Writes a scatter chart PNG (900 × 600): one marker series per entry of ``series``
-    (``name: (xs, ys)``), optional log axes (values must then be positive), with the charts of the
-    library (no matplotlib)."""
+    (``name: (xs, ys)``), optional log axes (values must then be positive; labels at 1, 2 and 5
+    times the powers of ten), the legend in a corner (``upper-right``, ``upper-left``,
+    ``lower-right``, ``lower-left``) or ``hidden``, with the charts of the library (no
+    matplotlib)."""
     _rs.scatter_chart(
         str(path), title,
         [(str(k), [float(x) for x in xs], [float(y) for y in ys]) for k, (xs, ys) in series.items()],
-        x_label, y_label, bool(log_x), bool(log_y),
+        x_label, y_label, bool(log_x), bool(log_y), str(legend),
     )
 
 

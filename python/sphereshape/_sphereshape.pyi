@@ -44,7 +44,7 @@ def bar_chart(
 ) -> None: ...
 def scatter_chart(
     path: str, title: str, series: Sequence[Tuple[str, Sequence[float], Sequence[float]]], x_label: str = "",
-    y_label: str = "", log_x: bool = False, log_y: bool = False
+    y_label: str = "", log_x: bool = False, log_y: bool = False, legend: str = "upper-right"
 ) -> None: ...
 def chain(
     meshes: Sequence[Tuple[F64, I64]], options: str

@@ -608,7 +608,7 @@ fn bar_chart(
 }
 
 #[pyfunction]
-#[pyo3(signature = (path, title, series, x_label="", y_label="", log_x=false, log_y=false))]
+#[pyo3(signature = (path, title, series, x_label="", y_label="", log_x=false, log_y=false, legend="upper-right"))]
 #[allow(clippy::too_many_arguments)]
 fn scatter_chart(
     py: Python<'_>,
@@ -619,8 +619,20 @@ fn scatter_chart(
     y_label: &str,
     log_x: bool,
     log_y: bool,
+    legend: &str,
 ) -> PyResult<()> {
+    use sphereshape::plot::LegendPosition as L;
     let mut c = sphereshape::plot::ScatterChart::new(title);
+    c.legend = match legend {
+        "upper-right" => L::UpperRight,
+        "upper-left" => L::UpperLeft,
+        "lower-right" => L::LowerRight,
+        "lower-left" => L::LowerLeft,
+        "hidden" => L::Hidden,
+        other => return Err(PyErr::from(value(format!(
+            "legend {other:?}: expected upper-right, upper-left, lower-right, lower-left or hidden"
+        )))),
+    };
     c.x_label = x_label.to_string();
     c.y_label = y_label.to_string();
     c.log_x = log_x;

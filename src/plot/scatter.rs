@@ -9,6 +9,28 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The label of a key point of a log axis: `1`, `2` or `5` times a power of ten written
+/// compactly (`0.5`, `20`, `5e5`), any other key point unlabelled.
+fn log_tick(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let e = v.log10().floor();
+    let m = v / 10f64.powf(e);
+    // m in [1, 10), up to rounding of the decade's power: snap to the nearest integer.
+    let r = m.round();
+    if (m - r).abs() > 1e-6 * r || ![1.0, 2.0, 5.0, 10.0].contains(&r) {
+        return String::new();
+    }
+    let (r, e) = if r == 10.0 { (1.0, e + 1.0) } else { (r, e) };
+    if (-2.0..4.0).contains(&e) {
+        // Plain decimals: shortest form of r · 10^e.
+        format!("{}", r * 10f64.powi(e as i32))
+    } else {
+        format!("{r}e{e}")
+    }
+}
+
 /// The shape drawn at each point of a [`ScatterSeries`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Marker {
@@ -193,12 +215,15 @@ impl ScatterChart {
             .build_cartesian_2d(xr, yr)
             .map_err(draw_err)?;
         let mut mesh = chart.configure_mesh();
-        // As for log axes of line charts: decade labels only, no crowded light lines.
+        // As for log axes of line charts: no crowded light lines; and labels at 1, 2 and 5 times
+        // a power of ten only (plotters puts a key point at every integer multiple of the
+        // decade, whose labels overlap once the axis spans more than a decade).
+        let ticks = |v: &f64| log_tick(*v);
         if self.log_x {
-            mesh.x_max_light_lines(0);
+            mesh.x_max_light_lines(0).x_label_formatter(&ticks);
         }
         if self.log_y {
-            mesh.y_max_light_lines(0);
+            mesh.y_max_light_lines(0).y_label_formatter(&ticks);
         }
         mesh.x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
@@ -361,5 +386,17 @@ mod tests {
             let png = c.render_png(400, 300).unwrap();
             assert_eq!(&png[1..4], b"PNG");
         }
+    }
+
+    #[test]
+    fn log_axis_labels_only_one_two_five() {
+        assert_eq!(log_tick(1.0), "1");
+        assert_eq!(log_tick(0.5), "0.5");
+        assert_eq!(log_tick(20.0), "20");
+        assert_eq!(log_tick(3.0), "");
+        assert_eq!(log_tick(200_000.0), "2e5");
+        assert_eq!(log_tick(1e6), "1e6");
+        assert_eq!(log_tick(0.999_999_999_9 * 1e3), "1000");
+        assert_eq!(log_tick(0.0), "");
     }
 }
