@@ -17,6 +17,9 @@
 //! - [`align`]: rotation of one parametrization onto another by their normal fields (coarse
 //!   search + geodesic descent on SO(3));
 //! - [`kendall`]: Kendall shape space of point clouds in correspondence;
+//! - [`register`]: dense correspondence, a bijective non-rigid warp of one parametrization
+//!   onto another (heat kernel signatures, spherical-harmonic vector fields), pairwise and
+//!   groupwise;
 //! - [`plot`]: line charts and histograms as PNG (convergence curves, ablation summaries).
 //! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
 //!   textured OBJ + MTL + PNG;
@@ -36,6 +39,7 @@ pub mod mesh;
 pub mod param;
 pub mod pipeline;
 pub mod plot;
+pub mod register;
 pub mod remesh;
 pub mod render;
 pub mod shapes;

@@ -52,6 +52,8 @@ __all__ = [
     "parametrize",
     "remesh",
     "align",
+    "register",
+    "register_group",
     "distance",
     "distance_matrix",
     "mean",
@@ -276,6 +278,75 @@ def align(
     return sb, json.loads(stats)
 
 
+def register(
+    VA: ArrayLike,
+    FA: ArrayLike,
+    SA: ArrayLike,
+    VB: ArrayLike,
+    FB: ArrayLike,
+    SB: ArrayLike,
+    level: int = 5,
+    **options: Any,
+) -> Tuple[np.ndarray, Dict[str, Any]]:
+    """Registers B's parametrization onto A's (``sphereshape register``): the rigid alignment
+    (normal fields on K of level ``level``; every screened candidate rotation rescored by the
+    first warp step), then a warp of the sphere, composed of steps normalize(p + Σ c_j e_j(p))
+    along gradients of spherical harmonics, fitted by L-BFGS so that B's heat kernel signatures
+    (Sun, Ovsjanikov & Guibas 2009, from Laplace–Beltrami eigenpairs) land on A's, and a
+    flip-free final step. Vertex indices are never compared across A and B.
+
+    Returns ``(SB_registered, stats)``: B's new sphere points (``#V_B by 3``, unit norm, B's
+    faces), a bijective map (no flipped face, cover degree 1), and the stats of ``sphereshape
+    register`` (``time_s``, ``iterations``, ``objective_before``/``objective_after``,
+    ``flips``, ``log2_before``/``log2_after``, ``rotation``, ``options``, ...).
+
+    Other ``options`` (Rust ``RegisterOptions``): ``eigenpairs`` (100), ``times`` (8),
+    ``sample_level`` (4), ``schedule`` (list of ``{"degree", "lambda"}``), ``barrier``,
+    ``max_iterations``, ``untangle_weight``, ``align`` (options of :func:`align`), ...
+    """
+    o = dict(options)
+    al = dict(o.get("align", {}))
+    al["level"] = int(level)
+    o["align"] = al
+    sb, stats = _rs.register(
+        _points(VA, "VA"), _faces(FA, "FA"), _points(SA, "SA"),
+        _points(VB, "VB"), _faces(FB, "FB"), _points(SB, "SB"),
+        _opts(o),
+    )
+    return sb, json.loads(stats)
+
+
+def register_group(
+    members: Sequence[Tuple[ArrayLike, ArrayLike, ArrayLike]],
+    level: int = 5,
+    max_rounds: int = _UNSET,
+    tol: float = _UNSET,
+    **pairwise: Any,
+) -> Dict[str, Any]:
+    """Groupwise registration of a family ``members`` of ``(V, F, S)`` (mesh and its sphere
+    points; any connectivity, at least two): every member registered to the first, then, for up
+    to ``max_rounds`` rounds (default 2), every member registered to the Karcher mean of the
+    current remeshes over K of level ``level``, until successive means are closer than ``tol``
+    (Kendall ρ, default 1e-3), so the result does not depend on which member comes first.
+    ``pairwise``: options of :func:`register` (Rust ``RegisterOptions``).
+
+    Returns a dict: ``spheres`` (per member its registered sphere points, ``#V by 3``, bijective
+    on its faces), ``mean`` (the final Karcher mean pre-shape, ``#K by 3``), ``remeshes``
+    (``members by #K by 3``, in correspondence through K) and ``stats`` (``rounds``, ``flips``,
+    ``time_s``, ``options``, ...).
+    """
+    o = {"level": int(level), "max_rounds": max_rounds, "tol": tol}
+    if pairwise:
+        o["pairwise"] = dict(pairwise)
+    ms = [(_points(v, f"member {i} V"), _faces(f, f"member {i} F"), _points(s, f"member {i} S"))
+          for i, (v, f, s) in enumerate(members)]
+    spheres, mean, remeshes, stats = _rs.register_group(ms, _opts(o))
+    st = json.loads(stats)
+    rec = st.pop("record")
+    rec["options"] = st["options"]
+    return {"spheres": spheres, "mean": mean, "remeshes": remeshes, "stats": rec}
+
+
 def _clouds(clouds: Sequence[ArrayLike]) -> List[np.ndarray]:
     return [_points(c, f"cloud {i}") for i, c in enumerate(clouds)]
 
@@ -345,28 +416,36 @@ def chain(
     param: Optional[Dict[str, Any]] = None,
     align: Optional[Dict[str, Any]] = None,
     normals: str = "vertex",
+    register: Optional[Dict[str, Any]] = None,
 ) -> Tuple[List[Dict[str, Any]], Mesh, Dict[str, Any]]:
     """Raw meshes of any connectivity through the pipeline: each is parametrized (``param``:
     options of :func:`parametrize`, except that ``remesh`` defaults to ``None``, the pure log²
     energy, whose maps of different poses correspond; see ``family_param_options`` in the Rust
     docs), its parametrization aligned to the first mesh's (``align``:
     options of :func:`align`, on K of level min(level, 5)) and remeshed over the icosphere K of
-    ``level``. Vertex indices are never compared across meshes.
+    ``level``. With ``register`` (options of :func:`register_group`, ``{}`` for its defaults;
+    at least two meshes), the family is registered groupwise after the alignment and every
+    member is remeshed through its registered map. Vertex indices are never compared across
+    meshes.
 
     Returns ``(members, K, stats)``: per mesh a dict with ``sphere``, ``aligned_sphere``
-    (``#V by 3``), ``points`` and ``normals`` (``#K by 3``, in correspondence across members);
-    ``K = (V_K, F_K)``; ``stats["members"]`` per mesh (``param``, ``align``, ``warnings``,
-    ``rotation``, ``time_s``).
+    (``#V by 3``), ``points`` and ``normals`` (``#K by 3``, in correspondence across members),
+    and with ``register`` its ``registered_sphere`` (``#V by 3``); ``K = (V_K, F_K)``;
+    ``stats["members"]`` per mesh (``param``, ``align``, ``warnings``, ``rotation``,
+    ``time_s``), ``stats["registration"]`` the groupwise record (or ``None``).
     """
     o = {"level": int(level), "normals": normals}
     if param:
         o["param"] = {"remesh": None, **dict(param)}
     if align:
         o["align"] = dict(align)
+    if register is not None:
+        o["register"] = dict(register)
     ms = [(_points(v, f"mesh {i} V"), _faces(f, f"mesh {i} F")) for i, (v, f) in enumerate(meshes)]
     members, k, stats = _rs.chain(ms, _opts(o))
-    keys = ("sphere", "aligned_sphere", "points", "normals")
-    return [dict(zip(keys, m)) for m in members], k, json.loads(stats)
+    keys = ("sphere", "aligned_sphere", "points", "normals", "registered_sphere")
+    out = [{key: a for key, a in zip(keys, m) if a is not None} for m in members]
+    return out, k, json.loads(stats)
 
 
 def ablate(
@@ -573,7 +652,8 @@ def study(
 
 
 def defaults() -> Dict[str, Any]:
-    """The default options of every stage (``parametrize``, ``align``, ``chain``, ``ablate``,
-    ``mean``, ``render``), as the Rust library defines them."""
+    """The default options of every stage (``parametrize``, ``align``, ``register``,
+    ``register_group``, ``chain``, ``ablate``, ``mean``, ``render``, ``study``), as the Rust
+    library defines them."""
     return json.loads(_rs.default_options())
 

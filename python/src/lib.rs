@@ -366,6 +366,86 @@ fn align<'py>(
     Ok((points_array(py, &aligned), stats))
 }
 
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn register<'py>(
+    py: Python<'py>,
+    va: PyReadonlyArray2<'_, f64>,
+    fa: PyReadonlyArray2<'_, i64>,
+    sa: PyReadonlyArray2<'_, f64>,
+    vb: PyReadonlyArray2<'_, f64>,
+    fb: PyReadonlyArray2<'_, i64>,
+    sb: PyReadonlyArray2<'_, f64>,
+    options: &str,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
+    let a = mesh_of(&va, &fa, "A")?;
+    let b = mesh_of(&vb, &fb, "B")?;
+    let sa = points(&sa.as_array(), "A's sphere points")?;
+    let sb = points(&sb.as_array(), "B's sphere points")?;
+    let opts: sphereshape::register::RegisterOptions = options_or(options, "register options")?;
+    let (sphere, stats) = detached(py, || {
+        use sphereshape::remesh::ParametrizedSurface;
+        opts.validate().map_err(value)?;
+        let pa = ParametrizedSurface::from_points(a, sa)
+            .map_err(|e| Failure::Value(format!("A: {e}")))?;
+        let pb = ParametrizedSurface::from_points(b, sb)
+            .map_err(|e| Failure::Value(format!("B: {e}")))?;
+        let r = sphereshape::register::register(&pa, &pb, &opts).map_err(value)?;
+        let stats = to_json(&r)?;
+        Ok((r.sphere, stats))
+    })?;
+    Ok((points_array(py, &sphere), stats))
+}
+
+type GroupOut<'py> = (
+    Vec<Bound<'py, PyArray2<f64>>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    String,
+);
+
+#[pyfunction]
+fn register_group<'py>(
+    py: Python<'py>,
+    members: Vec<(
+        PyReadonlyArray2<'py, f64>,
+        PyReadonlyArray2<'py, i64>,
+        PyReadonlyArray2<'py, f64>,
+    )>,
+    options: &str,
+) -> PyResult<GroupOut<'py>> {
+    let opts: sphereshape::register::group::GroupOptions =
+        options_or(options, "register_group options")?;
+    let mut ms = Vec::with_capacity(members.len());
+    for (i, (v, f, s)) in members.iter().enumerate() {
+        ms.push((
+            mesh_of(v, f, &format!("member {i}"))?,
+            points(&s.as_array(), &format!("member {i} sphere points"))?,
+        ));
+    }
+    let g = detached(py, || {
+        let surfaces: Vec<sphereshape::remesh::ParametrizedSurface> = ms
+            .into_iter()
+            .enumerate()
+            .map(|(i, (m, s))| {
+                sphereshape::remesh::ParametrizedSurface::from_points(m, s)
+                    .map_err(|e| Failure::Value(format!("member {i}: {e}")))
+            })
+            .collect::<R<_>>()?;
+        sphereshape::register::group::register_group(&surfaces, &opts).map_err(value)
+    })?;
+    let stats = serde_json::json!({
+        "record": g,
+        "options": opts,
+    });
+    Ok((
+        g.spheres.iter().map(|s| points_array(py, s)).collect(),
+        points_array(py, &g.mean),
+        clouds_array(py, &g.remeshes),
+        to_json(&stats)?,
+    ))
+}
+
 fn cloud_list(clouds: Vec<PyReadonlyArray2<'_, f64>>) -> R<Vec<Vec<[f64; 3]>>> {
     clouds
         .iter()
@@ -629,9 +709,11 @@ fn scatter_chart(
         "lower-right" => L::LowerRight,
         "lower-left" => L::LowerLeft,
         "hidden" => L::Hidden,
-        other => return Err(PyErr::from(value(format!(
+        other => {
+            return Err(PyErr::from(value(format!(
             "legend {other:?}: expected upper-right, upper-left, lower-right, lower-left or hidden"
-        )))),
+        ))))
+        }
     };
     c.x_label = x_label.to_string();
     c.y_label = y_label.to_string();
@@ -653,12 +735,14 @@ fn scatter_chart(
     detached(py, || c.write_png(&path, 900, 600).map_err(value))
 }
 
-/// Per member: sphere points, aligned sphere points, remesh positions, remesh normals.
+/// Per member: sphere points, aligned sphere points, remesh positions, remesh normals, and the
+/// registered sphere points with the chain's `register` option.
 type MemberArrays<'py> = (
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
+    Option<Bound<'py, PyArray2<f64>>>,
 );
 type ChainOut<'py> = (Vec<MemberArrays<'py>>, MeshArrays<'py>, String);
 
@@ -684,6 +768,7 @@ fn chain<'py>(
             points_array(py, &m.aligned_sphere()),
             points_array(py, m.remesh.mesh.positions()),
             points_array(py, &m.remesh.normals),
+            m.registered.as_ref().map(|r| points_array(py, r)),
         ));
         stats.push(serde_json::json!({
             "param": m.parametrization.report(mesh.num_faces(), &opts.param),
@@ -696,6 +781,7 @@ fn chain<'py>(
     let j = serde_json::json!({
         "level": c.level,
         "members": stats,
+        "registration": c.registration,
         "time_s": c.time_s,
         "options": opts,
     });
@@ -912,6 +998,8 @@ fn default_options() -> PyResult<String> {
         "parametrize": sphereshape::param::ParamOptions::default(),
         "align": sphereshape::align::AlignOptions::default(),
         "chain": sphereshape::pipeline::ChainOptions::default(),
+        "register": sphereshape::register::RegisterOptions::default(),
+        "register_group": sphereshape::register::group::GroupOptions::default(),
         "ablate": sphereshape::pipeline::AblationOptions::default(),
         "mean": sphereshape::kendall::MeanOptions::default(),
         "render": sphereshape::render::RenderOptions::default(),
@@ -934,6 +1022,8 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(parametrize, m)?)?;
     m.add_function(wrap_pyfunction!(remesh, m)?)?;
     m.add_function(wrap_pyfunction!(align, m)?)?;
+    m.add_function(wrap_pyfunction!(register, m)?)?;
+    m.add_function(wrap_pyfunction!(register_group, m)?)?;
     m.add_function(wrap_pyfunction!(distance, m)?)?;
     m.add_function(wrap_pyfunction!(distance_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(mean, m)?)?;

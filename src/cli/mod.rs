@@ -14,6 +14,7 @@ mod mean;
 mod param;
 mod pca;
 mod progress;
+mod register;
 mod remesh;
 mod render;
 mod shapes;
@@ -82,6 +83,9 @@ enum Command {
     /// Align B's parametrization to A's by a rotation R̂ of the sphere that matches their
     /// normal fields (coarse search over rotations, then geodesic descent on SO(3)).
     Align(align::Args),
+    /// Register B's parametrization onto A's: rigid alignment, then a bijective warp of the
+    /// sphere matching heat kernel signatures (dense correspondence).
+    Register(register::Args),
     /// Write the unit icosphere K of a given level (10·4^L + 2 vertices, fixed vertex order).
     Icosphere(icosphere::Args),
     /// Ablation: every energy × flattening × sliver-guard combination on every mesh, each
@@ -142,6 +146,7 @@ pub fn run() -> ExitCode {
         Command::Param(a) => param::run(a, &progress),
         Command::Remesh(a) => remesh::run(a),
         Command::Align(a) => align::run(a, &progress),
+        Command::Register(a) => register::run(a, &progress),
         Command::Demo(a) => demo::run(a, &progress),
         Command::Study(a) => study::run(a, &progress),
         Command::Ablate(a) => ablate::run(a, &progress),
@@ -185,6 +190,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
                 .is_some_and(ParamError::is_invalid_surface)
             || c.downcast_ref::<PipelineError>()
                 .is_some_and(PipelineError::is_invalid_surface)
+            || c.downcast_ref::<sphereshape::register::RegisterError>()
+                .is_some_and(sphereshape::register::RegisterError::is_failed_check)
     });
     if invalid {
         1

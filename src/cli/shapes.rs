@@ -33,6 +33,12 @@ pub struct ShapeArgs {
     /// (`NAME_aligned_sphere.obj`) and remesh over K (`NAME_kL.obj`, `NAME_kL.npy`) into DIR.
     #[arg(long, value_name = "DIR", requires = "chain")]
     pub chain_dir: Option<PathBuf>,
+    /// With `--chain`: register the family groupwise after the alignment (every member
+    /// registered to the first, then to the family's evolving Karcher mean; `register`
+    /// defaults) and remesh each input through its registered map (also written as
+    /// `NAME_registered_sphere.obj` with `--chain-dir`).
+    #[arg(long, requires = "chain")]
+    pub register: bool,
 }
 
 /// Loads the inputs as shapes in correspondence: files (meshes of one connectivity, `.npy`
@@ -60,6 +66,9 @@ pub fn load(
     let names: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
     let opts = ChainOptions {
         level,
+        register: args
+            .register
+            .then(sphereshape::register::group::GroupOptions::default),
         ..ChainOptions::default()
     };
     let chain = chain_with_progress(&meshes, &opts, progress).map_err(|e| match e {
@@ -91,6 +100,12 @@ pub fn load(
                 &d.join(format!("{stem}_aligned_sphere.obj")),
                 &mesh.with_positions(m.aligned_sphere())?,
             )?;
+            if let Some(r) = &m.registered {
+                write_mesh(
+                    &d.join(format!("{stem}_registered_sphere.obj")),
+                    &mesh.with_positions(r.clone())?,
+                )?;
+            }
             write_mesh(&d.join(format!("{stem}_k{level}.obj")), &m.remesh.mesh)?;
             write_npy_positions(
                 &d.join(format!("{stem}_k{level}.npy")),
@@ -99,9 +114,17 @@ pub fn load(
         }
     }
     println!(
-        "chain: {} inputs parametrized, aligned to {} and remeshed over K level {level} ({} points) in {:.2} s",
+        "chain: {} inputs parametrized, aligned to {}{} and remeshed over K level {level} ({} points) in {:.2} s",
         inputs.len(),
         inputs[0].display(),
+        match &chain.registration {
+            Some(r) => format!(
+                ", registered groupwise ({} rounds, {:.2} s)",
+                r.rounds.len(),
+                r.time_s
+            ),
+            None => String::new(),
+        },
         chain.k.num_vertices(),
         chain.time_s
     );

@@ -33,7 +33,7 @@ mod lbfgs;
 mod level;
 pub mod metrics;
 mod objective;
-mod optimize;
+pub(crate) mod optimize;
 mod options;
 pub mod pareto;
 mod polish;

@@ -1,7 +1,9 @@
 //! Raw meshes through the whole pipeline: parametrize each, align each parametrization to the
 //! first one's, remesh each over the icosphere K. The remeshes are ordered point clouds in
 //! correspondence through K (vertex v of every remesh sits at K's point v of its aligned
-//! parametrization), ready for [`crate::kendall`].
+//! parametrization), ready for [`crate::kendall`]. With [`ChainOptions::register`], the
+//! family is registered groupwise after the alignment ([`crate::register::group`]) and every
+//! member is remeshed through its registered map instead.
 //!
 //! The algorithms never compare vertex indices across inputs: the meshes may have any
 //! connectivity.
@@ -11,6 +13,7 @@ use crate::align::{align_to, AlignOptions, AlignResult, AlignTarget};
 use crate::mesh::Mesh;
 use crate::param::{parametrize_with_progress, ParamOptions, Parametrization};
 use crate::progress::{Progress, Silent};
+use crate::register::group::{register_group_with_progress, GroupOptions, GroupRegistration};
 use crate::remesh::{remesh, NormalSource, ParametrizedSurface, Remesh};
 use crate::sphere::icosphere;
 use crate::sphere::rotation::{mat_t_vec, Mat3, IDENTITY};
@@ -50,6 +53,9 @@ pub struct ChainOptions {
     pub align: AlignOptions,
     /// Normals carried to K with every remesh (default: interpolated vertex normals).
     pub normals: NormalSource,
+    /// Groupwise registration of the family after the alignment (default None: the rigid
+    /// chain). Its K level is set to `level`.
+    pub register: Option<GroupOptions>,
 }
 
 impl Default for ChainOptions {
@@ -59,6 +65,7 @@ impl Default for ChainOptions {
             param: family_param_options(),
             align: AlignOptions::default(),
             normals: NormalSource::Vertex,
+            register: None,
         }
     }
 }
@@ -72,6 +79,9 @@ pub struct ChainMember {
     pub rotation: Mat3,
     /// The alignment (absent for the first input, the reference).
     pub alignment: Option<AlignResult>,
+    /// Its registered sphere points (#V by 3, with [`ChainOptions::register`]): the remesh is
+    /// taken through them.
+    pub registered: Option<Vec<[f64; 3]>>,
     /// Its remesh over K through the aligned parametrization: positions φ(R̂ᵀv) (#K by 3) with
     /// K's faces, and normals.
     pub remesh: Remesh,
@@ -80,6 +90,14 @@ pub struct ChainMember {
 }
 
 impl ChainMember {
+    /// The sphere points the remesh was taken through: the registered ones with
+    /// [`ChainOptions::register`], else the aligned ones (#V by 3, the input's vertex order).
+    pub fn final_sphere(&self) -> Vec<[f64; 3]> {
+        self.registered
+            .clone()
+            .unwrap_or_else(|| self.aligned_sphere())
+    }
+
     /// The aligned sphere points R̂ s (#V by 3, the input's vertex order).
     pub fn aligned_sphere(&self) -> Vec<[f64; 3]> {
         self.parametrization
@@ -99,6 +117,8 @@ pub struct Chain {
     pub k: Mesh,
     /// One member per input, in input order.
     pub members: Vec<ChainMember>,
+    /// The groupwise registration's record (with [`ChainOptions::register`]).
+    pub registration: Option<GroupRegistration>,
     /// Wall time, seconds.
     pub time_s: f64,
 }
@@ -113,7 +133,8 @@ impl Chain {
     }
 }
 
-/// Runs the chain on `meshes` (closed genus-0 surfaces of any connectivity; at least one): each
+/// Runs the chain on `meshes` (closed genus-0 surfaces of any connectivity; at least one, two
+/// with [`ChainOptions::register`]): each
 /// is parametrized (`opts.param`), its parametrization aligned to the first input's
 /// (`opts.align`, on K of level `min(opts.level, opts.align.level)`) and remeshed over K of
 /// level `opts.level`. Errors name the input ([`PipelineError::Input`]).
@@ -134,8 +155,17 @@ pub fn chain_with_progress(
             needed: 1,
         });
     }
+    if opts.register.is_some() && meshes.len() < 2 {
+        return Err(PipelineError::TooFewInputs {
+            given: meshes.len(),
+            needed: 2,
+        });
+    }
     opts.param.validate()?;
     opts.align.validate()?;
+    if let Some(g) = &opts.register {
+        g.pairwise.validate()?;
+    }
     let t0 = Instant::now();
     let k = icosphere(opts.level)?;
     let align_level = opts.level.min(opts.align.level);
@@ -148,10 +178,32 @@ pub fn chain_with_progress(
         progress.end();
         members.push(member?);
     }
+    let registration = match &opts.register {
+        None => None,
+        Some(g) => {
+            let g = GroupOptions {
+                level: opts.level,
+                ..g.clone()
+            };
+            let surfaces: Vec<ParametrizedSurface> = meshes
+                .iter()
+                .zip(&members)
+                .map(|(m, c)| ParametrizedSurface::from_points(m.clone(), c.aligned_sphere()))
+                .collect::<Result<_, _>>()?;
+            let r = register_group_with_progress(&surfaces, &g, progress)?;
+            for ((member, ps), sphere) in members.iter_mut().zip(&surfaces).zip(&r.spheres) {
+                let reg = ParametrizedSurface::from_points(ps.surface.clone(), sphere.clone())?;
+                member.remesh = remesh(&reg, &k, opts.normals)?;
+                member.registered = Some(sphere.clone());
+            }
+            Some(r)
+        }
+    };
     Ok(Chain {
         level: opts.level,
         k,
         members,
+        registration,
         time_s: t0.elapsed().as_secs_f64(),
     })
 }
@@ -191,6 +243,7 @@ fn run_member(
         parametrization,
         rotation,
         alignment,
+        registered: None,
         remesh,
         time_s: t0.elapsed().as_secs_f64(),
     })

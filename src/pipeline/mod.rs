@@ -3,8 +3,9 @@
 //!
 //! - [`chain`](mod@chain): raw closed genus-0 meshes of any connectivity → parametrization
 //!   ([`crate::param`]) → alignment of every parametrization to the first one's
-//!   ([`crate::align`]) → remesh over one icosphere K ([`crate::remesh`]): ordered point clouds
-//!   in correspondence, the input of Kendall shape analysis ([`crate::kendall`]).
+//!   ([`crate::align`]) or, optionally, groupwise registration of the family
+//!   ([`crate::register::group`]) → remesh over one icosphere K ([`crate::remesh`]): ordered
+//!   point clouds in correspondence, the input of Kendall shape analysis ([`crate::kendall`]).
 //! - [`shapes`]: shapes in correspondence from meshes sharing one connectivity or `.npy` clouds
 //!   (with the correspondence check), and recognition of the icosphere K a set of shapes lives
 //!   over.
@@ -68,6 +69,9 @@ pub enum PipelineError {
     /// The alignment stage.
     #[error(transparent)]
     Align(#[from] AlignError),
+    /// The registration stage.
+    #[error(transparent)]
+    Register(#[from] crate::register::RegisterError),
     /// The shape-space stage.
     #[error(transparent)]
     Kendall(#[from] KendallError),

@@ -1,0 +1,283 @@
+//! Groupwise registration: every member of a family registered to the family's own evolving
+//! template, so that the result does not depend on which member comes first.
+//!
+//! 1. Features: every member's Laplace–Beltrami eigenpairs, once (members in parallel, each
+//!    solve sequential), and its heat kernel signatures at the diffusion times of the first
+//!    member, so that all members' features are comparable.
+//! 2. Round 0 (the chain): every member after the first is registered to the first
+//!    ([`super::register_to`] with the first member prepared once: rigid stage included); the
+//!    first keeps its map.
+//! 3. Template: the features of the template at the vertices v of K (level
+//!    [`GroupOptions::level`]) are the mean over the members of each member's features at its
+//!    registered map, F_T(v) = (1/n) Σ_i F_i(φ_i'(v)); its shape is the Karcher mean
+//!    ([`crate::kendall::karcher_mean`], O(3)) of the members remeshed over K through their maps.
+//!    Both live on K, whose own points are the template's parametrization.
+//! 4. Rounds 1, 2, ...: every member is registered to the template by the warp schedule from its
+//!    current map (no rigid stage: the maps are already in the template's frame), then the
+//!    template is recomputed; stop when the Kendall distance ρ between successive means is below
+//!    [`GroupOptions::tol`] or after [`GroupOptions::max_rounds`] rounds.
+//!
+//! Members are registered in parallel (rayon tasks); each registration is deterministic and
+//! independent of the others, so the result does not depend on the thread count.
+
+use super::features::{diffusion_times, heat_signatures, spectrum, Spectrum};
+use super::objective::FeatureField;
+use super::{
+    flat, register_fields, register_prepared, sample_field, RegisterError, RegisterOptions,
+    RegisterTarget,
+};
+use crate::align::AlignTarget;
+use crate::kendall::align::Group;
+use crate::kendall::{distance, karcher_mean, Kind, MeanOptions};
+use crate::mesh::Mesh;
+use crate::progress::{Progress, Silent};
+use crate::remesh::{remesh, NormalSource, ParametrizedSurface};
+use crate::sphere::icosphere::icosphere;
+use crate::sphere::rotation::IDENTITY;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Options of [`register_group`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GroupOptions {
+    /// Options of each pairwise registration (default [`RegisterOptions::default`]).
+    pub pairwise: RegisterOptions,
+    /// Level of K for the template's features and the Karcher mean (default 5, the level the
+    /// targets are stated at).
+    pub level: u32,
+    /// Rounds against the template after the chain (default 2).
+    pub max_rounds: usize,
+    /// Stop when successive means are closer than this Kendall ρ (default 1e-3 rad).
+    pub tol: f64,
+}
+
+impl Default for GroupOptions {
+    fn default() -> Self {
+        GroupOptions {
+            pairwise: RegisterOptions::default(),
+            level: 5,
+            max_rounds: 2,
+            tol: 1e-3,
+        }
+    }
+}
+
+/// One round of [`register_group`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Round {
+    /// Kendall ρ between this round's mean and the previous one (NaN for the chain).
+    pub mean_change: f64,
+    /// Largest ρ of a member to the mean.
+    pub max_rho: f64,
+    /// Untangling failures (members whose map came from the fallback projection).
+    pub fallbacks: usize,
+    /// Seconds.
+    pub time_s: f64,
+}
+
+/// Result of [`register_group`].
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupRegistration {
+    /// Every member's registered sphere points (its vertex order and faces).
+    #[serde(skip)]
+    pub spheres: Vec<Vec<[f64; 3]>>,
+    /// The final Karcher mean pre-shape over K (#K by 3).
+    #[serde(skip)]
+    pub mean: Vec<[f64; 3]>,
+    /// Every member's remesh over K through its registered map (#K by 3 each).
+    #[serde(skip)]
+    pub remeshes: Vec<Vec<[f64; 3]>>,
+    /// The Karcher mean of round 0 (every member registered to the first) over K.
+    #[serde(skip)]
+    pub chain_mean: Vec<[f64; 3]>,
+    /// Per round (the chain first).
+    pub rounds: Vec<Round>,
+    /// Flipped faces summed over the members' final maps (0).
+    pub flips: usize,
+    /// Seconds for the eigenpairs of every member.
+    pub features_time_s: f64,
+    /// Seconds in all.
+    pub time_s: f64,
+}
+
+/// The members at their current maps, their remeshes over K and the Karcher mean.
+type Template = (
+    Vec<ParametrizedSurface>,
+    Vec<Vec<[f64; 3]>>,
+    crate::kendall::MeanResult,
+);
+
+/// Remeshes and the Karcher mean of the members at their maps `spheres`.
+fn mean_of(
+    members: &[ParametrizedSurface],
+    spheres: &[Vec<[f64; 3]>],
+    k: &Mesh,
+) -> Result<Template, RegisterError> {
+    let parts: Vec<(ParametrizedSurface, Vec<[f64; 3]>)> = members
+        .par_iter()
+        .zip(spheres)
+        .map(|(m, s)| {
+            let sm = m
+                .surface
+                .with_positions(s.clone())
+                .map_err(crate::remesh::RemeshError::from)?;
+            let ps = ParametrizedSurface::new(m.surface.clone(), &sm)?;
+            let cloud = remesh(&ps, k, NormalSource::Vertex)?
+                .mesh
+                .positions()
+                .to_vec();
+            Ok((ps, cloud))
+        })
+        .collect::<Result<_, RegisterError>>()?;
+    let (pss, clouds): (Vec<_>, Vec<_>) = parts.into_iter().unzip();
+    let mean = karcher_mean(&clouds, Group::O3, &MeanOptions::default())?;
+    Ok((pss, clouds, mean))
+}
+
+/// Registers every member to the family's evolving template (see the module documentation).
+/// `members`: the surfaces with their parametrizations (any connectivity each).
+pub fn register_group(
+    members: &[ParametrizedSurface],
+    opts: &GroupOptions,
+) -> Result<GroupRegistration, RegisterError> {
+    register_group_with_progress(members, opts, &Silent)
+}
+
+/// [`register_group`] reporting its phases ("eigenpairs", "chain", "round 1", ...) to
+/// `progress`, one step per member.
+pub fn register_group_with_progress(
+    members: &[ParametrizedSurface],
+    opts: &GroupOptions,
+    progress: &dyn Progress,
+) -> Result<GroupRegistration, RegisterError> {
+    let t0 = Instant::now();
+    if members.len() < 2 {
+        return Err(RegisterError::TooFewMembers(members.len()));
+    }
+    let po = &opts.pairwise;
+    po.validate()?;
+    let k = icosphere(opts.level)?;
+    let n = members.len();
+    progress.begin("eigenpairs", Some(n as u64));
+    let specs: Vec<Spectrum> = members
+        .par_iter()
+        .enumerate()
+        .map(|(i, m)| spectrum(&m.surface, po.eigenpairs, i))
+        .collect::<Result<_, _>>()?;
+    progress.end();
+    let features_time_s = t0.elapsed().as_secs_f64();
+    let times = diffusion_times(&specs[0], po.times);
+    let feats: Vec<Vec<f64>> = specs
+        .par_iter()
+        .map(|s| flat(&heat_signatures(s, &times)))
+        .collect();
+    let dim = times.len();
+    // Round 0: the chain to the first member, prepared once.
+    let tr = Instant::now();
+    let target = RegisterTarget {
+        surface: &members[0],
+        align: AlignTarget::new(&members[0], po.align.level, po.align.normals)?,
+        times: times.clone(),
+        features: feats[0].clone(),
+    };
+    progress.begin("chain", Some(n as u64 - 1));
+    let chain: Vec<super::Registration> = members[1..]
+        .par_iter()
+        .zip(&specs[1..])
+        .map(|(b, sb)| register_prepared(&target, b, sb, po, &Silent))
+        .collect::<Result<_, _>>()?;
+    progress.end();
+    let mut fallbacks = chain
+        .iter()
+        .filter(|r| r.final_step.projection.is_some())
+        .count();
+    let mut spheres: Vec<Vec<[f64; 3]>> = vec![members[0].locator.points().to_vec()];
+    spheres.extend(chain.into_iter().map(|r| r.sphere));
+    let (mut pss, mut clouds, mut mean) = mean_of(members, &spheres, &k)?;
+    let chain_mean = mean.mean.clone();
+    let mut rounds = vec![Round {
+        mean_change: f64::NAN,
+        max_rho: mean.max_distance,
+        fallbacks,
+        time_s: tr.elapsed().as_secs_f64(),
+    }];
+    let ks = icosphere(po.sample_level)?;
+    for round in 0..opts.max_rounds {
+        let tr = Instant::now();
+        // Template features on K: the mean of the members' features at their maps.
+        let sampled: Vec<Vec<f64>> = pss
+            .par_iter()
+            .zip(&feats)
+            .map(|(ps, f)| {
+                let field = FeatureField {
+                    locator: &ps.locator,
+                    values: f,
+                    dim,
+                };
+                sample_field(&field, k.positions())
+            })
+            .collect();
+        let mut tf = vec![0.0; k.num_vertices() * dim];
+        for s in &sampled {
+            for (t, x) in tf.iter_mut().zip(s) {
+                *t += x / n as f64;
+            }
+        }
+        let mean_mesh = k
+            .with_positions(mean.mean.clone())
+            .map_err(crate::remesh::RemeshError::from)?;
+        let template = ParametrizedSurface::new(mean_mesh, &k)?;
+        let tfield = FeatureField {
+            locator: &template.locator,
+            values: &tf,
+            dim,
+        };
+        progress.begin(&format!("round {}", round + 1), Some(n as u64));
+        let next: Vec<super::Registration> = pss
+            .par_iter()
+            .zip(&feats)
+            .map(|(ps, f)| {
+                let field = FeatureField {
+                    locator: &ps.locator,
+                    values: f,
+                    dim,
+                };
+                register_fields(&tfield, ps, &field, &ks, &[IDENTITY], 0, po, &Silent)
+            })
+            .collect::<Result<_, _>>()?;
+        progress.end();
+        fallbacks = next
+            .iter()
+            .filter(|r| r.final_step.projection.is_some())
+            .count();
+        spheres = next.into_iter().map(|r| r.sphere).collect();
+        let prev = mean.mean.clone();
+        (pss, clouds, mean) = mean_of(members, &spheres, &k)?;
+        let change = distance(&prev, &mean.mean, Group::O3, Kind::Riemannian)?;
+        rounds.push(Round {
+            mean_change: change,
+            max_rho: mean.max_distance,
+            fallbacks,
+            time_s: tr.elapsed().as_secs_f64(),
+        });
+        if change < opts.tol {
+            break;
+        }
+    }
+    let flips = pss
+        .par_iter()
+        .map(|p| super::map_metrics(&p.surface, p.locator.points()).flips)
+        .sum();
+    Ok(GroupRegistration {
+        spheres,
+        mean: mean.mean,
+        remeshes: clouds,
+        chain_mean,
+        rounds,
+        flips,
+        features_time_s,
+        time_s: t0.elapsed().as_secs_f64(),
+    })
+}
