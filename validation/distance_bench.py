@@ -131,10 +131,24 @@ def main():
                 pth = os.path.join(tmp, f"c{i}.npy")
                 np.save(pth, c_)
                 paths.append(pth)
-            t_in, D_in = timed(lambda: sd.distance_matrix(paths), a.repeats)
+            # Every run gets its own file names (hard links to the same files): Dask names a task
+            # by its arguments, so a repeat on the same paths could be served from the results
+            # of the previous run still held by the cluster instead of being computed.
+            runs = iter(range(10**6))
+
+            def fresh():
+                r = next(runs)
+                out = []
+                for pth in paths:
+                    q = f"{pth[:-4]}_{r}.npy"
+                    os.link(pth, q)
+                    out.append(q)
+                return out
+
+            t_in, D_in = timed(lambda: sd.distance_matrix(fresh()), a.repeats)
             with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, Client(cl) as client:
-                sd.distance_matrix(paths[:4], client=client)  # warm the workers
-                t_d, D_d = timed(lambda: sd.distance_matrix(paths, client=client), a.repeats)
+                sd.distance_matrix(fresh()[:4], client=client)  # warm the workers
+                t_d, D_d = timed(lambda: sd.distance_matrix(fresh(), client=client), a.repeats)
             dask_row = {"clouds": len(sub), "in_process_s": t_in, "dask_s": t_d, "ratio": t_d / t_in,
                         "bitwise_equal": bool(np.array_equal(D_in, D_d))}
     except ImportError:

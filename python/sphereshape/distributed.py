@@ -16,6 +16,7 @@ only the ``client=`` paths need it.
 from __future__ import annotations
 
 import json
+import math
 import os
 from typing import Any, Dict, List, Optional, Sequence, Union
 
@@ -26,10 +27,22 @@ from . import _points, _opts
 
 Cloud = Union[str, "os.PathLike[str]", np.ndarray]
 
-#: Clouds per tile side when ``block`` is not given: a 128 × 128 tile of 10,242-point clouds is
-#: 16,384 pairs, about 0.2 s of work on one core, so the ~1 ms per-task overhead of Dask is well
-#: below 1 % and a 1,000-cloud matrix is 36 tiles of the upper triangle.
-DEFAULT_BLOCK = 128
+#: The largest tile side chosen when ``block`` is not given: a task of 1,024 × 1,024 pairs of
+#: 10,242-point clouds holds its 2,048 clouds twice (as loaded and as pre-shapes), about 1 GB.
+MAX_BLOCK = 1024
+
+
+def default_block(k: int, workers: int) -> int:
+    """The tile side for ``k`` clouds on ``workers`` worker threads: the fewest tiles that give
+    every worker the same work. With ``s`` strips there are ``s`` diagonal tiles (half the pairs
+    of a full one) and ``s(s − 1)/2`` full ones, ``s²/2`` full tiles of work in all, so
+    ``s = ⌈√(2W)⌉`` gives each of ``W`` workers about one full tile (two workers: one takes the
+    full tile, the other both halves). Fewer, larger tiles read fewer files per pair (a tile of
+    side ``b`` reads ``2b`` clouds for ``b²`` pairs), up to :data:`MAX_BLOCK`. Measured on a
+    2-worker LocalCluster, 300 clouds: ``b = 150`` (3 tiles) took 1.41× the in-process time,
+    ``b = 128`` (6 tiles, the two workers waiting on the largest) 1.86×."""
+    s = max(math.ceil(math.sqrt(2 * max(workers, 1))), math.ceil(k / MAX_BLOCK), 1)
+    return max(1, math.ceil(k / s))
 
 
 def _load(c: Cloud) -> np.ndarray:
@@ -61,13 +74,13 @@ def distance_matrix(
 
     Without ``client``: in-process (the Rust kernel on all cores). With a
     ``dask.distributed.Client``: the upper triangle cut into ``block × block`` tiles (default
-    :data:`DEFAULT_BLOCK`), one task per tile; arrays are scattered to the workers once, paths
-    are loaded by the tasks. The result is bitwise identical either way.
+    :func:`default_block` of the client's worker threads), one task per tile; arrays are
+    scattered to the workers once, paths are loaded by the tasks. The result is bitwise identical either way.
     """
     k = len(clouds)
     if client is None:
         return _rs.distance_matrix([_load(c) for c in clouds], group, kind)
-    b = DEFAULT_BLOCK if block is None else int(block)
+    b = default_block(k, sum(client.nthreads().values())) if block is None else int(block)
     if b < 1:
         raise ValueError(f"block must be at least 1, got {block}")
     # Arrays go to the workers once (a future per cloud); paths travel as they are.
@@ -79,16 +92,19 @@ def distance_matrix(
         items.append(by_index.get(i, os.fspath(c) if not isinstance(c, np.ndarray) else c))
     starts = list(range(0, k, b))
     futures = {}
-    for a, r0 in enumerate(starts):
-        for c0 in starts[a:]:
-            rows = items[r0:r0 + b]
-            cols = items[c0:c0 + b]
-            futures[(r0, c0)] = client.submit(_tile, rows, r0, cols, c0, group, kind, pure=True)
+    # Full tiles first, then the diagonal ones (half the work each): the workers that finish
+    # early take the small tiles, so the largest task does not come last.
+    tiles = [(r0, c0) for a, r0 in enumerate(starts) for c0 in starts[a:]]
+    tiles.sort(key=lambda t: t[0] == t[1])
+    for r0, c0 in tiles:
+        rows = items[r0:r0 + b]
+        cols = items[c0:c0 + b]
+        futures[(r0, c0)] = client.submit(_tile, rows, r0, cols, c0, group, kind, pure=True)
     out = np.zeros((k, k))
     for (r0, c0), f in futures.items():
         t = f.result()
         out[r0:r0 + t.shape[0], c0:c0 + t.shape[1]] = t
-    # Mirror the upper triangle (the diagonal tiles computed both halves; keep i < j).
+    # Mirror the upper triangle (keep i < j of every tile).
     upper = np.triu(out, 1)
     return upper + upper.T
 
