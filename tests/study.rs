@@ -217,3 +217,46 @@ fn cli_exit_codes_and_a_folder_input() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("reference"));
 }
+
+#[test]
+fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
+    use sphereshape::align::AlignOptions;
+    use sphereshape::register::group::GroupOptions;
+    use sphereshape::register::RegisterOptions;
+    let d = common::tmpdir("study", "register");
+    let ins = inputs(&d);
+    let reg = StudyOptions {
+        register: Some(GroupOptions {
+            pairwise: RegisterOptions {
+                align: AlignOptions {
+                    level: 3,
+                    ..AlignOptions::default()
+                },
+                sample_level: 3,
+                eigenpairs: 30,
+                ..RegisterOptions::default()
+            },
+            max_rounds: 1,
+            ..GroupOptions::default()
+        }),
+        ..opts()
+    };
+    let rigid = study(&ins, &d.join("rigid"), &opts(), &Silent).unwrap();
+    let first = study(&ins, &d.join("reg"), &reg, &Silent).unwrap();
+    // The torus and the garbage file are still listed with their reasons.
+    assert_eq!(first.names, rigid.names);
+    assert!(first.shapes[3..].iter().all(|m| m.status == "failed"));
+    let stage = |s: &sphereshape::pipeline::StudySummary, name: &str| {
+        s.time_s.iter().find(|(n, _)| n == name).map(|(_, t)| *t)
+    };
+    assert!(stage(&rigid, "register").is_none());
+    assert!(stage(&first, "register").is_some());
+    // The registered maps move K's points on the members: other remeshes, other distances.
+    assert_ne!(first.distances, rigid.distances);
+    // A rerun takes the registered maps from the cache: the same bits, every remesh cached.
+    let again = study(&ins, &d.join("reg"), &reg, &Silent).unwrap();
+    assert_eq!(again.distances, first.distances);
+    assert!(again.shapes[..3]
+        .iter()
+        .all(|m| m.remesh.as_ref().unwrap().cached));
+}

@@ -42,6 +42,11 @@ pub struct Args {
     /// Skip the remesh quality of every member (Hausdorff distance, slivers).
     #[arg(long)]
     no_quality: bool,
+    /// Register the aligned members groupwise before remeshing them (a bijective warp of every
+    /// map towards the family's evolving Karcher mean: dense correspondence beyond a rotation;
+    /// about 5 s per member at level 5). The registered maps are cached.
+    #[arg(long)]
+    register: bool,
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
@@ -52,6 +57,9 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         jobs: a.jobs,
         pca_modes: a.pca_modes,
         quality: !a.no_quality,
+        register: a
+            .register
+            .then(sphereshape::register::group::GroupOptions::default),
         ..StudyOptions::default()
     };
     opts.validate()?;

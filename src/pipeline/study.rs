@@ -31,10 +31,11 @@ use crate::options::{require, OptionError};
 use crate::param::{parametrize, ParamOptions, ParamReport};
 use crate::procrustes::Group;
 use crate::progress::{Progress, Silent};
+use crate::register::group::{register_group_with_progress, GroupOptions};
 use crate::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
 use crate::render::{render, Panel, RenderOptions, View};
 use crate::sphere::icosphere;
-use crate::sphere::rotation::{mat_t_vec, Mat3, IDENTITY};
+use crate::sphere::rotation::{mat_t_vec, mat_vec, Mat3, IDENTITY};
 use crate::texture::{textured_mesh, Texture, TexturedMesh};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -70,6 +71,12 @@ pub struct StudyOptions {
     /// Compute the remesh quality (Hausdorff distance, slivers) of every member (default true:
     /// 0.1–0.3 s per member at level 5).
     pub quality: bool,
+    /// Groupwise registration of the aligned members before they are remeshed
+    /// ([`crate::register::group`]: every member registered to the family's evolving Karcher
+    /// mean over K; its K level is set to `level`). Default `None`: the rigid alignment only.
+    /// The registered maps are cached under the keys of every good member and the options, so
+    /// a change of one member registers the family again.
+    pub register: Option<GroupOptions>,
 }
 
 impl Default for StudyOptions {
@@ -84,6 +91,7 @@ impl Default for StudyOptions {
             pca_modes: 3,
             geodesic_frames: 5,
             quality: true,
+            register: None,
         }
     }
 }
@@ -612,7 +620,72 @@ pub fn study_members(
     }
     times.push(("align".to_string(), t.elapsed().as_secs_f64()));
 
-    // 3. Remesh over K through the aligned parametrization.
+    // 2b. With `register`: the aligned members registered groupwise; their registered maps
+    // (already in the reference's frame) replace the aligned ones.
+    let mut register_key = None;
+    if let Some(g) = &opts.register {
+        let t = Instant::now();
+        let g = GroupOptions {
+            level: opts.level,
+            ..g.clone()
+        };
+        let good: Vec<usize> = (0..work.len())
+            .filter(|&i| work[i].sphere.is_some())
+            .collect();
+        let mut parts = vec![serde_json::to_string(&g).unwrap_or_default()];
+        for &i in &good {
+            parts.push(work[i].param_key.clone().unwrap_or(Key(String::new())).0);
+            parts.push(serde_json::to_string(&work[i].rotation).unwrap_or_default());
+        }
+        let refs: Vec<&str> = parts.iter().map(String::as_str).collect();
+        let gk = key("register", &refs);
+        let member_key = |j: usize| Key(format!("{}-{j}", gk.0));
+        let cached: Option<Vec<Vec<[f64; 3]>>> = good
+            .iter()
+            .enumerate()
+            .map(|(j, &i)| {
+                let n = work[i].sphere.as_ref().map_or(0, Vec::len);
+                cache
+                    .get("register", &member_key(j), "bin")
+                    .and_then(|b| points_from_bytes(&b))
+                    .filter(|p| p.len() == n)
+            })
+            .collect();
+        let spheres = match cached {
+            Some(s) if good.len() >= 2 => s,
+            _ if good.len() < 2 => Vec::new(),
+            _ => {
+                let surfaces: Vec<ParametrizedSurface> = good
+                    .iter()
+                    .map(|&i| {
+                        let w = &work[i];
+                        let aligned = w
+                            .sphere
+                            .as_ref()
+                            .map(|s| s.iter().map(|p| mat_vec(&w.rotation, *p)).collect())
+                            .unwrap_or_default();
+                        ParametrizedSurface::from_points(
+                            w.mesh.clone().unwrap_or_else(|| k.clone()),
+                            aligned,
+                        )
+                    })
+                    .collect::<Result<_, _>>()?;
+                let r = register_group_with_progress(&surfaces, &g, progress)?;
+                for (j, sphere) in r.spheres.iter().enumerate() {
+                    cache.put("register", &member_key(j), "bin", &points_to_bytes(sphere))?;
+                }
+                r.spheres
+            }
+        };
+        for (&i, sphere) in good.iter().zip(spheres) {
+            work[i].sphere = Some(sphere);
+            work[i].rotation = IDENTITY;
+        }
+        register_key = Some(gk.0);
+        times.push(("register".to_string(), t.elapsed().as_secs_f64()));
+    }
+
+    // 3. Remesh over K through the aligned (or registered) parametrization.
     let t = Instant::now();
     let todo: Vec<usize> = (0..work.len())
         .filter(|&i| work[i].sphere.is_some())
@@ -626,7 +699,10 @@ pub fn study_members(
             let pk = w.param_key.clone().unwrap_or(Key(String::new()));
             let rot = serde_json::to_string(&w.rotation).unwrap_or_default();
             let q = opts.quality.to_string();
-            let rk = key("remesh", &[&pk.0, &rot, &level, &q]);
+            let rk = match &register_key {
+                None => key("remesh", &[&pk.0, &rot, &level, &q]),
+                Some(g) => key("remesh", &[&pk.0, &rot, &level, &q, g]),
+            };
             if let (Some(b), Some(j)) = (
                 cache.get("remesh", &rk, "bin"),
                 cache.get("remesh", &rk, "json"),
