@@ -3,17 +3,28 @@
 //! is the reference; every mesh must share its connectivity, used here for scoring only).
 //! Prints the Kendall distance ρ of the groupwise Karcher mean (K level 5) and of the rigid
 //! chain's mean to the mean of the true correspondence (every pose sampled at the reference's
-//! locations of K), and the time.
+//! locations of K), and the time. With `--out DIR` first, also writes the three means over K
+//! (`true_mean.obj`, `rigid_mean.obj`, `registered_mean.obj`, each optimally rotated onto the
+//! true one, at unit size) and every member's registered map (`member_NN_registered_sphere.obj`)
+//! for pictures.
 
 use sphereshape::align::{align_to, AlignOptions, AlignTarget};
-use sphereshape::kendall::{distance, karcher_mean, Group, Kind, MeanOptions};
+use sphereshape::kendall::{aligned_preshape, distance, karcher_mean, Group, Kind, MeanOptions};
 use sphereshape::register::group::{register_group, GroupOptions};
 use sphereshape::remesh::{interpolate, remesh, NormalSource, ParametrizedSurface};
 use sphereshape::sphere::icosphere::icosphere;
 use sphereshape::sphere::rotation::mat_vec;
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let out = if args.first().map(String::as_str) == Some("--out") {
+        let d = std::path::PathBuf::from(args[1].clone());
+        args.drain(..2);
+        std::fs::create_dir_all(&d).unwrap();
+        Some(d)
+    } else {
+        None
+    };
     let members: Vec<ParametrizedSurface> = args
         .chunks(2)
         .map(|p| {
@@ -92,4 +103,26 @@ fn main() {
         members.len(), d_chain, chain_s, d_chain_reg, d_group, group_s, g.rounds.len(), g.flips, d_group / d_chain
     );
     println!("rounds: {}", serde_json::to_string(&g.rounds).unwrap());
+    if let Some(d) = out {
+        let write = |name: &str, pts: &[[f64; 3]]| {
+            let m = k.with_positions(pts.to_vec()).unwrap();
+            sphereshape::io::write_mesh(&d.join(name), &m).unwrap();
+        };
+        write("true_mean.obj", &true_mean.mean);
+        for (name, mean) in [
+            ("rigid_mean.obj", &chain_mean.mean),
+            ("registered_mean.obj", &g.mean),
+        ] {
+            let (onto, _) = aligned_preshape(&true_mean.mean, mean, Group::O3).unwrap();
+            write(name, &onto);
+        }
+        for (i, (m, s)) in members.iter().zip(&g.spheres).enumerate() {
+            let sm = m.surface.with_positions(s.clone()).unwrap();
+            sphereshape::io::write_mesh(
+                &d.join(format!("member_{i:02}_registered_sphere.obj")),
+                &sm,
+            )
+            .unwrap();
+        }
+    }
 }
