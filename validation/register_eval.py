@@ -32,6 +32,9 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
+# The same seeded rigid motion as the alignment evaluation's retriangulated shapes.
+from align_eval import seeded_rotation
+
 FAM = {
     "horse": ("sumner_horse_closed", "horse_ref", [f"horse-{i:02d}" for i in range(1, 11)]),
     "cat": ("sumner_cat", "cat-reference", [f"cat-{i:02d}" for i in range(1, 10)]),
@@ -137,17 +140,6 @@ def vertex_areas(v, f):
     for k in range(3):
         np.add.at(w, f[:, k], ar / 3)
     return w
-
-
-def seeded_rotation(seed):
-    rng = np.random.default_rng(seed)
-    qv = rng.normal(size=4)
-    w, x, y, z = qv / np.linalg.norm(qv)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def main():

@@ -12,7 +12,7 @@ use super::RegisterError;
 use crate::align::truth::check_same_connectivity;
 use crate::mesh::geometry::{norm, sub, surface_area};
 use crate::mesh::Mesh;
-use crate::remesh::locate::SphereLocator;
+use crate::remesh::locate::{Location, SphereLocator};
 use crate::remesh::{interpolate, ParametrizedSurface};
 use serde::Serialize;
 
@@ -43,21 +43,32 @@ pub fn score(
     let (locs, _) = loc.locate_all(a.locator.points());
     let scale = surface_area(&b.surface).sqrt();
     let bp = b.surface.positions();
+    Ok(score_located(&locs, b.surface.faces(), bp, scale))
+}
+
+/// The score of located points: point i, located in `locs[i]` on the surface (`faces`,
+/// `positions`), against that surface's vertex i, the distances divided by `scale`.
+fn score_located(
+    locs: &[Location],
+    faces: &[[u32; 3]],
+    positions: &[[f64; 3]],
+    scale: f64,
+) -> Score {
     let mut errs: Vec<f64> = locs
         .iter()
         .enumerate()
-        .map(|(i, l)| norm(sub(interpolate(l, b.surface.faces(), bp), bp[i])) / scale)
+        .map(|(i, l)| norm(sub(interpolate(l, faces, positions), positions[i])) / scale)
         .collect();
     let n = errs.len().max(1) as f64;
     let mean = errs.iter().sum::<f64>() / n;
     let within = errs.iter().filter(|&&e| e <= WITHIN).count() as f64 / n;
     errs.sort_by(f64::total_cmp);
     let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
-    Ok(Score {
+    Score {
         mean,
         median,
         within,
-    })
+    }
 }
 
 /// The forward error of B's sphere points `b_sphere` (any points, valid map or not): B's vertex
@@ -72,19 +83,5 @@ pub fn forward_score(
     let (locs, _) = a.locator.locate_all(b_sphere);
     let scale = surface_area(&a.surface).sqrt();
     let ap = a.surface.positions();
-    let mut errs: Vec<f64> = locs
-        .iter()
-        .enumerate()
-        .map(|(i, l)| norm(sub(interpolate(l, a.surface.faces(), ap), ap[i])) / scale)
-        .collect();
-    let n = errs.len().max(1) as f64;
-    let mean = errs.iter().sum::<f64>() / n;
-    let within = errs.iter().filter(|&&e| e <= WITHIN).count() as f64 / n;
-    errs.sort_by(f64::total_cmp);
-    let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
-    Ok(Score {
-        mean,
-        median,
-        within,
-    })
+    Ok(score_located(&locs, a.surface.faces(), ap, scale))
 }
