@@ -165,6 +165,13 @@ struct Surface {
 /// Radii: `exp(field)`, then the spike vertices multiplied by their factors.
 fn build(points: Vec<[f64; 3]>, field: &Field, spikes: &[(usize, f64)]) -> Option<Surface> {
     let faces = convex_hull(&points)?;
+    // The hull is built with floating-point visibility tests; a sliver face of nearly coplanar
+    // points can come out with an exact spherical orientation ≤ 0, and then the points are not
+    // a bijective map of the hull. Such draws are rejected (as degenerate hulls), not passed on
+    // as maps.
+    if flips_and_degree(&faces, &points).0 > 0 {
+        return None;
+    }
     let mut radius: Vec<f64> = points.iter().map(|&p| field.at(p).exp()).collect();
     for &(v, factor) in spikes {
         let v = v % points.len();
