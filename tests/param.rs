@@ -55,7 +55,14 @@ fn lbfgs_final_stage_is_bijective_and_independent_of_the_thread_count() {
     assert_eq!(a.metrics.flips, 0);
     assert!((a.metrics.cover_degree - 1.0).abs() < 1e-9);
     // The stage ran (iterations were recorded) and did not end above the Newton-only map.
-    let newton = parametrize(&m, &ParamOptions::default()).unwrap();
+    let newton = parametrize(
+        &m,
+        &ParamOptions {
+            final_solver: FinalSolver::Newton,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let last =
         |r: &sphereshape::param::Parametrization| *r.levels.last().unwrap().history.last().unwrap();
     assert!(
@@ -63,6 +70,44 @@ fn lbfgs_final_stage_is_bijective_and_independent_of_the_thread_count() {
         "{} {}",
         last(&a),
         last(&newton)
+    );
+}
+
+#[test]
+fn projected_newton_rounds_lower_the_objective_below_the_sweeps() {
+    // The default finest-level solver against sweeps alone, same schedule below the finest level
+    // (pure energy): the rounds ran, kept the map bijective and ended clearly lower. Measured on
+    // fixtures/penguin (3,362 vertices, a thin flipper where the sweeps creep): final objective
+    // 0.70482 against 0.72910, so the bound asks for at least 2 % (the gap is 3.3 %).
+    let Some(data) =
+        common::shared_data("projected_newton_rounds_lower_the_objective_below_the_sweeps")
+    else {
+        return;
+    };
+    let m = read_mesh(&data.join("fixtures/penguin.obj")).unwrap().mesh;
+    let pure = ParamOptions {
+        remesh: None,
+        ..Default::default()
+    };
+    let pn = parametrize(&m, &pure).unwrap();
+    let sweeps = parametrize(
+        &m,
+        &ParamOptions {
+            final_solver: FinalSolver::Newton,
+            ..pure.clone()
+        },
+    )
+    .unwrap();
+    let last =
+        |r: &sphereshape::param::Parametrization| *r.levels.last().unwrap().history.last().unwrap();
+    assert!(pn.phases.newton_s > 0.0);
+    assert_eq!(pn.metrics.flips, 0);
+    assert!((pn.metrics.cover_degree - 1.0).abs() < 1e-9);
+    assert!(
+        last(&pn) < 0.98 * last(&sweeps),
+        "{} {}",
+        last(&pn),
+        last(&sweeps)
     );
 }
 

@@ -191,7 +191,7 @@ def parametrize(
 
     Other ``options`` (names and defaults of the Rust ``ParamOptions``, see :func:`defaults`):
     ``guard_weight`` (1000), ``growth`` (1.5), ``level_sweeps`` (8), ``final_sweeps`` (100),
-    ``final_solver`` ("newton"), ``tol`` (1e-4), ``local_passes`` (2), ``polish_rounds`` (10),
+    ``final_solver`` ("projected_newton"), ``newton_rounds`` (8), ``tol`` (1e-4), ``local_passes`` (2), ``polish_rounds`` (10),
     ``over_relaxation`` (1.6), ``stretch6_weight`` (1/3), ``lbfgs_warmup_sweeps``,
     ``lbfgs_iterations``, ``remesh`` (the remesh-aware terms added to the energy, a dict
     ``{"feature_weight": 0.045, "sliver_weight": 0.33, "sliver_knee": 8.0, "sliver_epsilon":

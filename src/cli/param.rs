@@ -51,7 +51,7 @@ pub struct Args {
     final_sweeps: usize,
     /// Solver of the finest level: newton (per-vertex Newton sweeps) or lbfgs (Newton warm-up
     /// sweeps, then global preconditioned L-BFGS).
-    #[arg(long, value_enum, default_value_t = FinalSolver::Newton)]
+    #[arg(long, value_enum, default_value_t = ParamOptions::default().final_solver)]
     final_solver: FinalSolver,
     /// Newton sweeps at the finest level before the L-BFGS stage.
     #[arg(long, default_value_t = ParamOptions::default().lbfgs_warmup_sweeps)]
@@ -59,6 +59,9 @@ pub struct Args {
     /// Iteration cap of the L-BFGS stage.
     #[arg(long, default_value_t = ParamOptions::default().lbfgs_iterations)]
     lbfgs_iterations: usize,
+    /// Rounds of the projected Newton stage of the finest level (--final-solver projected_newton)
+    #[arg(long, default_value_t = ParamOptions::default().newton_rounds)]
+    newton_rounds: usize,
     /// A level stops when a sweep lowers the objective by less than this fraction.
     #[arg(long, default_value_t = ParamOptions::default().tol)]
     tol: f64,
@@ -144,6 +147,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         final_solver: a.final_solver,
         lbfgs_warmup_sweeps: a.lbfgs_warmup_sweeps,
         lbfgs_iterations: a.lbfgs_iterations,
+        newton_rounds: a.newton_rounds,
         tol: a.tol,
         local_passes: a.local_passes,
         polish_rounds: a.polish_rounds,

@@ -28,8 +28,9 @@ use crate::mesh::connectivity::Connectivity;
 use crate::mesh::geometry::{dot, triangle_cross, triangle_quality};
 use crate::mesh::Mesh;
 use crate::progress::{self, Progress, Silent};
+use dary_heap::QuaternaryHeap;
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashSet};
+use std::collections::HashSet;
 use std::time::Instant;
 
 /// A collapse candidate with the stamps of its endpoints when it was evaluated.
@@ -56,7 +57,7 @@ impl PartialOrd for Candidate {
     }
 }
 impl Ord for Candidate {
-    /// Reversed so that `BinaryHeap` pops the cheapest; ties broken by vertex indices so the
+    /// Reversed so that the (max-)heap pops the cheapest; ties broken by vertex indices so the
     /// sequence is deterministic.
     fn cmp(&self, o: &Self) -> Ordering {
         o.cost
@@ -77,8 +78,8 @@ struct State<'a> {
     pos: &'a [[f64; 3]],
     quadrics: Vec<Quadric>,
     stamps: Vec<u32>,
-    heap: BinaryHeap<Candidate>,
-    fallback: BinaryHeap<Candidate>,
+    heap: QuaternaryHeap<Candidate>,
+    fallback: QuaternaryHeap<Candidate>,
     min_quality: f64,
     /// Refused edges, parked with each of their two vertices until its neighbourhood changes.
     parked: Vec<Vec<(u32, u32)>>,
@@ -234,8 +235,8 @@ fn decimate_impl(
         pos,
         quadrics,
         stamps: vec![0; nv],
-        heap: BinaryHeap::new(),
-        fallback: BinaryHeap::new(),
+        heap: QuaternaryHeap::new(),
+        fallback: QuaternaryHeap::new(),
         min_quality: opts.min_quality,
         parked: vec![Vec::new(); nv],
         parked_keys: HashSet::new(),
@@ -251,7 +252,7 @@ fn decimate_impl(
             }
         }
     }
-    st.heap = BinaryHeap::from(initial);
+    st.heap = QuaternaryHeap::from(initial);
 
     let mut stats = DecimateStats {
         input_vertices: nv,

@@ -464,3 +464,203 @@ mod tests {
         assert!((q.g[0] - r.g[0]).abs() < 1e-12 && (q.g[1] - r.g[1]).abs() < 1e-12);
     }
 }
+
+/// Second-order forward-mode dual number in `N` variables: value, gradient and full symmetric
+/// Hessian (`N × N`). [`HyperDual2`] is the two-variable case specialized for the per-vertex
+/// inner loop; this general one gives the 6 × 6 Hessian of a face's objective with respect to
+/// the tangent coordinates of its three corners, which the projected Newton solve assembles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HyperDual<const N: usize> {
+    /// Value.
+    pub v: f64,
+    /// Gradient.
+    pub g: [f64; N],
+    /// Hessian (symmetric, stored in full).
+    pub h: [[f64; N]; N],
+}
+
+impl<const N: usize> HyperDual<N> {
+    /// The variable number `i` (< N) with value `x`.
+    #[inline]
+    pub fn var(x: f64, i: usize) -> Self {
+        let mut g = [0.0; N];
+        g[i] = 1.0;
+        HyperDual {
+            v: x,
+            g,
+            h: [[0.0; N]; N],
+        }
+    }
+
+    /// Applies a scalar function with value `f0`, first derivative `f1` and second `f2` at v:
+    /// gradient `f1 g`, Hessian `f1 H + f2 g gᵀ`.
+    #[inline(always)]
+    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+        let mut out = HyperDual {
+            v: f0,
+            g: self.g.map(|x| f1 * x),
+            h: self.h,
+        };
+        for i in 0..N {
+            for j in 0..N {
+                out.h[i][j] = f1 * self.h[i][j] + f2 * self.g[i] * self.g[j];
+            }
+        }
+        out
+    }
+}
+
+impl<const N: usize> Add for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(mut self, o: Self) -> Self {
+        self.v += o.v;
+        for i in 0..N {
+            self.g[i] += o.g[i];
+            for j in 0..N {
+                self.h[i][j] += o.h[i][j];
+            }
+        }
+        self
+    }
+}
+impl<const N: usize> Sub for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        self + (-o)
+    }
+}
+impl<const N: usize> Neg for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self * -1.0
+    }
+}
+impl<const N: usize> Mul for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        let mut out = HyperDual {
+            v: self.v * o.v,
+            g: [0.0; N],
+            h: [[0.0; N]; N],
+        };
+        for i in 0..N {
+            out.g[i] = self.v * o.g[i] + o.v * self.g[i];
+            for j in 0..N {
+                out.h[i][j] = self.v * o.h[i][j]
+                    + o.v * self.h[i][j]
+                    + self.g[i] * o.g[j]
+                    + self.g[j] * o.g[i];
+            }
+        }
+        out
+    }
+}
+impl<const N: usize> Div for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    #[allow(clippy::suspicious_arithmetic_impl)] // a / b = a · (1/b), with the chain rule in recip
+    fn div(self, o: Self) -> Self {
+        self * o.recip()
+    }
+}
+impl<const N: usize> AddAssign for HyperDual<N> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+impl<const N: usize> Add<f64> for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(mut self, o: f64) -> Self {
+        self.v += o;
+        self
+    }
+}
+impl<const N: usize> Sub<f64> for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(mut self, o: f64) -> Self {
+        self.v -= o;
+        self
+    }
+}
+impl<const N: usize> Mul<f64> for HyperDual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(mut self, s: f64) -> Self {
+        self.v *= s;
+        for i in 0..N {
+            self.g[i] *= s;
+            for j in 0..N {
+                self.h[i][j] *= s;
+            }
+        }
+        self
+    }
+}
+
+impl<const N: usize> Scalar for HyperDual<N> {
+    #[inline(always)]
+    fn cst(x: f64) -> Self {
+        HyperDual {
+            v: x,
+            g: [0.0; N],
+            h: [[0.0; N]; N],
+        }
+    }
+    #[inline(always)]
+    fn re(&self) -> f64 {
+        self.v
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        let s = self.v.sqrt();
+        self.chain(s, 0.5 / s, -0.25 / (s * self.v))
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        let r = 1.0 / self.v;
+        self.chain(self.v.ln(), r, -r * r)
+    }
+    #[inline(always)]
+    fn acosh(self) -> Self {
+        let q = self.v * self.v - 1.0;
+        let s = q.sqrt();
+        self.chain(self.v.acosh(), 1.0 / s, -self.v / (q * s))
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        // ∂/∂y = x/r², ∂/∂x = −y/r²; ∂²/∂y² = −2xy/r⁴ = −∂²/∂x², ∂²/∂x∂y = (y² − x²)/r⁴.
+        let y = self;
+        let r2 = x.v * x.v + y.v * y.v;
+        let (fy, fx) = (x.v / r2, -y.v / r2);
+        let r4 = r2 * r2;
+        let fyy = -2.0 * x.v * y.v / r4;
+        let fxy = (y.v * y.v - x.v * x.v) / r4;
+        let mut out = HyperDual {
+            v: y.v.atan2(x.v),
+            g: [0.0; N],
+            h: [[0.0; N]; N],
+        };
+        for i in 0..N {
+            out.g[i] = fy * y.g[i] + fx * x.g[i];
+            for j in 0..N {
+                out.h[i][j] = fy * y.h[i][j]
+                    + fx * x.h[i][j]
+                    + fyy * (y.g[i] * y.g[j] - x.g[i] * x.g[j])
+                    + fxy * (x.g[i] * y.g[j] + y.g[i] * x.g[j]);
+            }
+        }
+        out
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        let r = 1.0 / self.v;
+        self.chain(r, -r * r, 2.0 * r * r * r)
+    }
+}

@@ -190,7 +190,12 @@ fn precondition(loc: &[Local], q: &[[f64; 3]]) -> Vec<[f64; 3]> {
 
 /// Is the trial map admissible: every face of `faces` strictly positive (exact predicate) and
 /// every edge shorter than [`MAX_ARC`] or not longer than in `old`.
-fn feasible(conn: &Connectivity, old: &[[f64; 3]], trial: &[[f64; 3]], faces: &[u32]) -> bool {
+pub(crate) fn feasible(
+    conn: &Connectivity,
+    old: &[[f64; 3]],
+    trial: &[[f64; 3]],
+    faces: &[u32],
+) -> bool {
     let min_dot = MAX_ARC.cos();
     faces.par_chunks(CHUNK).all(|ch| {
         ch.iter().all(|&f| {

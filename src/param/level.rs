@@ -1,9 +1,13 @@
 //! Relaxation of one level of the coarse-to-fine schedule: Newton sweeps over the colour
 //! classes, then, at the finest level, the optional L-BFGS stage and the final guard pass.
 
+use super::newton::projected_newton;
 use super::objective::{Guard, Objective, Params};
 use super::optimize::{colour_classes, sweep};
-use super::options::{FinalSolver, ParamOptions, LBFGS_GUARD_FREEZE, LBFGS_MEMORY, LBFGS_PATIENCE};
+use super::options::{
+    FinalSolver, ParamOptions, LBFGS_GUARD_FREEZE, LBFGS_MEMORY, LBFGS_PATIENCE, NEWTON_ITERATIONS,
+    NEWTON_PLATEAU, NEWTON_SHARE,
+};
 use super::polish::polish_guard;
 use super::remesh_terms::Prepared;
 use super::{flatten, lbfgs};
@@ -23,19 +27,16 @@ pub(crate) struct Relaxed {
     pub sweeps_s: f64,
     /// Seconds in the L-BFGS stage.
     pub lbfgs_s: f64,
+    /// Seconds in the projected Newton rounds.
+    pub newton_s: f64,
     /// Seconds in the final guard pass.
     pub polish_s: f64,
 }
 
-/// Objective total over the live faces.
+/// Objective total over the live faces (in parallel, summed in a fixed order: the same value for
+/// every thread count).
 pub(crate) fn total_objective(obj: &Objective, faces: &[u32]) -> f64 {
-    faces
-        .iter()
-        .map(|&f| {
-            let p = obj.conn.face(f).map(|v| obj.sphere[v as usize]);
-            obj.face::<f64>(f, p)
-        })
-        .sum()
+    lbfgs::total_objective_fixed(obj, faces)
 }
 
 /// Relaxes every live vertex of one level (objective: the energy, the remesh terms `remesh` if on,
@@ -87,6 +88,8 @@ pub(crate) fn relax_level(
         active[v as usize] = true;
     }
     let use_lbfgs = polish && opts.final_solver == FinalSolver::Lbfgs;
+    let use_newton = polish && opts.final_solver == FinalSolver::ProjectedNewton;
+    let mut last_moving = order.len();
     let max_sweeps = if use_lbfgs {
         max_sweeps.min(opts.lbfgs_warmup_sweeps)
     } else {
@@ -116,9 +119,19 @@ pub(crate) fn relax_level(
             progress.advance(s as u64 + 1);
             progress.note(&format!("objective {e:.6}"));
         }
-        if dec <= opts.tol * e || !active.iter().any(|&a| a) {
+        let moving = active.iter().filter(|&&a| a).count();
+        if dec <= opts.tol * e || moving == 0 {
             break;
         }
+        // With the Newton rounds to follow, the sweeps hand over once their active set is small
+        // and has stopped shrinking (see NEWTON_SHARE).
+        if use_newton
+            && moving as f64 <= NEWTON_SHARE * order.len() as f64
+            && moving as f64 >= NEWTON_PLATEAU * last_moving as f64
+        {
+            break;
+        }
+        last_moving = moving;
     }
     if polish {
         progress.end();
@@ -172,6 +185,20 @@ pub(crate) fn relax_level(
         history.extend_from_slice(&h[1..]);
     }
     let lbfgs_s = t_lbfgs.elapsed().as_secs_f64();
+    let t_newton = Instant::now();
+    if use_newton {
+        newton_rounds(
+            opts,
+            &params,
+            conn,
+            sphere,
+            &classes,
+            &order,
+            &mut active,
+            &mut history,
+        );
+    }
+    let newton_s = t_newton.elapsed().as_secs_f64();
     let t_polish = Instant::now();
     if let (true, Some(tau)) = (polish, opts.max_anisotropy) {
         polish_guard(
@@ -202,6 +229,68 @@ pub(crate) fn relax_level(
         history,
         sweeps_s,
         lbfgs_s,
+        newton_s,
         polish_s: t_polish.elapsed().as_secs_f64(),
+    }
+}
+
+/// The projected Newton rounds of the finest level ([`FinalSolver::ProjectedNewton`]): each
+/// round solves jointly for the vertices the last sweep left active and their 1-rings
+/// ([`projected_newton`], [`NEWTON_ITERATIONS`] iterations), then runs one sweep over the
+/// active set (which the joint step widened to the vertices it moved), appending the objective
+/// to `history`. Stops after [`ParamOptions::newton_rounds`] rounds, when a round gains less
+/// than [`ParamOptions::tol`] (relative) or when no vertex is active.
+#[allow(clippy::too_many_arguments)]
+fn newton_rounds(
+    opts: &ParamOptions,
+    params: &Params,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    classes: &[Vec<u32>],
+    order: &[u32],
+    active: &mut Vec<bool>,
+    history: &mut Vec<f64>,
+) {
+    let mut region = vec![false; active.len()];
+    for _ in 0..opts.newton_rounds {
+        region.fill(false);
+        for &v in order {
+            if active[v as usize] {
+                for &f in conn.vertex_faces(v) {
+                    for w in conn.face(f) {
+                        region[w as usize] = true;
+                    }
+                }
+            }
+        }
+        let verts: Vec<u32> = order
+            .iter()
+            .copied()
+            .filter(|&v| region[v as usize])
+            .collect();
+        if verts.is_empty() {
+            break;
+        }
+        let before = history[history.len() - 1];
+        let joint = projected_newton(params, conn, sphere, &verts, NEWTON_ITERATIONS);
+        for &v in &verts {
+            active[v as usize] = true;
+        }
+        let after_joint = before - joint;
+        let threshold = opts.tol * after_joint / order.len() as f64;
+        let dec = sweep(
+            params,
+            conn,
+            sphere,
+            classes,
+            active,
+            threshold,
+            opts.over_relaxation,
+        );
+        let e = after_joint - dec;
+        history.push(e);
+        if before - e <= opts.tol * e {
+            break;
+        }
     }
 }

@@ -32,6 +32,7 @@ mod insert;
 mod lbfgs;
 mod level;
 pub mod metrics;
+mod newton;
 mod objective;
 pub(crate) mod optimize;
 mod options;
@@ -137,11 +138,11 @@ pub struct LevelStats {
     /// Chosen energy of the level map after its sweeps and, at the finest level, the final guard
     /// pass (pure energy, without the guard).
     pub energy: f64,
-    /// Full sweeps run at this level (plus L-BFGS iterations at the finest level with
-    /// [`FinalSolver::Lbfgs`]).
+    /// Full sweeps run at this level (plus L-BFGS iterations or projected Newton rounds at the
+    /// finest level with [`FinalSolver::Lbfgs`] or [`FinalSolver::ProjectedNewton`]).
     pub sweeps: usize,
-    /// Objective (energy + guard) after each sweep (and, with [`FinalSolver::Lbfgs`] at the
-    /// finest level, after each L-BFGS iteration), the first entry before any sweep.
+    /// Objective (energy + guard) after each sweep (and, at the finest level, after each L-BFGS
+    /// iteration or projected Newton round), the first entry before any sweep.
     pub history: Vec<f64>,
     /// Wall time spent since the previous level (insertions + sweeps), seconds.
     pub time_s: f64,
@@ -163,6 +164,8 @@ pub struct PhaseTimes {
     pub final_sweeps_s: f64,
     /// The L-BFGS stage of the finest level (with [`FinalSolver::Lbfgs`]).
     pub lbfgs_s: f64,
+    /// The projected Newton rounds of the finest level (with [`FinalSolver::ProjectedNewton`]).
+    pub newton_s: f64,
     /// The final guard pass.
     pub polish_s: f64,
     /// Measuring the final map ([`MapMetrics`]).

@@ -62,7 +62,7 @@ impl Objective<'_> {
     /// Area-weighted energy (plus remesh terms) plus guard of face `f` with corners `c` from its
     /// Jacobian invariants.
     #[inline(always)]
-    fn face_from_invariants<D: Scalar>(&self, f: u32, c: [u32; 3], ff: D, d: D) -> D {
+    pub(crate) fn face_from_invariants<D: Scalar>(&self, f: u32, c: [u32; 3], ff: D, d: D) -> D {
         let prm = self.params;
         let s = &prm.frames[f as usize];
         let mut density = prm.energy.eval(ff, d, prm.w6);

@@ -10,14 +10,41 @@ crate::named_enum! {
     #[derive(Default)]
     pub enum FinalSolver: "final_solver" {
         /// Per-vertex Newton sweeps only ([`ParamOptions::final_sweeps`] of them).
-        #[default]
         Newton = "newton",
         /// [`ParamOptions::lbfgs_warmup_sweeps`] Newton sweeps, then a global preconditioned
         /// L-BFGS stage (at most [`ParamOptions::lbfgs_iterations`] iterations; Nocedal 1980,
         /// Liu & Nocedal 1989).
         Lbfgs = "lbfgs",
+        /// Newton sweeps until their active set is at most a quarter of the vertices and keeps
+        /// at least 90 % of its size from one sweep to the next, or a sweep gains less than
+        /// [`ParamOptions::tol`]; then up to [`ParamOptions::newton_rounds`] rounds of a joint
+        /// projected Newton solve (3 iterations with a sparse Cholesky factorization) on the
+        /// vertices the sweeps still move and their 1-rings, each followed by one sweep
+        /// (docs/pipeline.md, "Parametrization").
+        #[default]
+        ProjectedNewton = "projected_newton",
     }
 }
+
+/// The finest level's sweeps hand over to the projected Newton rounds
+/// ([`FinalSolver::ProjectedNewton`]) once their active set (the vertices whose last step gained
+/// more than a tol-share, and their neighbours) is at most this share of the vertices and has
+/// stopped shrinking (see [`NEWTON_PLATEAU`]). The sweeps settle the vertices just inserted within
+/// a few sweeps and shrink the active set fast, while a joint solve costs in proportion to (and
+/// somewhat more than) its set; once the set stops shrinking the sweeps only creep. Measured: on
+/// bunny_hr loop-subdivided twice (477k vertices) the set falls from 461k to 41k in 8 sweeps and
+/// stays at 31k–36k for the next 36, each sweep gaining 1e-4–3e-4 of the objective; on bunny_hr it
+/// stays at 14–18 % from the 8th sweep on.
+pub(crate) const NEWTON_SHARE: f64 = 0.25;
+
+/// The active set has stopped shrinking when it keeps at least this fraction of its size from
+/// one sweep to the next (see [`NEWTON_SHARE`]).
+pub(crate) const NEWTON_PLATEAU: f64 = 0.9;
+
+/// Projected Newton iterations per round: the joint step's gain falls by about half per
+/// iteration on a fixed vertex set, while the set the sweeps still move shrinks from round to
+/// round, so a few iterations per round and a fresh set are worth more than a long solve.
+pub(crate) const NEWTON_ITERATIONS: usize = 3;
 
 /// Curvature pairs kept by the L-BFGS stage (the "m" of Liu & Nocedal 1989): 3–20 is the usual
 /// range; 8 pairs of 3·#V doubles cost 1.4 MB at 30k vertices and the two-loop recursion
@@ -73,10 +100,16 @@ pub struct ParamOptions {
     /// keeps creeping down with more (1.2625 after 60 sweeps, 1.2584 after 100, 1.2436 after 500
     /// with `tol` 1e-8): a tighter `tol` buys that slowly.
     pub final_sweeps: usize,
-    /// Solver of the finest level. Default [`FinalSolver::Newton`]: the L-BFGS stage lowers the
-    /// energy a little (bunny_hr log2 0.2998 → 0.2988, scorpion_low 2.384 → 2.365) but each of
-    /// its iterations costs a full gradient plus a full line search over all faces, where a late
-    /// Newton sweep only visits its active set, so the finest level took 2–3× longer (README).
+    /// Solver of the finest level. Default [`FinalSolver::ProjectedNewton`]: with the pure log²
+    /// energy (`remesh: None`) it lowers the final energy of bunny_hr from 0.2998 to 0.2974, of
+    /// horse_ref from 1.2601 to 1.2215 (lower than 500 sweeps at `tol` 1e-8 reach, 1.2436) and of
+    /// bunny_hr loop-subdivided twice (477k vertices) from 0.2931 to 0.2901, while the finest
+    /// level runs 17 entries (sweeps and rounds) instead of 69 / 36 / 29 sweeps
+    /// (docs/results.md, "Speed at scale"). [`FinalSolver::Newton`] is the previous default; the
+    /// L-BFGS stage lowers the energy a little (bunny_hr log2 0.2998 → 0.2988, scorpion_low 2.384 →
+    /// 2.365) but each of its iterations costs a full gradient plus a full line search over all
+    /// faces, where a late Newton sweep only visits its active set, so the finest level took 2–3×
+    /// longer.
     pub final_solver: FinalSolver,
     /// Newton sweeps at the finest level before the L-BFGS stage (with
     /// [`FinalSolver::Lbfgs`]). Default 10: the first sweeps settle the vertices just inserted
@@ -84,6 +117,13 @@ pub struct ParamOptions {
     /// per-sweep decrease has dropped to its slow tail (bunny_hr: 0.3025 after 10 sweeps, 0.2995
     /// after 60).
     pub lbfgs_warmup_sweeps: usize,
+    /// Rounds of the projected Newton stage of the finest level (with
+    /// [`FinalSolver::ProjectedNewton`]); it also stops when a round gains less than
+    /// [`ParamOptions::tol`] (relative). Default 8: each round still gains 4e-4–2e-3 of the
+    /// objective on the meshes measured (bunny_hr: 0.3031 → 0.2971 over 8 rounds), and the
+    /// rounds' sets shrink, so later rounds are cheap; a round costs about 3 sweeps of its set
+    /// plus a sparse factorization.
+    pub newton_rounds: usize,
     /// Iteration cap of the L-BFGS stage; it also stops after 3 (`LBFGS_PATIENCE`) iterations in a
     /// row each gaining less than [`ParamOptions::tol`] (relative). Default 200.
     pub lbfgs_iterations: usize,
@@ -127,9 +167,10 @@ impl Default for ParamOptions {
             level_sweeps: 8,
             over_relaxation: 1.6,
             final_sweeps: 100,
-            final_solver: FinalSolver::Newton,
+            final_solver: FinalSolver::ProjectedNewton,
             lbfgs_warmup_sweeps: 10,
             lbfgs_iterations: 200,
+            newton_rounds: 8,
             tol: 1e-4,
             local_passes: 2,
             polish_rounds: 10,

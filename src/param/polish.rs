@@ -12,6 +12,7 @@ use super::flatten;
 use super::objective::{Guard, Objective, Params};
 use super::optimize::newton_step;
 use crate::mesh::connectivity::Connectivity;
+use rayon::prelude::*;
 
 /// Stiffness of the final guard pass: its guard weight is this multiple of
 /// [`ParamOptions::guard_weight`]. 100 makes the penalty of a triangle 2 % past the knee
@@ -53,31 +54,34 @@ pub(crate) fn polish_guard(
         }),
         ..*params
     };
-    let offending = |sphere: &[[f64; 3]]| -> Vec<u32> {
-        live.iter()
-            .copied()
-            .filter(|&f| {
-                let p = conn.face(f).map(|v| sphere[v as usize]);
-                let (ff, d) = flatten::invariants(p, &params.frames[f as usize], params.flatten);
-                ff / (2.0 * d) > t_tau
-            })
-            .collect()
+    let offending = |f: u32, sphere: &[[f64; 3]]| -> bool {
+        let p = conn.face(f).map(|v| sphere[v as usize]);
+        let (ff, d) = flatten::invariants(p, &params.frames[f as usize], params.flatten);
+        ff / (2.0 * d) > t_tau
     };
-    let mut bad = offending(sphere);
+    // One full scan; afterwards only the faces around moved vertices can change their verdict,
+    // and every offending face is among them (its corners move), so rescanning those gives the
+    // same set as a full scan.
+    let mut bad: Vec<u32> = live
+        .par_iter()
+        .copied()
+        .filter(|&f| offending(f, sphere))
+        .collect();
+    let mut seen = vec![false; conn.num_face_slots()];
+    let mut ring = Vec::new();
     for _ in 0..rounds {
         if bad.is_empty() {
             break;
         }
         let mut verts: Vec<u32> = bad.iter().flat_map(|&f| conn.face(f)).collect();
         // Their neighbours move too, so that the energy around a squeezed sliver relaxes with it.
-        let mut ring = Vec::new();
         for v in verts.clone() {
             conn.one_ring_into(v, &mut ring);
             verts.extend_from_slice(&ring);
         }
         verts.sort_unstable();
         verts.dedup();
-        for v in verts {
+        for &v in &verts {
             let step = newton_step(
                 &Objective {
                     params: &stiff,
@@ -89,7 +93,20 @@ pub(crate) fn polish_guard(
             );
             sphere[v as usize] = step.position;
         }
-        bad = offending(sphere);
+        let mut near = Vec::new();
+        for &v in &verts {
+            for &f in conn.vertex_faces(v) {
+                if !seen[f as usize] {
+                    seen[f as usize] = true;
+                    near.push(f);
+                }
+            }
+        }
+        for &f in &near {
+            seen[f as usize] = false;
+        }
+        near.sort_unstable();
+        bad = near.into_iter().filter(|&f| offending(f, sphere)).collect();
     }
     bad.len()
 }

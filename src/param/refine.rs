@@ -105,6 +105,7 @@ pub fn refine_with_progress(
         check_s,
         final_sweeps_s: relaxed.sweeps_s,
         lbfgs_s: relaxed.lbfgs_s,
+        newton_s: relaxed.newton_s,
         polish_s: relaxed.polish_s,
         metrics_s: t_metrics.elapsed().as_secs_f64(),
         ..PhaseTimes::default()

@@ -105,6 +105,7 @@ fn time_notes(
             },
         ),
         ("L-BFGS stage", p.lbfgs_s, String::new()),
+        ("projected Newton rounds", p.newton_s, String::new()),
         ("final guard pass", p.polish_s, String::new()),
     ];
     let mut notes: Vec<(f64, String)> = phases

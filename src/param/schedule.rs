@@ -120,7 +120,13 @@ pub fn parametrize_with_progress(
     let mut live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
     // Each level is rescaled to area 4π so that its own isometry has zero energy.
     let rescale = |conn: &Connectivity, frames: &mut [SurfaceFrame], live: &[u32]| -> (f64, f64) {
-        let a = refresh_frames(conn, x, 1.0, frames, live);
+        let a: f64 = live
+            .iter()
+            .map(|&f| {
+                let c = conn.face(f).map(|v| x[v as usize]);
+                crate::mesh::geometry::triangle_area(c[0], c[1], c[2])
+            })
+            .sum();
         let s = (4.0 * PI / a).sqrt();
         (s, refresh_frames(conn, x, s, frames, live))
     };
@@ -203,6 +209,7 @@ pub fn parametrize_with_progress(
             if finest {
                 phases.final_sweeps_s = relaxed.sweeps_s;
                 phases.lbfgs_s = relaxed.lbfgs_s;
+                phases.newton_s = relaxed.newton_s;
                 phases.polish_s = relaxed.polish_s;
             } else {
                 phases.level_sweeps_s += t_relax.elapsed().as_secs_f64();
@@ -244,6 +251,7 @@ pub fn parametrize_with_progress(
         );
         phases.final_sweeps_s = relaxed.sweeps_s;
         phases.lbfgs_s = relaxed.lbfgs_s;
+        phases.newton_s = relaxed.newton_s;
         phases.polish_s = relaxed.polish_s;
         levels.push(LevelStats {
             vertices: nv,

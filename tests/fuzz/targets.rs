@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 use sphereshape::decimate::{decimate, DecimateOptions, ProgressiveMesh, Record};
 use sphereshape::io::{npy, obj, off, ply, stl, IoError, LoadedMesh};
 use sphereshape::mesh::Mesh;
-use sphereshape::param::{refine, ParamError, ParamOptions};
+use sphereshape::param::{refine, FinalSolver, ParamError, ParamOptions};
 
 /// Every target, by the name of its corpus folder `fixtures/fuzz/<name>/`.
 pub const TARGETS: &[&str] = &[
@@ -176,9 +176,13 @@ pub fn init_mesh() -> &'static Mesh {
 
 /// Options of the refinement of accepted maps: the defaults with a few sweeps (the target tests
 /// the input checks, not the solver).
+/// A short refinement: the target checks how a map is read and vetted, and the allocation bound
+/// is the reader's, so the solver stays the 3 sweeps it always was (the projected Newton rounds'
+/// sparse factorization is solver memory, not the reader's).
 fn init_options() -> ParamOptions {
     ParamOptions {
         final_sweeps: 3,
+        final_solver: FinalSolver::Newton,
         ..ParamOptions::default()
     }
 }

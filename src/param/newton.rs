@@ -1,0 +1,410 @@
+//! Projected Newton on many vertices at once: the exact Hessian of the objective with respect to
+//! the tangent coordinates of a vertex set, assembled from per-face 6 × 6 Hessians each projected
+//! onto the positive semi-definite cone (Teran, Sifakis, Irving & Fedkiw, "Robust quasistatic
+//! finite elements and flesh simulation", SCA 2005, section 5), solved by a sparse Cholesky
+//! factorization (faer, approximate minimum degree ordering), with a flip-refusing backtracking
+//! line search along the Newton direction.
+//!
+//! Why: per-vertex Newton sweeps converge slowly where vertices are coupled strongly, as around
+//! triangles held at the sliver guard's knee (a stiff penalty, λ = 1000 per triangle): one
+//! vertex cannot move without making a held triangle worse, and only a joint move of the whole
+//! region lowers the objective. The sweeps' active set then stays at a few per cent of the
+//! vertices while the objective creeps down by about 1e-5 per sweep. The joint Newton step on that
+//! region takes those coupled moves at once.
+//!
+//! Invariants: a step is accepted only if every face around the moved vertices is strictly
+//! positive by the exact predicate and obeys the sweeps' arc bound (so the map stays bijective,
+//! as with every other step of the optimizer) and the objective decreases (Armijo). Assembly runs
+//! in parallel but is combined in face order, and the factorization and solve are sequential, so
+//! the result does not depend on the thread count.
+
+use super::hyperdual::{HyperDual, Scalar};
+use super::lbfgs::{feasible, total_objective_fixed};
+use super::objective::{Objective, Params};
+use crate::mesh::connectivity::Connectivity;
+use crate::sphere::spherical::tangent_frame;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Conj, Par, Side};
+use nalgebra::{Matrix6, SymmetricEigen};
+use rayon::prelude::*;
+
+/// Longest tangent displacement of any vertex in one trial (the sweeps' bound).
+const MAX_STEP: f64 = 0.25;
+/// Armijo sufficient-decrease constant.
+const ARMIJO: f64 = 1e-4;
+/// Step halvings before an iteration gives up.
+const MAX_HALVINGS: usize = 30;
+/// Diagonal regularization relative to the largest diagonal entry: the projected Hessian is only
+/// semi-definite (a face's flat directions), and the shift makes it definite without changing
+/// the step in the directions that carry curvature.
+const SHIFT: f64 = 1e-10;
+
+/// Lower edge of the band below the guard's knee `t_τ` in which the guard's curvature is added
+/// to a face's Hessian as if the guard were active (0.8 `t_τ`): without it the full Newton step
+/// pushes triangles just below the knee far across it and the line search halves the step to
+/// 1/32 (bunny_hr: the first trial raised the objective by 5.9, against a predicted decrease of
+/// 1.6e-3); with it the full step is accepted in most iterations. 0.5 accepted full steps too but
+/// gained less per iteration (bunny_hr, 6 iterations: 1.65e-3 against 2.35e-3).
+const GUARD_BAND: f64 = 0.8;
+
+/// Marks a vertex outside the solved set.
+const FIXED: u32 = u32::MAX;
+
+/// Per-face objective derivatives in the local variables of its corners.
+struct FaceTerms {
+    g: [f64; 6],
+    h: [[f64; 6]; 6],
+}
+
+/// Objective of face `f` as a 6-variable hyper-dual number: corner k's tangent coordinates are
+/// variables 2k, 2k + 1 when it is free (`frame[k]` given), constants otherwise.
+fn face_terms(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>; 3]) -> FaceTerms {
+    let c = obj.conn.face(f);
+    let p: [[HyperDual<6>; 3]; 3] = std::array::from_fn(|k| {
+        let q = obj.sphere[c[k] as usize];
+        match frame[k] {
+            Some((t1, t2)) => {
+                let u = HyperDual::<6>::var(0.0, 2 * k);
+                let w = HyperDual::<6>::var(0.0, 2 * k + 1);
+                let inv = (u * u + w * w + 1.0).sqrt().recip();
+                [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + q[i]) * inv)
+            }
+            None => q.map(HyperDual::<6>::cst),
+        }
+    });
+    let (ff, d) = super::flatten::invariants(p, &obj.params.frames[f as usize], obj.params.flatten);
+    let mut e = obj.face_from_invariants(f, c, ff, d);
+    if let Some(g) = obj.params.guard {
+        // The guard's curvature is zero below its knee, so the Newton model would push a triangle
+        // just below it far across; within a band below the knee its Gauss–Newton term
+        // 2λ/#F ∇(t/t_τ) ∇(t/t_τ)ᵀ is added as if it were active (a PSD majorizer's curvature).
+        let t = ff / (d * 2.0);
+        if t.v > GUARD_BAND * g.t_max && t.v <= g.t_max {
+            let w = 2.0 * g.weight * obj.params.inv_faces / (g.t_max * g.t_max);
+            for i in 0..6 {
+                for j in 0..6 {
+                    e.h[i][j] += w * t.g[i] * t.g[j];
+                }
+            }
+        }
+    }
+    // Projection onto the PSD cone: eigenvalues below zero replaced by zero.
+    let m = Matrix6::from_fn(|i, j| 0.5 * (e.h[i][j] + e.h[j][i]));
+    // Already positive definite (a Cholesky factor exists): nothing to project.
+    if m.cholesky().is_some() {
+        return FaceTerms {
+            g: e.g,
+            h: std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])),
+        };
+    }
+    let eig = SymmetricEigen::new(m);
+    let lam = eig.eigenvalues.map(|l| l.max(0.0));
+    let q = eig.eigenvectors;
+    let proj = q * Matrix6::from_diagonal(&lam) * q.transpose();
+    FaceTerms {
+        g: e.g,
+        h: std::array::from_fn(|i| std::array::from_fn(|j| proj[(i, j)])),
+    }
+}
+
+/// Runs up to `iterations` projected Newton iterations on the vertices `verts` (the others
+/// fixed) over the objective of `params`; stops early when the line search fails (no admissible
+/// step lowers the objective). Returns the total decrease of the objective.
+pub(crate) fn projected_newton(
+    params: &Params,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    verts: &[u32],
+    iterations: usize,
+) -> f64 {
+    let n = verts.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let mut slot = vec![FIXED; conn.num_vertex_slots()];
+    for (i, &v) in verts.iter().enumerate() {
+        slot[v as usize] = i as u32;
+    }
+    let mut seen = vec![false; conn.num_face_slots()];
+    let mut faces: Vec<u32> = Vec::new();
+    for &v in verts {
+        for &f in conn.vertex_faces(v) {
+            if !seen[f as usize] {
+                seen[f as usize] = true;
+                faces.push(f);
+            }
+        }
+    }
+    faces.sort_unstable();
+    let mut trial = sphere.to_vec();
+    let mut total = 0.0;
+    for _ in 0..iterations {
+        let frames: Vec<([f64; 3], [f64; 3])> = verts
+            .iter()
+            .map(|&v| tangent_frame(sphere[v as usize]))
+            .collect();
+        let obj = Objective {
+            params,
+            conn,
+            sphere,
+        };
+        let terms: Vec<FaceTerms> = faces
+            .par_iter()
+            .with_min_len(256)
+            .map(|&f| {
+                let c = conn.face(f);
+                let fr = c.map(|w| {
+                    let s = slot[w as usize];
+                    (s != FIXED).then(|| frames[s as usize])
+                });
+                face_terms(&obj, f, fr)
+            })
+            .collect();
+        let mut grad = vec![0.0; 2 * n];
+        let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(faces.len() * 21);
+        for (&f, t) in faces.iter().zip(&terms) {
+            let c = conn.face(f);
+            for a in 0..3 {
+                let sa = slot[c[a] as usize];
+                if sa == FIXED {
+                    continue;
+                }
+                for da in 0..2 {
+                    let ra = 2 * sa as usize + da;
+                    grad[ra] += t.g[2 * a + da];
+                    for b in 0..3 {
+                        let sb = slot[c[b] as usize];
+                        if sb == FIXED {
+                            continue;
+                        }
+                        for db in 0..2 {
+                            let rb = 2 * sb as usize + db;
+                            if ra <= rb {
+                                trip.push(Triplet::new(ra, rb, t.h[2 * a + da][2 * b + db]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // The per-face terms are in the triplets now; free them before the factorization, the
+        // stage's memory peak.
+        drop(terms);
+        if grad.iter().any(|g| !g.is_finite()) {
+            break;
+        }
+        let mut diag = vec![0.0; 2 * n];
+        for t in &trip {
+            if t.row == t.col {
+                diag[t.row] += t.val;
+            }
+        }
+        let top = diag.iter().fold(0.0_f64, |a, &b| a.max(b));
+        if !(top > 0.0 && top.is_finite()) {
+            break;
+        }
+        for i in 0..2 * n {
+            trip.push(Triplet::new(i, i, SHIFT * top));
+        }
+        let Ok(h) = SparseColMat::<usize, f64>::try_new_from_triplets(2 * n, 2 * n, &trip) else {
+            break;
+        };
+        drop(trip);
+        let Ok(symbolic) = factorize_symbolic_cholesky(
+            h.symbolic(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        ) else {
+            break;
+        };
+        let mut values = vec![0.0; symbolic.len_val()];
+        let mut mem = MemBuffer::new(
+            symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
+        );
+        if symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                h.as_ref(),
+                Side::Upper,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .is_err()
+        {
+            break;
+        }
+        let mut step: Vec<f64> = grad.iter().map(|g| -g).collect();
+        {
+            let llt = faer::sparse::linalg::cholesky::LltRef::new(&symbolic, &values);
+            let col = faer::MatMut::from_column_major_slice_mut(&mut step, 2 * n, 1);
+            llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
+        }
+        let slope: f64 = grad.iter().zip(&step).map(|(g, d)| g * d).sum();
+        // Written so that NaN fails too.
+        if slope.is_nan() || slope >= 0.0 {
+            break;
+        }
+        let longest = step
+            .chunks_exact(2)
+            .map(|d| (d[0] * d[0] + d[1] * d[1]).sqrt())
+            .fold(0.0, f64::max);
+        let mut alpha = if longest > MAX_STEP {
+            MAX_STEP / longest
+        } else {
+            1.0
+        };
+        let e0 = total_objective_fixed(&obj, &faces);
+        let mut accepted = None;
+        for _ in 0..MAX_HALVINGS {
+            for (i, &v) in verts.iter().enumerate() {
+                let (t1, t2) = frames[i];
+                let p = sphere[v as usize];
+                let (du, dw) = (alpha * step[2 * i], alpha * step[2 * i + 1]);
+                let q0 = [0, 1, 2].map(|k| p[k] + du * t1[k] + dw * t2[k]);
+                let nq = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
+                trial[v as usize] = q0.map(|x| x / nq);
+            }
+            if feasible(conn, sphere, &trial, &faces) {
+                let e1 = total_objective_fixed(
+                    &Objective {
+                        params,
+                        conn,
+                        sphere: &trial,
+                    },
+                    &faces,
+                );
+                if e1.is_finite() && e1 <= e0 + ARMIJO * alpha * slope {
+                    accepted = Some(e1);
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        let Some(e1) = accepted else {
+            for &v in verts {
+                trial[v as usize] = sphere[v as usize];
+            }
+            break;
+        };
+        for &v in verts {
+            sphere[v as usize] = trial[v as usize];
+        }
+        total += e0 - e1;
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::geometry::normalize;
+    use crate::param::energy::Energy;
+    use crate::param::flatten::{invariants, Flatten, SurfaceFrame};
+
+    /// Log² energy of the face `p` (unit points) moved by tangent coordinates `z` (corner k by
+    /// z[2k], z[2k+1] in its frame), as a 6-variable hyper-dual number with values `z`.
+    fn face_energy(p: [[f64; 3]; 3], s: &SurfaceFrame, z: [f64; 6]) -> HyperDual<6> {
+        let q: [[HyperDual<6>; 3]; 3] = std::array::from_fn(|k| {
+            let (t1, t2) = tangent_frame(p[k]);
+            let u = HyperDual::<6>::var(z[2 * k], 2 * k);
+            let w = HyperDual::<6>::var(z[2 * k + 1], 2 * k + 1);
+            let inv = (u * u + w * w + 1.0).sqrt().recip();
+            [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[k][i]) * inv)
+        });
+        let (f, d) = invariants(q, s, Flatten::Exp);
+        Energy::Log2.eval(f, d, 1.0 / 3.0)
+    }
+
+    #[test]
+    fn six_variable_derivatives_match_central_differences() {
+        // Seeded LCG triangles of three sizes, each corner's tangent coordinates as variables (the
+        // cross-corner blocks are what the joint solve adds to the per-vertex Newton step); the
+        // gradient against central differences of the
+        // value, the Hessian against central differences of the gradient, with a step of 1e-4 of
+        // the triangle's size (the derivatives scale with powers of 1/size, so the relative
+        // truncation error O((h/size)²) is about 1e-8, and rounding stays below 1e-10).
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // The largest deviation measured is 1.4e-8 of the scale (the largest |value, gradient,
+        // Hessian entry| of the face): the bound is 1e-7.
+        const TOL: f64 = 1e-7;
+        let mut checked = 0;
+        for trial in 0..60 {
+            let size = [0.02, 0.1, 0.5][trial % 3];
+            let h = 1e-4 * size;
+            // A well-shaped spherical triangle of circumradius `size` around a random centre
+            // (corners 120° ± 20° apart), so that no derivative is dominated by a thin side.
+            let c = normalize([rnd(), rnd(), rnd()]).unwrap();
+            let (e1, e2) = tangent_frame(c);
+            let p: [[f64; 3]; 3] = std::array::from_fn(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 3.0 + 0.7 * rnd();
+                normalize([0, 1, 2].map(|i| c[i] + size * (t.cos() * e1[i] + t.sin() * e2[i])))
+                    .unwrap()
+            });
+            // The surface triangle: the chord triangle distorted about its first corner by a
+            // random affine map within 30 % of the identity.
+            let a: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| f64::from(u8::from(i == j)) + 0.3 * rnd())
+            });
+            let x: [[f64; 3]; 3] = std::array::from_fn(|k| {
+                let r = [0, 1, 2].map(|i| p[k][i] - p[0][i]);
+                [0, 1, 2].map(|i| p[0][i] + a[i][0] * r[0] + a[i][1] * r[1] + a[i][2] * r[2])
+            });
+            let s = SurfaceFrame::new(x);
+            // The exp flattening starts at the corner opposite the shortest arc, so the energy
+            // is only piecewise smooth where two arcs tie: keep the shortest arc clearly shortest
+            // (by 5 %) so that the differences never straddle a switch.
+            let arc = |a: [f64; 3], b: [f64; 3]| crate::sphere::spherical::arc(a, b);
+            let mut l = [arc(p[1], p[2]), arc(p[2], p[0]), arc(p[0], p[1])];
+            l.sort_by(f64::total_cmp);
+            if l[1] < 1.05 * l[0] {
+                continue;
+            }
+            let e = face_energy(p, &s, [0.0; 6]);
+            let scale =
+                e.g.iter()
+                    .chain(e.h.iter().flatten())
+                    .fold(e.v.abs(), |a, b| a.max(b.abs()));
+            for i in 0..6 {
+                let mut zp = [0.0; 6];
+                let mut zm = [0.0; 6];
+                zp[i] = h;
+                zm[i] = -h;
+                let (ep, em) = (face_energy(p, &s, zp), face_energy(p, &s, zm));
+                let g_fd = (ep.v - em.v) / (2.0 * h);
+                assert!(
+                    (g_fd - e.g[i]).abs() <= TOL * scale,
+                    "{trial} g{i}: {g_fd} vs {}",
+                    e.g[i]
+                );
+                for j in 0..6 {
+                    let h_fd = (ep.g[j] - em.g[j]) / (2.0 * h);
+                    assert!(
+                        (h_fd - e.h[i][j]).abs() <= TOL * scale,
+                        "{trial} h{i}{j}: {h_fd} vs {}",
+                        e.h[i][j]
+                    );
+                    assert!((e.h[i][j] - e.h[j][i]).abs() <= 1e-12 * scale, "symmetric");
+                }
+                checked += 1;
+            }
+        }
+        // 45 of the 60 triangles have a clearly shortest arc.
+        assert_eq!(checked, 6 * 45);
+    }
+}
