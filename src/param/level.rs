@@ -196,6 +196,7 @@ pub(crate) fn relax_level(
             &order,
             &mut active,
             &mut history,
+            progress,
         );
     }
     let newton_s = t_newton.elapsed().as_secs_f64();
@@ -238,7 +239,8 @@ pub(crate) fn relax_level(
 /// round solves jointly for the vertices the last sweep left active and their 1-rings
 /// ([`projected_newton`], [`NEWTON_ITERATIONS`] iterations), then runs one sweep over the
 /// active set (which the joint step widened to the vertices it moved), appending the objective
-/// to `history`. Stops after [`ParamOptions::newton_rounds`] rounds, when a round gains less
+/// to `history` and reporting the phase "projected Newton rounds" to `progress` (one step per
+/// round, the objective as the note). Stops after [`ParamOptions::newton_rounds`] rounds, when a round gains less
 /// than [`ParamOptions::tol`] (relative) or when no vertex is active.
 #[allow(clippy::too_many_arguments)]
 fn newton_rounds(
@@ -250,9 +252,11 @@ fn newton_rounds(
     order: &[u32],
     active: &mut Vec<bool>,
     history: &mut Vec<f64>,
+    progress: &dyn Progress,
 ) {
     let mut region = vec![false; active.len()];
-    for _ in 0..opts.newton_rounds {
+    progress.begin("projected Newton rounds", Some(opts.newton_rounds as u64));
+    for round in 0..opts.newton_rounds {
         region.fill(false);
         for &v in order {
             if active[v as usize] {
@@ -289,8 +293,14 @@ fn newton_rounds(
         );
         let e = after_joint - dec;
         history.push(e);
+        progress.advance(round as u64 + 1);
+        progress.note(&format!(
+            "objective {e:.6}, {} vertices solved jointly",
+            verts.len()
+        ));
         if before - e <= opts.tol * e {
             break;
         }
     }
+    progress.end();
 }

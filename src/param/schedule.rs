@@ -91,7 +91,8 @@ pub fn parametrize(mesh: &Mesh, opts: &ParamOptions) -> Result<Parametrization, 
 
 /// [`parametrize`] reporting its phases to `progress`: "decimation" (collapses), "vertex
 /// splits" (restored vertices, the current level as the note), "final sweeps" (sweeps of the
-/// finest level, the objective as the note).
+/// finest level, the objective as the note), "projected Newton rounds" (with
+/// [`FinalSolver::ProjectedNewton`](super::FinalSolver::ProjectedNewton), one step per round).
 pub fn parametrize_with_progress(
     mesh: &Mesh,
     opts: &ParamOptions,
