@@ -151,7 +151,11 @@ pub struct ParamOptions {
     /// to 0 / 0 / 9.8 / 27.0 % and the Hausdorff distance from 0.310 / 0.308 / 0.732 / 0.273 %
     /// to 0.245 / 0.192 / 0.351 / 0.171 % of the diagonal, for a log2 energy of 0.339 / 0.394 /
     /// 1.425 / 1.623 instead of 0.300 / 0.355 / 1.260 / 1.469: below the Praun–Hoppe map's on
-    /// all three counts on all four meshes (docs/parametrization-quality.md).
+    /// all three counts on all four meshes (docs/parametrization-quality.md). These figures are
+    /// those of the sweeps-only finest level (`final_solver: Newton`); with the projected Newton
+    /// rounds the shares below 5° are 0 / 0 / 9.2 / 30.6 % (hammer's now above the Praun–Hoppe
+    /// map's 29.75 %), the distances 0.245 / 0.166 / 0.389 / 0.200 % and the energies 0.337 /
+    /// 0.392 / 1.376 / 1.563.
     pub remesh: Option<RemeshTerms>,
 }
 
