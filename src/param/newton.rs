@@ -62,8 +62,28 @@ struct FaceTerms {
 }
 
 /// Objective of face `f` as a 6-variable hyper-dual number: corner k's tangent coordinates are
-/// variables 2k, 2k + 1 when it is free (`frame[k]` given), constants otherwise.
+/// variables 2k, 2k + 1 when it is free (`frame[k]` given), constants otherwise. Runs as code
+/// compiled for AVX2 + FMA where the processor has them, with the same bits (see
+/// [`newton_step`](super::optimize::newton_step)).
 fn face_terms(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>; 3]) -> FaceTerms {
+    #[cfg(target_arch = "x86_64")]
+    if super::optimize::avx2_fma() {
+        // SAFETY: the processor supports AVX2 and FMA (checked just above).
+        return unsafe { face_terms_avx2(obj, f, frame) };
+    }
+    face_terms_body(obj, f, frame)
+}
+
+/// [`face_terms`] compiled for AVX2 + FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn face_terms_avx2(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>; 3]) -> FaceTerms {
+    face_terms_body(obj, f, frame)
+}
+
+/// [`face_terms`] without the dispatch.
+#[inline(always)]
+fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>; 3]) -> FaceTerms {
     let c = obj.conn.face(f);
     let p: [[HyperDual<6>; 3]; 3] = std::array::from_fn(|k| {
         let q = obj.sphere[c[k] as usize];

@@ -83,7 +83,7 @@ impl Objective<'_> {
     /// [`Objective::vertex`] for dual numbers: the same sum, with the neighbours kept as plain
     /// `f64` so that only vertex `v`'s coordinates carry derivatives
     /// ([`invariants_one`]); equal to `vertex` up to rounding.
-    #[inline]
+    #[inline(always)]
     pub fn vertex_local<V: Scalar>(&self, v: u32, pv: [V; 3]) -> V {
         let mut total = V::cst(0.0);
         for &f in self.conn.vertex_faces(v) {
@@ -114,7 +114,7 @@ impl Objective<'_> {
 
     /// Objective of vertex `v` placed at `pv` (others at their current positions): the sum over
     /// the faces around v.
-    #[inline]
+    #[inline(always)]
     pub fn vertex<D: Scalar>(&self, v: u32, pv: [D; 3]) -> D {
         let mut total = D::cst(0.0);
         for &f in self.conn.vertex_faces(v) {

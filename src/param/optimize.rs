@@ -40,6 +40,7 @@ fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
 
 /// Value, gradient and Hessian of the objective of vertex `v` with respect to the coordinates
 /// (u, w) of `normalize(p + u t1 + w t2)` at (0, 0), `(t1, t2)` = [`tangent_frame`] of p.
+#[inline(always)]
 pub fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
@@ -74,6 +75,7 @@ pub const INSERT_ARC_SLACK: f64 = 0.1;
 /// (exact predicate), and every edge at it shorter than [`MAX_ARC`] or at least not longer than
 /// it was at `from` (so that an edge already at the bound can always be repaired); `slack` is
 /// added to the bound (insertions use [`INSERT_ARC_SLACK`]).
+#[inline(always)]
 pub fn star_positive(
     conn: &Connectivity,
     sphere: &[[f64; 3]],
@@ -106,6 +108,14 @@ pub struct Step {
     pub decrease: f64,
 }
 
+/// Whether the processor runs the AVX2 + FMA builds of the hot loops ([`newton_step`] and the
+/// projected Newton rounds' face terms). The detection is cached by the standard library.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
 /// Eigen-decomposition of the symmetric 2 × 2 matrix [[a, b], [b, c]]: eigenvalues
 /// λ1 ≥ λ2 and the unit eigenvector (x, y) of λ1 (that of λ2 is (−y, x)). Closed form: λ = m ± r
 /// with m = (a + c)/2, r = √((a − c)²/4 + b²); for |b| ≤ 1e-300 the matrix is diagonal to
@@ -129,7 +139,33 @@ pub fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, (f64, f64)) {
 /// One damped Newton step for vertex `v`, the line search starting at step `omega` (over-
 /// relaxation). The Hessian is made positive definite by raising its eigenvalues to at least
 /// 1e-8 × the largest magnitude.
+///
+/// On x86-64 processors with AVX2 and FMA the step runs as code compiled for them (detected at
+/// run time, [`avx2_fma`]); the arithmetic is the same IEEE operations in the same
+/// order (Rust never contracts a multiply and an add into an FMA), so the result is bit for bit
+/// that of the baseline build, which a unit test checks.
+#[inline]
 pub fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
+    #[cfg(target_arch = "x86_64")]
+    if avx2_fma() {
+        // SAFETY: the processor supports AVX2 and FMA (checked just above).
+        return unsafe { newton_step_avx2(obj, v, omega) };
+    }
+    newton_step_body(obj, v, omega)
+}
+
+/// [`newton_step`] compiled for AVX2 + FMA (wider registers for the dual-number arithmetic
+/// inlined into it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+pub(crate) fn newton_step_avx2(obj: &Objective, v: u32, omega: f64) -> Step {
+    newton_step_body(obj, v, omega)
+}
+
+/// [`newton_step`] without the dispatch (the baseline instruction set unless inlined into
+/// [`newton_step_avx2`]).
+#[inline(always)]
+pub(crate) fn newton_step_body(obj: &Objective, v: u32, omega: f64) -> Step {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
     let e = vertex_taylor(obj, v);

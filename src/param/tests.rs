@@ -8,12 +8,14 @@ use super::remesh_terms::{feature_weights, Active};
 use super::{Energy, Flatten};
 use crate::mesh::connectivity::Connectivity;
 use crate::mesh::geometry::normalize;
+use crate::mesh::Mesh;
 use crate::shapes::bumpy_blob;
 use crate::sphere::icosphere;
 
-#[test]
-fn vertex_gradients_and_hessians_match_finite_differences() {
-    // Surface: a bumpy blob; sphere: its icosphere points, slightly perturbed (a valid map).
+/// A bumpy blob (its icosphere's connectivity), its surface frames and total area, and a valid
+/// map: the icosphere points moved by the deterministic offsets `amp` (x, y, z amplitudes) and
+/// renormalized.
+fn blob_and_map(amp: [f64; 3]) -> (Mesh, Vec<[f64; 3]>, Vec<SurfaceFrame>, f64) {
     let surf = bumpy_blob(2);
     let k = icosphere(2).unwrap();
     let sphere: Vec<[f64; 3]> = k
@@ -22,20 +24,27 @@ fn vertex_gradients_and_hessians_match_finite_differences() {
         .enumerate()
         .map(|(i, p)| {
             normalize([
-                p[0] + 0.01 * ((i * 7) % 5) as f64 / 5.0,
-                p[1],
-                p[2] + 0.01 * ((i * 3) % 4) as f64 / 4.0,
+                p[0] + amp[0] * ((i * 7) % 5) as f64 / 5.0,
+                p[1] - amp[1] * ((i * 5) % 3) as f64 / 3.0,
+                p[2] + amp[2] * ((i * 3) % 4) as f64 / 4.0,
             ])
             .unwrap()
         })
         .collect();
-    let conn = Connectivity::new(&surf);
     let frames: Vec<SurfaceFrame> = surf
         .faces()
         .iter()
         .map(|f| SurfaceFrame::new(f.map(|v| surf.positions()[v as usize])))
         .collect();
     let area: f64 = frames.iter().map(|f| f.area).sum();
+    (surf, sphere, frames, area)
+}
+
+#[test]
+fn vertex_gradients_and_hessians_match_finite_differences() {
+    // Surface: a bumpy blob; sphere: its icosphere points, slightly perturbed (a valid map).
+    let (surf, sphere, frames, area) = blob_and_map([0.01, 0.0, 0.01]);
+    let conn = Connectivity::new(&surf);
     // Remesh terms with a knee low enough (Γ/γ 1.2) that the sliver step is active on many faces.
     let weights = feature_weights(&surf);
     let terms = Active {
@@ -122,4 +131,53 @@ fn vertex_gradients_and_hessians_match_finite_differences() {
             }
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn avx2_newton_steps_are_bit_identical_to_the_baseline_build() {
+    use super::optimize::{avx2_fma, newton_step_avx2, newton_step_body};
+    if !avx2_fma() {
+        eprintln!("skipped: this processor has no AVX2 + FMA");
+        return;
+    }
+    // A valid map a little away from the optimum, so that most steps move.
+    let (surf, sphere, frames, area) = blob_and_map([0.02, 0.01, 0.02]);
+    let conn = Connectivity::new(&surf);
+    let mut moved = 0;
+    for &energy in Energy::ALL {
+        for flatten in [Flatten::Exp, Flatten::Chord] {
+            let params = Params {
+                frames: &frames,
+                energy,
+                flatten,
+                w6: 1.0 / 3.0,
+                inv_area: 1.0 / area,
+                guard: Some(Guard {
+                    t_max: 1.01,
+                    weight: 5.0,
+                }),
+                inv_faces: 1.0 / frames.len() as f64,
+                remesh: None,
+            };
+            let obj = Objective {
+                params: &params,
+                conn: &conn,
+                sphere: &sphere,
+            };
+            for v in 0..surf.num_vertices() as u32 {
+                let a = newton_step_body(&obj, v, 1.6);
+                // SAFETY: AVX2 and FMA were detected above.
+                let b = unsafe { newton_step_avx2(&obj, v, 1.6) };
+                assert_eq!(
+                    (a.position.map(f64::to_bits), a.decrease.to_bits()),
+                    (b.position.map(f64::to_bits), b.decrease.to_bits()),
+                    "{energy:?} {flatten:?} v={v}"
+                );
+                moved += usize::from(a.decrease > 0.0);
+            }
+        }
+    }
+    // The comparison covers real steps, not only vertices that stay.
+    assert!(moved > 1000, "only {moved} steps moved");
 }
