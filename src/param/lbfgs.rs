@@ -22,9 +22,9 @@
 //! (faces in fixed chunks summed in chunk order), so the output does not depend on the thread
 //! count.
 
-use super::hyperdual::{Dual2, HyperDual2, Scalar};
+use super::hyperdual::{Dual2, HyperDual2};
 use super::objective::{Objective, Params};
-use super::optimize::{sweep, sym2_eigen, vertex_taylor, MAX_ARC};
+use super::optimize::{lift, sweep, sym2_eigen, vertex_taylor, MAX_ARC};
 use crate::mesh::connectivity::Connectivity;
 use crate::sphere::spherical::{orientation, tangent_frame};
 use rayon::prelude::*;
@@ -147,10 +147,7 @@ fn gradients(obj: &Objective, verts: &[u32], old: &[Local]) -> Vec<Local> {
         .map(|(&v, o)| {
             let p = obj.sphere[v as usize];
             let (t1, t2) = tangent_frame(p);
-            let u = Dual2::var(0.0, 0);
-            let w = Dual2::var(0.0, 1);
-            let inv = (u * u + w * w + 1.0).sqrt().recip();
-            let q = [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * inv);
+            let q = lift(p, t1, t2, Dual2::var(0.0, 0), Dual2::var(0.0, 1));
             let e: Dual2 = obj.vertex_local(v, q);
             let g = if e.g[0].is_finite() && e.g[1].is_finite() {
                 e.g

@@ -21,6 +21,7 @@
 use super::hyperdual::{HyperDual, Scalar};
 use super::lbfgs::{feasible, total_objective_fixed};
 use super::objective::{Objective, Params};
+use super::optimize::lift;
 use crate::mesh::connectivity::Connectivity;
 use crate::sphere::spherical::tangent_frame;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -88,12 +89,13 @@ fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>
     let p: [[HyperDual<6>; 3]; 3] = std::array::from_fn(|k| {
         let q = obj.sphere[c[k] as usize];
         match frame[k] {
-            Some((t1, t2)) => {
-                let u = HyperDual::<6>::var(0.0, 2 * k);
-                let w = HyperDual::<6>::var(0.0, 2 * k + 1);
-                let inv = (u * u + w * w + 1.0).sqrt().recip();
-                [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + q[i]) * inv)
-            }
+            Some((t1, t2)) => lift(
+                q,
+                t1,
+                t2,
+                HyperDual::<6>::var(0.0, 2 * k),
+                HyperDual::<6>::var(0.0, 2 * k + 1),
+            ),
             None => q.map(HyperDual::<6>::cst),
         }
     });
@@ -163,6 +165,9 @@ pub(crate) fn projected_newton(
     faces.sort_unstable();
     let mut trial = sphere.to_vec();
     let mut total = 0.0;
+    // Objective over the faces at the current positions: evaluated once, then carried over from
+    // each accepted trial (the same faces at the same positions, so the same value).
+    let mut carried = None;
     for _ in 0..iterations {
         let frames: Vec<([f64; 3], [f64; 3])> = verts
             .iter()
@@ -188,25 +193,19 @@ pub(crate) fn projected_newton(
         let mut grad = vec![0.0; 2 * n];
         let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(faces.len() * 21);
         for (&f, t) in faces.iter().zip(&terms) {
+            // Row of local variable 2k + d (corner k, coordinate d) in the joint system, if free.
             let c = conn.face(f);
-            for a in 0..3 {
-                let sa = slot[c[a] as usize];
-                if sa == FIXED {
-                    continue;
-                }
-                for da in 0..2 {
-                    let ra = 2 * sa as usize + da;
-                    grad[ra] += t.g[2 * a + da];
-                    for b in 0..3 {
-                        let sb = slot[c[b] as usize];
-                        if sb == FIXED {
-                            continue;
-                        }
-                        for db in 0..2 {
-                            let rb = 2 * sb as usize + db;
-                            if ra <= rb {
-                                trip.push(Triplet::new(ra, rb, t.h[2 * a + da][2 * b + db]));
-                            }
+            let row: [Option<usize>; 6] = std::array::from_fn(|i| {
+                let s = slot[c[i / 2] as usize];
+                (s != FIXED).then(|| 2 * s as usize + i % 2)
+            });
+            for (i, ri) in row.iter().enumerate() {
+                let Some(ra) = *ri else { continue };
+                grad[ra] += t.g[i];
+                for (j, rj) in row.iter().enumerate() {
+                    if let Some(rb) = *rj {
+                        if ra <= rb {
+                            trip.push(Triplet::new(ra, rb, t.h[i][j]));
                         }
                     }
                 }
@@ -283,7 +282,7 @@ pub(crate) fn projected_newton(
         } else {
             1.0
         };
-        let e0 = total_objective_fixed(&obj, &faces);
+        let e0 = *carried.get_or_insert_with(|| total_objective_fixed(&obj, &faces));
         let mut accepted = None;
         for _ in 0..MAX_HALVINGS {
             for (i, &v) in verts.iter().enumerate() {
@@ -320,6 +319,7 @@ pub(crate) fn projected_newton(
             sphere[v as usize] = trial[v as usize];
         }
         total += e0 - e1;
+        carried = Some(e1);
     }
     total
 }
@@ -336,10 +336,13 @@ mod tests {
     fn face_energy(p: [[f64; 3]; 3], s: &SurfaceFrame, z: [f64; 6]) -> HyperDual<6> {
         let q: [[HyperDual<6>; 3]; 3] = std::array::from_fn(|k| {
             let (t1, t2) = tangent_frame(p[k]);
-            let u = HyperDual::<6>::var(z[2 * k], 2 * k);
-            let w = HyperDual::<6>::var(z[2 * k + 1], 2 * k + 1);
-            let inv = (u * u + w * w + 1.0).sqrt().recip();
-            [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[k][i]) * inv)
+            lift(
+                p[k],
+                t1,
+                t2,
+                HyperDual::<6>::var(z[2 * k], 2 * k),
+                HyperDual::<6>::var(z[2 * k + 1], 2 * k + 1),
+            )
         });
         let (f, d) = invariants(q, s, Flatten::Exp);
         Energy::Log2.eval(f, d, 1.0 / 3.0)

@@ -32,8 +32,15 @@ const ARMIJO: f64 = 1e-4;
 
 /// Unit sphere point `normalize(p + u t1 + w t2)` as dual numbers in (u, w) at (0, 0).
 fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
-    let u = HyperDual2::var(0.0, 0);
-    let w = HyperDual2::var(0.0, 1);
+    lift(p, t1, t2, HyperDual2::var(0.0, 0), HyperDual2::var(0.0, 1))
+}
+
+/// The unit sphere point `normalize(p + u t1 + w t2)` for tangent coordinates `(u, w)` in the
+/// orthonormal frame `(t1, t2)` of the unit point `p` (`|p + u t1 + w t2|² = 1 + u² + w²`), in
+/// any [`Scalar`]: the lift of every Newton and gradient evaluation (the per-vertex step, the
+/// L-BFGS gradients, the projected Newton rounds' face terms).
+#[inline(always)]
+pub(crate) fn lift<D: Scalar>(p: [f64; 3], t1: [f64; 3], t2: [f64; 3], u: D, w: D) -> [D; 3] {
     let inv = (u * u + w * w + 1.0).sqrt().recip();
     [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * inv)
 }
