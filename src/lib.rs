@@ -16,14 +16,30 @@
 //!   fields, distances and triangle quality);
 //! - [`align`]: rotation of one parametrization onto another by their normal fields (coarse
 //!   search + geodesic descent on SO(3));
-//! - [`kendall`]: Kendall shape space of point clouds in correspondence;
 //! - [`register`]: dense correspondence, a bijective non-rigid warp of one parametrization
 //!   onto another (heat kernel signatures, spherical-harmonic vector fields), pairwise and
 //!   groupwise;
-//! - [`plot`]: line charts and histograms as PNG (convergence curves, ablation summaries).
+//! - [`kendall`]: Kendall shape space of point clouds in correspondence;
 //! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
 //!   textured OBJ + MTL + PNG;
+//! - [`pipeline`]: the stages chained for many surfaces (the chain param → align → remesh,
+//!   shapes in correspondence, the ablation grid, the study of a collection with its cache and
+//!   report).
+//!
+//! Leaf modules shared by several stages:
+//! - [`procrustes`]: orthogonal Procrustes in O(3) / SO(3) (alignment and Kendall);
+//! - [`options`]: the one error shape of a bad option and the named option values;
+//! - [`progress`]: the progress-reporting trait of every long entry point;
+//! - [`shapes`]: built-in generated surfaces (demo, tests, examples).
+//!
+//! Pictures (the `pictures` feature, on by default):
+//! - [`plot`]: line, scatter, bar charts, histograms and heat maps as PNG;
 //! - [`render`]: CPU rasterizer of meshes side by side into one RGB image (PNG).
+//!
+//! Cargo features: `pictures` (the two modules above, PNG texture images and the reports'
+//! pictures: plotters, png, ab_glyph, dejavu) and `cli` (the `sphereshape` binary: clap,
+//! indicatif, anyhow), both default. With `default-features = false` the library builds
+//! without any of the six.
 
 #![deny(missing_docs)]
 
@@ -38,9 +54,11 @@ pub mod kendall;
 pub mod mesh;
 pub mod param;
 pub mod pipeline;
+#[cfg(feature = "pictures")]
 pub mod plot;
 pub mod register;
 pub mod remesh;
+#[cfg(feature = "pictures")]
 pub mod render;
 pub mod shapes;
 pub mod sphere;

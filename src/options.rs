@@ -1,6 +1,7 @@
 //! What every stage's options share: one error shape for a bad option, and named option values
 //! that parse and print through [`std::str::FromStr`] / [`std::fmt::Display`], serialize as
-//! their names and list themselves to `clap` ([`clap::ValueEnum`]).
+//! their names and list every value ([`NamedEnum::ALL`]), from which the command line builds
+//! its parser and its `--help` list (the library itself does not depend on clap).
 //!
 //! A named option is declared once with [`named_enum!`](crate::named_enum): the variant list
 //! with the name of each variant is the only table; the parser, the printer, the serde form,
@@ -78,8 +79,7 @@ pub trait NamedEnum: Sized + Copy + 'static {
 
 /// Declares a named option enum: `named_enum! { /// doc  pub enum E: "option" { /// doc  A = "a", ... } }`.
 /// Generates the enum (`Debug, Clone, Copy, PartialEq, Eq, Hash`), [`NamedEnum`],
-/// `Display`, `FromStr` (error [`OptionError`]), `Serialize`/`Deserialize` as the name, and
-/// `clap::ValueEnum`.
+/// `Display`, `FromStr` (error [`OptionError`]) and `Serialize`/`Deserialize` as the name.
 #[macro_export]
 macro_rules! named_enum {
     (
@@ -140,14 +140,6 @@ macro_rules! named_enum {
             }
         }
 
-        impl ::clap::ValueEnum for $name {
-            fn value_variants<'a>() -> &'a [Self] {
-                <Self as $crate::options::NamedEnum>::ALL
-            }
-            fn to_possible_value(&self) -> Option<::clap::builder::PossibleValue> {
-                Some(::clap::builder::PossibleValue::new(self.name()))
-            }
-        }
     };
 }
 
@@ -171,8 +163,6 @@ mod tests {
             let json = serde_json::to_string(&c).unwrap();
             assert_eq!(json, format!("\"{}\"", c.name()));
             assert_eq!(serde_json::from_str::<Colour>(&json).unwrap(), c);
-            let pv = clap::ValueEnum::to_possible_value(&c).unwrap();
-            assert_eq!(pv.get_name(), c.name());
         }
         let e = "green".parse::<Colour>().unwrap_err();
         assert_eq!(e.option, "colour");

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{bin, read_json};
+use common::{bin, read_json, run, status};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -18,13 +18,7 @@ fn blob_and_sphere(dir: &Path) -> (PathBuf, PathBuf) {
     let input = dir.join("blob.obj");
     sphereshape::io::write_mesh(&input, &sphereshape::shapes::bumpy_blob(2)).unwrap();
     let sphere = dir.join("blob_sphere.obj");
-    let st = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&sphere)
-        .status()
-        .unwrap();
+    let st = status(args!["param", &input, "-o", &sphere]);
     assert!(st.success());
     (input, sphere)
 }
@@ -49,7 +43,7 @@ fn ellipsoid(level: u32) -> sphereshape::mesh::Mesh {
 
 /// The subcommands listed by `sphereshape --help` (clap's own list).
 fn subcommands() -> Vec<String> {
-    let o = bin().arg("--help").output().unwrap();
+    let o = run(args!["--help"]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     let mut names = Vec::new();
@@ -78,18 +72,18 @@ fn every_subcommand_has_help_and_the_exit_code_rule() {
     // 14 today; the list comes from clap, so a new subcommand is covered without editing here.
     assert!(subs.len() >= 14, "{subs:?}");
     for sub in &subs {
-        let o = bin().args([sub, "--help"]).output().unwrap();
+        let o = run(args![sub, "--help"]);
         assert!(o.status.success(), "{sub}");
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains("Usage"), "{sub}");
     }
-    let top = String::from_utf8(bin().arg("--help").output().unwrap().stdout).unwrap();
+    let top = String::from_utf8(run(args!["--help"]).stdout).unwrap();
     assert!(
         top.contains("Exit codes") && top.contains("genus-0"),
         "{top}"
     );
     // Usage errors are exit 2.
-    let o = bin().args(["param", "--no-such-flag"]).output().unwrap();
+    let o = run(args!["param", "--no-such-flag"]);
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -97,38 +91,22 @@ fn every_subcommand_has_help_and_the_exit_code_rule() {
 fn check_exit_codes_and_one_line_errors() {
     let d = tmpdir("check");
     let good = d.join("k.obj");
-    let st = bin()
-        .args(["icosphere", "--level", "2", "-o"])
-        .arg(&good)
-        .status()
-        .unwrap();
+    let st = status(args!["icosphere", "--level", "2", "-o", &good]);
     assert!(st.success());
     // The default stats JSON replaces the output's extension.
     assert_eq!(read_json(&d.join("k.json"))["vertices"], 162);
-    let out = bin().arg("check").arg(&good).output().unwrap();
+    let out = run(args!["check", &good]);
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("OK"));
 
     // `--json -` prints the report, `--json PATH` writes it.
-    let json = bin()
-        .arg("check")
-        .arg(&good)
-        .args(["--json", "-"])
-        .output()
-        .unwrap();
+    let json = run(args!["check", &good, "--json", "-"]);
     let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     assert_eq!(v["valid"], true);
     assert_eq!(v["vertices"], 162);
     assert_eq!(v["euler_characteristic"], 2);
     let report = d.join("report.json");
-    assert!(bin()
-        .arg("check")
-        .arg(&good)
-        .arg("--json")
-        .arg(&report)
-        .status()
-        .unwrap()
-        .success());
+    assert!(status(args!["check", &good, "--json", &report]).success());
     assert_eq!(read_json(&report)["euler_characteristic"], 2);
 
     let open = write(
@@ -136,7 +114,7 @@ fn check_exit_codes_and_one_line_errors() {
         "open.obj",
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n",
     );
-    let out = bin().arg("check").arg(&open).output().unwrap();
+    let out = run(args!["check", &open]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stdout).contains("boundary edges"));
 
@@ -152,17 +130,17 @@ fn check_exit_codes_and_one_line_errors() {
     ];
     for (name, bytes) in cases {
         let p = write(&d, name, &bytes);
-        let out = bin().arg("check").arg(&p).output().unwrap();
+        let out = run(args!["check", &p]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
         assert!(err.starts_with("sphereshape: error:"), "{name}: {err}");
         assert!(!err.contains("panicked"), "{name}: {err}");
     }
-    let missing = bin().arg("check").arg(d.join("nope.obj")).output().unwrap();
+    let missing = run(args!["check", d.join("nope.obj")]);
     assert_eq!(missing.status.code(), Some(2));
     // A directory given as a mesh says so.
-    let o = bin().arg("check").arg(&d).output().unwrap();
+    let o = run(args!["check", &d]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("is a directory"), "{err}");
@@ -176,27 +154,21 @@ fn a_torus_is_exit_1_everywhere_and_unreadable_input_exit_2() {
     let garbage = write(&d, "garbage.obj", b"not a mesh\n");
     let (blob, sphere) = blob_and_sphere(&d);
     let runs: Vec<(&str, Vec<std::ffi::OsString>)> = vec![
-        ("check", vec![torus.clone().into()]),
-        (
-            "decimate",
-            vec![torus.clone().into(), "-o".into(), d.join("t1.obj").into()],
-        ),
-        (
-            "param",
-            vec![torus.clone().into(), "-o".into(), d.join("t2.obj").into()],
-        ),
+        ("check", args![&torus]),
+        ("decimate", args![&torus, "-o", d.join("t1.obj")]),
+        ("param", args![&torus, "-o", d.join("t2.obj")]),
         (
             "ablate",
-            vec![
-                torus.clone().into(),
-                "--energies".into(),
-                "log2".into(),
-                "--flatten".into(),
-                "exp".into(),
-                "--guards".into(),
-                "50".into(),
-                "-o".into(),
-                d.join("t3").into(),
+            args![
+                &torus,
+                "--energies",
+                "log2",
+                "--flatten",
+                "exp",
+                "--guards",
+                "50",
+                "-o",
+                d.join("t3")
             ],
         ),
     ];
@@ -212,24 +184,19 @@ fn a_torus_is_exit_1_everywhere_and_unreadable_input_exit_2() {
     }
     assert!(!d.join("t1.obj").exists() && !d.join("t2.obj").exists());
     for sub in ["decimate", "param"] {
-        let o = bin()
-            .arg(sub)
-            .arg(&garbage)
-            .arg("-o")
-            .arg(d.join("g.obj"))
-            .output()
-            .unwrap();
+        let o = run(args![sub, &garbage, "-o", d.join("g.obj")]);
         assert_eq!(o.status.code(), Some(2), "{sub}");
     }
     // remesh with a sphere that is not a parametrization of the mesh: exit 2 (bad input).
-    let o = bin()
-        .arg("remesh")
-        .arg(&blob)
-        .arg(&blob)
-        .args(["--level", "2", "-o"])
-        .arg(d.join("r.obj"))
-        .output()
-        .unwrap();
+    let o = run(args![
+        "remesh",
+        &blob,
+        &blob,
+        "--level",
+        "2",
+        "-o",
+        d.join("r.obj")
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(sphere.is_file());
 }
@@ -242,103 +209,61 @@ fn outputs_and_options_are_checked_before_any_work() {
     sphereshape::io::write_mesh(&big, &sphereshape::shapes::bumpy_blob(6)).unwrap();
     let cases: Vec<(Vec<std::ffi::OsString>, &str)> = vec![
         (
-            vec![
-                "param".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("nodir/x.obj").into(),
-            ],
+            args!["param", &big, "-o", d.join("nodir/x.obj")],
             "does not exist",
         ),
         (
-            vec![
-                "param".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("x.xyz").into(),
-            ],
+            args!["param", &big, "-o", d.join("x.xyz")],
             "unsupported extension 'xyz'",
         ),
+        (args!["param", &big, "-o", d.join("x")], "no file extension"),
         (
-            vec![
-                "param".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("x").into(),
-            ],
-            "no file extension",
-        ),
-        (
-            vec![
-                "param".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("x.obj").into(),
-                "--json".into(),
-                d.join("nodir/s.json").into(),
+            args![
+                "param",
+                &big,
+                "-o",
+                d.join("x.obj"),
+                "--json",
+                d.join("nodir/s.json")
             ],
             "does not exist",
         ),
         (
-            vec![
-                "param".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("x.obj").into(),
-                "--over-relaxation".into(),
-                "2.5".into(),
+            args![
+                "param",
+                &big,
+                "-o",
+                d.join("x.obj"),
+                "--over-relaxation",
+                "2.5"
             ],
             "over_relaxation",
         ),
         (
-            vec![
-                "param".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("x.obj").into(),
-                "--max-anisotropy".into(),
-                "0.5".into(),
+            args![
+                "param",
+                &big,
+                "-o",
+                d.join("x.obj"),
+                "--max-anisotropy",
+                "0.5"
             ],
             "max_anisotropy",
         ),
         (
-            vec![
-                "decimate".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("nodir/x.obj").into(),
-            ],
+            args!["decimate", &big, "-o", d.join("nodir/x.obj")],
             "does not exist",
         ),
         (
-            vec![
-                "remesh".into(),
-                big.clone().into(),
-                big.clone().into(),
-                "--level".into(),
-                "3".into(),
-                "-o".into(),
-                d.join("r.xyz").into(),
-            ],
+            args!["remesh", &big, &big, "--level", "3", "-o", d.join("r.xyz")],
             "unsupported extension",
         ),
         (
-            vec![
-                "distance".into(),
-                big.clone().into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("d.txt").into(),
-            ],
+            args!["distance", &big, &big, "-o", d.join("d.txt")],
             "unsupported extension",
         ),
         (
-            vec![
-                "render".into(),
-                big.clone().into(),
-                "-o".into(),
-                d.join("nodir/p.png").into(),
-            ],
+            args!["render", &big, "-o", d.join("nodir/p.png")],
             "does not exist",
         ),
     ];
@@ -363,26 +288,22 @@ fn outputs_and_options_are_checked_before_any_work() {
 fn decimate_writes_level_stats_and_record() {
     let d = tmpdir("decimate");
     let input = d.join("k.obj");
-    assert!(bin()
-        .args(["icosphere", "--level", "3", "-o"])
-        .arg(&input)
-        .status()
-        .unwrap()
-        .success());
+    assert!(status(args!["icosphere", "--level", "3", "-o", &input]).success());
     let out = d.join("lod.ply");
     let rec = d.join("rec.json");
     let npy = d.join("rec.npy");
-    let st = bin()
-        .arg("decimate")
-        .arg(&input)
-        .args(["--vertices", "100", "-o"])
-        .arg(&out)
-        .arg("--record")
-        .arg(&rec)
-        .arg("--record-npy")
-        .arg(&npy)
-        .status()
-        .unwrap();
+    let st = status(args![
+        "decimate",
+        &input,
+        "--vertices",
+        "100",
+        "-o",
+        &out,
+        "--record",
+        &rec,
+        "--record-npy",
+        &npy
+    ]);
     assert!(st.success());
     let stats = read_json(&d.join("lod.json"));
     assert_eq!(stats["vertices"], 100);
@@ -406,11 +327,7 @@ fn decimate_writes_level_stats_and_record() {
 #[test]
 fn demo_runs_and_writes_the_teaching_picture() {
     let d = tmpdir("demo");
-    let o = bin()
-        .args(["demo", "--level", "3", "-o"])
-        .arg(&d)
-        .output()
-        .unwrap();
+    let o = run(args!["demo", "--level", "3", "-o", &d]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = read_json(&d.join("demo.json"));
     let shapes = summary["shapes"].as_array().unwrap();
@@ -455,15 +372,7 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
     sphereshape::io::write_mesh(&input, &sphereshape::shapes::bumpy_blob(2)).unwrap();
     let out = d.join("blob_sphere.obj");
     let stats_path = d.join("stats.json");
-    let o = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .arg("--json")
-        .arg(&stats_path)
-        .output()
-        .unwrap();
+    let o = run(args!["param", &input, "-o", &out, "--json", &stats_path]);
     assert!(o.status.success());
     // stderr is not a terminal here: one line per phase with its time.
     let err = String::from_utf8_lossy(&o.stderr);
@@ -521,41 +430,20 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
         "{phases} vs {total}"
     );
     // --quiet: no progress lines.
-    let q = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(d.join("quiet.obj"))
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let q = run(args!["param", &input, "-o", d.join("quiet.obj"), "--quiet"]);
     assert!(
         q.status.success() && q.stderr.is_empty(),
         "{}",
         String::from_utf8_lossy(&q.stderr)
     );
-    let bad = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .args(["--energy", "nope"])
-        .output()
-        .unwrap();
+    let bad = run(args!["param", &input, "-o", &out, "--energy", "nope"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("log2"));
     // --init refines an existing map (here the log2 map under stretch) and records it.
     let refined = d.join("refined.obj");
-    let st = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&refined)
-        .arg("--init")
-        .arg(&out)
-        .args(["--energy", "stretch"])
-        .status()
-        .unwrap();
+    let st = status(args![
+        "param", &input, "-o", &refined, "--init", &out, "--energy", "stretch"
+    ]);
     assert!(st.success());
     let r = read_json(&d.join("refined.json"));
     assert_eq!(r["flips"], 0);
@@ -566,15 +454,7 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
     let other = d.join("other.obj");
     sphereshape::io::write_mesh(&other, &sphereshape::shapes::bumpy_blob(1)).unwrap();
     let never = d.join("never.obj");
-    let bad = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(&never)
-        .arg("--init")
-        .arg(&other)
-        .output()
-        .unwrap();
+    let bad = run(args!["param", &input, "-o", &never, "--init", &other]);
     assert_eq!(bad.status.code(), Some(2));
     let err = String::from_utf8_lossy(&bad.stderr);
     let last = err.trim().lines().last().unwrap_or("");
@@ -679,28 +559,22 @@ fn shape_space_subcommands_on_a_pose_family() {
         .success());
     assert!(d.join("pca/mode1_+2sd.obj").is_file() && d.join("pca/variance.csv").is_file());
     assert!(d.join("pca/stats.json").is_file());
-    assert!(bin()
-        .arg("geodesic")
-        .arg(&inputs[0])
-        .arg(&inputs[1])
-        .args(["--frames", "3", "-o"])
-        .arg(d.join("geo"))
-        .status()
-        .unwrap()
-        .success());
+    assert!(status(args![
+        "geodesic",
+        &inputs[0],
+        &inputs[1],
+        "--frames",
+        "3",
+        "-o",
+        d.join("geo")
+    ])
+    .success());
     let g = read_json(&d.join("geo/stats.json"));
     assert!((g["rho"].as_f64().unwrap() - m[0][1]).abs() < 1e-12);
 
     // Different connectivity: a clear error that names the remedy.
     let other = data.join("fixtures/spot_low.obj");
-    let o = bin()
-        .arg("distance")
-        .arg(&inputs[0])
-        .arg(&other)
-        .arg("-o")
-        .arg(d.join("x.csv"))
-        .output()
-        .unwrap();
+    let o = run(args!["distance", &inputs[0], &other, "-o", d.join("x.csv")]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--chain") && err.contains("spot_low"), "{err}");
@@ -713,18 +587,19 @@ fn remesh_writes_ordered_points_normals_and_quality_stats() {
     let out = d.join("blob_k3.obj");
     let npy = d.join("blob_k3.npy");
     let normals = d.join("blob_k3_normals.npy");
-    let o = bin()
-        .arg("remesh")
-        .arg(&input)
-        .arg(&sphere)
-        .args(["--level", "3", "-o"])
-        .arg(&out)
-        .arg("--npy")
-        .arg(&npy)
-        .arg("--normals")
-        .arg(&normals)
-        .output()
-        .unwrap();
+    let o = run(args![
+        "remesh",
+        &input,
+        &sphere,
+        "--level",
+        "3",
+        "-o",
+        &out,
+        "--npy",
+        &npy,
+        "--normals",
+        &normals
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("Hausdorff"));
     // A good remesh gets no warning.
@@ -762,14 +637,7 @@ fn remesh_writes_ordered_points_normals_and_quality_stats() {
     let k2 = d.join("k2.obj");
     sphereshape::io::write_mesh(&k2, &sphereshape::sphere::icosphere(1).unwrap()).unwrap();
     let other = d.join("never.obj");
-    let o = bin()
-        .arg("remesh")
-        .arg(&input)
-        .arg(&k2)
-        .args(["--level", "3", "-o"])
-        .arg(&other)
-        .output()
-        .unwrap();
+    let o = run(args!["remesh", &input, &k2, "--level", "3", "-o", &other]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -785,14 +653,15 @@ fn a_poor_remesh_warns_with_a_remedy() {
     // Hausdorff distance is far above the 2 % threshold.
     let d = tmpdir("remesh-warn");
     let (input, sphere) = blob_and_sphere(&d);
-    let o = bin()
-        .arg("remesh")
-        .arg(&input)
-        .arg(&sphere)
-        .args(["--level", "0", "-o"])
-        .arg(d.join("k0.obj"))
-        .output()
-        .unwrap();
+    let o = run(args![
+        "remesh",
+        &input,
+        &sphere,
+        "--level",
+        "0",
+        "-o",
+        d.join("k0.obj")
+    ]);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -814,15 +683,19 @@ fn ablate_writes_tables_convergence_csv_and_png_plots() {
     let blob2 = d.join("other").join("blob.obj");
     sphereshape::io::write_mesh(&blob2, &sphereshape::shapes::bumpy_blob(1)).unwrap();
     let out = d.join("out");
-    let o = bin()
-        .arg("ablate")
-        .arg(&blob)
-        .arg(&blob2)
-        .args(["--energies", "log2,stretch", "--flatten", "exp"])
-        .args(["--guards", "50,none", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run(args![
+        "ablate",
+        &blob,
+        &blob2,
+        "--energies",
+        "log2,stretch",
+        "--flatten",
+        "exp",
+        "--guards",
+        "50,none",
+        "-o",
+        &out
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in [
         "results.csv",
@@ -874,16 +747,18 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
     let b_sphere = d.join("blob_sphere_rot.obj");
     sphereshape::io::write_mesh(&b_sphere, &s.with_positions(rot).unwrap()).unwrap();
     let out = d.join("aligned.obj");
-    let o = bin()
-        .arg("align")
-        .arg(&input)
-        .arg(&sphere)
-        .arg(&input)
-        .arg(&b_sphere)
-        .args(["--level", "3", "--ground-truth", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run(args![
+        "align",
+        &input,
+        &sphere,
+        &input,
+        &b_sphere,
+        "--level",
+        "3",
+        "--ground-truth",
+        "-o",
+        &out
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let st = read_json(&d.join("aligned.json"));
     for key in [
@@ -916,16 +791,19 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
         assert!(sphereshape::mesh::geometry::norm(sphereshape::mesh::geometry::sub(*p, *q)) < 1e-7);
     }
     // Bad option: one-line error, exit 2.
-    let o = bin()
-        .arg("align")
-        .arg(&input)
-        .arg(&sphere)
-        .arg(&input)
-        .arg(&b_sphere)
-        .args(["--level", "3", "--top", "0", "-o"])
-        .arg(d.join("never.obj"))
-        .output()
-        .unwrap();
+    let o = run(args![
+        "align",
+        &input,
+        &sphere,
+        &input,
+        &b_sphere,
+        "--level",
+        "3",
+        "--top",
+        "0",
+        "-o",
+        d.join("never.obj")
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("top"));
     assert!(!d.join("never.obj").exists());
@@ -939,24 +817,18 @@ fn an_ambiguous_alignment_says_so() {
     let e = d.join("ellipsoid.obj");
     sphereshape::io::write_mesh(&e, &ellipsoid(3)).unwrap();
     let s = d.join("ellipsoid_sphere.obj");
-    assert!(bin()
-        .arg("param")
-        .arg(&e)
-        .arg("-o")
-        .arg(&s)
-        .status()
-        .unwrap()
-        .success());
-    let o = bin()
-        .arg("align")
-        .arg(&e)
-        .arg(&s)
-        .arg(&e)
-        .arg(&s)
-        .args(["--level", "3", "-o"])
-        .arg(d.join("aligned.obj"))
-        .output()
-        .unwrap();
+    assert!(status(args!["param", &e, "-o", &s]).success());
+    let o = run(args![
+        "align",
+        &e,
+        &s,
+        &e,
+        &s,
+        "--level",
+        "3",
+        "-o",
+        d.join("aligned.obj")
+    ]);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -978,14 +850,20 @@ fn ablate_remesh_level_scores_every_result_over_k() {
     let blob = d.join("blob.obj");
     sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
     let out = d.join("out");
-    let o = bin()
-        .arg("ablate")
-        .arg(&blob)
-        .args(["--energies", "log2,conformal", "--flatten", "exp"])
-        .args(["--guards", "50", "--remesh-level", "3", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run(args![
+        "ablate",
+        &blob,
+        "--energies",
+        "log2,conformal",
+        "--flatten",
+        "exp",
+        "--guards",
+        "50",
+        "--remesh-level",
+        "3",
+        "-o",
+        &out
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
@@ -1016,15 +894,22 @@ fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
     let blob = d.join("blob.obj");
     sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
     let out = d.join("out");
-    let o = bin()
-        .arg("ablate")
-        .arg(&blob)
-        .args(["--energies", "log2", "--flatten", "exp", "--guards", "50"])
-        .args(["--remesh-terms", "default,none,sliver=0:feature=0"])
-        .args(["--remesh-level", "3", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run(args![
+        "ablate",
+        &blob,
+        "--energies",
+        "log2",
+        "--flatten",
+        "exp",
+        "--guards",
+        "50",
+        "--remesh-terms",
+        "default,none,sliver=0:feature=0",
+        "--remesh-level",
+        "3",
+        "-o",
+        &out
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
@@ -1049,13 +934,14 @@ fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
     let reader = png::Decoder::new(file).read_info().unwrap();
     assert_eq!((reader.info().width, reader.info().height), (1600, 650));
     // A bad specification is refused before any work.
-    let o = bin()
-        .arg("ablate")
-        .arg(&blob)
-        .args(["--remesh-terms", "knee=0.5", "-o"])
-        .arg(d.join("never"))
-        .output()
-        .unwrap();
+    let o = run(args![
+        "ablate",
+        &blob,
+        "--remesh-terms",
+        "knee=0.5",
+        "-o",
+        d.join("never")
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("sliver_knee"));
 }
@@ -1068,27 +954,21 @@ fn shape_subcommands_take_raw_meshes_through_the_chain() {
     let b = d.join("peanut.obj");
     sphereshape::io::write_mesh(&a, &sphereshape::shapes::bumpy_blob(2)).unwrap();
     sphereshape::io::write_mesh(&b, &sphereshape::shapes::peanut(3)).unwrap();
-    let plain = bin()
-        .arg("distance")
-        .arg(&a)
-        .arg(&b)
-        .arg("-o")
-        .arg(d.join("plain.csv"))
-        .output()
-        .unwrap();
+    let plain = run(args!["distance", &a, &b, "-o", d.join("plain.csv")]);
     assert_eq!(plain.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&plain.stderr).contains("--chain"));
     let out = d.join("d.csv");
-    let o = bin()
-        .arg("distance")
-        .arg(&a)
-        .arg(&b)
-        .args(["--chain", "3", "--chain-dir"])
-        .arg(d.join("chain"))
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run(args![
+        "distance",
+        &a,
+        &b,
+        "--chain",
+        "3",
+        "--chain-dir",
+        d.join("chain"),
+        "-o",
+        &out
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m: Vec<Vec<f64>> = std::fs::read_to_string(&out)
         .unwrap()
@@ -1119,25 +999,17 @@ fn threads_option_gives_identical_outputs() {
     let mut outs = Vec::new();
     for t in ["1", "2", "3"] {
         let out = d.join(format!("s{t}.obj"));
-        assert!(bin()
-            .arg("param")
-            .arg(&input)
-            .arg("-o")
-            .arg(&out)
-            .args(["--threads", t, "-q"])
-            .status()
-            .unwrap()
-            .success());
+        assert!(status(args!["param", &input, "-o", &out, "--threads", t, "-q"]).success());
         outs.push(std::fs::read(&out).unwrap());
     }
     assert!(outs[0] == outs[1] && outs[1] == outs[2]);
-    let o = bin()
-        .arg("param")
-        .arg(&input)
-        .arg("-o")
-        .arg(d.join("x.obj"))
-        .args(["--threads", "0"])
-        .output()
-        .unwrap();
+    let o = run(args![
+        "param",
+        &input,
+        "-o",
+        d.join("x.obj"),
+        "--threads",
+        "0"
+    ]);
     assert_eq!(o.status.code(), Some(2));
 }

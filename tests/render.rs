@@ -274,15 +274,17 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
     let k = d.join("k.obj");
     sphereshape::io::write_mesh(&k, &icosphere(3).unwrap()).unwrap();
     let tex = d.join("k_tex.obj");
-    let st = common::bin()
-        .arg("texture")
-        .arg(&k)
-        .arg(&k)
-        .arg("-o")
-        .arg(&tex)
-        .args(["--texture", "octants", "--resolution", "256x128"])
-        .output()
-        .unwrap();
+    let st = common::run(args![
+        "texture",
+        &k,
+        &k,
+        "-o",
+        &tex,
+        "--texture",
+        "octants",
+        "--resolution",
+        "256x128"
+    ]);
     assert!(
         st.status.success(),
         "{}",
@@ -290,16 +292,19 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
     );
     let cube = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/io/cube.obj");
     let out = d.join("r.png");
-    let st = common::bin()
-        .arg("render")
-        .arg(&tex)
-        .arg(&cube)
-        .arg(&k)
-        .arg("-o")
-        .arg(&out)
-        .args(["--wireframe", "--view", "-30,10", "--size", "300x100"])
-        .output()
-        .unwrap();
+    let st = common::run(args![
+        "render",
+        &tex,
+        &cube,
+        &k,
+        "-o",
+        &out,
+        "--wireframe",
+        "--view",
+        "-30,10",
+        "--size",
+        "300x100"
+    ]);
     assert!(
         st.status.success(),
         "{}",
@@ -328,14 +333,14 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
         .count();
     assert!(reddish > 30, "{reddish}");
     // --texture on a mesh that is neither textured nor on the unit sphere: one-line error.
-    let r = common::bin()
-        .arg("render")
-        .arg(&cube)
-        .arg("-o")
-        .arg(d.join("bad.png"))
-        .args(["--texture", "octants"])
-        .output()
-        .unwrap();
+    let r = common::run(args![
+        "render",
+        &cube,
+        "-o",
+        d.join("bad.png"),
+        "--texture",
+        "octants"
+    ]);
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
         r.status.code() == Some(2)

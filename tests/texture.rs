@@ -244,28 +244,24 @@ fn cli_textures_a_parametrized_blob() {
     let blob = d.join("blob.obj");
     write_mesh(&blob, &bumpy_blob(2)).unwrap();
     let sphere = d.join("blob_sphere.obj");
-    let st = common::bin()
-        .arg("param")
-        .arg(&blob)
-        .arg("-o")
-        .arg(&sphere)
-        .output()
-        .unwrap();
+    let st = common::run(args!["param", &blob, "-o", &sphere]);
     assert!(
         st.status.success(),
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
     let out = d.join("blob_tex.obj");
-    let st = common::bin()
-        .arg("texture")
-        .arg(&blob)
-        .arg(&sphere)
-        .arg("-o")
-        .arg(&out)
-        .args(["--texture", "latlong", "--resolution", "128x64"])
-        .output()
-        .unwrap();
+    let st = common::run(args![
+        "texture",
+        &blob,
+        &sphere,
+        "-o",
+        &out,
+        "--texture",
+        "latlong",
+        "--resolution",
+        "128x64"
+    ]);
     assert!(
         st.status.success(),
         "{}",

@@ -154,7 +154,7 @@ fn no_file_of_the_repository_speaks_of_sessions_issues_or_the_seed() {
 
 #[test]
 fn no_help_text_speaks_of_sessions_issues_or_the_seed() {
-    let top = common::bin().arg("--help").output().unwrap();
+    let top = common::run(args!["--help"]);
     let text = String::from_utf8(top.stdout).unwrap();
     let mut found = offences("--help", &text);
     let subs: Vec<String> = text
@@ -167,11 +167,49 @@ fn no_help_text_speaks_of_sessions_issues_or_the_seed() {
         .collect();
     assert!(subs.len() >= 14, "{subs:?}");
     for s in subs {
-        let o = common::bin().args([s.as_str(), "--help"]).output().unwrap();
+        let o = common::run(args![s.as_str(), "--help"]);
         found.extend(offences(
             &format!("{s} --help"),
             &String::from_utf8_lossy(&o.stdout),
         ));
     }
     assert!(found.is_empty(), "{}", found.join("\n"));
+}
+
+/// The `pub mod` names of src/lib.rs.
+fn public_modules() -> Vec<String> {
+    let lib = std::fs::read_to_string(common::root().join("src/lib.rs")).unwrap();
+    lib.lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .map(|l| l.trim_end_matches(';').trim().to_string())
+        .collect()
+}
+
+#[test]
+fn the_crate_doc_and_the_readme_table_list_every_module() {
+    let mods = public_modules();
+    assert!(mods.len() >= 18, "{mods:?}");
+    let lib = std::fs::read_to_string(common::root().join("src/lib.rs")).unwrap();
+    let doc: String = lib
+        .lines()
+        .filter(|l| l.starts_with("//!"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let readme = std::fs::read_to_string(common::root().join("README.md")).unwrap();
+    let table: String = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("## The pipeline"))
+        .take_while(|l| !l.starts_with("## Documentation"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    for m in &mods {
+        assert!(
+            doc.contains(&format!("[`{m}`]")),
+            "the crate doc does not list `{m}`"
+        );
+        assert!(
+            table.contains(&format!("`{m}`")),
+            "README's pipeline table does not list `{m}`"
+        );
+    }
 }

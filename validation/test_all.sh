@@ -35,12 +35,20 @@ cargo clippy --release --workspace --all-targets --quiet -- -D warnings
 # Doc comments are part of the API contract: broken intra-doc links fail too.
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --lib --quiet
 
-step "release build"
-cargo build --release --quiet
+step "the library alone: cargo test --lib --no-default-features (no clap, indicatif, anyhow, plotters, png, fonts)"
+cargo test --release --no-default-features --lib --quiet
 
-step "python module: pip install . (maturin, abi3 wheel)"
+step "release build: the command line, every test target and the examples (one compilation of the library)"
+# `cargo test --no-run` builds target/release/sphereshape with the same features as the tests,
+# so the library compiles once for both (a separate `cargo build` would compile it again
+# without the dev-dependencies' features).
+cargo test --release --no-run --quiet
+
+step "python module: pip install . (maturin, abi3 wheel; reuses the release build's library)"
 t0=$SECONDS
-"$venv/bin/pip" install --quiet --disable-pip-version-check .
+# The binding crate's `cli` feature builds the library with the command line's features (the
+# library's code does not depend on them), so maturin finds every crate already compiled.
+MATURIN_PEP517_ARGS="--features cli" "$venv/bin/pip" install --quiet --disable-pip-version-check .
 echo "installed in $((SECONDS - t0)) s; import time: $("$venv/bin/python" -c 'import time; t = time.perf_counter(); import sphereshape; print(f"{time.perf_counter() - t:.3f} s")')"
 
 data=$root/../shared/data

@@ -84,10 +84,9 @@ pub enum AlignError {
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AlignOptions {
-    /// Level L of the icosphere K whose vertices carry the normal fields (10·4^L + 2 points;
-    /// default 5: 10,242 points, where the alignment was evaluated on 24 pose pairs within 1.2×
-    /// of the oracle rotation's correspondence error; finer K only costs time). Used by
-    /// [`align`] and [`AlignTarget::new`].
+    /// Level L of the icosphere K whose vertices carry the normal fields (10·4^L + 2 points).
+    /// Default 5 (10,242 points; finer K only costs time). Used by [`align`] and
+    /// [`AlignTarget::new`].
     pub level: u32,
     /// Icosphere level S of the coarse axes (default 2: 162 axes, 81 up to sign, ~17° apart).
     pub axes_level: u32,
@@ -103,10 +102,9 @@ pub struct AlignOptions {
     /// Cube-map cells per face side of B's tabulated normal field for the coarse stage
     /// (default 64: 24,576 cells, ~1.4° wide, far below the coarse spacing).
     pub grid: usize,
-    /// Number of K vertices used by the coarse search: the first `coarse_points` of K (default
-    /// 642; for an icosphere K in its fixed hierarchical order these are exactly the vertices
-    /// of the level-3 icosphere, ~8° apart, plenty for rotations 30° apart). All of K if K
-    /// has fewer.
+    /// K vertices used by the coarse search: the first `coarse_points` of K, all of K if fewer.
+    /// Default 642: in K's hierarchical order exactly the level-3 icosphere, ~8° apart, plenty
+    /// for coarse rotations 30° apart.
     pub coarse_points: usize,
     /// Descent direction (default: plain geodesic gradient descent as in Mio, Bowers et al.;
     /// Gauss–Newton

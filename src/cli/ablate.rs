@@ -19,10 +19,10 @@ pub struct Args {
     #[arg(required = true)]
     meshes: Vec<PathBuf>,
     /// Energies to minimize, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Energy::ALL.to_vec())]
+    #[arg(long, value_parser = super::named::<Energy>(), value_delimiter = ',', default_values_t = Energy::ALL.to_vec())]
     energies: Vec<Energy>,
     /// Flattenings, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Flatten::ALL.to_vec())]
+    #[arg(long, value_parser = super::named::<Flatten>(), value_delimiter = ',', default_values_t = Flatten::ALL.to_vec())]
     flatten: Vec<Flatten>,
     /// Sliver-guard thresholds on the anisotropy Γ/γ = σ1/σ2, comma-separated; `none` for the
     /// pure energy.

@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, default_value = "yes", value_parser = ["yes", "no"])]
     reflections: String,
     /// Normal field: `vertex` (interpolated vertex normals, default) or `face`.
-    #[arg(long, value_enum, default_value_t = NormalSource::Vertex)]
+    #[arg(long, value_parser = super::named::<NormalSource>(), default_value_t = NormalSource::Vertex)]
     normal_source: NormalSource,
     /// Cube-map cells per face side of B's tabulated field in the coarse search.
     #[arg(long, default_value_t = AlignOptions::default().grid)]
@@ -60,14 +60,14 @@ pub struct Args {
     coarse_points: usize,
     /// Descent direction: `gradient` (plain geodesic gradient descent, as Mio, Bowers et al.,
     /// default) or `gauss-newton` (preconditioned by the Gauss–Newton matrix of H).
-    #[arg(long, value_enum, default_value_t = Method::Gradient)]
+    #[arg(long, value_parser = super::named::<Method>(), default_value_t = Method::Gradient)]
     descent: Method,
     /// Winner among the screened candidates, by H = Σ_v ‖N_A(v) − U N_B(R̂ᵀv)‖² (the normal
     /// mismatch over K) and ρ (the Kendall distance between A's and B's surface points on K):
     /// `balanced` (default: the lowest-ρ one when its relative gain in ρ exceeds its relative
     /// loss in H, else the lowest-H one), `objective` (lowest H, the rule of Mio, Bowers et al.)
     /// or `shape` (lowest ρ).
-    #[arg(long, value_enum, default_value_t = Select::Balanced)]
+    #[arg(long, value_parser = super::named::<Select>(), default_value_t = Select::Balanced)]
     select: Select,
     /// Maximum descent steps per candidate.
     #[arg(long, default_value_t = AlignOptions::default().max_iterations)]

@@ -19,7 +19,7 @@ pub struct Args {
     inputs: Vec<PathBuf>,
     /// riemannian (ρ, the geodesic distance in shape space), full (sin ρ) or partial
     /// (2 sin(ρ/2)) Procrustes distance.
-    #[arg(long, value_enum, default_value_t = Kind::Riemannian)]
+    #[arg(long, value_parser = super::named::<Kind>(), default_value_t = Kind::Riemannian)]
     kind: Kind,
     /// Output CSV: a header row `name,INPUT1,INPUT2,...`, then one row per input starting with
     /// its name; the symmetric matrix in input order.

@@ -32,7 +32,7 @@ pub struct Args {
     json: Option<PathBuf>,
     /// karcher (Fréchet mean, minimizes Σρ², Mio, Bowers et al., eq. 21) or procrustes (full
     /// Procrustes / GPA mean, minimizes Σ sin²ρ).
-    #[arg(long, value_enum, default_value_t = MeanMethod::Karcher)]
+    #[arg(long, value_parser = super::named::<MeanMethod>(), default_value_t = MeanMethod::Karcher)]
     method: MeanMethod,
     /// Stop when the tangent-mean norm is at most this (radians, not scaled by dimension).
     #[arg(long, default_value_t = MeanOptions::default().tol)]

@@ -32,6 +32,19 @@ use std::process::ExitCode;
 
 pub use progress::CliProgress;
 
+/// The clap parser of a named option value ([`sphereshape::options::NamedEnum`]): the possible
+/// values (listed by `--help` and in clap's error for a wrong one) are the names of
+/// [`NamedEnum::ALL`](sphereshape::options::NamedEnum::ALL), so the library's one table serves
+/// the command line too without the library depending on clap.
+pub fn named<E>() -> impl clap::builder::TypedValueParser<Value = E>
+where
+    E: sphereshape::options::NamedEnum + Send + Sync,
+{
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(E::ALL.iter().map(|e| e.name()))
+        .try_map(|s| E::parse_name(&s))
+}
+
 /// Exit codes, the same for every subcommand.
 pub const EXIT_CODES: &str = "\
 Exit codes (every subcommand):
@@ -275,4 +288,29 @@ pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
         return Err(bad());
     }
     Ok((w, h))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::named;
+    use clap::builder::TypedValueParser;
+    use sphereshape::param::Energy;
+    use std::ffi::OsStr;
+
+    #[test]
+    fn named_values_parse_by_their_names_and_list_them_in_order() {
+        let cmd = clap::Command::new("t");
+        let p = named::<Energy>();
+        for &e in Energy::ALL {
+            assert_eq!(p.parse_ref(&cmd, None, OsStr::new(e.name())).unwrap(), e);
+        }
+        assert!(p.parse_ref(&cmd, None, OsStr::new("log3")).is_err());
+        let listed: Vec<String> = p
+            .possible_values()
+            .expect("a closed list")
+            .map(|v| v.get_name().to_string())
+            .collect();
+        let names: Vec<&str> = Energy::ALL.iter().map(|e| e.name()).collect();
+        assert_eq!(listed, names);
+    }
 }

@@ -23,12 +23,12 @@ pub struct Args {
     /// ln²σ1 + ln²σ2 (the symmetric energy of Mio, Bowers et al.), stretch = 1/σ1² + 1/σ2²
     /// (Praun & Hoppe), stretch6 (stretch + compression penalty), symmetric_dirichlet,
     /// conformal.
-    #[arg(long, value_enum, default_value_t = Energy::Log2)]
+    #[arg(long, value_parser = super::named::<Energy>(), default_value_t = Energy::Log2)]
     energy: Energy,
     /// Flattening of spherical triangles: exp (exponential map at the vertex of the two
     /// longest arcs, Mio, Bowers et al.) or chord (the planar triangle through the three sphere
     /// points, Praun & Hoppe).
-    #[arg(long, value_enum, default_value_t = Flatten::Exp)]
+    #[arg(long, value_parser = super::named::<Flatten>(), default_value_t = Flatten::Exp)]
     flatten: Flatten,
     /// Sliver guard: a soft penalty on triangles whose anisotropy Γ/γ = σ1/σ2 exceeds this, or
     /// `none` for the pure energy.
@@ -51,7 +51,7 @@ pub struct Args {
     final_sweeps: usize,
     /// Solver of the finest level: newton (per-vertex Newton sweeps) or lbfgs (Newton warm-up
     /// sweeps, then global preconditioned L-BFGS).
-    #[arg(long, value_enum, default_value_t = ParamOptions::default().final_solver)]
+    #[arg(long, value_parser = super::named::<FinalSolver>(), default_value_t = ParamOptions::default().final_solver)]
     final_solver: FinalSolver,
     /// Newton sweeps at the finest level before the L-BFGS stage.
     #[arg(long, default_value_t = ParamOptions::default().lbfgs_warmup_sweeps)]

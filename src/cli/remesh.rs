@@ -32,7 +32,7 @@ pub struct Args {
     normals: Option<PathBuf>,
     /// Normals carried to K: `vertex` (interpolated area-weighted vertex normals, continuous;
     /// default) or `face` (normal of the containing input face, piecewise constant).
-    #[arg(long, value_enum, default_value_t = NormalSource::Vertex)]
+    #[arg(long, value_parser = super::named::<NormalSource>(), default_value_t = NormalSource::Vertex)]
     normal_source: NormalSource,
     /// Stats JSON path (default: OUT with the extension .json).
     #[arg(long)]

@@ -39,7 +39,7 @@ pub struct Args {
     #[arg(long, default_value = "30,20", value_parser = parse_view, allow_hyphen_values = true)]
     view: (f64, f64),
     /// World axis pointing up on screen: y or z.
-    #[arg(long, value_enum, default_value_t = Up::Y)]
+    #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Y)]
     up: Up,
     /// Image size WxH (default: 600 × 600 per panel, in one row).
     #[arg(long, value_parser = super::parse_size)]
@@ -54,7 +54,7 @@ pub struct Args {
     #[arg(long, default_value_t = 2)]
     supersample: u32,
     /// Light: key (upper left of the viewer) or headlight.
-    #[arg(long, value_enum, default_value_t = Light::Key)]
+    #[arg(long, value_parser = super::named::<Light>(), default_value_t = Light::Key)]
     light: Light,
     /// Stats JSON path (default: OUT with the extension .json).
     #[arg(long)]

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 pub struct ShapeArgs {
     /// Orthogonal group quotiented out: o3 (rotations and reflections, as Mio, Bowers et al.)
     /// or so3 (rotations only).
-    #[arg(long, value_enum, default_value_t = Group::O3)]
+    #[arg(long, value_parser = super::named::<Group>(), default_value_t = Group::O3)]
     pub group: Group,
     /// Mesh giving the faces when every input is an `.npy` cloud.
     #[arg(long)]
@@ -163,7 +163,7 @@ pub struct PictureArgs {
     #[arg(long, default_value = "30,20", value_parser = super::render::parse_view, allow_hyphen_values = true)]
     pub view: (f64, f64),
     /// World axis pointing up in the picture: y or z.
-    #[arg(long, value_enum, default_value_t = Up::Y)]
+    #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Y)]
     pub up: Up,
     /// Picture size WxH (default: 320 × 320 per panel).
     #[arg(long, value_parser = super::parse_size)]

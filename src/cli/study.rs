@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long)]
     reference: Option<String>,
     /// Group quotiented out in shape space: o3 (rotations and reflections) or so3.
-    #[arg(long, value_enum, default_value_t = Group::O3)]
+    #[arg(long, value_parser = super::named::<Group>(), default_value_t = Group::O3)]
     group: Group,
     /// Members processed at once (0 = one per worker thread); results do not depend on it.
     #[arg(long, default_value_t = 0)]

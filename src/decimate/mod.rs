@@ -60,16 +60,13 @@ pub struct DecimateOptions {
     /// Stop when this many vertices remain. Default 4: the tetrahedron, the base of the
     /// parametrization hierarchy.
     pub target_vertices: usize,
-    /// A collapse is refused when a moved face would end with shape quality
-    /// `4√3A/Σℓ²` below this *and* below its quality before the collapse. Default 1e-3 (roughly a
-    /// smallest angle under 0.1°): such slivers carry no reliable normal and would only hurt the
-    /// later stages, while faces that are already that thin in the input may stay so.
+    /// A collapse is refused when a moved face would end with shape quality `4√3A/Σℓ²` below
+    /// this *and* below its quality before. Default 1e-3 (a smallest angle under ~0.1°): such
+    /// slivers carry no reliable normal; faces that thin in the input may stay so.
     pub min_quality: f64,
-    /// Weight each face's plane quadric by its area (true) or by 1 (false, the default).
-    /// Measured on `paper/bunny_hr` and `paper/armadillo` at 50/10/1 % of the faces
-    /// (validation/decimation_compare.py): uniform weights give the smaller two-sided Hausdorff
-    /// distance in 4 of 6 cases and a worst case 1.37× pymeshlab's instead of 1.83×, because area
-    /// weights make collapses among small triangles (fine details, tips) look cheap.
+    /// Weight each face's plane quadric by its area (true) or by 1 (false, the default: area
+    /// weights make collapses among small triangles, fine details and tips, look cheap;
+    /// docs/results.md, "Decimation").
     pub area_weighted: bool,
 }
 

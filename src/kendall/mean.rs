@@ -46,15 +46,12 @@ const MIN_STEP: f64 = 1.0 / (1u64 << 30) as f64;
 #[serde(default, deny_unknown_fields)]
 pub struct MeanOptions {
     /// Stop when the norm of the tangent mean (radians, not scaled by dimension) is at most this.
-    /// Default `1e-12`: the rounding floor of the tangent mean is ~`1e-16` (measured ~`2e-16` at
-    /// `n = 40,962`), so `1e-12` is reachable with four digits to spare, and since the iteration
-    /// converges linearly with ratio well below 1 the mean is then within ~`1e-12` rad of the exact
-    /// one, which supports agreement with other implementations to `1e-9` with margin.
+    /// Default `1e-12`: four digits above the rounding floor (~`2e-16` at 40,962 points), so the
+    /// mean is within ~`1e-12` rad of the exact one (docs/results.md, "Kendall shape space").
     pub tol: f64,
-    /// Maximum number of accepted steps. Default `1000`: concentrated shape data converge to
-    /// `1e-12` in 5–30 steps, so reaching 1000 means the data are too spread for a reliable mean
-    /// (reported as [`MeanStatus::MaxIterations`]), at a bounded cost (a few ms a step for 11
-    /// shapes of 40,962 points).
+    /// Maximum number of accepted steps. Default `1000`: concentrated data converge in 5–30, so
+    /// reaching it means the data are too spread for a reliable mean
+    /// ([`MeanStatus::MaxIterations`]).
     pub max_iter: usize,
 }
 

@@ -49,7 +49,7 @@ pub use energy::Energy;
 pub use flatten::Flatten;
 pub use hyperdual::{HyperDual2, Scalar};
 pub use metrics::MapMetrics;
-pub use options::{FinalSolver, ParamOptions};
+pub use options::{FinalSolver, ParamOptions, LBFGS_PATIENCE};
 pub use refine::{refine, refine_with_progress};
 pub use remesh_terms::RemeshTerms;
 pub use report::ParamReport;

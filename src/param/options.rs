@@ -54,7 +54,7 @@ pub(crate) const LBFGS_MEMORY: usize = 8;
 /// The L-BFGS stage stops after this many consecutive iterations that each lower the objective
 /// by less than [`ParamOptions::tol`] (relative): single iterations can stall on one vertex held
 /// at a barrier while the rest still has room to move.
-pub(crate) const LBFGS_PATIENCE: usize = 3;
+pub const LBFGS_PATIENCE: usize = 3;
 
 /// Vertices with an incident triangle whose `t = f/(2d)` exceeds this fraction of the guard's
 /// `t_τ` are held out of the L-BFGS variables and take one Newton step after each L-BFGS
@@ -67,7 +67,8 @@ pub(crate) const LBFGS_PATIENCE: usize = 3;
 pub(crate) const LBFGS_GUARD_FREEZE: f64 = 0.4;
 
 /// Options of [`parametrize`](super::parametrize) and [`refine`](super::refine), with their
-/// defaults (every one measured or argued below).
+/// defaults. What each default was measured against: docs/results.md, "Why the
+/// parametrization defaults are what they are".
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ParamOptions {
@@ -80,82 +81,45 @@ pub struct ParamOptions {
     /// Sliver guard threshold τ on Γ/γ: a soft penalty `λ (t/t_τ − 1)²` per triangle above it
     /// (uniformly weighted over the triangles). Default `Some(50)`; `None` gives the pure energy.
     pub max_anisotropy: Option<f64>,
-    /// Guard weight λ (per triangle, relative to the mean energy, which is O(1)). Default 1000:
-    /// measured on `paper/bunny_hr`, λ = 10 / 100 / 1000 leave max Γ/γ at 74 / 53 / 50.4 for a
-    /// log2 energy of 0.288 / 0.298 / 0.299; the penalty only acts above the threshold, so a
-    /// steep one costs little elsewhere.
+    /// Guard weight λ, per triangle, relative to the mean energy (which is O(1)). Default 1000:
+    /// the penalty acts only above τ, so a steep one costs little energy elsewhere.
     pub guard_weight: f64,
-    /// Over-relaxation ω of the per-vertex Newton step: the line search starts at step ω and
-    /// halves from there (nonlinear SOR). Default 1.6: on `paper/bunny_hr` the final log2 energy
-    /// for ω = 1 / 1.3 / 1.6 / 1.8 was 0.300 / 0.293 / 0.2875 / 0.288 (guard λ = 10, same
-    /// schedule), because plain Gauss–Seidel damps the smooth error modes slowly.
+    /// Over-relaxation ω of the per-vertex Newton step (the line search starts at ω and halves;
+    /// nonlinear SOR). Default 1.6: plain Gauss–Seidel (ω = 1) damps smooth error modes slowly.
     pub over_relaxation: f64,
     /// Relax all vertices each time the vertex count grows by this factor. Default 1.5.
     pub growth: f64,
     /// Maximum full sweeps at an intermediate level. Default 8.
     pub level_sweeps: usize,
     /// Maximum full sweeps at the finest level. Default 100, a cap that rarely binds: the level
-    /// normally stops on [`ParamOptions::tol`] (the ten meshes of the README's table after 16–74
-    /// sweeps, bunny_hr after 69). The tolerance stops horse_ref after 36 although its objective
-    /// keeps creeping down with more (1.2625 after 60 sweeps, 1.2584 after 100, 1.2436 after 500
-    /// with `tol` 1e-8): a tighter `tol` buys that slowly.
+    /// normally stops on [`ParamOptions::tol`].
     pub final_sweeps: usize,
-    /// Solver of the finest level. Default [`FinalSolver::ProjectedNewton`]: with the pure log²
-    /// energy (`remesh: None`) it lowers the final energy of bunny_hr from 0.2998 to 0.2974, of
-    /// horse_ref from 1.2601 to 1.2215 (lower than 500 sweeps at `tol` 1e-8 reach, 1.2436) and of
-    /// bunny_hr loop-subdivided twice (477k vertices) from 0.2931 to 0.2901, while the finest
-    /// level runs 17 entries (sweeps and rounds) instead of 69 / 36 / 29 sweeps
-    /// (docs/results.md, "Speed at scale"). [`FinalSolver::Newton`] is the previous default; the
-    /// L-BFGS stage lowers the energy a little (bunny_hr log2 0.2998 → 0.2988, scorpion_low 2.384 →
-    /// 2.365) but each of its iterations costs a full gradient plus a full line search over all
-    /// faces, where a late Newton sweep only visits its active set, so the finest level took 2–3×
-    /// longer.
+    /// Solver of the finest level. Default [`FinalSolver::ProjectedNewton`]: a lower final
+    /// energy than the sweeps alone in fewer entries.
     pub final_solver: FinalSolver,
-    /// Newton sweeps at the finest level before the L-BFGS stage (with
-    /// [`FinalSolver::Lbfgs`]). Default 10: the first sweeps settle the vertices just inserted
-    /// (Newton's local steps are what a fresh insertion next to a barrier needs), after which the
-    /// per-sweep decrease has dropped to its slow tail (bunny_hr: 0.3025 after 10 sweeps, 0.2995
-    /// after 60).
+    /// Newton sweeps at the finest level before the L-BFGS stage (with [`FinalSolver::Lbfgs`]).
+    /// Default 10: they settle the vertices just inserted, after which sweeps only creep.
     pub lbfgs_warmup_sweeps: usize,
-    /// Rounds of the projected Newton stage of the finest level (with
-    /// [`FinalSolver::ProjectedNewton`]); it also stops when a round gains less than
-    /// [`ParamOptions::tol`] (relative). Default 8: each round still gains 4e-4–2e-3 of the
-    /// objective on the meshes measured (bunny_hr: 0.3031 → 0.2971 over 8 rounds), and the
-    /// rounds' sets shrink, so later rounds are cheap; a round costs about 3 sweeps of its set
-    /// plus a sparse factorization.
+    /// Rounds of the projected Newton stage ([`FinalSolver::ProjectedNewton`]); it also stops
+    /// when a round gains less than [`ParamOptions::tol`]. Default 8 (later rounds are cheap).
     pub newton_rounds: usize,
-    /// Iteration cap of the L-BFGS stage; it also stops after 3 (`LBFGS_PATIENCE`) iterations in a
-    /// row each gaining less than [`ParamOptions::tol`] (relative). Default 200.
+    /// Iteration cap of the L-BFGS stage, which also stops after [`LBFGS_PATIENCE`] iterations
+    /// in a row each gaining less than [`ParamOptions::tol`] (relative). Default 200.
     pub lbfgs_iterations: usize,
     /// A level's sweeps stop when one sweep lowers the objective by less than this fraction.
     /// Default 1e-4.
     pub tol: f64,
     /// Newton passes over the restored vertex and its neighbours after each split. Default 2.
     pub local_passes: usize,
-    /// Rounds of the final guard pass (see the final guard pass; only with a guard): after the finest level's sweeps, the
-    /// vertices of the triangles still above the threshold τ (and their neighbours) take Newton
-    /// steps under a guard
-    /// `POLISH_STIFFNESS` (100) times stiffer whose knee is at `POLISH_MARGIN` (0.995)·τ, until no
-    /// triangle is above τ or the rounds run out. The soft guard alone balances its penalty
-    /// against the energy's pull and leaves a few triangles slightly above τ (bunny_hr: 50.7);
-    /// the pass touches only those few stars. Default 10 (bunny_hr needs 2–3); 0 disables it.
+    /// Rounds of the final guard pass (with a guard): the stars of triangles still above τ take
+    /// Newton steps under a stiffer guard until none is above τ. Default 10; 0 disables it.
     pub polish_rounds: usize,
     /// Seed of the base tetrahedron's rotation: 0 = canonical position; other values a
-    /// deterministic pseudo-random rotation (same seed, same output).
+    /// deterministic pseudo-random rotation (same seed, same output). Default 0.
     pub seed: u64,
     /// Remesh-aware terms added to the energy at every level ([`RemeshTerms`]); `None` gives the
-    /// pure energy (with the guard), as before these terms existed. Default
-    /// `Some(RemeshTerms::default())`: on `paper/bunny_hr`, `paper/spot_hr`,
-    /// `family/sumner_horse_closed/horse_ref` and `hard/hammer` remeshed over K level 6 the
-    /// share of remesh triangles with a min angle below 5° goes from 5.45 / 10.8 / 25.3 / 45.6 %
-    /// to 0 / 0 / 9.8 / 27.0 % and the Hausdorff distance from 0.310 / 0.308 / 0.732 / 0.273 %
-    /// to 0.245 / 0.192 / 0.351 / 0.171 % of the diagonal, for a log2 energy of 0.339 / 0.394 /
-    /// 1.425 / 1.623 instead of 0.300 / 0.355 / 1.260 / 1.469: below the Praun–Hoppe map's on
-    /// all three counts on all four meshes (docs/parametrization-quality.md). These figures are
-    /// those of the sweeps-only finest level (`final_solver: Newton`); with the projected Newton
-    /// rounds the shares below 5° are 0 / 0 / 9.2 / 30.6 % (hammer's now above the Praun–Hoppe
-    /// map's 29.75 %), the distances 0.245 / 0.166 / 0.389 / 0.200 % and the energies 0.337 /
-    /// 0.392 / 1.376 / 1.563.
+    /// pure energy (with the guard). Default `Some(RemeshTerms::default())`: remeshes over K
+    /// with fewer slivers and a smaller Hausdorff distance (docs/parametrization-quality.md).
     pub remesh: Option<RemeshTerms>,
 }
 
@@ -186,8 +150,8 @@ impl Default for ParamOptions {
 
 impl ParamOptions {
     /// Rejects out-of-range options: `growth > 1`, weights ≥ 0, over-relaxation in (0, 2),
-    /// `max_anisotropy > 1` when given, `tol` finite and ≥ 0, at least one final sweep, the
-    /// remesh terms' ranges ([`RemeshTerms::validate`]).
+    /// `max_anisotropy > 1` when given, `tol` finite and ≥ 0, the remesh terms' ranges
+    /// ([`RemeshTerms::validate`]). Zero sweeps or rounds are allowed (that stage is skipped).
     pub fn validate(&self) -> Result<(), OptionError> {
         require(self.growth > 1.0, "growth", self.growth, "must be > 1")?;
         require(

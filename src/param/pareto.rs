@@ -11,6 +11,7 @@
 //! O(n² N) for n points of N coordinates, nothing for the tens to hundreds of rows of an
 //! ablation (a sort-based algorithm would only pay off in the thousands).
 
+#[cfg(feature = "pictures")]
 use crate::plot::{palette, LegendPosition, Marker, ScatterChart, ScatterSeries};
 use serde::Serialize;
 use std::io::Write;
@@ -131,6 +132,7 @@ fn ordered(items: &[Labelled], front: &[usize]) -> Vec<usize> {
     rows
 }
 
+#[cfg(feature = "pictures")]
 /// Two scatter charts of one mesh's results: log² energy against the remesh Hausdorff distance
 /// (% of the diagonal) and against the share of remesh triangles below 5° (%). Dominated results
 /// are grey discs, the front blue discs numbered as in [`write_markdown`], the default an orange

@@ -86,29 +86,18 @@ pub const FEATURE_POWER: i32 = 2;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RemeshTerms {
-    /// Weight μ of the curvature-weighted stretch F. Default 0.045: μ = 0.03 / 0.045 / 0.06 gave
-    /// Hausdorff 0.282 / 0.245 / 0.217 % on bunny_hr and 0.492 / 0.351 / 0.388 % on horse_ref
-    /// (the maximum over the surface moves by ± 20 % between neighbouring settings) for a log2
-    /// energy of 1.402 / 1.425 / 1.460 on horse_ref and 0.389 / 0.394 / 0.399 on spot_hr, where
-    /// the Praun–Hoppe map has 1.4644 and 0.4066: 0.045 keeps a margin on both. Without the term
-    /// (μ = 0) the sliver step alone compresses thin parts: horse_ref's Hausdorff distance is
-    /// 1.173 %.
+    /// Weight μ of the curvature-weighted stretch F. Default 0.045: a smaller Hausdorff distance
+    /// while the log² energy stays below the Praun–Hoppe map's (docs/parametrization-quality.md,
+    /// "Why the remesh-aware defaults").
     pub feature_weight: f64,
-    /// Weight λ of the sliver share, in units of the energy (`2λ√(S + ε)`). Default 0.33:
-    /// λ = 0 / 0.2 / 0.33 / 0.4 left 42.9 / 34.7 / 27.0 / 23.0 % of hammer's remesh triangles
-    /// below 5° at log2 1.549 / 1.572 / 1.623 / 1.648 (the Praun–Hoppe map: 29.75 % at 1.6755),
-    /// and none on bunny_hr and spot_hr from 0.2 on (6.7 and 11.2 % at λ = 0). With the base
-    /// rotations `seed` 1 and 2, hammer is at 24.8 / 26.7 % below 5° and log2 1.641 / 1.626.
+    /// Weight λ of the sliver share, in units of the energy (`2λ√(S + ε)`). Default 0.33: fewer
+    /// remesh slivers than the Praun–Hoppe map at a lower log² energy on the meshes measured.
     pub sliver_weight: f64,
-    /// Knee τ_k of the sliver step on Γ/γ. Default 8: below the ≈ 13 where the affine pullback
-    /// of an equilateral triangle first has a 5° angle, because K triangles that straddle two or
-    /// three spherical triangles across a bend lose a few degrees more. Knees 7 / 8 / 10 left
-    /// 0 / 0 / 16 of spot_hr's 81,920 remesh triangles below 5° (the Praun–Hoppe map: 2) and
-    /// gave hammer 28.7 / 27.0 / 27.5 % at log2 1.630 / 1.623 / 1.622.
+    /// Knee τ_k of the sliver step on Γ/γ. Default 8: below the ≈ 13 where the affine pullback of
+    /// an equilateral triangle first has a 5° angle, since K triangles straddling a bend lose a
+    /// few degrees more.
     pub sliver_knee: f64,
-    /// ε of `√(S + ε)`: the price at S = 0 is λ/√ε. Default 0.005 (a share of 0.5 %): ε = 0.002 /
-    /// 0.005 / 0.01 gave hammer 26.1 / 27.0 / 28.0 % below 5° at log2 1.637 / 1.623 / 1.614,
-    /// bunny_hr and spot_hr none either way.
+    /// ε of `√(S + ε)`: the price at S = 0 is λ/√ε. Default 0.005 (a share of 0.5 %).
     pub sliver_epsilon: f64,
 }
 

@@ -21,6 +21,25 @@
 //! [`crate::align::truth::ground_truth`].
 
 pub mod ablation;
+#[cfg(feature = "pictures")]
+mod ablation_pictures;
+/// Without the `pictures` feature an ablation's report has its tables only.
+#[cfg(not(feature = "pictures"))]
+mod ablation_pictures {
+    use super::ablation::Ablation;
+    use super::PipelineError;
+    use crate::param::pareto::Labelled;
+    use std::path::Path;
+
+    /// Writes no picture: the `pictures` feature is off.
+    pub(super) fn write_pictures(
+        _: &Ablation,
+        _: &Path,
+        _: &[(String, String, Vec<Labelled>, Vec<usize>)],
+    ) -> Result<Vec<String>, PipelineError> {
+        Ok(Vec::new())
+    }
+}
 mod ablation_report;
 pub mod cache;
 pub mod chain;
@@ -81,9 +100,11 @@ pub enum PipelineError {
     /// An option out of range.
     #[error(transparent)]
     Option(#[from] OptionError),
+    #[cfg(feature = "pictures")]
     /// Drawing a chart.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    #[cfg(feature = "pictures")]
     /// Rendering a picture.
     #[error(transparent)]
     Render(#[from] crate::render::RenderError),

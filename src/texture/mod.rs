@@ -5,14 +5,18 @@
 //! A parametrization gives vertex i of a mesh a point s_i on the unit sphere (the output of
 //! `sphereshape param`, or the icosphere vertices for a remesh over K). [`seam::textured_mesh`]
 //! turns the s_i into per-corner texture coordinates ([`uv::sphere_to_uv`]) such that no
-//! triangle wraps around the image; [`obj::write_textured`] writes the result.
+//! triangle wraps around the image; `obj::write_textured` writes the result (with the `pictures`
+//! feature).
 //!
 //! One algorithm per file: [`uv`] (the equirectangular convention), [`seam`] (vertex splitting),
-//! [`procedural`] (checkerboard, latitude/longitude grid, octants), [`image`] (RGB image, PNG,
-//! bilinear sampling), [`obj`] (textured OBJ writer and reader).
+//! [`procedural`] (checkerboard, latitude/longitude grid, octants), [`image`] (RGB image,
+//! bilinear sampling), `png` (its PNG codec, with the `pictures` feature), [`obj`] (textured OBJ
+//! writer, with `pictures`, and reader).
 
 pub mod image;
 pub mod obj;
+#[cfg(feature = "pictures")]
+pub mod png;
 pub mod procedural;
 pub mod seam;
 pub mod uv;
@@ -23,7 +27,9 @@ use crate::io::IoError;
 use crate::mesh::MeshError;
 
 pub use image::Image;
-pub use obj::{read_textured_obj, write_textured, TexturedObj};
+#[cfg(feature = "pictures")]
+pub use obj::write_textured;
+pub use obj::{read_textured_obj, TexturedObj};
 pub use procedural::{Procedural, Texture};
 pub use seam::{textured_mesh, SeamStats, TexturedMesh};
 pub use uv::{sphere_to_uv, uv_to_sphere};

@@ -52,6 +52,7 @@ impl TexturedPaths {
     }
 }
 
+#[cfg(feature = "pictures")]
 /// Writes `OUT_texture.png`, `OUT.mtl` and `OUT.obj` (see the module doc) for `obj` = `OUT.obj`;
 /// with `normals`, area-weighted vertex normals are written as `vn` (one per vertex).
 pub fn write_textured(

@@ -95,3 +95,24 @@ pub fn read_json(path: &std::path::Path) -> serde_json::Value {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_slice(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// An argument list of strings and paths for [`bin`]: `args!["param", &input, "-o", dir.join("x.obj")]`
+/// is a `Vec<OsString>`.
+#[macro_export]
+macro_rules! args {
+    ($($a:expr),* $(,)?) => {
+        vec![$(::std::ffi::OsString::from($a)),*]
+    };
+}
+
+/// Runs the binary with `args` and returns its output (status, stdout, stderr).
+pub fn run<S: AsRef<std::ffi::OsStr>>(args: impl IntoIterator<Item = S>) -> std::process::Output {
+    bin().args(args).output().unwrap()
+}
+
+/// Runs the binary with `args` and returns its exit status (output shown as the test's own).
+pub fn status<S: AsRef<std::ffi::OsStr>>(
+    args: impl IntoIterator<Item = S>,
+) -> std::process::ExitStatus {
+    bin().args(args).status().unwrap()
+}
