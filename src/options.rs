@@ -77,11 +77,32 @@ pub trait NamedEnum: Sized + Copy + 'static {
     }
 }
 
-/// Declares a named option enum: `named_enum! { /// doc  pub enum E: "option" { /// doc  A = "a", ... } }`.
+/// Declares a named option enum: `named_enum! { /// doc  pub enum E: "option" { /// doc  A = "a", ... } }`,
+/// or `pub enum E: "option", default A { ... }` for one whose `Default` is A.
 /// Generates the enum (`Debug, Clone, Copy, PartialEq, Eq, Hash`), [`NamedEnum`],
 /// `Display`, `FromStr` (error [`OptionError`]) and `Serialize`/`Deserialize` as the name.
 #[macro_export]
 macro_rules! named_enum {
+    // `pub enum E: "option", default A { ... }`: also `Default` (the value A).
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident : $option:literal, default $default:ident {
+            $( $(#[$vmeta:meta])* $variant:ident = $text:literal ),+ $(,)?
+        }
+    ) => {
+        $crate::named_enum! {
+            $(#[$meta])*
+            $vis enum $name : $option {
+                $( $(#[$vmeta])* $variant = $text ),+
+            }
+        }
+
+        impl ::std::default::Default for $name {
+            fn default() -> Self {
+                $name::$default
+            }
+        }
+    };
     (
         $(#[$meta:meta])*
         $vis:vis enum $name:ident : $option:literal {
@@ -148,7 +169,7 @@ mod tests {
 
     crate::named_enum! {
         /// A test enum.
-        pub enum Colour: "colour" {
+        pub enum Colour: "colour", default DarkBlue {
             /// Red.
             Red = "red",
             /// Dark blue.
@@ -164,6 +185,7 @@ mod tests {
             assert_eq!(json, format!("\"{}\"", c.name()));
             assert_eq!(serde_json::from_str::<Colour>(&json).unwrap(), c);
         }
+        assert_eq!(Colour::default(), Colour::DarkBlue);
         let e = "green".parse::<Colour>().unwrap_err();
         assert_eq!(e.option, "colour");
         assert_eq!(

@@ -188,7 +188,12 @@ fn public_modules() -> Vec<String> {
 #[test]
 fn the_crate_doc_and_the_readme_table_list_every_module() {
     let mods = public_modules();
-    assert!(mods.len() >= 18, "{mods:?}");
+    assert!(
+        ["mesh", "param", "kendall"]
+            .iter()
+            .all(|m| mods.iter().any(|x| x == m)),
+        "src/lib.rs not parsed: {mods:?}"
+    );
     let lib = std::fs::read_to_string(common::root().join("src/lib.rs")).unwrap();
     let doc: String = lib
         .lines()
