@@ -12,7 +12,6 @@ use sphereshape::align::{align_to, AlignOptions, AlignTarget};
 use sphereshape::io::read_mesh;
 use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
-use sphereshape::progress::Silent;
 use sphereshape::remesh::{NormalSource, ParametrizedSurface};
 use sphereshape::sphere::icosphere;
 use sphereshape::sphere::rotation::{exp_so3, mat_t_vec};
@@ -47,8 +46,7 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("coarse_and_refine", |b| {
         b.iter(|| {
-            let r = align_to(black_box(&target), &pb, &AlignOptions::default(), &Silent)
-                .expect("aligns");
+            let r = align_to(black_box(&target), &pb, &AlignOptions::default()).expect("aligns");
             black_box(r.h)
         })
     });

@@ -61,13 +61,7 @@ fn main() {
                 normals: ra.normals.clone(),
                 positions: Some(ra.mesh.positions().to_vec()),
             };
-            let al = align_to(
-                &target,
-                b,
-                &AlignOptions::default(),
-                &sphereshape::progress::Silent,
-            )
-            .unwrap();
+            let al = align_to(&target, b, &AlignOptions::default()).unwrap();
             let s: Vec<[f64; 3]> = b
                 .locator
                 .points()

@@ -30,6 +30,7 @@
 pub mod options;
 pub mod procrustes;
 pub mod progress;
+pub mod report;
 
 pub mod align;
 pub mod decimate;

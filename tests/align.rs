@@ -11,7 +11,6 @@ use sphereshape::io::read_mesh;
 use sphereshape::mesh::Mesh;
 use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
-use sphereshape::progress::Silent;
 use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface, Remesh};
 use sphereshape::shapes::bumpy_blob;
 use sphereshape::sphere::icosphere;
@@ -47,7 +46,7 @@ fn align_by_h(
         select: Select::Objective,
         ..AlignOptions::default()
     };
-    align_to(&target, pb, &opts, &Silent)
+    align_to(&target, pb, &opts)
 }
 
 /// A's side of an alignment from its remesh over `k` (with its surface points when `positions`).
@@ -273,13 +272,7 @@ fn spot_arap_alignment_snapshot() {
     let k = icosphere(4).unwrap();
     // The default rule (balanced) needs A's surface points too.
     let ra = remesh(&pa, &k, NormalSource::Vertex).unwrap();
-    let res = align_to(
-        &target_of(&ra, &k, true),
-        &pb,
-        &AlignOptions::default(),
-        &Silent,
-    )
-    .unwrap();
+    let res = align_to(&target_of(&ra, &k, true), &pb, &AlignOptions::default()).unwrap();
     let oracle = truth::oracle_rotation(&pa, &pb).unwrap();
     let e_al = truth::correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
     let e_or = truth::correspondence_error(&pa, &pb, k.positions(), &oracle).unwrap();
@@ -312,13 +305,13 @@ fn shape_selection_recovers_a_known_rotation_and_needs_positions() {
         top: 6,
         ..AlignOptions::default()
     };
-    let res = align_to(&target_of(&ra, &k, true), &pb, &opts, &Silent).unwrap();
+    let res = align_to(&target_of(&ra, &k, true), &pb, &opts).unwrap();
     assert!(rotation_distance(&res.rotation, &r_true).to_degrees() < 0.05);
     let rho = res.screen_rho.as_ref().unwrap();
     assert_eq!(rho.len(), res.candidates.len());
     // The winner has the smallest screened shape distance, ~0 for a pure reparametrization.
     assert!(rho[res.best] < 1e-6, "{rho:?}");
     assert!(rho.iter().all(|&r| r >= rho[res.best]));
-    let e = align_to(&target_of(&ra, &k, false), &pb, &opts, &Silent).unwrap_err();
+    let e = align_to(&target_of(&ra, &k, false), &pb, &opts).unwrap_err();
     assert!(e.to_string().contains("select"), "{e}");
 }

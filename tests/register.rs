@@ -350,6 +350,23 @@ fn options_deserialize_with_defaults() {
     assert_eq!(o.schedule, RegisterOptions::default().schedule);
     let bad = serde_json::from_str::<RegisterOptions>(r#"{"eigen_pairs": 40}"#);
     assert!(bad.unwrap_err().to_string().contains("eigen_pairs"));
+    // The untangling's options nest as the rigid stage's do; missing fields keep defaults.
+    let o: RegisterOptions = serde_json::from_str(r#"{"untangle": {"rounds": 5}}"#).unwrap();
+    assert_eq!(o.untangle.rounds, 5);
+    assert_eq!(o.untangle.weight, UntangleOptions::default().weight);
+    assert_eq!(o.untangle.iterations, UntangleOptions::default().iterations);
+    let flat = serde_json::from_str::<RegisterOptions>(r#"{"untangle_weight": 2.0}"#);
+    assert!(flat.unwrap_err().to_string().contains("untangle_weight"));
+    let e = RegisterOptions {
+        untangle: UntangleOptions {
+            weight: 0.0,
+            ..UntangleOptions::default()
+        },
+        ..RegisterOptions::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(e.option, "untangle.weight");
     let e = RegisterOptions {
         eigenpairs: 1,
         ..RegisterOptions::default()

@@ -4,7 +4,8 @@ A thin layer over the Rust library of the same name (the same functions, the sam
 same results bit for bit as the ``sphereshape`` command line): numpy arrays in and out, vertex
 positions ``V`` as ``#V by 3`` float64 and faces ``F`` as ``#F by 3`` int64 (float32, int32 and
 non-contiguous inputs are accepted and converted), statistics as dicts with the command line's
-JSON keys. Every computation releases the GIL, so other Python threads run meanwhile; the Rust
+JSON keys (the same report of the library serialized: the keys naming input and output files,
+``input``, ``output``, ``a``, ``b``, ``path``, ..., are ``None`` for arrays). Every computation releases the GIL, so other Python threads run meanwhile; the Rust
 side parallelizes with its own thread pool and gives the same results on any number of threads.
 
 Stages (see docs/python.md for a tour and docs/pipeline.md for the methods):
@@ -134,7 +135,7 @@ def write_mesh(path: Union[str, "os.PathLike[str]"], V: ArrayLike, F: ArrayLike)
 def check(V: ArrayLike, F: ArrayLike) -> Dict[str, Any]:
     """Diagnoses a mesh: the report of ``sphereshape check`` as a dict.
 
-    Keys: ``valid`` (a closed, connected, consistently oriented genus-0 2-manifold without
+    Keys: ``path`` (``None``), ``valid`` (a closed, connected, consistently oriented genus-0 2-manifold without
     degenerate or duplicate faces), ``vertices``, ``edges``, ``faces``,
     ``euler_characteristic``, ``genus``, ``components``, ``boundary_edges``,
     ``non_manifold_edges``, ``non_manifold_vertices``, ``consistently_oriented``,
@@ -286,6 +287,7 @@ def register(
     FB: ArrayLike,
     SB: ArrayLike,
     level: int = 5,
+    ground_truth: bool = False,
     **options: Any,
 ) -> Tuple[np.ndarray, Dict[str, Any]]:
     """Registers B's parametrization onto A's (``sphereshape register``): the rigid alignment
@@ -298,11 +300,14 @@ def register(
     Returns ``(SB_registered, stats)``: B's new sphere points (``#V_B by 3``, unit norm, B's
     faces), a bijective map (no flipped face, cover degree 1), and the stats of ``sphereshape
     register`` (``time_s``, ``iterations``, ``objective_before``/``objective_after``,
-    ``flips``, ``log2_before``/``log2_after``, ``rotation``, ``options``, ...).
+    ``flips``, ``log2_before``/``log2_after``, ``rotation``, ``options``, ...). With
+    ``ground_truth`` (A and B share one connectivity), ``stats["ground_truth"]`` has the
+    correspondence errors of the identity, the rigid rotation and the registered map.
 
     Other ``options`` (Rust ``RegisterOptions``): ``eigenpairs`` (100), ``times`` (8),
     ``sample_level`` (4), ``schedule`` (list of ``{"degree", "lambda"}``), ``barrier``,
-    ``max_iterations``, ``untangle_weight``, ``align`` (options of :func:`align`), ...
+    ``max_iterations``, ``untangle`` (a dict ``{"weight": 1.0, "rounds": 30, "iterations":
+    100}``, missing keys taking these values), ``align`` (options of :func:`align`), ...
     """
     o = dict(options)
     al = dict(o.get("align", {}))
@@ -311,7 +316,7 @@ def register(
     sb, stats = _rs.register(
         _points(VA, "VA"), _faces(FA, "FA"), _points(SA, "SA"),
         _points(VB, "VB"), _faces(FB, "FB"), _points(SB, "SB"),
-        _opts(o),
+        _opts(o), bool(ground_truth),
     )
     return sb, json.loads(stats)
 
@@ -376,13 +381,16 @@ def mean(
     al., eq. 21) or the full Procrustes mean (``"procrustes"``: minimizes Σ sin²ρᵢ).
 
     Returns ``(M, stats)``: the mean pre-shape ``#points by 3`` (centred, unit Frobenius norm,
-    in the frame of ``clouds[0]``) and ``iterations``, ``gradient_norm`` (the tangent-mean
-    norm at the end, ≤ ``tol``, default 1e-12), ``distances`` (each shape's ρ to the mean),
-    ``max_distance``, ``status``.
+    in the frame of ``clouds[0]``) and the stats of ``sphereshape mean``: ``mean`` (``M``
+    again), ``iterations``, ``gradient_norm`` (the tangent-mean norm at the end, ≤ ``tol``,
+    default 1e-12), ``distances`` (each shape's ρ to the mean), ``max_distance``, ``status``,
+    ``time_s``, ...
     """
     o = _opts({"tol": tol, "max_iter": max_iter})
     m, stats = _rs.mean(_clouds(clouds), group, method, o)
-    return m, json.loads(stats)
+    st = json.loads(stats)
+    st["mean"] = m
+    return m, st
 
 
 def geodesic(X: ArrayLike, Y: ArrayLike, t: Union[float, Sequence[float]], group: str = "o3") -> np.ndarray:
@@ -402,7 +410,9 @@ def pca(clouds: Sequence[ArrayLike], group: str = "o3") -> Dict[str, Any]:
 
     Returns a dict: ``mean`` (``#points by 3``), ``modes`` (``m by #points by 3`` unit tangent
     vectors), ``eigenvalues``, ``std_devs``, ``explained`` (fractions), ``total_variance``,
-    ``scores`` (per shape), ``tangent_mean_norm``, ``mean_iterations``."""
+    ``scores`` (per shape), ``tangent_mean_norm``, ``mean_iterations``, ``time_s``: the stats
+    of ``sphereshape pca`` (its ``mode_meshes`` and ``picture_steps`` empty, ``picture_size``
+    ``None``) plus ``mean`` and ``modes``."""
     mu, modes, stats = _rs.pca(_clouds(clouds), group)
     d = json.loads(stats)
     d["mean"] = mu

@@ -29,7 +29,7 @@ def align(
     va: F64, fa: I64, sa: F64, vb: F64, fb: I64, sb: F64, options: str, ground_truth: bool = False
 ) -> Tuple[F64, str]: ...
 def register(
-    va: F64, fa: I64, sa: F64, vb: F64, fb: I64, sb: F64, options: str
+    va: F64, fa: I64, sa: F64, vb: F64, fb: I64, sb: F64, options: str, ground_truth: bool = False
 ) -> Tuple[F64, str]: ...
 def register_group(
     members: Sequence[Tuple[F64, I64, F64]], options: str

@@ -46,13 +46,39 @@ impl From<IoError> for Failure {
     }
 }
 
-fn value<E: std::fmt::Display>(e: E) -> Failure {
+fn value<E: std::error::Error>(e: E) -> Failure {
     Failure::Value(error_chain(&e))
 }
 
-/// The message of an error and its causes, `a: b: c`, like the command line's.
-fn error_chain<E: std::fmt::Display>(e: &E) -> String {
-    e.to_string()
+/// The message of an error and its causes (`source()`), `a: b: c`, like the command line's
+/// `{:#}`. A cause whose text the message already contains is left out: some errors' `Display`
+/// already includes their source (see `sphereshape::io::IoError`), and a transparent wrapper
+/// displays its inner error.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !out.contains(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        cause = c.source();
+    }
+    out
+}
+
+/// A surface with its parametrization from arrays; errors name the surface (`what`: "A", "B",
+/// "member 3"; `None`: the library's message alone).
+fn surface(
+    mesh: Mesh,
+    sphere: Vec<[f64; 3]>,
+    what: Option<&str>,
+) -> R<sphereshape::remesh::ParametrizedSurface> {
+    sphereshape::remesh::ParametrizedSurface::from_points(mesh, sphere).map_err(|e| match what {
+        Some(w) => Failure::Value(format!("{w}: {}", error_chain(&e))),
+        None => value(e),
+    })
 }
 
 impl From<Failure> for PyErr {
@@ -186,14 +212,7 @@ fn check(
     f: PyReadonlyArray2<'_, i64>,
 ) -> PyResult<String> {
     let m = mesh_of(&v, &f, "mesh")?;
-    detached(py, || {
-        let r = sphereshape::mesh::check::check(&m);
-        let mut j = serde_json::to_value(&r).map_err(value)?;
-        if let Some(o) = j.as_object_mut() {
-            o.insert("valid".into(), serde_json::Value::Bool(r.is_valid_sphere()));
-        }
-        to_json(&j)
-    })
+    detached(py, || to_json(&sphereshape::mesh::check::check(&m).stats()))
 }
 
 #[pyfunction]
@@ -217,16 +236,8 @@ fn decimate<'py>(
         };
         let (pm, stats) = sphereshape::decimate::decimate(&m, &opts).map_err(value)?;
         let level = pm.level(vertices).map_err(value)?;
-        let mut j = serde_json::to_value(&stats).map_err(value)?;
-        if let Some(o) = j.as_object_mut() {
-            o.insert("vertex_ids".into(), serde_json::json!(level.vertex_ids));
-            o.insert(
-                "vertices".into(),
-                serde_json::json!(level.mesh.num_vertices()),
-            );
-            o.insert("faces".into(), serde_json::json!(level.mesh.num_faces()));
-        }
-        Ok((level.mesh, to_json(&j)?))
+        let report = sphereshape::decimate::DecimateReport::new(&pm, &level, &opts, stats);
+        Ok((level.mesh, to_json(&report)?))
     })?;
     Ok((
         (
@@ -264,7 +275,9 @@ fn parametrize<'py>(
             Some(s) => sphereshape::param::refine(&m, s, &opts),
         }
         .map_err(value)?;
-        let stats = to_json(&r.report(m.num_faces(), &opts))?;
+        let stats = to_json(&sphereshape::param::ParamStats::new(
+            r.report(m.num_faces(), &opts),
+        ))?;
         Ok((r.sphere, stats))
     })?;
     Ok((points_array(py, &sphere), stats))
@@ -295,10 +308,11 @@ fn remesh<'py>(
         .map_err(|e| SphereshapeError::new_err(format!("{e}")))?;
     let (p, n, stats) = detached(py, || {
         let k = sphereshape::sphere::icosphere(level).map_err(value)?;
-        let ps = sphereshape::remesh::ParametrizedSurface::from_points(m.clone(), sphere)
-            .map_err(value)?;
+        let ps = surface(m.clone(), sphere, None)?;
         let r = sphereshape::remesh::remesh(&ps, &k, source).map_err(value)?;
-        let stats = to_json(&r.report(&m, level, source, quality))?;
+        let stats = to_json(&sphereshape::remesh::RemeshStats::new(
+            r.report(&m, level, source, quality),
+        ))?;
         Ok((r.mesh.positions().to_vec(), r.normals, stats))
     })?;
     Ok((points_array(py, &p), points_array(py, &n), stats))
@@ -324,49 +338,16 @@ fn align<'py>(
     let sb = points(&sb.as_array(), "B's sphere points")?;
     let opts: sphereshape::align::AlignOptions = options_or(options, "align options")?;
     let (aligned, stats) = detached(py, || {
-        use sphereshape::remesh::ParametrizedSurface;
-        opts.validate().map_err(value)?;
-        let pa = ParametrizedSurface::from_points(a, sa)
-            .map_err(|e| Failure::Value(format!("A: {e}")))?;
-        let pb = ParametrizedSurface::from_points(b, sb.clone())
-            .map_err(|e| Failure::Value(format!("B: {e}")))?;
-        let t = std::time::Instant::now();
-        let target =
-            sphereshape::align::AlignTarget::new(&pa, opts.level, opts.normals).map_err(value)?;
-        let remesh_a_time_s = t.elapsed().as_secs_f64();
-        let r = sphereshape::align::align_to(&target, &pb, &opts, &sphereshape::progress::Silent)
-            .map_err(value)?;
-        let truth = if ground_truth {
-            Some(sphereshape::align::ground_truth(&pa, &pb, &target, &r).map_err(value)?)
-        } else {
-            None
-        };
-        let warnings: Vec<String> = r.warning().into_iter().collect();
-        let aligned = r.rotate(&sb);
-        let stats = serde_json::json!({
-            "level": opts.level,
-            "k_vertices": target.k.len(),
-            "remesh_a_time_s": remesh_a_time_s,
-            "warnings": warnings,
-        });
-        let mut j = serde_json::to_value(&r).map_err(value)?;
-        if let (Some(o), Some(extra)) = (j.as_object_mut(), stats.as_object()) {
-            for (k, v) in extra {
-                o.insert(k.clone(), v.clone());
-            }
-            if let Some(g) = &truth {
-                o.insert(
-                    "ground_truth".into(),
-                    serde_json::to_value(g).map_err(value)?,
-                );
-            }
-        }
-        Ok((aligned, to_json(&j)?))
+        let pa = surface(a, sa, Some("A"))?;
+        let pb = surface(b, sb.clone(), Some("B"))?;
+        let st = sphereshape::align::align_stats(&pa, &pb, &opts, ground_truth).map_err(value)?;
+        Ok((st.report.result.rotate(&sb), to_json(&st)?))
     })?;
     Ok((points_array(py, &aligned), stats))
 }
 
 #[pyfunction]
+#[pyo3(signature = (va, fa, sa, vb, fb, sb, options, ground_truth=false))]
 #[allow(clippy::too_many_arguments)]
 fn register<'py>(
     py: Python<'py>,
@@ -377,6 +358,7 @@ fn register<'py>(
     fb: PyReadonlyArray2<'_, i64>,
     sb: PyReadonlyArray2<'_, f64>,
     options: &str,
+    ground_truth: bool,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
     let a = mesh_of(&va, &fa, "A")?;
     let b = mesh_of(&vb, &fb, "B")?;
@@ -384,15 +366,17 @@ fn register<'py>(
     let sb = points(&sb.as_array(), "B's sphere points")?;
     let opts: sphereshape::register::RegisterOptions = options_or(options, "register options")?;
     let (sphere, stats) = detached(py, || {
-        use sphereshape::remesh::ParametrizedSurface;
         opts.validate().map_err(value)?;
-        let pa = ParametrizedSurface::from_points(a, sa)
-            .map_err(|e| Failure::Value(format!("A: {e}")))?;
-        let pb = ParametrizedSurface::from_points(b, sb)
-            .map_err(|e| Failure::Value(format!("B: {e}")))?;
-        let r = sphereshape::register::register(&pa, &pb, &opts).map_err(value)?;
-        let stats = to_json(&r)?;
-        Ok((r.sphere, stats))
+        let pa = surface(a, sa, Some("A"))?;
+        let pb = surface(b, sb, Some("B"))?;
+        let mut r = sphereshape::register::register(&pa, &pb, &opts).map_err(value)?;
+        let truth = if ground_truth {
+            Some(sphereshape::register::truth::ground_truth(&pa, &pb, &r).map_err(value)?)
+        } else {
+            None
+        };
+        let sphere = std::mem::take(&mut r.sphere);
+        Ok((sphere, to_json(&r.stats(truth))?))
     })?;
     Ok((points_array(py, &sphere), stats))
 }
@@ -427,10 +411,7 @@ fn register_group<'py>(
         let surfaces: Vec<sphereshape::remesh::ParametrizedSurface> = ms
             .into_iter()
             .enumerate()
-            .map(|(i, (m, s))| {
-                sphereshape::remesh::ParametrizedSurface::from_points(m, s)
-                    .map_err(|e| Failure::Value(format!("member {i}: {e}")))
-            })
+            .map(|(i, (m, s))| surface(m, s, Some(&format!("member {i}"))))
             .collect::<R<_>>()?;
         sphereshape::register::group::register_group(&surfaces, &opts).map_err(value)
     })?;
@@ -510,20 +491,8 @@ fn mean<'py>(
     let opts: sphereshape::kendall::MeanOptions = options_or(options, "mean options")?;
     let c = cloud_list(clouds)?;
     let (mu, stats) = detached(py, || {
-        let r = match m {
-            sphereshape::kendall::MeanMethod::Karcher => {
-                sphereshape::kendall::karcher_mean(&c, g, &opts)
-            }
-            sphereshape::kendall::MeanMethod::FullProcrustes => {
-                sphereshape::kendall::procrustes_mean(&c, g, &opts)
-            }
-        }
-        .map_err(value)?;
-        let mut j = serde_json::to_value(&r).map_err(value)?;
-        if let Some(o) = j.as_object_mut() {
-            o.remove("mean");
-        }
-        Ok((r.mean, to_json(&j)?))
+        let st = sphereshape::kendall::mean_stats(&c, g, m, &opts).map_err(value)?;
+        Ok((st.result.mean.clone(), to_json(&st)?))
     })?;
     Ok((points_array(py, &mu), stats))
 }
@@ -563,19 +532,9 @@ fn pca<'py>(
     let g = parse(group)?;
     let c = cloud_list(clouds)?;
     let (mu, modes, stats) = detached(py, || {
-        let m = sphereshape::kendall::karcher_mean(&c, g, &Default::default()).map_err(value)?;
-        let p = sphereshape::kendall::tangent_pca(&c, &m.mean, g).map_err(value)?;
-        let mut j = serde_json::to_value(&p).map_err(value)?;
-        if let Some(o) = j.as_object_mut() {
-            o.remove("mean");
-            o.remove("modes");
-            o.insert("mean_iterations".into(), serde_json::json!(m.iterations));
-            o.insert(
-                "mean_gradient_norm".into(),
-                serde_json::json!(m.gradient_norm),
-            );
-        }
-        Ok((m.mean, p.modes, to_json(&j)?))
+        let run = sphereshape::kendall::karcher_pca(&c, g).map_err(value)?;
+        let stats = to_json(&run.stats())?;
+        Ok((run.mean.mean, run.pca.modes, stats))
     })?;
     Ok((points_array(py, &mu), clouds_array(py, &modes), stats))
 }
@@ -710,7 +669,7 @@ fn scatter_chart(
         "lower-left" => L::LowerLeft,
         "hidden" => L::Hidden,
         other => {
-            return Err(PyErr::from(value(format!(
+            return Err(PyErr::from(Failure::Value(format!(
             "legend {other:?}: expected upper-right, upper-left, lower-right, lower-left or hidden"
         ))))
         }
@@ -721,7 +680,7 @@ fn scatter_chart(
     c.log_y = log_y;
     for (name, xs, ys) in series {
         if xs.len() != ys.len() {
-            return Err(PyErr::from(value(format!(
+            return Err(PyErr::from(Failure::Value(format!(
                 "series {name}: {} x values but {} y values",
                 xs.len(),
                 ys.len()
@@ -821,6 +780,7 @@ fn ablate(
         inputs.push((names[i].clone(), m));
     }
     detached(py, || {
+        let t = std::time::Instant::now();
         if let Some(d) = &out {
             sphereshape::io::prepare_output_dir(d)?;
         }
@@ -829,7 +789,13 @@ fn ablate(
             Some(d) => a.write_report(d).map_err(value)?,
             None => Vec::new(),
         };
-        to_json(&serde_json::json!({ "rows": a.rows, "options": a.options, "pictures": pictures }))
+        let mut stats = a.stats(pictures, t.elapsed().as_secs_f64());
+        stats.output = out.as_ref().map(|d| d.display().to_string());
+        let mut j = serde_json::to_value(&stats).map_err(value)?;
+        if let Some(o) = j.as_object_mut() {
+            o.insert("rows".into(), serde_json::to_value(&a.rows).map_err(value)?);
+        }
+        to_json(&j)
     })
 }
 
@@ -884,7 +850,7 @@ fn rotation_recovery(
     let s = points(&s.as_array(), "sphere points")?;
     let opts: sphereshape::align::AlignOptions = options_or(options, "align options")?;
     detached(py, || {
-        let ps = sphereshape::remesh::ParametrizedSurface::from_points(m, s).map_err(value)?;
+        let ps = surface(m, s, None)?;
         let r = sphereshape::pipeline::rotation_recovery(&ps, &rotation, &opts).map_err(value)?;
         to_json(&r)
     })

@@ -25,8 +25,10 @@ pub mod coarse;
 pub mod field;
 pub mod objective;
 pub mod refine;
+mod report;
 pub mod truth;
 
+pub use report::{align_stats, align_stats_with_progress, AlignReport, AlignStats};
 pub use truth::{ground_truth, GroundTruth};
 
 use crate::kendall::KendallError;
@@ -471,12 +473,20 @@ pub fn align(
 ) -> Result<AlignResult, AlignError> {
     opts.validate()?;
     let target = AlignTarget::new(a, opts.level, opts.normals)?;
-    align_to(&target, b, opts, &Silent)
+    align_to(&target, b, opts)
 }
 
-/// [`align`] to a precomputed [`AlignTarget`] (`opts.level` is not used: K is the target's),
-/// reporting the phases "coarse search" and "refinement" to `progress`.
+/// [`align`] to a precomputed [`AlignTarget`] (`opts.level` is not used: K is the target's).
 pub fn align_to(
+    target: &AlignTarget,
+    b: &ParametrizedSurface,
+    opts: &AlignOptions,
+) -> Result<AlignResult, AlignError> {
+    align_to_with_progress(target, b, opts, &Silent)
+}
+
+/// [`align_to`] reporting the phases "coarse search" and "refinement" to `progress`.
+pub fn align_to_with_progress(
     target: &AlignTarget,
     b: &ParametrizedSurface,
     opts: &AlignOptions,

@@ -6,7 +6,6 @@
 //! combination failed.
 
 use anyhow::Result;
-use serde::Serialize;
 use sphereshape::param::{Energy, Flatten, ParamOptions, RemeshTerms};
 use sphereshape::pipeline::{ablate_with_progress, load_inputs, AblationOptions};
 use std::path::PathBuf;
@@ -77,16 +76,6 @@ fn parse_terms(s: &str) -> Result<TermsArg, String> {
         .map_err(|e| e.to_string())
 }
 
-#[derive(Serialize)]
-struct Stats<'a> {
-    output: String,
-    options: &'a AblationOptions,
-    runs: usize,
-    failed: usize,
-    pictures: Vec<String>,
-    time_s: f64,
-}
-
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     sphereshape::io::prepare_output_dir(&a.out)?;
     let stats_path = super::dir_stats_path(&a.out, a.json.clone());
@@ -114,15 +103,9 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         }
     }
     let pictures = ablation.write_report(&a.out)?;
-    let failed = ablation.failed();
-    let stats = Stats {
-        output: a.out.display().to_string(),
-        options: &opts,
-        runs: ablation.rows.len(),
-        failed,
-        pictures: pictures.clone(),
-        time_s: t.elapsed().as_secs_f64(),
-    };
+    let mut stats = ablation.stats(pictures.clone(), t.elapsed().as_secs_f64());
+    stats.output = Some(a.out.display().to_string());
+    let failed = stats.failed;
     super::write_json(&stats_path, &stats)?;
     println!(
         "{} runs ({} failed) -> {}/results.{{csv,json,md}}, convergence.csv, {}",

@@ -2,14 +2,12 @@
 //! [--axes-level S] [--angles R] [--top K] [--reflections yes|no] [--ground-truth]`.
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 use sphereshape::align::refine::Method;
-use sphereshape::align::{
-    align_to, ground_truth, AlignOptions, AlignResult, AlignTarget, GroundTruth, Select,
-};
+use sphereshape::align::{align_stats_with_progress, AlignOptions, Select};
 use sphereshape::io::write_mesh;
 use sphereshape::procrustes::Group;
 use sphereshape::remesh::{NormalSource, ParametrizedSurface};
+use sphereshape::report::PairFiles;
 use sphereshape::sphere::icosphere::MAX_LEVEL;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -78,25 +76,6 @@ pub struct Args {
     ground_truth: bool,
 }
 
-#[derive(Serialize)]
-struct Stats {
-    a: String,
-    b: String,
-    level: u32,
-    k_vertices: usize,
-    #[serde(flatten)]
-    result: AlignResult,
-    /// Seconds to remesh A over K for N_A (not part of `time_s`).
-    remesh_a_time_s: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    ground_truth: Option<GroundTruth>,
-    /// Why the result may be wrong (an ambiguous choice between candidates), in words.
-    warnings: Vec<String>,
-    /// Peak resident memory of the process, bytes (Linux; absent elsewhere).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    peak_memory_bytes: Option<u64>,
-}
-
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path =
         super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
@@ -124,15 +103,12 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let b_sphere = super::load_mesh(&a.b_sphere)?;
     let pb = ParametrizedSurface::new(super::load_mesh(&a.b)?, &b_sphere)
         .with_context(|| format!("{} with {}", a.b.display(), a.b_sphere.display()))?;
-    let t = std::time::Instant::now();
-    let target = AlignTarget::new(&pa, a.level, opts.normals)?;
-    let remesh_a_time_s = t.elapsed().as_secs_f64();
-    let result = align_to(&target, &pb, &opts, progress)?;
-    let ground_truth = if a.ground_truth {
-        Some(ground_truth(&pa, &pb, &target, &result)?)
-    } else {
-        None
+    let mut stats = align_stats_with_progress(&pa, &pb, &opts, a.ground_truth, progress)?;
+    stats.files = PairFiles {
+        a: Some(a.a.display().to_string()),
+        b: Some(a.b.display().to_string()),
     };
+    let result = &stats.report.result;
     write_mesh(
         &a.out,
         &b_sphere.with_positions(result.rotate(b_sphere.positions()))?,
@@ -151,27 +127,15 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         result.refine_time_s,
         a.out.display()
     );
-    if let Some(g) = &ground_truth {
+    if let Some(g) = &stats.report.ground_truth {
         println!(
             "ground truth: correspondence error / sqrt(area): identity {:.5}, aligned {:.5}, oracle {:.5} (aligned/oracle {:.3}; R̂ is {:.3}° from the oracle, where H = {:.6e})",
             g.identity_error, g.aligned_error, g.oracle_error, g.aligned_over_oracle, g.aligned_vs_oracle_deg, g.oracle_h
         );
     }
-    let warnings: Vec<String> = result.warning().into_iter().collect();
-    for w in &warnings {
+    for w in &stats.report.warnings {
         progress.println(&format!("sphereshape: warning: {w}"));
     }
-    let stats = Stats {
-        a: a.a.display().to_string(),
-        b: a.b.display().to_string(),
-        level: a.level,
-        k_vertices: target.k.len(),
-        result,
-        remesh_a_time_s,
-        ground_truth,
-        warnings,
-        peak_memory_bytes: super::peak_memory_bytes(),
-    };
     super::write_json(&stats_path, &stats)?;
     Ok(ExitCode::SUCCESS)
 }

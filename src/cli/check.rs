@@ -1,8 +1,7 @@
 //! `sphereshape check MESH [--json PATH|-]`.
 
 use anyhow::Result;
-use serde::Serialize;
-use sphereshape::mesh::check::{check, CheckReport};
+use sphereshape::mesh::check::check;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,27 +16,15 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct JsonReport<'a> {
-    path: String,
-    valid: bool,
-    #[serde(flatten)]
-    report: &'a CheckReport,
-}
-
 pub fn run(a: Args) -> Result<ExitCode> {
     let to_stdout = a.json.as_deref() == Some(std::path::Path::new("-"));
     if let (Some(p), false) = (&a.json, to_stdout) {
         super::check_out(p, "json")?;
     }
     let mesh = super::load_mesh(&a.mesh)?;
-    let r = check(&mesh);
-    let valid = r.is_valid_sphere();
-    let j = JsonReport {
-        path: a.mesh.display().to_string(),
-        valid,
-        report: &r,
-    };
+    let mut j = check(&mesh).stats();
+    j.path = Some(a.mesh.display().to_string());
+    let (r, valid) = (&j.report, j.valid);
     if to_stdout {
         println!("{}", serde_json::to_string_pretty(&j)?);
     } else {

@@ -1,8 +1,7 @@
 //! `sphereshape decimate MESH --vertices N -o OUT [--json STATS] [--record REC.json]`.
 
 use anyhow::{Context, Result};
-use serde::Serialize;
-use sphereshape::decimate::{decimate_with_progress, DecimateOptions, DecimateStats};
+use sphereshape::decimate::{decimate_with_progress, DecimateOptions, DecimateReport};
 use sphereshape::io::npy::write_npy_f64_matrix;
 use sphereshape::io::write_mesh;
 use std::path::PathBuf;
@@ -42,21 +41,6 @@ pub struct Args {
     /// area-weighted variant).
     #[arg(long)]
     area_weighted: bool,
-}
-
-#[derive(Serialize)]
-struct Stats<'a> {
-    input: String,
-    output: String,
-    vertices: usize,
-    faces: usize,
-    decimated_to: usize,
-    record: Option<String>,
-    options: &'a DecimateOptions,
-    #[serde(flatten)]
-    run: &'a DecimateStats,
-    collapses_per_second: f64,
-    vertex_ids: &'a [u32],
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
@@ -101,18 +85,10 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             .collect();
         write_npy_f64_matrix(path, pm.collapses.len(), 4, &table)?;
     }
-    let out_stats = Stats {
-        input: a.mesh.display().to_string(),
-        output: a.out.display().to_string(),
-        vertices: level.mesh.num_vertices(),
-        faces: level.mesh.num_faces(),
-        decimated_to: pm.base_vertices(),
-        record: a.record.as_ref().map(|p| p.display().to_string()),
-        options: &opts,
-        run: &stats,
-        collapses_per_second: stats.collapses as f64 / stats.time_s.max(1e-12),
-        vertex_ids: &level.vertex_ids,
-    };
+    let mut out_stats = DecimateReport::new(&pm, &level, &opts, stats.clone());
+    out_stats.input = Some(a.mesh.display().to_string());
+    out_stats.output = Some(a.out.display().to_string());
+    out_stats.record = a.record.as_ref().map(|p| p.display().to_string());
     super::write_json(&stats_path, &out_stats)?;
     println!(
         "{}: {} -> {} vertices ({} faces) in {:.3} s ({} collapses, {} fallback, {:.0} collapses/s) -> {}",

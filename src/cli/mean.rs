@@ -2,13 +2,9 @@
 
 use super::shapes::{load, write_preshape_mesh, PictureArgs, ShapeArgs};
 use anyhow::{bail, Context, Result};
-use serde::Serialize;
 use sphereshape::io::write_npy_positions;
-use sphereshape::kendall::{
-    aligned_preshape, karcher_mean, procrustes_mean, MeanMethod, MeanOptions, MeanResult,
-};
+use sphereshape::kendall::{aligned_preshape, mean_stats, MeanMethod, MeanOptions, MeanResult};
 use sphereshape::pipeline::ShapeSet;
-use sphereshape::procrustes::Group;
 use sphereshape::render::{render, Image, Panel};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,17 +43,6 @@ pub struct Args {
     picture: PictureArgs,
 }
 
-#[derive(Serialize)]
-struct Json<'a> {
-    inputs: &'a [String],
-    group: Group,
-    #[serde(flatten)]
-    result: &'a MeanResult,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    png: Option<String>,
-    time_s: f64,
-}
-
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path = super::check_outputs(&a.out, "obj, ply, off, npy", a.json.clone())?;
     if let Some(p) = &a.npy {
@@ -74,12 +59,8 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         tol: a.tol,
         ..Default::default()
     };
-    let t = std::time::Instant::now();
-    let r = match a.method {
-        MeanMethod::Karcher => karcher_mean(&set.clouds, a.shape.group, &opts)?,
-        MeanMethod::FullProcrustes => procrustes_mean(&set.clouds, a.shape.group, &opts)?,
-    };
-    let time_s = t.elapsed().as_secs_f64();
+    let mut j = mean_stats(&set.clouds, a.shape.group, a.method, &opts)?;
+    let (r, time_s) = (&j.result, j.time_s);
     if a.out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
@@ -92,24 +73,19 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         write_npy_positions(p, &r.mean)?;
     }
     if let Some(p) = &a.png {
-        mean_picture(p, &set, &r, &a.picture)
-            .with_context(|| format!("writing {}", p.display()))?;
+        mean_picture(p, &set, r, &a.picture).with_context(|| format!("writing {}", p.display()))?;
     }
-    let j = Json {
-        inputs: &set.names,
-        group: a.shape.group,
-        result: &r,
-        png: a.png.as_ref().map(|p| p.display().to_string()),
-        time_s,
-    };
+    let (iterations, gradient_norm, max_distance) = (r.iterations, r.gradient_norm, r.max_distance);
+    j.inputs = Some(set.names.clone());
+    j.png = a.png.as_ref().map(|p| p.display().to_string());
     super::write_json(&stats_path, &j)?;
     println!(
         "{} mean of {} shapes: {} iterations, tangent-mean norm {:.3e}, max ρ to the mean {:.4}, {:.4} s -> {}",
         a.method,
         set.clouds.len(),
-        r.iterations,
-        r.gradient_norm,
-        r.max_distance,
+        iterations,
+        gradient_norm,
+        max_distance,
         time_s,
         a.out.display()
     );

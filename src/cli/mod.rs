@@ -223,18 +223,6 @@ pub(crate) fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     Ok(())
 }
 
-/// Peak resident memory of this process so far, bytes: the kernel's high-water mark of the
-/// process's own address space (`VmHWM` of `/proc/self/status`, Linux). `getrusage`'s
-/// `ru_maxrss` is not used because Linux carries the parent's peak across `fork` + `exec`, so a
-/// command started from a large process (e.g. a Python benchmark) would report the parent's
-/// memory. `None` where the file does not exist.
-pub(crate) fn peak_memory_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
 /// Where the stats JSON of an output `out` goes: the explicit `--json` path, else `out` with its
 /// extension replaced by `.json` (`bunny_sphere.obj` → `bunny_sphere.json`).
 pub(crate) fn stats_path(out: &Path, explicit: Option<PathBuf>) -> PathBuf {

@@ -1,11 +1,10 @@
 //! `sphereshape param MESH -o OUT [--energy E] [--flatten F] [--init MAP] [--json STATS]`.
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 use sphereshape::io::write_mesh;
 use sphereshape::param::{
-    parametrize_with_progress, refine_with_progress, Energy, FinalSolver, Flatten, ParamOptions,
-    ParamReport, RemeshTerms,
+    parametrize_with_progress, refine_with_progress, Energy, FinalSolver, Flatten, ParamFiles,
+    ParamOptions, ParamStats, RemeshTerms,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -117,21 +116,6 @@ fn parse_remesh_terms(s: &str) -> Result<RemeshArg, String> {
         .map_err(|e| e.to_string())
 }
 
-/// The stats JSON: the library's report with the files; key names are a contract
-/// (docs/cli.md).
-#[derive(Serialize)]
-struct Stats {
-    input: String,
-    output: String,
-    /// The `--init` map refined, if any (then `levels` has one entry and no decimation ran).
-    init: Option<String>,
-    #[serde(flatten)]
-    report: ParamReport,
-    /// Peak resident memory of the process, bytes (Linux; absent elsewhere).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    peak_memory_bytes: Option<u64>,
-}
-
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path =
         super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
@@ -174,12 +158,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     .with_context(|| format!("parametrizing {}", a.mesh.display()))?;
     let out_mesh = mesh.with_positions(result.sphere.clone())?;
     write_mesh(&a.out, &out_mesh)?;
-    let stats = Stats {
-        input: a.mesh.display().to_string(),
-        output: a.out.display().to_string(),
+    let mut stats = ParamStats::new(result.report(mesh.num_faces(), &opts));
+    stats.files = ParamFiles {
+        input: Some(a.mesh.display().to_string()),
+        output: Some(a.out.display().to_string()),
         init: a.init.as_ref().map(|p| p.display().to_string()),
-        report: result.report(mesh.num_faces(), &opts),
-        peak_memory_bytes: super::peak_memory_bytes(),
     };
     super::write_json(&stats_path, &stats)?;
     let m = &result.metrics;

@@ -2,11 +2,9 @@
 
 use super::shapes::{load, write_picture, write_preshape_mesh, PictureArgs, ShapeArgs};
 use anyhow::{Context, Result};
-use serde::Serialize;
 use sphereshape::io::atomic::write_atomic;
-use sphereshape::kendall::{karcher_mean, tangent_pca, MeanOptions};
+use sphereshape::kendall::karcher_pca;
 use sphereshape::plot::{BarChart, LegendPosition};
-use sphereshape::procrustes::Group;
 use sphereshape::render::Panel;
 use std::io::Write;
 use std::path::PathBuf;
@@ -39,26 +37,6 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct Json<'a> {
-    inputs: &'a [String],
-    group: Group,
-    mean_iterations: usize,
-    mean_gradient_norm: f64,
-    eigenvalues: &'a [f64],
-    std_devs: &'a [f64],
-    explained: &'a [f64],
-    total_variance: f64,
-    scores: &'a [Vec<f64>],
-    tangent_mean_norm: f64,
-    mode_meshes: Vec<String>,
-    /// The columns of modes.png: multiples of σ_j (0 = the mean).
-    picture_steps: Vec<f64>,
-    /// modes.png size, when written (not when no mode is kept).
-    picture_size: Option<(u32, u32)>,
-    time_s: f64,
-}
-
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let steps: Vec<f64> = a
         .steps
@@ -76,10 +54,8 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path = super::dir_stats_path(&a.out, a.json.clone());
     super::check_out(&stats_path, "json")?;
     let set = load(&a.inputs, &a.shape, progress)?;
-    let t = std::time::Instant::now();
-    let mean = karcher_mean(&set.clouds, a.shape.group, &MeanOptions::default())?;
-    let pca = tangent_pca(&set.clouds, &mean.mean, a.shape.group)?;
-    let time_s = t.elapsed().as_secs_f64();
+    let run = karcher_pca(&set.clouds, a.shape.group)?;
+    let (mean, pca, time_s) = (&run.mean, &run.pca, run.time_s);
     write_preshape_mesh(&a.out.join("mean.obj"), &mean.mean, &set)?;
     let k = a.modes.min(pca.modes.len());
     let mut written = Vec::new();
@@ -178,22 +154,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             .write_png(&p, 800, 500)
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    let j = Json {
-        inputs: &set.names,
-        group: a.shape.group,
-        mean_iterations: mean.iterations,
-        mean_gradient_norm: mean.gradient_norm,
-        eigenvalues: &pca.eigenvalues,
-        std_devs: &pca.std_devs,
-        explained: &pca.explained,
-        total_variance: pca.total_variance,
-        scores: &pca.scores,
-        tangent_mean_norm: pca.tangent_mean_norm,
-        mode_meshes: written,
-        picture_steps: columns,
-        picture_size,
-        time_s,
-    };
+    let mut j = run.stats();
+    j.inputs = Some(set.names.clone());
+    j.mode_meshes = written;
+    j.picture_steps = columns;
+    j.picture_size = picture_size;
     super::write_json(&stats_path, &j)?;
     let shown: Vec<String> = pca
         .explained

@@ -2,13 +2,12 @@
 //! [--ground-truth]`.
 
 use anyhow::{bail, Context, Result};
-use serde::Serialize;
 use sphereshape::io::write_mesh;
-use sphereshape::register::truth::{forward_score, score, Score};
-use sphereshape::register::{register_with_progress, RegisterOptions, Registration, StepSpec};
+use sphereshape::register::truth::ground_truth;
+use sphereshape::register::{register_with_progress, RegisterOptions, StepSpec};
 use sphereshape::remesh::ParametrizedSurface;
+use sphereshape::report::PairFiles;
 use sphereshape::sphere::icosphere::MAX_LEVEL;
-use sphereshape::sphere::rotation::mat_vec;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -55,7 +54,7 @@ pub struct Args {
     /// L-BFGS iteration cap per warp step.
     #[arg(long)]
     max_iterations: Option<usize>,
-    /// Regularity weight of the untangling of the warp's targets.
+    /// Regularity weight of the untangling of the warp's targets (the option `untangle.weight`).
     #[arg(long)]
     untangle_weight: Option<f64>,
     /// Keep the rigid stage's winner instead of scoring every screened candidate by the warp.
@@ -88,28 +87,6 @@ fn parse_schedule(s: &str) -> Result<Schedule, String> {
         .map(Schedule)
 }
 
-#[derive(Serialize)]
-struct GroundTruth {
-    identity: Score,
-    rigid: Score,
-    registered: Score,
-    /// Forward error (B's vertices located on A) of the warp's raw targets ψ(R s_B) and of the
-    /// registered map: what the bijective final step keeps of the warp.
-    forward_targets: Score,
-    forward_registered: Score,
-}
-
-#[derive(Serialize)]
-struct Stats {
-    a: String,
-    b: String,
-    level: u32,
-    #[serde(flatten)]
-    result: Registration,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    ground_truth: Option<GroundTruth>,
-}
-
 /// The options: defaults, then the JSON file, then the flags.
 fn options(a: &Args) -> Result<RegisterOptions> {
     let mut o = match &a.options {
@@ -126,14 +103,10 @@ fn options(a: &Args) -> Result<RegisterOptions> {
     macro_rules! set {
         ($($f:ident),*) => { $( if let Some(v) = a.$f { o.$f = v; } )* };
     }
-    set!(
-        sample_level,
-        eigenpairs,
-        times,
-        barrier,
-        max_iterations,
-        untangle_weight
-    );
+    set!(sample_level, eigenpairs, times, barrier, max_iterations);
+    if let Some(v) = a.untangle_weight {
+        o.untangle.weight = v;
+    }
     if let Some(Schedule(s)) = &a.schedule {
         if s.is_empty() {
             bail!("--schedule needs at least one step");
@@ -155,20 +128,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         .with_context(|| format!("{} with {}", a.b.display(), a.b_sphere.display()))?;
     let result = register_with_progress(&pa, &pb, &opts, progress)?;
     let ground_truth = if a.ground_truth {
-        let rigid: Vec<[f64; 3]> = pb
-            .locator
-            .points()
-            .iter()
-            .map(|p| mat_vec(&result.rotation, *p))
-            .collect();
-        let id: Vec<[f64; 3]> = pb.locator.points().to_vec();
-        Some(GroundTruth {
-            identity: score(&pa, &pb, &id)?,
-            rigid: score(&pa, &pb, &rigid)?,
-            registered: score(&pa, &pb, &result.sphere)?,
-            forward_targets: forward_score(&pa, &pb, &result.targets)?,
-            forward_registered: forward_score(&pa, &pb, &result.sphere)?,
-        })
+        Some(ground_truth(&pa, &pb, &result)?)
     } else {
         None
     };
@@ -220,12 +180,10 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             100.0 * g.forward_registered.within
         );
     }
-    let stats = Stats {
-        a: a.a.display().to_string(),
-        b: a.b.display().to_string(),
-        level: a.level,
-        result,
-        ground_truth,
+    let mut stats = result.stats(ground_truth);
+    stats.files = PairFiles {
+        a: Some(a.a.display().to_string()),
+        b: Some(a.b.display().to_string()),
     };
     super::write_json(&stats_path, &stats)?;
     Ok(ExitCode::SUCCESS)

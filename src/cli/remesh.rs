@@ -2,10 +2,9 @@
 //! [--normal-source vertex|face] [--json STATS.json] [--no-quality]`.
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 use sphereshape::io::npy::write_npy_positions;
 use sphereshape::io::write_mesh;
-use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface, RemeshReport};
+use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface, RemeshFiles, RemeshStats};
 use sphereshape::sphere::icosphere::{icosphere, MAX_LEVEL};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -45,17 +44,6 @@ pub struct Args {
     /// triangles).
     #[arg(long)]
     no_quality: bool,
-}
-
-#[derive(Serialize)]
-struct Stats {
-    input: String,
-    sphere: String,
-    #[serde(flatten)]
-    report: RemeshReport,
-    /// Peak resident memory of the process, bytes (Linux; absent elsewhere).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    peak_memory_bytes: Option<u64>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -111,11 +99,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(p) = &a.normals {
         write_npy_positions(p, &r.normals)?;
     }
-    let stats = Stats {
-        input: a.mesh.display().to_string(),
-        sphere: a.sphere.display().to_string(),
-        report,
-        peak_memory_bytes: super::peak_memory_bytes(),
+    let mut stats = RemeshStats::new(report);
+    stats.files = RemeshFiles {
+        input: Some(a.mesh.display().to_string()),
+        sphere: Some(a.sphere.display().to_string()),
     };
     super::write_json(&stats_path, &stats)?;
     println!(

@@ -107,6 +107,57 @@ pub struct DecimateStats {
     pub time_s: f64,
 }
 
+/// The statistics of a decimation to one level: the command line's stats JSON and the Python
+/// module's stats dict are this struct serialized, so their keys are the same.
+#[derive(Debug, Clone, Serialize)]
+pub struct DecimateReport {
+    /// The mesh's file (`None` for a mesh given as arrays, from Python).
+    pub input: Option<String>,
+    /// The output file (`None` from Python).
+    pub output: Option<String>,
+    /// Vertices of the level.
+    pub vertices: usize,
+    /// Faces of the level.
+    pub faces: usize,
+    /// Vertices of the coarsest mesh the decimation reached.
+    pub decimated_to: usize,
+    /// The collapse record's file, if written (`None` from Python).
+    pub record: Option<String>,
+    /// The options used.
+    pub options: DecimateOptions,
+    /// The run's statistics.
+    #[serde(flatten)]
+    pub run: DecimateStats,
+    /// Collapses per second of the run.
+    pub collapses_per_second: f64,
+    /// `vertex_ids[i]` is the input index of the level's vertex `i`.
+    pub vertex_ids: Vec<u32>,
+}
+
+impl DecimateReport {
+    /// The statistics of `level` of the decimation `pm`, made with `opts` in the run `run`
+    /// (the files are `None`; the command line names them).
+    pub fn new(
+        pm: &ProgressiveMesh,
+        level: &Level,
+        opts: &DecimateOptions,
+        run: DecimateStats,
+    ) -> Self {
+        DecimateReport {
+            input: None,
+            output: None,
+            vertices: level.mesh.num_vertices(),
+            faces: level.mesh.num_faces(),
+            decimated_to: pm.base_vertices(),
+            record: None,
+            options: opts.clone(),
+            collapses_per_second: run.collapses as f64 / run.time_s.max(1e-12),
+            run,
+            vertex_ids: level.vertex_ids.clone(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

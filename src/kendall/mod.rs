@@ -42,6 +42,7 @@ pub mod mds;
 pub mod mean;
 pub mod pca;
 pub mod preshape;
+mod report;
 
 pub use align::{
     align, aligned_preshape, cross_covariance, orthogonal_fit, Alignment, Group, OrthogonalFit,
@@ -53,6 +54,7 @@ pub use mds::{classical_mds, Mds};
 pub use mean::{karcher_mean, procrustes_mean, MeanMethod, MeanOptions, MeanResult, MeanStatus};
 pub use pca::{tangent_pca, TangentPca};
 pub use preshape::{check_preshape, normalization, preshape, Normalization, PRESHAPE_TOL};
+pub use report::{karcher_pca, mean_stats, KarcherPca, MeanStats, PcaStats};
 
 use thiserror::Error;
 

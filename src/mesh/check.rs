@@ -71,7 +71,30 @@ pub struct CheckReport {
     pub warnings: Vec<String>,
 }
 
+/// The statistics of a check: the report with the file and the verdict. The command line's
+/// JSON (`check --json`) and the Python module's dict are this struct serialized, so their keys
+/// are the same.
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckStats {
+    /// The mesh's file (`None` for a mesh given as arrays, from Python).
+    pub path: Option<String>,
+    /// [`CheckReport::is_valid_sphere`].
+    pub valid: bool,
+    /// The report.
+    #[serde(flatten)]
+    pub report: CheckReport,
+}
+
 impl CheckReport {
+    /// The statistics of this report (the file is `None`; the command line names it).
+    pub fn stats(self) -> CheckStats {
+        CheckStats {
+            path: None,
+            valid: self.is_valid_sphere(),
+            report: self,
+        }
+    }
+
     /// True for a closed, connected, consistently oriented 2-manifold of genus 0 with no
     /// degenerate, duplicate or unreferenced element: the input every later stage requires.
     pub fn is_valid_sphere(&self) -> bool {

@@ -52,7 +52,7 @@ pub use metrics::MapMetrics;
 pub use options::{FinalSolver, ParamOptions};
 pub use refine::{refine, refine_with_progress};
 pub use remesh_terms::RemeshTerms;
-pub use report::ParamReport;
+pub use report::{ParamFiles, ParamReport, ParamStats};
 pub use schedule::{parametrize, parametrize_with_progress};
 
 use crate::decimate::DecimateError;

@@ -3,6 +3,7 @@
 //! see docs/cli.md).
 
 use super::{Energy, Flatten, LevelStats, MapMetrics, ParamOptions, Parametrization, PhaseTimes};
+use crate::report::Stats;
 use serde::Serialize;
 
 /// A phase counts in [`ParamReport::time_notes`] from this share of the total time on.
@@ -61,6 +62,22 @@ impl Parametrization {
         }
     }
 }
+
+/// The files of a parametrization.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ParamFiles {
+    /// The mesh's file.
+    pub input: Option<String>,
+    /// The output file.
+    pub output: Option<String>,
+    /// The file of the initial map refined, if any (then `levels` has one entry and no
+    /// decimation ran).
+    pub init: Option<String>,
+}
+
+/// The statistics of a parametrization as the command line writes them and the Python module
+/// returns them ([`Stats::new`] of a [`ParamReport`]).
+pub type ParamStats = Stats<ParamFiles, ParamReport>;
 
 /// Words on where the time went: the phases above [`NOTE_SHARE`] of the total, with what drives
 /// each (sweep counts against their caps, levels).

@@ -204,7 +204,38 @@ pub struct Ablation {
     pub rows: Vec<AblationRow>,
 }
 
+/// The statistics of an ablation: the command line's stats JSON and the Python module's dict
+/// (which adds the `rows`) are this struct serialized, so their keys are the same.
+#[derive(Debug, Clone, Serialize)]
+pub struct AblationStats {
+    /// The output folder of the report (`None` without one, from Python).
+    pub output: Option<String>,
+    /// The options used.
+    pub options: AblationOptions,
+    /// Rows computed (combinations × meshes).
+    pub runs: usize,
+    /// Rows that failed.
+    pub failed: usize,
+    /// The pictures of the report ([`Ablation::write_report`]; empty without one).
+    pub pictures: Vec<String>,
+    /// Seconds for the inputs, the runs and the report.
+    pub time_s: f64,
+}
+
 impl Ablation {
+    /// The statistics of this ablation with the report's `pictures` and the seconds `time_s`
+    /// (the output folder is `None`; the command line names it).
+    pub fn stats(&self, pictures: Vec<String>, time_s: f64) -> AblationStats {
+        AblationStats {
+            output: None,
+            options: self.options.clone(),
+            runs: self.rows.len(),
+            failed: self.failed(),
+            pictures,
+            time_s,
+        }
+    }
+
     /// Rows that failed.
     pub fn failed(&self) -> usize {
         self.rows.iter().filter(|r| r.metrics.is_none()).count()

@@ -9,7 +9,7 @@
 //! connectivity.
 
 use super::PipelineError;
-use crate::align::{align_to, AlignOptions, AlignResult, AlignTarget};
+use crate::align::{align_to_with_progress, AlignOptions, AlignResult, AlignTarget};
 use crate::mesh::Mesh;
 use crate::param::{parametrize_with_progress, ParamOptions, Parametrization};
 use crate::progress::{Progress, Silent};
@@ -226,7 +226,7 @@ fn run_member(
             (IDENTITY, None)
         }
         Some(t) => {
-            let r = align_to(t, &ps, &opts.align, progress)?;
+            let r = align_to_with_progress(t, &ps, &opts.align, progress)?;
             (r.rotation, Some(r))
         }
     };

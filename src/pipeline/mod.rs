@@ -31,7 +31,7 @@ mod study_report;
 
 pub use ablation::{
     ablate, ablate_with_progress, load_inputs, Ablation, AblationInput, AblationOptions,
-    AblationRow, RemeshScore,
+    AblationRow, AblationStats, RemeshScore,
 };
 pub use chain::{
     chain, chain_with_progress, family_param_options, Chain, ChainMember, ChainOptions,

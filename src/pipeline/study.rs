@@ -30,7 +30,7 @@ use crate::mesh::Mesh;
 use crate::options::{require, OptionError};
 use crate::param::{parametrize, ParamOptions, ParamReport};
 use crate::procrustes::Group;
-use crate::progress::{Progress, Silent};
+use crate::progress::Progress;
 use crate::register::group::{register_group_with_progress, GroupOptions};
 use crate::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
 use crate::render::{render, Panel, RenderOptions, View};
@@ -582,7 +582,7 @@ pub fn study_members(
                     w.mesh.clone().unwrap_or_else(|| k.clone()),
                     w.sphere.clone().unwrap_or_default(),
                 )?;
-                let a = align_to(&target, &ps, &opts.align, &Silent)?;
+                let a = align_to(&target, &ps, &opts.align)?;
                 let s = AlignSummary {
                     rotation: a.rotation,
                     rotation_angle_deg: a.rotation_angle_deg,

@@ -85,3 +85,40 @@ pub fn forward_score(
     let ap = a.surface.positions();
     Ok(score_located(&locs, a.surface.faces(), ap, scale))
 }
+
+/// The ground-truth scores of a registration of B onto A (surfaces of one connectivity).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct GroundTruth {
+    /// B's own parametrization, unrotated.
+    pub identity: Score,
+    /// The rigid stage's rotation R alone.
+    pub rigid: Score,
+    /// The registered map.
+    pub registered: Score,
+    /// Forward error ([`forward_score`]) of the warp's raw targets ψ(R s_B): with
+    /// `forward_registered`, what the bijective final step keeps of the warp.
+    pub forward_targets: Score,
+    /// Forward error of the registered map.
+    pub forward_registered: Score,
+}
+
+/// Scores the identity, the rigid rotation and the registered map `r` of B onto A against the
+/// ground truth (A and B of one connectivity, else an error).
+pub fn ground_truth(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+    r: &super::Registration,
+) -> Result<GroundTruth, RegisterError> {
+    let id = b.locator.points();
+    let rigid: Vec<[f64; 3]> = id
+        .iter()
+        .map(|p| crate::sphere::rotation::mat_vec(&r.rotation, *p))
+        .collect();
+    Ok(GroundTruth {
+        identity: score(a, b, id)?,
+        rigid: score(a, b, &rigid)?,
+        registered: score(a, b, &r.sphere)?,
+        forward_targets: forward_score(a, b, &r.targets)?,
+        forward_registered: forward_score(a, b, &r.sphere)?,
+    })
+}

@@ -77,16 +77,7 @@ pub const MEMORY: usize = 8;
 /// barrier (and a triangle equal to its reference exactly stationary).
 pub const EPS_MAX: f64 = 0.5;
 
-/// Options of [`untangle`].
-#[derive(Debug, Clone, Copy)]
-pub struct UntangleOptions {
-    /// Regularity weight μ.
-    pub weight: f64,
-    /// Cap on the ε rounds.
-    pub rounds: usize,
-    /// Cap on the L-BFGS iterations of one round.
-    pub iterations: usize,
-}
+pub use super::options::UntangleOptions;
 
 /// Outcome of [`untangle`].
 #[derive(Debug, Clone, Serialize)]

@@ -406,6 +406,19 @@ impl Remesh {
     }
 }
 
+/// The files of a remesh.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RemeshFiles {
+    /// The surface's file.
+    pub input: Option<String>,
+    /// The file of its parametrization.
+    pub sphere: Option<String>,
+}
+
+/// The statistics of a remesh as the command line writes them and the Python module returns
+/// them ([`crate::report::Stats::new`] of a [`RemeshReport`]).
+pub type RemeshStats = crate::report::Stats<RemeshFiles, RemeshReport>;
+
 /// Distances ([`distance::compare_surfaces`], remesh as A, input as B) and triangle quality.
 pub fn quality_report(input: &Mesh, remesh: &Mesh) -> QualityReport {
     let diag = bbox_diagonal(input);

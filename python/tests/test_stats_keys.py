@@ -1,0 +1,167 @@
+"""The stats of every command with a Python twin have the command line's keys: both serialize
+one report struct of the library (CheckStats, DecimateReport, ParamStats, RemeshStats,
+AlignStats, RegisterStats, MeanStats, PcaStats, AblationStats, the study's summary), so the key
+sets, nested ones included, are equal. Python adds only the arrays it returns as numpy (remesh's
+``normals``, pca's ``mean`` and ``modes``) and ablate's ``rows``. Small generated shapes: seconds."""
+
+import json
+
+import numpy as np
+import pytest
+
+import sphereshape as ss
+
+# Keys only the Python dict has: arrays returned as numpy, and the ablation's rows (the command
+# line writes them to results.json).
+PYTHON_ONLY = {
+    "remesh": {"normals"},
+    "pca": {"mean", "modes"},
+    "ablate": {"rows"},
+}
+
+
+def key_paths(x, prefix=""):
+    """Every key path of a JSON-like value: dicts recursed, lists of dicts recursed per element
+    (their keys united), anything else a leaf."""
+    out = set()
+    if isinstance(x, dict):
+        for k, v in x.items():
+            p = f"{prefix}.{k}" if prefix else k
+            out.add(p)
+            out |= key_paths(v, p)
+    elif isinstance(x, list):
+        for v in x:
+            out |= key_paths(v, prefix + "[]")
+    return out
+
+
+def assert_same_keys(command, cli_stats, py_stats):
+    extra = PYTHON_ONLY.get(command, set())
+    py = {k: v for k, v in py_stats.items() if k not in extra}
+    assert set(py_stats) >= extra, f"{command}: Python lacks {extra - set(py_stats)}"
+    a, b = key_paths(cli_stats), key_paths(py)
+    assert a == b, f"{command}: only the CLI has {sorted(a - b)}, only Python has {sorted(b - a)}"
+
+
+def shape(level, kind):
+    V, F = ss.icosphere(level)
+    if kind == "blob":
+        r = 1.0 + 0.25 * np.sin(3 * V[:, 0]) * np.cos(2 * V[:, 1]) + 0.1 * np.sin(5 * V[:, 2])
+        return V * r[:, None] * np.array([2.0, 1.0, 1.0]), F
+    if kind == "peanut":
+        r = 1.0 - 0.6 * np.exp(-V[:, 0] ** 2 / 0.08)
+        return V * np.stack([np.full(len(V), 1.8), r, r], 1), F
+    return V * np.array([1.5, 1.0, 0.8]), F
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    """Three meshes of one connectivity (icosphere level 2, 162 vertices) with their maps."""
+    d = tmp_path_factory.mktemp("stats_keys")
+    out = {"dir": d}
+    for name in ("blob", "peanut", "ellipsoid"):
+        V, F = shape(2, name)
+        S, _ = ss.parametrize(V, F)
+        ss.write_mesh(d / f"{name}.obj", V, F)
+        ss.write_mesh(d / f"{name}_sphere.obj", S, F)
+        out[name] = (V, F, S)
+    return out
+
+
+def cli_json(cli, path, *args):
+    cli(*args)
+    return json.loads(path.read_text())
+
+
+def test_check_keys(inputs, cli):
+    d = inputs["dir"]
+    V, F, _ = inputs["blob"]
+    c = cli_json(cli, d / "check.json", "check", d / "blob.obj", "--json", d / "check.json")
+    assert_same_keys("check", c, ss.check(V, F))
+
+
+def test_decimate_keys(inputs, cli):
+    d = inputs["dir"]
+    V, F, _ = inputs["blob"]
+    c = cli_json(cli, d / "dec.json", "decimate", d / "blob.obj", "--vertices", "50", "-o", d / "dec.obj")
+    _, _, p = ss.decimate(V, F, 50)
+    assert_same_keys("decimate", c, p)
+
+
+def test_param_keys(inputs, cli):
+    d = inputs["dir"]
+    V, F, _ = inputs["blob"]
+    c = cli_json(cli, d / "s.json", "param", d / "blob.obj", "-o", d / "s.obj")
+    _, p = ss.parametrize(V, F)
+    assert_same_keys("param", c, p)
+    assert p["input"] is None and c["input"].endswith("blob.obj")
+
+
+def test_remesh_keys(inputs, cli):
+    d = inputs["dir"]
+    V, F, S = inputs["blob"]
+    c = cli_json(
+        cli, d / "r.json", "remesh", d / "blob.obj", d / "blob_sphere.obj", "--level", "2", "-o", d / "r.obj"
+    )
+    _, p = ss.remesh(V, F, S, 2)
+    assert_same_keys("remesh", c, p)
+
+
+def pair_args(d):
+    return [d / "blob.obj", d / "blob_sphere.obj", d / "peanut.obj", d / "peanut_sphere.obj", "--level", "2"]
+
+
+def test_align_keys(inputs, cli):
+    d = inputs["dir"]
+    (VA, FA, SA), (VB, FB, SB) = inputs["blob"], inputs["peanut"]
+    c = cli_json(cli, d / "al.json", "align", *pair_args(d), "--ground-truth", "-o", d / "al.obj")
+    _, p = ss.align(VA, FA, SA, VB, FB, SB, level=2, ground_truth=True)
+    assert_same_keys("align", c, p)
+    assert p["a"] is None and "peak_memory_bytes" in p and "ground_truth" in p
+
+
+def test_register_keys(inputs, cli):
+    d = inputs["dir"]
+    (VA, FA, SA), (VB, FB, SB) = inputs["blob"], inputs["peanut"]
+    small = ["--sample-level", "2", "--eigenpairs", "20"]
+    c = cli_json(cli, d / "reg.json", "register", *pair_args(d), *small, "--ground-truth", "-o", d / "reg.obj")
+    _, p = ss.register(VA, FA, SA, VB, FB, SB, level=2, sample_level=2, eigenpairs=20, ground_truth=True)
+    assert_same_keys("register", c, p)
+    assert set(p["options"]["untangle"]) == {"weight", "rounds", "iterations"}
+
+
+def three(d):
+    return [d / "blob.obj", d / "peanut.obj", d / "ellipsoid.obj"]
+
+
+def clouds(inputs):
+    return [inputs[n][0] for n in ("blob", "peanut", "ellipsoid")]
+
+
+def test_mean_keys(inputs, cli):
+    d = inputs["dir"]
+    c = cli_json(cli, d / "mean.json", "mean", *three(d), "-o", d / "mean.obj")
+    _, p = ss.mean(clouds(inputs))
+    assert_same_keys("mean", c, p)
+
+
+def test_pca_keys(inputs, cli):
+    d = inputs["dir"]
+    c = cli_json(cli, d / "pca" / "stats.json", "pca", *three(d), "--modes", "1", "-o", d / "pca")
+    assert_same_keys("pca", c, ss.pca(clouds(inputs)))
+
+
+def test_ablate_keys(inputs, cli):
+    d = inputs["dir"]
+    V, F, _ = inputs["blob"]
+    grid = ["--energies", "log2", "--flatten", "exp", "--guards", "50"]
+    c = cli_json(cli, d / "abl" / "stats.json", "ablate", d / "blob.obj", *grid, "-o", d / "abl")
+    p = ss.ablate([(V, F)], names=["blob"], energies=["log2"], flattens=["exp"], guards=[50.0], out=d / "abl_py")
+    assert_same_keys("ablate", c, p)
+
+
+def test_study_keys(inputs, cli):
+    d = inputs["dir"]
+    c = cli_json(cli, d / "st" / "summary.json", "study", *three(d), "--level", "2", "-o", d / "st")
+    p = ss.study(three(d), d / "st_py", level=2)
+    assert_same_keys("study", c, p)

@@ -1,0 +1,190 @@
+//! Options of the registration stage: [`RegisterOptions`] with its warp schedule
+//! ([`StepSpec`]) and the untangling's options ([`UntangleOptions`]), nested as the rigid
+//! stage's are ([`AlignOptions`]).
+
+use crate::align::AlignOptions;
+use crate::options::{require, OptionError};
+use serde::{Deserialize, Serialize};
+
+/// One warp step of the schedule: harmonic degree and penalty weight.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSpec {
+    /// Highest spherical-harmonic degree L (2L(L+2) coefficients).
+    pub degree: usize,
+    /// Penalty weight λ of Σ l(l+1) c².
+    pub lambda: f64,
+}
+
+/// Options of the untangling of the warp's targets ([`super::untangle::untangle`]; every field
+/// has a default, JSON objects may give any subset).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UntangleOptions {
+    /// Regularity weight μ (default 1: the data and the regularity terms are both counted per
+    /// element, a vertex one edge from its target against a triangle at twice its reference's
+    /// distortion).
+    pub weight: f64,
+    /// Cap on the ε rounds (default 30; the shared pose pairs need 2–3).
+    pub rounds: usize,
+    /// Cap on the L-BFGS iterations of one round (default 100).
+    pub iterations: usize,
+}
+
+impl Default for UntangleOptions {
+    fn default() -> Self {
+        UntangleOptions {
+            weight: 1.0,
+            rounds: 30,
+            iterations: 100,
+        }
+    }
+}
+
+/// Options of [`super::register`] (every field has a default; JSON objects may give any subset).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegisterOptions {
+    /// Options of the rigid stage (default [`AlignOptions::default`]: normal fields on the
+    /// level-5 icosphere, where the rigid alignment was measured).
+    pub align: AlignOptions,
+    /// Score every screened rigid candidate by the first warp step and keep the lowest
+    /// (default true: on `smpl_pair` the rigid winner puts the woman's back on the man's front,
+    /// 0.52 √area after registration, the rescored candidate 0.025); false keeps the rigid
+    /// stage's own winner.
+    pub score_candidates: bool,
+    /// Laplace–Beltrami eigenpairs per surface (default 100: on horse_ref → horse-05 / cat-04
+    /// / human pair the registered error is 0.0259 / 0.0302 / 0.0249 √area with 60 eigenpairs
+    /// and 0.0227 / 0.0290 / 0.0236 with 100; 30 gives 0.0274 / 0.0364 / 0.0257).
+    pub eigenpairs: usize,
+    /// Diffusion times of the heat kernel signatures (default 8; 16 gave 0.0243 instead of
+    /// 0.0227 on horse-05).
+    pub times: usize,
+    /// Level of the icosphere whose vertices are the objective's samples (default 4: 2,562
+    /// points, ~4° apart, finer than the finest step's fields).
+    pub sample_level: u32,
+    /// Warp steps, coarse to fine (default degrees 4, 4, 8, 8 with λ = 0.01).
+    pub schedule: Vec<StepSpec>,
+    /// Weight μ of the per-step area-distortion barrier (μ/#faces) Σ ln²(det/det₀) over the
+    /// sample triangulation (default 1: horse-05 0.0427 √area against 0.0446 at μ = 0.1 and
+    /// 0.0430 at μ = 10; without a barrier the fold-refusing line search stalls at 0.0609).
+    pub barrier: f64,
+    /// L-BFGS iteration cap per warp step (default 100).
+    pub max_iterations: usize,
+    /// Relative decrease per iteration below which a warp step stops (after 3 in a row; default
+    /// 1e-5).
+    pub tol: f64,
+    /// Options of the untangling of the warp's targets ([`super::untangle`], default
+    /// [`UntangleOptions::default`]).
+    pub untangle: UntangleOptions,
+    /// Path steps N of the fallback homotopy projection ([`super::project`], default 16).
+    pub projection_steps: usize,
+    /// Cap on the fallback projection's final passes (default 30).
+    pub projection_passes: usize,
+}
+
+impl Default for RegisterOptions {
+    fn default() -> Self {
+        RegisterOptions {
+            align: AlignOptions::default(),
+            score_candidates: true,
+            eigenpairs: 100,
+            times: 8,
+            sample_level: 4,
+            schedule: vec![
+                StepSpec {
+                    degree: 4,
+                    lambda: 1e-2,
+                },
+                StepSpec {
+                    degree: 4,
+                    lambda: 1e-2,
+                },
+                StepSpec {
+                    degree: 8,
+                    lambda: 1e-2,
+                },
+                StepSpec {
+                    degree: 8,
+                    lambda: 1e-2,
+                },
+            ],
+            barrier: 1.0,
+            max_iterations: 100,
+            tol: 1e-5,
+            untangle: UntangleOptions::default(),
+            projection_steps: 16,
+            projection_passes: 30,
+        }
+    }
+}
+
+impl RegisterOptions {
+    /// Checks every option's range.
+    pub fn validate(&self) -> Result<(), OptionError> {
+        self.align.validate()?;
+        require(
+            self.eigenpairs >= 2,
+            "eigenpairs",
+            self.eigenpairs,
+            "at least 2 (the constant and one mode)",
+        )?;
+        require(
+            self.times >= 1,
+            "times",
+            self.times,
+            "at least one diffusion time",
+        )?;
+        require(
+            self.sample_level <= 6,
+            "sample_level",
+            self.sample_level,
+            "at most 6 (40,962 samples)",
+        )?;
+        require(
+            !self.schedule.is_empty(),
+            "schedule",
+            "[]",
+            "at least one warp step",
+        )?;
+        for s in &self.schedule {
+            require(
+                (1..=32).contains(&s.degree),
+                "schedule.degree",
+                s.degree,
+                "between 1 and 32",
+            )?;
+            require(
+                s.lambda >= 0.0 && s.lambda.is_finite(),
+                "schedule.lambda",
+                s.lambda,
+                "finite and non-negative",
+            )?;
+        }
+        for (name, v) in [
+            ("barrier", self.barrier),
+            ("tol", self.tol),
+            ("untangle.weight", self.untangle.weight),
+        ] {
+            require(
+                v >= 0.0 && v.is_finite(),
+                name,
+                v,
+                "finite and non-negative",
+            )?;
+        }
+        require(
+            self.untangle.weight > 0.0,
+            "untangle.weight",
+            self.untangle.weight,
+            "positive",
+        )?;
+        require(
+            self.projection_steps >= 1,
+            "projection_steps",
+            self.projection_steps,
+            "at least 1",
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,489 @@
+//! The pairwise driver: the rigid stage, the features, the warp schedule and the bijective
+//! final step of [`register`], and the prepared target ([`RegisterTarget`]) that
+//! [`register_to`] and the groupwise registration reuse.
+
+use super::features::{self, Spectrum};
+use super::objective::{FeatureField, StepProblem};
+use super::optimize::{self, StepStats};
+use super::warp::{Step, Warp};
+use super::{
+    project, untangle, CandidateScore, FinalStep, RegisterError, RegisterOptions, RegisterTimes,
+    Registration, StepSpec,
+};
+use crate::align::{align_to_with_progress, AlignResult, AlignTarget};
+use crate::mesh::connectivity::Connectivity;
+use crate::mesh::geometry::surface_area;
+use crate::param::flatten::{Flatten, SurfaceFrame};
+use crate::param::metrics::{measure, MapMetrics};
+use crate::progress::{phase, Progress, Silent};
+use crate::remesh::ParametrizedSurface;
+use crate::sphere::icosphere::icosphere;
+use crate::sphere::rotation::{mat_t_vec, mat_vec, rotation_angle, Mat3};
+use crate::sphere::spherical::{orientation, signed_area};
+use std::time::Instant;
+
+/// Features of a surface: row-major #V × times.
+pub(crate) fn flat(rows: &[Vec<f64>]) -> Vec<f64> {
+    rows.iter().flatten().copied().collect()
+}
+
+/// Features of `field` sampled at the directions `q`.
+pub(crate) fn sample_field(field: &FeatureField, q: &[[f64; 3]]) -> Vec<f64> {
+    use rayon::prelude::*;
+    let d = field.dim;
+    let rows: Vec<Vec<f64>> = q
+        .par_iter()
+        .map(|&p| {
+            let mut out = vec![0.0; d];
+            let loc = field.locator.locate(p);
+            field.eval(p, loc.face, &mut out, None);
+            out
+        })
+        .collect();
+    rows.into_iter().flatten().collect()
+}
+
+/// The symmetric log² energy and max anisotropy of `sphere` as a map of `mesh` (surface scaled
+/// to area 4π, exponential-map flattening, as the parametrizer measures it).
+pub(crate) fn map_metrics(mesh: &crate::mesh::Mesh, sphere: &[[f64; 3]]) -> MapMetrics {
+    let s = (4.0 * std::f64::consts::PI / surface_area(mesh)).sqrt();
+    let x = mesh.positions();
+    let frames: Vec<SurfaceFrame> = mesh
+        .faces()
+        .iter()
+        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * s))))
+        .collect();
+    measure(mesh.faces(), &frames, sphere, Flatten::Exp, 1.0 / 3.0)
+}
+
+/// A's side of a registration, prepared once and reused for every B registered onto it: A
+/// remeshed over K (the rigid stage's target), A's diffusion times and signatures.
+pub struct RegisterTarget<'a> {
+    /// A with its parametrization.
+    pub surface: &'a ParametrizedSurface,
+    /// The rigid stage's target (A's normals and points over K).
+    pub align: AlignTarget,
+    /// Diffusion times of the signatures (A's spectrum; B's signatures use the same).
+    pub times: Vec<f64>,
+    /// A's signatures, #V_A rows of `times.len()` values, row-major.
+    pub features: Vec<f64>,
+}
+
+impl<'a> RegisterTarget<'a> {
+    /// Prepares A (rigid-stage target, eigenpairs, signatures) under `opts`.
+    pub fn new(a: &'a ParametrizedSurface, opts: &RegisterOptions) -> Result<Self, RegisterError> {
+        opts.validate()?;
+        let spec = features::spectrum(&a.surface, opts.eigenpairs, 0)?;
+        Self::with_spectrum(a, &spec, opts)
+    }
+
+    fn with_spectrum(
+        a: &'a ParametrizedSurface,
+        spec: &Spectrum,
+        opts: &RegisterOptions,
+    ) -> Result<Self, RegisterError> {
+        let times = features::diffusion_times(spec, opts.times);
+        let features = flat(&features::heat_signatures(spec, &times));
+        let align = AlignTarget::new(a, opts.align.level, opts.align.normals)?;
+        Ok(RegisterTarget {
+            surface: a,
+            align,
+            times,
+            features,
+        })
+    }
+
+    fn field(&self) -> FeatureField<'_> {
+        FeatureField {
+            locator: &self.surface.locator,
+            values: &self.features,
+            dim: self.times.len(),
+        }
+    }
+}
+
+/// Registers B onto A (see the [module documentation](super)): returns B's registered sphere points and
+/// the record. `a`, `b`: surfaces with their parametrizations (any connectivity each).
+pub fn register(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+    opts: &RegisterOptions,
+) -> Result<Registration, RegisterError> {
+    register_with_progress(a, b, opts, &Silent)
+}
+
+/// [`register`] reporting its phases ("eigenpairs", "rigid alignment", "rigid candidates",
+/// "warp", "untangling", "check") to `progress`. A's and B's eigenpairs are computed in
+/// parallel.
+pub fn register_with_progress(
+    a: &ParametrizedSurface,
+    b: &ParametrizedSurface,
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+) -> Result<Registration, RegisterError> {
+    let t0 = Instant::now();
+    opts.validate()?;
+    let mut before = RegisterTimes::default();
+    let t = Instant::now();
+    let (sa, sb) = phase(progress, "eigenpairs", None, || {
+        rayon::join(
+            || features::spectrum(&a.surface, opts.eigenpairs, 0),
+            || features::spectrum(&b.surface, opts.eigenpairs, 1),
+        )
+    });
+    let (sa, sb) = (sa?, sb?);
+    before.features_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let target = RegisterTarget::with_spectrum(a, &sa, opts)?;
+    before.align_s = t.elapsed().as_secs_f64();
+    register_after(&target, b, &sb, opts, progress, (t0, before))
+}
+
+/// Registers B onto a prepared target (A's features computed once for many B, e.g. a family
+/// registered to one reference); otherwise as [`register`].
+pub fn register_to(
+    target: &RegisterTarget,
+    b: &ParametrizedSurface,
+    opts: &RegisterOptions,
+) -> Result<Registration, RegisterError> {
+    register_to_with_progress(target, b, opts, &Silent)
+}
+
+/// [`register_to`] reporting its phases (those of [`register_with_progress`]) to `progress`.
+pub fn register_to_with_progress(
+    target: &RegisterTarget,
+    b: &ParametrizedSurface,
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+) -> Result<Registration, RegisterError> {
+    let t0 = Instant::now();
+    opts.validate()?;
+    let t = Instant::now();
+    let sb = phase(progress, "eigenpairs", None, || {
+        features::spectrum(&b.surface, opts.eigenpairs, 1)
+    })?;
+    let before = RegisterTimes {
+        features_s: t.elapsed().as_secs_f64(),
+        ..RegisterTimes::default()
+    };
+    register_after(target, b, &sb, opts, progress, (t0, before))
+}
+
+/// [`register_prepared`] after the work of a public entry point begun at `start.0`, whose
+/// seconds on features and on A's side (`start.1`) are added to the record's phases.
+fn register_after(
+    target: &RegisterTarget,
+    b: &ParametrizedSurface,
+    sb: &Spectrum,
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+    start: (Instant, RegisterTimes),
+) -> Result<Registration, RegisterError> {
+    let (t0, before) = start;
+    let mut r = register_prepared(target, b, sb, opts, progress)?;
+    r.times.features_s += before.features_s;
+    r.times.align_s += before.align_s;
+    r.time_s = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// The rigid stage, B's signatures, the warp and the bijective map, with B's spectrum given.
+pub(crate) fn register_prepared(
+    target: &RegisterTarget,
+    b: &ParametrizedSurface,
+    sb: &Spectrum,
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+) -> Result<Registration, RegisterError> {
+    let t0 = Instant::now();
+    let t = Instant::now();
+    let al = phase(progress, "rigid alignment", None, || {
+        align_to_with_progress(&target.align, b, &opts.align, progress)
+    })?;
+    let align_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let fb = flat(&features::heat_signatures(sb, &target.times));
+    let features_s = t.elapsed().as_secs_f64();
+    let field_b = FeatureField {
+        locator: &b.locator,
+        values: &fb,
+        dim: target.times.len(),
+    };
+    let ks = icosphere(opts.sample_level)?;
+    let (rotations, winner) = candidates(&al, opts);
+    let mut r = register_fields(
+        &target.field(),
+        b,
+        &field_b,
+        &ks,
+        &rotations,
+        winner,
+        opts,
+        progress,
+    )?;
+    r.times.align_s = align_s;
+    r.times.features_s = features_s;
+    r.time_s = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// The rotations to score: every screened candidate of `al` (or its winner alone), and the
+/// index of the rigid stage's own choice among them.
+fn candidates(al: &AlignResult, opts: &RegisterOptions) -> (Vec<Mat3>, usize) {
+    if opts.score_candidates && !al.refinements.is_empty() {
+        let r: Vec<Mat3> = al.refinements.iter().map(|d| d.rotation).collect();
+        let w = al.best.min(r.len() - 1);
+        (r, w)
+    } else {
+        (vec![al.rotation], 0)
+    }
+}
+
+/// The warp optimization of a schedule: the warp, per-step stats, the feature mismatch before
+/// and after.
+pub(crate) struct WarpRun {
+    pub warp: Warp,
+    pub steps: Vec<StepStats>,
+    pub before: f64,
+    pub after: f64,
+}
+
+/// Runs `schedule` on the samples `k` (positions + faces) against A's `field`, `target` being
+/// B's features at the samples.
+pub(crate) fn run_schedule(
+    field: &FeatureField,
+    k_pts: &[[f64; 3]],
+    k_faces: &[[u32; 3]],
+    target: &[f64],
+    schedule: &[StepSpec],
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+) -> WarpRun {
+    let n = k_pts.len();
+    let weights = vec![1.0 / n as f64; n];
+    let mut base = k_pts.to_vec();
+    let mut hints: Vec<u32> = base.iter().map(|&p| field.locator.locate(p).face).collect();
+    let mut warp = Warp::default();
+    let mut steps = Vec::new();
+    let mut before = None;
+    let mut after = 0.0;
+    for (i, spec) in schedule.iter().enumerate() {
+        let mut prob = StepProblem::new(
+            field,
+            base.clone(),
+            k_faces,
+            spec.degree,
+            spec.lambda,
+            opts.barrier,
+            target,
+            &weights,
+            hints.clone(),
+        );
+        let (c, images, st) = optimize::minimize(
+            &mut prob,
+            opts.max_iterations,
+            opts.tol,
+            spec.lambda,
+            spec.degree,
+        );
+        before.get_or_insert(st.start);
+        after = st.data;
+        hints = prob.hints.clone();
+        base = images;
+        warp.steps.push(Step {
+            degree: spec.degree,
+            coeffs: c,
+        });
+        steps.push(st);
+        progress.advance(i as u64 + 1);
+    }
+    WarpRun {
+        warp,
+        steps,
+        before: before.unwrap_or(0.0),
+        after,
+    }
+}
+
+/// Scores `rotations` by the first schedule step, runs the full schedule from the best
+/// (`winner` is the index of the rigid stage's own choice) and makes the bijective map.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn register_fields(
+    field_a: &FeatureField,
+    b: &ParametrizedSurface,
+    field_b: &FeatureField,
+    ks: &crate::mesh::Mesh,
+    rotations: &[Mat3],
+    winner: usize,
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+) -> Result<Registration, RegisterError> {
+    let t0 = Instant::now();
+    let mut times = RegisterTimes::default();
+    let kp = ks.positions();
+    let target_of = |r: &Mat3| -> Vec<f64> {
+        let q: Vec<[f64; 3]> = kp.iter().map(|v| mat_t_vec(r, *v)).collect();
+        sample_field(field_b, &q)
+    };
+    let t = Instant::now();
+    let mut scores = Vec::new();
+    let mut best = (f64::INFINITY, winner);
+    if rotations.len() > 1 {
+        progress.begin("rigid candidates", Some(rotations.len() as u64));
+        for (i, r) in rotations.iter().enumerate() {
+            let target = target_of(r);
+            let first = run_schedule(
+                field_a,
+                kp,
+                ks.faces(),
+                &target,
+                &opts.schedule[..1],
+                opts,
+                &Silent,
+            );
+            let score = first.steps.first().map_or(first.before, |s| s.value);
+            scores.push(CandidateScore {
+                rotation: *r,
+                angle_deg: rotation_angle(r).to_degrees(),
+                rigid: first.before,
+                first_step: score,
+            });
+            if score < best.0 {
+                best = (score, i);
+            }
+            progress.advance(i as u64 + 1);
+        }
+        progress.end();
+    }
+    times.candidates_s = t.elapsed().as_secs_f64();
+    let rotation = rotations[best.1];
+    let t = Instant::now();
+    let target = target_of(&rotation);
+    progress.begin("warp", Some(opts.schedule.len() as u64));
+    let run = run_schedule(
+        field_a,
+        kp,
+        ks.faces(),
+        &target,
+        &opts.schedule,
+        opts,
+        progress,
+    );
+    progress.end();
+    times.warp_s = t.elapsed().as_secs_f64();
+    let mut r = bijective_map(b, &rotation, &run, opts, progress, &mut times)?;
+    r.rigid_winner = best.1 == winner;
+    r.candidates = scores;
+    r.times = times;
+    r.time_s = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// Applies the warp to B's rotated vertices, makes the map bijective (untangling, else the
+/// homotopy projection), checks and measures it.
+fn bijective_map(
+    b: &ParametrizedSurface,
+    rotation: &Mat3,
+    run: &WarpRun,
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+    times: &mut RegisterTimes,
+) -> Result<Registration, RegisterError> {
+    let t = Instant::now();
+    let start: Vec<[f64; 3]> = b
+        .locator
+        .points()
+        .iter()
+        .map(|p| mat_vec(rotation, *p))
+        .collect();
+    let conn = Connectivity::new(&b.surface);
+    let targets = run.warp.apply_all(&start);
+    let weights = untangle::data_weights(&conn, &targets);
+    let mut sphere = targets.clone();
+    let untangled = phase(progress, "untangling", None, || {
+        untangle::untangle(&conn, &mut sphere, &targets, &weights, &opts.untangle)
+    });
+    let projection = if untangled.flips > 0 {
+        // The fallback: the homotopy along the warp path from the rigid map, whose every move is
+        // flip-free.
+        sphere = start.clone();
+        let n = opts.projection_steps;
+        let path = |k: usize| -> Vec<[f64; 3]> {
+            let s = k as f64 / n as f64;
+            Warp {
+                steps: run
+                    .warp
+                    .steps
+                    .iter()
+                    .map(|st| Step {
+                        degree: st.degree,
+                        coeffs: st.coeffs.iter().map(|c| c * s).collect(),
+                    })
+                    .collect(),
+            }
+            .apply_all(&start)
+        };
+        Some(phase(progress, "projection", None, || {
+            project::project(&conn, &mut sphere, &path, n, opts.projection_passes)
+        }))
+    } else {
+        None
+    };
+    times.untangle_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let faces = b.surface.faces();
+    let mut omega = 0.0;
+    for (f, c) in faces.iter().enumerate() {
+        let p = c.map(|v| sphere[v as usize]);
+        if orientation(p[0], p[1], p[2]) <= 0 {
+            return Err(RegisterError::Flipped { face: f });
+        }
+        omega += signed_area(p[0], p[1], p[2]);
+    }
+    let degree = omega / (4.0 * std::f64::consts::PI);
+    if (degree - 1.0).abs() > 1e-6 {
+        return Err(RegisterError::CoverDegree { degree });
+    }
+    let (before, after) = phase(progress, "check", None, || {
+        rayon::join(
+            || map_metrics(&b.surface, &start),
+            || map_metrics(&b.surface, &sphere),
+        )
+    });
+    let gaps: Vec<f64> = sphere
+        .iter()
+        .zip(&targets)
+        .map(|(a, b)| crate::sphere::spherical::arc(*a, *b))
+        .collect();
+    times.check_s = t.elapsed().as_secs_f64();
+    let log2 = |m: &MapMetrics| m.energies.get("log2").copied().unwrap_or(f64::NAN);
+    Ok(Registration {
+        rotation: *rotation,
+        rotation_angle_deg: rotation_angle(rotation).to_degrees(),
+        rigid_winner: true,
+        candidates: Vec::new(),
+        warp: run.warp.clone(),
+        iterations: run.steps.iter().map(|s| s.iterations).sum(),
+        steps: run.steps.clone(),
+        objective_before: run.before,
+        objective_after: run.after,
+        final_step: FinalStep {
+            target_flips: untangled.target_flips,
+            untangle: untangled,
+            projection,
+            mean_gap: gaps.iter().sum::<f64>() / gaps.len().max(1) as f64,
+            max_gap: gaps.iter().copied().fold(0.0, f64::max),
+        },
+        flips: after.flips,
+        cover_degree: after.cover_degree,
+        log2_before: log2(&before),
+        log2_after: log2(&after),
+        max_anisotropy_before: before.max_anisotropy,
+        max_anisotropy_after: after.max_anisotropy,
+        times: RegisterTimes::default(),
+        time_s: 0.0,
+        options: opts.clone(),
+        sphere,
+        targets,
+    })
+}

@@ -1,0 +1,136 @@
+//! The record of a registration ([`Registration`]) and its statistics as one serializable
+//! report ([`RegisterStats`]): what the command line writes as its stats JSON and the Python
+//! module returns as a dict, with the same keys (a contract, see docs/cli.md).
+
+use super::optimize::StepStats;
+use super::truth::GroundTruth;
+use super::warp::Warp;
+use super::{project, untangle, RegisterOptions};
+use crate::report::PairFiles;
+use crate::sphere::rotation::Mat3;
+use serde::Serialize;
+
+/// Score of one rigid candidate.
+#[derive(Debug, Clone, Serialize)]
+pub struct CandidateScore {
+    /// The candidate rotation R (B's aligned points are R s_B).
+    pub rotation: Mat3,
+    /// Its angle, degrees.
+    pub angle_deg: f64,
+    /// Feature mismatch at the rotation alone.
+    pub rigid: f64,
+    /// Objective after the first warp step from it.
+    pub first_step: f64,
+}
+
+/// Seconds per phase of [`super::register`].
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct RegisterTimes {
+    /// Rigid stage: A remeshed over K (pairwise only) and the alignment.
+    pub align_s: f64,
+    /// Eigenpairs and signatures (both surfaces pairwise; B's only with a prepared target).
+    pub features_s: f64,
+    /// Scoring the rigid candidates by the first warp step.
+    pub candidates_s: f64,
+    /// The warp schedule from the chosen candidate.
+    pub warp_s: f64,
+    /// The warp applied to B's vertices and the untangling (or the fallback projection).
+    pub untangle_s: f64,
+    /// The output check and the log² metrics before and after.
+    pub check_s: f64,
+}
+
+/// How the bijective map was obtained.
+#[derive(Debug, Clone, Serialize)]
+pub struct FinalStep {
+    /// Faces of B flipped or degenerate at the warped targets (exact test).
+    pub target_flips: usize,
+    /// The untangling record.
+    pub untangle: untangle::UntangleStats,
+    /// The fallback projection's record, when the untangling left flips.
+    pub projection: Option<project::Projection>,
+    /// Mean arc between the output and the targets, radians.
+    pub mean_gap: f64,
+    /// Largest arc between the output and the targets, radians.
+    pub max_gap: f64,
+}
+
+/// Result of [`super::register`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Registration {
+    /// B's registered sphere points (#V_B by 3, unit norm, B's order and faces).
+    #[serde(skip)]
+    pub sphere: Vec<[f64; 3]>,
+    /// The warp's targets ψ(R s_B) (#V_B by 3; a valid map only where they do not flip).
+    #[serde(skip)]
+    pub targets: Vec<[f64; 3]>,
+    /// The rotation R of the rigid stage that the warp starts from.
+    pub rotation: Mat3,
+    /// Its angle, degrees.
+    pub rotation_angle_deg: f64,
+    /// Whether R is the rigid stage's own winner.
+    pub rigid_winner: bool,
+    /// Every screened rigid candidate's score.
+    pub candidates: Vec<CandidateScore>,
+    /// The warp ψ.
+    pub warp: Warp,
+    /// Per warp step.
+    pub steps: Vec<StepStats>,
+    /// L-BFGS iterations summed over the steps.
+    pub iterations: usize,
+    /// Feature mismatch over the samples at the rigid alignment.
+    pub objective_before: f64,
+    /// Feature mismatch over the samples after the warp.
+    pub objective_after: f64,
+    /// How the bijective map was obtained from the warp's targets.
+    pub final_step: FinalStep,
+    /// Flipped faces of the output (exact test; always 0).
+    pub flips: usize,
+    /// Cover degree of the output (Σ signed areas / 4π; 1).
+    pub cover_degree: f64,
+    /// Symmetric log² energy of B's map before (rigid) and after registration.
+    pub log2_before: f64,
+    /// See `log2_before`.
+    pub log2_after: f64,
+    /// Max anisotropy Γ/γ before.
+    pub max_anisotropy_before: f64,
+    /// Max anisotropy Γ/γ after.
+    pub max_anisotropy_after: f64,
+    /// Seconds per phase.
+    pub times: RegisterTimes,
+    /// Seconds in all.
+    pub time_s: f64,
+    /// The options used.
+    pub options: RegisterOptions,
+}
+
+/// The statistics of a registration: the record with the files it was computed from and the
+/// rigid stage's K level. The command line's stats JSON and the Python module's stats dict are
+/// this struct serialized, so their keys are the same.
+#[derive(Debug, Clone, Serialize)]
+pub struct RegisterStats {
+    /// The files of A and B (`None` for surfaces given as arrays, from Python).
+    #[serde(flatten)]
+    pub files: PairFiles,
+    /// Level of the icosphere K of the rigid stage.
+    pub level: u32,
+    /// The record (B's sphere points and the warp's targets are not serialized).
+    #[serde(flatten)]
+    pub result: Registration,
+    /// The ground-truth scores, when asked for (surfaces of one connectivity).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ground_truth: Option<GroundTruth>,
+}
+
+impl Registration {
+    /// The statistics of this registration with its `ground_truth` scores, if any (the files
+    /// are `None`; the command line names them).
+    pub fn stats(self, ground_truth: Option<GroundTruth>) -> RegisterStats {
+        RegisterStats {
+            files: PairFiles::default(),
+            level: self.options.align.level,
+            result: self,
+            ground_truth,
+        }
+    }
+}
