@@ -102,8 +102,9 @@ impl<'a> RegisterTarget<'a> {
     }
 }
 
-/// Registers B onto A (see the [module documentation](super)): returns B's registered sphere points and
-/// the record. `a`, `b`: surfaces with their parametrizations (any connectivity each).
+/// Registers B onto A (see the [module documentation](super)): returns B's registered sphere
+/// points and the record. `a`, `b`: surfaces with their parametrizations (any connectivity
+/// each).
 pub fn register(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,
