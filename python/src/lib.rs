@@ -338,6 +338,7 @@ fn align<'py>(
     let sb = points(&sb.as_array(), "B's sphere points")?;
     let opts: sphereshape::align::AlignOptions = options_or(options, "align options")?;
     let (aligned, stats) = detached(py, || {
+        opts.validate().map_err(value)?;
         let pa = surface(a, sa, Some("A"))?;
         let pb = surface(b, sb.clone(), Some("B"))?;
         let st = sphereshape::align::align_stats(&pa, &pb, &opts, ground_truth).map_err(value)?;
