@@ -30,6 +30,8 @@
 //! - [`procrustes`]: orthogonal Procrustes in O(3) / SO(3) (alignment and Kendall);
 //! - [`options`]: the one error shape of a bad option and the named option values;
 //! - [`progress`]: the progress-reporting trait of every long entry point;
+//! - [`report`]: the shared parts of every operation's statistics (the files, the peak memory),
+//!   which the command line and Python emit alike;
 //! - [`shapes`]: built-in generated surfaces (demo, tests, examples).
 //!
 //! Pictures (the `pictures` feature, on by default):
