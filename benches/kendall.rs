@@ -8,31 +8,11 @@ use sphereshape::kendall::{
     distance, geodesic, karcher_mean, pairwise_distances, preshape, procrustes_mean, tangent_pca,
     Group, Kind, MeanOptions,
 };
+use sphereshape::optim::rng::SplitMix64 as Rng;
 use std::hint::black_box;
 use std::time::Duration;
 
 const N: usize = 40_962;
-
-/// splitmix64, as in the tests: seeded, no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
 
 /// A bumpy ellipsoid at Fibonacci-sphere points, deformed by a random quadratic field (shapes
 /// about 0.1–0.2 rad apart, like the reference script's), then rotated and translated.

@@ -20,6 +20,8 @@
 //! - [`register`]: dense correspondence, a bijective non-rigid warp of one parametrization
 //!   onto another (heat kernel signatures, spherical-harmonic vector fields), pairwise and
 //!   groupwise;
+//! - [`optim`]: shared numerics of the optimizing stages (dual numbers, L-BFGS memory and
+//!   line search, small symmetric eigen-solvers, the seeded SplitMix64 generator);
 //! - [`plot`]: line charts and histograms as PNG (convergence curves, ablation summaries).
 //! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
 //!   textured OBJ + MTL + PNG;
@@ -36,6 +38,7 @@ pub mod decimate;
 pub mod io;
 pub mod kendall;
 pub mod mesh;
+pub mod optim;
 pub mod param;
 pub mod pipeline;
 pub mod plot;

@@ -9,6 +9,7 @@ use sphereshape::align::{
 };
 use sphereshape::io::read_mesh;
 use sphereshape::mesh::Mesh;
+use sphereshape::optim::rng::{SplitMix64, GOLDEN_GAMMA};
 use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
 use sphereshape::progress::Silent;
@@ -19,17 +20,10 @@ use sphereshape::sphere::rotation::{
     exp_so3, mat_mul, mat_t_vec, mat_vec, quaternion_to_matrix, rotation_distance, Mat3,
 };
 
-/// A seeded rotation (splitmix64 → quaternion), never the identity.
+/// A seeded rotation (SplitMix64 → quaternion), never the identity.
 fn seeded_rotation(seed: u64) -> Mat3 {
-    let mut s = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut next = || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    quaternion_to_matrix([next(), next(), next(), next()])
+    let mut rng = SplitMix64::new(seed.wrapping_add(GOLDEN_GAMMA));
+    quaternion_to_matrix([0; 4].map(|_| rng.uniform() - 0.5))
 }
 
 /// The alignment by the lowest-H rule of Mio, Bowers et al. with only A's normals on K.

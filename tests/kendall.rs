@@ -15,37 +15,12 @@ use sphereshape::kendall::{
     log_aligned, log_map, normalization, orthogonal_fit, pairwise_distances, preshape,
     procrustes_mean, tangent_pca, Group, KendallError, Kind, MeanMethod, MeanOptions, MeanStatus,
 };
+use sphereshape::optim::rng::SplitMix64 as Rng;
 use std::path::{Path, PathBuf};
 
 type Cloud = Vec<[f64; 3]>;
 
 // ------------------------------------------------------------------------------------- helpers
-
-/// splitmix64 (Steele, Lea & Flood 2014): tiny, seedable, good enough for test data.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1) with 53 random bits.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    /// Standard normal by Box–Muller.
-    fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
 
 fn fibonacci_sphere(n: usize) -> Cloud {
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());

@@ -512,27 +512,17 @@ pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
 mod tests {
     use super::*;
 
-    /// A reproducible stream of uniform numbers in [-1, 1) (SplitMix64).
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-    }
+    use crate::optim::rng::SplitMix64;
 
     fn clouds(k: usize, n: usize, seed: u64) -> Vec<Vec<[f64; 3]>> {
-        let mut rng = Rng(seed);
+        let mut rng = SplitMix64::new(seed);
         let base: Vec<[f64; 3]> = (0..n)
-            .map(|_| [rng.next(), rng.next(), rng.next()])
+            .map(|_| [rng.symmetric(), rng.symmetric(), rng.symmetric()])
             .collect();
         (0..k)
             .map(|_| {
                 base.iter()
-                    .map(|p| p.map(|x| x + 0.3 * rng.next()))
+                    .map(|p| p.map(|x| x + 0.3 * rng.symmetric()))
                     .collect()
             })
             .collect()
@@ -540,16 +530,16 @@ mod tests {
 
     #[test]
     fn every_panel_kernel_gives_the_scalar_bits() {
-        let mut rng = Rng(1);
+        let mut rng = SplitMix64::new(1);
         // 37 points: not a multiple of any vector width, and two calls continue one chain.
         let len = 37;
         let a: Vec<Vec<f64>> = (0..3)
-            .map(|_| (0..8 * len).map(|_| rng.next()).collect())
+            .map(|_| (0..8 * len).map(|_| rng.symmetric()).collect())
             .collect();
         let b: Vec<Vec<f64>> = (0..3)
-            .map(|_| (0..8 * len).map(|_| rng.next()).collect())
+            .map(|_| (0..8 * len).map(|_| rng.symmetric()).collect())
             .collect();
-        let start: Vec<f64> = (0..BLOCK).map(|_| rng.next()).collect();
+        let start: Vec<f64> = (0..BLOCK).map(|_| rng.symmetric()).collect();
         let run = |panel: Panel| {
             let mut c = start.clone();
             for t in 0..3 {

@@ -8,6 +8,7 @@
 
 pub mod adjacency;
 pub mod check;
+pub mod colouring;
 pub mod connectivity;
 pub mod geometry;
 

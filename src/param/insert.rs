@@ -10,11 +10,12 @@
 //! be on the wrong side of it for every ε; other directions through the sector are then tried.
 
 use super::objective::Objective;
-use super::optimize::{star_positive, INSERT_ARC_SLACK};
+use super::optimize::INSERT_ARC_SLACK;
 use super::ParamError;
 use crate::mesh::connectivity::Collapse;
 use crate::mesh::geometry::{dot, scale, sub};
 use crate::sphere::spherical::{arc, tangent_frame};
+use crate::sphere::star::star_positive;
 use std::f64::consts::TAU;
 
 /// Moves an admissible but shallow position `q` of vertex `v` towards the Chebyshev centre of

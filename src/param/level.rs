@@ -3,7 +3,7 @@
 
 use super::newton::projected_newton;
 use super::objective::{Guard, Objective, Params};
-use super::optimize::{colour_classes, sweep};
+use super::optimize::sweep;
 use super::options::{
     FinalSolver, ParamOptions, LBFGS_GUARD_FREEZE, LBFGS_MEMORY, LBFGS_PATIENCE, NEWTON_ITERATIONS,
     NEWTON_PLATEAU, NEWTON_SHARE,
@@ -11,6 +11,7 @@ use super::options::{
 use super::polish::polish_guard;
 use super::remesh_terms::Prepared;
 use super::{flatten, lbfgs};
+use crate::mesh::colouring::colour_classes;
 use crate::mesh::connectivity::Connectivity;
 use crate::progress::Progress;
 use flatten::SurfaceFrame;

@@ -27,14 +27,13 @@ mod batch;
 mod embed;
 pub mod energy;
 pub mod flatten;
-pub mod hyperdual;
 mod insert;
 mod lbfgs;
 mod level;
 pub mod metrics;
 mod newton;
 mod objective;
-pub(crate) mod optimize;
+mod optimize;
 mod options;
 pub mod pareto;
 mod polish;
@@ -45,9 +44,9 @@ mod schedule;
 #[cfg(test)]
 mod tests;
 
+pub use crate::optim::dual::{HyperDual2, Scalar};
 pub use energy::Energy;
 pub use flatten::Flatten;
-pub use hyperdual::{HyperDual2, Scalar};
 pub use metrics::MapMetrics;
 pub use options::{FinalSolver, ParamOptions};
 pub use refine::{refine, refine_with_progress};

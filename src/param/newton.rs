@@ -18,11 +18,12 @@
 //! in parallel but is combined in face order, and the factorization and solve are sequential, so
 //! the result does not depend on the thread count.
 
-use super::hyperdual::{HyperDual, Scalar};
 use super::lbfgs::{feasible, total_objective_fixed};
 use super::objective::{Objective, Params};
-use super::optimize::lift;
 use crate::mesh::connectivity::Connectivity;
+use crate::optim::dual::{HyperDual, Scalar};
+use crate::optim::lbfgs::{armijo, backtrack};
+use crate::optim::tangent::lift;
 use crate::sphere::spherical::tangent_frame;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -36,8 +37,6 @@ use rayon::prelude::*;
 
 /// Longest tangent displacement of any vertex in one trial (the sweeps' bound).
 const MAX_STEP: f64 = 0.25;
-/// Armijo sufficient-decrease constant.
-const ARMIJO: f64 = 1e-4;
 /// Step halvings before an iteration gives up.
 const MAX_HALVINGS: usize = 30;
 /// Diagonal regularization relative to the largest diagonal entry: the projected Hessian is only
@@ -277,14 +276,13 @@ pub(crate) fn projected_newton(
             .chunks_exact(2)
             .map(|d| (d[0] * d[0] + d[1] * d[1]).sqrt())
             .fold(0.0, f64::max);
-        let mut alpha = if longest > MAX_STEP {
+        let alpha = if longest > MAX_STEP {
             MAX_STEP / longest
         } else {
             1.0
         };
         let e0 = *carried.get_or_insert_with(|| total_objective_fixed(&obj, &faces));
-        let mut accepted = None;
-        for _ in 0..MAX_HALVINGS {
+        let accepted = backtrack(alpha, MAX_HALVINGS, |alpha| {
             for (i, &v) in verts.iter().enumerate() {
                 let (t1, t2) = frames[i];
                 let p = sphere[v as usize];
@@ -293,23 +291,19 @@ pub(crate) fn projected_newton(
                 let nq = (q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]).sqrt();
                 trial[v as usize] = q0.map(|x| x / nq);
             }
-            if feasible(conn, sphere, &trial, &faces) {
-                let e1 = total_objective_fixed(
+            let e1 = feasible(conn, sphere, &trial, &faces).then(|| {
+                total_objective_fixed(
                     &Objective {
                         params,
                         conn,
                         sphere: &trial,
                     },
                     &faces,
-                );
-                if e1.is_finite() && e1 <= e0 + ARMIJO * alpha * slope {
-                    accepted = Some(e1);
-                    break;
-                }
-            }
-            alpha *= 0.5;
-        }
-        let Some(e1) = accepted else {
+                )
+            })?;
+            armijo(e0, e1, alpha, slope).then_some(e1)
+        });
+        let Some((_, e1)) = accepted else {
             for &v in verts {
                 trial[v as usize] = sphere[v as usize];
             }

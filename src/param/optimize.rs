@@ -4,15 +4,18 @@
 //! objective.
 //!
 //! Moving one vertex while its neighbours stay fixed keeps the map bijective as long as every
-//! incident triangle stays positively oriented: the admissible positions are the intersection
-//! of the open hemispheres `{q : det[q, r_i, r_i+1] > 0}`, a convex cell containing the current
-//! position, so the star cannot jump to a configuration that winds twice. Vertices of one colour
-//! class of a greedy graph colouring share no face, so a class is relaxed in parallel.
+//! incident triangle stays positively oriented ([`star_positive`]: the admissible positions are
+//! a convex cell containing the current position). Vertices of one colour class of a greedy
+//! graph colouring ([`crate::mesh::colouring`]) share no face, so a class is relaxed in
+//! parallel.
 
-use super::hyperdual::{HyperDual2, Scalar};
 use super::objective::{Objective, Params};
 use crate::mesh::connectivity::Connectivity;
-use crate::sphere::spherical::{orientation, tangent_frame};
+use crate::optim::dual::HyperDual2;
+use crate::optim::eigen::sym2_eigen;
+use crate::optim::tangent::lift;
+use crate::sphere::spherical::tangent_frame;
+use crate::sphere::star::star_positive;
 use rayon::prelude::*;
 
 /// Step halvings before a vertex gives up for this sweep (2^-30 ≈ 1e-9 of the Newton step).
@@ -35,16 +38,6 @@ fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
     lift(p, t1, t2, HyperDual2::var(0.0, 0), HyperDual2::var(0.0, 1))
 }
 
-/// The unit sphere point `normalize(p + u t1 + w t2)` for tangent coordinates `(u, w)` in the
-/// orthonormal frame `(t1, t2)` of the unit point `p` (`|p + u t1 + w t2|² = 1 + u² + w²`), in
-/// any [`Scalar`]: the lift of every Newton and gradient evaluation (the per-vertex step, the
-/// L-BFGS gradients, the projected Newton rounds' face terms).
-#[inline(always)]
-pub(crate) fn lift<D: Scalar>(p: [f64; 3], t1: [f64; 3], t2: [f64; 3], u: D, w: D) -> [D; 3] {
-    let inv = (u * u + w * w + 1.0).sqrt().recip();
-    [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * inv)
-}
-
 /// Value, gradient and Hessian of the objective of vertex `v` with respect to the coordinates
 /// (u, w) of `normalize(p + u t1 + w t2)` at (0, 0), `(t1, t2)` = [`tangent_frame`] of p.
 #[inline(always)]
@@ -64,47 +57,11 @@ pub fn vertex_value_at(obj: &Objective, v: u32, u: f64, w: f64) -> f64 {
     obj.vertex(v, q0.map(|x| x / n))
 }
 
-/// Longest admissible great-circle arc of an edge, 2.5 rad (143°). The exponential map of the
-/// sphere is singular at the antipode: a spherical triangle with two sides near π is a degenerate
-/// lune that the `exp` flattening sees as a fat planar triangle, so an energy minimizer can park
-/// vertices there at almost no cost ("near-antipodal slivers"). Bounding arcs keeps every
-/// triangle where its flattening measures it; 2.5 rad is well above the base tetrahedron's
-/// 1.91 rad, so no sensible configuration is excluded.
-pub const MAX_ARC: f64 = 2.5;
-
 /// Extra arc length allowed to a vertex just restored by a split (0.1 rad): it starts next to
-/// its survivor, whose edges may sit exactly at [`MAX_ARC`] (the optimizer pushes them there),
+/// its survivor, whose edges may sit exactly at [`MAX_ARC`](crate::sphere::star::MAX_ARC) (the optimizer pushes them there),
 /// and every direction into the kernel can lengthen one of them by O(ε). The band up to 2.6 rad
 /// is still far from the antipode, and later moves may only shorten such edges.
 pub const INSERT_ARC_SLACK: f64 = 0.1;
-
-/// Is moving vertex `v` from `from` to `q` admissible: every face around it positively oriented
-/// (exact predicate), and every edge at it shorter than [`MAX_ARC`] or at least not longer than
-/// it was at `from` (so that an edge already at the bound can always be repaired); `slack` is
-/// added to the bound (insertions use [`INSERT_ARC_SLACK`]).
-#[inline(always)]
-pub fn star_positive(
-    conn: &Connectivity,
-    sphere: &[[f64; 3]],
-    v: u32,
-    from: [f64; 3],
-    q: [f64; 3],
-    slack: f64,
-) -> bool {
-    let min_dot = (MAX_ARC + slack).cos();
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    conn.vertex_faces(v).iter().all(|&f| {
-        let c = conn.face(f);
-        let p = c.map(|w| if w == v { q } else { sphere[w as usize] });
-        c.iter().all(|&w| {
-            w == v || {
-                let r = sphere[w as usize];
-                let d = dot(q, r);
-                d > min_dot || d >= dot(from, r)
-            }
-        }) && orientation(p[0], p[1], p[2]) > 0
-    })
-}
 
 /// Outcome of one vertex update.
 #[derive(Debug, Clone, Copy)]
@@ -121,26 +78,6 @@ pub struct Step {
 #[inline]
 pub(crate) fn avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-}
-
-/// Eigen-decomposition of the symmetric 2 × 2 matrix [[a, b], [b, c]]: eigenvalues
-/// λ1 ≥ λ2 and the unit eigenvector (x, y) of λ1 (that of λ2 is (−y, x)). Closed form: λ = m ± r
-/// with m = (a + c)/2, r = √((a − c)²/4 + b²); for |b| ≤ 1e-300 the matrix is diagonal to
-/// working precision and the axis of the larger diagonal entry is returned.
-pub fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, (f64, f64)) {
-    let mean = 0.5 * (a + c);
-    let rad = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let (l1, l2) = (mean + rad, mean - rad);
-    let v = if b.abs() > 1e-300 {
-        let (x, y) = (l1 - c, b);
-        let n = (x * x + y * y).sqrt();
-        (x / n, y / n)
-    } else if a >= c {
-        (1.0, 0.0)
-    } else {
-        (0.0, 1.0)
-    };
-    (l1, l2, v)
 }
 
 /// One damped Newton step for vertex `v`, the line search starting at step `omega` (over-
@@ -252,33 +189,6 @@ pub(crate) fn newton_step_body(obj: &Objective, v: u32, omega: f64) -> Step {
         alpha *= 0.5;
     }
     stay
-}
-
-/// Greedy colouring of the live vertices in `order` so that adjacent vertices differ: returns
-/// the colour classes (each an independent set, safe to relax in parallel).
-pub fn colour_classes(conn: &Connectivity, order: &[u32]) -> Vec<Vec<u32>> {
-    let mut colour = vec![u32::MAX; conn.num_vertex_slots()];
-    let mut classes: Vec<Vec<u32>> = Vec::new();
-    let mut ring = Vec::new();
-    let mut used: Vec<bool> = Vec::new();
-    for &v in order {
-        conn.one_ring_into(v, &mut ring);
-        used.clear();
-        used.resize(classes.len() + 1, false);
-        for &w in &ring {
-            let c = colour[w as usize];
-            if (c as usize) < used.len() {
-                used[c as usize] = true;
-            }
-        }
-        let c = used.iter().position(|&u| !u).unwrap_or(classes.len());
-        if c == classes.len() {
-            classes.push(Vec::new());
-        }
-        classes[c].push(v);
-        colour[v as usize] = c as u32;
-    }
-    classes
 }
 
 /// One sweep over the colour classes, each class in parallel, visiting only the vertices

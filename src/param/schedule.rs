@@ -15,26 +15,20 @@ use super::{
 use crate::decimate::{decimate_with_progress, DecimateOptions};
 use crate::mesh::connectivity::Connectivity;
 use crate::mesh::Mesh;
+use crate::optim::rng::SplitMix64;
 use crate::progress::{Progress, Silent};
 use std::f64::consts::PI;
 use std::time::Instant;
 
-/// A deterministic rotation from a seed (0 gives the identity): a unit quaternion from a
-/// splitmix64 stream.
+/// A deterministic rotation from a seed (0 gives the identity): a unit quaternion from four
+/// uniforms in [−1, 1) of a [`SplitMix64`] stream.
 fn seeded_rotation(seed: u64) -> [[f64; 3]; 3] {
     if seed == 0 {
         return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     }
-    let mut s = seed;
-    let mut next = || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    crate::sphere::rotation::quaternion_to_matrix([next(), next(), next(), next()])
+    let mut rng = SplitMix64::new(seed);
+    let q = [0; 4].map(|_| rng.symmetric());
+    crate::sphere::rotation::quaternion_to_matrix(q)
 }
 
 /// Surface frames of the live faces of `conn` with positions scaled by `s`; returns their total

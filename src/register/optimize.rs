@@ -1,12 +1,13 @@
 //! L-BFGS (Nocedal 1980; Liu & Nocedal 1989, two-loop recursion) on the coefficients of one warp
 //! step, with a backtracking Armijo line search that also refuses any trial whose warped sample
 //! triangulation has a fold (a face not strictly positive by the exact orientation test), so every
-//! accepted step of the warp is fold-free on the samples.
+//! accepted step of the warp is fold-free on the samples. H0 is the scaling
+//! `⟨s, y⟩/⟨y, y⟩` of the newest pair (Nocedal & Wright, "Numerical Optimization", (7.20)); the
+//! memory, recursion and restart are [`crate::optim::lbfgs`].
 
 use super::objective::{Evaluation, StepProblem};
-
-/// Armijo sufficient-decrease constant (the usual 1e-4).
-const ARMIJO: f64 = 1e-4;
+use crate::optim::lbfgs::{armijo, backtrack, Memory};
+use crate::optim::vector::field_dot;
 /// Halvings before the line search gives up (2^-30 ≈ 1e-9 of the first trial).
 const MAX_HALVINGS: usize = 30;
 /// Curvature pairs kept (3–20 is the usual range; the problems have 48–1,248 unknowns).
@@ -60,45 +61,19 @@ pub fn minimize(
         data: cur.data,
         value: cur.value,
     };
-    let mut s_hist: Vec<Vec<f64>> = Vec::new();
-    let mut y_hist: Vec<Vec<f64>> = Vec::new();
+    let mut mem: Memory<f64> = Memory::new(MEMORY);
     let mut stalls = 0;
-    let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     for it in 0..max_iter {
-        // Two-loop recursion: d = −H ∇E.
-        let mut q = cur.grad.clone();
-        let k = s_hist.len();
-        let mut alpha = vec![0.0; k];
-        for i in (0..k).rev() {
-            let rho = 1.0 / dotv(&y_hist[i], &s_hist[i]);
-            alpha[i] = rho * dotv(&s_hist[i], &q);
-            for (qj, yj) in q.iter_mut().zip(&y_hist[i]) {
-                *qj -= alpha[i] * yj;
-            }
-        }
-        let gamma = if k > 0 {
-            dotv(&s_hist[k - 1], &y_hist[k - 1]) / dotv(&y_hist[k - 1], &y_hist[k - 1])
-        } else {
-            1.0
+        // Two-loop recursion: d = −H ∇E, H0 = γ I with γ = ⟨s, y⟩/⟨y, y⟩ of the newest pair.
+        let k = mem.len();
+        let h0 = |m: &Memory<f64>, q: &[f64]| -> Vec<f64> {
+            let gamma = match m.last() {
+                Some((s, y)) => field_dot(s, y) / field_dot(y, y),
+                None => 1.0,
+            };
+            q.iter().map(|x| x * gamma).collect()
         };
-        for qj in q.iter_mut() {
-            *qj *= gamma;
-        }
-        for i in 0..k {
-            let rho = 1.0 / dotv(&y_hist[i], &s_hist[i]);
-            let beta = rho * dotv(&y_hist[i], &q);
-            for (qj, sj) in q.iter_mut().zip(&s_hist[i]) {
-                *qj += (alpha[i] - beta) * sj;
-            }
-        }
-        let mut d: Vec<f64> = q.iter().map(|x| -x).collect();
-        let mut slope = dotv(&d, &cur.grad);
-        if slope >= 0.0 || !slope.is_finite() {
-            d = cur.grad.iter().map(|x| -x).collect();
-            slope = dotv(&d, &cur.grad);
-            s_hist.clear();
-            y_hist.clear();
-        }
+        let (d, slope) = mem.descent(&cur.grad, h0, |r| r.iter().map(|x| -x).collect());
         if slope == 0.0 {
             break;
         }
@@ -110,32 +85,25 @@ pub fn minimize(
                 t = FIRST_STEP / disp;
             }
         }
-        let mut accepted = None;
-        for _ in 0..MAX_HALVINGS {
+        let accepted = backtrack(t, MAX_HALVINGS, |t| {
             let trial: Vec<f64> = c.iter().zip(&d).map(|(ci, di)| ci + t * di).collect();
             let ev = prob.eval(&trial, true);
             stats.evaluations += 1;
             if ev.folds > 0 {
                 stats.fold_rejections += 1;
-            } else if ev.value.is_finite() && ev.value <= cur.value + ARMIJO * t * slope {
-                accepted = Some((trial, ev));
-                break;
+                None
+            } else {
+                armijo(cur.value, ev.value, t, slope).then_some((trial, ev))
             }
-            t *= 0.5;
-        }
-        let Some((trial, ev)) = accepted else {
+        });
+        let Some((_, (trial, ev))) = accepted else {
             break;
         };
         let s: Vec<f64> = trial.iter().zip(&c).map(|(a, b)| a - b).collect();
         let y: Vec<f64> = ev.grad.iter().zip(&cur.grad).map(|(a, b)| a - b).collect();
         let rel = (cur.value - ev.value) / cur.value.abs().max(1e-300);
-        if dotv(&s, &y) > 1e-12 * dotv(&y, &y).sqrt() * dotv(&s, &s).sqrt() {
-            s_hist.push(s);
-            y_hist.push(y);
-            if s_hist.len() > MEMORY {
-                s_hist.remove(0);
-                y_hist.remove(0);
-            }
+        if field_dot(&s, &y) > 1e-12 * field_dot(&y, &y).sqrt() * field_dot(&s, &s).sqrt() {
+            mem.push(s, y);
         }
         c = trial;
         cur = ev;

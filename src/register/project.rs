@@ -7,7 +7,7 @@
 //! k = 1..N, applied to x⁰ (every intermediate map is itself a composition of small smooth
 //! steps). At each path point every vertex tries to move to its goal; a move is accepted only if
 //! the vertex's star stays strictly positively oriented by the exact predicate (and no edge gets
-//! longer than the parametrizer's bound, the parametrizer's `star_positive`); otherwise the
+//! longer than the parametrizer's bound, [`star_positive`]); otherwise the
 //! farthest admissible fraction of the arc towards the goal is found by [`BISECTIONS`] bisection
 //! steps and half of it is taken (a margin that leaves the neighbours room), or the vertex stays.
 //! After the last path point, passes continue at the targets until no vertex moves by more than
@@ -26,8 +26,9 @@
 //! boundary except in the few thin triangles the warp's anisotropic Jacobian flips; a single jump
 //! from x⁰ to t would be blocked by neighbours that have not moved yet.
 
+use crate::mesh::colouring::colour_classes;
 use crate::mesh::connectivity::Connectivity;
-use crate::param::optimize::{colour_classes, star_positive};
+use crate::sphere::star::star_positive;
 use rayon::prelude::*;
 use serde::Serialize;
 

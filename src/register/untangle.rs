@@ -40,8 +40,9 @@
 //! Minimization: only the vertices within [`REGION_RINGS`] rings of the flipped faces move (the
 //! rest stays exactly at the targets); preconditioned L-BFGS on their tangent-plane displacements
 //! (the block-diagonal 2×2 Hessians by forward-mode dual numbers as H0, curvature pairs
-//! transported by projection, as in the parametrizer's global stage) with an Armijo line search
-//! (no feasibility test: F_ε is defined everywhere), one run per ε round. Between rounds ε
+//! transported by projection: the shared driver [`crate::optim::tangent`], as in the parametrizer's
+//! global stage) with an Armijo line search (no feasibility test: F_ε is defined everywhere), one
+//! run per ε round. Between rounds ε
 //! shrinks by the rule of Garanzha et al. (Algorithm 1, with their χ = (D + √(ε² + D²))/2): with
 //! σ = max(1 − F_new/F_old, 0.1) and m = (1 − σ) χ(D_min, ε), ε ← 2 √(m (m − D_min)) while
 //! D_min < m. The rounds stop as soon as every triangle is strictly positive by the exact
@@ -53,8 +54,9 @@
 //! depend on the thread count.
 
 use crate::mesh::connectivity::Connectivity;
-use crate::param::optimize::sym2_eigen;
-use crate::param::{HyperDual2, Scalar};
+use crate::optim::dual::{HyperDual2, Scalar};
+use crate::optim::tangent::{lift, minimize, TangentBlock, TangentLbfgs, TangentProblem};
+use crate::optim::vector::dot;
 use crate::sphere::spherical::{arc, orientation, tangent_frame};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -63,8 +65,6 @@ use serde::Serialize;
 const MAX_HALVINGS: usize = 30;
 /// Longest tangent step of one update, radians (as in the parametrizer).
 const MAX_STEP: f64 = 0.25;
-/// Armijo sufficient-decrease constant.
-const ARMIJO: f64 = 1e-4;
 /// Rings of vertices around the flipped faces that the untangling moves first (the rest stays
 /// at the targets).
 pub const REGION_RINGS: usize = 4;
@@ -239,60 +239,20 @@ fn flipped(conn: &Connectivity, sphere: &[[f64; 3]]) -> Vec<u32> {
         .collect()
 }
 
-fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// Projection of `a` onto the tangent plane at the unit point `p`.
-fn tangent(a: [f64; 3], p: [f64; 3]) -> [f64; 3] {
-    let t = dot3(a, p);
-    [a[0] - t * p[0], a[1] - t * p[1], a[2] - t * p[2]]
-}
-
-/// Fixed-order dot product of two tangent fields.
-fn field_dot(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| dot3(*x, *y)).sum()
-}
-
-/// Per-vertex gradient (ambient tangent vector) and inverse 2×2 block of the Hessian made
-/// positive definite (eigenvalue magnitudes, floored at 1e-3 of the largest), in the frame t1, t2.
-struct Local {
-    grad: [f64; 3],
-    t1: [f64; 3],
-    t2: [f64; 3],
-    inv: [f64; 3],
-}
-
 impl Problem<'_> {
-    fn derivatives(&self, sphere: &[[f64; 3]], verts: &[u32], eps: f64) -> Vec<Local> {
+    /// Gradient and positive-definite Hessian block of every vertex of `verts` (second-order
+    /// duals in the tangent coordinates, the inverse block floored at 1e-3 of its largest
+    /// eigenvalue magnitude).
+    fn derivatives(&self, sphere: &[[f64; 3]], verts: &[u32], eps: f64) -> Vec<TangentBlock> {
         verts
             .par_iter()
             .with_min_len(64)
             .map(|&v| {
                 let p = sphere[v as usize];
                 let (t1, t2) = tangent_frame(p);
-                let u = HyperDual2::var(0.0, 0);
-                let w = HyperDual2::var(0.0, 1);
-                let n = (u * u + w * w + 1.0).sqrt().recip();
-                let pv = [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * n);
+                let pv = lift(p, t1, t2, HyperDual2::var(0.0, 0), HyperDual2::var(0.0, 1));
                 let e = self.local(sphere, v, pv, eps);
-                let (l1, l2, (x, y)) = sym2_eigen(e.h[0], e.h[1], e.h[2]);
-                let top = l1.abs().max(l2.abs());
-                let floor = (1e-3 * top).max(1e-300);
-                let (m1, m2) = (l1.abs().max(floor), l2.abs().max(floor));
-                let inv = [
-                    x * x / m1 + y * y / m2,
-                    x * y / m1 - x * y / m2,
-                    y * y / m1 + x * x / m2,
-                ];
-                let ok = e.g.iter().chain(&inv).all(|t| t.is_finite());
-                let (g, inv) = if ok { (e.g, inv) } else { ([0.0; 2], [0.0; 3]) };
-                Local {
-                    grad: [0, 1, 2].map(|i| g[0] * t1[i] + g[1] * t2[i]),
-                    t1,
-                    t2,
-                    inv,
-                }
+                TangentBlock::new(e.g, e.h, t1, t2)
             })
             .collect()
     }
@@ -302,7 +262,7 @@ impl Problem<'_> {
         let mut e = 0.0;
         for &v in verts {
             let (x, t) = (sphere[v as usize], self.targets[v as usize]);
-            e += (1.0 - dot3(x, t)) * 2.0 * self.data_w[v as usize];
+            e += (1.0 - dot(x, t)) * 2.0 * self.data_w[v as usize];
         }
         for &f in faces {
             e += self.face::<f64>(f, self.conn.face(f).map(|w| sphere[w as usize]), eps);
@@ -311,9 +271,34 @@ impl Problem<'_> {
     }
 }
 
+/// One ε round as a problem of the shared L-BFGS driver.
+struct Round<'a> {
+    prob: &'a Problem<'a>,
+    verts: &'a [u32],
+    faces: &'a [u32],
+    eps: f64,
+}
+
+impl TangentProblem for Round<'_> {
+    fn value(&mut self, _current: &[[f64; 3]], trial: &[[f64; 3]]) -> Option<f64> {
+        Some(
+            self.prob
+                .region_energy(trial, self.verts, self.faces, self.eps),
+        )
+    }
+
+    fn blocks(&mut self, sphere: &[[f64; 3]], _: usize, _: &[TangentBlock]) -> Vec<TangentBlock> {
+        self.prob.derivatives(sphere, self.verts, self.eps)
+    }
+
+    fn converged(&mut self, e0: f64, e1: f64) -> bool {
+        (e0 - e1) / e0.abs().max(1e-300) < 1e-6
+    }
+}
+
 /// Preconditioned L-BFGS (memory [`MEMORY`]) on the vertices `verts` for `iters` iterations at
-/// most, stopping when an iteration lowers the energy by less than 1e-6 (relative).
-#[allow(clippy::too_many_arguments)]
+/// most, stopping when an iteration lowers the energy by less than 1e-6 (relative); returns the
+/// energies before and after and the iterations run.
 fn lbfgs_round(
     prob: &Problem,
     sphere: &mut [[f64; 3]],
@@ -322,134 +307,21 @@ fn lbfgs_round(
     eps: f64,
     iters: usize,
 ) -> (f64, f64, usize) {
-    let mut e0 = prob.region_energy(sphere, verts, faces, eps);
-    let e_start = e0;
-    let mut loc = prob.derivatives(sphere, verts, eps);
-    let mut s_mem: Vec<Vec<[f64; 3]>> = Vec::new();
-    let mut y_mem: Vec<Vec<[f64; 3]>> = Vec::new();
-    let mut rho: Vec<f64> = Vec::new();
-    let mut trial = sphere.to_vec();
-    let mut done = 0;
-    for _ in 0..iters {
-        let g: Vec<[f64; 3]> = loc.iter().map(|l| l.grad).collect();
-        let mut q = g.clone();
-        let k = s_mem.len();
-        let mut alpha = vec![0.0; k];
-        for i in (0..k).rev() {
-            alpha[i] = rho[i] * field_dot(&s_mem[i], &q);
-            for (qv, yv) in q.iter_mut().zip(&y_mem[i]) {
-                for t in 0..3 {
-                    qv[t] -= alpha[i] * yv[t];
-                }
-            }
-        }
-        let precondition = |q: &[[f64; 3]]| -> Vec<[f64; 3]> {
-            loc.iter()
-                .zip(q)
-                .map(|(l, &q)| {
-                    let (qu, qw) = (dot3(q, l.t1), dot3(q, l.t2));
-                    let du = l.inv[0] * qu + l.inv[1] * qw;
-                    let dw = l.inv[1] * qu + l.inv[2] * qw;
-                    [0, 1, 2].map(|i| du * l.t1[i] + dw * l.t2[i])
-                })
-                .collect()
-        };
-        let mut r = precondition(&q);
-        for i in 0..k {
-            let beta = rho[i] * field_dot(&y_mem[i], &r);
-            for (rv, sv) in r.iter_mut().zip(&s_mem[i]) {
-                for t in 0..3 {
-                    rv[t] += (alpha[i] - beta) * sv[t];
-                }
-            }
-        }
-        let mut d: Vec<[f64; 3]> = r
-            .iter()
-            .zip(verts)
-            .map(|(&x, &v)| tangent(x, sphere[v as usize]).map(|t| -t))
-            .collect();
-        let mut slope = field_dot(&g, &d);
-        if slope >= 0.0 || !slope.is_finite() {
-            s_mem.clear();
-            y_mem.clear();
-            rho.clear();
-            d = precondition(&g)
-                .iter()
-                .zip(verts)
-                .map(|(&x, &v)| tangent(x, sphere[v as usize]).map(|t| -t))
-                .collect();
-            slope = field_dot(&g, &d);
-            if slope >= 0.0 || !slope.is_finite() {
-                break;
-            }
-        }
-        let longest = d.iter().map(|x| dot3(*x, *x)).fold(0.0, f64::max).sqrt();
-        let mut a = if longest > MAX_STEP {
-            MAX_STEP / longest
-        } else {
-            1.0
-        };
-        let mut accepted = None;
-        for _ in 0..MAX_HALVINGS {
-            for (&v, dv) in verts.iter().zip(&d) {
-                let p = sphere[v as usize];
-                let q0 = [0, 1, 2].map(|i| p[i] + a * dv[i]);
-                let n = dot3(q0, q0).sqrt();
-                trial[v as usize] = q0.map(|x| x / n);
-            }
-            let e1 = prob.region_energy(&trial, verts, faces, eps);
-            if e1.is_finite() && e1 <= e0 + ARMIJO * a * slope {
-                accepted = Some(e1);
-                break;
-            }
-            a *= 0.5;
-        }
-        let Some(e1) = accepted else {
-            for &v in verts {
-                trial[v as usize] = sphere[v as usize];
-            }
-            if s_mem.is_empty() {
-                break;
-            }
-            s_mem.clear();
-            y_mem.clear();
-            rho.clear();
-            continue;
-        };
-        done += 1;
-        let old: Vec<[f64; 3]> = verts.iter().map(|&v| sphere[v as usize]).collect();
-        for &v in verts {
-            sphere[v as usize] = trial[v as usize];
-        }
-        let new_loc = prob.derivatives(sphere, verts, eps);
-        let mut sv = Vec::with_capacity(verts.len());
-        let mut yv = Vec::with_capacity(verts.len());
-        for (i, &v) in verts.iter().enumerate() {
-            let p = sphere[v as usize];
-            sv.push(tangent([0, 1, 2].map(|t| p[t] - old[i][t]), p));
-            let go = tangent(loc[i].grad, p);
-            let gn = new_loc[i].grad;
-            yv.push([0, 1, 2].map(|t| gn[t] - go[t]));
-        }
-        let sy = field_dot(&sv, &yv);
-        if sy > 1e-12 * (field_dot(&sv, &sv) * field_dot(&yv, &yv)).sqrt() {
-            if s_mem.len() == MEMORY {
-                s_mem.remove(0);
-                y_mem.remove(0);
-                rho.remove(0);
-            }
-            s_mem.push(sv);
-            y_mem.push(yv);
-            rho.push(1.0 / sy);
-        }
-        loc = new_loc;
-        let rel = (e0 - e1) / e0.abs().max(1e-300);
-        e0 = e1;
-        if rel < 1e-6 {
-            break;
-        }
-    }
-    (e_start, e0, done)
+    let e_start = prob.region_energy(sphere, verts, faces, eps);
+    let driver = TangentLbfgs {
+        max_iters: iters,
+        memory: MEMORY,
+        max_step: MAX_STEP,
+        max_halvings: MAX_HALVINGS,
+    };
+    let mut round = Round {
+        prob,
+        verts,
+        faces,
+        eps,
+    };
+    let (e_end, done) = minimize(&driver, &mut round, sphere, verts, e_start);
+    (e_start, e_end, done)
 }
 
 /// The vertices within `rings` rings of the vertices of `faces`, sorted, and every face around

@@ -1,9 +1,11 @@
-//! Geometry on the unit sphere: the common spherical triangulation K (icosphere).
+//! Geometry on the unit sphere: the common spherical triangulation K (icosphere), points and
+//! triangles on the sphere, and the admissible moves of a vertex of a spherical triangulation.
 
 pub mod cubemap;
 pub mod icosphere;
 pub mod rotation;
 pub mod spherical;
+pub mod star;
 
 pub use icosphere::icosphere;
 

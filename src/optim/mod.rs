@@ -1,0 +1,18 @@
+//! Shared numerics of the optimizing stages (parametrization, registration), a leaf module that
+//! depends on no stage: dual numbers for exact derivatives ([`dual`]), closed-form symmetric
+//! 2 × 2 eigen-solvers ([`eigen`]), the L-BFGS memory, restart and Armijo backtracking
+//! ([`lbfgs`]), the preconditioned L-BFGS driver on sphere points ([`tangent`]), vector helpers
+//! ([`vector`]) and the seeded SplitMix64 generator ([`rng`]).
+//!
+//! Every routine is deterministic: fixed-order sums, no dependence on the thread count, and the
+//! same IEEE operations in the same order wherever a stage's results are pinned bit for bit.
+
+pub mod dual;
+pub mod eigen;
+pub mod lbfgs;
+pub mod rng;
+pub mod tangent;
+pub mod vector;
+
+pub use dual::{Dual2, HyperDual, HyperDual2, Scalar};
+pub use rng::SplitMix64;
