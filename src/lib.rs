@@ -27,6 +27,8 @@
 //!   report).
 //!
 //! Leaf modules shared by several stages:
+//! - [`optim`]: shared numerics of the optimizing stages (dual numbers, L-BFGS memory and
+//!   line search, small symmetric eigen-solvers, the seeded SplitMix64 generator);
 //! - [`procrustes`]: orthogonal Procrustes in O(3) / SO(3) (alignment and Kendall);
 //! - [`options`]: the one error shape of a bad option and the named option values;
 //! - [`progress`]: the progress-reporting trait of every long entry point;
@@ -55,6 +57,7 @@ pub mod decimate;
 pub mod io;
 pub mod kendall;
 pub mod mesh;
+pub mod optim;
 pub mod param;
 pub mod pipeline;
 #[cfg(feature = "pictures")]
