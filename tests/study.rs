@@ -260,3 +260,29 @@ fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
         .iter()
         .all(|m| m.remesh.as_ref().unwrap().cached));
 }
+
+#[test]
+fn a_failed_members_message_keeps_its_commas_in_the_summary() {
+    let Some(data) =
+        common::shared_data("a_failed_members_message_keeps_its_commas_in_the_summary")
+    else {
+        return;
+    };
+    let d = common::tmpdir("study", "commas");
+    let mut ins: Vec<PathBuf> = inputs(&d).into_iter().take(2).collect();
+    ins.push(data.join("fixtures/negative_cube_open.obj"));
+    let out = d.join("out");
+    let s = study(&ins, &out, &opts(), &Silent).unwrap();
+    let edges =
+        "8 boundary edges: (1, 9), (1, 19), (3, 16), (3, 19), (5, 8), (5, 9), (7, 8), (7, 16)";
+    let cube = &s.shapes[2];
+    assert_eq!(cube.status, "failed");
+    assert!(cube.error.as_deref().unwrap().contains(edges), "{cube:?}");
+    // summary.json holds the message as the library wrote it, commas and all.
+    let j = read_json(&out.join("summary.json"));
+    assert_eq!(j["shapes"][2]["status"], "failed");
+    let e = j["shapes"][2]["error"].as_str().unwrap();
+    assert!(e.contains(edges), "{e}");
+    assert_eq!(Some(e), cube.error.as_deref());
+    assert_eq!(j["shapes"][0]["status"], "ok");
+}

@@ -363,12 +363,7 @@ impl AlignResult {
 impl AlignOptions {
     /// Rejects out-of-range options.
     pub fn validate(&self) -> Result<(), OptionError> {
-        require(
-            self.level <= crate::sphere::icosphere::MAX_LEVEL,
-            "level",
-            self.level,
-            "must be at most 8",
-        )?;
+        crate::sphere::icosphere::require_level("level", self.level)?;
         require(
             self.axes_level <= 6,
             "axes_level",

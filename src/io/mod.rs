@@ -339,6 +339,17 @@ pub(crate) fn one_line(s: &str) -> String {
         .join(" ")
 }
 
+/// A CSV field (RFC 4180): the text as is, or, when it holds a comma, a double quote or a line
+/// break, in double quotes with every double quote doubled. So a message with commas stays
+/// one field of a valid CSV.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 /// Shortens a piece of file content quoted in a message, so that one garbage line cannot make
 /// a message huge.
 pub(crate) fn quote(s: &str) -> String {

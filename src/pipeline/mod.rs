@@ -27,7 +27,6 @@ pub mod chain;
 pub mod recovery;
 pub mod shapes;
 pub mod study;
-mod study_report;
 
 pub use ablation::{
     ablate, ablate_with_progress, load_inputs, Ablation, AblationInput, AblationOptions,

@@ -10,10 +10,23 @@
 use super::SphereError;
 use crate::mesh::geometry::{add, normalize};
 use crate::mesh::Mesh;
+use crate::options::{require, OptionError};
 use std::collections::HashMap;
 
 /// Largest supported level: 10·4^8 + 2 = 655,362 vertices (≈ 30 MB of positions and faces).
 pub const MAX_LEVEL: u32 = 8;
+
+/// Checks an option that names an icosphere level: `level` ≤ [`MAX_LEVEL`], or the
+/// [`OptionError`] `option NAME = L: must be at most 8` (the bound formatted from
+/// [`MAX_LEVEL`], so every stage's message follows the constant).
+pub fn require_level(option: &'static str, level: u32) -> Result<(), OptionError> {
+    require(
+        level <= MAX_LEVEL,
+        option,
+        level,
+        &format!("must be at most {MAX_LEVEL}"),
+    )
+}
 
 /// Number of vertices of the level-`level` icosphere, 10·4^L + 2.
 pub fn icosphere_vertex_count(level: u32) -> usize {

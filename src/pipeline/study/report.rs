@@ -1,9 +1,11 @@
 //! The report of a study: `report.md` and a self-contained `report.html` (no script, no external
-//! style; pictures by relative `<img src>` to the PNGs in the study folder).
+//! style; pictures by relative `<img src>` to the PNGs in the study folder). A section per
+//! picture listed in [`StudySummary::pictures`]: a study that drew none still has its tables.
 
-use super::study::StudySummary;
-use super::PipelineError;
+use super::records::MemberStatus;
+use super::summary::StudySummary;
 use crate::io::atomic::write_atomic;
+use crate::pipeline::PipelineError;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
@@ -22,7 +24,7 @@ fn opt(x: Option<f64>, digits: usize) -> String {
 
 /// Rows of the per-member table: name, status, V, F, energy, flips, max Γ/γ, rotation, remesh
 /// Hausdorff %, < 5° %, time, notes.
-fn member_rows(s: &StudySummary) -> Vec<[String; 12]> {
+fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 12])> {
     s.shapes
         .iter()
         .map(|m| {
@@ -42,9 +44,9 @@ fn member_rows(s: &StudySummary) -> Vec<[String; 12]> {
             if s.reference.as_deref() == Some(m.name.as_str()) {
                 notes.push("the reference".into());
             }
-            [
+            let cells = [
                 m.name.clone(),
-                m.status.clone(),
+                m.status.to_string(),
                 p.map_or("–".into(), |p| p.vertices.to_string()),
                 p.map_or("–".into(), |p| p.faces.to_string()),
                 opt(p.map(|p| p.energy), 4),
@@ -55,7 +57,8 @@ fn member_rows(s: &StudySummary) -> Vec<[String; 12]> {
                 opt(r.and_then(|r| r.below_5deg_percent), 1),
                 format!("{:.2}", m.time_s),
                 notes.join("; "),
-            ]
+            ];
+            (m.status, cells)
         })
         .collect()
 }
@@ -76,8 +79,8 @@ const HEADERS: [&str; 12] = [
 ];
 
 /// Writes `report.md` and `report.html` into `out`.
-pub fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineError> {
-    let failed = s.shapes.iter().filter(|m| m.status != "ok").count();
+pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineError> {
+    let failed = s.shapes.iter().filter(|m| !m.is_ok()).count();
     let rows = member_rows(s);
     let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
     let mut md = String::new();
@@ -100,7 +103,7 @@ pub fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineError> {
     let _ = writeln!(md, "## Members\n");
     let _ = writeln!(md, "| {} |", HEADERS.join(" | "));
     let _ = writeln!(md, "|{}", "---|".repeat(HEADERS.len()));
-    for r in &rows {
+    for (_, r) in &rows {
         let cells: Vec<String> = r.iter().map(|c| c.replace('|', "/")).collect();
         let _ = writeln!(md, "| {} |", cells.join(" | "));
     }
@@ -157,8 +160,8 @@ pub fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineError> {
         let _ = write!(h, "<th>{}</th>", esc(c));
     }
     let _ = writeln!(h, "</tr>");
-    for r in &rows {
-        let class = if r[1] == "ok" { "ok" } else { "failed" };
+    for (status, r) in &rows {
+        let class = status.as_str();
         let _ = write!(h, "<tr class=\"{class}\">");
         for c in r {
             let _ = write!(h, "<td>{}</td>", esc(c));

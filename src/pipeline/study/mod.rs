@@ -1,0 +1,117 @@
+//! A study of a collection of closed genus-0 surfaces, end to end: every member checked,
+//! parametrized, aligned to a reference and remeshed over the icosphere K (the per-member
+//! stages, cached on disk and isolated: a member that fails is listed with its reason and the
+//! study goes on), then over the good members the Kendall distance matrix, the Karcher mean,
+//! tangent PCA, a 2-D map of the distances (classical MDS), the geodesic between the two
+//! farthest members and compatible textures, written as `summary.json`, CSV, meshes, PNGs and a
+//! report (`report.md`, `report.html`).
+//!
+//! The work is split so that a distributed runner can take the parts that scale:
+//! [`study_members`] (the per-member stages), the distance matrix (computed in-process by
+//! [`crate::kendall::pairwise_distances`], or tile by tile elsewhere with
+//! [`crate::kendall::distance_block`], bitwise equal), and [`study_finish`] (statistics,
+//! pictures, report). [`study`] runs the three in-process.
+//!
+//! The files, in the order the data flow (no file uses one after it):
+//! - `options`: [`StudyOptions`];
+//! - `records`: what is recorded of a member ([`MemberRecord`], [`MemberStatus`], the stage
+//!   summaries);
+//! - `members`: the per-member stages read, check, param, align, register, remesh
+//!   ([`study_members`], [`param_cached`], [`Members`]);
+//! - `finish`: the statistics stages (distances CSV, size, mean, PCA, MDS, farthest pair);
+//! - `pictures`: every picture (the only file drawing anything; it returns the files written);
+//! - `summary`: [`StudySummary`] and `summary.json`;
+//! - `report`: `report.md` and `report.html`.
+//!
+//! **Cache** ([`crate::pipeline::cache`]): the parametrization of a member is keyed by the
+//! content hash of its file and the parametrization options; its alignment by its own and the
+//! reference's parametrization keys and the alignment options; its remesh by its
+//! parametrization key, its rotation and K's level. Rerunning a study recomputes nothing that
+//! did not change; changing one file recomputes that member (and, if it is the reference, every
+//! alignment); an interrupted study resumes from the last entry written.
+
+mod finish;
+mod members;
+mod options;
+mod pictures;
+mod records;
+mod report;
+mod summary;
+
+pub use members::{expand_inputs, param_cached, study_members, Members, ParamCached};
+pub use options::StudyOptions;
+pub use records::{AlignSummary, MemberRecord, MemberStatus, ParamSummary, RemeshSummary};
+pub use summary::{PcaSummary, StudySummary};
+
+use super::PipelineError;
+use crate::progress::Progress;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The statistics, pictures and report of a study over the good `members`, given their distance
+/// matrix `distances` (over `members.names()`; from [`crate::kendall::pairwise_distances`] or
+/// assembled from [`crate::kendall::distance_block`] tiles). Writes `summary.json`,
+/// `distances.csv`, `mean.obj`, `mean.npy`, the PNGs, `report.md` and `report.html` into `out`.
+/// Progress: the phases "statistics" and "pictures". Errors: fewer than two good members
+/// ([`PipelineError::TooFewInputs`], after writing a summary of the members).
+pub fn study_finish(
+    out: &Path,
+    opts: &StudyOptions,
+    members: &Members,
+    distances: Vec<Vec<f64>>,
+    progress: &dyn Progress,
+) -> Result<StudySummary, PipelineError> {
+    let n = members.good.len();
+    if n < 2 {
+        summary::write_members_summary(out, members, opts, &distances)?;
+        return Err(PipelineError::TooFewInputs {
+            given: n,
+            needed: 2,
+        });
+    }
+    let mut times = members.times.clone();
+    progress.begin("statistics", None);
+    let t = Instant::now();
+    let stats = finish::statistics(out, opts.group, members, &distances)?;
+    times.push(("statistics".to_string(), t.elapsed().as_secs_f64()));
+    progress.end();
+
+    progress.begin("pictures", None);
+    let t = Instant::now();
+    let pictures = pictures::draw_all(out, opts, members, &stats, &distances)?;
+    times.push(("pictures".to_string(), t.elapsed().as_secs_f64()));
+    progress.end();
+
+    let summary = summary::summarize(opts, members, distances, stats, pictures, times);
+    report::write_report(out, &summary)?;
+    summary::write_summary(out, &summary)?;
+    Ok(summary)
+}
+
+/// The whole study in-process: [`study_members`], the distance matrix
+/// ([`crate::kendall::pairwise_distances`], Riemannian, in the study's group; phase
+/// "distances"), [`study_finish`].
+pub fn study(
+    inputs: &[PathBuf],
+    out: &Path,
+    opts: &StudyOptions,
+    progress: &dyn Progress,
+) -> Result<StudySummary, PipelineError> {
+    let mut members = study_members(inputs, out, opts, progress)?;
+    let t = Instant::now();
+    progress.begin("distances", None);
+    let d = if members.clouds.len() >= 2 {
+        crate::kendall::pairwise_distances(
+            &members.clouds,
+            opts.group,
+            crate::kendall::Kind::Riemannian,
+        )?
+    } else {
+        Vec::new()
+    };
+    progress.end();
+    members
+        .times
+        .push(("distances".to_string(), t.elapsed().as_secs_f64()));
+    study_finish(out, opts, &members, d, progress)
+}

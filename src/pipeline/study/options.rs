@@ -1,0 +1,81 @@
+//! The options of a study ([`StudyOptions`]): K's level, the reference, the shape-space group,
+//! the members processed at once, the per-member stages' options and what the finish pictures;
+//! with their check before any work.
+
+use crate::align::AlignOptions;
+use crate::options::{require, OptionError};
+use crate::param::ParamOptions;
+use crate::procrustes::Group;
+use crate::register::group::GroupOptions;
+use serde::{Deserialize, Serialize};
+
+/// Options of a study.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StudyOptions {
+    /// Level L of the icosphere K the members are remeshed over. Default 5 (10,242 points, where
+    /// the alignment was evaluated; Hausdorff 0.06–3.3 % of the diagonal on the shared meshes).
+    pub level: u32,
+    /// The member every other is aligned to, by name (file stem) or path. Default: the first
+    /// member that parametrizes.
+    pub reference: Option<String>,
+    /// Group quotiented out in shape space (default O(3), as Mio, Bowers et al.).
+    pub group: Group,
+    /// Members processed at once (each stage's members in parallel); 0 = one per worker thread.
+    /// Default 0. Results do not depend on it.
+    pub jobs: usize,
+    /// Parametrization options (default [`crate::pipeline::chain::family_param_options`]: the
+    /// pure log² energy, whose maps of different poses correspond).
+    pub param: ParamOptions,
+    /// Alignment options (default [`AlignOptions::default`]); the normal fields are matched on
+    /// K of level `min(level, align.level)`.
+    pub align: AlignOptions,
+    /// Principal modes pictured (default 3).
+    pub pca_modes: usize,
+    /// Frames of the geodesic between the two farthest members (default 5).
+    pub geodesic_frames: usize,
+    /// Compute the remesh quality (Hausdorff distance, slivers) of every member (default true:
+    /// 0.1–0.3 s per member at level 5).
+    pub quality: bool,
+    /// Groupwise registration of the aligned members before they are remeshed
+    /// ([`crate::register::group`]: every member registered to the family's evolving Karcher
+    /// mean over K; its K level is set to `level`). Default `None`: the rigid alignment only.
+    /// The registered maps are cached under the keys of every good member and the options, so
+    /// a change of one member registers the family again.
+    pub register: Option<GroupOptions>,
+}
+
+impl Default for StudyOptions {
+    fn default() -> Self {
+        StudyOptions {
+            level: 5,
+            reference: None,
+            group: Group::O3,
+            jobs: 0,
+            param: crate::pipeline::chain::family_param_options(),
+            align: AlignOptions::default(),
+            pca_modes: 3,
+            geodesic_frames: 5,
+            quality: true,
+            register: None,
+        }
+    }
+}
+
+impl StudyOptions {
+    /// Rejects out-of-range options (before any work): `level` above
+    /// [`crate::sphere::icosphere::MAX_LEVEL`], fewer than 2 geodesic frames, and the
+    /// parametrization's and alignment's own checks.
+    pub fn validate(&self) -> Result<(), OptionError> {
+        crate::sphere::icosphere::require_level("level", self.level)?;
+        require(
+            self.geodesic_frames >= 2,
+            "geodesic_frames",
+            self.geodesic_frames,
+            "must be at least 2",
+        )?;
+        self.param.validate()?;
+        self.align.validate()?;
+        Ok(())
+    }
+}

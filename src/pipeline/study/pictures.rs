@@ -1,0 +1,252 @@
+//! Every picture of a study, and nothing else of it: the members textured through K
+//! (`thumbnails.png`), the distance heat map (`distances.png`), the MDS map (`mds.png`), the
+//! mean (`mean.png`), the principal modes and their variance (`pca_modes.png`,
+//! `pca_variance.png`) and the geodesic between the two farthest members (`geodesic.png`).
+//! All calls into [`crate::plot`], [`crate::render`] and [`crate::texture`] of the study are
+//! here; each function returns the pictures it wrote (relative to the study folder), so the
+//! report lists exactly those.
+
+use super::finish::Statistics;
+use super::members::Members;
+use super::options::StudyOptions;
+use crate::mesh::Mesh;
+use crate::options::OptionError;
+use crate::pipeline::PipelineError;
+use crate::plot::{BarChart, HeatMap, LegendPosition, ScatterChart, ScatterSeries};
+use crate::render::{render, Panel, RenderOptions, View};
+use crate::texture::{textured_mesh, Texture, TexturedMesh};
+use std::path::Path;
+
+/// What every picture shares: the study folder, the options, the members, the statistics and
+/// the checkerboard through K.
+struct Painter<'a> {
+    out: &'a Path,
+    opts: &'a StudyOptions,
+    members: &'a Members,
+    stats: &'a Statistics,
+    /// The checkerboard texture.
+    tex: Texture,
+    /// K's texture coordinates and their faces.
+    uvs: Vec<[f64; 2]>,
+    uv_faces: Vec<[u32; 3]>,
+}
+
+/// A texture error as the study reports it (an option error on `texture`).
+fn texture_err(value: &str, e: impl std::fmt::Display) -> PipelineError {
+    PipelineError::Option(OptionError::new("texture", value, e.to_string()))
+}
+
+impl Painter<'_> {
+    /// `points` (over K, at the mean size) textured with the checkerboard, labelled.
+    fn textured(&self, points: &[[f64; 3]], label: String) -> Result<Panel, PipelineError> {
+        let mesh = Mesh::new(points.to_vec(), self.members.k.faces().to_vec())?;
+        let tm = TexturedMesh::new(mesh, self.uvs.clone(), self.uv_faces.clone())
+            .map_err(|e| texture_err("K", e))?;
+        Ok(Panel::textured(tm, self.tex.clone()).labelled(label))
+    }
+
+    /// A pre-shape at the mean size.
+    fn scaled(&self, shape: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let size = self.stats.size;
+        shape.iter().map(|q| q.map(|x| x * size)).collect()
+    }
+
+    /// Renders `panels` to `out/file` with `opts` (the study's view and fill), returning `file`.
+    fn render_png(
+        &self,
+        file: &str,
+        panels: &[Panel],
+        opts: RenderOptions,
+    ) -> Result<String, PipelineError> {
+        let opts = RenderOptions {
+            fill: 0.8,
+            view: View::default(),
+            ..opts
+        };
+        render(panels, &opts)?
+            .image
+            .write_png(&self.out.join(file))?;
+        Ok(file.to_string())
+    }
+
+    /// Every member textured through K (one checkerboard: squares on corresponding parts),
+    /// optimally aligned onto the mean (in the study's group) at the mean size, in a grid.
+    fn thumbnails(&self) -> Result<String, PipelineError> {
+        let n = self.stats.names.len();
+        let cols = (n as f64).sqrt().ceil() as u32;
+        let rows = (n as u32).div_ceil(cols);
+        let panels: Vec<Panel> = self
+            .members
+            .clouds
+            .iter()
+            .zip(&self.stats.names)
+            .map(|(c, nm)| {
+                let (q, _) =
+                    crate::kendall::aligned_preshape(&self.stats.mean.mean, c, self.opts.group)?;
+                self.textured(&self.scaled(&q), nm.clone())
+            })
+            .collect::<Result<_, _>>()?;
+        let opts = RenderOptions {
+            width: 240 * cols,
+            height: 240 * rows,
+            columns: Some(cols),
+            ..RenderOptions::default()
+        };
+        self.render_png("thumbnails.png", &panels, opts)
+    }
+
+    /// The distance heat map.
+    fn distances(&self, distances: &[Vec<f64>]) -> Result<String, PipelineError> {
+        let n = self.stats.names.len();
+        let mut hm = HeatMap::new(
+            format!("Kendall distance ρ ({}), {} shapes", self.opts.group, n),
+            self.stats.names.clone(),
+            distances.to_vec(),
+        );
+        hm.value_label = "ρ (rad)".into();
+        hm.write_png(
+            &self.out.join("distances.png"),
+            (300 + 28 * n as u32).clamp(400, 1600),
+        )?;
+        Ok("distances.png".to_string())
+    }
+
+    /// The 2-D MDS map, one labelled point per member.
+    fn mds(&self) -> Result<String, PipelineError> {
+        let mut sc = ScatterChart::new("Classical MDS of the distances");
+        sc.x_label = "MDS 1".into();
+        sc.y_label = "MDS 2".into();
+        let mut series = ScatterSeries::new(
+            "members",
+            self.stats
+                .mds
+                .points
+                .iter()
+                .map(|p| (p[0], p.get(1).copied().unwrap_or(0.0)))
+                .collect(),
+        );
+        series.labels = self.stats.names.clone();
+        sc.series.push(series);
+        sc.legend = LegendPosition::Hidden;
+        sc.write_png(&self.out.join("mds.png"), 900, 700)?;
+        Ok("mds.png".to_string())
+    }
+
+    /// The Karcher mean, untextured.
+    fn mean(&self) -> Result<String, PipelineError> {
+        let panel = Panel::new(self.stats.mean_mesh.clone()).labelled("Karcher mean");
+        let opts = RenderOptions {
+            width: 400,
+            height: 400,
+            ..RenderOptions::default()
+        };
+        self.render_png("mean.png", &[panel], opts)
+    }
+
+    /// The first `modes` principal modes at −2σ, the mean and +2σ, one row per mode.
+    fn pca_modes(&self, modes: usize) -> Result<String, PipelineError> {
+        let mut panels = Vec::new();
+        for j in 0..modes {
+            for t in [-2.0, 0.0, 2.0] {
+                let shape = if t == 0.0 {
+                    self.stats.mean.mean.clone()
+                } else {
+                    self.stats.pca.mode_shape(j, t)?
+                };
+                let label = if t == 0.0 {
+                    format!("mode {} mean", j + 1)
+                } else {
+                    format!("mode {} {t:+}σ", j + 1)
+                };
+                panels.push(self.textured(&self.scaled(&shape), label)?);
+            }
+        }
+        let opts = RenderOptions {
+            width: 3 * 260,
+            height: 260 * modes as u32,
+            columns: Some(3),
+            same_scale: true,
+            ..RenderOptions::default()
+        };
+        self.render_png("pca_modes.png", &panels, opts)
+    }
+
+    /// The variance explained per mode and cumulated, in percent.
+    fn pca_variance(&self) -> Result<String, PipelineError> {
+        let explained = &self.stats.pca.explained;
+        let cats: Vec<String> = (1..=explained.len()).map(|j| j.to_string()).collect();
+        let cats_ref: Vec<&str> = cats.iter().map(String::as_str).collect();
+        let each: Vec<f64> = explained.iter().map(|e| 100.0 * e).collect();
+        let cum: Vec<f64> = self.stats.cumulative.iter().map(|e| 100.0 * e).collect();
+        let mut bc = BarChart::categories(
+            "variance explained per mode",
+            &cats_ref,
+            &[("per mode", &each), ("cumulative", &cum)],
+        );
+        bc.x_label = "mode".into();
+        bc.y_label = "% of the total variance".into();
+        bc.legend = LegendPosition::UpperLeft;
+        bc.write_png(&self.out.join("pca_variance.png"), 800, 450)?;
+        Ok("pca_variance.png".to_string())
+    }
+
+    /// The geodesic between members `a` and `b` in `geodesic_frames` frames.
+    fn geodesic(&self, a: usize, b: usize) -> Result<String, PipelineError> {
+        let clouds = &self.members.clouds;
+        let g = crate::kendall::geodesic(&clouds[a], &clouds[b], self.opts.group)?;
+        let frames = g.frames(self.opts.geodesic_frames);
+        let last = (frames.len() - 1).max(1) as f64;
+        let panels: Vec<Panel> = frames
+            .iter()
+            .enumerate()
+            .map(|(i, f)| self.textured(&self.scaled(f), format!("t = {:.2}", i as f64 / last)))
+            .collect::<Result<_, _>>()?;
+        let opts = RenderOptions {
+            width: 240 * panels.len() as u32,
+            height: 260,
+            same_scale: true,
+            ..RenderOptions::default()
+        };
+        self.render_png("geodesic.png", &panels, opts)
+    }
+}
+
+/// Draws every picture of a study into `out` from its good `members`, their `distances` and
+/// `stats`, in order: thumbnails, distances, MDS, mean, (with modes) PCA modes and variance,
+/// (with a farthest pair) geodesic. Returns the files written, relative to `out`.
+pub(super) fn draw_all(
+    out: &Path,
+    opts: &StudyOptions,
+    members: &Members,
+    stats: &Statistics,
+    distances: &[Vec<f64>],
+) -> Result<Vec<String>, PipelineError> {
+    let k = &members.k;
+    let tex = Texture::from_arg("checkerboard").map_err(|e| texture_err("checkerboard", e))?;
+    let (k_tex, _) = textured_mesh(k, k.positions()).map_err(|e| texture_err("K", e))?;
+    let (_, uvs, uv_faces) = k_tex.into_parts();
+    let p = Painter {
+        out,
+        opts,
+        members,
+        stats,
+        tex,
+        uvs,
+        uv_faces,
+    };
+    let mut pictures = vec![
+        p.thumbnails()?,
+        p.distances(distances)?,
+        p.mds()?,
+        p.mean()?,
+    ];
+    let modes = opts.pca_modes.min(stats.pca.modes.len());
+    if modes > 0 {
+        pictures.push(p.pca_modes(modes)?);
+        pictures.push(p.pca_variance()?);
+    }
+    if let Some((a, b, _)) = stats.far {
+        pictures.push(p.geodesic(a, b)?);
+    }
+    Ok(pictures)
+}
