@@ -263,14 +263,15 @@ fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
 
 #[test]
 fn a_failed_members_message_keeps_its_commas_in_the_summary() {
-    let Some(data) =
-        common::shared_data("a_failed_members_message_keeps_its_commas_in_the_summary")
+    // Two good members and an open cube, whose message lists its boundary edges as `(a, b)`.
+    let test = "a_failed_members_message_keeps_its_commas_in_the_summary";
+    let Some(cube) = common::shared_data(test).map(|p| p.join("fixtures/negative_cube_open.obj"))
     else {
         return;
     };
     let d = common::tmpdir("study", "commas");
     let mut ins: Vec<PathBuf> = inputs(&d).into_iter().take(2).collect();
-    ins.push(data.join("fixtures/negative_cube_open.obj"));
+    ins.push(cube);
     let out = d.join("out");
     let s = study(&ins, &out, &opts(), &Silent).unwrap();
     let edges =
