@@ -91,19 +91,6 @@ impl Image {
         }
         out
     }
-
-    /// The pixel buffer has `3·W·H` bytes and the size is in range.
-    pub(super) fn check(&self) -> Result<(), TextureError> {
-        check_size(self.width, self.height)?;
-        if self.rgb.len() != 3 * self.width as usize * self.height as usize {
-            return Err(TextureError::InvalidImage {
-                width: u64::from(self.width),
-                height: u64::from(self.height),
-                message: format!("pixel buffer has {} bytes, expected 3·W·H", self.rgb.len()),
-            });
-        }
-        Ok(())
-    }
 }
 
 pub(super) fn check_size(width: u32, height: u32) -> Result<(), TextureError> {

@@ -10,14 +10,18 @@
 //! lines, optional `vn` lines, `usemtl`, and `f v/vt` or `f v/vt/vn` corners). Each file is
 //! written atomically, in this order, so an OBJ never refers to a missing file.
 
+#[cfg(feature = "pictures")]
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "pictures")]
 use super::image::Image;
 use super::seam::TexturedMesh;
 use super::TextureError;
+#[cfg(feature = "pictures")]
 use crate::io::atomic::write_atomic;
 use crate::io::{build_mesh, check_not_empty, decode_text, numbered_lines, quote, IoError};
+#[cfg(feature = "pictures")]
 use crate::mesh::geometry::vertex_normals;
 use crate::mesh::Mesh;
 

@@ -10,6 +10,19 @@ use crate::io::atomic::write_atomic;
 use crate::io::IoError;
 
 impl Image {
+    /// The pixel buffer has `3·W·H` bytes and the size is in range.
+    fn check(&self) -> Result<(), TextureError> {
+        check_size(self.width, self.height)?;
+        if self.rgb.len() != 3 * self.width as usize * self.height as usize {
+            return Err(TextureError::InvalidImage {
+                width: u64::from(self.width),
+                height: u64::from(self.height),
+                message: format!("pixel buffer has {} bytes, expected 3·W·H", self.rgb.len()),
+            });
+        }
+        Ok(())
+    }
+
     /// Reads a PNG of any colour type and bit depth (palette and grey expanded, 16-bit reduced
     /// to 8, alpha dropped: composited over nothing, i.e. ignored).
     pub fn read_png(path: &Path) -> Result<Self, TextureError> {

@@ -169,7 +169,17 @@ impl Texture {
         if !is_png {
             return Err(TextureError::UnknownTexture(arg.to_string()));
         }
-        Ok(Texture::Image(Image::read_png(path)?))
+        #[cfg(feature = "pictures")]
+        {
+            Ok(Texture::Image(Image::read_png(path)?))
+        }
+        #[cfg(not(feature = "pictures"))]
+        {
+            Err(TextureError::Png {
+                path: path.to_path_buf(),
+                message: "reading a PNG texture needs the library's `pictures` feature".into(),
+            })
+        }
     }
 
     /// Colour at texture coordinates (u, v), channels in [0, 255].
