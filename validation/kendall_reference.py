@@ -4,7 +4,7 @@
 Usage (from the repository root; ~5 s, writes ~95 MB):
     GEOMSTATS_BACKEND=numpy python validation/kendall_reference.py [--out OUT_DIR | OUT_DIR]
 
-OUT_DIR defaults to validation/out/kendall/ (git ignores validation/out). The Rust integration test tests/kendall.rs reads it (or the folder named
+OUT_DIR defaults to validation/out/kendall/ (git ignores validation/out). The Rust integration test tests/suite/kendall.rs reads it (or the folder named
 by SPHERESHAPE_KENDALL_REFERENCE) and compares; it skips when the folder is absent, and fails then
 when SPHERESHAPE_REQUIRE_REFERENCE=1.
 

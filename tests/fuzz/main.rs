@@ -17,7 +17,7 @@
 //! once the reader is fixed.
 
 mod alloc;
-#[path = "../common/mod.rs"]
+#[path = "../suite/common.rs"]
 mod common;
 mod mutate;
 mod targets;

@@ -1,0 +1,25 @@
+//! The integration tests, as one test binary: one compilation and one link against the
+//! library instead of one per file. Each file is a module named as the file; run one with
+//! `cargo test --release --test suite MODULE::` (e.g. `cargo test --release --test suite param::`).
+//! The fuzzing (tests/fuzz) stays its own binary, because it installs a counting allocator.
+
+#[macro_use]
+mod common;
+mod align;
+mod check_inputs;
+mod cli;
+mod decimation;
+mod io_formats;
+mod kendall;
+mod param;
+mod pictures;
+mod plot;
+mod properties;
+mod reference_check;
+mod register;
+mod remesh;
+mod render;
+mod snapshots;
+mod study;
+mod texture;
+mod wording;

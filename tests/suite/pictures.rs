@@ -1,0 +1,478 @@
+//! Pictures of the shape-space subcommands (`geodesic` strip and textured frames, `pca`
+//! modes.png and variance.png, `mean --png`), checked by image sizes, per-panel coverage and
+//! the UVs of the textured frames against K's sphere points; errors of `--texture` on shapes
+//! that are not remeshed over K.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sphereshape::io::{read_npy_points, write_mesh, write_npy_positions};
+use sphereshape::mesh::Mesh;
+use sphereshape::sphere::icosphere::icosphere;
+use sphereshape::texture::seam::POLE_EPS;
+use sphereshape::texture::{read_textured_obj, uv_to_sphere, Image};
+
+const BG: [u8; 3] = [255, 255, 255];
+
+/// K of `level` deformed into a bumpy ellipsoid with axes `ax` and bump amplitude `bump`: a
+/// shape over K (K's vertex order and faces).
+fn k_shape(level: u32, ax: [f64; 3], bump: f64) -> Mesh {
+    let k = icosphere(level).unwrap();
+    let pos = k
+        .positions()
+        .iter()
+        .map(|p| {
+            let r = 1.0 + bump * (3.0 * p[0]).sin() * (2.0 * p[1]).cos();
+            [ax[0] * r * p[0], ax[1] * r * p[1], ax[2] * r * p[2]]
+        })
+        .collect();
+    k.with_positions(pos).unwrap()
+}
+
+fn save(dir: &Path, name: &str, m: &Mesh) -> PathBuf {
+    let p = dir.join(name);
+    write_mesh(&p, m).unwrap();
+    p
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    assert!(
+        o.status.success(),
+        "{:?} failed: {}",
+        cmd,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Exit code 2 with exactly one line on stderr containing `needle`, and no panic (progress
+/// lines off: `--quiet`).
+fn assert_one_line_error(cmd: &mut Command, needle: &str) {
+    let o = cmd.arg("--quiet").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "`{needle}` not in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// Non-background pixels of the rectangle (x, y, w, h).
+fn covered(img: &Image, r: [u32; 4]) -> usize {
+    let mut n = 0;
+    for y in r[1]..r[1] + r[3] {
+        for x in r[0]..r[0] + r[2] {
+            if img.get(x, y).unwrap() != BG {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// Mean colour of the non-background pixels of a rectangle.
+fn mean_color(img: &Image, r: [u32; 4]) -> [f64; 3] {
+    let (mut acc, mut n) = ([0.0; 3], 0.0);
+    for y in r[1]..r[1] + r[3] {
+        for x in r[0]..r[0] + r[2] {
+            let c = img.get(x, y).unwrap();
+            if c != BG {
+                acc = [0, 1, 2].map(|i| acc[i] + f64::from(c[i]));
+                n += 1.0;
+            }
+        }
+    }
+    acc.map(|a| a / n)
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+/// Every panel of a `cols × rows` grid of a `w × h` picture covers more than 1 % of its pixels.
+fn assert_every_panel_covered(img: &Image, cols: u32, rows: u32) {
+    let rects =
+        sphereshape::render::grid_layout((cols * rows) as usize, Some(cols), img.width, img.height);
+    for (i, r) in rects.iter().enumerate() {
+        let c = covered(img, *r);
+        assert!(
+            c as f64 > 0.01 * f64::from(r[2] * r[3]),
+            "panel {i} covers only {c} pixels"
+        );
+    }
+}
+
+#[test]
+fn geodesic_strip_has_one_covered_panel_per_frame_at_one_scale() {
+    let d = crate::common::tmpdir("pictures", "strip");
+    let a = save(&d, "a.obj", &k_shape(3, [1.0, 0.6, 0.4], 0.1));
+    let b = save(&d, "b.obj", &k_shape(3, [0.5, 1.0, 0.7], -0.15));
+    let out = d.join("geo");
+    run_ok(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&a, &b])
+            .args(["--frames", "4", "--view", "-20,35", "-o"])
+            .arg(&out),
+    );
+    let img = Image::read_png(&out.join("strip.png")).unwrap();
+    // Default: 320 × 320 per panel, one row.
+    assert_eq!((img.width, img.height), (4 * 320, 320));
+    assert_every_panel_covered(&img, 4, 1);
+    let g = json(&out.join("stats.json"));
+    let panels = g["strip"]["panels"].as_array().unwrap();
+    assert_eq!(panels.len(), 4);
+    let radius: Vec<f64> = panels
+        .iter()
+        .map(|p| p["radius"].as_f64().unwrap())
+        .collect();
+    assert!(radius.iter().all(|r| *r == radius[0]), "{radius:?}");
+    assert_eq!(g["strip"]["textured"], false);
+    // The frames differ, so do their panels.
+    let rects = sphereshape::render::grid_layout(4, Some(4), img.width, img.height);
+    assert_ne!(covered(&img, rects[0]), covered(&img, rects[3]));
+
+    // --size is the whole picture, as in `render`.
+    let out2 = d.join("geo2");
+    run_ok(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&a, &b])
+            .args(["--frames", "5", "--size", "500x120", "-o"])
+            .arg(&out2),
+    );
+    let img = Image::read_png(&out2.join("strip.png")).unwrap();
+    assert_eq!((img.width, img.height), (500, 120));
+    assert_every_panel_covered(&img, 5, 1);
+}
+
+#[test]
+fn geodesic_texture_writes_obj_mtl_png_per_frame_with_uvs_of_k() {
+    let d = crate::common::tmpdir("pictures", "texture");
+    let level = 3;
+    let a = save(&d, "a.obj", &k_shape(level, [1.0, 0.6, 0.4], 0.1));
+    let b = save(&d, "b.obj", &k_shape(level, [0.5, 1.0, 0.7], -0.15));
+    let out = d.join("geo");
+    run_ok(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&a, &b])
+            .args([
+                "--frames",
+                "3",
+                "--texture",
+                "checkerboard",
+                "--resolution",
+                "64x32",
+                "-o",
+            ])
+            .arg(&out),
+    );
+    let k = icosphere(level).unwrap();
+    for i in 0..3 {
+        let obj = out.join(format!("frame_{i:03}.obj"));
+        let png = out.join(format!("frame_{i:03}_texture.png"));
+        assert!(out.join(format!("frame_{i:03}.mtl")).is_file());
+        let tex = Image::read_png(&png).unwrap();
+        assert_eq!((tex.width, tex.height), (64, 32));
+        let t = read_textured_obj(&obj).unwrap();
+        assert_eq!(t.texture.as_deref(), Some(png.as_path()));
+        let tm = t.textured.expect("frame has vt");
+        assert_eq!(tm.mesh().faces(), k.faces());
+        // Frame positions are the pre-shape of the npy, scaled.
+        let pre = read_npy_points(&out.join(format!("frame_{i:03}.npy"))).unwrap();
+        let s = tm.mesh().positions()[0][0] / pre[0][0];
+        for (p, q) in tm.mesh().positions().iter().zip(&pre) {
+            for c in 0..3 {
+                assert!((p[c] - s * q[c]).abs() <= 1e-12 * s.abs(), "{p:?} {q:?}");
+            }
+        }
+        // Every corner's UV maps back to K's point of its vertex (u up to whole turns; at a
+        // pole vertex u is a convention, only v counts).
+        let mut checked = 0;
+        for (f, face) in k.faces().iter().enumerate() {
+            for (c, &v) in face.iter().enumerate() {
+                let kp = k.positions()[v as usize];
+                let uv = tm.corner_uvs(f)[c];
+                let back = uv_to_sphere(uv);
+                if kp[0].hypot(kp[1]) <= POLE_EPS {
+                    assert!((back[2] - kp[2]).abs() < 1e-12);
+                } else {
+                    let e = (0..3).map(|j| (back[j] - kp[j]).abs()).fold(0.0, f64::max);
+                    assert!(
+                        e < 1e-12,
+                        "face {f} corner {c}: {uv:?} -> {back:?}, K {kp:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 3 * k.num_faces() - 20);
+    }
+    let g = json(&out.join("stats.json"));
+    assert_eq!(g["strip"]["textured"], true);
+    assert_eq!(g["k_level"], level);
+    let img = Image::read_png(&out.join("strip.png")).unwrap();
+    assert_every_panel_covered(&img, 3, 1);
+    // Textured: the checkerboard's two colours show up, not one shaded grey-blue.
+    let rects = sphereshape::render::grid_layout(3, Some(3), img.width, img.height);
+    let mut hues = std::collections::BTreeSet::new();
+    for y in rects[0][1]..rects[0][1] + rects[0][3] {
+        for x in rects[0][0]..rects[0][0] + rects[0][2] {
+            let c = img.get(x, y).unwrap();
+            if c != BG {
+                hues.insert(c[0] > c[2]);
+            }
+        }
+    }
+    assert_eq!(hues.len(), 2, "expected warm and cold squares");
+}
+
+#[test]
+fn texture_on_shapes_not_over_k_is_a_one_line_error() {
+    let d = crate::common::tmpdir("pictures", "not_k");
+    // An octahedron pair: 6 vertices, no icosphere level has 6.
+    let oct = |s: f64| {
+        Mesh::new(
+            vec![
+                [s, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, -0.5, 0.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, -2.0 * s],
+            ],
+            vec![
+                [0, 2, 4],
+                [2, 1, 4],
+                [1, 3, 4],
+                [3, 0, 4],
+                [2, 0, 5],
+                [1, 2, 5],
+                [3, 1, 5],
+                [0, 3, 5],
+            ],
+        )
+        .unwrap()
+    };
+    let a = save(&d, "a.obj", &oct(1.0));
+    let b = save(&d, "b.obj", &oct(1.7));
+    assert_one_line_error(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&a, &b])
+            .args(["--texture", "latlong", "-o"])
+            .arg(d.join("x")),
+        "6 points",
+    );
+    assert!(!d.join("x/frame_000.obj").exists());
+    // Without --texture the same shapes get their strip.
+    run_ok(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&a, &b])
+            .arg("-o")
+            .arg(d.join("y")),
+    );
+    assert!(d.join("y/strip.png").is_file());
+
+    // K's vertex count but other faces (each face's corners rotated).
+    let k = k_shape(1, [1.0, 0.7, 0.5], 0.0);
+    let rot: Vec<[u32; 3]> = k.faces().iter().map(|f| [f[1], f[2], f[0]]).collect();
+    let k2 = Mesh::new(k.positions().to_vec(), rot).unwrap();
+    let a = save(&d, "ka.obj", &k2);
+    let b = save(
+        &d,
+        "kb.obj",
+        &k2.with_positions(k_shape(1, [0.6, 1.0, 0.5], 0.1).positions().to_vec())
+            .unwrap(),
+    );
+    assert_one_line_error(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&a, &b])
+            .args(["--texture", "checkerboard", "-o"])
+            .arg(d.join("z")),
+        "not its faces",
+    );
+
+    // .npy clouds over K without faces: told to give --template.
+    let (pa, pb) = (d.join("a.npy"), d.join("b.npy"));
+    write_npy_positions(&pa, k.positions()).unwrap();
+    write_npy_positions(&pb, k_shape(1, [0.6, 1.0, 0.5], 0.1).positions()).unwrap();
+    assert_one_line_error(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&pa, &pb])
+            .args(["--texture", "checkerboard", "-o"])
+            .arg(d.join("w")),
+        "--template",
+    );
+    // ... and given one, it works.
+    let kt = save(&d, "k1.obj", &icosphere(1).unwrap());
+    run_ok(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&pa, &pb])
+            .arg("--template")
+            .arg(&kt)
+            .args([
+                "--frames",
+                "2",
+                "--texture",
+                "octants",
+                "--resolution",
+                "32x16",
+                "-o",
+            ])
+            .arg(d.join("v")),
+    );
+    assert!(d.join("v/frame_001_texture.png").is_file());
+    // An unknown texture is an error too, before any output.
+    assert_one_line_error(
+        crate::common::bin()
+            .arg("geodesic")
+            .args([&pa, &pb])
+            .args(["--texture", "nope", "-o"])
+            .arg(d.join("u")),
+        "unknown texture",
+    );
+}
+
+#[test]
+fn pca_writes_modes_png_with_one_row_per_mode_and_variance_png() {
+    let d = crate::common::tmpdir("pictures", "pca");
+    let inputs: Vec<PathBuf> = (0..5)
+        .map(|i| {
+            let t = i as f64 / 4.0;
+            let m = k_shape(2, [1.0 + 0.3 * t, 0.7 - 0.2 * t * t, 0.5], 0.2 * (t - 0.5));
+            save(&d, &format!("s{i}.obj"), &m)
+        })
+        .collect();
+    let out = d.join("pca");
+    run_ok(
+        crate::common::bin()
+            .arg("pca")
+            .args(&inputs)
+            .args(["--modes", "2", "--steps=-2,2", "--size", "600x400", "-o"])
+            .arg(&out),
+    );
+    let img = Image::read_png(&out.join("modes.png")).unwrap();
+    assert_eq!((img.width, img.height), (600, 400));
+    assert_every_panel_covered(&img, 3, 2);
+    let j = json(&out.join("stats.json"));
+    assert_eq!(j["picture_steps"], serde_json::json!([-2.0, 0.0, 2.0]));
+    assert_eq!(j["picture_size"], serde_json::json!([600, 400]));
+    // The middle column is the mean in every row; the ends differ from it.
+    let rects = sphereshape::render::grid_layout(6, Some(3), 600, 400);
+    assert_eq!(covered(&img, rects[1]), covered(&img, rects[4]));
+    assert_ne!(covered(&img, rects[0]), covered(&img, rects[1]));
+    let v = Image::read_png(&out.join("variance.png")).unwrap();
+    assert_eq!((v.width, v.height), (800, 500));
+
+    // Default size: 320 per panel; 3 modes -> 3 rows of 5 columns (-2, -1, 0, 1, 2).
+    let out = d.join("pca3");
+    run_ok(
+        crate::common::bin()
+            .arg("pca")
+            .args(&inputs)
+            .args(["--modes", "3", "--steps=-2,-1,1,2", "-o"])
+            .arg(&out),
+    );
+    let img = Image::read_png(&out.join("modes.png")).unwrap();
+    assert_eq!((img.width, img.height), (5 * 320, 3 * 320));
+    assert_every_panel_covered(&img, 5, 3);
+}
+
+#[test]
+fn mean_png_shows_the_aligned_inputs_then_the_mean_in_its_own_colour() {
+    let d = crate::common::tmpdir("pictures", "mean");
+    let inputs: Vec<PathBuf> = (0..3)
+        .map(|i| {
+            let t = f64::from(i);
+            save(
+                &d,
+                &format!("s{i}.obj"),
+                &k_shape(2, [1.0 + 0.2 * t, 0.7, 0.5 - 0.1 * t], 0.05 * t),
+            )
+        })
+        .collect();
+    let png = d.join("mean.png");
+    run_ok(
+        crate::common::bin()
+            .arg("mean")
+            .args(&inputs)
+            .arg("-o")
+            .arg(d.join("mean.obj"))
+            .arg("--png")
+            .arg(&png),
+    );
+    let img = Image::read_png(&png).unwrap();
+    assert_eq!((img.width, img.height), (4 * 320, 320));
+    assert_every_panel_covered(&img, 4, 1);
+    let rects = sphereshape::render::grid_layout(4, Some(4), img.width, img.height);
+    let first = mean_color(&img, rects[0]);
+    let last = mean_color(&img, rects[3]);
+    assert!(first[2] > first[0], "inputs are blue-grey: {first:?}");
+    assert!(last[0] > last[2], "the mean is warm: {last:?}");
+    // The mean is drawn at the inputs' scale: its coverage lies within theirs.
+    let c: Vec<usize> = rects.iter().map(|r| covered(&img, *r)).collect();
+    let (lo, hi) = (c[..3].iter().min().unwrap(), c[..3].iter().max().unwrap());
+    assert!(
+        c[3] as f64 >= 0.8 * *lo as f64 && c[3] as f64 <= 1.2 * *hi as f64,
+        "{c:?}"
+    );
+    assert_eq!(json(&d.join("mean.json"))["png"], png.display().to_string());
+
+    // .npy in, .npy out: no --template needed.
+    let npys: Vec<PathBuf> = inputs
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let q = d.join(format!("s{i}.npy"));
+            let m = sphereshape::io::read_mesh(p).unwrap().mesh;
+            write_npy_positions(&q, m.positions()).unwrap();
+            q
+        })
+        .collect();
+    run_ok(
+        crate::common::bin()
+            .arg("mean")
+            .args(&npys)
+            .arg("-o")
+            .arg(d.join("m.npy")),
+    );
+    let mu = read_npy_points(&d.join("m.npy")).unwrap();
+    let n2: f64 = mu.iter().flatten().map(|x| x * x).sum();
+    assert!((n2 - 1.0).abs() < 1e-12);
+    assert_one_line_error(
+        crate::common::bin()
+            .arg("mean")
+            .args(&npys)
+            .arg("-o")
+            .arg(d.join("m2.npy"))
+            .arg("--png")
+            .arg(d.join("m2.png")),
+        "--template",
+    );
+}
+
+#[test]
+fn texture_on_raw_pose_family_meshes_is_a_clear_error() {
+    let Some(data) =
+        crate::common::shared_data("texture_on_raw_pose_family_meshes_is_a_clear_error")
+    else {
+        return;
+    };
+    let d = crate::common::tmpdir("pictures", "horse");
+    let fam = data.join("family/sumner_horse_closed");
+    assert_one_line_error(
+        crate::common::bin()
+            .arg("geodesic")
+            .arg(fam.join("horse_ref.obj"))
+            .arg(fam.join("horse-01.obj"))
+            .args(["--texture", "checkerboard", "-o"])
+            .arg(d.join("x")),
+        "8431 points",
+    );
+}

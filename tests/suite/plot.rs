@@ -1,0 +1,273 @@
+//! PNG output of `sphereshape::plot`: files exist, decode, have the requested size, carry every
+//! series' colour and rendered text; bad input is an error, not a panic.
+
+use sphereshape::plot::{
+    bin_counts, BarChart, BarLayout, LegendPosition, LineChart, LineSeries, PlotError,
+};
+use std::path::Path;
+
+/// Decoded RGB image.
+struct Image {
+    width: u32,
+    height: u32,
+    rgb: Vec<u8>,
+}
+
+impl Image {
+    fn read(path: &Path) -> Image {
+        let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+        Self::decode(file)
+    }
+
+    fn from_bytes(bytes: &[u8]) -> Image {
+        Self::decode(std::io::Cursor::new(bytes.to_vec()))
+    }
+
+    fn decode<R: std::io::BufRead + std::io::Seek>(r: R) -> Image {
+        let mut reader = png::Decoder::new(r).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        assert_eq!(info.bit_depth, png::BitDepth::Eight);
+        buf.truncate(info.buffer_size());
+        Image {
+            width: info.width,
+            height: info.height,
+            rgb: buf,
+        }
+    }
+
+    fn pixels(&self) -> impl Iterator<Item = [u8; 3]> + '_ {
+        self.rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]])
+    }
+
+    fn count(&self, colour: [u8; 3]) -> usize {
+        self.pixels().filter(|&p| p == colour).count()
+    }
+
+    /// Pixels of the rows `y0..y1` that are clearly not white (text, lines, ...).
+    fn ink_in_rows(&self, y0: u32, y1: u32) -> usize {
+        let w = self.width as usize * 3;
+        self.rgb[y0 as usize * w..y1 as usize * w]
+            .chunks_exact(3)
+            .filter(|p| p.iter().any(|&c| c < 200))
+            .count()
+    }
+
+    fn distinct_colours(&self) -> usize {
+        let mut v: Vec<[u8; 3]> = self.pixels().collect();
+        v.sort_unstable();
+        v.dedup();
+        v.len()
+    }
+}
+
+fn three_curves() -> LineChart {
+    let mut c = LineChart::new("Convergence");
+    c.x_label = "sweep".into();
+    c.y_label = "energy".into();
+    c.log_y = true;
+    for (k, name) in ["log2", "stretch", "conformal"].iter().enumerate() {
+        let pts = (0..30)
+            .map(|i| {
+                (
+                    i as f64,
+                    (k as f64 + 1.0) * (1.0 + 10.0 * (-(i as f64) / 5.0).exp()),
+                )
+            })
+            .collect();
+        let mut s = LineSeries::new(*name, pts);
+        s.markers = vec![0, 10, 20];
+        s.dashed = k == 2;
+        c.series.push(s);
+    }
+    c
+}
+
+#[test]
+fn line_chart_png_has_the_size_and_every_series_colour() {
+    let d = crate::common::tmpdir("plot", "line");
+    let path = d.join("curves.png");
+    let c = three_curves();
+    c.write_png(&path, 640, 420).unwrap();
+    let img = Image::read(&path);
+    assert_eq!((img.width, img.height), (640, 420));
+    assert!(img.distinct_colours() > 10, "{}", img.distinct_colours());
+    for i in 0..c.series.len() {
+        let n = img.count(c.color_of(i));
+        assert!(n > 100, "series {i} colour {:?}: {n} pixels", c.color_of(i));
+    }
+    // Nothing but the PNG is left in the folder (the temporary file was renamed).
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("curves.png")]);
+}
+
+#[test]
+fn explicit_series_colour_is_used() {
+    let mut c = LineChart::new("");
+    let mut s = LineSeries::new("only", vec![(0.0, 0.0), (1.0, 1.0)]);
+    s.color = Some([1, 2, 250]);
+    c.series.push(s);
+    let img = Image::from_bytes(&c.render_png(300, 200).unwrap());
+    assert!(img.count([1, 2, 250]) > 100);
+    assert_eq!(img.count(sphereshape::plot::palette(0)), 0);
+}
+
+#[test]
+fn title_text_is_rendered_with_the_embedded_font() {
+    // The same chart with and without a title: only the titled one has ink in the band where the
+    // caption goes (above the plotting area), and that ink is anti-aliased glyph edges (grey
+    // levels), not a filled box.
+    let mut c = three_curves();
+    c.title = "Title text WWW".into();
+    let titled = Image::from_bytes(&c.render_png(500, 400).unwrap());
+    c.title = String::new();
+    let untitled = Image::from_bytes(&c.render_png(500, 400).unwrap());
+    let band = (12, 34);
+    let ink = titled.ink_in_rows(band.0, band.1);
+    assert!(ink > 150, "title ink {ink}");
+    assert_eq!(untitled.ink_in_rows(band.0, band.1), 0);
+    let greys = titled.rgb[band.0 as usize * 1500..band.1 as usize * 1500]
+        .chunks_exact(3)
+        .filter(|p| p[0] == p[1] && p[1] == p[2] && p[0] > 30 && p[0] < 220)
+        .count();
+    assert!(greys > 20, "anti-aliased glyph pixels {greys}");
+    // Boxes would fill most of the band around the text; glyphs leave most of it white.
+    assert!(ink < 500 * 22 / 4, "title ink {ink}");
+}
+
+#[test]
+fn min_angle_histograms_grouped_and_overlaid() {
+    let d = crate::common::tmpdir("plot", "hist");
+    let edges: Vec<f64> = (0..=12).map(|i| 5.0 * i as f64).collect();
+    let a: Vec<f64> = (0..500)
+        .map(|i| 20.0 + 40.0 * ((i * 37 % 500) as f64 / 500.0))
+        .collect();
+    let b: Vec<f64> = (0..500)
+        .map(|i| 5.0 + 50.0 * ((i * 11 % 500) as f64 / 500.0))
+        .collect();
+    let ca = bin_counts(&a, &edges, true).unwrap();
+    let cb = bin_counts(&b, &edges, true).unwrap();
+    assert!((ca.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    for layout in [BarLayout::Grouped, BarLayout::Overlaid] {
+        let mut h = BarChart::histogram(
+            "Minimum angles",
+            &edges,
+            &[("log2", ca.as_slice()), ("stretch", cb.as_slice())],
+        );
+        h.layout = layout;
+        h.x_label = "min angle (degrees)".into();
+        h.y_label = "fraction of triangles".into();
+        h.legend = LegendPosition::UpperLeft;
+        let path = d.join(format!("{layout:?}.png"));
+        h.write_png(&path, 700, 400).unwrap();
+        let img = Image::read(&path);
+        assert_eq!((img.width, img.height), (700, 400));
+        for i in 0..2 {
+            let n = img.count(h.color_of(i));
+            assert!(n > 200, "{layout:?} series {i}: {n} pixels");
+        }
+    }
+}
+
+#[test]
+fn category_bars_with_long_names_render() {
+    let names = [
+        "symmetric_dirichlet/exp/none",
+        "log2/exp/50",
+        "stretch/chord/none",
+    ];
+    let c = BarChart::categories(
+        "final energy",
+        &names,
+        &[("spot", &[1.0, 2.0, 3.0]), ("hand", &[2.0, 1.0, 0.5])],
+    );
+    let path = crate::common::tmpdir("plot", "categories").join("categories.png");
+    c.write_png(&path, 500, 450).unwrap();
+    let img = Image::read(&path);
+    assert_eq!((img.width, img.height), (500, 450));
+    assert!(img.count(c.color_of(0)) > 200 && img.count(c.color_of(1)) > 200);
+}
+
+#[test]
+fn bad_input_is_an_error_and_writes_nothing() {
+    let d = crate::common::tmpdir("plot", "bad");
+    let path = d.join("bad.png");
+    let mut c = three_curves();
+    c.series[1].points[7].1 = f64::NAN;
+    match c.write_png(&path, 400, 300) {
+        Err(PlotError::NonFinite { series, index, .. }) => {
+            assert_eq!((series.as_str(), index), ("stretch", 7))
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(!path.exists());
+    assert!(matches!(
+        LineChart::new("empty").write_png(&path, 400, 300),
+        Err(PlotError::Empty(_))
+    ));
+    let h = BarChart::histogram("h", &[0.0, 1.0], &[("inf", &[f64::INFINITY])]);
+    assert!(matches!(
+        h.write_png(&path, 400, 300),
+        Err(PlotError::NonFinite { index: 0, .. })
+    ));
+    assert!(matches!(
+        three_curves().write_png(&path, 10, 300),
+        Err(PlotError::Size { .. })
+    ));
+    assert!(!path.exists());
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+}
+
+#[test]
+fn unwritable_target_is_an_io_error() {
+    let d = crate::common::tmpdir("plot", "io");
+    let path = d.join("no_such_dir").join("x.png");
+    assert!(matches!(
+        three_curves().write_png(&path, 400, 300),
+        Err(PlotError::Io(_))
+    ));
+}
+
+#[test]
+fn scatter_chart_png_has_every_series_colour_and_refuses_bad_points() {
+    use sphereshape::plot::{Marker, ScatterChart, ScatterSeries};
+    let d = crate::common::tmpdir("plot", "scatter");
+    let mut c = ScatterChart::new("Pareto front");
+    c.x_label = "log2 energy".into();
+    c.y_label = "Hausdorff %".into();
+    let mut grey = ScatterSeries::new(
+        "dominated",
+        (0..20)
+            .map(|i| (0.3 + 0.01 * i as f64, 0.5 - 0.01 * i as f64))
+            .collect(),
+    );
+    grey.color = Some([150, 150, 150]);
+    let mut front = ScatterSeries::new("front", vec![(0.3, 0.3), (0.35, 0.25), (0.4, 0.2)]);
+    front.labels = vec!["1".into(), "2".into(), "3".into()];
+    let mut ring = ScatterSeries::new("default", vec![(0.35, 0.25)]);
+    ring.marker = Marker::Ring;
+    ring.size = 9;
+    c.series = vec![grey, front, ring];
+    let path = d.join("scatter.png");
+    c.write_png(&path, 640, 420).unwrap();
+    let img = Image::read(&path);
+    assert_eq!((img.width, img.height), (640, 420));
+    for i in 0..c.series.len() {
+        let n = img.count(c.color_of(i));
+        assert!(n > 40, "series {i} colour {:?}: {n} pixels", c.color_of(i));
+    }
+    // A NaN point is an error naming the series and index, and nothing is written.
+    c.series[1].points[2].1 = f64::NAN;
+    let bad = d.join("bad.png");
+    match c.write_png(&bad, 640, 420) {
+        Err(PlotError::NonFinite { series, index, .. }) => {
+            assert_eq!((series.as_str(), index), ("front", 2))
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(!bad.exists());
+}

@@ -1,0 +1,288 @@
+//! Studies of collections: member order and names, failures isolated with their reasons, the
+//! outputs and report, the cache (a rerun recomputes nothing, a changed input only itself),
+//! and results independent of the number of members processed at once.
+
+use crate::common::{bin, read_json};
+use sphereshape::pipeline::{study, StudyOptions};
+use sphereshape::progress::Silent;
+use std::path::{Path, PathBuf};
+
+/// Three small genus-0 shapes, a torus and a garbage file in `dir`, in that order.
+fn inputs(dir: &Path) -> Vec<PathBuf> {
+    let shapes = [
+        ("blob.obj", sphereshape::shapes::bumpy_blob(2)),
+        ("peanut.obj", sphereshape::shapes::peanut(2)),
+        ("blob2.obj", sphereshape::shapes::bumpy_blob(3)),
+        ("torus.obj", sphereshape::shapes::torus(12, 8)),
+    ];
+    let mut out = Vec::new();
+    for (name, m) in shapes {
+        let p = dir.join(name);
+        sphereshape::io::write_mesh(&p, &m).unwrap();
+        out.push(p);
+    }
+    let g = dir.join("garbage.obj");
+    std::fs::write(&g, b"this is not a mesh\n").unwrap();
+    out.push(g);
+    out
+}
+
+fn opts() -> StudyOptions {
+    StudyOptions {
+        level: 3,
+        ..StudyOptions::default()
+    }
+}
+
+#[test]
+fn failures_are_isolated_and_the_outputs_written() {
+    let d = crate::common::tmpdir("study", "isolation");
+    let ins = inputs(&d);
+    let out = d.join("out");
+    let s = study(&ins, &out, &opts(), &Silent).unwrap();
+    let names: Vec<&str> = s.shapes.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["blob", "peanut", "blob2", "torus", "garbage"]);
+    let status: Vec<&str> = s.shapes.iter().map(|m| m.status.as_str()).collect();
+    assert_eq!(status, ["ok", "ok", "ok", "failed", "failed"]);
+    assert!(s.shapes[3].error.as_deref().unwrap().contains("genus 1"));
+    assert!(s.shapes[4]
+        .error
+        .as_deref()
+        .unwrap()
+        .contains("garbage.obj"));
+    assert_eq!(s.names, ["blob", "peanut", "blob2"]);
+    assert_eq!(s.reference.as_deref(), Some("blob"));
+    // The matrix: symmetric, zero diagonal; the two blobs (the same shape at two resolutions)
+    // closer to each other than to the peanut.
+    let m = &s.distances;
+    assert_eq!(m.len(), 3);
+    for (i, row) in m.iter().enumerate() {
+        assert_eq!(row[i], 0.0);
+        for (j, &d) in row.iter().enumerate() {
+            assert_eq!(d, m[j][i]);
+        }
+    }
+    assert!(m[0][2] < m[0][1] && m[0][2] < m[1][2], "{m:?}");
+    assert_eq!(s.farthest.as_ref().unwrap().2, m[0][1].max(m[1][2]));
+    for f in [
+        "summary.json",
+        "distances.csv",
+        "mean.obj",
+        "mean.npy",
+        "report.md",
+        "report.html",
+        "thumbnails.png",
+        "distances.png",
+        "mds.png",
+        "mean.png",
+        "pca_modes.png",
+        "pca_variance.png",
+        "geodesic.png",
+        "members/blob_k3.npy",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let j = read_json(&out.join("summary.json"));
+    for key in [
+        "shapes",
+        "names",
+        "distances",
+        "mean",
+        "pca",
+        "time_s",
+        "mds",
+    ] {
+        assert!(j.get(key).is_some(), "{key}");
+    }
+    let pca = &j["pca"];
+    let cum = pca["cumulative"].as_array().unwrap();
+    assert!((cum.last().unwrap().as_f64().unwrap() - 1.0).abs() < 1e-12);
+    // The report lists the failures with their reasons and links every picture.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("genus 1") && html.contains("garbage.obj"));
+    for p in &s.pictures {
+        assert!(html.contains(&format!("src=\"{p}\"")), "{p}");
+    }
+}
+
+#[test]
+fn the_cache_reuses_everything_and_a_changed_input_only_itself() {
+    let d = crate::common::tmpdir("study", "cache");
+    let ins = inputs(&d);
+    let out = d.join("out");
+    let first = study(&ins, &out, &opts(), &Silent).unwrap();
+    assert!(first.shapes[..3]
+        .iter()
+        .all(|m| !m.param.as_ref().unwrap().cached));
+    let again = study(&ins, &out, &opts(), &Silent).unwrap();
+    for m in &again.shapes[..3] {
+        assert!(m.param.as_ref().unwrap().cached, "{}", m.name);
+        assert!(m.remesh.as_ref().unwrap().cached, "{}", m.name);
+        if let Some(a) = &m.align {
+            assert!(a.cached, "{}", m.name);
+        }
+    }
+    // Bitwise the same results.
+    assert_eq!(first.distances, again.distances);
+    // Change one member (not the reference): only it is recomputed.
+    sphereshape::io::write_mesh(&ins[1], &sphereshape::shapes::peanut(3)).unwrap();
+    let third = study(&ins, &out, &opts(), &Silent).unwrap();
+    let cached: Vec<bool> = third.shapes[..3]
+        .iter()
+        .map(|m| m.param.as_ref().unwrap().cached)
+        .collect();
+    assert_eq!(cached, [true, false, true]);
+    assert!(third.shapes[2].align.as_ref().unwrap().cached);
+    assert!(!third.shapes[1].align.as_ref().unwrap().cached);
+    assert_eq!(third.distances[0][2], first.distances[0][2]);
+    // Other options are other keys: a different level recomputes the remeshes only.
+    let level2 = StudyOptions { level: 2, ..opts() };
+    let fourth = study(&ins, &out, &level2, &Silent).unwrap();
+    assert!(fourth.shapes[0].param.as_ref().unwrap().cached);
+    assert!(!fourth.shapes[0].remesh.as_ref().unwrap().cached);
+}
+
+#[test]
+fn results_do_not_depend_on_the_members_processed_at_once() {
+    let d = crate::common::tmpdir("study", "jobs");
+    let ins: Vec<PathBuf> = inputs(&d).into_iter().take(3).collect();
+    let a = study(
+        &ins,
+        &d.join("a"),
+        &StudyOptions { jobs: 1, ..opts() },
+        &Silent,
+    )
+    .unwrap();
+    let b = study(
+        &ins,
+        &d.join("b"),
+        &StudyOptions { jobs: 3, ..opts() },
+        &Silent,
+    )
+    .unwrap();
+    assert_eq!(a.distances, b.distances);
+    assert_eq!(
+        std::fs::read(d.join("a/mean.npy")).unwrap(),
+        std::fs::read(d.join("b/mean.npy")).unwrap()
+    );
+}
+
+#[test]
+fn cli_exit_codes_and_a_folder_input() {
+    let d = crate::common::tmpdir("study", "cli");
+    let ins = inputs(&d);
+    // Folders are expanded to the meshes they hold.
+    let o = bin()
+        .arg("study")
+        .arg(&d)
+        .args(["--level", "2", "-o"])
+        .arg(d.join("out"))
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("torus.obj failed") && err.contains("genus 1"),
+        "{err}"
+    );
+    let j = read_json(&d.join("out/summary.json"));
+    assert_eq!(j["shapes"].as_array().unwrap().len(), 5);
+    // One good member: exit 1, the failures still recorded.
+    let o = bin()
+        .arg("study")
+        .args([&ins[0], &ins[3]])
+        .args(["--level", "2", "-o"])
+        .arg(d.join("one"))
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(d.join("one/summary.json").is_file());
+    // Bad options: exit 2 before any work.
+    let o = bin()
+        .arg("study")
+        .arg(&ins[0])
+        .args(["--reference", "nobody", "-o"])
+        .arg(d.join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("reference"));
+}
+
+#[test]
+fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
+    use sphereshape::align::AlignOptions;
+    use sphereshape::register::group::GroupOptions;
+    use sphereshape::register::RegisterOptions;
+    let d = crate::common::tmpdir("study", "register");
+    let ins = inputs(&d);
+    let reg = StudyOptions {
+        register: Some(GroupOptions {
+            pairwise: RegisterOptions {
+                align: AlignOptions {
+                    level: 3,
+                    ..AlignOptions::default()
+                },
+                sample_level: 3,
+                eigenpairs: 30,
+                ..RegisterOptions::default()
+            },
+            max_rounds: 1,
+            ..GroupOptions::default()
+        }),
+        ..opts()
+    };
+    let rigid = study(&ins, &d.join("rigid"), &opts(), &Silent).unwrap();
+    let first = study(&ins, &d.join("reg"), &reg, &Silent).unwrap();
+    // The torus and the garbage file are still listed with their reasons.
+    assert_eq!(first.names, rigid.names);
+    assert!(first.shapes[3..].iter().all(|m| m.status == "failed"));
+    let stage = |s: &sphereshape::pipeline::StudySummary, name: &str| {
+        s.time_s.iter().find(|(n, _)| n == name).map(|(_, t)| *t)
+    };
+    assert!(stage(&rigid, "register").is_none());
+    assert!(stage(&first, "register").is_some());
+    // The registered maps move K's points on the members: other remeshes, other distances.
+    assert_ne!(first.distances, rigid.distances);
+    // A rerun takes the registered maps from the cache: the same bits, every remesh cached.
+    let again = study(&ins, &d.join("reg"), &reg, &Silent).unwrap();
+    assert_eq!(again.distances, first.distances);
+    assert!(again.shapes[..3]
+        .iter()
+        .all(|m| m.remesh.as_ref().unwrap().cached));
+}
+
+#[test]
+fn a_failed_members_message_keeps_its_commas_in_the_summary() {
+    // Two good members and an open cube, whose message lists its boundary edges as `(a, b)`.
+    let test = "a_failed_members_message_keeps_its_commas_in_the_summary";
+    let Some(cube) =
+        crate::common::shared_data(test).map(|p| p.join("fixtures/negative_cube_open.obj"))
+    else {
+        return;
+    };
+    let d = crate::common::tmpdir("study", "commas");
+    let mut ins: Vec<PathBuf> = inputs(&d).into_iter().take(2).collect();
+    ins.push(cube);
+    let out = d.join("out");
+    let s = study(&ins, &out, &opts(), &Silent).unwrap();
+    let edges =
+        "8 boundary edges: (1, 9), (1, 19), (3, 16), (3, 19), (5, 8), (5, 9), (7, 8), (7, 16)";
+    let cube = &s.shapes[2];
+    assert_eq!(cube.status, "failed");
+    assert!(cube.error.as_deref().unwrap().contains(edges), "{cube:?}");
+    // summary.json holds the message as the library wrote it, commas and all.
+    let j = read_json(&out.join("summary.json"));
+    assert_eq!(j["shapes"][2]["status"], "failed");
+    let e = j["shapes"][2]["error"].as_str().unwrap();
+    assert!(e.contains(edges), "{e}");
+    assert_eq!(Some(e), cube.error.as_deref());
+    assert_eq!(j["shapes"][0]["status"], "ok");
+}
