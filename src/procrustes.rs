@@ -18,12 +18,10 @@ use thiserror::Error;
 
 crate::named_enum! {
     /// The group of orthogonal transforms allowed (and, in shape space, quotiented out).
-    #[derive(Default)]
-    pub enum Group: "group" {
+    pub enum Group: "group", default O3 {
         /// O(3): rotations and reflections, `Û = V₁ V₂ᵀ` (the default of Mio, Bowers et al.):
         /// in shape space the space of *reflection* shapes, where a cloud and its mirror image
         /// have distance 0.
-        #[default]
         O3 = "o3",
         /// SO(3): rotations only (Kendall's usual shape space; geomstats' only choice).
         SO3 = "so3",

@@ -154,8 +154,7 @@ impl Default for AlignOptions {
 
 crate::named_enum! {
     /// Rule choosing the winner among the screened candidates.
-    #[derive(Default)]
-    pub enum Select: "select" {
+    pub enum Select: "select", default Balanced {
         /// Lowest H (normal-field mismatch), the rule of Mio, Bowers et al. ("Parametrization,
         /// alignment and shape of spherical surfaces", section 4).
         Objective = "objective",
@@ -168,7 +167,6 @@ crate::named_enum! {
         /// Between the lowest-H candidate (i) and the lowest-ρ one (j): j when its relative gain
         /// in shape distance exceeds its relative loss in H, ρ_i / ρ_j > H_j / H_i, else i. Both
         /// quantities are ratios of the same measure, so the rule has no constant to tune.
-        #[default]
         Balanced = "balanced",
     }
 }

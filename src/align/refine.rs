@@ -25,11 +25,9 @@ pub const MAX_STEP_RAD: f64 = 0.1745;
 
 crate::named_enum! {
     /// Direction of the geodesic descent.
-    #[derive(Default)]
-    pub enum Method: "descent" {
+    pub enum Method: "descent", default Gradient {
         /// d = g: plain geodesic gradient descent (Mio, Bowers et al., "Parametrization,
         /// alignment and shape of spherical surfaces", section 4).
-        #[default]
         Gradient = "gradient",
         /// d = (G + μI)⁻¹ g with the Gauss–Newton matrix G (μ = 1e-9 tr G keeps the solve
         /// defined); falls back to the gradient when G is unavailable (piecewise-constant face

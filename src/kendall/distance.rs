@@ -12,10 +12,8 @@ use super::KendallError;
 
 crate::named_enum! {
     /// Which Procrustes distance (the variants of R shapes' `procdist`).
-    #[derive(Default)]
-    pub enum Kind: "kind" {
+    pub enum Kind: "kind", default Riemannian {
         /// Riemannian distance `ρ ∈ [0, π/2]`, the geodesic distance in shape space.
-        #[default]
         Riemannian = "riemannian",
         /// Full Procrustes distance `sin ρ` (the residual after optimal similarity fit of `Q` to
         /// a unit-size `P`).

@@ -66,11 +66,9 @@ impl Default for MeanOptions {
 
 crate::named_enum! {
     /// Which mean: the Fréchet (Karcher) mean or the full Procrustes mean.
-    #[derive(Default)]
-    pub enum MeanMethod: "method" {
+    pub enum MeanMethod: "method", default Karcher {
         /// Fréchet (Karcher, intrinsic) mean: minimises `Σ ρᵢ²` (Mio, Bowers et al.,
         /// "Parametrization, alignment and shape of spherical surfaces", eq. 21).
-        #[default]
         Karcher = "karcher",
         /// Full Procrustes (GPA) mean: minimises `Σ sin² ρᵢ`.
         FullProcrustes = "procrustes",

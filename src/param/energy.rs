@@ -9,12 +9,10 @@ use super::Scalar;
 crate::named_enum! {
     /// Distortion energy of one triangle (all are area-weighted means over the surface
     /// triangles).
-    #[derive(Default)]
-    pub enum Energy: "energy" {
+    pub enum Energy: "energy", default Log2 {
         /// The symmetric energy of Mio, Bowers et al. ("Parametrization, alignment and shape of
         /// spherical surfaces", section 2) `ln²σ1 + ln²σ2 = ½[ln²d + acosh²(f/2d)]`: symmetric in
         /// stretch and compression (invariant under K → K⁻¹), zero only for a local isometry.
-        #[default]
         Log2 = "log2",
         /// Praun & Hoppe (2003) / Sander et al. (2001) L2 stretch of the sphere → surface map,
         /// `1/σ1² + 1/σ2² = f/d²` (its singular values are 1/σ2 ≥ 1/σ1).

@@ -13,13 +13,11 @@ use crate::mesh::geometry::{cross as cross64, dot as dot64, norm as norm64, sub 
 
 crate::named_enum! {
     /// How a spherical triangle is flattened to measure its distortion.
-    #[derive(Default)]
-    pub enum Flatten: "flatten" {
+    pub enum Flatten: "flatten", default Exp {
         /// The exponential map of Mio, Bowers et al. ("Parametrization, alignment and shape of
         /// spherical surfaces", section 2): at the vertex where the two longest geodesic sides
         /// meet (opposite the shortest arc; ties to the lowest index), the planar triangle with
         /// those two arc lengths and the spherical angle between them.
-        #[default]
         Exp = "exp",
         /// Praun & Hoppe's: the planar triangle through the three sphere points (start vertex 0).
         Chord = "chord",

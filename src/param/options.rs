@@ -7,8 +7,7 @@ use serde::{Deserialize, Serialize};
 
 crate::named_enum! {
     /// Solver of the finest level (after its insertions).
-    #[derive(Default)]
-    pub enum FinalSolver: "final_solver" {
+    pub enum FinalSolver: "final_solver", default ProjectedNewton {
         /// Per-vertex Newton sweeps only ([`ParamOptions::final_sweeps`] of them).
         Newton = "newton",
         /// [`ParamOptions::lbfgs_warmup_sweeps`] Newton sweeps, then a global preconditioned
@@ -21,7 +20,6 @@ crate::named_enum! {
         /// projected Newton solve (3 iterations with a sparse Cholesky factorization) on the
         /// vertices the sweeps still move and their 1-rings, each followed by one sweep
         /// (docs/pipeline.md, "Parametrization").
-        #[default]
         ProjectedNewton = "projected_newton",
     }
 }

@@ -78,13 +78,11 @@ pub enum RemeshError {
 
 crate::named_enum! {
     /// Which surface normal is carried over to K.
-    #[derive(Default)]
-    pub enum NormalSource: "normal_source" {
+    pub enum NormalSource: "normal_source", default Vertex {
         /// Default. Area-weighted vertex normals of the input (Σ of incident face cross
         /// products, normalized), interpolated with the barycentric coordinates of φ(v) and
         /// renormalized: a continuous field over the sphere, so small rotations change it
         /// smoothly (what the alignment's descent needs).
-        #[default]
         Vertex = "vertex",
         /// The unit normal of the input face that contains φ(v): piecewise constant, exact on
         /// flat parts, discontinuous across edges (a point on an edge takes the face it was
