@@ -98,17 +98,9 @@ COLUMNS = [
 PYMESHLAB_BUNNY_NAME = "pymeshlab:tests/sample_meshes/bunny.obj"
 
 
-def die(msg: str, code: int = 2) -> None:
-    print(f"error: {msg}", file=sys.stderr)
-    sys.exit(code)
+from stack import die, require  # noqa: E402
 
-
-try:
-    import numpy as np
-    import pymeshlab
-    import trimesh
-except ImportError as exc:  # pragma: no cover
-    die(f"{exc}. Install the pinned stack: pip install -r validation/requirements.txt")
+np, pymeshlab, trimesh = require("numpy", "pymeshlab", "trimesh")
 
 import objio  # noqa: E402
 

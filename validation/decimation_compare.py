@@ -76,18 +76,10 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 
-def die(msg: str, code: int = 2) -> None:
-    print(f"error: {msg}", file=sys.stderr)
-    sys.exit(code)
+from stack import die, require  # noqa: E402
 
-
-try:
-    import numpy as np  # noqa: E402
-    import pymeshlab  # noqa: E402
-    import scipy  # noqa: E402
-    from scipy.spatial import cKDTree  # noqa: E402
-except ImportError as exc:  # pragma: no cover
-    die(f"{exc}. Install the pinned stack: pip install -r validation/requirements.txt")
+np, pymeshlab, scipy, scipy_spatial = require("numpy", "pymeshlab", "scipy", "scipy.spatial")
+cKDTree = scipy_spatial.cKDTree
 
 try:
     import igl  # noqa: E402

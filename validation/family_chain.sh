@@ -38,11 +38,9 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-data=${SPHERESHAPE_DATA:-$root/../shared/data}
-if [ ! -f "$data/MANIFEST.md" ]; then
-  echo "family_chain: $data/MANIFEST.md not found (shared meshes missing)" >&2
-  exit 2
-fi
+# shellcheck source=validation/common.sh
+. "$root/validation/common.sh"
+require_shared_data family_chain
 if [ ! -x "$bin" ]; then
   echo "family_chain: $bin not found; run cargo build --release" >&2
   exit 2

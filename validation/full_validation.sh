@@ -37,11 +37,9 @@ while [ $# -gt 0 ]; do
     *) echo "full_validation: unknown argument $1" >&2; exit 2 ;;
   esac
 done
-data=${SPHERESHAPE_DATA:-$root/../shared/data}
-if [ ! -f "$data/MANIFEST.md" ]; then
-  echo "full_validation: $data/MANIFEST.md not found (the shared meshes are required)" >&2
-  exit 2
-fi
+# shellcheck source=validation/common.sh
+. "$root/validation/common.sh"
+require_shared_data full_validation
 venv=${SPHERESHAPE_VENV:-$root/validation/.venv}
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
