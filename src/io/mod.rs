@@ -304,6 +304,15 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
     std::fs::read(path).map_err(|e| IoError::io(path, e))
 }
 
+/// Reads the whole file at `path` (see [`read_bytes`]) and hands its content to `parse`, the
+/// in-memory reader of its format.
+pub(crate) fn read_with<T>(
+    path: &Path,
+    parse: impl FnOnce(&Path, &[u8]) -> Result<T, IoError>,
+) -> Result<T, IoError> {
+    parse(path, &read_bytes(path)?)
+}
+
 /// Builds the mesh, turning the two "nothing there" cases into plain messages before
 /// [`Mesh::new`] checks finiteness and indices.
 pub(crate) fn build_mesh(
@@ -384,6 +393,12 @@ pub(crate) fn decode_text<'a>(path: &Path, bytes: &'a [u8]) -> Result<&'a str, I
             ))
         }
     }
+}
+
+/// The content of a text format: [`check_not_empty`], then [`decode_text`].
+pub(crate) fn decode_nonempty_text<'a>(path: &Path, bytes: &'a [u8]) -> Result<&'a str, IoError> {
+    check_not_empty(path, bytes)?;
+    decode_text(path, bytes)
 }
 
 /// Empty or whitespace-only content gets this one message in every reader.

@@ -100,8 +100,7 @@ pub fn write_npy_f64_matrix(
 
 /// Reads an (n, 3) array of `f8` or `f4` (widened exactly) as points, #n by 3.
 pub fn read_npy_points(path: &Path) -> Result<Vec<[f64; 3]>, IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_npy_points(path, &bytes)
+    super::read_with(path, parse_npy_points)
 }
 
 /// [`read_npy_points`] on `.npy` content held in memory; `path` is only used in error messages.
@@ -114,8 +113,7 @@ pub fn parse_npy_points(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>, IoEr
 /// Reads an (n, 3) integer array (`i8`, `i4`, `u4` or `u8` in NumPy's byte-size notation) as
 /// faces, #n by 3. A negative index or one that does not fit u32 is an error naming its row.
 pub fn read_npy_faces(path: &Path) -> Result<Vec<[u32; 3]>, IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_npy_faces(path, &bytes)
+    super::read_with(path, parse_npy_faces)
 }
 
 /// [`read_npy_faces`] on `.npy` content held in memory; `path` is only used in error messages.
@@ -164,8 +162,7 @@ pub fn parse_npy_faces(path: &Path, bytes: &[u8]) -> Result<Vec<[u32; 3]>, IoErr
 /// Reads an `f8` or `f4` array of any number of dimensions: returns its shape and its values in
 /// C (row-major) order as f64, whatever the file's order.
 pub fn read_npy_f64_matrix(path: &Path) -> Result<(Vec<usize>, Vec<f64>), IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_npy_f64_matrix(path, &bytes)
+    super::read_with(path, parse_npy_f64_matrix)
 }
 
 /// [`read_npy_f64_matrix`] on `.npy` content held in memory; `path` is only used in error

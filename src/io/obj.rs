@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-use super::{atomic, build_mesh, check_not_empty, decode_text, numbered_lines, quote};
+use super::{atomic, build_mesh, decode_nonempty_text, numbered_lines, quote};
 use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
@@ -33,14 +33,12 @@ const IGNORED: &[&str] = &[
 
 /// Reads an OBJ file (see the module doc for the accepted subset).
 pub fn read_obj(path: &Path) -> Result<LoadedMesh, IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_obj(path, &bytes)
+    super::read_with(path, parse_obj)
 }
 
 /// Parses OBJ content held in memory; `path` is only used in error messages.
 pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
-    check_not_empty(path, bytes)?;
-    let text = decode_text(path, bytes)?;
+    let text = decode_nonempty_text(path, bytes)?;
 
     // Capacity guessed from the byte count alone (a triangle OBJ has ~2 faces per vertex and
     // ~25-35 bytes per line): avoids most regrowth without trusting anything in the file.

@@ -12,20 +12,18 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-use super::{atomic, build_mesh, check_not_empty, decode_text, numbered_lines, quote};
+use super::{atomic, build_mesh, decode_nonempty_text, numbered_lines, quote};
 use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
 /// Reads an OFF file (see the module doc for the accepted variants).
 pub fn read_off(path: &Path) -> Result<LoadedMesh, IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_off(path, &bytes)
+    super::read_with(path, parse_off)
 }
 
 /// Parses OFF content held in memory; `path` is only used in error messages.
 pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
-    check_not_empty(path, bytes)?;
-    let text = decode_text(path, bytes)?;
+    let text = decode_nonempty_text(path, bytes)?;
     // Non-empty lines with comments removed.
     let mut lines = numbered_lines(text).filter_map(|(n, l)| {
         let content = l.split('#').next().unwrap_or_default();
@@ -92,13 +90,7 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     }
     let mut parsed = [0usize; 2];
     for (slot, word) in parsed.iter_mut().zip(&counts) {
-        *slot = word.parse().map_err(|_| {
-            IoError::parse(
-                path,
-                counts_line,
-                format!("cannot parse count {}", quote(word)),
-            )
-        })?;
+        *slot = parse_word(path, counts_line, "count", word)?;
     }
     let [nv, nf] = parsed;
     // Counts come from the file: never pre-allocate more than the text could hold.
@@ -122,13 +114,7 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         }
         let mut p = [0.0f64; 3];
         for (c, word) in p.iter_mut().zip(&words) {
-            *c = word.parse().map_err(|_| {
-                IoError::parse(
-                    path,
-                    line,
-                    format!("cannot parse coordinate {}", quote(word)),
-                )
-            })?;
+            *c = parse_word(path, line, "coordinate", word)?;
             if !c.is_finite() {
                 return Err(IoError::parse(
                     path,
@@ -151,13 +137,7 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
                 format!("file ends after {i} of {nf} faces"),
             )
         })?;
-        let k: usize = words[0].parse().map_err(|_| {
-            IoError::parse(
-                path,
-                line,
-                format!("cannot parse vertex count {}", quote(words[0])),
-            )
-        })?;
+        let k: usize = parse_word(path, line, "vertex count", words[0])?;
         if k < 3 {
             return Err(IoError::parse(
                 path,
@@ -174,13 +154,7 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         }
         polygon.clear();
         for word in &words[1..=k] {
-            let v: u64 = word.parse().map_err(|_| {
-                IoError::parse(
-                    path,
-                    line,
-                    format!("cannot parse vertex index {}", quote(word)),
-                )
-            })?;
+            let v: u64 = parse_word(path, line, "vertex index", word)?;
             let v = u32::try_from(v)
                 .ok()
                 .filter(|&v| (v as usize) < nv)
@@ -208,6 +182,17 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         polygons_triangulated,
         duplicate_vertices_merged: 0,
     })
+}
+
+/// Parses one number of the file, `what` naming it in the error ("cannot parse `what` `word`").
+fn parse_word<T: std::str::FromStr>(
+    path: &Path,
+    line: usize,
+    what: &str,
+    word: &str,
+) -> Result<T, IoError> {
+    word.parse()
+        .map_err(|_| IoError::parse(path, line, format!("cannot parse {what} {}", quote(word))))
 }
 
 /// Writes an OFF file atomically: `OFF`, a `# sphereshape` comment, `#V #F 0`, vertices with

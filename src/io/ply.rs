@@ -123,6 +123,34 @@ impl Drop for ListLimit {
     }
 }
 
+/// `PropertyAccess::begin_list_*` methods `name: type` that pass the list length through
+/// [`list_guard`].
+macro_rules! guarded_lists {
+    ($($name:ident: $t:ty),*) => {$(
+        fn $name(&mut self, _: &str, len: usize) -> BeginList<'_, $t> {
+            list_guard(len)
+        }
+    )*};
+}
+
+/// `PropertyAccess::set_*` methods `name: type` for scalars, widened exactly to f64.
+macro_rules! scalar_setters {
+    ($($name:ident: $t:ty),*) => {$(
+        fn $name(&mut self, _: &str, v: $t) -> PropertyAccessResult {
+            self.scalar(f64::from(v))
+        }
+    )*};
+}
+
+/// `PropertyAccess::set_list_*` methods `name: type` for integer lists, handed to the row.
+macro_rules! list_setters {
+    ($($name:ident: $t:ty),*) => {$(
+        fn $name(&mut self, name: &str, v: Vec<$t>) -> PropertyAccessResult {
+            self.list(name, &v)
+        }
+    )*};
+}
+
 /// The `PropertyAccess` of a row type: every scalar widened to f64 and every integer list to
 /// i64 go through [`Keep`]; float lists are skipped; list counts pass [`list_guard`] first.
 macro_rules! property_access {
@@ -131,72 +159,22 @@ macro_rules! property_access {
             fn new() -> Self {
                 <$row>::default()
             }
-            fn begin_list_char(&mut self, _: &str, len: usize) -> BeginList<'_, i8> {
-                list_guard(len)
-            }
-            fn begin_list_uchar(&mut self, _: &str, len: usize) -> BeginList<'_, u8> {
-                list_guard(len)
-            }
-            fn begin_list_short(&mut self, _: &str, len: usize) -> BeginList<'_, i16> {
-                list_guard(len)
-            }
-            fn begin_list_ushort(&mut self, _: &str, len: usize) -> BeginList<'_, u16> {
-                list_guard(len)
-            }
-            fn begin_list_int(&mut self, _: &str, len: usize) -> BeginList<'_, i32> {
-                list_guard(len)
-            }
-            fn begin_list_uint(&mut self, _: &str, len: usize) -> BeginList<'_, u32> {
-                list_guard(len)
-            }
-            fn begin_list_float(&mut self, _: &str, len: usize) -> BeginList<'_, f32> {
-                list_guard(len)
-            }
-            fn begin_list_double(&mut self, _: &str, len: usize) -> BeginList<'_, f64> {
-                list_guard(len)
-            }
-            fn set_char(&mut self, _: &str, v: i8) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
-            fn set_uchar(&mut self, _: &str, v: u8) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
-            fn set_short(&mut self, _: &str, v: i16) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
-            fn set_ushort(&mut self, _: &str, v: u16) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
-            fn set_int(&mut self, _: &str, v: i32) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
-            fn set_uint(&mut self, _: &str, v: u32) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
-            fn set_float(&mut self, _: &str, v: f32) -> PropertyAccessResult {
-                self.scalar(f64::from(v))
-            }
+            guarded_lists!(
+                begin_list_char: i8, begin_list_uchar: u8, begin_list_short: i16,
+                begin_list_ushort: u16, begin_list_int: i32, begin_list_uint: u32,
+                begin_list_float: f32, begin_list_double: f64
+            );
+            scalar_setters!(
+                set_char: i8, set_uchar: u8, set_short: i16, set_ushort: u16, set_int: i32,
+                set_uint: u32, set_float: f32
+            );
             fn set_double(&mut self, _: &str, v: f64) -> PropertyAccessResult {
                 self.scalar(v)
             }
-            fn set_list_char(&mut self, name: &str, v: Vec<i8>) -> PropertyAccessResult {
-                self.list(name, &v)
-            }
-            fn set_list_uchar(&mut self, name: &str, v: Vec<u8>) -> PropertyAccessResult {
-                self.list(name, &v)
-            }
-            fn set_list_short(&mut self, name: &str, v: Vec<i16>) -> PropertyAccessResult {
-                self.list(name, &v)
-            }
-            fn set_list_ushort(&mut self, name: &str, v: Vec<u16>) -> PropertyAccessResult {
-                self.list(name, &v)
-            }
-            fn set_list_int(&mut self, name: &str, v: Vec<i32>) -> PropertyAccessResult {
-                self.list(name, &v)
-            }
-            fn set_list_uint(&mut self, name: &str, v: Vec<u32>) -> PropertyAccessResult {
-                self.list(name, &v)
-            }
+            list_setters!(
+                set_list_char: i8, set_list_uchar: u8, set_list_short: i16,
+                set_list_ushort: u16, set_list_int: i32, set_list_uint: u32
+            );
             fn set_list_float(&mut self, _: &str, _: Vec<f32>) -> PropertyAccessResult {
                 PropertyAccessResult::Ignored
             }
@@ -211,8 +189,7 @@ property_access!(VertexRow, FaceRow, Skip);
 
 /// Reads a PLY file (see the module doc for what is accepted).
 pub fn read_ply(path: &Path) -> Result<LoadedMesh, IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_ply(path, &bytes)
+    super::read_with(path, parse_ply)
 }
 
 fn scalar_size(t: &ScalarType) -> u64 {

@@ -28,8 +28,7 @@ use super::{build_mesh, check_not_empty, IoError, LoadedMesh};
 
 /// Reads an ascii or binary STL file (see the module doc for detection and merging).
 pub fn read_stl(path: &Path) -> Result<LoadedMesh, IoError> {
-    let bytes = super::read_bytes(path)?;
-    parse_stl(path, &bytes)
+    super::read_with(path, parse_stl)
 }
 
 /// Parses STL content held in memory; `path` is only used in error messages.

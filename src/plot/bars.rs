@@ -5,6 +5,7 @@
 //! Bins are either numeric, given by their edges (e.g. min-angle histograms in degrees: the x
 //! axis is the value axis), or named categories (e.g. one per ablation combination).
 
+use super::axes::{draw_mesh, frame};
 use super::line::{draw_legend, LegendPosition};
 use super::{draw_err, finite, padded, palette, render_row, write_row_png, Area, Panel};
 use super::{PlotError, Rgb};
@@ -213,13 +214,7 @@ impl BarChart {
             }
             Bins::Edges(_) => (45, false, n + 1),
         };
-        let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(x_area)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(draw_err)?;
+        let mut chart = frame(area, &self.title, 22, x_area, x0..x1, y0..y1)?;
         let categories: Option<&Vec<String>> = match &self.bins {
             // Rotated names are drawn below, by hand: plotters centres a rotated tick label on
             // the tick along the text direction, so half of it would land inside the plot.
@@ -238,20 +233,11 @@ impl BarChart {
             None if rotate => String::new(),
             None => format!("{}", (x * 1e6).round() / 1e6),
         };
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_x_mesh()
             .x_labels(n_labels.min(40))
-            .x_label_formatter(&fmt_x)
-            .x_desc(self.x_label.as_str())
-            .y_desc(self.y_label.as_str())
-            .x_label_style(("sans-serif", 13))
-            .y_label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()
-            .map_err(draw_err)?;
+            .x_label_formatter(&fmt_x);
+        draw_mesh(&mut mesh, &self.x_label, &self.y_label, 13)?;
         if let (true, Bins::Categories(c)) = (rotate, &self.bins) {
             let base = area.get_base_pixel();
             // Text starts just below the axis and runs downwards, centred on the category.
@@ -354,6 +340,7 @@ pub fn bin_counts(samples: &[f64], edges: &[f64], fractions: bool) -> Result<Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plot::assert_non_finite_at;
 
     #[test]
     fn counts_follow_half_open_bins_and_keep_the_last_edge() {
@@ -399,12 +386,7 @@ mod tests {
             &["x", "y"],
             &[("ok", &[1.0, 2.0]), ("bad", &[1.0, f64::NAN])],
         );
-        match c.render_png(400, 300) {
-            Err(PlotError::NonFinite { series, index, .. }) => {
-                assert_eq!((series.as_str(), index), ("bad", 1))
-            }
-            other => panic!("{other:?}"),
-        }
+        assert_non_finite_at(c.render_png(400, 300), "bad", 1);
     }
 
     #[test]

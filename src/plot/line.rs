@@ -2,7 +2,9 @@
 //! title, legend, optional point markers (e.g. where a level of a coarse-to-fine schedule
 //! starts).
 
-use super::{draw_err, finite, padded, palette, render_row, write_row_png, Area, Panel};
+use super::axes::{draw_mesh, frame};
+use super::{check_points, draw_err, padded, palette, point_bounds, render_row, write_row_png};
+use super::{Area, Panel};
 use super::{PlotError, Rgb};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
@@ -127,23 +129,7 @@ impl LineChart {
             return Err(PlotError::Empty("line chart without series".into()));
         }
         for s in &self.series {
-            if s.points.is_empty() {
-                return Err(PlotError::Empty(format!(
-                    "series `{}` has no points",
-                    s.name
-                )));
-            }
-            for (i, &(x, y)) in s.points.iter().enumerate() {
-                finite(&s.name, i, x)?;
-                finite(&s.name, i, y)?;
-                if self.log_y && y <= 0.0 {
-                    return Err(PlotError::NonPositive {
-                        series: s.name.clone(),
-                        index: i,
-                        value: y,
-                    });
-                }
-            }
+            check_points(&s.name, &s.points, [false, self.log_y])?;
             if let Some(&m) = s.markers.iter().find(|&&m| m >= s.points.len()) {
                 return Err(PlotError::Invalid(format!(
                     "series `{}`: marker index {m} but only {} points",
@@ -167,12 +153,7 @@ impl LineChart {
 
     /// Data bounds over all series (validated data only).
     fn bounds(&self) -> ((f64, f64), (f64, f64)) {
-        let mut xb = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut yb = xb;
-        for &(x, y) in self.series.iter().flat_map(|s| &s.points) {
-            xb = (xb.0.min(x), xb.1.max(x));
-            yb = (yb.0.min(y), yb.1.max(y));
-        }
+        let (xb, yb) = point_bounds(self.series.iter().flat_map(|s| &s.points));
         (padded(xb.0, xb.1, false), padded(yb.0, yb.1, self.log_y))
     }
 
@@ -196,27 +177,14 @@ impl LineChart {
         Y: AsRangedCoord<Value = f64>,
         Y::CoordDescType: ValueFormatter<f64>,
     {
-        let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xr, yr)
-            .map_err(draw_err)?;
+        let mut chart = frame(area, &self.title, 22, 45, xr, yr)?;
         let mut mesh = chart.configure_mesh();
         if self.log_y {
             // plotters puts light lines between log decades by linear subdivision of each
             // label interval, which crowds them into a grey band; the decade labels suffice.
             mesh.y_max_light_lines(0);
         }
-        mesh.x_desc(self.x_label.as_str())
-            .y_desc(self.y_label.as_str())
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()
-            .map_err(draw_err)?;
+        draw_mesh(&mut mesh, &self.x_label, &self.y_label, 14)?;
         let w = self.line_width.max(1);
         for (i, s) in self.series.iter().enumerate() {
             let [r, g, b] = self.color_of(i);
@@ -256,6 +224,7 @@ impl LineChart {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plot::assert_non_finite_at;
 
     fn chart(points: Vec<(f64, f64)>) -> LineChart {
         let mut c = LineChart::new("t");
@@ -266,12 +235,7 @@ mod tests {
     #[test]
     fn nan_is_named_with_series_and_index() {
         let c = chart(vec![(0.0, 1.0), (1.0, f64::NAN)]);
-        match c.render_png(400, 300) {
-            Err(PlotError::NonFinite { series, index, .. }) => {
-                assert_eq!((series.as_str(), index), ("a", 1))
-            }
-            other => panic!("{other:?}"),
-        }
+        assert_non_finite_at(c.render_png(400, 300), "a", 1);
     }
 
     #[test]

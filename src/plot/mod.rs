@@ -11,6 +11,7 @@
 //! series and index), non-positive values on a log axis and inconsistent input are [`PlotError`]s,
 //! never panics.
 
+mod axes;
 pub mod bars;
 pub mod heatmap;
 pub mod line;
@@ -155,6 +156,46 @@ pub(crate) fn finite(series: &str, index: usize, value: f64) -> Result<f64, Plot
     }
 }
 
+/// Checks the points of series `name`: at least one, every coordinate finite and, on a log
+/// axis (`log` = [x, y]), positive. Coordinates are checked point by point, x before y.
+pub(crate) fn check_points(
+    name: &str,
+    points: &[(f64, f64)],
+    log: [bool; 2],
+) -> Result<(), PlotError> {
+    if points.is_empty() {
+        return Err(PlotError::Empty(format!("series `{name}` has no points")));
+    }
+    for (i, &(x, y)) in points.iter().enumerate() {
+        finite(name, i, x)?;
+        finite(name, i, y)?;
+        for (log, v) in log.into_iter().zip([x, y]) {
+            if log && v <= 0.0 {
+                return Err(PlotError::NonPositive {
+                    series: name.to_string(),
+                    index: i,
+                    value: v,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Smallest and largest x and y over `points`, as `((x_min, x_max), (y_min, y_max))`
+/// (infinite bounds for no points).
+pub(crate) fn point_bounds<'a>(
+    points: impl Iterator<Item = &'a (f64, f64)>,
+) -> ((f64, f64), (f64, f64)) {
+    let mut xb = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut yb = xb;
+    for &(x, y) in points {
+        xb = (xb.0.min(x), xb.1.max(x));
+        yb = (yb.0.min(y), yb.1.max(y));
+    }
+    (xb, yb)
+}
+
 pub(crate) fn check_size(width: u32, height: u32) -> Result<(), PlotError> {
     let ok = |s| (MIN_SIDE..=MAX_SIDE).contains(&s);
     if ok(width) && ok(height) {
@@ -225,9 +266,7 @@ pub fn write_row_png(
     width: u32,
     height: u32,
 ) -> Result<(), PlotError> {
-    let png = render_row(panels, width, height)?;
-    write_atomic(path, |w| std::io::Write::write_all(w, &png))?;
-    Ok(())
+    write_png_bytes(path, &render_row(panels, width, height)?)
 }
 
 /// Encodes an 8-bit RGB buffer drawn by a chart and writes it atomically to `path`.
@@ -237,8 +276,12 @@ pub(crate) fn write_png_buffer(
     width: u32,
     height: u32,
 ) -> Result<(), PlotError> {
-    let png = encode_png(rgb, width, height)?;
-    write_atomic(path, |w| std::io::Write::write_all(w, &png))?;
+    write_png_bytes(path, &encode_png(rgb, width, height)?)
+}
+
+/// Writes encoded PNG bytes atomically to `path`.
+fn write_png_bytes(path: &Path, png: &[u8]) -> Result<(), PlotError> {
+    write_atomic(path, |w| std::io::Write::write_all(w, png))?;
     Ok(())
 }
 
@@ -255,6 +298,19 @@ fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, PlotError>
         writer.finish().map_err(enc_err)?;
     }
     Ok(out)
+}
+
+/// Asserts that a render failed with [`PlotError::NonFinite`] at point `index` of `series`.
+#[cfg(test)]
+pub(crate) fn assert_non_finite_at(r: Result<Vec<u8>, PlotError>, series: &str, index: usize) {
+    match r {
+        Err(PlotError::NonFinite {
+            series: s,
+            index: i,
+            ..
+        }) => assert_eq!((s.as_str(), i), (series, index)),
+        other => panic!("{other:?}"),
+    }
 }
 
 #[cfg(test)]

@@ -2,8 +2,10 @@
 //! either axis, optional short text labels next to points (e.g. the row numbers of a table), axis
 //! labels, title, legend. Used for trade-off plots such as the Pareto fronts of `ablate`.
 
+use super::axes::{draw_mesh, frame};
 use super::line::{draw_legend, LegendPosition};
-use super::{draw_err, finite, padded, palette, render_row, write_row_png, Area, Panel};
+use super::{check_points, draw_err, padded, palette, point_bounds, render_row, write_row_png};
+use super::{Area, Panel};
 use super::{PlotError, Rgb};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
@@ -125,25 +127,7 @@ impl ScatterChart {
             return Err(PlotError::Empty("scatter chart without series".into()));
         }
         for s in &self.series {
-            if s.points.is_empty() {
-                return Err(PlotError::Empty(format!(
-                    "series `{}` has no points",
-                    s.name
-                )));
-            }
-            for (i, &(x, y)) in s.points.iter().enumerate() {
-                finite(&s.name, i, x)?;
-                finite(&s.name, i, y)?;
-                for (log, v) in [(self.log_x, x), (self.log_y, y)] {
-                    if log && v <= 0.0 {
-                        return Err(PlotError::NonPositive {
-                            series: s.name.clone(),
-                            index: i,
-                            value: v,
-                        });
-                    }
-                }
-            }
+            check_points(&s.name, &s.points, [self.log_x, self.log_y])?;
             if !s.labels.is_empty() && s.labels.len() != s.points.len() {
                 return Err(PlotError::Invalid(format!(
                     "series `{}`: {} labels for {} points",
@@ -174,12 +158,7 @@ impl ScatterChart {
 
     /// Padded data bounds over all series (validated data only).
     fn bounds(&self) -> ((f64, f64), (f64, f64)) {
-        let mut xb = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut yb = xb;
-        for &(x, y) in self.series.iter().flat_map(|s| &s.points) {
-            xb = (xb.0.min(x), xb.1.max(x));
-            yb = (yb.0.min(y), yb.1.max(y));
-        }
+        let (xb, yb) = point_bounds(self.series.iter().flat_map(|s| &s.points));
         let (x0, mut x1) = padded(xb.0, xb.1, self.log_x);
         // Point labels are drawn to the right of their points: room for the rightmost ones
         // (about a sixth of the width on a linear axis).
@@ -207,13 +186,7 @@ impl ScatterChart {
         Y: AsRangedCoord<Value = f64>,
         Y::CoordDescType: ValueFormatter<f64>,
     {
-        let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xr, yr)
-            .map_err(draw_err)?;
+        let mut chart = frame(area, &self.title, 20, 45, xr, yr)?;
         let mut mesh = chart.configure_mesh();
         // As for log axes of line charts: no crowded light lines; and labels at 1, 2 and 5 times
         // a power of ten only (plotters puts a key point at every integer multiple of the
@@ -225,14 +198,7 @@ impl ScatterChart {
         if self.log_y {
             mesh.y_max_light_lines(0).y_label_formatter(&ticks);
         }
-        mesh.x_desc(self.x_label.as_str())
-            .y_desc(self.y_label.as_str())
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()
-            .map_err(draw_err)?;
+        draw_mesh(&mut mesh, &self.x_label, &self.y_label, 14)?;
         for (i, s) in self.series.iter().enumerate() {
             let [r, g, b] = self.color_of(i);
             let colour = RGBColor(r, g, b);

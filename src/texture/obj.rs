@@ -20,7 +20,7 @@ use super::seam::TexturedMesh;
 use super::TextureError;
 #[cfg(feature = "pictures")]
 use crate::io::atomic::write_atomic;
-use crate::io::{build_mesh, check_not_empty, decode_text, numbered_lines, quote, IoError};
+use crate::io::{build_mesh, decode_nonempty_text, decode_text, numbered_lines, quote, IoError};
 #[cfg(feature = "pictures")]
 use crate::mesh::geometry::vertex_normals;
 use crate::mesh::Mesh;
@@ -160,8 +160,7 @@ pub fn read_textured_obj(path: &Path) -> Result<TexturedObj, TextureError> {
         path: path.to_path_buf(),
         error: e,
     })?;
-    check_not_empty(path, &bytes)?;
-    let text = decode_text(path, &bytes)?;
+    let text = decode_nonempty_text(path, &bytes)?;
     let mut positions: Vec<[f64; 3]> = Vec::new();
     let mut uvs: Vec<[f64; 2]> = Vec::new();
     let mut faces: Vec<[u32; 3]> = Vec::new();
