@@ -95,16 +95,20 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let [nv, nf] = parsed;
     // Counts come from the file: never pre-allocate more than the text could hold.
     let cap = bytes.len() / 4;
-
-    let mut positions = Vec::with_capacity(nv.min(cap));
-    for i in 0..nv {
-        let (line, words) = lines.next().ok_or_else(|| {
+    // The line of item `i` of `n` (vertices or faces), or the error that the file ends before.
+    let mut next_item = |i: usize, n: usize, items: &str| {
+        lines.next().ok_or_else(|| {
             IoError::parse(
                 path,
                 last_line,
-                format!("file ends after {i} of {nv} vertices"),
+                format!("file ends after {i} of {n} {items}"),
             )
-        })?;
+        })
+    };
+
+    let mut positions = Vec::with_capacity(nv.min(cap));
+    for i in 0..nv {
+        let (line, words) = next_item(i, nv, "vertices")?;
         if words.len() < 3 {
             return Err(IoError::parse(
                 path,
@@ -130,13 +134,7 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let mut polygons_triangulated = 0;
     let mut polygon: Vec<u32> = Vec::with_capacity(8);
     for i in 0..nf {
-        let (line, words) = lines.next().ok_or_else(|| {
-            IoError::parse(
-                path,
-                last_line,
-                format!("file ends after {i} of {nf} faces"),
-            )
-        })?;
+        let (line, words) = next_item(i, nf, "faces")?;
         let k: usize = parse_word(path, line, "vertex count", words[0])?;
         if k < 3 {
             return Err(IoError::parse(
