@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -243,6 +243,28 @@ def remesh(
     return p, st
 
 
+def _pairwise(
+    run: Callable[..., Tuple[np.ndarray, str]],
+    VA: ArrayLike,
+    FA: ArrayLike,
+    SA: ArrayLike,
+    VB: ArrayLike,
+    FB: ArrayLike,
+    SB: ArrayLike,
+    options: Dict[str, Any],
+    ground_truth: bool,
+) -> Tuple[np.ndarray, Dict[str, Any]]:
+    """Runs the binding's pairwise stage ``run`` (``_rs.align``, ``_rs.register``) on A and B
+    (arrays checked and converted) with ``options``; returns B's new sphere points and the
+    parsed stats."""
+    sb, stats = run(
+        _points(VA, "VA"), _faces(FA, "FA"), _points(SA, "SA"),
+        _points(VB, "VB"), _faces(FB, "FB"), _points(SB, "SB"),
+        _opts(options), bool(ground_truth),
+    )
+    return sb, json.loads(stats)
+
+
 def align(
     VA: ArrayLike,
     FA: ArrayLike,
@@ -271,12 +293,7 @@ def align(
     """
     o = dict(options)
     o["level"] = int(level)
-    sb, stats = _rs.align(
-        _points(VA, "VA"), _faces(FA, "FA"), _points(SA, "SA"),
-        _points(VB, "VB"), _faces(FB, "FB"), _points(SB, "SB"),
-        _opts(o), bool(ground_truth),
-    )
-    return sb, json.loads(stats)
+    return _pairwise(_rs.align, VA, FA, SA, VB, FB, SB, o, ground_truth)
 
 
 def register(
@@ -313,12 +330,7 @@ def register(
     al = dict(o.get("align", {}))
     al["level"] = int(level)
     o["align"] = al
-    sb, stats = _rs.register(
-        _points(VA, "VA"), _faces(FA, "FA"), _points(SA, "SA"),
-        _points(VB, "VB"), _faces(FB, "FB"), _points(SB, "SB"),
-        _opts(o), bool(ground_truth),
-    )
-    return sb, json.loads(stats)
+    return _pairwise(_rs.register, VA, FA, SA, VB, FB, SB, o, ground_truth)
 
 
 def register_group(

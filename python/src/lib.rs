@@ -287,6 +287,37 @@ fn options_or<T: DeserializeOwned>(json: &str, what: &str) -> PyResult<T> {
     options(json, what).map_err(PyErr::from)
 }
 
+/// A's mesh and sphere points, then B's.
+type PairIn = (Mesh, Vec<[f64; 3]>, Mesh, Vec<[f64; 3]>);
+
+/// The inputs A and B of a pairwise stage (`align`, `register`), checked in the order A's mesh,
+/// B's mesh, A's sphere points, B's sphere points: vertices `v`, faces `f` and sphere points `s`,
+/// each as `[A, B]`.
+fn pair_of(
+    v: [&PyReadonlyArray2<'_, f64>; 2],
+    f: [&PyReadonlyArray2<'_, i64>; 2],
+    s: [&PyReadonlyArray2<'_, f64>; 2],
+) -> R<PairIn> {
+    let a = mesh_of(v[0], f[0], "A")?;
+    let b = mesh_of(v[1], f[1], "B")?;
+    let sa = points(&s[0].as_array(), "A's sphere points")?;
+    let sb = points(&s[1].as_array(), "B's sphere points")?;
+    Ok((a, sa, b, sb))
+}
+
+/// A's and B's parametrized surfaces from [`pair_of`]'s meshes and sphere points.
+fn pair_surfaces(
+    a: Mesh,
+    sa: Vec<[f64; 3]>,
+    b: Mesh,
+    sb: Vec<[f64; 3]>,
+) -> R<(
+    sphereshape::remesh::ParametrizedSurface,
+    sphereshape::remesh::ParametrizedSurface,
+)> {
+    Ok((surface(a, sa, Some("A"))?, surface(b, sb, Some("B"))?))
+}
+
 type RemeshOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, String);
 
 #[pyfunction]
@@ -332,15 +363,11 @@ fn align<'py>(
     options: &str,
     ground_truth: bool,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
-    let a = mesh_of(&va, &fa, "A")?;
-    let b = mesh_of(&vb, &fb, "B")?;
-    let sa = points(&sa.as_array(), "A's sphere points")?;
-    let sb = points(&sb.as_array(), "B's sphere points")?;
+    let (a, sa, b, sb) = pair_of([&va, &vb], [&fa, &fb], [&sa, &sb])?;
     let opts: sphereshape::align::AlignOptions = options_or(options, "align options")?;
     let (aligned, stats) = detached(py, || {
         opts.validate().map_err(value)?;
-        let pa = surface(a, sa, Some("A"))?;
-        let pb = surface(b, sb.clone(), Some("B"))?;
+        let (pa, pb) = pair_surfaces(a, sa, b, sb.clone())?;
         let st = sphereshape::align::align_stats(&pa, &pb, &opts, ground_truth).map_err(value)?;
         Ok((st.report.result.rotate(&sb), to_json(&st)?))
     })?;
@@ -361,15 +388,11 @@ fn register<'py>(
     options: &str,
     ground_truth: bool,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
-    let a = mesh_of(&va, &fa, "A")?;
-    let b = mesh_of(&vb, &fb, "B")?;
-    let sa = points(&sa.as_array(), "A's sphere points")?;
-    let sb = points(&sb.as_array(), "B's sphere points")?;
+    let (a, sa, b, sb) = pair_of([&va, &vb], [&fa, &fb], [&sa, &sb])?;
     let opts: sphereshape::register::RegisterOptions = options_or(options, "register options")?;
     let (sphere, stats) = detached(py, || {
         opts.validate().map_err(value)?;
-        let pa = surface(a, sa, Some("A"))?;
-        let pb = surface(b, sb, Some("B"))?;
+        let (pa, pb) = pair_surfaces(a, sa, b, sb)?;
         let mut r = sphereshape::register::register(&pa, &pb, &opts).map_err(value)?;
         let truth = if ground_truth {
             Some(sphereshape::register::truth::ground_truth(&pa, &pb, &r).map_err(value)?)

@@ -341,6 +341,15 @@ pub(crate) fn residual_sq(
         let w2 = a[2][0] * q[0] + a[2][1] * q[1] + a[2][2] * q[2] - g * p[2] - beta[2];
         w0 * w0 + w1 * w1 + w2 * w2
     };
+    pair_sum(x, y, point)
+}
+
+/// `Σᵢ point(xᵢ, yᵢ)` over two clouds of equal length (the caller guarantees it): blocks of
+/// [`BLOCK`] points, four lanes of independent accumulators within a block (the remainder on lane
+/// 0), lanes added as `(s₀ + s₁) + (s₂ + s₃)` and blocks in order, so the summation order is
+/// fixed whatever `point` computes.
+#[inline(always)]
+fn pair_sum(x: &[[f64; 3]], y: &[[f64; 3]], point: impl Fn(&[f64; 3], &[f64; 3]) -> f64) -> f64 {
     let mut total = 0.0;
     for (bx, by) in x.chunks(BLOCK).zip(y.chunks(BLOCK)) {
         let mut s = [0.0f64; 4];
@@ -362,22 +371,7 @@ pub(crate) fn residual_sq(
 /// Frobenius inner product `⟨X, Y⟩ = Σᵢ xᵢ·yᵢ`, blocked, four lanes. The caller guarantees equal
 /// lengths.
 pub(crate) fn inner(x: &[[f64; 3]], y: &[[f64; 3]]) -> f64 {
-    let mut total = 0.0;
-    for (bx, by) in x.chunks(BLOCK).zip(y.chunks(BLOCK)) {
-        let mut s = [0.0f64; 4];
-        let (cx, cy) = (bx.chunks_exact(4), by.chunks_exact(4));
-        let (rx, ry) = (cx.remainder(), cy.remainder());
-        for (p, q) in cx.zip(cy) {
-            for l in 0..4 {
-                s[l] += p[l][0] * q[l][0] + p[l][1] * q[l][1] + p[l][2] * q[l][2];
-            }
-        }
-        for (p, q) in rx.iter().zip(ry) {
-            s[0] += p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
-        }
-        total += (s[0] + s[1]) + (s[2] + s[3]);
-    }
-    total
+    pair_sum(x, y, |p, q| p[0] * q[0] + p[1] * q[1] + p[2] * q[2])
 }
 
 /// Frobenius norm.

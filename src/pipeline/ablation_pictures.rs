@@ -68,18 +68,24 @@ fn curve(levels: &[LevelStats]) -> (Vec<(f64, f64)>, Vec<usize>) {
     (points, starts)
 }
 
-/// Writes convergence_<mesh>.png per mesh and summary.png; returns the file names.
-fn write_plots(
-    out: &Path,
-    rows: &[&AblationRow],
-    n_guards: usize,
-) -> Result<Vec<String>, PipelineError> {
+/// The meshes of `rows`, each once, in the order of their first row.
+fn distinct_meshes<'a>(rows: &[&'a AblationRow]) -> Vec<&'a str> {
     let mut meshes: Vec<&str> = Vec::new();
     for r in rows {
         if !meshes.contains(&r.mesh.as_str()) {
             meshes.push(&r.mesh);
         }
     }
+    meshes
+}
+
+/// Writes convergence_<mesh>.png per mesh and summary.png; returns the file names.
+fn write_plots(
+    out: &Path,
+    rows: &[&AblationRow],
+    n_guards: usize,
+) -> Result<Vec<String>, PipelineError> {
+    let meshes = distinct_meshes(rows);
     let short = short_names(&meshes);
     let label = |r: &AblationRow| r.label();
     let mut written = Vec::new();
@@ -180,12 +186,7 @@ fn write_remesh_histograms(
     out: &Path,
     rows: &[&AblationRow],
 ) -> Result<Vec<String>, PipelineError> {
-    let mut meshes: Vec<&str> = Vec::new();
-    for r in rows {
-        if !meshes.contains(&r.mesh.as_str()) {
-            meshes.push(&r.mesh);
-        }
-    }
+    let meshes = distinct_meshes(rows);
     let short = short_names(&meshes);
     let edges: Vec<f64> = (0..=12).map(|i| 5.0 * i as f64).collect();
     let mut written = Vec::new();

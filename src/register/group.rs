@@ -109,6 +109,15 @@ type Template = (
     crate::kendall::MeanResult,
 );
 
+/// A member's feature field: its parametrization's locator and its `dim` features per vertex.
+fn member_field<'a>(ps: &'a ParametrizedSurface, f: &'a [f64], dim: usize) -> FeatureField<'a> {
+    FeatureField {
+        locator: &ps.locator,
+        values: f,
+        dim,
+    }
+}
+
 /// Remeshes and the Karcher mean of the members at their maps `spheres`.
 fn mean_of(
     members: &[ParametrizedSurface],
@@ -210,14 +219,7 @@ pub fn register_group_with_progress(
         let sampled: Vec<Vec<f64>> = pss
             .par_iter()
             .zip(&feats)
-            .map(|(ps, f)| {
-                let field = FeatureField {
-                    locator: &ps.locator,
-                    values: f,
-                    dim,
-                };
-                sample_field(&field, k.positions())
-            })
+            .map(|(ps, f)| sample_field(&member_field(ps, f, dim), k.positions()))
             .collect();
         let mut tf = vec![0.0; k.num_vertices() * dim];
         for s in &sampled {
@@ -239,11 +241,7 @@ pub fn register_group_with_progress(
             .par_iter()
             .zip(&feats)
             .map(|(ps, f)| {
-                let field = FeatureField {
-                    locator: &ps.locator,
-                    values: f,
-                    dim,
-                };
+                let field = member_field(ps, f, dim);
                 register_fields(&tfield, ps, &field, &ks, &[IDENTITY], 0, po, &Silent)
             })
             .collect::<Result<_, _>>()?;
