@@ -12,6 +12,10 @@ use sphereshape::optim::rng::SplitMix64 as Rng;
 use std::hint::black_box;
 use std::time::Duration;
 
+#[path = "../tests/suite/clouds.rs"]
+mod clouds;
+use clouds::{add_quadratic_field, fibonacci_sphere};
+
 const N: usize = 40_962;
 
 /// A bumpy ellipsoid at Fibonacci-sphere points, deformed by a random quadratic field (shapes
@@ -24,32 +28,12 @@ fn shape(rng: &mut Rng) -> Vec<[f64; 3]> {
         rng.normal(),
         rng.normal(),
     ]);
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..N)
-        .map(|i| {
-            let zz = 1.0 - 2.0 * (i as f64 + 0.5) / N as f64;
-            let rr = (1.0 - zz * zz).sqrt();
-            let phi = golden * (i as f64 + 0.5);
-            let s = [rr * phi.cos(), rr * phi.sin(), zz];
+    fibonacci_sphere(N)
+        .into_iter()
+        .map(|s| {
             let bump = 1.0 + 0.2 * (3.0 * s[0]).sin() * (2.0 * s[1]).cos();
             let b = [s[0] * bump, 0.7 * s[1] * bump, 0.5 * s[2] * bump];
-            let f = [
-                b[0],
-                b[1],
-                b[2],
-                b[0] * b[0],
-                b[1] * b[1],
-                b[2] * b[2],
-                b[0] * b[1],
-                b[1] * b[2],
-                b[2] * b[0],
-            ];
-            let mut d = b;
-            for (c, o) in d.iter_mut().enumerate() {
-                for (k, fk) in f.iter().enumerate() {
-                    *o += coef[9 * c + k] * fk;
-                }
-            }
+            let d = add_quadratic_field(b, &coef);
             let mut out = [0.0; 3];
             for (j, o) in out.iter_mut().enumerate() {
                 *o = r[j][0] * d[0] + r[j][1] * d[1] + r[j][2] * d[2] + 0.5;

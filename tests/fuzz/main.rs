@@ -370,15 +370,15 @@ fn headers_announcing_billions_of_elements_are_refused_before_allocation() {
         ("stl_binary", stl),
         (
             "npy_points",
-            targets::npy_bytes("<f8", false, &format!("({big}, 3)"), &[0u8; 24]),
+            common::npy_bytes("<f8", false, &format!("({big}, 3)"), &[0u8; 24]),
         ),
         (
             "npy_faces",
-            targets::npy_bytes("<i8", false, &format!("({big}, 3)"), &[0u8; 24]),
+            common::npy_bytes("<i8", false, &format!("({big}, 3)"), &[0u8; 24]),
         ),
         (
             "npy_matrix",
-            targets::npy_bytes("<f4", true, &format!("({big}, {big}, {big})"), &[0u8; 24]),
+            common::npy_bytes("<f4", true, &format!("({big}, {big}, {big})"), &[0u8; 24]),
         ),
     ];
     for (target, data) in &cases {

@@ -8,6 +8,8 @@
 #![allow(dead_code)]
 
 use std::path::Path;
+
+use crate::common::npy_bytes;
 use std::sync::OnceLock;
 
 use sphereshape::decimate::{decimate, DecimateOptions, ProgressiveMesh, Record};
@@ -344,24 +346,6 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
     let k = sphereshape::sphere::icosphere(1).unwrap();
     put("init_map", "ok-icosphere1.obj", &written("k.obj", &k));
     let _ = fs::remove_dir_all(&tmp);
-}
-
-/// A `.npy` file (version 1.0) with the given descr, order and shape text around `data`.
-pub fn npy_bytes(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!(
-        "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
-        if fortran { "True" } else { "False" }
-    );
-    // Pad so that the data start at a multiple of 64 bytes, newline-terminated (npy format 1.0).
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(data);
-    out
 }
 
 fn ascii_ply(mesh: &Mesh) -> String {

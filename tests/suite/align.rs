@@ -175,11 +175,7 @@ fn the_inner_procrustes_absorbs_a_rigid_motion_of_b() {
 
 #[test]
 fn rotation_recovery_on_the_fixtures_and_paper_meshes() {
-    let Some(data) =
-        crate::common::shared_data("rotation_recovery_on_the_fixtures_and_paper_meshes")
-    else {
-        return;
-    };
+    let data = shared_data_or_return!("rotation_recovery_on_the_fixtures_and_paper_meshes");
     let mut worst = 0.0f64;
     for (i, name) in [
         "fixtures/spot_keenan",
@@ -253,9 +249,7 @@ struct AlignSnapshot {
 
 #[test]
 fn spot_arap_alignment_snapshot() {
-    let Some(data) = crate::common::shared_data("spot_arap_alignment_snapshot") else {
-        return;
-    };
+    let data = shared_data_or_return!("spot_arap_alignment_snapshot");
     let fam = data.join("family/spot_arap");
     let load = |n: &str| read_mesh(&fam.join(format!("{n}.obj"))).unwrap().mesh;
     let a = load("spot-arap-00-reference");

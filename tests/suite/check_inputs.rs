@@ -1,7 +1,7 @@
 //! `check` on synthetic bad inputs and on every mesh of `../shared/data`.
 
 use sphereshape::io::read_mesh;
-use sphereshape::mesh::check::check;
+use sphereshape::mesh::check::{check, CheckReport};
 use sphereshape::mesh::{Mesh, MeshError};
 use sphereshape::shapes::{bumpy_blob, torus};
 
@@ -14,17 +14,16 @@ fn octahedron() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         [0.0, 0.0, 1.0],
         [0.0, 0.0, -1.0],
     ];
-    let f = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    (p, f)
+    (p, crate::common::OCTAHEDRON_FACES.to_vec())
+}
+
+/// Asserts that one of the report's problems mentions `text`.
+fn assert_problem(r: &CheckReport, text: &str) {
+    assert!(
+        r.problems.iter().any(|m| m.contains(text)),
+        "`{text}` in none of {:?}",
+        r.problems
+    );
 }
 
 #[test]
@@ -101,10 +100,7 @@ fn two_components_are_counted() {
     let r = check(&Mesh::new(pos, faces).unwrap());
     assert_eq!(r.components, 2);
     assert_eq!(r.euler_characteristic, 4);
-    assert!(r
-        .problems
-        .iter()
-        .any(|m| m.contains("2 connected components")));
+    assert_problem(&r, "2 connected components");
 }
 
 #[test]
@@ -112,7 +108,7 @@ fn torus_has_genus_one() {
     let r = check(&torus(24, 12));
     assert_eq!(r.genus, Some(1));
     assert_eq!(r.euler_characteristic, 0);
-    assert!(r.problems.iter().any(|m| m.contains("genus 1")));
+    assert_problem(&r, "genus 1");
 }
 
 #[test]
@@ -124,10 +120,7 @@ fn one_flipped_face_is_named() {
     assert!(!r.consistently_oriented);
     assert_eq!(r.inconsistent_edges.len(), 3);
     assert_eq!(r.flipped_faces, vec![17]);
-    assert!(r
-        .problems
-        .iter()
-        .any(|m| m.contains("flipping 1 faces fixes it: 17")));
+    assert_problem(&r, "flipping 1 faces fixes it: 17");
 }
 
 #[test]
@@ -179,9 +172,7 @@ fn nan_and_out_of_range_are_refused_by_the_constructor() {
 
 #[test]
 fn every_shared_mesh_parses_and_passes_check_except_the_negatives() {
-    let Some(data) = crate::common::shared_data("every_shared_mesh_parses_and_passes_check") else {
-        return;
-    };
+    let data = shared_data_or_return!("every_shared_mesh_parses_and_passes_check");
     let files = crate::common::all_obj(&data);
     assert!(
         files.len() >= 60,

@@ -2,7 +2,9 @@
 //! codes, one-line errors, output checks before any work, the stats JSON next to the output,
 //! progress lines), and each subcommand's outputs.
 
-use crate::common::{bin, read_json, run, status};
+use crate::common::{
+    assert_keys, read_json, run, run_fails, run_ok, run_warns, status, ONE_ABLATION,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -13,12 +15,18 @@ fn tmpdir(name: &str) -> PathBuf {
 /// `dir/blob.obj` (a level-2 bumpy blob) and its parametrization `dir/blob_sphere.obj`, written
 /// by the binary's own `param`.
 fn blob_and_sphere(dir: &Path) -> (PathBuf, PathBuf) {
-    let input = dir.join("blob.obj");
-    sphereshape::io::write_mesh(&input, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let input = blob(dir);
     let sphere = dir.join("blob_sphere.obj");
     let st = status(args!["param", &input, "-o", &sphere]);
     assert!(st.success());
     (input, sphere)
+}
+
+/// `dir/blob.obj`: a level-2 bumpy blob.
+fn blob(dir: &Path) -> PathBuf {
+    let p = dir.join("blob.obj");
+    sphereshape::io::write_mesh(&p, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    p
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
@@ -41,8 +49,7 @@ fn ellipsoid(level: u32) -> sphereshape::mesh::Mesh {
 
 /// The subcommands listed by `sphereshape --help` (clap's own list).
 fn subcommands() -> Vec<String> {
-    let o = run(args!["--help"]);
-    assert!(o.status.success());
+    let o = run_ok(args!["--help"]);
     let text = String::from_utf8(o.stdout).unwrap();
     let mut names = Vec::new();
     let mut inside = false;
@@ -76,10 +83,7 @@ fn every_subcommand_has_help_and_the_exit_code_rule() {
         assert!(text.contains("Usage"), "{sub}");
     }
     let top = String::from_utf8(run(args!["--help"]).stdout).unwrap();
-    assert!(
-        top.contains("Exit codes") && top.contains("genus-0"),
-        "{top}"
-    );
+    crate::common::assert_mentions(&top, &["Exit codes", "genus-0"]);
     // Usage errors are exit 2.
     let o = run(args!["param", "--no-such-flag"]);
     assert_eq!(o.status.code(), Some(2));
@@ -138,10 +142,7 @@ fn check_exit_codes_and_one_line_errors() {
     let missing = run(args!["check", d.join("nope.obj")]);
     assert_eq!(missing.status.code(), Some(2));
     // A directory given as a mesh says so.
-    let o = run(args!["check", &d]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("is a directory"), "{err}");
+    run_fails(args!["check", &d], 2, "is a directory");
 }
 
 #[test]
@@ -157,21 +158,16 @@ fn a_torus_is_exit_1_everywhere_and_unreadable_input_exit_2() {
         ("param", args![&torus, "-o", d.join("t2.obj")]),
         (
             "ablate",
-            args![
-                &torus,
-                "--energies",
-                "log2",
-                "--flatten",
-                "exp",
-                "--guards",
-                "50",
-                "-o",
-                d.join("t3")
-            ],
+            [
+                args![&torus],
+                ONE_ABLATION.map(Into::into).to_vec(),
+                args!["-o", d.join("t3")],
+            ]
+            .concat(),
         ),
     ];
     for (sub, args) in &runs {
-        let o = bin().arg(sub).args(args).output().unwrap();
+        let o = run([args![sub], args.clone()].concat());
         let err = String::from_utf8_lossy(&o.stderr);
         // ablate records the failure as a row and exits 2 when every combination failed.
         let want = if *sub == "ablate" { 2 } else { 1 };
@@ -267,7 +263,7 @@ fn outputs_and_options_are_checked_before_any_work() {
     ];
     for (args, needle) in cases {
         let t = Instant::now();
-        let o = bin().args(&args).output().unwrap();
+        let o = run(&args);
         let secs = t.elapsed().as_secs_f64();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
@@ -325,8 +321,7 @@ fn decimate_writes_level_stats_and_record() {
 #[test]
 fn demo_runs_and_writes_the_teaching_picture() {
     let d = tmpdir("demo");
-    let o = run(args!["demo", "--level", "3", "-o", &d]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run_ok(args!["demo", "--level", "3", "-o", &d]);
     let summary = read_json(&d.join("demo.json"));
     let shapes = summary["shapes"].as_array().unwrap();
     assert_eq!(shapes.len(), 3);
@@ -357,21 +352,16 @@ fn demo_runs_and_writes_the_teaching_picture() {
     let reader = png::Decoder::new(file).read_info().unwrap();
     assert_eq!((reader.info().width, reader.info().height), (1500, 600));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        stdout.contains("next:") && stdout.contains("docs/"),
-        "{stdout}"
-    );
+    crate::common::assert_mentions(&stdout, &["next:", "docs/"]);
 }
 
 #[test]
 fn param_writes_sphere_points_stats_phases_and_progress_lines() {
     let d = tmpdir("param");
-    let input = d.join("blob.obj");
-    sphereshape::io::write_mesh(&input, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let input = blob(&d);
     let out = d.join("blob_sphere.obj");
     let stats_path = d.join("stats.json");
-    let o = run(args!["param", &input, "-o", &out, "--json", &stats_path]);
-    assert!(o.status.success());
+    let o = run_ok(args!["param", &input, "-o", &out, "--json", &stats_path]);
     // stderr is not a terminal here: one line per phase with its time.
     let err = String::from_utf8_lossy(&o.stderr);
     for phase in ["decimation:", "vertex splits:", "final sweeps:"] {
@@ -384,24 +374,25 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
         assert!((sphereshape::mesh::geometry::norm(*p) - 1.0).abs() < 1e-14);
     }
     let s = read_json(&stats_path);
-    for key in [
-        "energy_name",
-        "flatten",
-        "energy",
-        "levels",
-        "time_s",
-        "flips",
-        "cover_degree",
-        "l2_efficiency",
-        "energies",
-        "mean_angle_distortion",
-        "mean_abs_log_area_ratio",
-        "max_anisotropy",
-        "phases",
-        "time_notes",
-    ] {
-        assert!(s.get(key).is_some(), "missing stats key {key}");
-    }
+    assert_keys(
+        &s,
+        &[
+            "energy_name",
+            "flatten",
+            "energy",
+            "levels",
+            "time_s",
+            "flips",
+            "cover_degree",
+            "l2_efficiency",
+            "energies",
+            "mean_angle_distortion",
+            "mean_abs_log_area_ratio",
+            "max_anisotropy",
+            "phases",
+            "time_notes",
+        ],
+    );
     assert_eq!(s["flips"], 0);
     assert_eq!(s["energy_name"], "log2");
     assert_eq!(s["flatten"], "exp");
@@ -434,9 +425,11 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
         "{}",
         String::from_utf8_lossy(&q.stderr)
     );
-    let bad = run(args!["param", &input, "-o", &out, "--energy", "nope"]);
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("log2"));
+    run_fails(
+        args!["param", &input, "-o", &out, "--energy", "nope"],
+        2,
+        "log2",
+    );
     // --init refines an existing map (here the log2 map under stretch) and records it.
     let refined = d.join("refined.obj");
     let st = status(args![
@@ -470,9 +463,7 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
 
 #[test]
 fn shape_space_subcommands_on_a_pose_family() {
-    let Some(data) = crate::common::shared_data("shape_space_subcommands_on_a_pose_family") else {
-        return;
-    };
+    let data = shared_data_or_return!("shape_space_subcommands_on_a_pose_family");
     let d = tmpdir("shape");
     let fam = data.join("family/spot_arap");
     let mut inputs: Vec<PathBuf> = std::fs::read_dir(&fam)
@@ -483,14 +474,15 @@ fn shape_space_subcommands_on_a_pose_family() {
     inputs.sort();
     assert_eq!(inputs.len(), 6);
     let csv = d.join("d.csv");
-    assert!(bin()
-        .arg("distance")
-        .args(&inputs)
-        .arg("-o")
-        .arg(&csv)
-        .status()
-        .unwrap()
-        .success());
+    assert!(crate::common::status(
+        [
+            args!["distance"],
+            crate::common::path_args(&inputs),
+            args!["-o", &csv]
+        ]
+        .concat()
+    )
+    .success());
     // A header row with the input names, then one labelled row per input.
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
@@ -515,9 +507,7 @@ fn shape_space_subcommands_on_a_pose_family() {
         }
     }
     let json = read_json(&d.join("d.json"));
-    for key in ["inputs", "matrix", "group", "kind"] {
-        assert!(json.get(key).is_some(), "{key}");
-    }
+    assert_keys(&json, &["inputs", "matrix", "group", "kind"]);
     assert_eq!(json["group"], "o3");
     let rounded: Vec<Vec<f64>> = m
         .iter()
@@ -526,16 +516,15 @@ fn shape_space_subcommands_on_a_pose_family() {
     insta::assert_json_snapshot!("distance_spot_arap", rounded);
 
     let mean = d.join("mean.obj");
-    assert!(bin()
-        .arg("mean")
-        .args(&inputs)
-        .arg("-o")
-        .arg(&mean)
-        .arg("--npy")
-        .arg(d.join("mean.npy"))
-        .status()
-        .unwrap()
-        .success());
+    assert!(crate::common::status(
+        [
+            args!["mean"],
+            crate::common::path_args(&inputs),
+            args!["-o", &mean, "--npy", d.join("mean.npy")]
+        ]
+        .concat()
+    )
+    .success());
     let mj = read_json(&d.join("mean.json"));
     assert!(mj["gradient_norm"].as_f64().unwrap() <= 1e-12);
     assert_eq!(mj["distances"].as_array().unwrap().len(), 6);
@@ -547,14 +536,15 @@ fn shape_space_subcommands_on_a_pose_family() {
         .sum();
     assert!((norm2 - 1.0).abs() < 1e-12);
 
-    assert!(bin()
-        .arg("pca")
-        .args(&inputs)
-        .args(["--modes", "2", "-o"])
-        .arg(d.join("pca"))
-        .status()
-        .unwrap()
-        .success());
+    assert!(crate::common::status(
+        [
+            args!["pca"],
+            crate::common::path_args(&inputs),
+            args!["--modes", "2", "-o", d.join("pca")]
+        ]
+        .concat()
+    )
+    .success());
     assert!(d.join("pca/mode1_+2sd.obj").is_file() && d.join("pca/variance.csv").is_file());
     assert!(d.join("pca/stats.json").is_file());
     assert!(status(args![
@@ -575,7 +565,7 @@ fn shape_space_subcommands_on_a_pose_family() {
     let o = run(args!["distance", &inputs[0], &other, "-o", d.join("x.csv")]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("--chain") && err.contains("spot_low"), "{err}");
+    crate::common::assert_mentions(&err, &["--chain", "spot_low"]);
 }
 
 #[test]
@@ -585,7 +575,7 @@ fn remesh_writes_ordered_points_normals_and_quality_stats() {
     let out = d.join("blob_k3.obj");
     let npy = d.join("blob_k3.npy");
     let normals = d.join("blob_k3_normals.npy");
-    let o = run(args![
+    let o = run_ok(args![
         "remesh",
         &input,
         &sphere,
@@ -598,7 +588,6 @@ fn remesh_writes_ordered_points_normals_and_quality_stats() {
         "--normals",
         &normals
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("Hausdorff"));
     // A good remesh gets no warning.
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
@@ -613,17 +602,18 @@ fn remesh_writes_ordered_points_normals_and_quality_stats() {
         assert!((sphereshape::mesh::geometry::norm(*n) - 1.0).abs() < 1e-12);
     }
     let s = read_json(&d.join("blob_k3.json"));
-    for key in [
-        "hausdorff_rel",
-        "rms_rel",
-        "time_s",
-        "quality",
-        "locate",
-        "below_5deg_percent",
-        "warnings",
-    ] {
-        assert!(s.get(key).is_some(), "missing stats key {key}");
-    }
+    assert_keys(
+        &s,
+        &[
+            "hausdorff_rel",
+            "rms_rel",
+            "time_s",
+            "quality",
+            "locate",
+            "below_5deg_percent",
+            "warnings",
+        ],
+    );
     // The blob's level-3 remesh is 0.3 % of the diagonal from the surface; 2 % is the warning
     // threshold.
     assert!(s["hausdorff_rel"].as_f64().unwrap() < 0.02);
@@ -651,20 +641,17 @@ fn a_poor_remesh_warns_with_a_remedy() {
     // Hausdorff distance is far above the 2 % threshold.
     let d = tmpdir("remesh-warn");
     let (input, sphere) = blob_and_sphere(&d);
-    let o = run(args![
-        "remesh",
-        &input,
-        &sphere,
-        "--level",
-        "0",
-        "-o",
-        d.join("k0.obj")
-    ]);
-    assert!(o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("warning") && err.contains("higher level"),
-        "{err}"
+    run_warns(
+        args![
+            "remesh",
+            &input,
+            &sphere,
+            "--level",
+            "0",
+            "-o",
+            d.join("k0.obj")
+        ],
+        "higher level",
     );
     let s = read_json(&d.join("k0.json"));
     assert!(s["hausdorff_rel"].as_f64().unwrap() >= 0.02);
@@ -674,14 +661,13 @@ fn a_poor_remesh_warns_with_a_remedy() {
 #[test]
 fn ablate_writes_tables_convergence_csv_and_png_plots() {
     let d = tmpdir("ablate");
-    let blob = d.join("blob.obj");
-    sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let blob = blob(&d);
     // A second mesh with the same stem in another folder: its plot gets a distinct name.
     std::fs::create_dir_all(d.join("other")).unwrap();
     let blob2 = d.join("other").join("blob.obj");
     sphereshape::io::write_mesh(&blob2, &sphereshape::shapes::bumpy_blob(1)).unwrap();
     let out = d.join("out");
-    let o = run(args![
+    let o = run_ok(args![
         "ablate",
         &blob,
         &blob2,
@@ -694,7 +680,6 @@ fn ablate_writes_tables_convergence_csv_and_png_plots() {
         "-o",
         &out
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in [
         "results.csv",
         "results.json",
@@ -745,7 +730,7 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
     let b_sphere = d.join("blob_sphere_rot.obj");
     sphereshape::io::write_mesh(&b_sphere, &s.with_positions(rot).unwrap()).unwrap();
     let out = d.join("aligned.obj");
-    let o = run(args![
+    let o = run_ok(args![
         "align",
         &input,
         &sphere,
@@ -757,23 +742,23 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
         "-o",
         &out
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let st = read_json(&d.join("aligned.json"));
-    for key in [
-        "rotation",
-        "orthogonal",
-        "h",
-        "h_identity",
-        "candidates",
-        "iterations",
-        "time_s",
-        "ground_truth",
-        "ambiguous",
-        "competitors",
-        "warnings",
-    ] {
-        assert!(st.get(key).is_some(), "missing stats key {key}");
-    }
+    assert_keys(
+        &st,
+        &[
+            "rotation",
+            "orthogonal",
+            "h",
+            "h_identity",
+            "candidates",
+            "iterations",
+            "time_s",
+            "ground_truth",
+            "ambiguous",
+            "competitors",
+            "warnings",
+        ],
+    );
     let r = &st["rotation"];
     // R̂ ≈ Rz(90°): rows (0, −1, 0), (1, 0, 0), (0, 0, 1).
     assert!((r[0][1].as_f64().unwrap() + 1.0).abs() < 1e-6, "{r}");
@@ -789,21 +774,23 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
         assert!(sphereshape::mesh::geometry::norm(sphereshape::mesh::geometry::sub(*p, *q)) < 1e-7);
     }
     // Bad option: one-line error, exit 2.
-    let o = run(args![
-        "align",
-        &input,
-        &sphere,
-        &input,
-        &b_sphere,
-        "--level",
-        "3",
-        "--top",
-        "0",
-        "-o",
-        d.join("never.obj")
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("top"));
+    run_fails(
+        args![
+            "align",
+            &input,
+            &sphere,
+            &input,
+            &b_sphere,
+            "--level",
+            "3",
+            "--top",
+            "0",
+            "-o",
+            d.join("never.obj")
+        ],
+        2,
+        "top",
+    );
     assert!(!d.join("never.obj").exists());
 }
 
@@ -816,22 +803,19 @@ fn an_ambiguous_alignment_says_so() {
     sphereshape::io::write_mesh(&e, &ellipsoid(3)).unwrap();
     let s = d.join("ellipsoid_sphere.obj");
     assert!(status(args!["param", &e, "-o", &s]).success());
-    let o = run(args![
-        "align",
-        &e,
-        &s,
-        &e,
-        &s,
-        "--level",
-        "3",
-        "-o",
-        d.join("aligned.obj")
-    ]);
-    assert!(o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("warning") && err.contains("ambiguous"),
-        "{err}"
+    run_warns(
+        args![
+            "align",
+            &e,
+            &s,
+            &e,
+            &s,
+            "--level",
+            "3",
+            "-o",
+            d.join("aligned.obj")
+        ],
+        "ambiguous",
     );
     let st = read_json(&d.join("aligned.json"));
     assert_eq!(st["ambiguous"], true);
@@ -845,10 +829,9 @@ fn an_ambiguous_alignment_says_so() {
 #[test]
 fn ablate_remesh_level_scores_every_result_over_k() {
     let d = tmpdir("ablate-remesh");
-    let blob = d.join("blob.obj");
-    sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let blob = blob(&d);
     let out = d.join("out");
-    let o = run(args![
+    run_ok(args![
         "ablate",
         &blob,
         "--energies",
@@ -862,7 +845,6 @@ fn ablate_remesh_level_scores_every_result_over_k() {
         "-o",
         &out
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -889,26 +871,23 @@ fn ablate_remesh_level_scores_every_result_over_k() {
 #[test]
 fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
     let d = tmpdir("ablate-pareto");
-    let blob = d.join("blob.obj");
-    sphereshape::io::write_mesh(&blob, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let blob = blob(&d);
     let out = d.join("out");
-    let o = run(args![
-        "ablate",
-        &blob,
-        "--energies",
-        "log2",
-        "--flatten",
-        "exp",
-        "--guards",
-        "50",
-        "--remesh-terms",
-        "default,none,sliver=0:feature=0",
-        "--remesh-level",
-        "3",
-        "-o",
-        &out
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_ok(
+        [
+            args!["ablate", &blob],
+            ONE_ABLATION.map(Into::into).to_vec(),
+            args![
+                "--remesh-terms",
+                "default,none,sliver=0:feature=0",
+                "--remesh-level",
+                "3",
+                "-o",
+                &out
+            ],
+        ]
+        .concat(),
+    );
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -932,16 +911,18 @@ fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
     let reader = png::Decoder::new(file).read_info().unwrap();
     assert_eq!((reader.info().width, reader.info().height), (1600, 650));
     // A bad specification is refused before any work.
-    let o = run(args![
-        "ablate",
-        &blob,
-        "--remesh-terms",
-        "knee=0.5",
-        "-o",
-        d.join("never")
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("sliver_knee"));
+    run_fails(
+        args![
+            "ablate",
+            &blob,
+            "--remesh-terms",
+            "knee=0.5",
+            "-o",
+            d.join("never")
+        ],
+        2,
+        "sliver_knee",
+    );
 }
 
 #[test]
@@ -952,11 +933,13 @@ fn shape_subcommands_take_raw_meshes_through_the_chain() {
     let b = d.join("peanut.obj");
     sphereshape::io::write_mesh(&a, &sphereshape::shapes::bumpy_blob(2)).unwrap();
     sphereshape::io::write_mesh(&b, &sphereshape::shapes::peanut(3)).unwrap();
-    let plain = run(args!["distance", &a, &b, "-o", d.join("plain.csv")]);
-    assert_eq!(plain.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&plain.stderr).contains("--chain"));
+    run_fails(
+        args!["distance", &a, &b, "-o", d.join("plain.csv")],
+        2,
+        "--chain",
+    );
     let out = d.join("d.csv");
-    let o = run(args![
+    run_ok(args![
         "distance",
         &a,
         &b,
@@ -967,7 +950,6 @@ fn shape_subcommands_take_raw_meshes_through_the_chain() {
         "-o",
         &out
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m: Vec<Vec<f64>> = std::fs::read_to_string(&out)
         .unwrap()
         .lines()
@@ -992,8 +974,7 @@ fn shape_subcommands_take_raw_meshes_through_the_chain() {
 #[test]
 fn threads_option_gives_identical_outputs() {
     let d = tmpdir("threads");
-    let input = d.join("blob.obj");
-    sphereshape::io::write_mesh(&input, &sphereshape::shapes::bumpy_blob(2)).unwrap();
+    let input = blob(&d);
     let mut outs = Vec::new();
     for t in ["1", "2", "3"] {
         let out = d.join(format!("s{t}.obj"));

@@ -116,3 +116,124 @@ pub fn status<S: AsRef<std::ffi::OsStr>>(
 ) -> std::process::ExitStatus {
     bin().args(args).status().unwrap()
 }
+
+/// `paths` as arguments, to splice a list of inputs into an [`args!`] list:
+/// `[args!["mean"], path_args(&inputs), args!["-o", &out]].concat()`.
+pub fn path_args<P: AsRef<std::ffi::OsStr>>(paths: &[P]) -> Vec<std::ffi::OsString> {
+    paths.iter().map(|p| p.as_ref().to_os_string()).collect()
+}
+
+/// The faces of the octahedron over the vertices ±x, ±y, ±z (in that order: +x, −x, +y, −y, +z,
+/// −z), outward-oriented.
+pub const OCTAHEDRON_FACES: [[u32; 3]; 8] = [
+    [0, 2, 4],
+    [2, 1, 4],
+    [1, 3, 4],
+    [3, 0, 4],
+    [2, 0, 5],
+    [1, 2, 5],
+    [3, 1, 5],
+    [0, 3, 5],
+];
+
+/// `../shared/data` for the test `$test`, or `return` from it after [`shared_data`]'s SKIPPED
+/// line: `let data = shared_data_or_return!("my_test");`.
+#[macro_export]
+macro_rules! shared_data_or_return {
+    ($test:expr) => {
+        match $crate::common::shared_data($test) {
+            Some(data) => data,
+            None => return,
+        }
+    };
+}
+
+/// Small registration options for generated shapes (seconds in the test profile): alignment
+/// and sampling at icosphere level 3, 30 Laplace–Beltrami eigenpairs, the rest default.
+pub fn small_register_options() -> sphereshape::register::RegisterOptions {
+    sphereshape::register::RegisterOptions {
+        align: sphereshape::align::AlignOptions {
+            level: 3,
+            ..Default::default()
+        },
+        sample_level: 3,
+        eigenpairs: 30,
+        ..Default::default()
+    }
+}
+
+/// What the binary wrote on stderr, as text.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs the binary with `args`, asserts that it succeeded (showing its stderr when not) and
+/// returns its output.
+pub fn run_ok<S: AsRef<std::ffi::OsStr>>(
+    args: impl IntoIterator<Item = S>,
+) -> std::process::Output {
+    let o = run(args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    o
+}
+
+/// Runs the binary with `args`, asserts that it exited with `code` and that its stderr mentions
+/// `mention`, and returns its output.
+pub fn run_fails<S: AsRef<std::ffi::OsStr>>(
+    args: impl IntoIterator<Item = S>,
+    code: i32,
+    mention: &str,
+) -> std::process::Output {
+    let o = run(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "{err}");
+    assert!(err.contains(mention), "`{mention}` not in: {err}");
+    o
+}
+
+/// Asserts that the JSON object `v` has every key of `keys`.
+pub fn assert_keys(v: &serde_json::Value, keys: &[&str]) {
+    for key in keys {
+        assert!(v.get(key).is_some(), "missing key {key} in {v}");
+    }
+}
+
+/// The `ablate` options of a single combination: the log2 energy, exp flattening, guard 50.
+pub const ONE_ABLATION: [&str; 6] = ["--energies", "log2", "--flatten", "exp", "--guards", "50"];
+
+/// A `.npy` file (version 1.0) built by hand as NumPy writes it: the given descr, order and
+/// shape text around `data`.
+pub fn npy_bytes(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
+    let mut header = format!(
+        "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
+        if fortran { "True" } else { "False" }
+    );
+    // Pad so that the data start at a multiple of 64 bytes, newline-terminated (npy format 1.0).
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out.extend_from_slice(data);
+    out
+}
+
+/// Asserts that `text` mentions every one of `words`.
+pub fn assert_mentions(text: &str, words: &[&str]) {
+    for w in words {
+        assert!(text.contains(w), "`{w}` not in: {text}");
+    }
+}
+
+/// Runs the binary with `args`, asserts that it succeeded with a warning about `about` on stderr,
+/// and returns its output.
+pub fn run_warns<S: AsRef<std::ffi::OsStr>>(
+    args: impl IntoIterator<Item = S>,
+    about: &str,
+) -> std::process::Output {
+    let o = run_ok(args);
+    assert_mentions(&stderr(&o), &["warning", about]);
+    o
+}

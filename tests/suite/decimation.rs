@@ -65,10 +65,7 @@ fn generated_shapes_keep_invariants_after_every_collapse() {
 
 #[test]
 fn fixtures_keep_invariants_after_every_collapse() {
-    let Some(data) = crate::common::shared_data("fixtures_keep_invariants_after_every_collapse")
-    else {
-        return;
-    };
+    let data = shared_data_or_return!("fixtures_keep_invariants_after_every_collapse");
     for entry in crate::common::all_obj(&data.join("fixtures")) {
         let name = entry.file_name().unwrap().to_string_lossy().to_string();
         if name.starts_with("negative_") {
@@ -81,11 +78,7 @@ fn fixtures_keep_invariants_after_every_collapse() {
 
 #[test]
 fn bunny_hr_reaches_the_tetrahedron_and_replays_bitwise() {
-    let Some(data) =
-        crate::common::shared_data("bunny_hr_reaches_the_tetrahedron_and_replays_bitwise")
-    else {
-        return;
-    };
+    let data = shared_data_or_return!("bunny_hr_reaches_the_tetrahedron_and_replays_bitwise");
     let mesh = read_mesh(&data.join("paper/bunny_hr.obj")).unwrap().mesh;
     assert_eq!(mesh.num_vertices(), 29834);
     let (pm, stats) = decimate(&mesh, &DecimateOptions::default()).unwrap();

@@ -2,6 +2,7 @@
 //! `fixtures/io/make_fixtures.py`): every format reads the unit cube, writers round-trip bit
 //! for bit, writes are atomic, and every malformed file gives a one-line error, never a panic.
 
+use crate::common::npy_bytes;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -506,23 +507,6 @@ fn npy_matrix_round_trip_and_validation() {
         &e.expect_err("3x4").to_string(),
         &["shape (n, 3)", "[3, 4]"],
     );
-}
-
-/// Builds a version-1 npy file by hand, as NumPy would write it.
-fn npy_bytes(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!(
-        "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
-        if fortran { "True" } else { "False" }
-    );
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(data);
-    out
 }
 
 #[test]

@@ -18,21 +18,11 @@ use sphereshape::kendall::{
 use sphereshape::optim::rng::SplitMix64 as Rng;
 use std::path::{Path, PathBuf};
 
+use crate::clouds::{add_quadratic_field, fibonacci_sphere};
+
 type Cloud = Vec<[f64; 3]>;
 
 // ------------------------------------------------------------------------------------- helpers
-
-fn fibonacci_sphere(n: usize) -> Cloud {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-            let r = (1.0 - z * z).sqrt();
-            let phi = golden * (i as f64 + 0.5);
-            [r * phi.cos(), r * phi.sin(), z]
-        })
-        .collect()
-}
 
 /// A bumpy, asymmetric ellipsoid deformed by a random smooth (quadratic) displacement field of
 /// amplitude `amp`: shapes about `amp` radians apart, with no symmetry.
@@ -47,24 +37,7 @@ fn random_shape(n: usize, amp: f64, rng: &mut Rng) -> Cloud {
                 0.7 * s[1] * bump,
                 0.5 * s[2] * bump + 0.1 * s[0] * s[0],
             ];
-            let f = [
-                b[0],
-                b[1],
-                b[2],
-                b[0] * b[0],
-                b[1] * b[1],
-                b[2] * b[2],
-                b[0] * b[1],
-                b[1] * b[2],
-                b[2] * b[0],
-            ];
-            let mut out = b;
-            for (c, o) in out.iter_mut().enumerate() {
-                for (k, fk) in f.iter().enumerate() {
-                    *o += coef[9 * c + k] * fk;
-                }
-            }
-            out
+            add_quadratic_field(b, &coef)
         })
         .collect()
 }
@@ -135,6 +108,17 @@ fn scaled(a: &[[f64; 3]], s: f64) -> Cloud {
     a.iter().map(|p| [s * p[0], s * p[1], s * p[2]]).collect()
 }
 
+/// Subtracts from `v`, one after the other, its components along the orthonormal `ortho`
+/// (a modified Gram–Schmidt step).
+fn subtract_projections(v: &mut Cloud, ortho: &[Cloud]) {
+    for o in ortho {
+        let c = dot(v, o);
+        v.iter_mut()
+            .zip(o)
+            .for_each(|(x, y)| (0..3).for_each(|k| x[k] -= c * y[k]));
+    }
+}
+
 /// A unit tangent vector at pre-shape `p` that is horizontal: centred, orthogonal to `p` and to
 /// the three rotation directions `p Aₖ` (Gram–Schmidt against them).
 fn horizontal_unit_tangent(p: &[[f64; 3]], rng: &mut Rng) -> Cloud {
@@ -166,22 +150,12 @@ fn horizontal_unit_tangent(p: &[[f64; 3]], rng: &mut Rng) -> Cloud {
     // Modified Gram–Schmidt of the constraint directions, then project v.
     let mut ortho: Vec<Cloud> = Vec::new();
     for mut b in basis {
-        for o in &ortho {
-            let c = dot(&b, o);
-            b.iter_mut()
-                .zip(o)
-                .for_each(|(x, y)| (0..3).for_each(|k| x[k] -= c * y[k]));
-        }
+        subtract_projections(&mut b, &ortho);
         let nb = norm(&b);
         ortho.push(scaled(&b, 1.0 / nb));
     }
     for _ in 0..2 {
-        for o in &ortho {
-            let c = dot(&v, o);
-            v.iter_mut()
-                .zip(o)
-                .for_each(|(x, y)| (0..3).for_each(|k| x[k] -= c * y[k]));
-        }
+        subtract_projections(&mut v, &ortho);
     }
     let nv = norm(&v);
     scaled(&v, 1.0 / nv)
@@ -342,10 +316,7 @@ fn bad_clouds_are_errors() {
     ));
     // Error messages name the offender.
     let msg = preshape(&bad).unwrap_err().to_string();
-    assert!(
-        msg.contains("point 7") && msg.contains("coordinate 2"),
-        "{msg}"
-    );
+    crate::common::assert_mentions(&msg, &["point 7", "coordinate 2"]);
 }
 
 // ------------------------------------------------------------------------------------- distances

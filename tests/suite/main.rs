@@ -8,6 +8,7 @@ mod common;
 mod align;
 mod check_inputs;
 mod cli;
+mod clouds;
 mod decimation;
 mod io_formats;
 mod kendall;

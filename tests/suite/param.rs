@@ -77,11 +77,8 @@ fn projected_newton_rounds_lower_the_objective_below_the_sweeps() {
     // (pure energy): the rounds ran, kept the map bijective and ended clearly lower. Measured on
     // fixtures/penguin (3,362 vertices, a thin flipper where the sweeps creep): final objective
     // 0.70482 against 0.72910, so the bound asks for at least 2 % (the gap is 3.3 %).
-    let Some(data) =
-        crate::common::shared_data("projected_newton_rounds_lower_the_objective_below_the_sweeps")
-    else {
-        return;
-    };
+    let data =
+        shared_data_or_return!("projected_newton_rounds_lower_the_objective_below_the_sweeps");
     let m = read_mesh(&data.join("fixtures/penguin.obj")).unwrap().mesh;
     let pure = ParamOptions {
         remesh: None,
@@ -230,11 +227,7 @@ struct Rounded {
 
 #[test]
 fn fixtures_are_bijective_under_every_energy_with_snapshots() {
-    let Some(data) =
-        crate::common::shared_data("fixtures_are_bijective_under_every_energy_with_snapshots")
-    else {
-        return;
-    };
+    let data = shared_data_or_return!("fixtures_are_bijective_under_every_energy_with_snapshots");
     for name in ["spot_low", "hand_lowres_closed"] {
         let mesh = read_mesh(&data.join(format!("fixtures/{name}.obj")))
             .unwrap()
@@ -279,11 +272,7 @@ fn fixtures_are_bijective_under_every_energy_with_snapshots() {
 /// Every genus-0 mesh of `../shared/data`, `hard/` included (about 2–3 minutes in release).
 #[test]
 fn every_shared_genus0_mesh_is_parametrized_bijectively() {
-    let Some(data) =
-        crate::common::shared_data("every_shared_genus0_mesh_is_parametrized_bijectively")
-    else {
-        return;
-    };
+    let data = shared_data_or_return!("every_shared_genus0_mesh_is_parametrized_bijectively");
     let mut count = 0;
     for path in crate::common::all_obj(&data) {
         let name = path.strip_prefix(&data).unwrap().display().to_string();
@@ -319,25 +308,19 @@ fn ablate_records_failed_combinations_and_keeps_going() {
     sphereshape::io::write_mesh(&blob, &bumpy_blob(1)).unwrap();
     // Genus 1: every combination on it fails.
     sphereshape::io::write_mesh(&ring, &torus(12, 6)).unwrap();
-    let run = |meshes: &[&std::path::Path], out: &std::path::Path| {
-        crate::common::bin()
-            .arg("ablate")
-            .args(meshes)
-            .args([
-                "--energies",
-                "log2",
-                "--flatten",
-                "exp",
-                "--guards",
-                "50",
-                "-o",
-            ])
-            .arg(out)
-            .output()
-            .unwrap()
+    let ablate = |meshes: &[&std::path::Path], out: &std::path::Path| {
+        crate::common::run(
+            [
+                args!["ablate"],
+                crate::common::path_args(meshes),
+                crate::common::ONE_ABLATION.map(Into::into).to_vec(),
+                args!["-o", out],
+            ]
+            .concat(),
+        )
     };
     let out = dir.join("mixed");
-    let o = run(&[&ring, &blob], &out);
+    let o = ablate(&[&ring, &blob], &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -363,7 +346,7 @@ fn ablate_records_failed_combinations_and_keeps_going() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    let o = run(&[&ring], &dir.join("all_failed"));
+    let o = ablate(&[&ring], &dir.join("all_failed"));
     assert_eq!(o.status.code(), Some(2));
     assert!(dir.join("all_failed").join("results.csv").is_file());
     std::fs::remove_dir_all(&dir).ok();
@@ -377,11 +360,8 @@ fn ablate_records_failed_combinations_and_keeps_going() {
 #[test]
 fn remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh() {
     use sphereshape::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
-    let Some(data) =
-        crate::common::shared_data("remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh")
-    else {
-        return;
-    };
+    let data =
+        shared_data_or_return!("remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh");
     let k = icosphere(4).unwrap();
     for name in ["spot_low", "bunny_low"] {
         let mesh = read_mesh(&data.join(format!("fixtures/{name}.obj")))

@@ -3,8 +3,10 @@
 //! the UVs of the textured frames against K's sphere points; errors of `--texture` on shapes
 //! that are not remeshed over K.
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+use crate::common::{path_args, run};
 
 use sphereshape::io::{read_npy_points, write_mesh, write_npy_positions};
 use sphereshape::mesh::Mesh;
@@ -35,12 +37,12 @@ fn save(dir: &Path, name: &str, m: &Mesh) -> PathBuf {
     p
 }
 
-fn run_ok(cmd: &mut Command) -> String {
-    let o = cmd.output().unwrap();
+fn run_ok(args: Vec<OsString>) -> String {
+    let o = run(&args);
     assert!(
         o.status.success(),
         "{:?} failed: {}",
-        cmd,
+        args,
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8_lossy(&o.stdout).into_owned()
@@ -48,8 +50,9 @@ fn run_ok(cmd: &mut Command) -> String {
 
 /// Exit code 2 with exactly one line on stderr containing `needle`, and no panic (progress
 /// lines off: `--quiet`).
-fn assert_one_line_error(cmd: &mut Command, needle: &str) {
-    let o = cmd.arg("--quiet").output().unwrap();
+fn assert_one_line_error(mut args: Vec<OsString>, needle: &str) {
+    args.push("--quiet".into());
+    let o = run(&args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "stderr: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
@@ -108,13 +111,9 @@ fn geodesic_strip_has_one_covered_panel_per_frame_at_one_scale() {
     let a = save(&d, "a.obj", &k_shape(3, [1.0, 0.6, 0.4], 0.1));
     let b = save(&d, "b.obj", &k_shape(3, [0.5, 1.0, 0.7], -0.15));
     let out = d.join("geo");
-    run_ok(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&a, &b])
-            .args(["--frames", "4", "--view", "-20,35", "-o"])
-            .arg(&out),
-    );
+    run_ok(args![
+        "geodesic", &a, &b, "--frames", "4", "--view", "-20,35", "-o", &out
+    ]);
     let img = Image::read_png(&out.join("strip.png")).unwrap();
     // Default: 320 × 320 per panel, one row.
     assert_eq!((img.width, img.height), (4 * 320, 320));
@@ -134,13 +133,9 @@ fn geodesic_strip_has_one_covered_panel_per_frame_at_one_scale() {
 
     // --size is the whole picture, as in `render`.
     let out2 = d.join("geo2");
-    run_ok(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&a, &b])
-            .args(["--frames", "5", "--size", "500x120", "-o"])
-            .arg(&out2),
-    );
+    run_ok(args![
+        "geodesic", &a, &b, "--frames", "5", "--size", "500x120", "-o", &out2
+    ]);
     let img = Image::read_png(&out2.join("strip.png")).unwrap();
     assert_eq!((img.width, img.height), (500, 120));
     assert_every_panel_covered(&img, 5, 1);
@@ -153,21 +148,19 @@ fn geodesic_texture_writes_obj_mtl_png_per_frame_with_uvs_of_k() {
     let a = save(&d, "a.obj", &k_shape(level, [1.0, 0.6, 0.4], 0.1));
     let b = save(&d, "b.obj", &k_shape(level, [0.5, 1.0, 0.7], -0.15));
     let out = d.join("geo");
-    run_ok(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&a, &b])
-            .args([
-                "--frames",
-                "3",
-                "--texture",
-                "checkerboard",
-                "--resolution",
-                "64x32",
-                "-o",
-            ])
-            .arg(&out),
-    );
+    run_ok(args![
+        "geodesic",
+        &a,
+        &b,
+        "--frames",
+        "3",
+        "--texture",
+        "checkerboard",
+        "--resolution",
+        "64x32",
+        "-o",
+        &out
+    ]);
     let k = icosphere(level).unwrap();
     for i in 0..3 {
         let obj = out.join(format!("frame_{i:03}.obj"));
@@ -242,38 +235,23 @@ fn texture_on_shapes_not_over_k_is_a_one_line_error() {
                 [0.0, 0.0, 1.0],
                 [0.0, 0.0, -2.0 * s],
             ],
-            vec![
-                [0, 2, 4],
-                [2, 1, 4],
-                [1, 3, 4],
-                [3, 0, 4],
-                [2, 0, 5],
-                [1, 2, 5],
-                [3, 1, 5],
-                [0, 3, 5],
-            ],
+            crate::common::OCTAHEDRON_FACES.to_vec(),
         )
         .unwrap()
     };
+    // `geodesic A B --texture T -o d/OUT` fails with a one-line error mentioning `needle`.
+    let texture_error = |a: &Path, b: &Path, texture: &str, out: &str, needle: &str| {
+        assert_one_line_error(
+            args!["geodesic", a, b, "--texture", texture, "-o", d.join(out)],
+            needle,
+        );
+    };
     let a = save(&d, "a.obj", &oct(1.0));
     let b = save(&d, "b.obj", &oct(1.7));
-    assert_one_line_error(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&a, &b])
-            .args(["--texture", "latlong", "-o"])
-            .arg(d.join("x")),
-        "6 points",
-    );
+    texture_error(&a, &b, "latlong", "x", "6 points");
     assert!(!d.join("x/frame_000.obj").exists());
     // Without --texture the same shapes get their strip.
-    run_ok(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&a, &b])
-            .arg("-o")
-            .arg(d.join("y")),
-    );
+    run_ok(args!["geodesic", &a, &b, "-o", d.join("y")]);
     assert!(d.join("y/strip.png").is_file());
 
     // K's vertex count but other faces (each face's corners rotated).
@@ -287,56 +265,33 @@ fn texture_on_shapes_not_over_k_is_a_one_line_error() {
         &k2.with_positions(k_shape(1, [0.6, 1.0, 0.5], 0.1).positions().to_vec())
             .unwrap(),
     );
-    assert_one_line_error(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&a, &b])
-            .args(["--texture", "checkerboard", "-o"])
-            .arg(d.join("z")),
-        "not its faces",
-    );
+    texture_error(&a, &b, "checkerboard", "z", "not its faces");
 
     // .npy clouds over K without faces: told to give --template.
     let (pa, pb) = (d.join("a.npy"), d.join("b.npy"));
     write_npy_positions(&pa, k.positions()).unwrap();
     write_npy_positions(&pb, k_shape(1, [0.6, 1.0, 0.5], 0.1).positions()).unwrap();
-    assert_one_line_error(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&pa, &pb])
-            .args(["--texture", "checkerboard", "-o"])
-            .arg(d.join("w")),
-        "--template",
-    );
+    texture_error(&pa, &pb, "checkerboard", "w", "--template");
     // ... and given one, it works.
     let kt = save(&d, "k1.obj", &icosphere(1).unwrap());
-    run_ok(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&pa, &pb])
-            .arg("--template")
-            .arg(&kt)
-            .args([
-                "--frames",
-                "2",
-                "--texture",
-                "octants",
-                "--resolution",
-                "32x16",
-                "-o",
-            ])
-            .arg(d.join("v")),
-    );
+    run_ok(args![
+        "geodesic",
+        &pa,
+        &pb,
+        "--template",
+        &kt,
+        "--frames",
+        "2",
+        "--texture",
+        "octants",
+        "--resolution",
+        "32x16",
+        "-o",
+        d.join("v")
+    ]);
     assert!(d.join("v/frame_001_texture.png").is_file());
     // An unknown texture is an error too, before any output.
-    assert_one_line_error(
-        crate::common::bin()
-            .arg("geodesic")
-            .args([&pa, &pb])
-            .args(["--texture", "nope", "-o"])
-            .arg(d.join("u")),
-        "unknown texture",
-    );
+    texture_error(&pa, &pb, "nope", "u", "unknown texture");
 }
 
 #[test]
@@ -351,11 +306,20 @@ fn pca_writes_modes_png_with_one_row_per_mode_and_variance_png() {
         .collect();
     let out = d.join("pca");
     run_ok(
-        crate::common::bin()
-            .arg("pca")
-            .args(&inputs)
-            .args(["--modes", "2", "--steps=-2,2", "--size", "600x400", "-o"])
-            .arg(&out),
+        [
+            args!["pca"],
+            path_args(&inputs),
+            args![
+                "--modes",
+                "2",
+                "--steps=-2,2",
+                "--size",
+                "600x400",
+                "-o",
+                &out
+            ],
+        ]
+        .concat(),
     );
     let img = Image::read_png(&out.join("modes.png")).unwrap();
     assert_eq!((img.width, img.height), (600, 400));
@@ -373,11 +337,12 @@ fn pca_writes_modes_png_with_one_row_per_mode_and_variance_png() {
     // Default size: 320 per panel; 3 modes -> 3 rows of 5 columns (-2, -1, 0, 1, 2).
     let out = d.join("pca3");
     run_ok(
-        crate::common::bin()
-            .arg("pca")
-            .args(&inputs)
-            .args(["--modes", "3", "--steps=-2,-1,1,2", "-o"])
-            .arg(&out),
+        [
+            args!["pca"],
+            path_args(&inputs),
+            args!["--modes", "3", "--steps=-2,-1,1,2", "-o", &out],
+        ]
+        .concat(),
     );
     let img = Image::read_png(&out.join("modes.png")).unwrap();
     assert_eq!((img.width, img.height), (5 * 320, 3 * 320));
@@ -399,13 +364,12 @@ fn mean_png_shows_the_aligned_inputs_then_the_mean_in_its_own_colour() {
         .collect();
     let png = d.join("mean.png");
     run_ok(
-        crate::common::bin()
-            .arg("mean")
-            .args(&inputs)
-            .arg("-o")
-            .arg(d.join("mean.obj"))
-            .arg("--png")
-            .arg(&png),
+        [
+            args!["mean"],
+            path_args(&inputs),
+            args!["-o", d.join("mean.obj"), "--png", &png],
+        ]
+        .concat(),
     );
     let img = Image::read_png(&png).unwrap();
     assert_eq!((img.width, img.height), (4 * 320, 320));
@@ -436,43 +400,42 @@ fn mean_png_shows_the_aligned_inputs_then_the_mean_in_its_own_colour() {
         })
         .collect();
     run_ok(
-        crate::common::bin()
-            .arg("mean")
-            .args(&npys)
-            .arg("-o")
-            .arg(d.join("m.npy")),
+        [
+            args!["mean"],
+            path_args(&npys),
+            args!["-o", d.join("m.npy")],
+        ]
+        .concat(),
     );
     let mu = read_npy_points(&d.join("m.npy")).unwrap();
     let n2: f64 = mu.iter().flatten().map(|x| x * x).sum();
     assert!((n2 - 1.0).abs() < 1e-12);
     assert_one_line_error(
-        crate::common::bin()
-            .arg("mean")
-            .args(&npys)
-            .arg("-o")
-            .arg(d.join("m2.npy"))
-            .arg("--png")
-            .arg(d.join("m2.png")),
+        [
+            args!["mean"],
+            path_args(&npys),
+            args!["-o", d.join("m2.npy"), "--png", d.join("m2.png")],
+        ]
+        .concat(),
         "--template",
     );
 }
 
 #[test]
 fn texture_on_raw_pose_family_meshes_is_a_clear_error() {
-    let Some(data) =
-        crate::common::shared_data("texture_on_raw_pose_family_meshes_is_a_clear_error")
-    else {
-        return;
-    };
+    let data = shared_data_or_return!("texture_on_raw_pose_family_meshes_is_a_clear_error");
     let d = crate::common::tmpdir("pictures", "horse");
     let fam = data.join("family/sumner_horse_closed");
     assert_one_line_error(
-        crate::common::bin()
-            .arg("geodesic")
-            .arg(fam.join("horse_ref.obj"))
-            .arg(fam.join("horse-01.obj"))
-            .args(["--texture", "checkerboard", "-o"])
-            .arg(d.join("x")),
+        args![
+            "geodesic",
+            fam.join("horse_ref.obj"),
+            fam.join("horse-01.obj"),
+            "--texture",
+            "checkerboard",
+            "-o",
+            d.join("x")
+        ],
         "8431 points",
     );
 }

@@ -33,9 +33,7 @@ fn check_agrees_with_trimesh_and_pymeshlab() {
     let Some(npy) = crate::common::reference_file(test, "check_reference.npy") else {
         return;
     };
-    let Some(data) = crate::common::shared_data(test) else {
-        return;
-    };
+    let data = shared_data_or_return!(test);
     let cols: Vec<String> = serde_json::from_slice(
         &std::fs::read(crate::common::root().join("validation/out/check_reference_columns.json"))
             .unwrap(),

@@ -2,7 +2,7 @@
 //! bit-identity across thread counts, the eigensolver against a dense one, the untangling of
 //! flipped targets, groupwise registration, options and CLI errors.
 
-use sphereshape::align::AlignOptions;
+use crate::common::{assert_keys, small_register_options};
 use sphereshape::mesh::connectivity::Connectivity;
 use sphereshape::mesh::Mesh;
 use sphereshape::param::parametrize;
@@ -16,7 +16,6 @@ use sphereshape::remesh::ParametrizedSurface;
 use sphereshape::sphere::icosphere::icosphere;
 use sphereshape::sphere::rotation::{mat_vec, quaternion_to_matrix};
 use sphereshape::sphere::spherical::{orientation, signed_area};
-use std::process::Command;
 
 /// Flipped faces (exact test), cover degree and worst |‖s‖ − 1| of a map.
 fn check_map(faces: &[[u32; 3]], s: &[[f64; 3]]) -> (usize, f64, f64) {
@@ -67,11 +66,19 @@ fn surface(mesh: Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
     (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
 }
 
+/// The level-3 peanut, parametrized, and the same surface with its sphere moved by
+/// [`known_map`].
+fn peanut_and_known_reparametrization() -> (Mesh, ParametrizedSurface, ParametrizedSurface) {
+    let mesh = sphereshape::shapes::peanut(3);
+    let (a, sa) = surface(mesh.clone());
+    let sb = known_map(&sa);
+    let b = ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sb).unwrap()).unwrap();
+    (mesh, a, b)
+}
+
 #[test]
 fn recovers_a_known_reparametrization() {
-    let Some(data) = crate::common::shared_data("recovers_a_known_reparametrization") else {
-        return;
-    };
+    let data = shared_data_or_return!("recovers_a_known_reparametrization");
     let mesh = sphereshape::io::read_mesh(&data.join("fixtures/spot_keenan.obj"))
         .unwrap()
         .mesh;
@@ -106,25 +113,9 @@ fn recovers_a_known_reparametrization() {
     );
 }
 
-/// Small options for the generated-shape tests (seconds in the test profile).
-fn small() -> RegisterOptions {
-    RegisterOptions {
-        align: AlignOptions {
-            level: 3,
-            ..AlignOptions::default()
-        },
-        sample_level: 3,
-        eigenpairs: 30,
-        ..RegisterOptions::default()
-    }
-}
-
 #[test]
 fn bijective_and_thread_count_independent() {
-    let mesh = sphereshape::shapes::peanut(3);
-    let (a, sa) = surface(mesh.clone());
-    let sb = known_map(&sa);
-    let b = ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sb).unwrap()).unwrap();
+    let (mesh, a, b) = peanut_and_known_reparametrization();
     let runs: Vec<Registration> = [1, 2, 3]
         .iter()
         .map(|&t| {
@@ -132,7 +123,7 @@ fn bijective_and_thread_count_independent() {
                 .num_threads(t)
                 .build()
                 .unwrap()
-                .install(|| register(&a, &b, &small()).unwrap())
+                .install(|| register(&a, &b, &small_register_options()).unwrap())
         })
         .collect();
     for r in &runs {
@@ -311,12 +302,9 @@ fn valid_targets_are_kept_exactly() {
 
 #[test]
 fn groupwise_members_are_bijective() {
-    let mesh = sphereshape::shapes::peanut(3);
-    let (a, sa) = surface(mesh.clone());
-    let sb = known_map(&sa);
-    let b = ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sb).unwrap()).unwrap();
+    let (mesh, a, b) = peanut_and_known_reparametrization();
     let opts = GroupOptions {
-        pairwise: small(),
+        pairwise: small_register_options(),
         level: 3,
         max_rounds: 1,
         ..GroupOptions::default()
@@ -376,41 +364,44 @@ fn options_deserialize_with_defaults() {
     assert_eq!(g.max_rounds, 3);
 }
 
+/// `dir/NAMES[0]` (a level-2 peanut) and `dir/NAMES[1]` (a bumpy blob of `blob_level`).
+fn peanut_and_blob(
+    dir: &std::path::Path,
+    names: [&str; 2],
+    blob_level: u32,
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let (a, b) = (dir.join(names[0]), dir.join(names[1]));
+    sphereshape::io::write_mesh(&a, &sphereshape::shapes::peanut(2)).unwrap();
+    sphereshape::io::write_mesh(&b, &sphereshape::shapes::bumpy_blob(blob_level)).unwrap();
+    (a, b)
+}
+
+/// Runs the binary with `args`: its exit code and stderr.
+fn code_and_stderr(args: Vec<std::ffi::OsString>) -> (Option<i32>, String) {
+    let o = crate::common::run(args);
+    (o.status.code(), crate::common::stderr(&o))
+}
+
 #[test]
 fn cli_rejects_mismatched_and_invalid_inputs() {
-    let dir = std::env::temp_dir().join(format!("sphereshape-register-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let a = dir.join("a.obj");
-    let b = dir.join("b.obj");
-    sphereshape::io::write_mesh(&a, &sphereshape::shapes::peanut(2)).unwrap();
-    sphereshape::io::write_mesh(&b, &sphereshape::shapes::bumpy_blob(3)).unwrap();
-    let bin = env!("CARGO_BIN_EXE_sphereshape");
+    let dir = crate::common::tmpdir("register", "cli");
+    let (a, b) = peanut_and_blob(&dir, ["a.obj", "b.obj"], 3);
     let sphere = |m: &std::path::Path, s: &std::path::Path| {
-        assert!(Command::new(bin)
-            .args(["param", "-q"])
-            .arg(m)
-            .arg("-o")
-            .arg(s)
-            .status()
-            .unwrap()
-            .success());
+        assert!(crate::common::status(args!["param", "-q", m, "-o", s]).success());
     };
     let (sa, sb) = (dir.join("a_sphere.obj"), dir.join("b_sphere.obj"));
     sphere(&a, &sa);
     sphere(&b, &sb);
     let out = dir.join("out.obj");
     let run = |args: &[&std::path::Path], extra: &[&str]| {
-        let o = Command::new(bin)
-            .args(["register", "-q"])
-            .args(args)
-            .args(["--level", "2", "-o"])
-            .arg(&out)
-            .args(extra)
-            .output()
-            .unwrap();
-        (
-            o.status.code(),
-            String::from_utf8_lossy(&o.stderr).to_string(),
+        code_and_stderr(
+            [
+                args!["register", "-q"],
+                crate::common::path_args(args),
+                args!["--level", "2", "-o", &out],
+                crate::common::path_args(extra),
+            ]
+            .concat(),
         )
     };
     // B's mesh with A's sphere: vertex counts differ.
@@ -443,21 +434,22 @@ fn cli_rejects_mismatched_and_invalid_inputs() {
     assert!((degree - 1.0).abs() < 1e-9);
     let stats: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("out.json")).unwrap()).unwrap();
-    for key in [
-        "time_s",
-        "times",
-        "iterations",
-        "objective_before",
-        "objective_after",
-        "flips",
-        "log2_before",
-        "log2_after",
-        "rotation",
-        "final_step",
-        "options",
-    ] {
-        assert!(stats.get(key).is_some(), "stats lack {key}");
-    }
+    assert_keys(
+        &stats,
+        &[
+            "time_s",
+            "times",
+            "iterations",
+            "objective_before",
+            "objective_after",
+            "flips",
+            "log2_before",
+            "log2_after",
+            "rotation",
+            "final_step",
+            "options",
+        ],
+    );
     assert_eq!(stats["options"]["eigenpairs"], 30);
     assert_eq!(stats["options"]["sample_level"], 2);
     std::fs::remove_dir_all(&dir).ok();
@@ -474,7 +466,7 @@ fn chain_with_registration_remeshes_through_bijective_maps() {
     let opts = ChainOptions {
         level: 3,
         register: Some(GroupOptions {
-            pairwise: small(),
+            pairwise: small_register_options(),
             max_rounds: 1,
             ..GroupOptions::default()
         }),
@@ -515,32 +507,21 @@ fn chain_with_registration_remeshes_through_bijective_maps() {
 
 #[test]
 fn cli_chain_register_writes_bijective_maps_or_nothing() {
-    let dir =
-        std::env::temp_dir().join(format!("sphereshape-chain-register-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let a = dir.join("peanut.obj");
-    let b = dir.join("blob.obj");
-    sphereshape::io::write_mesh(&a, &sphereshape::shapes::peanut(2)).unwrap();
-    sphereshape::io::write_mesh(&b, &sphereshape::shapes::bumpy_blob(2)).unwrap();
-    let bin = env!("CARGO_BIN_EXE_sphereshape");
+    let dir = crate::common::tmpdir("register", "chain");
+    let (a, b) = peanut_and_blob(&dir, ["peanut.obj", "blob.obj"], 2);
     let run = |inputs: &[&std::path::Path], out: &std::path::Path, cdir: &std::path::Path| {
         let cmd = if out.extension().is_some_and(|e| e == "csv") {
             "distance"
         } else {
             "mean"
         };
-        let o = Command::new(bin)
-            .args([cmd, "-q"])
-            .args(inputs)
-            .args(["--chain", "2", "--register", "--chain-dir"])
-            .arg(cdir)
-            .arg("-o")
-            .arg(out)
-            .output()
-            .unwrap();
-        (
-            o.status.code(),
-            String::from_utf8_lossy(&o.stderr).to_string(),
+        code_and_stderr(
+            [
+                args![cmd, "-q"],
+                crate::common::path_args(inputs),
+                args!["--chain", "2", "--register", "--chain-dir", cdir, "-o", out],
+            ]
+            .concat(),
         )
     };
     let files = |d: &std::path::Path| std::fs::read_dir(d).map_or(0, |r| r.count());

@@ -203,9 +203,7 @@ struct QualitySnapshot {
 
 #[test]
 fn fixture_remesh_quality_snapshot() {
-    let Some(data) = crate::common::shared_data("fixture_remesh_quality_snapshot") else {
-        return;
-    };
+    let data = shared_data_or_return!("fixture_remesh_quality_snapshot");
     let mut snaps = Vec::new();
     for name in ["spot_low", "bunny_low"] {
         let surf = read_mesh(&data.join(format!("fixtures/{name}.obj")))

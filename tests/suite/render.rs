@@ -272,7 +272,7 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
     let k = d.join("k.obj");
     sphereshape::io::write_mesh(&k, &icosphere(3).unwrap()).unwrap();
     let tex = d.join("k_tex.obj");
-    let st = crate::common::run(args![
+    crate::common::run_ok(args![
         "texture",
         &k,
         &k,
@@ -283,14 +283,9 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
         "--resolution",
         "256x128"
     ]);
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
     let cube = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/io/cube.obj");
     let out = d.join("r.png");
-    let st = crate::common::run(args![
+    crate::common::run_ok(args![
         "render",
         &tex,
         &cube,
@@ -303,11 +298,6 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
         "--size",
         "300x100"
     ]);
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
     let img = Image::read_png(&out).unwrap();
     assert_eq!((img.width, img.height), (300, 100));
     let json: serde_json::Value =

@@ -59,9 +59,7 @@ fn check_summaries_of_generated_shapes() {
 
 #[test]
 fn check_summaries_of_fixtures() {
-    let Some(data) = crate::common::shared_data("check_summaries_of_fixtures") else {
-        return;
-    };
+    let data = shared_data_or_return!("check_summaries_of_fixtures");
     for name in [
         "sphere642",
         "spot_keenan",

@@ -2,7 +2,7 @@
 //! outputs and report, the cache (a rerun recomputes nothing, a changed input only itself),
 //! and results independent of the number of members processed at once.
 
-use crate::common::{bin, read_json};
+use crate::common::{assert_keys, read_json};
 use sphereshape::pipeline::{study, StudyOptions};
 use sphereshape::progress::Silent;
 use std::path::{Path, PathBuf};
@@ -83,17 +83,18 @@ fn failures_are_isolated_and_the_outputs_written() {
         assert!(out.join(f).is_file(), "{f}");
     }
     let j = read_json(&out.join("summary.json"));
-    for key in [
-        "shapes",
-        "names",
-        "distances",
-        "mean",
-        "pca",
-        "time_s",
-        "mds",
-    ] {
-        assert!(j.get(key).is_some(), "{key}");
-    }
+    assert_keys(
+        &j,
+        &[
+            "shapes",
+            "names",
+            "distances",
+            "mean",
+            "pca",
+            "time_s",
+            "mds",
+        ],
+    );
     let pca = &j["pca"];
     let cum = pca["cumulative"].as_array().unwrap();
     assert!((cum.last().unwrap().as_f64().unwrap() - 1.0).abs() < 1e-12);
@@ -146,20 +147,16 @@ fn the_cache_reuses_everything_and_a_changed_input_only_itself() {
 fn results_do_not_depend_on_the_members_processed_at_once() {
     let d = crate::common::tmpdir("study", "jobs");
     let ins: Vec<PathBuf> = inputs(&d).into_iter().take(3).collect();
-    let a = study(
-        &ins,
-        &d.join("a"),
-        &StudyOptions { jobs: 1, ..opts() },
-        &Silent,
-    )
-    .unwrap();
-    let b = study(
-        &ins,
-        &d.join("b"),
-        &StudyOptions { jobs: 3, ..opts() },
-        &Silent,
-    )
-    .unwrap();
+    let with_jobs = |dir: &str, jobs| {
+        study(
+            &ins,
+            &d.join(dir),
+            &StudyOptions { jobs, ..opts() },
+            &Silent,
+        )
+        .unwrap()
+    };
+    let (a, b) = (with_jobs("a", 1), with_jobs("b", 3));
     assert_eq!(a.distances, b.distances);
     assert_eq!(
         std::fs::read(d.join("a/mean.npy")).unwrap(),
@@ -172,14 +169,15 @@ fn cli_exit_codes_and_a_folder_input() {
     let d = crate::common::tmpdir("study", "cli");
     let ins = inputs(&d);
     // Folders are expanded to the meshes they hold.
-    let o = bin()
-        .arg("study")
-        .arg(&d)
-        .args(["--level", "2", "-o"])
-        .arg(d.join("out"))
-        .arg("-q")
-        .output()
-        .unwrap();
+    let o = crate::common::run(args![
+        "study",
+        &d,
+        "--level",
+        "2",
+        "-o",
+        d.join("out"),
+        "-q"
+    ]);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -187,53 +185,43 @@ fn cli_exit_codes_and_a_folder_input() {
         String::from_utf8_lossy(&o.stderr)
     );
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("torus.obj failed") && err.contains("genus 1"),
-        "{err}"
-    );
+    crate::common::assert_mentions(&err, &["torus.obj failed", "genus 1"]);
     let j = read_json(&d.join("out/summary.json"));
     assert_eq!(j["shapes"].as_array().unwrap().len(), 5);
     // One good member: exit 1, the failures still recorded.
-    let o = bin()
-        .arg("study")
-        .args([&ins[0], &ins[3]])
-        .args(["--level", "2", "-o"])
-        .arg(d.join("one"))
-        .arg("-q")
-        .output()
-        .unwrap();
+    let o = crate::common::run(args![
+        "study",
+        &ins[0],
+        &ins[3],
+        "--level",
+        "2",
+        "-o",
+        d.join("one"),
+        "-q"
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(d.join("one/summary.json").is_file());
     // Bad options: exit 2 before any work.
-    let o = bin()
-        .arg("study")
-        .arg(&ins[0])
-        .args(["--reference", "nobody", "-o"])
-        .arg(d.join("bad"))
-        .output()
-        .unwrap();
+    let o = crate::common::run(args![
+        "study",
+        &ins[0],
+        "--reference",
+        "nobody",
+        "-o",
+        d.join("bad")
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("reference"));
 }
 
 #[test]
 fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
-    use sphereshape::align::AlignOptions;
     use sphereshape::register::group::GroupOptions;
-    use sphereshape::register::RegisterOptions;
     let d = crate::common::tmpdir("study", "register");
     let ins = inputs(&d);
     let reg = StudyOptions {
         register: Some(GroupOptions {
-            pairwise: RegisterOptions {
-                align: AlignOptions {
-                    level: 3,
-                    ..AlignOptions::default()
-                },
-                sample_level: 3,
-                eigenpairs: 30,
-                ..RegisterOptions::default()
-            },
+            pairwise: crate::common::small_register_options(),
             max_rounds: 1,
             ..GroupOptions::default()
         }),
@@ -263,11 +251,7 @@ fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
 fn a_failed_members_message_keeps_its_commas_in_the_summary() {
     // Two good members and an open cube, whose message lists its boundary edges as `(a, b)`.
     let test = "a_failed_members_message_keeps_its_commas_in_the_summary";
-    let Some(cube) =
-        crate::common::shared_data(test).map(|p| p.join("fixtures/negative_cube_open.obj"))
-    else {
-        return;
-    };
+    let cube = shared_data_or_return!(test).join("fixtures/negative_cube_open.obj");
     let d = crate::common::tmpdir("study", "commas");
     let mut ins: Vec<PathBuf> = inputs(&d).into_iter().take(2).collect();
     ins.push(cube);

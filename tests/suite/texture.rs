@@ -168,25 +168,21 @@ fn textured_obj_round_trip() {
     write_mesh(&plain, &k).unwrap();
     let r = read_textured_obj(&plain).unwrap();
     assert!(r.textured.is_none() && r.texture.is_none() && r.mesh == k);
-    let mixed = d.join("mixed.obj");
-    std::fs::write(
-        &mixed,
+    let error_of = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        read_textured_obj(&p).unwrap_err().to_string()
+    };
+    let e = error_of(
+        "mixed.obj",
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 2 3\n",
-    )
-    .unwrap();
-    let e = read_textured_obj(&mixed).unwrap_err().to_string();
-    assert!(e.contains("mixed.obj:6:"), "{e}");
-    let missing = d.join("missing.obj");
-    std::fs::write(
-        &missing,
-        "mtllib nope.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/2\n",
-    )
-    .unwrap();
-    let e = read_textured_obj(&missing).unwrap_err().to_string();
-    assert!(
-        e.contains("index 2") && e.contains("texture vertices"),
-        "{e}"
     );
+    assert!(e.contains("mixed.obj:6:"), "{e}");
+    let e = error_of(
+        "missing.obj",
+        "mtllib nope.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/2\n",
+    );
+    crate::common::assert_mentions(&e, &["index 2", "texture vertices"]);
 }
 
 #[test]
@@ -242,14 +238,9 @@ fn cli_textures_a_parametrized_blob() {
     let blob = d.join("blob.obj");
     write_mesh(&blob, &bumpy_blob(2)).unwrap();
     let sphere = d.join("blob_sphere.obj");
-    let st = crate::common::run(args!["param", &blob, "-o", &sphere]);
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    crate::common::run_ok(args!["param", &blob, "-o", &sphere]);
     let out = d.join("blob_tex.obj");
-    let st = crate::common::run(args![
+    crate::common::run_ok(args![
         "texture",
         &blob,
         &sphere,
@@ -260,11 +251,6 @@ fn cli_textures_a_parametrized_blob() {
         "--resolution",
         "128x64"
     ]);
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("blob_tex.json")).unwrap()).unwrap();
     assert_eq!(json["vertices"], 162);
