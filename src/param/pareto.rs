@@ -285,7 +285,9 @@ mod tests {
             rows[2].starts_with("| 3 | c (default) |") && rows[2].ends_with("| no |"),
             "{md}"
         );
+        #[cfg(feature = "pictures")]
         let [h, s] = charts("m", &items, &front);
+        #[cfg(feature = "pictures")]
         for c in [&h, &s] {
             assert_eq!(c.series.len(), 3);
             assert_eq!(c.series[1].labels, vec!["2".to_string(), "1".to_string()]);
