@@ -127,6 +127,22 @@ def score(sa, b_sphere, b_faces, b_pos, truth, scale):
     return float(e.mean()), float((e <= 0.025).mean())
 
 
+def zoomout(xa, fa, xb, fb):
+    """The peer: functional maps with ZoomOut refinement (pyfmaps, the package notebook's
+    settings: 150 eigenpairs, WKS descriptors, k from 20 by 5 for 16 iterations), descriptor-
+    initialized. Returns p2p: A's vertex i lands on B's vertex p2p[i] (vertex to vertex)."""
+    from pyFM.mesh import TriMesh
+    from pyFM.signatures.WKS_functions import mesh_WKS
+    from pyFM.spectral.nn_utils import knn_query
+    from pyFM.refine.zoomout import mesh_zoomout_refine_p2p
+    m1 = TriMesh(xb, fb, area_normalize=True, center=True).process(k=150, intrinsic=True, verbose=False)
+    m2 = TriMesh(xa, fa, area_normalize=True, center=True).process(k=150, intrinsic=True, verbose=False)
+    p2p = knn_query(mesh_WKS(m1, num_E=100, k=100), mesh_WKS(m2, num_E=100, k=100), k=1)
+    _, p2p = mesh_zoomout_refine_p2p(p2p_21=p2p, mesh1=m1, mesh2=m2, k_init=20, nit=16, step=5,
+                                     return_p2p=True, verbose=False)
+    return p2p
+
+
 def kabsch(sa, sb, w):
     m = (sa * w[:, None]).T @ sb
     u, _, vt = np.linalg.svd(m)
@@ -152,6 +168,13 @@ def main():
     ap.add_argument("--only", default=None, help="comma-separated pose names")
     ap.add_argument("--retriangulated", default="horse-05", help="pose to retriangulate ('' to skip)")
     ap.add_argument("--register-args", default="", help="extra arguments for `register`")
+    ap.add_argument("--zoomout", action="store_true",
+                    help="also run the peer, ZoomOut (pyfmaps, descriptor-initialized), on every pair")
+    ap.add_argument("--maps", default="default",
+                    help="kind of input maps: 'default' (`param` with its defaults), 'none' (`param "
+                         "--remesh-terms none`), 'on' (`param --remesh-terms on`, the remesh-aware "
+                         "terms) or 'rotated' (as 'default', then B's sphere turned by a seeded random "
+                         "rotation)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     pairs = []
@@ -164,12 +187,19 @@ def main():
     if a.retriangulated:
         pairs.append(("retri", "sumner_horse_closed", "horse_ref", a.retriangulated))
 
-    def sphere_of(name, mesh):
-        s = os.path.join(a.out, name + "_sphere.obj")
+    def sphere_of(name, mesh, is_b=False):
+        kind = "default" if a.maps == "rotated" else a.maps
+        s = os.path.join(a.out, name + "_" + kind + "_sphere.obj")
         if not os.path.exists(s):
-            # The maps of shapes put in correspondence: the pure log² energy, as the chain and the
-            # study make them (`param`'s default adds curvature-weighted remesh terms).
-            run([a.bin, "param", mesh, "-o", s, "--json", s + ".json", "--remesh-terms", "none"])
+            extra = [] if kind == "default" else ["--remesh-terms", kind]
+            run([a.bin, "param", mesh, "-o", s, "--json", s + ".json"] + extra)
+        if a.maps == "rotated" and is_b:
+            # An equally valid map of B: its sphere turned by a seeded rotation (seed from the name).
+            rs = os.path.join(a.out, name + "_rotated_sphere.obj")
+            v, f = read_obj(s)
+            seed = sum(ord(ch) for ch in name)
+            write_obj(rs, v @ seeded_rotation(seed).T, f)
+            return rs
         return s
 
     rows = []
@@ -196,7 +226,7 @@ def main():
             write_obj(bm, xr, fr)
             xb, fb = xr, fr
         sa_path = sphere_of(ref, am)
-        sb_path = sphere_of(bname, bm)
+        sb_path = sphere_of(bname, bm, is_b=True)
         out = os.path.join(a.out, bname + "_registered_sphere.obj")
         js = out + ".json"
         wall = run([a.bin, "register", am, sa_path, bm, sb_path, "--level", str(a.level), "-o", out, "--json", js]
@@ -216,22 +246,41 @@ def main():
         else:
             row["oracle"] = [float("nan"), float("nan")]
         row["registered"] = score(sa, sr, fb, xb, truth_pos, scale)
+        if a.zoomout:
+            t = time.time()
+            p2p = zoomout(xa, fa, xb, fb)
+            # A's vertex i lands on B's vertex p2p[i]; its truth is truth_pos[i].
+            e = np.linalg.norm(xb[p2p] - truth_pos, axis=1) / scale
+            row["zoomout"] = [float(e.mean()), float((e <= 0.025).mean())]
+            row["zoomout_s"] = time.time() - t
         row["flips"], row["cover_degree"], row["max_norm_error"] = map_checks(sr, fb)
         row["time_s"] = st["time_s"]
         row["wall_s"] = wall
         row["log2_before"], row["log2_after"] = st["log2_before"], st["log2_after"]
         row["rigid_winner"] = st["rigid_winner"]
         rows.append(row)
-        print("%-44s id %.4f rigid %.4f/%4.1f%% oracle %.4f reg %.4f/%4.1f%% flips %d deg %.9f %.2fs" % (
+        print("%-44s id %.4f rigid %.4f/%4.1f%% oracle %.4f reg %.4f/%4.1f%% flips %d deg %.9f %.2fs%s" % (
             row["pair"], row["identity"][0], row["rigid"][0], 100 * row["rigid"][1], row["oracle"][0],
-            row["registered"][0], 100 * row["registered"][1], row["flips"], row["cover_degree"], wall), flush=True)
-    md = ["| pair | identity | rigid | oracle | registered | within 0.025 rigid / registered | flips | cover degree | log² before / after | time s (wall) |",
-          "|---|---|---|---|---|---|---|---|---|---|"]
+            row["registered"][0], 100 * row["registered"][1], row["flips"], row["cover_degree"], wall,
+            " zoomout %.4f/%4.1f%%" % (row["zoomout"][0], 100 * row["zoomout"][1]) if a.zoomout else ""),
+              flush=True)
+    md = ["| pair | identity | rigid | oracle | registered | within 0.025 rigid / registered | ZoomOut (within) | flips | cover degree | log² before / after | time s (wall) |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        md.append("| %s | %.4f | %.4f | %.4f | **%.4f** | %.1f %% / **%.1f %%** | %d | %.9f | %.3f / %.3f | %.2f (%.2f) |" % (
+        zo = "%.4f (%.1f %%)" % (r["zoomout"][0], 100 * r["zoomout"][1]) if "zoomout" in r else "–"
+        md.append("| %s | %.4f | %.4f | %.4f | **%.4f** | %.1f %% / **%.1f %%** | %s | %d | %.9f | %.3f / %.3f | %.2f (%.2f) |" % (
             r["pair"], r["identity"][0], r["rigid"][0], r["oracle"][0], r["registered"][0], 100 * r["rigid"][1],
-            100 * r["registered"][1], r["flips"], r["cover_degree"], r["log2_before"], r["log2_after"], r["time_s"],
+            100 * r["registered"][1], zo, r["flips"], r["cover_degree"], r["log2_before"], r["log2_after"], r["time_s"],
             r["wall_s"]))
+    main_pairs = [r for r in rows if not r["pair"].startswith("spot") and "retri" not in r["pair"]]
+    if main_pairs:
+        errs = np.array([r["registered"][0] for r in main_pairs])
+        within = np.array([r["registered"][1] for r in main_pairs])
+        md.append("")
+        md.append("Horse, cat and human pairs (%d): mean error %.4f (range %.4f–%.4f), within 0.025 %.1f %% "
+                  "on average (range %.1f–%.1f %%), %d pairs above 0.02" % (
+                      len(main_pairs), errs.mean(), errs.min(), errs.max(), 100 * within.mean(),
+                      100 * within.min(), 100 * within.max(), int((errs > 0.02).sum())))
     txt = "\n".join(md)
     print(txt)
     open(os.path.join(a.out, "register_eval.md"), "w").write(txt + "\n")

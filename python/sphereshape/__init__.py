@@ -194,10 +194,10 @@ def parametrize(
     ``guard_weight`` (1000), ``growth`` (1.5), ``level_sweeps`` (8), ``final_sweeps`` (100),
     ``final_solver`` ("projected_newton"), ``newton_rounds`` (8), ``tol`` (1e-4), ``local_passes`` (2), ``polish_rounds`` (10),
     ``over_relaxation`` (1.6), ``stretch6_weight`` (1/3), ``lbfgs_warmup_sweeps``,
-    ``lbfgs_iterations``, ``remesh`` (the remesh-aware terms added to the energy, a dict
+    ``lbfgs_iterations``, ``remesh`` (default ``None``: the pure energy, whose maps of
+    different poses correspond; a dict adds the remesh-aware terms, ``{}`` with their defaults
     ``{"feature_weight": 0.045, "sliver_weight": 0.33, "sliver_knee": 8.0, "sliver_epsilon":
-    0.005}`` by default, missing keys taking these values; ``None`` for the pure energy; see
-    docs/parametrization-quality.md).
+    0.005}``, missing keys taking these values; see docs/parametrization-quality.md).
 
     Returns ``(S, stats)``: ``S`` ``#V by 3`` unit sphere points in the input's vertex order
     (every spherical triangle positively oriented by the exact predicate, cover degree 1), and
@@ -441,9 +441,8 @@ def chain(
     register: Optional[Dict[str, Any]] = None,
 ) -> Tuple[List[Dict[str, Any]], Mesh, Dict[str, Any]]:
     """Raw meshes of any connectivity through the pipeline: each is parametrized (``param``:
-    options of :func:`parametrize`, except that ``remesh`` defaults to ``None``, the pure log²
-    energy, whose maps of different poses correspond; see ``family_param_options`` in the Rust
-    docs), its parametrization aligned to the first mesh's (``align``:
+    options of :func:`parametrize`; by default the pure log² energy, whose maps of different
+    poses correspond), its parametrization aligned to the first mesh's (``align``:
     options of :func:`align`, on K of level min(level, 5)) and remeshed over the icosphere K of
     ``level``. With ``register`` (options of :func:`register_group`, ``{}`` for its defaults;
     at least two meshes), the family is registered groupwise after the alignment and every
@@ -458,7 +457,7 @@ def chain(
     """
     o = {"level": int(level), "normals": normals}
     if param:
-        o["param"] = {"remesh": None, **dict(param)}
+        o["param"] = dict(param)
     if align:
         o["align"] = dict(align)
     if register is not None:
@@ -648,8 +647,7 @@ def study(
 
     ``options``: ``level`` (5), ``reference`` (a member's name or path; default the first good
     one), ``group`` ("o3"), ``jobs`` (0), ``pca_modes`` (3), ``geodesic_frames`` (5),
-    ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options; ``param``'s
-    ``remesh`` defaults to ``None`` as in :func:`chain`), ``register`` (a dict of
+    ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options), ``register`` (a dict of
     :func:`register_group`'s options, ``{}`` for its defaults: the aligned members registered
     groupwise before they are remeshed; default ``None``). With a
     ``dask.distributed.Client``, the parametrizations run one task per mesh and the distance
@@ -657,9 +655,6 @@ def study(
     identical to the in-process study. Returns ``summary.json`` as a dict.
     """
     options = dict(options)
-    if options.get("param"):
-        # As the chain: the pure log² energy unless the remesh terms are asked for.
-        options["param"] = {"remesh": None, **dict(options["param"])}
     o = _opts(options)
     ins = [str(p) for p in inputs]
     outs = str(out)

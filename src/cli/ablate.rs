@@ -27,9 +27,9 @@ pub struct Args {
     /// pure energy.
     #[arg(long, value_delimiter = ',', default_value = "50,none", value_parser = parse_guard)]
     guards: Vec<GuardArg>,
-    /// Remesh-aware terms, comma-separated: `default`, `none` (the pure energy) or overrides
-    /// such as `feature=0.03:knee=10` (as `param --remesh-terms`).
-    #[arg(long, value_delimiter = ',', default_value = "default", value_parser = parse_terms)]
+    /// Remesh-aware terms, comma-separated: `none` (the pure energy), `on` or overrides such as
+    /// `feature=0.03:knee=10` (as `param --remesh-terms`).
+    #[arg(long, value_delimiter = ',', default_value = "none", value_parser = parse_terms)]
     remesh_terms: Vec<TermsArg>,
     /// Output folder: results.csv, results.json, results.md, convergence.csv, one
     /// convergence_<mesh>.png per mesh (objective ÷ its final value, log scale, against

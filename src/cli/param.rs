@@ -73,12 +73,13 @@ pub struct Args {
     /// Over-relaxation ω of the Newton step (0 < ω < 2).
     #[arg(long, default_value_t = ParamOptions::default().over_relaxation)]
     over_relaxation: f64,
-    /// Remesh-aware terms added to the energy: `default` (a curvature-weighted stretch and the
-    /// sphere-area share of triangles with Γ/γ above a knee; fewer slivers and a smaller
-    /// Hausdorff distance in the remesh over the icosphere, see docs/parametrization-quality.md),
-    /// `none` (the pure energy), or overrides of the default such as
+    /// Remesh-aware terms added to the energy: `none` (the pure energy, whose maps of different
+    /// poses correspond: what `register`, `chain` and `study` need), `on` (a curvature-weighted
+    /// stretch and the sphere-area share of triangles with Γ/γ above a knee; fewer slivers and a
+    /// smaller Hausdorff distance when one surface is remeshed over the icosphere, see
+    /// docs/parametrization-quality.md), or overrides of `on` such as
     /// `feature=0.03:sliver=0.4:knee=8:epsilon=0.005`.
-    #[arg(long, default_value = "default", value_parser = parse_remesh_terms)]
+    #[arg(long, default_value = "none", value_parser = parse_remesh_terms)]
     remesh_terms: RemeshArg,
     /// Random seed of the base tetrahedron's rotation on the sphere (0 = canonical position).
     #[arg(long, default_value_t = 0)]

@@ -60,6 +60,14 @@ pub struct Args {
     /// Keep the rigid stage's winner instead of scoring every screened candidate by the warp.
     #[arg(long)]
     no_candidates: bool,
+    /// Leave out the global search over SO(3) of the signatures' correlation: only the rigid
+    /// stage's candidates are scored (the option `global_search`).
+    #[arg(long)]
+    no_global_search: bool,
+    /// Leave out the spectral refinement after the signature warp (the option `spectral`
+    /// emptied).
+    #[arg(long)]
+    no_spectral: bool,
     /// A and B share one connectivity (a pose family): also report the correspondence error
     /// (mean over A's vertices / √area B, fraction within 0.025) of the identity, the rigid
     /// alignment and the registration. Scoring only.
@@ -100,6 +108,10 @@ fn options(a: &Args) -> Result<RegisterOptions> {
     };
     o.align.level = a.level;
     o.score_candidates &= !a.no_candidates;
+    o.global_search &= !a.no_global_search;
+    if a.no_spectral {
+        o.spectral.clear();
+    }
     macro_rules! set {
         ($($f:ident),*) => { $( if let Some(v) = a.$f { o.$f = v; } )* };
     }
@@ -136,7 +148,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let t = &result.times;
     let fs = &result.final_step;
     println!(
-        "register: rotation {:.2}° ({}), objective {:.5} -> {:.5}, {} iterations; {} of B's faces flipped at the warp's targets, {}; flips {}, cover degree {:.12}, log2 {:.4} -> {:.4}; {:.2} s (align {:.2}, features {:.2}, candidates {:.2}, warp {:.2}, untangling {:.2}, check {:.2}) -> {}",
+        "register: rotation {:.2}° ({}), objective {:.5} -> {:.5}, {} iterations; {} of B's faces flipped at the warp's targets, {}; flips {}, cover degree {:.12}, log2 {:.4} -> {:.4}; {:.2} s (align {:.2}, features {:.2}, candidates {:.2}, warp {:.2}, spectral {:.2}, untangling {:.2}, check {:.2}) -> {}",
         result.rotation_angle_deg,
         if result.rigid_winner { "rigid winner" } else { "rescored candidate" },
         result.objective_before,
@@ -157,6 +169,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         t.features_s,
         t.candidates_s,
         t.warp_s,
+        t.spectral_s,
         t.untangle_s,
         t.check_s,
         a.out.display()
@@ -179,6 +192,9 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             g.forward_registered.mean,
             100.0 * g.forward_registered.within
         );
+    }
+    for w in &result.warnings {
+        progress.println(&format!("sphereshape: warning: {w}"));
     }
     let mut stats = result.stats(ground_truth);
     stats.files = PairFiles {

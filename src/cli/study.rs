@@ -42,11 +42,12 @@ pub struct Args {
     /// Skip the remesh quality of every member (Hausdorff distance, slivers).
     #[arg(long)]
     no_quality: bool,
-    /// Register the aligned members groupwise before remeshing them (a bijective warp of every
-    /// map towards the family's evolving Karcher mean: dense correspondence beyond a rotation;
-    /// about 5 s per member at level 5). The registered maps are cached.
+    /// Skip the groupwise registration (by default the aligned members are registered to the
+    /// family's evolving Karcher mean by bijective warps of their maps before they are remeshed:
+    /// dense correspondence beyond a rotation; the registered maps are cached) and compare the
+    /// rigidly aligned members.
     #[arg(long)]
-    register: bool,
+    no_register: bool,
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
@@ -57,9 +58,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         jobs: a.jobs,
         pca_modes: a.pca_modes,
         quality: !a.no_quality,
-        register: a
-            .register
-            .then(sphereshape::register::group::GroupOptions::default),
+        register: (!a.no_register).then(sphereshape::register::group::GroupOptions::default),
         ..StudyOptions::default()
     };
     opts.validate()?;

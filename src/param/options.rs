@@ -115,9 +115,11 @@ pub struct ParamOptions {
     /// Seed of the base tetrahedron's rotation: 0 = canonical position; other values a
     /// deterministic pseudo-random rotation (same seed, same output). Default 0.
     pub seed: u64,
-    /// Remesh-aware terms added to the energy at every level ([`RemeshTerms`]); `None` gives the
-    /// pure energy (with the guard). Default `Some(RemeshTerms::default())`: remeshes over K
-    /// with fewer slivers and a smaller Hausdorff distance (docs/parametrization-quality.md).
+    /// Remesh-aware terms added to the energy at every level ([`RemeshTerms`]). Default `None`:
+    /// the pure energy (with the guard), which depends on the metric only, so the maps of two
+    /// poses of one shape correspond (registration, chains and studies rely on it).
+    /// `Some(RemeshTerms::default())` remeshes a single surface over K with fewer slivers and a
+    /// smaller Hausdorff distance (docs/parametrization-quality.md).
     pub remesh: Option<RemeshTerms>,
 }
 
@@ -141,7 +143,7 @@ impl Default for ParamOptions {
             local_passes: 2,
             polish_rounds: 10,
             seed: 0,
-            remesh: Some(RemeshTerms::default()),
+            remesh: None,
         }
     }
 }

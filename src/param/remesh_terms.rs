@@ -113,7 +113,7 @@ impl Default for RemeshTerms {
 }
 
 impl RemeshTerms {
-    /// Parses a specification: `none` (no remesh terms: the pure energy), `default`
+    /// Parses a specification: `none` (no remesh terms: the pure energy), `on`
     /// ([`RemeshTerms::default`]), or `key=value` pairs joined by `:` overriding the defaults,
     /// keys `feature`, `sliver`, `knee`, `epsilon` (e.g. `feature=0.03:knee=10`).
     pub fn parse_spec(s: &str) -> Result<Option<RemeshTerms>, OptionError> {
@@ -122,14 +122,14 @@ impl RemeshTerms {
             return Ok(None);
         }
         let mut t = RemeshTerms::default();
-        if s == "default" {
+        if s == "on" {
             return Ok(Some(t));
         }
         let bad = |why: &str| OptionError::new("remesh_terms", format!("{s:?}"), why);
         for kv in s.split(':') {
             let (k, v) = kv
                 .split_once('=')
-                .ok_or_else(|| bad("expected none, default or key=value[:key=value...]"))?;
+                .ok_or_else(|| bad("expected none, on or key=value[:key=value...]"))?;
             let v: f64 = v
                 .trim()
                 .parse()
@@ -150,7 +150,7 @@ impl RemeshTerms {
         Ok(Some(t))
     }
 
-    /// The specification [`RemeshTerms::parse_spec`] reads back: `default`, or the keys that
+    /// The specification [`RemeshTerms::parse_spec`] reads back: `on`, or the keys that
     /// differ from the defaults.
     pub fn spec(&self) -> String {
         let d = RemeshTerms::default();
@@ -166,7 +166,7 @@ impl RemeshTerms {
             }
         }
         if parts.is_empty() {
-            "default".into()
+            "on".into()
         } else {
             parts.join(":")
         }
@@ -389,7 +389,7 @@ mod tests {
     fn spec_round_trips_and_rejects_garbage() {
         assert_eq!(RemeshTerms::parse_spec("none"), Ok(None));
         assert_eq!(
-            RemeshTerms::parse_spec("default"),
+            RemeshTerms::parse_spec("on"),
             Ok(Some(RemeshTerms::default()))
         );
         let t = RemeshTerms::parse_spec("feature=0.03:knee=10")
@@ -400,7 +400,7 @@ mod tests {
         assert_eq!(t.sliver_weight, RemeshTerms::default().sliver_weight);
         assert_eq!(t.spec(), "feature=0.03:knee=10");
         assert_eq!(RemeshTerms::parse_spec(&t.spec()), Ok(Some(t)));
-        assert_eq!(RemeshTerms::default().spec(), "default");
+        assert_eq!(RemeshTerms::default().spec(), "on");
         for bad in ["feature", "feature=x", "colour=1", ""] {
             assert!(RemeshTerms::parse_spec(bad).is_err(), "{bad}");
         }

@@ -20,22 +20,6 @@ use crate::sphere::rotation::{mat_t_vec, Mat3, IDENTITY};
 use serde::Serialize;
 use std::time::Instant;
 
-/// The parametrization options of shapes that are put in correspondence (the chain, the study):
-/// [`ParamOptions::default`] without its remesh-aware terms ([`ParamOptions::remesh`] `None`),
-/// i.e. the pure symmetric log² energy of Mio, Bowers et al. That energy depends on the metric
-/// only, so two poses of one shape get maps that correspond; the remesh terms weight stretch by
-/// the extrinsic curvature, which changes where a joint bends. Measured at K level 5 on the 19
-/// horse and cat pose pairs (`validation/align_eval.py`): with the remesh terms the oracle
-/// rotation's correspondence error is 1.23× larger in geometric mean (0.94–1.74×) and cat-09 is
-/// aligned 180° off (aligned / oracle 5.1 instead of 1.02); see
-/// `docs/parametrization-quality.md`.
-pub fn family_param_options() -> ParamOptions {
-    ParamOptions {
-        remesh: None,
-        ..ParamOptions::default()
-    }
-}
-
 /// Options of [`chain`].
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -44,8 +28,8 @@ pub struct ChainOptions {
     /// 5 (10,242 points): within a few tenths of a percent of the bounding-box diagonal on the
     /// shared meshes (Hausdorff 0.06–3.3 %), and where the alignment was evaluated.
     pub level: u32,
-    /// Parametrization options (default: [`family_param_options`], the pure log² energy: the
-    /// maps of shapes that are compared must correspond, not remesh each surface best).
+    /// Parametrization options (default [`ParamOptions::default`]: the pure log² energy, whose
+    /// maps of different poses correspond).
     pub param: ParamOptions,
     /// Alignment options (default: [`AlignOptions::default`]); the normal fields are matched on
     /// K of level `min(level, align.level)`: level 5 (10,242 points) is where the alignment was
@@ -62,7 +46,7 @@ impl Default for ChainOptions {
     fn default() -> Self {
         ChainOptions {
             level: 5,
-            param: family_param_options(),
+            param: ParamOptions::default(),
             align: AlignOptions::default(),
             normals: NormalSource::Vertex,
             register: None,

@@ -51,9 +51,7 @@ pub use ablation::{
     ablate, ablate_with_progress, load_inputs, Ablation, AblationInput, AblationOptions,
     AblationRow, AblationStats, RemeshScore,
 };
-pub use chain::{
-    chain, chain_with_progress, family_param_options, Chain, ChainMember, ChainOptions,
-};
+pub use chain::{chain, chain_with_progress, Chain, ChainMember, ChainOptions};
 pub use recovery::{rotation_recovery, Recovery};
 pub use shapes::{k_level, load_shapes, shapes_from_chain, shapes_from_meshes, ShapeSet};
 pub use study::{study, study_finish, study_members, Members, StudyOptions, StudySummary};

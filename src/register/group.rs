@@ -190,6 +190,7 @@ pub fn register_group_with_progress(
         align: AlignTarget::new(&members[0], po.align.level, po.align.normals)?,
         times: times.clone(),
         features: feats[0].clone(),
+        spectrum: specs[0].clone(),
     };
     progress.begin("chain", Some(n as u64 - 1));
     let chain: Vec<super::Registration> = members[1..]
@@ -242,7 +243,7 @@ pub fn register_group_with_progress(
             .zip(&feats)
             .map(|(ps, f)| {
                 let field = member_field(ps, f, dim);
-                register_fields(&tfield, ps, &field, &ks, &[IDENTITY], 0, po, &Silent)
+                register_fields(&tfield, ps, &field, &ks, &[IDENTITY], 0, None, po, &Silent)
             })
             .collect::<Result<_, _>>()?;
         progress.end();

@@ -7,10 +7,14 @@
 //! diffeomorphism ψ of the sphere so that B's map composed with it puts B's features where A's
 //! are, and writes B's new sphere points: the same mesh, a bijective map.
 //!
-//! 1. **Rigid stage**: [`crate::align::align_to`] (normal fields, coarse search + descent)
-//!    gives its screened candidate rotations; each is scored by the first warp step below and the
-//!    lowest objective wins, which recovers from a rigid winner on the wrong side of a
-//!    near-symmetric shape (front/back of a human body).
+//! 1. **Rigid starts**: [`crate::align::align_to`] (normal fields, coarse search + descent)
+//!    gives its screened candidate rotations and a global search over SO(3) of the signatures'
+//!    correlation ([`global`]) adds its own; each distinct one is scored by the first warp step
+//!    below, the best of every basin within [`FINALIST_RATIO`] of the best is carried through
+//!    the whole signature warp, and the lowest final mismatch wins (near-equal finalists are
+//!    reported as ambiguous). This recovers from a rigid winner on the wrong side of a
+//!    near-symmetric shape (front/back of a human body) and from rigid candidates that all lie
+//!    in wrong basins.
 //! 2. **Features** ([`features`]): heat kernel signatures from the Laplace–Beltrami eigenpairs
 //!    of each surface's cotangent Laplacian, log-standardized per diffusion time. They are
 //!    intrinsic, hence pose-invariant, where normal fields change with every bent leg.
@@ -19,7 +23,10 @@
 //!    ([`harmonics`]), each step's coefficients minimizing the feature mismatch over the vertices
 //!    of an icosphere plus a Dirichlet penalty and an area barrier, by L-BFGS whose line search
 //!    refuses folds of the warped sample triangulation.
-//! 4. **Bijective map** ([`untangle`]): the warp applied to B's vertices flips a few dozen of
+//! 4. **Spectral refinement** ([`spectral`]): ZoomOut's functional-map upsampling (Melzi et
+//!    al. 2019) with its point-map step replaced by warp steps of rising degree that minimize
+//!    the spectral-embedding distance, k = 10 … 100 eigenfunctions.
+//! 5. **Bijective map** ([`untangle`]): the warp applied to B's vertices flips a few dozen of
 //!    B's large thin spherical triangles; the neighbourhoods of the flipped triangles are
 //!    untangled from the warped targets themselves, everything else stays exactly at its
 //!    target, so the map keeps what the warp achieved. If the untangling fails the homotopy
@@ -35,6 +42,7 @@
 //! `_with_progress` form) in `pairwise.rs`.
 
 pub mod features;
+pub mod global;
 pub mod group;
 pub mod harmonics;
 pub mod objective;
@@ -43,6 +51,7 @@ mod options;
 mod pairwise;
 pub mod project;
 mod report;
+pub mod spectral;
 pub mod truth;
 pub mod untangle;
 pub mod warp;
@@ -53,6 +62,29 @@ pub use pairwise::{
     register, register_to, register_to_with_progress, register_with_progress, RegisterTarget,
 };
 pub use report::{CandidateScore, FinalStep, RegisterStats, RegisterTimes, Registration};
+
+/// Finalists: candidates whose first warp step is within this factor of the best one's are
+/// carried through the whole signature warp (on the human pair the right side scores 0.141,
+/// the wrong one 0.20, a ratio of 1.45; candidates of wrong basins elsewhere score 3–10× the
+/// best).
+pub const FINALIST_RATIO: f64 = 2.0;
+/// Candidates closer than this (degrees) lie in one basin: only the better is a finalist (the
+/// rigid stage's screened candidates are often within a few degrees of each other).
+pub const FINALIST_SEPARATION_DEG: f64 = 20.0;
+/// Candidates closer than this (degrees) to an earlier one start the warp at the same place
+/// (the first warp step's basin is tens of degrees wide): they are scored once.
+pub const DUPLICATE_DEG: f64 = 5.0;
+/// At most this many finalists (each costs one signature warp, 0.2–0.4 s).
+pub const MAX_FINALISTS: usize = 3;
+/// Two finalists whose warped mismatches are within this fraction are reported as ambiguous
+/// (the numerics standard: a 1–5 % margin between candidates is not a decision).
+pub const AMBIGUITY_MARGIN: f64 = 0.05;
+
+/// A final signature mismatch (mean squared difference of the 8 standardized signatures after
+/// the signature warp) above this draws a warning: on the registered horse, cat, human and spot
+/// pose pairs with errors below 0.025 √area it is 0.009–0.29, on pairs left 0.08–0.3 √area off
+/// 0.36–0.64.
+pub const MISMATCH_WARNING: f64 = 0.33;
 
 use crate::align::AlignError;
 use crate::options::OptionError;

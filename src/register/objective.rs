@@ -266,8 +266,14 @@ impl<'a> StepProblem<'a> {
             hint_faces.extend(p.faces);
         }
         let images: Vec<[f64; 3]> = raw.iter().map(|&q| normalize(q)).collect();
-        // Phase 2, per sample face (sequential: fixed order): fold test and area barrier.
-        let folds = folded_faces(&images, self.faces);
+        // Phase 2, per sample face (sequential: fixed order): fold test, cover degree and area
+        // barrier. Positive triangles can still wrap the sphere twice (a large step of a
+        // high-degree warp): a sample triangulation that covers the sphere other than once
+        // counts as folded.
+        let mut folds = folded_faces(&images, self.faces);
+        if folds == 0 && !covers_once(&images, self.faces) {
+            folds = 1;
+        }
         let mut barrier = 0.0;
         let mut gq = vec![[0.0; 3]; if with_grad && self.mu > 0.0 { n } else { 0 }];
         if folds == 0 && self.mu > 0.0 {
@@ -345,6 +351,29 @@ impl<'a> StepProblem<'a> {
             folds,
         }
     }
+}
+
+/// Whether the positively oriented triangulation `faces` over `pts` covers the sphere once:
+/// Σ signed areas (Van Oosterom–Strackee) / 4π within 0.5 of 1 (it is an integer up to
+/// rounding when no face is flipped).
+pub fn covers_once(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
+    let omega: f64 = faces
+        .par_chunks(CHUNK)
+        .map(|ch| {
+            ch.iter()
+                .map(|f| {
+                    crate::sphere::spherical::signed_area(
+                        pts[f[0] as usize],
+                        pts[f[1] as usize],
+                        pts[f[2] as usize],
+                    )
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum();
+    (omega / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.5
 }
 
 /// Number of faces of `faces` (over the points `pts`) that are not strictly positively oriented

@@ -2,6 +2,7 @@
 //! ([`StepSpec`]) and the untangling's options ([`UntangleOptions`]), nested as the rigid
 //! stage's are ([`AlignOptions`]).
 
+use super::spectral::SpectralStep;
 use crate::align::AlignOptions;
 use crate::options::{require, OptionError};
 use serde::{Deserialize, Serialize};
@@ -53,6 +54,10 @@ pub struct RegisterOptions {
     /// 0.52 √area after registration, the rescored candidate 0.025); false keeps the rigid
     /// stage's own winner.
     pub score_candidates: bool,
+    /// Add the rotations of a global search over SO(3) of the signatures' correlation
+    /// ([`super::global`]) to the candidates (default true: on cat-reference → cat-05 every
+    /// candidate of the rigid stage lies in a wrong basin).
+    pub global_search: bool,
     /// Laplace–Beltrami eigenpairs per surface (default 100: on horse_ref → horse-05 / cat-04
     /// / human pair the registered error is 0.0259 / 0.0302 / 0.0249 √area with 60 eigenpairs
     /// and 0.0227 / 0.0290 / 0.0236 with 100; 30 gives 0.0274 / 0.0364 / 0.0257).
@@ -65,6 +70,11 @@ pub struct RegisterOptions {
     pub sample_level: u32,
     /// Warp steps, coarse to fine (default degrees 4, 4, 8, 8 with λ = 0.01).
     pub schedule: Vec<StepSpec>,
+    /// Stages of the spectral refinement after the warp ([`super::spectral`]; default k = 10,
+    /// 20, 30, 40, 60, 80, 100 with degrees 4 … 16, λ = 1e-3; empty turns it off).
+    pub spectral: Vec<SpectralStep>,
+    /// Weight μ of the spectral stages' area barrier over B's triangles (default 0.1).
+    pub spectral_barrier: f64,
     /// Weight μ of the per-step area-distortion barrier (μ/#faces) Σ ln²(det/det₀) over the
     /// sample triangulation (default 1: horse-05 0.0427 √area against 0.0446 at μ = 0.1 and
     /// 0.0430 at μ = 10; without a barrier the fold-refusing line search stalls at 0.0609).
@@ -88,6 +98,7 @@ impl Default for RegisterOptions {
         RegisterOptions {
             align: AlignOptions::default(),
             score_candidates: true,
+            global_search: true,
             eigenpairs: 100,
             times: 8,
             sample_level: 4,
@@ -109,6 +120,23 @@ impl Default for RegisterOptions {
                     lambda: 1e-2,
                 },
             ],
+            spectral: [
+                (10, 4),
+                (20, 6),
+                (30, 8),
+                (40, 10),
+                (60, 12),
+                (80, 14),
+                (100, 16),
+            ]
+            .iter()
+            .map(|&(k, degree)| SpectralStep {
+                k,
+                degree,
+                lambda: 1e-3,
+            })
+            .collect(),
+            spectral_barrier: 0.1,
             barrier: 1.0,
             max_iterations: 100,
             tol: 1e-5,
@@ -161,8 +189,29 @@ impl RegisterOptions {
                 "finite and non-negative",
             )?;
         }
+        for s in &self.spectral {
+            require(
+                s.k >= 2,
+                "spectral.k",
+                s.k,
+                "at least 2 (capped at the eigenpairs)",
+            )?;
+            require(
+                (1..=32).contains(&s.degree),
+                "spectral.degree",
+                s.degree,
+                "between 1 and 32",
+            )?;
+            require(
+                s.lambda >= 0.0 && s.lambda.is_finite(),
+                "spectral.lambda",
+                s.lambda,
+                "finite and non-negative",
+            )?;
+        }
         for (name, v) in [
             ("barrier", self.barrier),
+            ("spectral_barrier", self.spectral_barrier),
             ("tol", self.tol),
             ("untangle.weight", self.untangle.weight),
         ] {

@@ -5,7 +5,12 @@
 use super::features::{self, Spectrum};
 use super::objective::{FeatureField, StepProblem};
 use super::optimize::{self, StepStats};
+use super::spectral::{self, SpectralPair};
 use super::warp::{Step, Warp};
+use super::{
+    global, AMBIGUITY_MARGIN, DUPLICATE_DEG, FINALIST_RATIO, FINALIST_SEPARATION_DEG,
+    MAX_FINALISTS, MISMATCH_WARNING,
+};
 use super::{
     project, untangle, CandidateScore, FinalStep, RegisterError, RegisterOptions, RegisterTimes,
     Registration, StepSpec,
@@ -18,7 +23,7 @@ use crate::param::metrics::{measure, MapMetrics};
 use crate::progress::{phase, Progress, Silent};
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::icosphere::icosphere;
-use crate::sphere::rotation::{mat_t_vec, mat_vec, rotation_angle, Mat3};
+use crate::sphere::rotation::{mat_mul, mat_t_vec, mat_vec, rotation_angle, transpose, Mat3};
 use crate::sphere::spherical::{orientation, signed_area};
 use std::time::Instant;
 
@@ -67,6 +72,8 @@ pub struct RegisterTarget<'a> {
     pub times: Vec<f64>,
     /// A's signatures, #V_A rows of `times.len()` values, row-major.
     pub features: Vec<f64>,
+    /// A's eigenpairs (the spectral refinement's functional maps).
+    pub spectrum: Spectrum,
 }
 
 impl<'a> RegisterTarget<'a> {
@@ -90,6 +97,7 @@ impl<'a> RegisterTarget<'a> {
             align,
             times,
             features,
+            spectrum: spec.clone(),
         })
     }
 
@@ -212,6 +220,12 @@ pub(crate) fn register_prepared(
     };
     let ks = icosphere(opts.sample_level)?;
     let (rotations, winner) = candidates(&al, opts);
+    let pair = SpectralPair {
+        a: &target.spectrum,
+        locator: &target.surface.locator,
+        b: sb,
+        locator_b: &b.locator,
+    };
     let mut r = register_fields(
         &target.field(),
         b,
@@ -219,6 +233,7 @@ pub(crate) fn register_prepared(
         &ks,
         &rotations,
         winner,
+        Some(&pair),
         opts,
         progress,
     )?;
@@ -316,6 +331,7 @@ pub(crate) fn register_fields(
     ks: &crate::mesh::Mesh,
     rotations: &[Mat3],
     winner: usize,
+    spectral: Option<&SpectralPair>,
     opts: &RegisterOptions,
     progress: &dyn Progress,
 ) -> Result<Registration, RegisterError> {
@@ -327,11 +343,37 @@ pub(crate) fn register_fields(
         sample_field(field_b, &q)
     };
     let t = Instant::now();
+    // The candidates: the rigid stage's, then the global search's (unless turned off).
+    // The rigid stage's winner first; a candidate within DUPLICATE_DEG of an earlier one is the
+    // same start and is dropped.
+    let mut all: Vec<(Mat3, &'static str)> = vec![(rotations[winner], "rigid")];
+    all.extend(
+        rotations
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != winner)
+            .map(|(_, r)| (*r, "rigid")),
+    );
+    if opts.global_search {
+        all.extend(
+            global::search(field_a, field_b)
+                .into_iter()
+                .map(|(r, _)| (r, "global")),
+        );
+    }
+    let mut cands: Vec<(Mat3, &'static str)> = Vec::new();
+    for c in all {
+        let new = cands.iter().all(|(r, _)| {
+            rotation_angle(&mat_mul(&c.0, &transpose(r))).to_degrees() >= DUPLICATE_DEG
+        });
+        if new {
+            cands.push(c);
+        }
+    }
     let mut scores = Vec::new();
-    let mut best = (f64::INFINITY, winner);
-    if rotations.len() > 1 {
-        progress.begin("rigid candidates", Some(rotations.len() as u64));
-        for (i, r) in rotations.iter().enumerate() {
+    if cands.len() > 1 {
+        progress.begin("rigid candidates", Some(cands.len() as u64));
+        for (i, (r, source)) in cands.iter().enumerate() {
             let target = target_of(r);
             let first = run_schedule(
                 field_a,
@@ -348,36 +390,129 @@ pub(crate) fn register_fields(
                 angle_deg: rotation_angle(r).to_degrees(),
                 rigid: first.before,
                 first_step: score,
+                source,
+                warped: None,
             });
-            if score < best.0 {
-                best = (score, i);
-            }
             progress.advance(i as u64 + 1);
         }
         progress.end();
     }
     times.candidates_s = t.elapsed().as_secs_f64();
-    let rotation = rotations[best.1];
     let t = Instant::now();
-    let target = target_of(&rotation);
     progress.begin("warp", Some(opts.schedule.len() as u64));
-    let run = run_schedule(
-        field_a,
-        kp,
-        ks.faces(),
-        &target,
-        &opts.schedule,
-        opts,
-        progress,
-    );
+    // The finalists: the best of each basin (candidates closer than FINALIST_SEPARATION_DEG
+    // share one), those within FINALIST_RATIO of the best first step, each warped to the end
+    // of the signature schedule; the lowest final mismatch wins.
+    let finalists = finalists(&scores);
+    let mut runs: Vec<(usize, WarpRun)> = Vec::new();
+    for &i in &finalists {
+        let target = target_of(&cands[i].0);
+        let shown: &dyn Progress = if finalists.len() == 1 {
+            progress
+        } else {
+            &Silent
+        };
+        let run = run_schedule(
+            field_a,
+            kp,
+            ks.faces(),
+            &target,
+            &opts.schedule,
+            opts,
+            shown,
+        );
+        if let Some(s) = scores.get_mut(i) {
+            s.warped = Some(run.after);
+        }
+        runs.push((i, run));
+    }
+    runs.sort_by(|a, b| a.1.after.total_cmp(&b.1.after).then(a.0.cmp(&b.0)));
+    let ambiguous = runs.len() > 1 && runs[1].1.after <= runs[0].1.after * (1.0 + AMBIGUITY_MARGIN);
+    let (runner_up, runner_up_after) = runs.get(1).map_or((0, f64::NAN), |r| (r.0, r.1.after));
+    let (chosen, mut run) = runs.swap_remove(0);
+    let run_after = run.after;
+    let rotation = cands[chosen].0;
     progress.end();
     times.warp_s = t.elapsed().as_secs_f64();
+    if let Some(pair) = spectral.filter(|_| !opts.spectral.is_empty()) {
+        let t = Instant::now();
+        let start: Vec<[f64; 3]> = b
+            .locator
+            .points()
+            .iter()
+            .map(|p| mat_vec(&rotation, *p))
+            .collect();
+        progress.begin("spectral refinement", Some(opts.spectral.len() as u64));
+        let refined = spectral::refine(
+            pair,
+            run.warp.apply_all(&start),
+            (kp, ks.faces()),
+            &rotation,
+            run.warp.apply_all(kp),
+            &opts.spectral,
+            (opts.spectral_barrier, opts.max_iterations, opts.tol),
+            progress,
+        );
+        progress.end();
+        run.warp.steps.extend(refined.steps);
+        run.steps.extend(refined.stats);
+        times.spectral_s = t.elapsed().as_secs_f64();
+    }
     let mut r = bijective_map(b, &rotation, &run, opts, progress, &mut times)?;
-    r.rigid_winner = best.1 == winner;
+    r.rigid_winner = chosen == 0;
+    r.ambiguous = ambiguous;
+    if ambiguous {
+        r.warnings.push(format!(
+            "two rigid starts {:.0}° apart end within {:.0} % of each other's signature \
+             mismatch ({:.4} and {:.4}): the correspondence may be that of a near-symmetry",
+            rotation_angle(&mat_mul(&rotation, &transpose(&cands[runner_up].0))).to_degrees(),
+            100.0 * AMBIGUITY_MARGIN,
+            run_after,
+            runner_up_after,
+        ));
+    }
+    if run_after > MISMATCH_WARNING {
+        r.warnings.push(format!(
+            "the signatures still disagree after the warp (mismatch {run_after:.3}, above \
+             {MISMATCH_WARNING}): the maps may not correspond; make both with `param`'s \
+             defaults (`--remesh-terms none`)"
+        ));
+    }
     r.candidates = scores;
     r.times = times;
     r.time_s = t0.elapsed().as_secs_f64();
     Ok(r)
+}
+
+/// Indices of the finalists among `scores` (all of them when there is at most one candidate):
+/// the best-scoring candidate of every basin (candidates within [`FINALIST_SEPARATION_DEG`] of
+/// a better one belong to its basin) whose first step is within [`FINALIST_RATIO`] of the best.
+fn finalists(scores: &[CandidateScore]) -> Vec<usize> {
+    if scores.is_empty() {
+        return vec![0];
+    }
+    let mut order: Vec<usize> = (0..scores.len()).collect();
+    order.sort_by(|&a, &b| {
+        scores[a]
+            .first_step
+            .total_cmp(&scores[b].first_step)
+            .then(a.cmp(&b))
+    });
+    let best = scores[order[0]].first_step;
+    let mut out: Vec<usize> = Vec::new();
+    for &i in &order {
+        if scores[i].first_step > best * FINALIST_RATIO || out.len() == MAX_FINALISTS {
+            break;
+        }
+        let apart = out.iter().all(|&j| {
+            let d = mat_mul(&scores[i].rotation, &transpose(&scores[j].rotation));
+            rotation_angle(&d).to_degrees() >= FINALIST_SEPARATION_DEG
+        });
+        if apart {
+            out.push(i);
+        }
+    }
+    out
 }
 
 /// Applies the warp to B's rotated vertices, makes the map bijective (untangling, else the
@@ -404,9 +539,12 @@ fn bijective_map(
     let untangled = phase(progress, "untangling", None, || {
         untangle::untangle(&conn, &mut sphere, &targets, &weights, &opts.untangle)
     });
-    let projection = if untangled.flips > 0 {
+    // A map with no flipped face can still wrap the sphere twice (B's triangles far larger
+    // than the warp's scale of variation): that is a failure of the untangling too.
+    let wraps = untangled.flips == 0 && !super::objective::covers_once(&sphere, b.surface.faces());
+    let projection = if untangled.flips > 0 || wraps {
         // The fallback: the homotopy along the warp path from the rigid map, whose every move is
-        // flip-free.
+        // flip-free (so the cover degree stays 1).
         sphere = start.clone();
         let n = opts.projection_steps;
         let path = |k: usize| -> Vec<[f64; 3]> {
@@ -463,6 +601,8 @@ fn bijective_map(
         rotation_angle_deg: rotation_angle(rotation).to_degrees(),
         rigid_winner: true,
         candidates: Vec::new(),
+        ambiguous: false,
+        warnings: Vec::new(),
         warp: run.warp.clone(),
         iterations: run.steps.iter().map(|s| s.iterations).sum(),
         steps: run.steps.clone(),

@@ -21,6 +21,13 @@ pub struct CandidateScore {
     pub rigid: f64,
     /// Objective after the first warp step from it.
     pub first_step: f64,
+    /// Where it came from: the rigid stage (`"rigid"`) or the global search of the
+    /// signatures' correlation (`"global"`).
+    pub source: &'static str,
+    /// Feature mismatch after the whole signature warp from it, for the finalists (the
+    /// candidates of distinct basins whose first step is within [`super::FINALIST_RATIO`] of
+    /// the best); `None` otherwise.
+    pub warped: Option<f64>,
 }
 
 /// Seconds per phase of [`super::register`].
@@ -34,6 +41,8 @@ pub struct RegisterTimes {
     pub candidates_s: f64,
     /// The warp schedule from the chosen candidate.
     pub warp_s: f64,
+    /// The spectral refinement ([`super::spectral`]).
+    pub spectral_s: f64,
     /// The warp applied to B's vertices and the untangling (or the fallback projection).
     pub untangle_s: f64,
     /// The output check and the log² metrics before and after.
@@ -72,6 +81,12 @@ pub struct Registration {
     pub rigid_winner: bool,
     /// Every screened rigid candidate's score.
     pub candidates: Vec<CandidateScore>,
+    /// Whether the runner-up finalist's warped mismatch is within [`super::AMBIGUITY_MARGIN`]
+    /// of the winner's: two basins the signatures cannot tell apart (reported, not hidden).
+    pub ambiguous: bool,
+    /// What the caller should know about this result, in words (ambiguous finalists, a final
+    /// signature mismatch above [`super::MISMATCH_WARNING`]); empty when all is well.
+    pub warnings: Vec<String>,
     /// The warp ψ.
     pub warp: Warp,
     /// Per warp step.

@@ -328,10 +328,10 @@ fn demo_runs_and_writes_the_teaching_picture() {
     assert_eq!(shapes[0]["replay_exact"], true);
     assert_eq!(shapes[0]["param_flips"], 0);
     // The blob at level 3 (642 vertices), parametrized as the chain does (the pure log² energy,
-    // `pipeline::family_param_options`): every base rotation (param --seed 0 to 7) converges to
+    // `param`'s default): every base rotation (param --seed 0 to 7) converges to
     // a log² energy of 0.065070 to 0.065072, so 0.066 (1.4 % above, 50 times that spread)
-    // fails a map that stopped short of the minimum; with the remesh-aware terms of `param`'s
-    // default the blob's map has 0.066627 to 0.066656, so 0.0655 fails a demo that used them.
+    // fails a map that stopped short of the minimum; with the remesh-aware terms (`--remesh-terms on`)
+    // the blob's map has 0.066627 to 0.066656, so 0.0655 fails a demo that used them.
     let e = shapes[0]["param_log2_energy"].as_f64().unwrap();
     assert!(e > 0.0650 && e < 0.0655, "{e}");
     assert_eq!(shapes[2]["valid"], false);
@@ -879,7 +879,7 @@ fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
             ONE_ABLATION.map(Into::into).to_vec(),
             args![
                 "--remesh-terms",
-                "default,none,sliver=0:feature=0",
+                "on,none,sliver=0:feature=0",
                 "--remesh-level",
                 "3",
                 "-o",
@@ -898,7 +898,7 @@ fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
         .map(|l| l.split(',').collect())
         .collect();
     let terms: Vec<&str> = rows.iter().map(|r| r[t]).collect();
-    assert_eq!(terms, vec!["default", "none", "feature=0:sliver=0"]);
+    assert_eq!(terms, vec!["on", "none", "feature=0:sliver=0"]);
     for r in &rows {
         let p: f64 = r[s5].parse().unwrap();
         assert!((0.0..=100.0).contains(&p), "{p}");
@@ -906,7 +906,7 @@ fn ablate_remesh_terms_grid_writes_the_pareto_front_with_the_default_marked() {
     // One Pareto section with a table row per front member, the default marked.
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
     assert_eq!(md.matches("### Pareto front:").count(), 1, "{md}");
-    assert!(md.contains("| log2 exp 50 default (default) |"), "{md}");
+    assert!(md.contains("| log2 exp 50 none (default) |"), "{md}");
     let file = std::io::BufReader::new(std::fs::File::open(out.join("pareto_blob.png")).unwrap());
     let reader = png::Decoder::new(file).read_info().unwrap();
     assert_eq!((reader.info().width, reader.info().height), (1600, 650));

@@ -3,7 +3,9 @@
 use crate::common::round_sig;
 use serde::Serialize;
 use sphereshape::io::read_mesh;
-use sphereshape::param::{parametrize, refine, Energy, FinalSolver, ParamError, ParamOptions};
+use sphereshape::param::{
+    parametrize, refine, Energy, FinalSolver, ParamError, ParamOptions, RemeshTerms,
+};
 use sphereshape::shapes::{bumpy_blob, torus};
 use sphereshape::sphere::icosphere;
 
@@ -383,7 +385,10 @@ fn remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh() {
             remesh: None,
             ..Default::default()
         });
-        let (e1, h1, s1) = score(&ParamOptions::default());
+        let (e1, h1, s1) = score(&ParamOptions {
+            remesh: Some(RemeshTerms::default()),
+            ..Default::default()
+        });
         assert!(
             s0 > 2.0 && s1 < 0.1 * s0,
             "{name}: slivers {s0} % -> {s1} %"

@@ -61,7 +61,7 @@ fn known_map(s: &[[f64; 3]]) -> Vec<[f64; 3]> {
 
 fn surface(mesh: Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
     // The maps a family is registered from: the chain's (the pure log² energy).
-    let p = parametrize(&mesh, &sphereshape::pipeline::family_param_options()).unwrap();
+    let p = parametrize(&mesh, &sphereshape::param::ParamOptions::default()).unwrap();
     let sm = mesh.with_positions(p.sphere.clone()).unwrap();
     (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
 }
@@ -561,4 +561,93 @@ fn cli_chain_register_writes_bijective_maps_or_nothing() {
         );
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The signatures of `spec` at `times`, row-major (the registration's own features).
+fn signature_field(spec: &sphereshape::register::features::Spectrum, times: &[f64]) -> Vec<f64> {
+    sphereshape::register::features::heat_signatures(spec, times)
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+#[test]
+fn global_search_finds_a_known_rotation_of_the_map() {
+    use sphereshape::register::features::{diffusion_times, heat_signatures};
+    use sphereshape::register::global::search;
+    use sphereshape::register::objective::FeatureField;
+    use sphereshape::sphere::rotation::{mat_mul, rotation_angle, transpose};
+    // The bumpy blob (no symmetry) and the same surface with its sphere turned by R0: the
+    // search must return R0ᵀ (B's sphere back onto A's) first, within its 1° polishing step.
+    let mesh = sphereshape::shapes::bumpy_blob(3);
+    let (a, sa) = surface(mesh.clone());
+    let r0 = quaternion_to_matrix([0.3, -0.5, 0.7, 0.4]);
+    let sb: Vec<[f64; 3]> = sa.iter().map(|p| mat_vec(&r0, *p)).collect();
+    let b = ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sb).unwrap()).unwrap();
+    let spec = spectrum(&mesh, 30, 0).unwrap();
+    let times = diffusion_times(&spec, 8);
+    assert_eq!(heat_signatures(&spec, &times).len(), mesh.num_vertices());
+    let f = signature_field(&spec, &times);
+    let (fa, fb) = (
+        FeatureField {
+            locator: &a.locator,
+            values: &f,
+            dim: times.len(),
+        },
+        FeatureField {
+            locator: &b.locator,
+            values: &f,
+            dim: times.len(),
+        },
+    );
+    let found = search(&fa, &fb);
+    assert!(!found.is_empty());
+    let err = rotation_angle(&mat_mul(&found[0].0, &r0)).to_degrees();
+    assert!(err < 1.5, "the best rotation is {err}° from R0ᵀ");
+    // The others are distinct basins with a larger mismatch.
+    for w in found.windows(2) {
+        assert!(w[0].1 <= w[1].1);
+    }
+    for (r, e) in &found[1..] {
+        let apart = rotation_angle(&mat_mul(r, &transpose(&found[0].0))).to_degrees();
+        let min = sphereshape::register::global::SEPARATION_DEG;
+        assert!(apart >= min && *e > found[0].1, "{apart}° {e}");
+    }
+}
+
+#[test]
+fn functional_map_of_the_identity_is_the_identity() {
+    use sphereshape::register::spectral::{embedding, functional_map, pulled_back};
+    // B = A with its own map: every vertex lands on itself, so Π = I and C = Φᵀ M Φ = I (the
+    // eigenvectors are M-orthonormal); the fitted features are A's own embedding.
+    let mesh = sphereshape::shapes::bumpy_blob(2);
+    let (a, sa) = surface(mesh.clone());
+    let spec = spectrum(&mesh, 20, 0).unwrap();
+    for k in [5, 20] {
+        let e = embedding(&spec, k);
+        let p = pulled_back(&e, k, &a.locator, &sa);
+        let worst_p = p
+            .iter()
+            .zip(&e)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst_p < 1e-9, "pull-back through the identity: {worst_p}");
+        let (c, fitted) = functional_map(&e, &spec.mass, &p, k);
+        for i in 0..k {
+            for j in 0..k {
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!(
+                    (c[i * k + j] - want).abs() < 1e-8,
+                    "C[{i}][{j}] = {}",
+                    c[i * k + j]
+                );
+            }
+        }
+        let worst = fitted
+            .iter()
+            .zip(&e)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-8, "fitted features: {worst}");
+    }
 }

@@ -27,9 +27,12 @@ fn inputs(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// The tests' base study: level 3, the rigid alignment only (`study --no-register`); the
+/// registration has its own test below.
 fn opts() -> StudyOptions {
     StudyOptions {
         level: 3,
+        register: None,
         ..StudyOptions::default()
     }
 }

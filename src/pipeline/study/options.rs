@@ -24,8 +24,8 @@ pub struct StudyOptions {
     /// Members processed at once (each stage's members in parallel); 0 = one per worker thread.
     /// Default 0. Results do not depend on it.
     pub jobs: usize,
-    /// Parametrization options (default [`crate::pipeline::chain::family_param_options`]: the
-    /// pure log² energy, whose maps of different poses correspond).
+    /// Parametrization options (default [`ParamOptions::default`]: the pure log² energy, whose
+    /// maps of different poses correspond).
     pub param: ParamOptions,
     /// Alignment options (default [`AlignOptions::default`]); the normal fields are matched on
     /// K of level `min(level, align.level)`.
@@ -39,7 +39,8 @@ pub struct StudyOptions {
     pub quality: bool,
     /// Groupwise registration of the aligned members before they are remeshed
     /// ([`crate::register::group`]: every member registered to the family's evolving Karcher
-    /// mean over K; its K level is set to `level`). Default `None`: the rigid alignment only.
+    /// mean over K; its K level is set to `level`). Default `Some(GroupOptions::default())`: a
+    /// family in dense correspondence; `None` keeps the rigid alignment only.
     /// The registered maps are cached under the keys of every good member and the options, so
     /// a change of one member registers the family again.
     pub register: Option<GroupOptions>,
@@ -52,12 +53,12 @@ impl Default for StudyOptions {
             reference: None,
             group: Group::O3,
             jobs: 0,
-            param: crate::pipeline::chain::family_param_options(),
+            param: ParamOptions::default(),
             align: AlignOptions::default(),
             pca_modes: 3,
             geodesic_frames: 5,
             quality: true,
-            register: None,
+            register: Some(GroupOptions::default()),
         }
     }
 }
