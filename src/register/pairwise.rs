@@ -257,6 +257,7 @@ fn candidates(al: &AlignResult, opts: &RegisterOptions) -> (Vec<Mat3>, usize) {
 
 /// The warp optimization of a schedule: the warp, per-step stats, the feature mismatch before
 /// and after.
+#[derive(Clone)]
 pub(crate) struct WarpRun {
     pub warp: Warp,
     pub steps: Vec<StepStats>,
@@ -434,7 +435,10 @@ pub(crate) fn register_fields(
     let rotation = cands[chosen].0;
     progress.end();
     times.warp_s = t.elapsed().as_secs_f64();
+    // The signature warp alone, kept in case the refined targets cannot be untangled.
+    let mut signature_only = None;
     if let Some(pair) = spectral.filter(|_| !opts.spectral.is_empty()) {
+        signature_only = Some(run.clone());
         let t = Instant::now();
         let start: Vec<[f64; 3]> = b
             .locator
@@ -459,6 +463,15 @@ pub(crate) fn register_fields(
         times.spectral_s = t.elapsed().as_secs_f64();
     }
     let mut r = bijective_map(b, &rotation, &run, opts, progress, &mut times)?;
+    if let (Some(_), Some(plain)) = (&r.final_step.projection, &signature_only) {
+        // The untangling of the refined targets failed: the signature warp's targets are
+        // tried before the homotopy projection is accepted.
+        let alt = bijective_map(b, &rotation, plain, opts, progress, &mut times)?;
+        if alt.final_step.projection.is_none() {
+            r = alt;
+            r.final_step.spectral_dropped = true;
+        }
+    }
     r.rigid_winner = chosen == 0;
     r.ambiguous = ambiguous;
     if ambiguous {
@@ -612,6 +625,7 @@ fn bijective_map(
             target_flips: untangled.target_flips,
             untangle: untangled,
             projection,
+            spectral_dropped: false,
             mean_gap: gaps.iter().sum::<f64>() / gaps.len().max(1) as f64,
             max_gap: gaps.iter().copied().fold(0.0, f64::max),
         },

@@ -58,6 +58,9 @@ pub struct FinalStep {
     pub untangle: untangle::UntangleStats,
     /// The fallback projection's record, when the untangling left flips.
     pub projection: Option<project::Projection>,
+    /// Whether the spectral refinement's steps were dropped because their targets could not be
+    /// untangled and the signature warp's could (the output is then the signature warp's).
+    pub spectral_dropped: bool,
     /// Mean arc between the output and the targets, radians.
     pub mean_gap: f64,
     /// Largest arc between the output and the targets, radians.
