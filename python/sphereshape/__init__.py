@@ -648,8 +648,8 @@ def study(
     ``options``: ``level`` (5), ``reference`` (a member's name or path; default the first good
     one), ``group`` ("o3"), ``jobs`` (0), ``pca_modes`` (3), ``geodesic_frames`` (5),
     ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options), ``register`` (a dict of
-    :func:`register_group`'s options, ``{}`` for its defaults: the aligned members registered
-    groupwise before they are remeshed; default ``None``). With a
+    :func:`register_group`'s options: the aligned members registered groupwise before they are
+    remeshed; default ``{}``, its defaults; ``None`` compares the rigidly aligned members). With a
     ``dask.distributed.Client``, the parametrizations run one task per mesh and the distance
     matrix tile by tile on the cluster (:mod:`sphereshape.distributed`); the results are bitwise
     identical to the in-process study. Returns ``summary.json`` as a dict.

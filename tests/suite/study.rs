@@ -240,11 +240,27 @@ fn registration_changes_the_remeshes_is_cached_and_keeps_failures_listed() {
     };
     assert!(stage(&rigid, "register").is_none());
     assert!(stage(&first, "register").is_some());
+    // Every registered member carries its registration's figures: a bijective map (0 flips,
+    // cover degree 1) that moved the correspondence, its log² energy beside the aligned map's.
+    assert!(rigid.shapes.iter().all(|m| m.register.is_none()));
+    for m in &first.shapes[..3] {
+        let g = m.register.as_ref().expect("a registered member's figures");
+        assert_eq!(g.flips, 0, "{}", m.name);
+        assert!((g.cover_degree - 1.0).abs() < 1e-9, "{}", m.name);
+        assert!(g.log2_before.is_finite() && g.log2_after.is_finite());
+        assert!(!g.cached);
+    }
+    assert!(first.shapes[..3]
+        .iter()
+        .any(|m| m.register.as_ref().unwrap().mean_move_deg > 0.0));
     // The registered maps move K's points on the members: other remeshes, other distances.
     assert_ne!(first.distances, rigid.distances);
     // A rerun takes the registered maps from the cache: the same bits, every remesh cached.
     let again = study(&ins, &d.join("reg"), &reg, &Silent).unwrap();
     assert_eq!(again.distances, first.distances);
+    assert!(again.shapes[..3]
+        .iter()
+        .all(|m| m.register.as_ref().is_some_and(|g| g.cached)));
     assert!(again.shapes[..3]
         .iter()
         .all(|m| m.remesh.as_ref().unwrap().cached));

@@ -12,7 +12,9 @@
 //! registration) the registration key.
 
 use super::options::StudyOptions;
-use super::records::{AlignSummary, MemberRecord, MemberStatus, ParamSummary, RemeshSummary};
+use super::records::{
+    AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
+};
 use crate::align::{align_to, AlignTarget};
 use crate::io::{read_mesh, write_npy_positions, IoError};
 use crate::mesh::Mesh;
@@ -441,6 +443,7 @@ fn align_stage(
 fn register_stage(
     s: &Stages,
     work: &mut [Work],
+    records: &mut [MemberRecord],
     g: &GroupOptions,
 ) -> Result<String, PipelineError> {
     let g = GroupOptions {
@@ -469,6 +472,7 @@ fn register_stage(
                 .filter(|p| p.len() == n)
         })
         .collect();
+    let from_cache = cached.is_some();
     let spheres = match cached {
         Some(c) if good.len() >= 2 => c,
         _ if good.len() < 2 => Vec::new(),
@@ -493,9 +497,44 @@ fn register_stage(
             r.spheres
         }
     };
-    for (&i, sphere) in good.iter().zip(spheres) {
+    let summaries: Vec<Option<RegisterSummary>> = good
+        .par_iter()
+        .zip(&spheres)
+        .map(|(&i, sphere)| {
+            let w = &work[i];
+            let mesh = w.mesh.as_ref()?;
+            let aligned: Vec<[f64; 3]> = w
+                .sphere
+                .as_ref()?
+                .iter()
+                .map(|p| mat_vec(&w.rotation, *p))
+                .collect();
+            let before = crate::register::map_metrics(mesh, &aligned);
+            let after = crate::register::map_metrics(mesh, sphere);
+            let moved: f64 = aligned
+                .iter()
+                .zip(sphere)
+                .map(|(a, b)| crate::sphere::spherical::arc(*a, *b))
+                .sum::<f64>()
+                / aligned.len().max(1) as f64;
+            let log2 = |m: &crate::param::metrics::MapMetrics| {
+                m.energies.get("log2").copied().unwrap_or(f64::NAN)
+            };
+            Some(RegisterSummary {
+                log2_before: log2(&before),
+                log2_after: log2(&after),
+                max_anisotropy_after: after.max_anisotropy,
+                flips: after.flips,
+                cover_degree: after.cover_degree,
+                mean_move_deg: moved.to_degrees(),
+                cached: from_cache,
+            })
+        })
+        .collect();
+    for ((&i, sphere), summary) in good.iter().zip(spheres).zip(summaries) {
         work[i].sphere = Some(sphere);
         work[i].rotation = IDENTITY;
+        records[i].register = summary;
     }
     Ok(gk.0)
 }
@@ -670,7 +709,7 @@ pub fn study_members(
     })?;
     let register_key = match &opts.register {
         Some(g) => Some(timed(&mut times, "register", || {
-            register_stage(&s, &mut work, g)
+            register_stage(&s, &mut work, &mut records, g)
         })?),
         None => None,
     };

@@ -60,7 +60,9 @@ mod summary;
 
 pub use members::{expand_inputs, param_cached, study_members, Members, ParamCached};
 pub use options::StudyOptions;
-pub use records::{AlignSummary, MemberRecord, MemberStatus, ParamSummary, RemeshSummary};
+pub use records::{
+    AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
+};
 pub use summary::{PcaSummary, StudySummary};
 
 use super::PipelineError;

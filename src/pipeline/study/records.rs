@@ -84,6 +84,27 @@ pub struct AlignSummary {
     pub cached: bool,
 }
 
+/// The groupwise registration of a member, as recorded in the summary: the quality of its
+/// registered map against its aligned one.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RegisterSummary {
+    /// Symmetric log² energy of the member's aligned map (exponential-map flattening).
+    pub log2_before: f64,
+    /// The same of its registered map (the warp's distortion is added to the map's).
+    pub log2_after: f64,
+    /// Max anisotropy Γ/γ of the registered map.
+    pub max_anisotropy_after: f64,
+    /// Flipped faces of the registered map (exact test; 0).
+    pub flips: usize,
+    /// Cover degree of the registered map (1).
+    pub cover_degree: f64,
+    /// Mean arc between the aligned and the registered sphere points, degrees: how far the
+    /// registration moved the member's correspondence.
+    pub mean_move_deg: f64,
+    /// Whether the registered maps came from the cache.
+    pub cached: bool,
+}
+
 /// The remesh of a member over K, as recorded in the summary.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RemeshSummary {
@@ -117,6 +138,9 @@ pub struct MemberRecord {
     /// Its alignment (absent for the reference and for failed members).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub align: Option<AlignSummary>,
+    /// Its groupwise registration (when the study registers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub register: Option<RegisterSummary>,
     /// Its remesh.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub remesh: Option<RemeshSummary>,
@@ -134,6 +158,7 @@ impl MemberRecord {
             error: None,
             param: None,
             align: None,
+            register: None,
             remesh: None,
             time_s: 0.0,
         }

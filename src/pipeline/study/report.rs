@@ -22,9 +22,9 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("–".to_string(), |v| format!("{v:.digits$}"))
 }
 
-/// Rows of the per-member table: name, status, V, F, energy, flips, max Γ/γ, rotation, remesh
-/// Hausdorff %, < 5° %, time, notes.
-fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 12])> {
+/// Rows of the per-member table: name, status, V, F, energy, flips, max Γ/γ, rotation, the
+/// registered map's log² energy and mean move, remesh Hausdorff %, < 5° %, time, notes.
+fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 13])> {
     s.shapes
         .iter()
         .map(|m| {
@@ -53,6 +53,9 @@ fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 12])> {
                 p.map_or("–".into(), |p| p.flips.to_string()),
                 opt(p.map(|p| p.max_anisotropy), 1),
                 a.map_or("–".into(), |a| format!("{:.1}°", a.rotation_angle_deg)),
+                m.register.as_ref().map_or("–".into(), |g| {
+                    format!("{:.4} (moved {:.1}°)", g.log2_after, g.mean_move_deg)
+                }),
                 opt(r.and_then(|r| r.hausdorff_rel).map(|h| 100.0 * h), 3),
                 opt(r.and_then(|r| r.below_5deg_percent), 1),
                 format!("{:.2}", m.time_s),
@@ -63,7 +66,7 @@ fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 12])> {
         .collect()
 }
 
-const HEADERS: [&str; 12] = [
+const HEADERS: [&str; 13] = [
     "member",
     "status",
     "V",
@@ -72,6 +75,7 @@ const HEADERS: [&str; 12] = [
     "flips",
     "max Γ/γ",
     "rotation",
+    "registered log²",
     "Hausdorff %",
     "< 5° %",
     "time s",
