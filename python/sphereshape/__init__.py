@@ -481,7 +481,7 @@ def ablate(
 ) -> Dict[str, Any]:
     """The ablation grid of ``sphereshape ablate``: every energy × flattening × sliver guard
     (threshold on Γ/γ, ``None`` for the pure energy) × remesh terms (dicts as the ``remesh``
-    option of :func:`parametrize`, ``None`` for none; default: the default terms only) on every
+    option of :func:`parametrize`, ``None`` for none; default: ``[None]``, the pure energy) on every
     mesh, each map scored under every energy and, with ``remesh_level``, by its remesh over K
     (Hausdorff distance, min-angle shares, aspect ratios). A combination that fails becomes a row with ``status`` ``"failed"``
     and its ``error``.

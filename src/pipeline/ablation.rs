@@ -30,9 +30,8 @@ pub struct AblationOptions {
     pub flattens: Vec<Flatten>,
     /// Sliver-guard thresholds on Γ/γ, `None` for the pure energy (default: 50 and none).
     pub guards: Vec<Option<f64>>,
-    /// Remesh-aware terms ([`RemeshTerms`]), `None` for the pure energy (default: only
-    /// [`RemeshTerms::default`], the parametrization's default). They replace
-    /// `base.remesh`.
+    /// Remesh-aware terms ([`RemeshTerms`]), `None` for the pure energy (default: only `None`,
+    /// the parametrization's default). They replace `base.remesh`.
     pub remesh_terms: Vec<Option<RemeshTerms>>,
     /// Remesh every result over the icosphere K of this level and score the remesh (default:
     /// none).
@@ -48,7 +47,7 @@ impl Default for AblationOptions {
             energies: Energy::ALL.to_vec(),
             flattens: Flatten::ALL.to_vec(),
             guards: vec![Some(50.0), None],
-            remesh_terms: vec![Some(RemeshTerms::default())],
+            remesh_terms: vec![None],
             remesh_level: None,
             base: ParamOptions::default(),
         }
