@@ -20,6 +20,8 @@
 //!   onto another (heat kernel signatures, spherical-harmonic vector fields), pairwise and
 //!   groupwise;
 //! - [`kendall`]: Kendall shape space of point clouds in correspondence;
+//! - [`stats`]: group statistics on a distance matrix (PERMANOVA, leave-one-out nearest
+//!   neighbour, robust outliers), whatever metric the distances come from;
 //! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
 //!   textured OBJ + MTL + PNG;
 //! - [`pipeline`]: the stages chained for many surfaces (the chain param → align → remesh,
@@ -30,6 +32,7 @@
 //! - [`optim`]: shared numerics of the optimizing stages (dual numbers, L-BFGS memory and
 //!   line search, small symmetric eigen-solvers, the seeded SplitMix64 generator);
 //! - [`procrustes`]: orthogonal Procrustes in O(3) / SO(3) (alignment and Kendall);
+//! - [`advice`]: the remedies the library's messages suggest, with the flags they name;
 //! - [`options`]: the one error shape of a bad option and the named option values;
 //! - [`progress`]: the progress-reporting trait of every long entry point;
 //! - [`report`]: the shared parts of every operation's statistics (the files, the peak memory),
@@ -47,6 +50,7 @@
 
 #![deny(missing_docs)]
 
+pub mod advice;
 pub mod options;
 pub mod procrustes;
 pub mod progress;
@@ -68,4 +72,5 @@ pub mod remesh;
 pub mod render;
 pub mod shapes;
 pub mod sphere;
+pub mod stats;
 pub mod texture;

@@ -350,10 +350,9 @@ impl AlignResult {
                 })
                 .collect();
         Some(format!(
-            "the alignment is ambiguous: {} disagree with the chosen rotation by more than {AMBIGUITY_MIN_DEG:.0}°. \
-             The shape may be nearly symmetric (front/back, left/right); check the aligned result, \
-             or compare with --select objective / --select shape",
-            list.join("; ")
+            "the alignment is ambiguous: {} disagree with the chosen rotation by more than {AMBIGUITY_MIN_DEG:.0}°. {}",
+            list.join("; "),
+            crate::advice::ALIGN_AMBIGUOUS.text
         ))
     }
 }

@@ -279,6 +279,8 @@ pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 #[cfg(test)]
+mod advice_test;
+#[cfg(test)]
 mod tests {
     use super::named;
     use clap::builder::TypedValueParser;

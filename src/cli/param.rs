@@ -96,9 +96,9 @@ pub struct Args {
 
 /// `--max-anisotropy`: a threshold or none.
 #[derive(Clone, Copy)]
-struct Guard(Option<f64>);
+pub(super) struct Guard(pub(super) Option<f64>);
 
-fn parse_guard(s: &str) -> Result<Guard, String> {
+pub(super) fn parse_guard(s: &str) -> Result<Guard, String> {
     if s == "none" {
         return Ok(Guard(None));
     }
@@ -109,9 +109,9 @@ fn parse_guard(s: &str) -> Result<Guard, String> {
 
 /// `--remesh-terms`: a specification of [`RemeshTerms::parse_spec`].
 #[derive(Clone, Copy)]
-struct RemeshArg(Option<RemeshTerms>);
+pub(super) struct RemeshArg(pub(super) Option<RemeshTerms>);
 
-fn parse_remesh_terms(s: &str) -> Result<RemeshArg, String> {
+pub(super) fn parse_remesh_terms(s: &str) -> Result<RemeshArg, String> {
     RemeshTerms::parse_spec(s)
         .map(RemeshArg)
         .map_err(|e| e.to_string())

@@ -1,13 +1,19 @@
-//! `sphereshape study INPUTS... -o DIR [--level L] [--reference NAME] [--group o3|so3] [--jobs N]`:
-//! a whole collection end to end ([`sphereshape::pipeline::study`]).
+//! `sphereshape study INPUTS... -o DIR [--level L] [--groups CSV] [--reference NAME]
+//! [--group o3|so3] [--jobs N] ...`: a whole collection end to end
+//! ([`sphereshape::pipeline::study`]).
 //!
 //! Exit code: 0 when at least two members went through (a failed member is listed in the
 //! summary and the report with its reason), 1 when fewer did, 2 for bad options or an output
 //! folder that cannot be written.
 
+use super::param::{parse_guard, parse_remesh_terms, Guard, RemeshArg};
 use anyhow::Result;
+use sphereshape::align::{AlignOptions, Select};
+use sphereshape::param::{Energy, ParamOptions};
+use sphereshape::pipeline::study::read_groups_csv;
 use sphereshape::pipeline::{study, StudyOptions};
 use sphereshape::procrustes::Group;
+use sphereshape::stats::PermanovaOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,23 +22,37 @@ use std::process::ExitCode;
 pub struct Args {
     /// Mesh files or folders of them (OBJ, PLY, OFF, STL): any connectivity; a file that cannot
     /// be read or is not a closed genus-0 surface is listed as failed and the study goes on.
+    /// Each folder is a group (named after the folder; a file given by itself is in the group of
+    /// its folder) unless --groups says otherwise.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// Output folder: summary.json, distances.csv, mean.obj, mean.npy, report.md, report.html,
-    /// the pictures (thumbnails, distances, mds, mean, pca_modes, pca_variance, geodesic), the
-    /// members' remeshes (members/) and the cache (cache/).
+    /// Output folder: summary.json, distances.csv, mean.obj, mean.npy, group_means/,
+    /// report.md, report.html (self-contained: pictures and the 3D viewer embedded), the
+    /// pictures (thumbnails, distances, mds, mean, group_means, pca_modes, pca_variance,
+    /// group_geodesic, geodesic), the members' remeshes (members/) and the cache (cache/).
     #[arg(short = 'o', long)]
     out: PathBuf,
     /// Level L of the icosphere K the members are remeshed over (10·4^L + 2 points).
     #[arg(long, default_value_t = StudyOptions::default().level, value_parser = clap::value_parser!(u32).range(1..=8))]
     level: u32,
-    /// The member every other is aligned to, by name (file stem) or path (default: the first
-    /// member that parametrizes).
+    /// A CSV file of `name,group` rows (name = file stem; a header row `name,group` is
+    /// allowed) giving every member's group, instead of the input folders.
+    #[arg(long, value_name = "FILE.csv")]
+    groups: Option<PathBuf>,
+    /// The member every other is aligned to, by name (file stem) or path (default: the medoid
+    /// of a first rigid pass, the member with the least sum of Kendall distances to the others).
     #[arg(long)]
     reference: Option<String>,
     /// Group quotiented out in shape space: o3 (rotations and reflections) or so3.
     #[arg(long, value_parser = super::named::<Group>(), default_value_t = Group::O3)]
     group: Group,
+    /// Random label permutations of the group tests (PERMANOVA on the distances and on each
+    /// principal mode).
+    #[arg(long, default_value_t = PermanovaOptions::default().permutations)]
+    permutations: usize,
+    /// Seed of the permutations.
+    #[arg(long, default_value_t = PermanovaOptions::default().seed)]
+    permutation_seed: u64,
     /// Members processed at once (0 = one per worker thread); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     jobs: usize,
@@ -48,18 +68,54 @@ pub struct Args {
     /// rigidly aligned members.
     #[arg(long)]
     no_register: bool,
+    /// The parametrization's energy (as `param --energy`).
+    #[arg(long, value_parser = super::named::<Energy>(), default_value_t = ParamOptions::default().energy)]
+    energy: Energy,
+    /// The parametrization's sliver guard (as `param --max-anisotropy`): a threshold of Γ/γ or
+    /// `none`.
+    #[arg(long, default_value = "50", value_parser = parse_guard)]
+    max_anisotropy: Guard,
+    /// The parametrization's remesh-aware terms (as `param --remesh-terms`): `none` (default:
+    /// the pure energy, whose maps of different poses correspond), `on`, or overrides such as
+    /// `sliver=0.6`.
+    #[arg(long, default_value = "none", value_parser = parse_remesh_terms)]
+    remesh_terms: RemeshArg,
+    /// The alignment's winner among its screened candidates (as `align --select`): balanced,
+    /// objective or shape.
+    #[arg(long, value_parser = super::named::<Select>(), default_value_t = AlignOptions::default().select)]
+    select: Select,
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let groups = match &a.groups {
+        Some(p) => Some(read_groups_csv(p)?),
+        None => None,
+    };
+    let defaults = StudyOptions::default();
     let opts = StudyOptions {
         level: a.level,
         reference: a.reference.clone(),
+        groups,
+        permanova: PermanovaOptions {
+            permutations: a.permutations,
+            seed: a.permutation_seed,
+        },
         group: a.group,
         jobs: a.jobs,
         pca_modes: a.pca_modes,
         quality: !a.no_quality,
         register: (!a.no_register).then(sphereshape::register::group::GroupOptions::default),
-        ..StudyOptions::default()
+        param: ParamOptions {
+            energy: a.energy,
+            max_anisotropy: a.max_anisotropy.0,
+            remesh: a.remesh_terms.0,
+            ..defaults.param.clone()
+        },
+        align: AlignOptions {
+            select: a.select,
+            ..defaults.align.clone()
+        },
+        ..defaults
     };
     opts.validate()?;
     sphereshape::io::prepare_output_dir(&a.out)?;
@@ -71,6 +127,9 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                     m.path,
                     m.error.as_deref().unwrap_or("")
                 ));
+            }
+            for w in &s.cache_warnings {
+                progress.println(&format!("sphereshape: warning: {w}"));
             }
             for m in &s.shapes {
                 if let Some(w) = m.align.as_ref().and_then(|x| x.warning.as_ref()) {
@@ -87,6 +146,25 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 total,
                 a.out.display()
             );
+            if let Some(t) = &s.permanova {
+                println!(
+                    "groups: {}; PERMANOVA pseudo-F {:.4}, p = {:.4} ({} permutations){}",
+                    s.groups
+                        .iter()
+                        .map(|g| format!("{} ({})", g.name, g.members.len()))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    t.pseudo_f,
+                    t.p_value,
+                    t.permutations,
+                    s.nearest_neighbour
+                        .as_ref()
+                        .map_or(String::new(), |n| format!(
+                            "; leave-one-out nearest neighbour {:.1} %",
+                            100.0 * n.accuracy
+                        ))
+                );
+            }
             Ok(ExitCode::SUCCESS)
         }
         Err(sphereshape::pipeline::PipelineError::TooFewInputs { given, .. }) => {

@@ -7,14 +7,27 @@
 //! hash of the input file, the keys of the stages it depends on, and the stage options as JSON
 //! (serde's output is deterministic: struct fields in declaration order, floats in their
 //! shortest round-trip form). Entries are plain files under `DIR/cache/<stage>/<key>.<ext>`.
+//!
+//! **Integrity.** Every entry starts with the 8 bytes `sscache2` and the SHA-256 of the rest
+//! (32 bytes), checked on every read: an entry that was truncated, damaged on disk or edited
+//! by hand (a single flipped bit anywhere, a low mantissa byte of a cached map included) is
+//! never used. [`Cache::get`] treats it as missing, so the caller recomputes and rewrites it,
+//! and records a warning ([`Cache::warnings`]) that the study prints and keeps in its summary.
 
 use crate::io::atomic::write_atomic;
 use crate::io::IoError;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
-/// Bumped whenever the layout or meaning of a cached entry changes.
-const SCHEMA: u32 = 1;
+/// Bumped whenever the layout or meaning of a cached entry changes (2: entries carry their
+/// digest).
+const SCHEMA: u32 = 2;
+
+/// The first bytes of every entry.
+const MAGIC: &[u8; 8] = b"sscache2";
+
+/// Magic and digest before the payload.
+const HEADER: usize = 8 + 32;
 
 /// A cache key: 64 lowercase hex digits.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
@@ -52,12 +65,33 @@ pub fn key(stage: &str, parts: &[&str]) -> Key {
 #[derive(Debug, Clone)]
 pub struct Cache {
     root: PathBuf,
+    /// Damaged entries met by [`Cache::get`], in words.
+    damaged: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+}
+
+/// The payload of an entry's bytes when its magic and digest check out.
+fn verified(bytes: &[u8]) -> Option<&[u8]> {
+    if bytes.len() < HEADER || &bytes[..8] != MAGIC {
+        return None;
+    }
+    let payload = &bytes[HEADER..];
+    (Sha256::digest(payload).as_slice() == &bytes[8..HEADER]).then_some(payload)
 }
 
 impl Cache {
     /// The cache under `root` (created on the first write).
     pub fn new(root: impl Into<PathBuf>) -> Self {
-        Cache { root: root.into() }
+        Cache {
+            root: root.into(),
+            damaged: Default::default(),
+        }
+    }
+
+    /// The damaged entries met so far (each recomputed), sorted, one sentence each.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = self.damaged.lock().map(|v| v.clone()).unwrap_or_default();
+        w.sort();
+        w
     }
 
     /// The path of an entry.
@@ -65,13 +99,32 @@ impl Cache {
         self.root.join(stage).join(format!("{}.{ext}", key.0))
     }
 
-    /// The entry's bytes, if present.
+    /// The entry's bytes, if present and intact (module docs: a damaged entry is `None`, with a
+    /// warning in [`Cache::warnings`]).
     pub fn get(&self, stage: &str, key: &Key, ext: &str) -> Option<Vec<u8>> {
-        std::fs::read(self.path(stage, key, ext)).ok()
+        let path = self.path(stage, key, ext);
+        let bytes = std::fs::read(&path).ok()?;
+        match verified(&bytes) {
+            Some(payload) => Some(payload.to_vec()),
+            None => {
+                if let Ok(mut w) = self.damaged.lock() {
+                    w.push(format!(
+                        "the cache entry {} is damaged (its content does not match its digest): not used, recomputed",
+                        path.display()
+                    ));
+                }
+                None
+            }
+        }
     }
 
-    /// Stores an entry atomically (a reader or an interrupted run never sees half of it).
-    pub fn put(&self, stage: &str, key: &Key, ext: &str, bytes: &[u8]) -> Result<(), IoError> {
+    /// Stores an entry atomically (a reader or an interrupted run never sees half of it), with
+    /// its magic and digest.
+    pub fn put(&self, stage: &str, key: &Key, ext: &str, payload: &[u8]) -> Result<(), IoError> {
+        let mut bytes = Vec::with_capacity(HEADER + payload.len());
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(&Sha256::digest(payload));
+        bytes.extend_from_slice(payload);
         let p = self.path(stage, key, ext);
         if let Some(d) = p.parent() {
             std::fs::create_dir_all(d).map_err(|e| IoError::Io {
@@ -79,7 +132,7 @@ impl Cache {
                 error: e,
             })?;
         }
-        write_atomic(&p, |w| std::io::Write::write_all(w, bytes))
+        write_atomic(&p, |w| std::io::Write::write_all(w, &bytes))
     }
 }
 
@@ -135,5 +188,38 @@ mod tests {
         let p = vec![[0.1, -2.5e-300, f64::MAX], [1.0, 2.0, 3.0]];
         assert_eq!(points_from_bytes(&points_to_bytes(&p)).unwrap(), p);
         assert!(points_from_bytes(&[0u8; 25]).is_none());
+    }
+
+    #[test]
+    fn every_flipped_bit_of_an_entry_is_caught_and_reported() {
+        let dir = std::env::temp_dir().join(format!("cache-digest-{}", std::process::id()));
+        let c = Cache::new(&dir);
+        let k = key("param", &["x"]);
+        let p = vec![[0.1, 0.2, 0.3], [1.0, -1.0, 0.5]];
+        c.put("param", &k, "bin", &points_to_bytes(&p)).unwrap();
+        assert_eq!(
+            points_from_bytes(&c.get("param", &k, "bin").unwrap()).unwrap(),
+            p
+        );
+        let path = c.path("param", &k, "bin");
+        let good = std::fs::read(&path).unwrap();
+        // Every bit of the header and the payload, the lowest mantissa bits included.
+        for byte in 0..good.len() {
+            for bit in 0..8 {
+                let mut bad = good.clone();
+                bad[byte] ^= 1 << bit;
+                std::fs::write(&path, &bad).unwrap();
+                assert!(c.get("param", &k, "bin").is_none(), "byte {byte} bit {bit}");
+            }
+        }
+        // Truncated, and empty.
+        std::fs::write(&path, &good[..good.len() - 1]).unwrap();
+        assert!(c.get("param", &k, "bin").is_none());
+        std::fs::write(&path, b"").unwrap();
+        assert!(c.get("param", &k, "bin").is_none());
+        let w = c.warnings();
+        assert_eq!(w.len(), 8 * good.len() + 2);
+        assert!(w[0].contains("damaged") && w[0].contains(&k.0), "{}", w[0]);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

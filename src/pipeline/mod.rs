@@ -91,6 +91,9 @@ pub enum PipelineError {
     /// The shape-space stage.
     #[error(transparent)]
     Kendall(#[from] KendallError),
+    /// The group statistics.
+    #[error(transparent)]
+    Stats(#[from] crate::stats::StatsError),
     /// The icosphere K.
     #[error(transparent)]
     Sphere(#[from] SphereError),
@@ -127,7 +130,7 @@ pub enum PipelineError {
         needed: usize,
     },
     /// Shapes that must be in correspondence are not.
-    #[error("{name}: {what}; shapes must be in correspondence (one connectivity, or .npy clouds of one size){remedy}")]
+    #[error("{name}: {what}; shapes must be in correspondence (one connectivity, or .npy clouds of one size){}{remedy}", if remedy.is_empty() { "" } else { "; " })]
     NotInCorrespondence {
         /// Position of the offending input.
         index: usize,

@@ -9,10 +9,8 @@ use crate::mesh::{ConnectivityDiff, Mesh};
 use crate::sphere::icosphere::{icosphere, icosphere_vertex_count, MAX_LEVEL};
 use std::path::{Path, PathBuf};
 
-/// What to do when shapes that must share a connectivity do not.
-const REMEDY_CHAIN: &str = "; for meshes of different connectivity use --chain L (Rust: \
-    pipeline::chain, Python: sphereshape.chain), which parametrizes, aligns and remeshes them over \
-    the icosphere K first";
+/// What to do when shapes that must share a connectivity do not ([`crate::advice::USE_CHAIN`]).
+const REMEDY_CHAIN: &str = crate::advice::USE_CHAIN.text;
 
 /// Clouds in correspondence, with the faces they share when they came from meshes.
 #[derive(Debug, Clone)]
@@ -66,7 +64,8 @@ pub fn why_not_over_k(points: usize, faces: Option<&[[u32; 3]]>) -> String {
             format!("they have the vertex count of K level {l} ({points}) but not its faces")
         }
         Some(l) => format!(
-            "they are .npy clouds of K level {l}'s size without faces (give K itself as the template mesh: --template K.obj)"
+            "they are .npy clouds of K level {l}'s size without faces ({})",
+            crate::advice::USE_TEMPLATE.text
         ),
     }
 }

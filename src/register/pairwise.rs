@@ -487,8 +487,8 @@ pub(crate) fn register_fields(
     if run_after > MISMATCH_WARNING {
         r.warnings.push(format!(
             "the signatures still disagree after the warp (mismatch {run_after:.3}, above \
-             {MISMATCH_WARNING}): the maps may not correspond; make both with `param`'s \
-             defaults (`--remesh-terms none`)"
+             {MISMATCH_WARNING}). {}",
+            crate::advice::REGISTER_MISMATCH.text
         ));
     }
     r.candidates = scores;

@@ -303,19 +303,17 @@ impl QualityReport {
         if slivers >= SLIVER_WARN_PERCENT {
             out.push(format!(
                 "{slivers:.1} % of the remesh triangles have a min angle below 5° (worst aspect \
-                 ratio {:.3e}): the parametrization is strongly anisotropic on thin parts. A \
-                 parametrization with a higher price on slivers helps (param --remesh-terms \
-                 sliver=0.6, or --max-anisotropy 10), at some cost in distortion",
-                self.remesh_quality.worst_aspect_ratio
+                 ratio {:.3e}): the parametrization is strongly anisotropic on thin parts. {}",
+                self.remesh_quality.worst_aspect_ratio,
+                crate::advice::REMESH_SLIVERS.text
             ));
         }
         if self.hausdorff_rel >= HAUSDORFF_WARN_REL {
             out.push(format!(
                 "the remesh is {:.2} % of the bounding-box diagonal away from the input \
-                 (Hausdorff): thin parts get too few points of K. A higher level (--level L+1 has \
-                 4× the points) or a parametrization with less area distortion (param --energy \
-                 stretch) helps",
-                100.0 * self.hausdorff_rel
+                 (Hausdorff): thin parts get too few points of K. {}",
+                100.0 * self.hausdorff_rel,
+                crate::advice::REMESH_HAUSDORFF.text
             ));
         }
         out

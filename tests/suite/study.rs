@@ -104,9 +104,182 @@ fn failures_are_isolated_and_the_outputs_written() {
     // The report lists the failures with their reasons and links every picture.
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("genus 1") && html.contains("garbage.obj"));
+    // One self-contained file: every picture embedded, none linked.
+    assert_eq!(
+        html.matches("src=\"data:image/png;base64,").count(),
+        s.pictures.len()
+    );
     for p in &s.pictures {
-        assert!(html.contains(&format!("src=\"{p}\"")), "{p}");
+        assert!(!html.contains(&format!("src=\"{p}\"")), "{p}");
     }
+    // The reference is the medoid of the first rigid pass, said so.
+    assert!(s.reference_rule.contains("medoid"), "{}", s.reference_rule);
+}
+
+/// Two folders of two shapes each: `blobs/` (the bumpy blob at two resolutions) and `peanuts/`.
+fn two_groups(dir: &Path) -> Vec<PathBuf> {
+    let mut folders = Vec::new();
+    for (group, make) in [
+        (
+            "blobs",
+            sphereshape::shapes::bumpy_blob as fn(u32) -> sphereshape::mesh::Mesh,
+        ),
+        ("peanuts", sphereshape::shapes::peanut),
+    ] {
+        let g = dir.join(group);
+        std::fs::create_dir_all(&g).unwrap();
+        for level in [2, 3] {
+            sphereshape::io::write_mesh(&g.join(format!("{group}{level}.obj")), &make(level))
+                .unwrap();
+        }
+        folders.push(g);
+    }
+    folders
+}
+
+#[test]
+fn folders_are_groups_and_the_groups_are_compared() {
+    let d = crate::common::tmpdir("study", "groups");
+    let folders = two_groups(&d);
+    let out = d.join("out");
+    let s = study(&folders, &out, &opts(), &Silent).unwrap();
+    let groups: Vec<(&str, Vec<&str>)> = s
+        .groups
+        .iter()
+        .map(|g| {
+            (
+                g.name.as_str(),
+                g.members.iter().map(String::as_str).collect(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        groups,
+        [
+            ("blobs", vec!["blobs2", "blobs3"]),
+            ("peanuts", vec!["peanuts2", "peanuts3"])
+        ]
+    );
+    assert_eq!(s.shapes[2].group, "peanuts");
+    // The same shape at two resolutions is its own nearest neighbour: 1-NN is exact, and the
+    // grouping explains nearly all of the squared distances.
+    let nn = s.nearest_neighbour.as_ref().unwrap();
+    assert_eq!(nn.accuracy, 1.0);
+    assert_eq!(nn.nearest, ["blobs3", "blobs2", "peanuts3", "peanuts2"]);
+    let t = s.permanova.as_ref().unwrap();
+    assert!(t.r_squared > 0.9, "{t:?}");
+    // 2 + 2 members have 3 partitions, 2 of 6 labellings give the observed F: p ≈ 1/3.
+    assert!(
+        (t.p_value - 1.0 / 3.0).abs() < 4.0 * t.p_standard_error,
+        "{t:?}"
+    );
+    assert_eq!(t.permutations, 9_999);
+    // Each group's mean is nearer its own members than the other group's mean is.
+    let (a, b) = (&s.groups[0], &s.groups[1]);
+    assert!(a.dispersion_mean < s.group_mean_distances[0][1] / 2.0);
+    assert!(b.dispersion_mean < s.group_mean_distances[0][1] / 2.0);
+    assert_eq!(s.group_geodesic.as_ref().unwrap().0, "blobs");
+    for f in [
+        "group_means/blobs.obj",
+        "group_means/peanuts.obj",
+        "group_means.png",
+        "group_geodesic.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let j = read_json(&out.join("summary.json"));
+    assert_keys(
+        &j,
+        &[
+            "groups",
+            "permanova",
+            "nearest_neighbour",
+            "mode_separation",
+            "outliers",
+            "group_mean_distances",
+            "group_geodesic",
+            "reference_rule",
+            "cache_warnings",
+        ],
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("id=\"groups\"") && html.contains("PERMANOVA"));
+    // A table of groups instead of the folders: one group for everything but peanuts3.
+    let table: std::collections::BTreeMap<String, String> = [
+        ("blobs2", "x"),
+        ("blobs3", "x"),
+        ("peanuts2", "x"),
+        ("peanuts3", "y"),
+    ]
+    .into_iter()
+    .map(|(a, b)| (a.to_string(), b.to_string()))
+    .collect();
+    let by_table = StudyOptions {
+        groups: Some(table.clone()),
+        ..opts()
+    };
+    let t = study(&folders, &d.join("table"), &by_table, &Silent).unwrap();
+    assert_eq!(t.groups.len(), 2);
+    assert_eq!(t.groups[1].members, ["peanuts3"]);
+    assert_eq!(t.distances, s.distances);
+    // A member missing from the table is an error before any work, naming it.
+    let mut short = table;
+    short.remove("blobs3");
+    let e = study(
+        &folders,
+        &d.join("short"),
+        &StudyOptions {
+            groups: Some(short),
+            ..opts()
+        },
+        &Silent,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("no group for blobs3"), "{e}");
+}
+
+#[test]
+fn a_damaged_cache_entry_is_recomputed_with_a_warning() {
+    let d = crate::common::tmpdir("study", "damaged");
+    let ins: Vec<PathBuf> = inputs(&d).into_iter().take(3).collect();
+    let out = d.join("out");
+    let first = study(&ins, &out, &opts(), &Silent).unwrap();
+    assert!(first.cache_warnings.is_empty());
+    // Flip the lowest bit of one coordinate of every cached map (a change far below what any
+    // range check could see) and of every cached remesh.
+    let mut flipped = 0;
+    for stage in ["param", "remesh"] {
+        for e in std::fs::read_dir(out.join("cache").join(stage))
+            .unwrap()
+            .flatten()
+        {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "bin") {
+                let mut b = std::fs::read(&p).unwrap();
+                let n = b.len();
+                b[n - 8] ^= 1;
+                std::fs::write(&p, b).unwrap();
+                flipped += 1;
+            }
+        }
+    }
+    assert_eq!(flipped, 6);
+    let again = study(&ins, &out, &opts(), &Silent).unwrap();
+    assert_eq!(again.cache_warnings.len(), 6, "{:#?}", again.cache_warnings);
+    assert!(again.cache_warnings[0].contains("damaged"));
+    for m in &again.shapes {
+        assert!(m.is_ok(), "{}: {:?}", m.name, m.error);
+        assert!(!m.param.as_ref().unwrap().cached, "{}", m.name);
+    }
+    assert_eq!(again.distances, first.distances);
+    // Rewritten: the third run uses the cache again, without warnings.
+    let third = study(&ins, &out, &opts(), &Silent).unwrap();
+    assert!(third.cache_warnings.is_empty());
+    assert!(third
+        .shapes
+        .iter()
+        .all(|m| m.param.as_ref().unwrap().cached));
 }
 
 #[test]

@@ -1,8 +1,11 @@
 //! The statistics of a study over its good members, one function per stage: the distance
 //! matrix as `distances.csv`, the members' mean size, the Karcher mean (`mean.npy`,
-//! `mean.obj`), tangent PCA at the mean, the 2-D classical MDS of the distances and the two
-//! farthest members. Plain data out ([`Statistics`]) for the pictures, the summary and the
-//! report.
+//! `mean.obj`), tangent PCA at the mean, the 2-D classical MDS of the distances, the two
+//! farthest members, and the groups ([`GroupStatistics`]: every group's Karcher mean
+//! `group_means/GROUP.obj`, its dispersion and outliers, the distances between the group
+//! means, PERMANOVA of the grouping on the distance matrix and on each principal mode, the
+//! leave-one-out nearest-neighbour classification). Plain data out ([`Statistics`]) for the
+//! pictures, the summary and the report.
 
 use super::members::Members;
 use crate::io::atomic::write_atomic;
@@ -13,6 +16,10 @@ use crate::kendall::{
 use crate::mesh::Mesh;
 use crate::pipeline::PipelineError;
 use crate::procrustes::Group;
+use crate::stats::{
+    group_indices, leave_one_out_1nn, mode_separation, outliers, permanova_with, ModeSeparation,
+    NearestNeighbour, Outlier, Permanova, PermanovaOptions, Permutations,
+};
 use std::io::Write;
 use std::path::Path;
 
@@ -37,6 +44,170 @@ pub struct Statistics {
     pub mds: Mds,
     /// The two farthest members (indices into `names`) and their distance.
     pub far: Option<(usize, usize, f64)>,
+    /// The groups.
+    pub groups: GroupStatistics,
+}
+
+/// The statistics of the groups of a study (one group when every member is in one).
+pub struct GroupStatistics {
+    /// Group names, in order of first appearance among the good members.
+    pub names: Vec<String>,
+    /// Each good member's group (index into `names`).
+    pub labels: Vec<usize>,
+    /// Each group's Karcher mean (pre-shape in `mean`, in the frame of the overall mean).
+    pub means: Vec<MeanResult>,
+    /// Each group's mean file, relative to the study folder (`group_means/GROUP.obj`).
+    pub mean_files: Vec<String>,
+    /// Each good member's Riemannian distance ρ to its group's mean.
+    pub to_mean: Vec<f64>,
+    /// The distances between the group means (`a by a`).
+    pub mean_distances: Vec<Vec<f64>>,
+    /// The two group means farthest apart (indices into `names`) and their distance.
+    pub far: Option<(usize, usize, f64)>,
+    /// PERMANOVA of the grouping on the distance matrix (with two groups or more and more
+    /// members than groups).
+    pub permanova: Option<Permanova>,
+    /// The same test on each principal mode's scores.
+    pub modes: Vec<ModeSeparation>,
+    /// Leave-one-out 1-nearest-neighbour classification by the distances (two groups or more).
+    pub nearest: Option<NearestNeighbour>,
+    /// Members far from their group's mean: (member index into the good members, the rule's
+    /// figures).
+    pub outliers: Vec<(usize, Outlier)>,
+}
+
+/// A group name as a file stem: letters, digits, `-`, `_` and `.` kept, anything else `_`.
+pub(super) fn file_stem(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with('.') {
+        format!("group{s}")
+    } else {
+        s
+    }
+}
+
+/// Stage *groups*: every group's Karcher mean (aligned onto the overall mean `overall` and
+/// written as `out/group_means/GROUP.obj` at `size`), its members' distances to it, the
+/// distances between the means, the outliers of every group, and (with two groups or more)
+/// PERMANOVA on `distances` and on the PCA `scores`, and the 1-NN classification.
+#[allow(clippy::too_many_arguments)]
+fn group_stage(
+    out: &Path,
+    members: &Members,
+    group: Group,
+    size: f64,
+    overall: &MeanResult,
+    distances: &[Vec<f64>],
+    scores: &[Vec<f64>],
+    test: &PermanovaOptions,
+) -> Result<GroupStatistics, PipelineError> {
+    let of: Vec<&str> = members
+        .good
+        .iter()
+        .map(|&i| members.records[i].group.as_str())
+        .collect();
+    let (labels, names) = group_indices(&of);
+    let a = names.len();
+    let dir = out.join("group_means");
+    if a > 1 {
+        std::fs::create_dir_all(&dir).map_err(|error| crate::io::IoError::Io {
+            path: dir.clone(),
+            error,
+        })?;
+    }
+    let mut means = Vec::with_capacity(a);
+    let mut mean_files = Vec::with_capacity(a);
+    let mut to_mean = vec![0.0; labels.len()];
+    for (g, gname) in names.iter().enumerate() {
+        let idx: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == g).collect();
+        let mut m = if a == 1 {
+            overall.clone()
+        } else {
+            let clouds: Vec<&[[f64; 3]]> =
+                idx.iter().map(|&i| members.clouds[i].as_slice()).collect();
+            karcher_mean(&clouds, group, &MeanOptions::default())?
+        };
+        if a > 1 {
+            m.mean = crate::kendall::aligned_preshape(&overall.mean, &m.mean, group)?.0;
+        }
+        for (j, &i) in idx.iter().enumerate() {
+            to_mean[i] = m.distances[j];
+        }
+        let file = if a == 1 {
+            "mean.obj".to_string()
+        } else {
+            let mut file = format!("group_means/{}.obj", file_stem(gname));
+            if mean_files.contains(&file) {
+                file = format!("group_means/{}_{g}.obj", file_stem(gname));
+            }
+            let mesh = Mesh::new(
+                m.mean.iter().map(|p| p.map(|x| x * size)).collect(),
+                members.k.faces().to_vec(),
+            )?;
+            write_mesh(&out.join(&file), &mesh)?;
+            file
+        };
+        means.push(m);
+        mean_files.push(file);
+    }
+    let mut mean_distances = vec![vec![0.0; a]; a];
+    for i in 0..a {
+        for j in i + 1..a {
+            let d = crate::kendall::distance(
+                &means[i].mean,
+                &means[j].mean,
+                group,
+                crate::kendall::Kind::Riemannian,
+            )?;
+            mean_distances[i][j] = d;
+            mean_distances[j][i] = d;
+        }
+    }
+    let far = farthest_pair(&mean_distances);
+    let mut flagged = Vec::new();
+    for g in 0..a {
+        let idx: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == g).collect();
+        let r: Vec<f64> = idx.iter().map(|&i| to_mean[i]).collect();
+        flagged.extend(outliers(&r).into_iter().map(|o| (idx[o.index], o)));
+    }
+    flagged.sort_by_key(|(i, _)| *i);
+    let tested = a >= 2 && labels.len() > a;
+    let (permanova, modes, nearest) = if tested {
+        let perms = Permutations::new(&labels, test);
+        (
+            Some(permanova_with(distances, &labels, &perms)?),
+            if scores.first().is_some_and(|r| !r.is_empty()) {
+                mode_separation(scores, &labels, &perms)?
+            } else {
+                Vec::new()
+            },
+            Some(leave_one_out_1nn(distances, &labels)?),
+        )
+    } else {
+        (None, Vec::new(), None)
+    };
+    Ok(GroupStatistics {
+        names,
+        labels,
+        means,
+        mean_files,
+        to_mean,
+        mean_distances,
+        far: if a >= 2 { far } else { None },
+        permanova,
+        modes,
+        nearest,
+        outliers: flagged,
+    })
 }
 
 /// Writes `text` to `path` atomically.
@@ -129,10 +300,12 @@ fn farthest_pair(distances: &[Vec<f64>]) -> Option<(usize, usize, f64)> {
 }
 
 /// The statistics stages over the (two or more) good `members` and their distance matrix, in
-/// order: `distances.csv`, size, mean, PCA, MDS (2-D), the farthest pair.
+/// order: `distances.csv`, size, mean, PCA, MDS (2-D), the farthest pair, the groups (with the
+/// permutation tests `test`).
 pub(super) fn statistics(
     out: &Path,
     group: Group,
+    test: &PermanovaOptions,
     members: &Members,
     distances: &[Vec<f64>],
 ) -> Result<Statistics, PipelineError> {
@@ -143,6 +316,16 @@ pub(super) fn statistics(
     let (pca, cumulative) = pca_stage(&members.clouds, &mean.mean, group)?;
     let mds = classical_mds(distances, 2)?;
     let far = farthest_pair(distances);
+    let groups = group_stage(
+        out,
+        members,
+        group,
+        size,
+        &mean,
+        distances,
+        &pca.scores,
+        test,
+    )?;
     Ok(Statistics {
         names,
         size,
@@ -152,6 +335,7 @@ pub(super) fn statistics(
         cumulative,
         mds,
         far,
+        groups,
     })
 }
 

@@ -47,13 +47,18 @@ pub struct Members {
     pub clouds: Vec<Vec<[f64; 3]>>,
     /// The reference member (index into `records`), if any member parametrized.
     pub reference: Option<usize>,
+    /// How the reference was chosen, in words ([`StudyOptions::reference`]).
+    pub reference_rule: String,
     /// K's level.
     pub level: u32,
     /// K.
     #[serde(skip, default = "empty_k")]
     pub k: Mesh,
-    /// Seconds per stage: param, align, remesh.
+    /// Seconds per stage: param, reference, align, register, remesh.
     pub times: Vec<(String, f64)>,
+    /// Damaged cache entries that were met and recomputed ([`Cache::warnings`]).
+    #[serde(default)]
+    pub cache_warnings: Vec<String>,
 }
 
 fn empty_k() -> Mesh {
@@ -90,33 +95,59 @@ impl Members {
     }
 }
 
-/// Mesh files among `paths`, with folders expanded to the mesh files they contain (sorted by
-/// name; `.obj`, `.ply`, `.off`, `.stl`; not recursive). A path that does not exist is kept:
-/// it becomes a failed member with the reader's message.
-pub fn expand_inputs(paths: &[PathBuf]) -> Vec<PathBuf> {
+/// Whether `f` is a mesh file by its extension (`.obj`, `.ply`, `.off`, `.stl`, any case).
+fn is_mesh_file(f: &Path) -> bool {
+    f.is_file()
+        && f.extension().is_some_and(|x| {
+            ["obj", "ply", "off", "stl"]
+                .contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
+        })
+}
+
+/// The last component of `p` as a group name (`"inputs"` when it has none, as for `/` or `.`).
+fn folder_name(p: &Path) -> String {
+    std::fs::canonicalize(p)
+        .ok()
+        .as_deref()
+        .unwrap_or(p)
+        .file_name()
+        .map_or_else(|| "inputs".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Mesh files among `paths`, each with its default group: a folder is expanded to the mesh files
+/// it contains (sorted by name; `.obj`, `.ply`, `.off`, `.stl`; not recursive), which form the
+/// group named after the folder; a file is its own entry in the group of the folder it is in. A
+/// path that does not exist is kept: it becomes a failed member with the reader's message.
+pub fn expand_inputs_grouped(paths: &[PathBuf]) -> Vec<(PathBuf, String)> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
+            let group = folder_name(p);
             let mut inside: Vec<PathBuf> = std::fs::read_dir(p)
                 .into_iter()
                 .flatten()
                 .flatten()
                 .map(|e| e.path())
-                .filter(|f| {
-                    f.is_file()
-                        && f.extension().is_some_and(|x| {
-                            ["obj", "ply", "off", "stl"]
-                                .contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
-                        })
-                })
+                .filter(|f| is_mesh_file(f))
                 .collect();
             inside.sort();
-            out.extend(inside);
+            out.extend(inside.into_iter().map(|f| (f, group.clone())));
         } else {
-            out.push(p.clone());
+            let parent = p.parent().filter(|q| !q.as_os_str().is_empty());
+            let group = folder_name(parent.unwrap_or(Path::new(".")));
+            out.push((p.clone(), group));
         }
     }
     out
+}
+
+/// Mesh files among `paths`, with folders expanded ([`expand_inputs_grouped`] without the
+/// groups).
+pub fn expand_inputs(paths: &[PathBuf]) -> Vec<PathBuf> {
+    expand_inputs_grouped(paths)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect()
 }
 
 /// Unique names from file stems (`horse-01`, and `blob_2` for a second `blob`).
@@ -627,22 +658,21 @@ fn remesh_stage(
     Ok(())
 }
 
-/// The inputs of a study: validated options, the expanded paths and their unique names, the
-/// named reference among them, the output and members folders prepared.
-fn prepare(
-    inputs: &[PathBuf],
-    out: &Path,
-    opts: &StudyOptions,
-) -> Result<(Vec<PathBuf>, Vec<String>), PipelineError> {
+/// What [`prepare`] returns: the member files, their unique names and their groups.
+type Prepared = (Vec<PathBuf>, Vec<String>, Vec<String>);
+
+/// The inputs of a study: validated options, the expanded paths with their unique names and
+/// groups, the named reference among them, the output and members folders prepared.
+fn prepare(inputs: &[PathBuf], out: &Path, opts: &StudyOptions) -> Result<Prepared, PipelineError> {
     opts.validate()?;
-    let paths = expand_inputs(inputs);
+    let (paths, mut groups): (Vec<PathBuf>, Vec<String>) =
+        expand_inputs_grouped(inputs).into_iter().unzip();
     if paths.is_empty() {
         return Err(PipelineError::TooFewInputs {
             given: 0,
             needed: 2,
         });
     }
-    crate::io::prepare_output_dir(out)?;
     let names = names_of(&paths);
     if let Some(r) = &opts.reference {
         if !names
@@ -658,12 +688,89 @@ fn prepare(
             .into());
         }
     }
+    if let Some(table) = &opts.groups {
+        let missing: Vec<&str> = names
+            .iter()
+            .filter(|n| !table.contains_key(*n))
+            .map(String::as_str)
+            .collect();
+        if !missing.is_empty() {
+            return Err(OptionError::new(
+                "groups",
+                format!("a table of {} names", table.len()),
+                format!("has no group for {}", missing.join(", ")),
+            )
+            .into());
+        }
+        groups = names.iter().map(|n| table[n].clone()).collect();
+    }
+    crate::io::prepare_output_dir(out)?;
     let members_dir = out.join("members");
     std::fs::create_dir_all(&members_dir).map_err(|error| IoError::Io {
         path: members_dir.clone(),
         error,
     })?;
-    Ok((paths, names))
+    Ok((paths, names, groups))
+}
+
+/// The member's rigidly aligned map remeshed over `k` (for the medoid pass).
+fn coarse_cloud(s: &Stages, w: &Work, k: &Mesh) -> Result<Vec<[f64; 3]>, PipelineError> {
+    let ps = w.parametrized(s.k)?;
+    let k_turned = k.with_positions(
+        k.positions()
+            .iter()
+            .map(|v| mat_t_vec(&w.rotation, *v))
+            .collect(),
+    )?;
+    Ok(remesh(&ps, &k_turned, NormalSource::Vertex)?
+        .mesh
+        .positions()
+        .to_vec())
+}
+
+/// Stage *reference* (without a named one): every good member aligned to `first`, remeshed over
+/// K of level [`super::options::MEDOID_LEVEL`], and the member with the least sum of Kendall
+/// distances to the others (ties to the earlier input). Returns it and the rule in words.
+fn medoid_reference(
+    s: &Stages,
+    work: &mut [Work],
+    records: &mut [MemberRecord],
+    first: usize,
+) -> Result<(usize, String), PipelineError> {
+    align_stage(s, work, records, first)?;
+    let level = s.opts.level.min(super::options::MEDOID_LEVEL);
+    let k = icosphere(level)?;
+    let good: Vec<usize> = (0..work.len())
+        .filter(|&i| work[i].sphere.is_some())
+        .collect();
+    let clouds: Vec<Vec<[f64; 3]>> = good
+        .par_iter()
+        .map(|&i| coarse_cloud(s, &work[i], &k))
+        .collect::<Result<_, _>>()?;
+    if clouds.len() < 3 {
+        return Ok((
+            first,
+            "the first member that parametrizes (fewer than 3 members)".into(),
+        ));
+    }
+    let d = crate::kendall::pairwise_distances(
+        &clouds,
+        s.opts.group,
+        crate::kendall::Kind::Riemannian,
+    )?;
+    let sums: Vec<f64> = d.iter().map(|row| row.iter().sum()).collect();
+    let mut best = 0;
+    for (j, &x) in sums.iter().enumerate() {
+        if x < sums[best] {
+            best = j;
+        }
+    }
+    let medoid = good[best];
+    let rule = format!(
+        "the medoid of a first rigid pass (every member aligned to {} and remeshed over K level {level}; least sum of Kendall distances, {:.4})",
+        records[first].name, sums[best]
+    );
+    Ok((medoid, rule))
 }
 
 /// Runs `f`, recording its seconds under `stage` in `times`.
@@ -684,7 +791,7 @@ pub fn study_members(
     opts: &StudyOptions,
     progress: &dyn Progress,
 ) -> Result<Members, PipelineError> {
-    let (paths, names) = prepare(inputs, out, opts)?;
+    let (paths, names, groups) = prepare(inputs, out, opts)?;
     let cache = Cache::new(out.join("cache"));
     let k = icosphere(opts.level)?;
     let s = Stages {
@@ -696,16 +803,35 @@ pub fn study_members(
     let mut records: Vec<MemberRecord> = names
         .iter()
         .zip(&paths)
-        .map(|(n, p)| MemberRecord::new(n.clone(), p.display().to_string()))
+        .zip(groups)
+        .map(|((n, p), g)| MemberRecord::new(n.clone(), p.display().to_string(), g))
         .collect();
     let mut times = Vec::new();
     let mut work = timed(&mut times, "param", || {
         param_stage(&s, &paths, &mut records)
     });
-    let reference = choose_reference(&records, opts.reference.as_deref());
+    // Without a named reference the first pass aligns to the first good member; the medoid's
+    // alignment is kept when the medoid is that member, redone otherwise.
+    let mut aligned = false;
+    let chosen = choose_reference(&records, opts.reference.as_deref());
+    let (reference, reference_rule) = match (&opts.reference, chosen) {
+        (_, None) => (None, String::new()),
+        (Some(_), Some(r)) => (Some(r), "given by name".to_string()),
+        (None, Some(first)) => {
+            let (m, rule) = timed(&mut times, "reference", || {
+                medoid_reference(&s, &mut work, &mut records, first)
+            })?;
+            aligned = m == first;
+            if !aligned {
+                records[m].align = None;
+                work[m].rotation = IDENTITY;
+            }
+            (Some(m), rule)
+        }
+    };
     timed(&mut times, "align", || match reference {
-        Some(r) => align_stage(&s, &mut work, &mut records, r),
-        None => Ok(()),
+        Some(r) if !aligned => align_stage(&s, &mut work, &mut records, r),
+        _ => Ok(()),
     })?;
     let register_key = match &opts.register {
         Some(g) => Some(timed(&mut times, "register", || {
@@ -728,8 +854,10 @@ pub fn study_members(
         good,
         clouds,
         reference,
+        reference_rule,
         level: opts.level,
         k,
         times,
+        cache_warnings: cache.warnings(),
     })
 }

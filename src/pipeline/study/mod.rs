@@ -14,11 +14,13 @@
 //!
 //! The files, in the order the data flow (no file uses one after it):
 //! - `options`: [`StudyOptions`];
+//! - `groups`: the group table from a CSV file ([`read_groups_csv`]);
 //! - `records`: what is recorded of a member ([`MemberRecord`], [`MemberStatus`], the stage
 //!   summaries);
 //! - `members`: the per-member stages read, check, param, align, register, remesh
 //!   ([`study_members`], [`param_cached`], [`Members`]);
-//! - `finish`: the statistics stages (distances CSV, size, mean, PCA, MDS, farthest pair);
+//! - `finish`: the statistics stages (distances CSV, size, mean, PCA, MDS, farthest pair, the
+//!   groups: their means, dispersion, outliers, PERMANOVA, nearest-neighbour classification);
 //! - `pictures`: every picture (the only file drawing anything; it returns the files written);
 //! - `summary`: [`StudySummary`] and `summary.json`;
 //! - `report`: `report.md` and `report.html`.
@@ -31,6 +33,7 @@
 //! alignment); an interrupted study resumes from the last entry written.
 
 mod finish;
+mod groups;
 mod members;
 mod options;
 #[cfg(feature = "pictures")]
@@ -58,12 +61,15 @@ mod records;
 mod report;
 mod summary;
 
-pub use members::{expand_inputs, param_cached, study_members, Members, ParamCached};
+pub use groups::{parse_groups_csv, read_groups_csv};
+pub use members::{
+    expand_inputs, expand_inputs_grouped, param_cached, study_members, Members, ParamCached,
+};
 pub use options::StudyOptions;
 pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
 };
-pub use summary::{PcaSummary, StudySummary};
+pub use summary::{GroupSummary, NearestSummary, OutlierSummary, PcaSummary, StudySummary};
 
 use super::PipelineError;
 use crate::progress::Progress;
@@ -94,7 +100,7 @@ pub fn study_finish(
     let mut times = members.times.clone();
     progress.begin("statistics", None);
     let t = Instant::now();
-    let stats = finish::statistics(out, opts.group, members, &distances)?;
+    let stats = finish::statistics(out, opts.group, &opts.permanova, members, &distances)?;
     times.push(("statistics".to_string(), t.elapsed().as_secs_f64()));
     progress.end();
 
@@ -105,7 +111,7 @@ pub fn study_finish(
     progress.end();
 
     let summary = summary::summarize(opts, members, distances, stats, pictures, times);
-    report::write_report(out, &summary)?;
+    report::write_report(out, &summary, "")?;
     summary::write_summary(out, &summary)?;
     Ok(summary)
 }

@@ -1,13 +1,15 @@
-//! The options of a study ([`StudyOptions`]): K's level, the reference, the shape-space group,
-//! the members processed at once, the per-member stages' options and what the finish pictures;
-//! with their check before any work.
+//! The options of a study ([`StudyOptions`]): K's level, the reference, the groups, the
+//! shape-space group, the members processed at once, the per-member stages' options, the
+//! permutation tests and what the finish pictures; with their check before any work.
 
 use crate::align::AlignOptions;
 use crate::options::{require, OptionError};
 use crate::param::ParamOptions;
 use crate::procrustes::Group;
 use crate::register::group::GroupOptions;
+use crate::stats::PermanovaOptions;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Options of a study.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -16,9 +18,21 @@ pub struct StudyOptions {
     /// Level L of the icosphere K the members are remeshed over. Default 5 (10,242 points, where
     /// the alignment was evaluated; Hausdorff 0.06–3.3 % of the diagonal on the shared meshes).
     pub level: u32,
-    /// The member every other is aligned to, by name (file stem) or path. Default: the first
-    /// member that parametrizes.
+    /// The member every other is aligned to, by name (file stem) or path. Default `None`: the
+    /// medoid of a first rigid pass (every member aligned to the first one that parametrizes,
+    /// remeshed over K of level [`MEDOID_LEVEL`], the member with the least sum of Kendall
+    /// distances to the others; ties to the earlier input), so that the reference is a typical
+    /// member and never depends on the order of the files.
     pub reference: Option<String>,
+    /// The group of every member, by name (file stem): `name → group`. Default `None`: each
+    /// folder given as an input is a group (named after the folder), and a file given by itself
+    /// belongs to the group of the folder it is in. Names missing from the table are an error;
+    /// names of the table that are not inputs are ignored (one table can serve studies of
+    /// subsets).
+    pub groups: Option<BTreeMap<String, String>>,
+    /// The permutation tests of the group difference (PERMANOVA on the distance matrix and each
+    /// principal mode's scores): default 9,999 permutations, seed 0.
+    pub permanova: PermanovaOptions,
     /// Group quotiented out in shape space (default O(3), as Mio, Bowers et al.).
     pub group: Group,
     /// Members processed at once (each stage's members in parallel); 0 = one per worker thread.
@@ -51,6 +65,8 @@ impl Default for StudyOptions {
         StudyOptions {
             level: 5,
             reference: None,
+            groups: None,
+            permanova: PermanovaOptions::default(),
             group: Group::O3,
             jobs: 0,
             param: ParamOptions::default(),
@@ -62,6 +78,10 @@ impl Default for StudyOptions {
         }
     }
 }
+
+/// K's level of the first rigid pass that picks the medoid reference (642 points: enough to
+/// rank members by their Kendall distances, a few milliseconds per member to remesh).
+pub const MEDOID_LEVEL: u32 = 3;
 
 impl StudyOptions {
     /// Rejects out-of-range options (before any work): `level` above

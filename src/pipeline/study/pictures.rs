@@ -1,7 +1,9 @@
 //! Every picture of a study, and nothing else of it: the members textured through K
 //! (`thumbnails.png`), the distance heat map (`distances.png`), the MDS map (`mds.png`), the
-//! mean (`mean.png`), the principal modes and their variance (`pca_modes.png`,
-//! `pca_variance.png`) and the geodesic between the two farthest members (`geodesic.png`).
+//! mean (`mean.png`), the group means beside it (`group_means.png`), the principal modes and
+//! their variance (`pca_modes.png`, `pca_variance.png`), the geodesic between the two group
+//! means farthest apart (`group_geodesic.png`) and the one between the two farthest members
+//! (`geodesic.png`).
 //! All calls into [`crate::plot`], [`crate::render`] and [`crate::texture`] of the study are
 //! here; each function returns the pictures it wrote (relative to the study folder), so the
 //! report lists exactly those.
@@ -111,25 +113,55 @@ impl Painter<'_> {
         Ok("distances.png".to_string())
     }
 
-    /// The 2-D MDS map, one labelled point per member.
+    /// The 2-D MDS map, one labelled point per member, one colour per group (with a legend when
+    /// there are several).
     fn mds(&self) -> Result<String, PipelineError> {
-        let mut sc = ScatterChart::new("Classical MDS of the distances");
+        let g = &self.stats.groups;
+        let mut sc = ScatterChart::new(if g.names.len() > 1 {
+            format!("Classical MDS of the distances, {} groups", g.names.len())
+        } else {
+            "Classical MDS of the distances".to_string()
+        });
         sc.x_label = "MDS 1".into();
         sc.y_label = "MDS 2".into();
-        let mut series = ScatterSeries::new(
-            "members",
-            self.stats
-                .mds
-                .points
-                .iter()
-                .map(|p| (p[0], p.get(1).copied().unwrap_or(0.0)))
-                .collect(),
-        );
-        series.labels = self.stats.names.clone();
-        sc.series.push(series);
-        sc.legend = LegendPosition::Hidden;
+        for (k, name) in g.names.iter().enumerate() {
+            let idx: Vec<usize> = (0..g.labels.len()).filter(|&i| g.labels[i] == k).collect();
+            let mut series = ScatterSeries::new(
+                format!("{name} ({})", idx.len()),
+                idx.iter()
+                    .map(|&i| {
+                        let p = &self.stats.mds.points[i];
+                        (p[0], p.get(1).copied().unwrap_or(0.0))
+                    })
+                    .collect(),
+            );
+            series.labels = idx.iter().map(|&i| self.stats.names[i].clone()).collect();
+            sc.series.push(series);
+        }
+        sc.legend = if g.names.len() > 1 {
+            LegendPosition::UpperRight
+        } else {
+            LegendPosition::Hidden
+        };
         sc.write_png(&self.out.join("mds.png"), 900, 700)?;
         Ok("mds.png".to_string())
+    }
+
+    /// The overall Karcher mean and every group's, textured through K, on one scale.
+    fn group_means(&self) -> Result<String, PipelineError> {
+        let g = &self.stats.groups;
+        let mut panels =
+            vec![self.textured(&self.scaled(&self.stats.mean.mean), "all members".into())?];
+        for (m, name) in g.means.iter().zip(&g.names) {
+            panels.push(self.textured(&self.scaled(&m.mean), format!("mean of {name}"))?);
+        }
+        let opts = RenderOptions {
+            width: 300 * panels.len() as u32,
+            height: 320,
+            same_scale: true,
+            ..RenderOptions::default()
+        };
+        self.render_png("group_means.png", &panels, opts)
     }
 
     /// The Karcher mean, untextured.
@@ -190,10 +222,14 @@ impl Painter<'_> {
         Ok("pca_variance.png".to_string())
     }
 
-    /// The geodesic between members `a` and `b` in `geodesic_frames` frames.
-    fn geodesic(&self, a: usize, b: usize) -> Result<String, PipelineError> {
-        let clouds = &self.members.clouds;
-        let g = crate::kendall::geodesic(&clouds[a], &clouds[b], self.opts.group)?;
+    /// The geodesic from `a` to `b` (`#K by 3` each) in `geodesic_frames` frames to `out/file`.
+    fn geodesic_of(
+        &self,
+        a: &[[f64; 3]],
+        b: &[[f64; 3]],
+        file: &str,
+    ) -> Result<String, PipelineError> {
+        let g = crate::kendall::geodesic(a, b, self.opts.group)?;
         let frames = g.frames(self.opts.geodesic_frames);
         let last = (frames.len() - 1).max(1) as f64;
         let panels: Vec<Panel> = frames
@@ -207,13 +243,14 @@ impl Painter<'_> {
             same_scale: true,
             ..RenderOptions::default()
         };
-        self.render_png("geodesic.png", &panels, opts)
+        self.render_png(file, &panels, opts)
     }
 }
 
 /// Draws every picture of a study into `out` from its good `members`, their `distances` and
-/// `stats`, in order: thumbnails, distances, MDS, mean, (with modes) PCA modes and variance,
-/// (with a farthest pair) geodesic. Returns the files written, relative to `out`.
+/// `stats`, in order: thumbnails, distances, MDS, mean, (with groups) the group means, (with
+/// modes) PCA modes and variance, (with groups) the geodesic between the group means, (with a
+/// farthest pair) the geodesic between the farthest members. Returns the files written, relative to `out`.
 pub(super) fn draw_all(
     out: &Path,
     opts: &StudyOptions,
@@ -240,13 +277,21 @@ pub(super) fn draw_all(
         p.mds()?,
         p.mean()?,
     ];
+    let g = &stats.groups;
+    if g.names.len() > 1 {
+        pictures.push(p.group_means()?);
+    }
     let modes = opts.pca_modes.min(stats.pca.modes.len());
     if modes > 0 {
         pictures.push(p.pca_modes(modes)?);
         pictures.push(p.pca_variance()?);
     }
+    if let Some((a, b, _)) = g.far {
+        pictures.push(p.geodesic_of(&g.means[a].mean, &g.means[b].mean, "group_geodesic.png")?);
+    }
     if let Some((a, b, _)) = stats.far {
-        pictures.push(p.geodesic(a, b)?);
+        let c = &members.clouds;
+        pictures.push(p.geodesic_of(&c[a], &c[b], "geodesic.png")?);
     }
     Ok(pictures)
 }

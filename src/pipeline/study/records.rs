@@ -127,6 +127,9 @@ pub struct MemberRecord {
     pub name: String,
     /// Its path as given.
     pub path: String,
+    /// Its group ([`crate::pipeline::StudyOptions::groups`]: the input folder's name by
+    /// default).
+    pub group: String,
     /// `ok` or `failed`.
     pub status: MemberStatus,
     /// The library's message when failed (on one line; commas and all else kept).
@@ -149,11 +152,12 @@ pub struct MemberRecord {
 }
 
 impl MemberRecord {
-    /// A member not yet through any stage: status ok, nothing recorded.
-    pub fn new(name: String, path: String) -> Self {
+    /// A member of `group` not yet through any stage: status ok, nothing recorded.
+    pub fn new(name: String, path: String, group: String) -> Self {
         MemberRecord {
             name,
             path,
+            group,
             status: MemberStatus::Ok,
             error: None,
             param: None,
@@ -195,7 +199,7 @@ mod tests {
 
     #[test]
     fn a_failure_keeps_the_commas_and_drops_the_line_breaks() {
-        let mut r = MemberRecord::new("cube".into(), "cube.obj".into());
+        let mut r = MemberRecord::new("cube".into(), "cube.obj".into(), "solids".into());
         assert!(r.is_ok());
         r.fail("open: 2 boundary edges: (1, 9),\n(1, 19)");
         assert_eq!(r.status, MemberStatus::Failed);

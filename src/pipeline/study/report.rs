@@ -1,6 +1,9 @@
-//! The report of a study: `report.md` and a self-contained `report.html` (no script, no external
-//! style; pictures by relative `<img src>` to the PNGs in the study folder). A section per
-//! picture listed in [`StudySummary::pictures`]: a study that drew none still has its tables.
+//! The report of a study: `report.md` and `report.html`. A section per picture listed in
+//! [`StudySummary::pictures`] (a study that drew none still has its tables), the members'
+//! table with its advice once per kind (footnotes), and with several groups the answer to the
+//! question a study of groups asks: do they differ (PERMANOVA, its p-value and R²), how well
+//! the distances tell them apart (leave-one-out nearest neighbour), where (the principal modes
+//! that separate them) and who is far from its group (outliers, with the reason).
 
 use super::records::MemberStatus;
 use super::summary::StudySummary;
@@ -22,9 +25,45 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("–".to_string(), |v| format!("{v:.digits$}"))
 }
 
-/// Rows of the per-member table: name, status, V, F, energy, flips, max Γ/γ, rotation, the
-/// registered map's log² energy and mean move, remesh Hausdorff %, < 5° %, time, notes.
-fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 13])> {
+/// A note of the members' table: the finding, and the footnote of its advice when the note ends
+/// with one of [`crate::advice::FOOTNOTED`] (so the advice is printed once per kind).
+fn split_note(note: &str) -> (String, Option<&'static crate::advice::Advice>) {
+    for a in crate::advice::FOOTNOTED {
+        if let Some(finding) = note.strip_suffix(a.text) {
+            let finding = finding.trim_end().trim_end_matches(['.', ':', ';', ',']);
+            return (finding.to_string(), Some(a));
+        }
+    }
+    (note.to_string(), None)
+}
+
+/// The footnotes of the members' table: the advice kinds used, numbered in order of first use.
+struct Footnotes(Vec<&'static crate::advice::Advice>);
+
+impl Footnotes {
+    /// The note with its footnote marker (`finding [n]`).
+    fn mark(&mut self, note: &str) -> String {
+        let (finding, advice) = split_note(note);
+        match advice {
+            None => finding,
+            Some(a) => {
+                let n = match self.0.iter().position(|b| std::ptr::eq(*b, a)) {
+                    Some(i) => i + 1,
+                    None => {
+                        self.0.push(a);
+                        self.0.len()
+                    }
+                };
+                format!("{finding} [{n}]")
+            }
+        }
+    }
+}
+
+/// Rows of the per-member table: name, group, status, V, F, energy, flips, max Γ/γ, rotation,
+/// the registered map's log² energy and mean move, remesh Hausdorff %, < 5° %, time, notes
+/// (advice as footnote markers into `notes`).
+fn member_rows(s: &StudySummary, notes_out: &mut Footnotes) -> Vec<(MemberStatus, [String; 14])> {
     s.shapes
         .iter()
         .map(|m| {
@@ -36,16 +75,20 @@ fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 13])> {
                 notes.push(e.clone());
             }
             if let Some(w) = a.and_then(|a| a.warning.clone()) {
-                notes.push(w);
+                notes.push(notes_out.mark(&w));
             }
             if let Some(r) = r {
-                notes.extend(r.warnings.iter().cloned());
+                notes.extend(r.warnings.iter().map(|w| notes_out.mark(w)));
             }
             if s.reference.as_deref() == Some(m.name.as_str()) {
                 notes.push("the reference".into());
             }
+            if let Some(o) = s.outliers.iter().find(|o| o.name == m.name) {
+                notes.push(format!("outlier: {}", o.reason));
+            }
             let cells = [
                 m.name.clone(),
+                m.group.clone(),
                 m.status.to_string(),
                 p.map_or("–".into(), |p| p.vertices.to_string()),
                 p.map_or("–".into(), |p| p.faces.to_string()),
@@ -66,8 +109,9 @@ fn member_rows(s: &StudySummary) -> Vec<(MemberStatus, [String; 13])> {
         .collect()
 }
 
-const HEADERS: [&str; 13] = [
+const HEADERS: [&str; 14] = [
     "member",
+    "group",
     "status",
     "V",
     "F",
@@ -82,45 +126,244 @@ const HEADERS: [&str; 13] = [
     "notes",
 ];
 
-/// Writes `report.md` and `report.html` into `out`.
-pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineError> {
-    let failed = s.shapes.iter().filter(|m| !m.is_ok()).count();
-    let rows = member_rows(s);
-    let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "# Study of {} shapes\n\n{} members in shape space ({} failed), remeshed over the icosphere K level {} and aligned to `{}`; Kendall distances in {}. {:.1} s in all ({}).\n",
-        s.shapes.len(),
-        s.names.len(),
-        failed,
-        s.options.level,
-        s.reference.as_deref().unwrap_or("–"),
-        s.options.group,
-        total,
-        s.time_s
+/// The groups section, as Markdown-like lines of text (title, then paragraphs and tables as
+/// rows of cells), shared by report.md and report.html.
+struct GroupSection {
+    /// Paragraphs, in order.
+    paragraphs: Vec<String>,
+    /// Header and rows of the per-group table.
+    table: (Vec<String>, Vec<Vec<String>>),
+    /// Header and rows of the per-mode table (empty without the test).
+    modes: (Vec<String>, Vec<Vec<String>>),
+}
+
+/// The p-value in words with its Monte-Carlo error.
+fn p_text(p: f64, se: f64, perms: usize) -> String {
+    if p <= 1.0 / (perms as f64 + 1.0) + 1e-15 {
+        format!(
+            "p = {p:.4} (the smallest {perms} permutations can give: none reached the observed F)"
+        )
+    } else {
+        format!("p = {p:.4} ± {se:.4} ({perms} permutations)")
+    }
+}
+
+fn group_section(s: &StudySummary) -> Option<GroupSection> {
+    if s.groups.len() < 2 {
+        return None;
+    }
+    let mut paragraphs = Vec::new();
+    let list: Vec<String> = s
+        .groups
+        .iter()
+        .map(|g| format!("{} ({} members)", g.name, g.members.len()))
+        .collect();
+    paragraphs.push(format!("{} groups: {}.", s.groups.len(), list.join(", ")));
+    if let Some(t) = &s.permanova {
+        paragraphs.push(format!(
+            "Do the groups differ? PERMANOVA (Anderson 2001) on the Kendall distances: pseudo-F = {:.4}, {}, seed {}; the grouping explains R² = {:.1} % of the squared distances.",
+            t.pseudo_f,
+            p_text(t.p_value, t.p_standard_error, t.permutations),
+            t.seed,
+            100.0 * t.r_squared
+        ));
+    }
+    if let Some(nn) = &s.nearest_neighbour {
+        let per: Vec<String> = s
+            .groups
             .iter()
-            .map(|(k, t)| format!("{k} {t:.1} s"))
-            .collect::<Vec<_>>()
-            .join(", ")
+            .zip(&nn.per_group)
+            .map(|(g, a)| format!("{} {:.0} %", g.name, 100.0 * a))
+            .collect();
+        let wrong = if nn.misclassified.is_empty() {
+            "none misclassified".to_string()
+        } else {
+            format!("misclassified: {}", nn.misclassified.join(", "))
+        };
+        paragraphs.push(format!(
+            "How well do the distances tell them apart? Leave-one-out nearest neighbour: {:.1} % of the members are nearest to a member of their own group ({}; {wrong}{}).",
+            100.0 * nn.accuracy,
+            per.join(", "),
+            if nn.ties > 0 { format!("; {} ties across groups", nn.ties) } else { String::new() }
+        ));
+    }
+    if let Some((a, b, d)) = &s.group_geodesic {
+        paragraphs.push(format!(
+            "The means of {a} and {b} are ρ = {d:.4} apart (group_geodesic.png: the geodesic between them)."
+        ));
+    }
+    if s.outliers.is_empty() {
+        paragraphs.push("No member is far from its group's mean (ρ beyond the group's median + 3 × 1.4826 × MAD; groups of 4 members or more).".into());
+    } else {
+        let o: Vec<String> = s
+            .outliers
+            .iter()
+            .map(|o| format!("{} ({})", o.name, o.reason))
+            .collect();
+        paragraphs.push(format!("Far from their group's mean: {}.", o.join("; ")));
+    }
+    let table = (
+        [
+            "group",
+            "members",
+            "mean",
+            "dispersion (mean ρ to the mean)",
+            "median ρ",
+        ]
+        .map(String::from)
+        .to_vec(),
+        s.groups
+            .iter()
+            .map(|g| {
+                vec![
+                    g.name.clone(),
+                    g.members.len().to_string(),
+                    g.mean.clone(),
+                    format!("{:.4}", g.dispersion_mean),
+                    format!("{:.4}", g.dispersion_median),
+                ]
+            })
+            .collect(),
     );
-    let _ = writeln!(md, "## Members\n");
-    let _ = writeln!(md, "| {} |", HEADERS.join(" | "));
-    let _ = writeln!(md, "|{}", "---|".repeat(HEADERS.len()));
-    for (_, r) in &rows {
+    let mut head = vec!["mode".to_string(), "variance %".to_string()];
+    head.extend(s.groups.iter().map(|g| format!("{} mean (σ)", g.name)));
+    head.extend(["F", "p", "R² %"].map(String::from));
+    let modes = (
+        head,
+        s.mode_separation
+            .iter()
+            .map(|m| {
+                let mut r = vec![
+                    (m.mode + 1).to_string(),
+                    s.pca
+                        .variance
+                        .get(m.mode)
+                        .map_or("–".into(), |v| format!("{:.1}", 100.0 * v)),
+                ];
+                r.extend(m.group_means_sd.iter().map(|x| format!("{x:+.2}")));
+                r.push(format!("{:.3}", m.f));
+                r.push(format!("{:.4}", m.p_value));
+                r.push(format!("{:.1}", 100.0 * m.r_squared));
+                r
+            })
+            .collect(),
+    );
+    Some(GroupSection {
+        paragraphs,
+        table,
+        modes,
+    })
+}
+
+/// A Markdown table.
+fn md_table(md: &mut String, head: &[String], rows: &[Vec<String>]) {
+    let _ = writeln!(md, "| {} |", head.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(head.len()));
+    for r in rows {
         let cells: Vec<String> = r.iter().map(|c| c.replace('|', "/")).collect();
         let _ = writeln!(md, "| {} |", cells.join(" | "));
     }
-    let sections = [
-        ("thumbnails.png", "Members through K", "every member aligned onto the mean and textured with one checkerboard through K: a square lands on corresponding parts of every shape"),
-        ("distances.png", "Distances", "Kendall distance ρ between every pair (also distances.csv)"),
-        ("mds.png", "Who is close to whom", "classical MDS of the distance matrix"),
-        ("mean.png", "Mean shape", "the Karcher mean (mean.obj, mean.npy)"),
-        ("pca_modes.png", "Principal modes", "tangent PCA at the mean: each mode at −2σ, the mean and +2σ"),
-        ("pca_variance.png", "Variance explained", "per mode and cumulated"),
-        ("geodesic.png", "Geodesic", "the shortest path in shape space between the two farthest members"),
-    ];
-    for (file, title, what) in sections {
+}
+
+/// An HTML table with `id`.
+fn html_table(h: &mut String, id: &str, head: &[String], rows: &[Vec<String>]) {
+    let _ = write!(h, "<table id=\"{id}\"><tr>");
+    for c in head {
+        let _ = write!(h, "<th>{}</th>", esc(c));
+    }
+    let _ = writeln!(h, "</tr>");
+    for r in rows {
+        let _ = write!(h, "<tr>");
+        for c in r {
+            let _ = write!(h, "<td>{}</td>", esc(c));
+        }
+        let _ = writeln!(h, "</tr>");
+    }
+    let _ = writeln!(h, "</table>");
+}
+
+/// The pictures' sections: file, title, caption.
+const SECTIONS: [(&str, &str, &str); 9] = [
+    ("thumbnails.png", "Members through K", "every member aligned onto the mean and textured with one checkerboard through K: a square lands on corresponding parts of every shape"),
+    ("distances.png", "Distances", "Kendall distance ρ between every pair (also distances.csv)"),
+    ("mds.png", "Who is close to whom", "classical MDS of the distance matrix, one colour per group"),
+    ("mean.png", "Mean shape", "the Karcher mean of all members (mean.obj, mean.npy)"),
+    ("group_means.png", "Group means", "the Karcher mean of all members and of every group (group_means/), on one scale"),
+    ("group_geodesic.png", "Between the group means", "the shortest path in shape space between the two group means farthest apart"),
+    ("pca_modes.png", "Principal modes", "tangent PCA at the mean: each mode at −2σ, the mean and +2σ"),
+    ("pca_variance.png", "Variance explained", "per mode and cumulated"),
+    ("geodesic.png", "Geodesic", "the shortest path in shape space between the two farthest members"),
+];
+
+/// The picture `file` of the study folder `out` as a `data:` URI (so report.html is one file
+/// that opens wherever it is copied); the relative file name when it cannot be read.
+fn data_uri(out: &Path, file: &str) -> String {
+    use base64::Engine as _;
+    match std::fs::read(out.join(file)) {
+        Ok(bytes) => format!(
+            "data:image/png;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(bytes)
+        ),
+        Err(_) => file.to_string(),
+    }
+}
+
+/// Writes `report.md` (pictures linked) and `report.html` (one self-contained file: pictures
+/// embedded, and the interactive `viewer` fragment, which may be empty) into `out`.
+pub(super) fn write_report(
+    out: &Path,
+    s: &StudySummary,
+    viewer: &str,
+) -> Result<(), PipelineError> {
+    let failed = s.shapes.iter().filter(|m| !m.is_ok()).count();
+    let mut foot = Footnotes(Vec::new());
+    let rows = member_rows(s, &mut foot);
+    let groups = group_section(s);
+    let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
+    let intro = format!(
+        "{} members in shape space ({} failed) in {} group(s), remeshed over the icosphere K level {} and aligned to `{}` ({}); {}Kendall distances in {}. {:.1} s in all",
+        s.names.len(),
+        failed,
+        s.groups.len(),
+        s.options.level,
+        s.reference.as_deref().unwrap_or("–"),
+        if s.reference_rule.is_empty() { "no member parametrized" } else { s.reference_rule.as_str() },
+        if s.options.register.is_some() { "registered groupwise into dense correspondence; " } else { "" },
+        s.options.group,
+        total
+    );
+    let times = s
+        .time_s
+        .iter()
+        .map(|(k, t)| format!("{k} {t:.1} s"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Study of {} shapes\n\n{intro} ({times}).\n",
+        s.shapes.len()
+    );
+    if let Some(g) = &groups {
+        let _ = writeln!(md, "## Groups\n");
+        for p in &g.paragraphs {
+            let _ = writeln!(md, "{p}\n");
+        }
+        md_table(&mut md, &g.table.0, &g.table.1);
+        if !g.modes.1.is_empty() {
+            let _ = writeln!(md, "\nPrincipal modes that separate the groups (each mode's scores tested with the same permutations):\n");
+            md_table(&mut md, &g.modes.0, &g.modes.1);
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(md, "## Members\n");
+    let head: Vec<String> = HEADERS.iter().map(|h| h.to_string()).collect();
+    let cells: Vec<Vec<String>> = rows.iter().map(|(_, r)| r.to_vec()).collect();
+    md_table(&mut md, &head, &cells);
+    for (n, a) in foot.0.iter().enumerate() {
+        let _ = writeln!(md, "\n[{}] {}.", n + 1, a.text);
+    }
+    for (file, title, what) in SECTIONS {
         if s.pictures.iter().any(|p| p == file) {
             let _ = writeln!(md, "\n## {title}\n\n![{what}]({file})\n\n{what}.");
         }
@@ -145,20 +388,28 @@ pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineE
     let mut h = String::new();
     let _ = write!(
         h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Study of {} shapes</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1400px}}table{{border-collapse:collapse;font-size:13px}}td,th{{border:1px solid #ccc;padding:3px 6px;text-align:right}}td:first-child,td:last-child,th:first-child,th:last-child{{text-align:left}}tr.failed{{background:#fde8e8}}img{{max-width:100%;border:1px solid #eee}}figure{{margin:1.5em 0}}</style></head><body>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Study of {} shapes</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1400px}}table{{border-collapse:collapse;font-size:13px;margin:0.5em 0}}td,th{{border:1px solid #ccc;padding:3px 6px;text-align:right}}td:first-child,td:last-child,th:first-child,th:last-child{{text-align:left}}tr.failed{{background:#fde8e8}}img{{max-width:100%;border:1px solid #eee}}figure{{margin:1.5em 0}}.foot{{font-size:13px}}</style></head><body>\n",
         s.shapes.len()
     );
     let _ = writeln!(
         h,
-        "<h1>Study of {} shapes</h1><p>{} members in shape space ({} failed), remeshed over the icosphere K level {} and aligned to <code>{}</code>; Kendall distances in {}. {:.1} s in all.</p>",
+        "<h1>Study of {} shapes</h1><p>{}.</p>",
         s.shapes.len(),
-        s.names.len(),
-        failed,
-        s.options.level,
-        esc(s.reference.as_deref().unwrap_or("–")),
-        s.options.group,
-        total
+        esc(&intro)
     );
+    if let Some(g) = &groups {
+        let _ = writeln!(h, "<section id=\"groups\"><h2>Groups</h2>");
+        for p in &g.paragraphs {
+            let _ = writeln!(h, "<p>{}</p>", esc(p));
+        }
+        html_table(&mut h, "group-table", &g.table.0, &g.table.1);
+        if !g.modes.1.is_empty() {
+            let _ = writeln!(h, "<p>Principal modes that separate the groups (each mode's scores tested with the same permutations):</p>");
+            html_table(&mut h, "mode-table", &g.modes.0, &g.modes.1);
+        }
+        let _ = writeln!(h, "</section>");
+    }
+    let _ = writeln!(h, "{viewer}");
     let _ = write!(h, "<h2>Members</h2><table id=\"members\"><tr>");
     for c in HEADERS {
         let _ = write!(h, "<th>{}</th>", esc(c));
@@ -173,13 +424,16 @@ pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineE
         let _ = writeln!(h, "</tr>");
     }
     let _ = writeln!(h, "</table>");
-    for (file, title, what) in sections {
+    for (n, a) in foot.0.iter().enumerate() {
+        let _ = writeln!(h, "<p class=\"foot\">[{}] {}.</p>", n + 1, esc(a.text));
+    }
+    for (file, title, what) in SECTIONS {
         if s.pictures.iter().any(|p| p == file) {
             let _ = writeln!(
                 h,
                 "<figure><h2>{}</h2><img src=\"{}\" alt=\"{}\"><figcaption>{}.</figcaption></figure>",
                 esc(title),
-                esc(file),
+                data_uri(out, file),
                 esc(what),
                 esc(what)
             );

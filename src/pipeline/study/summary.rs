@@ -8,6 +8,7 @@ use super::members::Members;
 use super::options::StudyOptions;
 use super::records::MemberRecord;
 use crate::pipeline::PipelineError;
+use crate::stats::{median, ModeSeparation, Permanova};
 use serde::Serialize;
 use std::path::Path;
 
@@ -20,6 +21,8 @@ pub struct StudySummary {
     pub names: Vec<String>,
     /// The reference member's name.
     pub reference: Option<String>,
+    /// How the reference was chosen, in words (given, or the medoid of a first rigid pass).
+    pub reference_rule: String,
     /// The Kendall distance matrix over `names`.
     pub distances: Vec<Vec<f64>>,
     /// The mean shape's file (`mean.obj`; its pre-shape is `mean.npy`).
@@ -36,12 +39,81 @@ pub struct StudySummary {
     pub mds: Vec<Vec<f64>>,
     /// The two farthest members (names) and their distance.
     pub farthest: Option<(String, String, f64)>,
+    /// The groups: members, mean, dispersion.
+    pub groups: Vec<GroupSummary>,
+    /// The Kendall distances between the group means (`a by a`, in the order of `groups`).
+    pub group_mean_distances: Vec<Vec<f64>>,
+    /// The two group means farthest apart (names) and their distance; the geodesic between
+    /// them is pictured (`group_geodesic.png`).
+    pub group_geodesic: Option<(String, String, f64)>,
+    /// PERMANOVA of the grouping on the distance matrix (two groups or more).
+    pub permanova: Option<Permanova>,
+    /// The same test on each principal mode's scores (in the order of `pca`).
+    pub mode_separation: Vec<ModeSeparation>,
+    /// Leave-one-out 1-nearest-neighbour classification by the distances (two groups or
+    /// more).
+    pub nearest_neighbour: Option<NearestSummary>,
+    /// Members far from their group's mean ([`crate::stats::robust`]'s rule), with the reason.
+    pub outliers: Vec<OutlierSummary>,
     /// The pictures written, relative to the study folder.
     pub pictures: Vec<String>,
     /// Seconds per stage.
     pub time_s: Vec<(String, f64)>,
+    /// Damaged cache entries met and recomputed (never used), one sentence each.
+    pub cache_warnings: Vec<String>,
     /// The options used.
     pub options: StudyOptions,
+}
+
+/// One group in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupSummary {
+    /// Its name.
+    pub name: String,
+    /// Its good members, in order.
+    pub members: Vec<String>,
+    /// Its Karcher mean's file (`group_means/GROUP.obj`; `mean.obj` for a single group).
+    pub mean: String,
+    /// Karcher iterations of its mean.
+    pub mean_iterations: usize,
+    /// Each member's ρ to the group's mean, in the order of `members`.
+    pub distances_to_mean: Vec<f64>,
+    /// The dispersion: the mean of `distances_to_mean`.
+    pub dispersion_mean: f64,
+    /// The median of `distances_to_mean`.
+    pub dispersion_median: f64,
+}
+
+/// Leave-one-out 1-NN classification in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct NearestSummary {
+    /// The share of members whose nearest other member is of their group.
+    pub accuracy: f64,
+    /// The same per group (in the order of `groups`).
+    pub per_group: Vec<f64>,
+    /// Every member's nearest other member (names, in the order of `names`).
+    pub nearest: Vec<String>,
+    /// The members classified into another group.
+    pub misclassified: Vec<String>,
+    /// Members whose nearest distance ties with a member of another group.
+    pub ties: usize,
+}
+
+/// An outlier in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct OutlierSummary {
+    /// The member.
+    pub name: String,
+    /// Its group.
+    pub group: String,
+    /// Its ρ to the group's mean.
+    pub distance: f64,
+    /// The group's median ρ to its mean.
+    pub median: f64,
+    /// The threshold median + 3 · 1.4826 · MAD that it exceeds.
+    pub threshold: f64,
+    /// The reason, in words.
+    pub reason: String,
 }
 
 /// Tangent PCA in the summary.
@@ -72,13 +144,55 @@ pub(super) fn summarize(
         cumulative,
         mds,
         far,
+        groups: g,
         ..
     } = stats;
     let farthest = far.map(|(a, b, d)| (names[a].clone(), names[b].clone(), d));
+    let groups = g
+        .names
+        .iter()
+        .enumerate()
+        .map(|(k, gname)| {
+            let idx: Vec<usize> = (0..g.labels.len()).filter(|&i| g.labels[i] == k).collect();
+            let r: Vec<f64> = idx.iter().map(|&i| g.to_mean[i]).collect();
+            GroupSummary {
+                name: gname.clone(),
+                members: idx.iter().map(|&i| names[i].clone()).collect(),
+                mean: g.mean_files[k].clone(),
+                mean_iterations: g.means[k].iterations,
+                dispersion_mean: r.iter().sum::<f64>() / r.len().max(1) as f64,
+                dispersion_median: median(&r),
+                distances_to_mean: r,
+            }
+        })
+        .collect();
+    let nearest_neighbour = g.nearest.map(|nn| NearestSummary {
+        accuracy: nn.accuracy,
+        per_group: nn.per_group,
+        nearest: nn.nearest.iter().map(|&j| names[j].clone()).collect(),
+        misclassified: nn.misclassified.iter().map(|&i| names[i].clone()).collect(),
+        ties: nn.ties,
+    });
+    let outliers = g
+        .outliers
+        .iter()
+        .map(|(i, o)| OutlierSummary {
+            name: names[*i].clone(),
+            group: g.names[g.labels[*i]].clone(),
+            distance: o.distance,
+            median: o.median,
+            threshold: o.threshold,
+            reason: format!(
+                "ρ = {:.4} to the mean of {}, beyond its median {:.4} + 3 × 1.4826 × MAD = {:.4}",
+                o.distance, g.names[g.labels[*i]], o.median, o.threshold
+            ),
+        })
+        .collect();
     StudySummary {
         shapes: members.records.clone(),
-        names,
+        names: names.clone(),
         reference: members.reference.map(|r| members.records[r].name.clone()),
+        reference_rule: members.reference_rule.clone(),
         distances,
         mean: "mean.obj".into(),
         mean_iterations: mean.iterations,
@@ -91,8 +205,18 @@ pub(super) fn summarize(
         },
         mds: mds.points,
         farthest,
+        groups,
+        group_mean_distances: g.mean_distances,
+        group_geodesic: g
+            .far
+            .map(|(a, b, d)| (g.names[a].clone(), g.names[b].clone(), d)),
+        permanova: g.permanova,
+        mode_separation: g.modes,
+        nearest_neighbour,
+        outliers,
         pictures,
         time_s,
+        cache_warnings: members.cache_warnings.clone(),
         options: opts.clone(),
     }
 }
@@ -118,9 +242,11 @@ pub(super) fn write_members_summary(
 ) -> Result<(), PipelineError> {
     let j = serde_json::json!({
         "shapes": members.records,
+        "reference_rule": members.reference_rule,
         "names": members.names(),
         "distances": distances,
         "time_s": members.times,
+        "cache_warnings": members.cache_warnings,
         "options": opts,
     });
     write_json(out, &j)
