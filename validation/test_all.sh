@@ -124,4 +124,7 @@ if [ -f "$data/MANIFEST.md" ]; then
   step "Kendall chain on remeshed horse poses vs numpy, scipy, geomstats (validation/family_chain.sh --subset)"
   PYTHON=$venv/bin/python bash validation/family_chain.sh --subset --bin target/release/sphereshape
 fi
+# Enforced: the pseudo-F equal to scikit-bio's to 1e-12, the p-values within Monte-Carlo error.
+step "PERMANOVA and nearest-neighbour classification vs scikit-bio and numpy (validation/permanova_check.py)"
+"$venv/bin/python" validation/permanova_check.py
 step "all tests passed"

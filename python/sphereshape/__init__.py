@@ -57,6 +57,8 @@ __all__ = [
     "register_group",
     "distance",
     "distance_matrix",
+    "permanova",
+    "nearest_neighbour",
     "mean",
     "geodesic",
     "pca",
@@ -380,6 +382,30 @@ def distance(X: ArrayLike, Y: ArrayLike, group: str = "o3", kind: str = "riemann
 def distance_matrix(clouds: Sequence[ArrayLike], group: str = "o3", kind: str = "riemannian") -> np.ndarray:
     """The symmetric ``k by k`` matrix of :func:`distance` over ``clouds`` (in parallel)."""
     return _rs.distance_matrix(_clouds(clouds), group, kind)
+
+
+def permanova(
+    distances: ArrayLike, groups: Sequence[str], permutations: int = _UNSET, seed: int = _UNSET
+) -> Dict[str, Any]:
+    """PERMANOVA of a grouping on a distance matrix (Anderson, "A new method for
+    non-parametric multivariate analysis of variance", Austral Ecology 2001), as the study
+    computes it: ``distances`` is ``N by N`` (symmetric, zero diagonal, any metric), ``groups``
+    one group name per member. Returns a dict: ``pseudo_f`` = (SS_A/(a−1)) / (SS_W/(N−a)),
+    ``p_value`` = (1 + #{F_π ≥ F}) / (1 + P) over ``permutations`` seeded label permutations
+    (default 9,999, seed 0; the same on any number of threads), ``p_standard_error``,
+    ``ss_total``, ``ss_within``, ``ss_between``, ``r_squared``, ``members``, ``groups``,
+    ``group_names`` (in order of first appearance)."""
+    o = _opts({"permutations": permutations, "seed": seed})
+    return json.loads(_rs.permanova(np.ascontiguousarray(distances, dtype=np.float64), [str(g) for g in groups], o))
+
+
+def nearest_neighbour(distances: ArrayLike, groups: Sequence[str]) -> Dict[str, Any]:
+    """Leave-one-out 1-nearest-neighbour classification by a distance matrix (``N by N``): each
+    member gets the group of its nearest other member (ties to the lower index). Returns a dict:
+    ``accuracy`` (0 to 1), ``per_group`` (in the order of ``group_names``), ``nearest`` (each
+    member's nearest other member, an index), ``misclassified`` (indices), ``ties`` (members
+    whose nearest distance ties with a member of another group), ``group_names``."""
+    return json.loads(_rs.nearest_neighbour(np.ascontiguousarray(distances, dtype=np.float64), [str(g) for g in groups]))
 
 
 def mean(

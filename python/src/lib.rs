@@ -503,6 +503,47 @@ fn distance_matrix<'py>(
     Ok(Array2::from_shape_fn((n, n), |(i, j)| m[i][j]).into_pyarray(py))
 }
 
+/// The rows of a square distance matrix.
+fn matrix_rows(d: &PyReadonlyArray2<'_, f64>) -> Vec<Vec<f64>> {
+    let a = d.as_array();
+    a.rows().into_iter().map(|r| r.to_vec()).collect()
+}
+
+#[pyfunction]
+#[pyo3(signature = (distances, groups, options="{}"))]
+fn permanova(
+    py: Python<'_>,
+    distances: PyReadonlyArray2<'_, f64>,
+    groups: Vec<String>,
+    options: &str,
+) -> PyResult<String> {
+    let opts: sphereshape::stats::PermanovaOptions = options_or(options, "permanova options")?;
+    let d = matrix_rows(&distances);
+    detached(py, || {
+        let (labels, names) = sphereshape::stats::group_indices(&groups);
+        let r = sphereshape::stats::permanova(&d, &labels, &opts).map_err(value)?;
+        let mut j = serde_json::to_value(&r).map_err(value)?;
+        j["group_names"] = serde_json::json!(names);
+        to_json(&j)
+    })
+}
+
+#[pyfunction]
+fn nearest_neighbour(
+    py: Python<'_>,
+    distances: PyReadonlyArray2<'_, f64>,
+    groups: Vec<String>,
+) -> PyResult<String> {
+    let d = matrix_rows(&distances);
+    detached(py, || {
+        let (labels, names) = sphereshape::stats::group_indices(&groups);
+        let r = sphereshape::stats::leave_one_out_1nn(&d, &labels).map_err(value)?;
+        let mut j = serde_json::to_value(&r).map_err(value)?;
+        j["group_names"] = serde_json::json!(names);
+        to_json(&j)
+    })
+}
+
 #[pyfunction]
 #[pyo3(signature = (clouds, group="o3", method="karcher", options="{}"))]
 fn mean<'py>(
@@ -863,6 +904,8 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(register_group, m)?)?;
     m.add_function(wrap_pyfunction!(distance, m)?)?;
     m.add_function(wrap_pyfunction!(distance_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(permanova, m)?)?;
+    m.add_function(wrap_pyfunction!(nearest_neighbour, m)?)?;
     m.add_function(wrap_pyfunction!(mean, m)?)?;
     m.add_function(wrap_pyfunction!(geodesic, m)?)?;
     m.add_function(wrap_pyfunction!(pca, m)?)?;
