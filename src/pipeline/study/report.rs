@@ -137,6 +137,10 @@ struct GroupSection {
     modes: (Vec<String>, Vec<Vec<String>>),
 }
 
+/// The principal modes always shown in the groups' mode table (the others only when their
+/// p-value is below 0.05; every mode is in summary.json).
+const SHOWN_MODES: usize = 5;
+
 /// The p-value in words with its Monte-Carlo error.
 fn p_text(p: f64, se: f64, perms: usize) -> String {
     if p <= 1.0 / (perms as f64 + 1.0) + 1e-15 {
@@ -232,6 +236,7 @@ fn group_section(s: &StudySummary) -> Option<GroupSection> {
         head,
         s.mode_separation
             .iter()
+            .filter(|m| m.mode < SHOWN_MODES || m.p_value < 0.05)
             .map(|m| {
                 let mut r = vec![
                     (m.mode + 1).to_string(),
@@ -351,7 +356,7 @@ pub(super) fn write_report(
         }
         md_table(&mut md, &g.table.0, &g.table.1);
         if !g.modes.1.is_empty() {
-            let _ = writeln!(md, "\nPrincipal modes that separate the groups (each mode's scores tested with the same permutations):\n");
+            let _ = writeln!(md, "\nWhere do they differ? The principal modes that separate the groups (the first {SHOWN_MODES} and any other with p < 0.05; each mode's scores tested with the same permutations):\n");
             md_table(&mut md, &g.modes.0, &g.modes.1);
         }
         let _ = writeln!(md);
@@ -404,7 +409,7 @@ pub(super) fn write_report(
         }
         html_table(&mut h, "group-table", &g.table.0, &g.table.1);
         if !g.modes.1.is_empty() {
-            let _ = writeln!(h, "<p>Principal modes that separate the groups (each mode's scores tested with the same permutations):</p>");
+            let _ = writeln!(h, "<p>Where do they differ? The principal modes that separate the groups (the first {SHOWN_MODES} and any other with p &lt; 0.05; each mode's scores tested with the same permutations):</p>");
             html_table(&mut h, "mode-table", &g.modes.0, &g.modes.1);
         }
         let _ = writeln!(h, "</section>");
