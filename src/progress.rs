@@ -8,8 +8,17 @@
 //! to show: the command line draws bars on a terminal and one line per finished phase with its
 //! time otherwise; [`Silent`] shows nothing.
 //!
-//! The calls come from the computing thread only (never from rayon workers), at most a few
-//! hundred times a second, so an implementation may do I/O.
+//! A phase with a number of steps advances to it before it ends: a phase whose steps run in
+//! parallel counts them with a [`StepCounter`], and a loop that may stop early (converged
+//! sweeps, Newton rounds) reports its total when it stops, the remaining steps not being
+//! needed. So a finished phase always reads `total/total`.
+//!
+//! The calls come from the computing thread, at most a few hundred times a second, so an
+//! implementation may do I/O; the one exception is `advance` through a [`StepCounter`], which
+//! rayon workers call one at a time (under the counter's lock) while its phase is the innermost
+//! open one.
+
+use std::sync::Mutex;
 
 /// Receives the progress of a computation. Every method has a no-op default.
 pub trait Progress: Sync {
@@ -48,4 +57,99 @@ pub fn phase<T>(
     let out = f();
     progress.end();
     out
+}
+
+/// Counts the steps of the current phase when they finish on several threads (the items of a
+/// rayon parallel map): each [`step`](StepCounter::step) adds one and reports the new count with
+/// [`Progress::advance`], both under one lock, so the counts reported are 1, 2, ... in order
+/// whatever the thread. The work inside a step must report to [`Silent`] (its own phases would
+/// interleave with the other threads').
+pub struct StepCounter<'a> {
+    progress: &'a dyn Progress,
+    done: Mutex<u64>,
+}
+
+impl<'a> StepCounter<'a> {
+    /// A counter at 0 reporting to `progress` (whose current phase it counts).
+    pub fn new(progress: &'a dyn Progress) -> Self {
+        StepCounter {
+            progress,
+            done: Mutex::new(0),
+        }
+    }
+
+    /// One more step is complete.
+    pub fn step(&self) {
+        let mut done = self.done.lock().unwrap_or_else(|p| p.into_inner());
+        *done += 1;
+        self.progress.advance(*done);
+    }
+
+    /// The steps counted so far.
+    pub fn done(&self) -> u64 {
+        *self.done.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+/// Forwards to `progress` with every count shifted by `by`: several runs of one counted
+/// computation in sequence within one phase (run `j` of `n`-step runs reports through
+/// `Offset::new(progress, j * n)`, and the phase's total is the sum of the runs' steps).
+/// Notes are forwarded; phases begun inside are forwarded unchanged.
+pub struct Offset<'a> {
+    progress: &'a dyn Progress,
+    by: u64,
+}
+
+impl<'a> Offset<'a> {
+    /// `progress` with its counts shifted by `by`.
+    pub fn new(progress: &'a dyn Progress, by: u64) -> Self {
+        Offset { progress, by }
+    }
+}
+
+impl Progress for Offset<'_> {
+    fn begin(&self, phase: &str, total: Option<u64>) {
+        self.progress.begin(phase, total);
+    }
+    fn advance(&self, done: u64) {
+        self.progress.advance(self.by + done);
+    }
+    fn note(&self, message: &str) {
+        self.progress.note(message);
+    }
+    fn end(&self) {
+        self.progress.end();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Progress, StepCounter};
+    use rayon::prelude::*;
+    use std::sync::Mutex;
+
+    #[derive(Default)]
+    struct Seen(Mutex<Vec<u64>>);
+
+    impl Progress for Seen {
+        fn advance(&self, done: u64) {
+            self.0.lock().unwrap().push(done);
+        }
+    }
+
+    #[test]
+    fn a_step_counter_reports_every_count_in_order_from_parallel_workers() {
+        let seen = Seen::default();
+        let steps = StepCounter::new(&seen);
+        let out: Vec<u64> = (0..200u64)
+            .into_par_iter()
+            .map(|i| {
+                steps.step();
+                i * 2
+            })
+            .collect();
+        assert_eq!(out.len(), 200);
+        assert_eq!(steps.done(), 200);
+        assert_eq!(*seen.0.lock().unwrap(), (1..=200).collect::<Vec<u64>>());
+    }
 }

@@ -135,6 +135,8 @@ pub(crate) fn relax_level(
         last_moving = moving;
     }
     if polish {
+        // Converged or handed over to the Newton rounds: the remaining sweeps are not needed.
+        progress.advance(max_sweeps as u64);
         progress.end();
     }
     let sweeps_s = t_sweeps.elapsed().as_secs_f64();
@@ -303,5 +305,7 @@ fn newton_rounds(
             break;
         }
     }
+    // Converged (or nothing left to solve): the remaining rounds are not needed.
+    progress.advance(opts.newton_rounds as u64);
     progress.end();
 }

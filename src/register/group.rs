@@ -30,7 +30,7 @@ use crate::align::AlignTarget;
 use crate::kendall::align::Group;
 use crate::kendall::{distance, karcher_mean, Kind, MeanOptions};
 use crate::mesh::Mesh;
-use crate::progress::{Progress, Silent};
+use crate::progress::{Progress, Silent, StepCounter};
 use crate::remesh::{remesh, NormalSource, ParametrizedSurface};
 use crate::sphere::icosphere::icosphere;
 use crate::sphere::rotation::IDENTITY;
@@ -170,10 +170,15 @@ pub fn register_group_with_progress(
     let k = icosphere(opts.level)?;
     let n = members.len();
     progress.begin("eigenpairs", Some(n as u64));
+    let steps = StepCounter::new(progress);
     let specs: Vec<Spectrum> = members
         .par_iter()
         .enumerate()
-        .map(|(i, m)| spectrum(&m.surface, po.eigenpairs, i))
+        .map(|(i, m)| {
+            let s = spectrum(&m.surface, po.eigenpairs, i);
+            steps.step();
+            s
+        })
         .collect::<Result<_, _>>()?;
     progress.end();
     let features_time_s = t0.elapsed().as_secs_f64();
@@ -193,10 +198,15 @@ pub fn register_group_with_progress(
         spectrum: specs[0].clone(),
     };
     progress.begin("chain", Some(n as u64 - 1));
+    let steps = StepCounter::new(progress);
     let chain: Vec<super::Registration> = members[1..]
         .par_iter()
         .zip(&specs[1..])
-        .map(|(b, sb)| register_prepared(&target, b, sb, po, &Silent))
+        .map(|(b, sb)| {
+            let r = register_prepared(&target, b, sb, po, &Silent);
+            steps.step();
+            r
+        })
         .collect::<Result<_, _>>()?;
     progress.end();
     let mut fallbacks = chain
@@ -238,12 +248,16 @@ pub fn register_group_with_progress(
             dim,
         };
         progress.begin(&format!("round {}", round + 1), Some(n as u64));
+        let steps = StepCounter::new(progress);
         let next: Vec<super::Registration> = pss
             .par_iter()
             .zip(&feats)
             .map(|(ps, f)| {
                 let field = member_field(ps, f, dim);
-                register_fields(&tfield, ps, &field, &ks, &[IDENTITY], 0, None, po, &Silent)
+                let r =
+                    register_fields(&tfield, ps, &field, &ks, &[IDENTITY], 0, None, po, &Silent);
+                steps.step();
+                r
             })
             .collect::<Result<_, _>>()?;
         progress.end();

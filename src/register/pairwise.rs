@@ -20,7 +20,7 @@ use crate::mesh::connectivity::Connectivity;
 use crate::mesh::geometry::surface_area;
 use crate::param::flatten::{Flatten, SurfaceFrame};
 use crate::param::metrics::{measure, MapMetrics};
-use crate::progress::{phase, Progress, Silent};
+use crate::progress::{phase, Offset, Progress, Silent};
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::icosphere::icosphere;
 use crate::sphere::rotation::{mat_mul, mat_t_vec, mat_vec, rotation_angle, transpose, Mat3};
@@ -400,19 +400,16 @@ pub(crate) fn register_fields(
     }
     times.candidates_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    progress.begin("warp", Some(opts.schedule.len() as u64));
     // The finalists: the best of each basin (candidates closer than FINALIST_SEPARATION_DEG
     // share one), those within FINALIST_RATIO of the best first step, each warped to the end
-    // of the signature schedule; the lowest final mismatch wins.
+    // of the signature schedule; the lowest final mismatch wins. One step per schedule step of
+    // every finalist.
     let finalists = finalists(&scores);
+    let per_run = opts.schedule.len() as u64;
+    progress.begin("warp", Some(finalists.len() as u64 * per_run));
     let mut runs: Vec<(usize, WarpRun)> = Vec::new();
-    for &i in &finalists {
+    for (j, &i) in finalists.iter().enumerate() {
         let target = target_of(&cands[i].0);
-        let shown: &dyn Progress = if finalists.len() == 1 {
-            progress
-        } else {
-            &Silent
-        };
         let run = run_schedule(
             field_a,
             kp,
@@ -420,7 +417,7 @@ pub(crate) fn register_fields(
             &target,
             &opts.schedule,
             opts,
-            shown,
+            &Offset::new(progress, j as u64 * per_run),
         );
         if let Some(s) = scores.get_mut(i) {
             s.warped = Some(run.after);

@@ -15,6 +15,7 @@ mod kendall;
 mod param;
 mod pictures;
 mod plot;
+mod progress;
 mod properties;
 mod reference_check;
 mod register;
