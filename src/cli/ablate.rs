@@ -91,8 +91,18 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let t = std::time::Instant::now();
     let inputs = load_inputs(&a.meshes);
     let ablation = ablate_with_progress(&inputs, &opts, progress)?;
+    // A mesh that cannot be read fails every combination with one error: said once.
+    let unreadable = |name: &str| inputs.iter().any(|(n, m)| n == name && m.is_err());
+    for (name, m) in &inputs {
+        if let Err(e) = m {
+            progress.println(&format!(
+                "sphereshape: ablate: failed: {}",
+                super::about(name, e)
+            ));
+        }
+    }
     for r in &ablation.rows {
-        if let Some(e) = &r.error {
+        if let Some(e) = r.error.as_ref().filter(|_| !unreadable(&r.mesh)) {
             progress.println(&format!("sphereshape: ablate: failed: {e}"));
         }
         if let Some(e) = &r.remesh_error {

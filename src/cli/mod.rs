@@ -174,9 +174,37 @@ pub fn run() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("sphereshape: error: {e:#}");
+            eprintln!("sphereshape: error: {}", error_message(&e));
             ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+/// The one line of an error: its message and its causes, `a: b: c`, each said once. A cause
+/// whose text the line already contains is left out: the library's errors include their
+/// cause in their own message (see [`IoError`]), a transparent wrapper displays its inner
+/// error, and a context added here (`parametrizing X`) is followed by the cause it wraps.
+pub(crate) fn error_message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for c in e.chain() {
+        let text = c.to_string();
+        if text.is_empty() || out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+/// `message` about `subject`: `subject: message`, or `message` alone when it already starts
+/// with `subject` (an error about a file names its path).
+pub(crate) fn about(subject: &str, message: &str) -> String {
+    match message.strip_prefix(subject) {
+        Some(rest) if rest.starts_with(':') => message.to_string(),
+        _ => format!("{subject}: {message}"),
     }
 }
 

@@ -73,7 +73,10 @@ pub fn load(
     };
     let chain = chain_with_progress(&meshes, &opts, progress).map_err(|e| match e {
         sphereshape::pipeline::PipelineError::Input { index, source, .. } => {
-            anyhow::anyhow!("{}: {source}", inputs[index].display())
+            anyhow::anyhow!(
+                "{}",
+                super::about(&inputs[index].display().to_string(), &source.to_string())
+            )
         }
         e => e.into(),
     })?;

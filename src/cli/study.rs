@@ -67,9 +67,8 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         Ok(s) => {
             for m in s.shapes.iter().filter(|m| m.status != "ok") {
                 progress.println(&format!(
-                    "sphereshape: study: {} failed: {}",
-                    m.path,
-                    m.error.as_deref().unwrap_or("")
+                    "sphereshape: study: failed: {}",
+                    super::about(&m.path, m.error.as_deref().unwrap_or("no reason given"))
                 ));
             }
             for m in &s.shapes {

@@ -326,8 +326,15 @@ pub fn ablate_with_progress(
                         remesh: None,
                         remesh_error: None,
                     };
+                    // A file that cannot be read fails every combination with its own error
+                    // (which names the file); a failed parametrization names the combination.
                     let run = loaded.as_ref().map_err(|e| e.clone()).and_then(|mesh| {
-                        parametrize(mesh, &popts).map_err(|e| one_line(&e.to_string()))
+                        parametrize(mesh, &popts).map_err(|e| {
+                            format!(
+                                "{name} with {energy}/{flatten}: {}",
+                                one_line(&e.to_string())
+                            )
+                        })
                     });
                     match run {
                         Ok(r) => {
@@ -345,7 +352,7 @@ pub fn ablate_with_progress(
                         }
                         Err(e) => {
                             row.status = "failed";
-                            row.error = Some(format!("{name} with {energy}/{flatten}: {e}"));
+                            row.error = Some(e);
                         }
                     }
                     rows.push(row);

@@ -108,8 +108,9 @@ pub enum PipelineError {
     /// Textures and images.
     #[error(transparent)]
     Texture(#[from] crate::texture::TextureError),
-    /// Input `index` (named `name`) failed.
-    #[error("{name}: {source}")]
+    /// Input `index` (named `name`) failed. The message is the stage's, prefixed with the name
+    /// unless it already starts with it (a file's error names its path).
+    #[error("{}", named(name, source))]
     Input {
         /// Position of the input (0-based).
         index: usize,
@@ -169,5 +170,15 @@ impl PipelineError {
             PipelineError::Input { source, .. } => source.root(),
             e => e,
         }
+    }
+}
+
+/// `message` as the error of `name`: `name: message`, or `message` alone when it already starts
+/// with `name` (each fact said once).
+fn named(name: &str, message: &impl std::fmt::Display) -> String {
+    let m = message.to_string();
+    match m.strip_prefix(name) {
+        Some(rest) if rest.starts_with(':') => m,
+        _ => format!("{name}: {m}"),
     }
 }

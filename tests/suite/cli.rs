@@ -47,6 +47,20 @@ fn ellipsoid(level: u32) -> sphereshape::mesh::Mesh {
     k.with_positions(p).unwrap()
 }
 
+/// Asserts that every progress line of `stderr` with a count (`sphereshape: PHASE: T s, N/M
+/// steps`, written when stderr is not a terminal) ends its phase at its total, N = M; returns
+/// how many such lines there were.
+fn assert_phases_complete(stderr: &str) -> usize {
+    let mut n = 0;
+    for line in stderr.lines().filter(|l| l.ends_with(" steps")) {
+        let count = line.rsplit(", ").next().unwrap().trim_end_matches(" steps");
+        let (done, total) = count.split_once('/').unwrap_or_else(|| panic!("{line}"));
+        assert_eq!(done, total, "a phase ended short of its total: {line}");
+        n += 1;
+    }
+    n
+}
+
 /// The subcommands listed by `sphereshape --help` (clap's own list).
 fn subcommands() -> Vec<String> {
     let o = run_ok(args!["--help"]);
@@ -367,6 +381,8 @@ fn param_writes_sphere_points_stats_phases_and_progress_lines() {
     for phase in ["decimation:", "vertex splits:", "final sweeps:"] {
         assert!(err.contains(phase), "{phase} missing from {err}");
     }
+    // Every counted phase ends at its total (the final sweeps too when they converge early).
+    assert!(assert_phases_complete(&err) >= 3, "{err}");
     let a = sphereshape::io::read_mesh(&input).unwrap().mesh;
     let b = sphereshape::io::read_mesh(&out).unwrap().mesh;
     assert_eq!(a.faces(), b.faces());
@@ -991,4 +1007,161 @@ fn threads_option_gives_identical_outputs() {
         "0"
     ]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn a_missing_or_unreadable_input_is_named_once_with_exit_2_by_every_command() {
+    let d = tmpdir("named-once");
+    let (blob, sphere) = blob_and_sphere(&d);
+    let cloud = d.join("blob.npy");
+    assert!(status(args![
+        "remesh",
+        &blob,
+        &sphere,
+        "--level",
+        "2",
+        "-o",
+        d.join("k2.obj"),
+        "--npy",
+        &cloud
+    ])
+    .success());
+    let garbage = write(&d, "garbage.obj", b"this is not a mesh\n");
+    let garbage_npy = write(&d, "garbage.npy", b"\x93NUMPY garbage");
+    let two_runs = [
+        "--energies",
+        "log2",
+        "--flatten",
+        "exp,chord",
+        "--guards",
+        "50",
+    ];
+    // (command, its arguments with BAD in the place of the failing input)
+    let commands: Vec<(&str, Vec<&str>)> = vec![
+        ("check", vec!["BAD"]),
+        ("decimate", vec!["BAD", "-o", "OUT/d.obj"]),
+        ("param", vec!["BAD", "-o", "OUT/s.obj"]),
+        (
+            "remesh",
+            vec!["BAD", "SPHERE", "--level", "2", "-o", "OUT/r.obj"],
+        ),
+        (
+            "remesh",
+            vec!["BLOB", "BAD", "--level", "2", "-o", "OUT/r.obj"],
+        ),
+        (
+            "align",
+            vec![
+                "BLOB",
+                "SPHERE",
+                "BAD",
+                "SPHERE",
+                "--level",
+                "2",
+                "-o",
+                "OUT/a.obj",
+            ],
+        ),
+        (
+            "register",
+            vec![
+                "BLOB",
+                "SPHERE",
+                "BLOB",
+                "BAD",
+                "--level",
+                "2",
+                "-o",
+                "OUT/g.obj",
+            ],
+        ),
+        ("texture", vec!["BAD", "SPHERE", "-o", "OUT/t.obj"]),
+        ("render", vec!["BLOB", "BAD", "-o", "OUT/r.png"]),
+        ("distance", vec!["BLOB", "BAD", "-o", "OUT/d.csv"]),
+        (
+            "distance",
+            vec!["BLOB", "BAD", "--chain", "2", "-o", "OUT/d.csv"],
+        ),
+        ("mean", vec!["BLOB", "BAD", "-o", "OUT/m.obj"]),
+        ("pca", vec!["BLOB", "BAD", "--modes", "1", "-o", "OUT/pca"]),
+        (
+            "geodesic",
+            vec!["BLOB", "BAD", "--frames", "3", "-o", "OUT/geo"],
+        ),
+        (
+            "ablate",
+            [vec!["BAD"], two_runs.to_vec(), vec!["-o", "OUT/abl"]].concat(),
+        ),
+    ];
+    let mut failures = Vec::new();
+    for (case, bad) in [
+        ("missing", d.join("missing.obj")),
+        ("garbage", garbage.clone()),
+    ] {
+        for (sub, template) in &commands {
+            let out = d.join(format!("out-{case}-{sub}-{}", template.len()));
+            std::fs::create_dir_all(&out).unwrap();
+            let argv: Vec<std::ffi::OsString> = std::iter::once((*sub).into())
+                .chain(template.iter().map(|a| match *a {
+                    "BAD" => bad.clone().into_os_string(),
+                    "BLOB" => blob.clone().into_os_string(),
+                    "SPHERE" => sphere.clone().into_os_string(),
+                    a => a.replace("OUT", &out.display().to_string()).into(),
+                }))
+                .collect();
+            let o = run(&argv);
+            let err = String::from_utf8_lossy(&o.stderr).into_owned();
+            let times = err.matches(&bad.display().to_string()).count();
+            if o.status.code() != Some(2) || times != 1 || err.contains("panicked") {
+                failures.push(format!(
+                    "{case} {sub} {argv:?}: exit {:?}, path {times} times:\n{err}",
+                    o.status.code()
+                ));
+            }
+        }
+    }
+    // Clouds: a missing and a malformed `.npy`.
+    for bad in [d.join("missing.npy"), garbage_npy] {
+        let o = run(args!["mean", &cloud, &bad, "-o", d.join("m.npy")]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        let times = err.matches(&bad.display().to_string()).count();
+        if o.status.code() != Some(2) || times != 1 {
+            failures.push(format!(
+                "mean {}: exit {:?}, path {times} times:\n{err}",
+                bad.display(),
+                o.status.code()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_study_names_each_failed_member_once_and_counts_its_stages_to_the_end() {
+    let d = tmpdir("study-failed-once");
+    let a = blob(&d);
+    let b = d.join("peanut.obj");
+    sphereshape::io::write_mesh(&b, &sphereshape::shapes::peanut(2)).unwrap();
+    let garbage = write(&d, "garbage.obj", b"this is not a mesh\n");
+    let missing = d.join("missing.obj");
+    let o = run_ok(args![
+        "study",
+        &a,
+        &b,
+        &garbage,
+        &missing,
+        "--level",
+        "2",
+        "--no-register",
+        "--pca-modes",
+        "1",
+        "-o",
+        d.join("st")
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    for bad in [&garbage, &missing] {
+        assert_eq!(err.matches(&bad.display().to_string()).count(), 1, "{err}");
+    }
+    // The stages' counters (param, align, remesh) end at their totals.
+    assert!(assert_phases_complete(&err) >= 3, "{err}");
 }
