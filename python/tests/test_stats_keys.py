@@ -5,6 +5,10 @@ sets, nested ones included, are equal. Python adds only the arrays it returns as
 ``normals``, pca's ``mean`` and ``modes``) and ablate's ``rows``. Small generated shapes: seconds."""
 
 import json
+import pathlib
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -165,3 +169,122 @@ def test_study_keys(inputs, cli):
     c = cli_json(cli, d / "st" / "summary.json", "study", *three(d), "--level", "2", "-o", d / "st")
     p = ss.study(three(d), d / "st_py", level=2)
     assert_same_keys("study", c, p)
+
+
+# --- docs/cli.md's table "Stats keys" against the files the command line writes -------------
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CLI_DOC = ROOT / "docs" / "cli.md"
+
+
+def documented_keys():
+    """``{subcommand: [key, ...]}`` from the table under "## Stats keys" of docs/cli.md: the
+    subcommand is the first cell's backticked word, its keys the backticked words of the third
+    cell outside parentheses (a parenthesis describes the key before it or says when it is
+    there)."""
+    text = CLI_DOC.read_text()
+    section = text.split("\n## Stats keys\n", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        if not line.startswith("| `"):
+            continue
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        assert len(cells) == 3, f"docs/cli.md stats keys: a row needs 3 cells: {line}"
+        command = re.match(r"`([a-z]+)`", cells[0]).group(1)
+        keys, depth, i, cell = [], 0, 0, cells[2]
+        while i < len(cell):
+            ch = cell[i]
+            if ch == "`":
+                j = cell.index("`", i + 1)
+                if depth == 0:
+                    keys.append(cell[i + 1:j])
+                i = j + 1
+                continue
+            depth += {"(": 1, ")": -1}.get(ch, 0)
+            i += 1
+        assert depth == 0, f"docs/cli.md stats keys: unbalanced parentheses for {command}"
+        rows[command] = keys
+    return rows
+
+
+def subcommands(path):
+    """The subcommands `sphereshape --help` lists (clap's own list, without `help`)."""
+    out = subprocess.run([str(path), "--help"], capture_output=True, text=True, check=True).stdout
+    listed = out.split("Commands:", 1)[1].split("Options:", 1)[0]
+    names = [line.split()[0] for line in listed.splitlines() if line.startswith("  ") and line.split()]
+    return [n for n in names if n != "help"]
+
+
+@pytest.fixture(scope="module")
+def real_stats(inputs, cli):
+    """Every subcommand but ``demo`` run once on the small shapes, with the flags that add the
+    keys documented as conditional (``--ground-truth``, ``--png``, ``--texture`` on remeshes
+    over K): ``{subcommand: stats dict}``. ``demo`` (tens of seconds) is checked against the
+    same table by tests/suite/cli.rs's demo test."""
+    d = inputs["dir"] / "doc_keys"
+    d.mkdir()
+    b, s = inputs["dir"] / "blob.obj", inputs["dir"] / "blob_sphere.obj"
+    p, ps = inputs["dir"] / "peanut.obj", inputs["dir"] / "peanut_sphere.obj"
+    three_meshes = three(inputs["dir"])
+    pair = [b, s, p, ps, "--level", "2"]
+    runs = {
+        "check": (["check", b, "--json", d / "check.json"], d / "check.json"),
+        "decimate": (["decimate", b, "--vertices", "50", "-o", d / "dec.obj", "--record", d / "rec.json"], d / "dec.json"),
+        "icosphere": (["icosphere", "--level", "1", "-o", d / "k1.obj"], d / "k1.json"),
+        "param": (["param", b, "-o", d / "p.obj"], d / "p.json"),
+        "remesh": (["remesh", b, s, "--level", "2", "-o", d / "rb.obj"], d / "rb.json"),
+        "align": (["align", *pair, "--ground-truth", "-o", d / "al.obj"], d / "al.json"),
+        "register": (
+            ["register", *pair, "--sample-level", "2", "--eigenpairs", "20", "--ground-truth", "-o", d / "reg.obj"],
+            d / "reg.json",
+        ),
+        "texture": (["texture", b, s, "-o", d / "tex.obj"], d / "tex.json"),
+        "render": (["render", b, p, "-o", d / "ren.png"], d / "ren.json"),
+        "ablate": (
+            ["ablate", b, "--energies", "log2", "--flatten", "exp", "--guards", "50", "-o", d / "abl"],
+            d / "abl" / "stats.json",
+        ),
+        "distance": (["distance", *three_meshes, "-o", d / "dist.csv"], d / "dist.json"),
+        "mean": (["mean", *three_meshes, "-o", d / "mean.obj", "--png", d / "mean.png"], d / "mean.json"),
+        "pca": (["pca", *three_meshes, "--modes", "1", "-o", d / "pca"], d / "pca" / "stats.json"),
+        "study": (
+            ["study", *three_meshes, "--level", "2", "--no-register", "--pca-modes", "1", "-o", d / "st"],
+            d / "st" / "summary.json",
+        ),
+    }
+    out = {}
+    for command, (args, path) in runs.items():
+        cli(*args)
+        out[command] = json.loads(path.read_text())
+    # The geodesic between two remeshes over K, textured through K.
+    cli("remesh", p, ps, "--level", "2", "-o", d / "rp.obj")
+    cli("geodesic", d / "rb.obj", d / "rp.obj", "--frames", "3", "--texture", "checkerboard", "-o", d / "geo")
+    out["geodesic"] = json.loads((d / "geo" / "stats.json").read_text())
+    return out
+
+
+def test_cli_doc_lists_a_stats_row_for_every_subcommand():
+    import os
+
+    path = pathlib.Path(os.environ.get("SPHERESHAPE_BIN", ROOT / "target" / "release" / "sphereshape"))
+    if not path.is_file():
+        pytest.skip(f"SKIPPED: no sphereshape binary at {path}")
+    doc = documented_keys()
+    assert sorted(doc) == sorted(subcommands(path)), "docs/cli.md's stats keys table vs sphereshape --help"
+    for command, keys in doc.items():
+        assert len(keys) == len(set(keys)), f"{command}: a key listed twice in docs/cli.md"
+
+
+def test_cli_doc_stats_keys_are_the_real_ones(real_stats):
+    doc = documented_keys()
+    problems = []
+    for command, stats in real_stats.items():
+        real = list(stats)
+        listed = [k for k in doc[command] if k != "peak_memory_bytes" or sys.platform.startswith("linux")]
+        if real != listed:
+            problems.append(
+                f"{command}: only in the file {[k for k in real if k not in listed]}, "
+                f"only in docs/cli.md {[k for k in listed if k not in real]}"
+                + ("" if set(real) != set(listed) else f", in another order: the file has {real}")
+            )
+    assert not problems, "docs/cli.md's stats keys differ from the real files:\n" + "\n".join(problems)

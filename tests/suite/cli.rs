@@ -332,11 +332,51 @@ fn decimate_writes_level_stats_and_record() {
     assert_eq!(table[0] as u32, pm.collapses[0].removed);
 }
 
+/// The top-level keys docs/cli.md's table "Stats keys" lists for `command`: the backticked
+/// words of its row's third cell outside parentheses (the rule python/tests/test_stats_keys.py
+/// checks every other subcommand's row by; `demo` is checked here, where it runs anyway).
+fn documented_stats_keys(command: &str) -> Vec<String> {
+    let doc = std::fs::read_to_string(crate::common::root().join("docs/cli.md")).unwrap();
+    let section = doc
+        .split("\n## Stats keys\n")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("docs/cli.md has a section \"Stats keys\"");
+    let row = section
+        .lines()
+        .find(|l| l.starts_with(&format!("| `{command}` |")))
+        .unwrap_or_else(|| panic!("docs/cli.md: no stats keys row for {command}"));
+    let cell = row.split(" | ").nth(2).expect("three cells");
+    let (mut keys, mut depth, mut key, mut quoted) = (Vec::new(), 0, String::new(), false);
+    for ch in cell.chars() {
+        match (ch, quoted) {
+            ('`', false) => quoted = true,
+            ('`', true) => {
+                quoted = false;
+                if depth == 0 {
+                    keys.push(std::mem::take(&mut key));
+                }
+                key.clear();
+            }
+            (c, true) => key.push(c),
+            ('(', false) => depth += 1,
+            (')', false) => depth -= 1,
+            _ => {}
+        }
+    }
+    keys
+}
+
 #[test]
 fn demo_runs_and_writes_the_teaching_picture() {
     let d = tmpdir("demo");
     let o = run_ok(args!["demo", "--level", "3", "-o", &d]);
     let summary = read_json(&d.join("demo.json"));
+    // serde_json's map is sorted: the key sets are compared (the Python test checks the order).
+    let keys: Vec<String> = summary.as_object().unwrap().keys().cloned().collect();
+    let mut listed = documented_stats_keys("demo");
+    listed.sort();
+    assert_eq!(keys, listed, "demo.json vs docs/cli.md");
     let shapes = summary["shapes"].as_array().unwrap();
     assert_eq!(shapes.len(), 3);
     assert_eq!(shapes[0]["replay_exact"], true);
