@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs ALL tests from nothing: creates the Python venv from validation/requirements.txt, checks
 # format, lints and docs, builds the release binary, installs the Python module into the venv
-# (`pip install .`), writes the Python reference outputs, runs cargo test (release: the numeric
-# tests are heavy) with the references required, the Python module's pytest suite and examples,
-# then the Python cross-checks that call our CLI. Every line that starts with FAIL fails the run;
-# figures that are reported but not enforced never print FAIL.
+# (`pip install .`) and checks its type stubs (mypy.stubtest), writes the Python reference
+# outputs, runs cargo test (release: the numeric tests are heavy) with the references required,
+# the Python module's pytest suite and examples, then the Python cross-checks that call our CLI.
+# Every line that starts with FAIL fails the run; figures that are reported but not enforced
+# never print FAIL.
 # Usage: bash validation/test_all.sh            (from anywhere; works on a fresh clone)
 # Env:   SPHERESHAPE_VENV    venv folder (default validation/.venv)
 #        SPHERESHAPE_REQUIRE_DATA=1  fail instead of skipping when ../shared/data is absent
@@ -50,6 +51,12 @@ t0=$SECONDS
 # library's code does not depend on them), so maturin finds every crate already compiled.
 MATURIN_PEP517_ARGS="--features cli" "$venv/bin/pip" install --quiet --disable-pip-version-check .
 echo "installed in $((SECONDS - t0)) s; import time: $("$venv/bin/python" -c 'import time; t = time.perf_counter(); import sphereshape; print(f"{time.perf_counter() - t:.3f} s")')"
+
+step "python module: type stubs against the installed module (mypy.stubtest)"
+# Every public name of sphereshape, sphereshape.distributed and the compiled
+# sphereshape._sphereshape has a stub with the runtime's signature, and every stub a runtime
+# name. Run outside the repository so that the installed package is the one checked.
+(cd "$venv" && "$venv/bin/python" -m mypy.stubtest sphereshape) || { echo "FAIL: mypy.stubtest sphereshape"; exit 1; }
 
 data=$root/../shared/data
 if [ -f "$data/MANIFEST.md" ]; then

@@ -20,10 +20,13 @@ Stages (see docs/python.md for a tour and docs/pipeline.md for the methods):
 - ``icosphere``, ``remesh``: the common spherical triangulation K and remeshing over it.
 - ``align``: rotation of one parametrization onto another by their normal fields (Mio, Bowers
   et al., sections 3-4).
-- ``distance``, ``distance_matrix``, ``mean``, ``geodesic``, ``pca``: Kendall's shape space
-  (Kendall 1984; Dryden & Mardia 1998).
+- ``distance``, ``distance_matrix``, ``distance_block``, ``mean``, ``geodesic``, ``pca``:
+  Kendall's shape space (Kendall 1984; Dryden & Mardia 1998).
 - ``chain``, ``ablate``, ``load_shapes``, ``k_level``, ``rotation_recovery``: the pipeline.
 - ``render``, ``write_png``, ``bar_chart``, ``scatter_chart``: pictures without matplotlib.
+- ``study``, ``defaults``: a whole collection with its report; every stage's default options.
+- ``sphereshape.distributed``: the distance matrix in tiles and the parametrizations as tasks on
+  a Dask cluster (imported on first use, so ``import sphereshape`` does not import Dask).
 
 Errors are :class:`SphereshapeError` (a ``ValueError``) for bad input, :class:`MeshFileError`
 (an ``OSError``) for files that cannot be read or written, and the built-in ``OSError``
@@ -37,6 +40,7 @@ import os
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _sphereshape as _rs
 from ._sphereshape import MeshFileError, SphereshapeError, __version__
@@ -57,6 +61,7 @@ __all__ = [
     "register_group",
     "distance",
     "distance_matrix",
+    "distance_block",
     "mean",
     "geodesic",
     "pca",
@@ -73,7 +78,6 @@ __all__ = [
     "study",
 ]
 
-ArrayLike = Any
 Mesh = Tuple[np.ndarray, np.ndarray]
 
 
@@ -352,7 +356,7 @@ def register_group(
     (``members by #K by 3``, in correspondence through K) and ``stats`` (``rounds``, ``flips``,
     ``time_s``, ``options``, ...).
     """
-    o = {"level": int(level), "max_rounds": max_rounds, "tol": tol}
+    o: Dict[str, Any] = {"level": int(level), "max_rounds": max_rounds, "tol": tol}
     if pairwise:
         o["pairwise"] = dict(pairwise)
     ms = [(_points(v, f"member {i} V"), _faces(f, f"member {i} F"), _points(s, f"member {i} S"))
@@ -380,6 +384,32 @@ def distance(X: ArrayLike, Y: ArrayLike, group: str = "o3", kind: str = "riemann
 def distance_matrix(clouds: Sequence[ArrayLike], group: str = "o3", kind: str = "riemannian") -> np.ndarray:
     """The symmetric ``k by k`` matrix of :func:`distance` over ``clouds`` (in parallel)."""
     return _rs.distance_matrix(_clouds(clouds), group, kind)
+
+
+def distance_block(
+    rows: Sequence[ArrayLike],
+    first_row: int,
+    cols: Sequence[ArrayLike],
+    first_col: int,
+    group: str = "o3",
+    kind: str = "riemannian",
+) -> np.ndarray:
+    """The ``len(rows) by len(cols)`` block of :func:`distance` between the clouds ``rows`` and
+    ``cols`` (all ``#points by 3`` and in correspondence): entry ``[i, j]`` is the distance of
+    ``rows[i]`` and ``cols[j]``. ``first_row`` and ``first_col`` are the global indices of
+    ``rows[0]`` and ``cols[0]`` in the whole collection; they number the clouds in errors. The
+    entries are bitwise equal to the same entries of :func:`distance_matrix` over any collection
+    holding these clouds, so a matrix computed block by block elsewhere (array jobs, a cluster)
+    is the in-process one (docs/distributed.md); :mod:`sphereshape.distributed` does this on
+    Dask."""
+    first_row, first_col = int(first_row), int(first_col)
+    if first_row < 0 or first_col < 0:
+        raise SphereshapeError(f"first_row and first_col must be at least 0, got {first_row}, {first_col}")
+    return _rs.distance_block(
+        [_points(c, f"cloud {first_row + i}") for i, c in enumerate(rows)], first_row,
+        [_points(c, f"cloud {first_col + j}") for j, c in enumerate(cols)], first_col,
+        group, kind,
+    )
 
 
 def mean(
@@ -411,7 +441,7 @@ def geodesic(X: ArrayLike, Y: ArrayLike, t: Union[float, Sequence[float]], group
     eq. 20). A scalar ``t`` gives one ``#points by 3`` pre-shape, a sequence a
     ``len(t) by #points by 3`` array."""
     scalar = np.ndim(t) == 0
-    ts = [float(t)] if scalar else [float(x) for x in t]
+    ts = [float(x) for x in np.atleast_1d(np.asarray(t, dtype=np.float64))]
     frames, _rho = _rs.geodesic(_points(X, "X"), _points(Y, "Y"), ts, group)
     return frames[0] if scalar else frames
 
@@ -633,6 +663,20 @@ def scatter_chart(
     )
 
 
+def _register_option(register: Any) -> Optional[Dict[str, Any]]:
+    """The study's ``register`` option as the library takes it: ``True`` → ``{}`` (the groupwise
+    registration with its defaults), ``False``/``None`` → ``None`` (off), a dict as it is."""
+    if register is True:
+        return {}
+    if register is False or register is None:
+        return None
+    if isinstance(register, dict):
+        return dict(register)
+    raise SphereshapeError(
+        f"register must be True, False, None or a dict of register_group options, got {type(register).__name__}"
+    )
+
+
 def study(
     inputs: Sequence[Union[str, "os.PathLike[str]"]],
     out: Union[str, "os.PathLike[str]"],
@@ -647,14 +691,18 @@ def study(
 
     ``options``: ``level`` (5), ``reference`` (a member's name or path; default the first good
     one), ``group`` ("o3"), ``jobs`` (0), ``pca_modes`` (3), ``geodesic_frames`` (5),
-    ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options), ``register`` (a dict of
-    :func:`register_group`'s options: the aligned members registered groupwise before they are
-    remeshed; default ``{}``, its defaults; ``None`` compares the rigidly aligned members). With a
+    ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options), ``register``
+    (the aligned members registered groupwise before they are remeshed: ``True``, the default,
+    with :func:`register_group`'s default options; a dict of its options, ``{}`` the same as
+    ``True``, missing keys taking their defaults; ``False`` or ``None`` compares the rigidly
+    aligned members, as ``sphereshape study --no-register``). With a
     ``dask.distributed.Client``, the parametrizations run one task per mesh and the distance
     matrix tile by tile on the cluster (:mod:`sphereshape.distributed`); the results are bitwise
     identical to the in-process study. Returns ``summary.json`` as a dict.
     """
     options = dict(options)
+    if "register" in options:
+        options["register"] = _register_option(options["register"])
     o = _opts(options)
     ins = [str(p) for p in inputs]
     outs = str(out)
@@ -676,3 +724,12 @@ def defaults() -> Dict[str, Any]:
     library defines them."""
     return json.loads(_rs.default_options())
 
+
+def __getattr__(name: str) -> Any:
+    """``sphereshape.distributed`` on first use: the submodule is imported when asked for, so
+    ``import sphereshape`` does not import Dask's modules."""
+    if name == "distributed":
+        import importlib
+
+        return importlib.import_module(".distributed", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

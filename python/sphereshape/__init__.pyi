@@ -1,0 +1,185 @@
+"""Type stubs of the public module `sphereshape` (checked against the installed module by
+`python -m mypy.stubtest sphereshape`, see validation/test_all.sh). Arrays come back as numpy
+arrays: positions and sphere points float64 `#points by 3`, faces int64 `#faces by 3`;
+statistics are dicts with the command line's JSON keys. Inputs (`ArrayLike`) may be any array
+or nested sequence numpy converts. Options documented as "the library default" are `...` here."""
+
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import distributed as distributed
+from ._sphereshape import MeshFileError as MeshFileError
+from ._sphereshape import SphereshapeError as SphereshapeError
+from ._sphereshape import __version__ as __version__
+
+__all__ = [
+    "SphereshapeError",
+    "MeshFileError",
+    "__version__",
+    "read_mesh",
+    "write_mesh",
+    "check",
+    "decimate",
+    "icosphere",
+    "parametrize",
+    "remesh",
+    "align",
+    "register",
+    "register_group",
+    "distance",
+    "distance_matrix",
+    "distance_block",
+    "mean",
+    "geodesic",
+    "pca",
+    "chain",
+    "ablate",
+    "load_shapes",
+    "k_level",
+    "rotation_recovery",
+    "render",
+    "write_png",
+    "bar_chart",
+    "scatter_chart",
+    "defaults",
+    "study",
+]
+
+_F64 = npt.NDArray[np.float64]
+_I64 = npt.NDArray[np.int64]
+_U8 = npt.NDArray[np.uint8]
+ArrayLike = npt.ArrayLike
+Mesh = Tuple[_F64, _I64]
+_PathLike = Union[str, os.PathLike[str]]
+_Stats = Dict[str, Any]
+
+def read_mesh(path: _PathLike) -> Mesh: ...
+def write_mesh(path: _PathLike, V: ArrayLike, F: ArrayLike) -> None: ...
+def check(V: ArrayLike, F: ArrayLike) -> _Stats: ...
+def decimate(V: ArrayLike, F: ArrayLike, vertices: int = 4) -> Tuple[_F64, _I64, _Stats]: ...
+def icosphere(level: int) -> Mesh: ...
+def parametrize(
+    V: ArrayLike,
+    F: ArrayLike,
+    energy: str = "log2",
+    flatten: str = "exp",
+    max_anisotropy: Optional[float] = 50.0,
+    seed: int = 0,
+    init: Optional[ArrayLike] = None,
+    **options: Any,
+) -> Tuple[_F64, _Stats]: ...
+def remesh(
+    V: ArrayLike,
+    F: ArrayLike,
+    S: ArrayLike,
+    level: int,
+    normal_source: str = "vertex",
+    quality: bool = True,
+) -> Tuple[_F64, _Stats]: ...
+def align(
+    VA: ArrayLike,
+    FA: ArrayLike,
+    SA: ArrayLike,
+    VB: ArrayLike,
+    FB: ArrayLike,
+    SB: ArrayLike,
+    level: int = 5,
+    ground_truth: bool = False,
+    **options: Any,
+) -> Tuple[_F64, _Stats]: ...
+def register(
+    VA: ArrayLike,
+    FA: ArrayLike,
+    SA: ArrayLike,
+    VB: ArrayLike,
+    FB: ArrayLike,
+    SB: ArrayLike,
+    level: int = 5,
+    ground_truth: bool = False,
+    **options: Any,
+) -> Tuple[_F64, _Stats]: ...
+def register_group(
+    members: Sequence[Tuple[ArrayLike, ArrayLike, ArrayLike]],
+    level: int = 5,
+    max_rounds: int = ...,
+    tol: float = ...,
+    **pairwise: Any,
+) -> Dict[str, Any]: ...
+def distance(X: ArrayLike, Y: ArrayLike, group: str = "o3", kind: str = "riemannian") -> float: ...
+def distance_matrix(clouds: Sequence[ArrayLike], group: str = "o3", kind: str = "riemannian") -> _F64: ...
+def distance_block(
+    rows: Sequence[ArrayLike],
+    first_row: int,
+    cols: Sequence[ArrayLike],
+    first_col: int,
+    group: str = "o3",
+    kind: str = "riemannian",
+) -> _F64: ...
+def mean(
+    clouds: Sequence[ArrayLike],
+    group: str = "o3",
+    method: str = "karcher",
+    tol: float = ...,
+    max_iter: int = ...,
+) -> Tuple[_F64, _Stats]: ...
+def geodesic(X: ArrayLike, Y: ArrayLike, t: Union[float, Sequence[float]], group: str = "o3") -> _F64: ...
+def pca(clouds: Sequence[ArrayLike], group: str = "o3") -> _Stats: ...
+def chain(
+    meshes: Sequence[Tuple[ArrayLike, ArrayLike]],
+    level: int = 5,
+    param: Optional[Dict[str, Any]] = None,
+    align: Optional[Dict[str, Any]] = None,
+    normals: str = "vertex",
+    register: Optional[Dict[str, Any]] = None,
+) -> Tuple[List[Dict[str, _F64]], Mesh, _Stats]: ...
+def ablate(
+    meshes: Sequence[Tuple[ArrayLike, ArrayLike]],
+    names: Optional[Sequence[str]] = None,
+    energies: Sequence[str] = ...,
+    flattens: Sequence[str] = ...,
+    guards: Sequence[Optional[float]] = ...,
+    remesh_level: Optional[int] = None,
+    out: Optional[_PathLike] = None,
+    remesh_terms: Sequence[Optional[Dict[str, float]]] = ...,
+) -> _Stats: ...
+def load_shapes(paths: Sequence[_PathLike], template: Optional[_PathLike] = None) -> Dict[str, Any]: ...
+def k_level(points: int, faces: Optional[ArrayLike] = None) -> Optional[int]: ...
+def rotation_recovery(
+    V: ArrayLike, F: ArrayLike, S: ArrayLike, rotation: ArrayLike, level: int = 5, **options: Any
+) -> _Stats: ...
+def render(
+    meshes: Sequence[Union[Tuple[ArrayLike, ArrayLike], Tuple[ArrayLike, ArrayLike, Optional[ArrayLike]]]],
+    size: Optional[Tuple[int, int]] = None,
+    columns: Optional[int] = None,
+    view: Tuple[float, float] = (30.0, 20.0),
+    up: str = "y",
+    wireframe: bool = False,
+    labels: Optional[Sequence[Optional[str]]] = None,
+    texture: Optional[str] = None,
+    same_scale: bool = False,
+    supersample: int = 2,
+    out: Optional[_PathLike] = None,
+) -> _U8: ...
+def write_png(path: _PathLike, image: ArrayLike) -> None: ...
+def bar_chart(
+    path: _PathLike,
+    title: str,
+    categories: Sequence[str],
+    series: Dict[str, Sequence[float]],
+    y_label: str = "",
+) -> None: ...
+def scatter_chart(
+    path: _PathLike,
+    title: str,
+    series: Dict[str, Tuple[Sequence[float], Sequence[float]]],
+    x_label: str = "",
+    y_label: str = "",
+    log_x: bool = False,
+    log_y: bool = False,
+    legend: str = "upper-right",
+) -> None: ...
+def study(inputs: Sequence[_PathLike], out: _PathLike, client: Any = None, **options: Any) -> _Stats: ...
+def defaults() -> Dict[str, Any]: ...
