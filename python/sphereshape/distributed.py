@@ -25,6 +25,8 @@ import numpy as np
 from . import _sphereshape as _rs
 from . import _points, _opts
 
+__all__ = ["MAX_BLOCK", "default_block", "distance_matrix", "param_many"]
+
 Cloud = Union[str, "os.PathLike[str]", np.ndarray]
 
 #: The largest tile side chosen when ``block`` is not given: a task of 1,024 × 1,024 pairs of

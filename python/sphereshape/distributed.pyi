@@ -7,6 +7,8 @@ from typing import Any, Dict, List, Optional, Sequence, Union
 import numpy as np
 import numpy.typing as npt
 
+__all__ = ["MAX_BLOCK", "default_block", "distance_matrix", "param_many"]
+
 Cloud = Union[str, os.PathLike[str], np.ndarray]
 
 MAX_BLOCK: int

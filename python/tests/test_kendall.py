@@ -87,3 +87,14 @@ def test_errors(clouds):
         ss.distance(clouds[0], clouds[1], group="o4")
     with pytest.raises(ss.SphereshapeError, match="degenerate"):
         ss.distance(np.ones((5, 3)), clouds[0][:5])
+
+
+def test_distance_block_equals_the_matrix_bitwise(clouds):
+    d = ss.distance_matrix(clouds)
+    np.testing.assert_array_equal(ss.distance_block(clouds[:2], 0, clouds[2:], 2), d[:2, 2:])
+    np.testing.assert_array_equal(ss.distance_block(clouds[3:], 3, clouds, 0, group="o3"), d[3:, :])
+    assert ss.distance_block([c.tolist() for c in clouds[:1]], 0, clouds[1:2], 1).shape == (1, 1)
+    with pytest.raises(ss.SphereshapeError):
+        ss.distance_block(clouds[:1], -1, clouds[1:], 1)
+    with pytest.raises(ss.SphereshapeError):
+        ss.distance_block(clouds[:1], 0, [np.zeros((200, 2))], 1)

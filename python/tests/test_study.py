@@ -8,6 +8,7 @@ import os
 import pathlib
 import shutil
 import subprocess
+import sys
 import threading
 import time
 
@@ -154,3 +155,52 @@ def test_the_study_on_dask_equals_the_in_process_study(cluster, data, tmp_path):
     c = ss.study(ins, tmp_path / "c", level=3)
     assert all(m["param"]["cached"] for m in c["shapes"])
     assert c["distances"] == a["distances"]
+
+
+def test_importing_sphereshape_imports_neither_the_distributed_module_nor_dask():
+    code = (
+        "import sys, sphereshape as ss\n"
+        "assert 'sphereshape.distributed' not in sys.modules and 'dask' not in sys.modules\n"
+        "assert ss.distributed.default_block(10, 2) == 5 and 'sphereshape.distributed' in sys.modules\n"
+        "assert 'dask' not in sys.modules\n"
+        "try:\n    ss.no_such_name\nexcept AttributeError as e:\n    assert 'no_such_name' in str(e)\n"
+        "else:\n    raise SystemExit('no AttributeError')\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_study_register_takes_true_false_none_or_options(tmp_path):
+    """``register=True`` is the groupwise registration with its default options, ``False`` and
+    ``None`` turn it off, a dict gives options; anything else is refused before any work."""
+    names = []
+    for name, scale in (("a", (2.0, 1.0, 1.0)), ("b", (1.5, 1.0, 0.8)), ("c", (1.0, 1.2, 0.7))):
+        V, F = ss.icosphere(2)
+        ss.write_mesh(tmp_path / f"{name}.obj", V * (1 + 0.2 * np.sin(3 * V[:, :1])) * np.array(scale), F)
+        names.append(tmp_path / f"{name}.obj")
+    for value in (False, None):
+        s = ss.study(names, tmp_path / f"off_{value}", level=2, register=value)
+        assert s["options"]["register"] is None
+        assert all("register" not in m for m in s["shapes"])
+    small = {"max_rounds": 0, "pairwise": {"eigenpairs": 20, "sample_level": 2, "align": {"level": 2}}}
+    s = ss.study(names, tmp_path / "dict", level=2, register=small)
+    assert s["options"]["register"]["max_rounds"] == 0
+    assert s["options"]["register"]["pairwise"]["eigenpairs"] == 20
+    assert all(m["register"]["flips"] == 0 for m in s["shapes"])
+    # True is the default options: the same JSON as the library's default goes to the study.
+    seen = {}
+    real = ss._rs.study
+
+    def capture(inputs, out, options):
+        seen["options"] = json.loads(options)
+        raise ss.SphereshapeError("captured")
+
+    try:
+        ss._rs.study = capture
+        with pytest.raises(ss.SphereshapeError, match="captured"):
+            ss.study(names, tmp_path / "true", level=2, register=True)
+    finally:
+        ss._rs.study = real
+    assert seen["options"]["register"] == {}
+    with pytest.raises(ss.SphereshapeError, match="register must be"):
+        ss.study(names, tmp_path / "bad", level=2, register="yes")
