@@ -529,6 +529,11 @@ fn permanova(
 }
 
 #[pyfunction]
+fn read_groups_csv(path: PathBuf) -> PyResult<std::collections::BTreeMap<String, String>> {
+    Ok(sphereshape::pipeline::study::read_groups_csv(&path).map_err(value)?)
+}
+
+#[pyfunction]
 fn nearest_neighbour(
     py: Python<'_>,
     distances: PyReadonlyArray2<'_, f64>,
@@ -906,6 +911,7 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distance_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(permanova, m)?)?;
     m.add_function(wrap_pyfunction!(nearest_neighbour, m)?)?;
+    m.add_function(wrap_pyfunction!(read_groups_csv, m)?)?;
     m.add_function(wrap_pyfunction!(mean, m)?)?;
     m.add_function(wrap_pyfunction!(geodesic, m)?)?;
     m.add_function(wrap_pyfunction!(pca, m)?)?;
