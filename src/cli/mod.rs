@@ -208,6 +208,23 @@ pub(crate) fn about(subject: &str, message: &str) -> String {
     }
 }
 
+/// An error about `path` without the path it starts with (printed once, before it): `P: reason` →
+/// `reason`, `P:LINE: reason` → `line LINE: reason`.
+pub(crate) fn reason<'a>(path: &str, error: &'a str) -> std::borrow::Cow<'a, str> {
+    let Some(rest) = error.strip_prefix(path) else {
+        return error.into();
+    };
+    if let Some(r) = rest.strip_prefix(": ") {
+        return r.into();
+    }
+    if let Some((line, r)) = rest.strip_prefix(':').and_then(|r| r.split_once(':')) {
+        if !line.is_empty() && line.bytes().all(|b| b.is_ascii_digit()) {
+            return format!("line {line}:{r}").into();
+        }
+    }
+    error.into()
+}
+
 /// Every subcommand's name, for tests and documentation (asked from clap, not listed by hand).
 #[allow(dead_code)]
 pub fn subcommand_names() -> Vec<String> {

@@ -69,7 +69,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 progress.println(&format!(
                     "sphereshape: study: {} failed: {}",
                     m.path,
-                    reason(&m.path, m.error.as_deref().unwrap_or("no reason given"))
+                    super::reason(&m.path, m.error.as_deref().unwrap_or("no reason given"))
                 ));
             }
             for m in &s.shapes {
@@ -98,21 +98,4 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         }
         Err(e) => Err(e.into()),
     }
-}
-
-/// A member's error without the path it starts with (printed once, before it): `P: reason` →
-/// `reason`, `P:LINE: reason` → `line LINE: reason`.
-fn reason<'a>(path: &str, error: &'a str) -> std::borrow::Cow<'a, str> {
-    let Some(rest) = error.strip_prefix(path) else {
-        return error.into();
-    };
-    if let Some(r) = rest.strip_prefix(": ") {
-        return r.into();
-    }
-    if let Some((line, r)) = rest.strip_prefix(':').and_then(|r| r.split_once(':')) {
-        if !line.is_empty() && line.bytes().all(|b| b.is_ascii_digit()) {
-            return format!("line {line}:{r}").into();
-        }
-    }
-    error.into()
 }
