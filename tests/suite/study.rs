@@ -101,12 +101,21 @@ fn failures_are_isolated_and_the_outputs_written() {
     let pca = &j["pca"];
     let cum = pca["cumulative"].as_array().unwrap();
     assert!((cum.last().unwrap().as_f64().unwrap() - 1.0).abs() < 1e-12);
-    // The report lists the failures with their reasons and links every picture.
+    // The report lists the failures with their reasons and embeds every picture (the PNG
+    // file's bytes as a data: URL) and the 3D viewer.
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("genus 1") && html.contains("garbage.obj"));
+    use base64::Engine as _;
     for p in &s.pictures {
-        assert!(html.contains(&format!("src=\"{p}\"")), "{p}");
+        let png = std::fs::read(out.join(p)).unwrap();
+        let url = base64::engine::general_purpose::STANDARD.encode(png);
+        assert!(
+            html.contains(&format!("src=\"data:image/png;base64,{url}\"")),
+            "{p}"
+        );
     }
+    assert_eq!(html.matches("<img ").count(), s.pictures.len());
+    assert!(html.contains("<section id=\"viewer\">") && !html.contains("https://"));
 }
 
 #[test]

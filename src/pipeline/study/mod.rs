@@ -21,6 +21,7 @@
 //! - `finish`: the statistics stages (distances CSV, size, mean, PCA, MDS, farthest pair);
 //! - `pictures`: every picture (the only file drawing anything; it returns the files written);
 //! - `summary`: [`StudySummary`] and `summary.json`;
+//! - `viewer`: the 3D viewer of `report.html` (three.js, inline; plain data in, HTML out);
 //! - `report`: `report.md` and `report.html`.
 //!
 //! **Cache** ([`crate::pipeline::cache`]): the parametrization of a member is keyed by the
@@ -57,6 +58,7 @@ mod pictures {
 mod records;
 mod report;
 mod summary;
+mod viewer;
 
 pub use members::{expand_inputs, param_cached, study_members, Members, ParamCached};
 pub use options::StudyOptions;
@@ -104,8 +106,11 @@ pub fn study_finish(
     times.push(("pictures".to_string(), t.elapsed().as_secs_f64()));
     progress.end();
 
+    let shapes = viewer::viewer_shapes(opts, members, &stats)?;
+    let k = &members.k;
+    let viewer = viewer::viewer_section(k.faces(), k.positions(), &shapes);
     let summary = summary::summarize(opts, members, distances, stats, pictures, times);
-    report::write_report(out, &summary)?;
+    report::write_report(out, &summary, &viewer)?;
     summary::write_summary(out, &summary)?;
     Ok(summary)
 }

@@ -1,11 +1,14 @@
-//! The report of a study: `report.md` and a self-contained `report.html` (no script, no external
-//! style; pictures by relative `<img src>` to the PNGs in the study folder). A section per
-//! picture listed in [`StudySummary::pictures`]: a study that drew none still has its tables.
+//! The report of a study: `report.md` and a self-contained `report.html`, one file that opens
+//! offline wherever it is copied: no external style or script, the pictures embedded as
+//! `data:image/png;base64` URLs (the PNGs stay in the study folder, and `report.md` links
+//! them), and the 3D viewer's section (`viewer`) inline. A section per picture listed in
+//! [`StudySummary::pictures`]: a study that drew none still has its tables.
 
 use super::records::MemberStatus;
 use super::summary::StudySummary;
 use crate::io::atomic::write_atomic;
 use crate::pipeline::PipelineError;
+use base64::Engine as _;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
@@ -82,8 +85,22 @@ const HEADERS: [&str; 13] = [
     "notes",
 ];
 
-/// Writes `report.md` and `report.html` into `out`.
-pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineError> {
+/// The picture `out/file` as a `data:image/png;base64,…` URL.
+fn png_data_url(out: &Path, file: &str) -> Result<String, PipelineError> {
+    let bytes = crate::io::read_bytes(&out.join(file))?;
+    Ok(format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(bytes)
+    ))
+}
+
+/// Writes `report.md` and `report.html` into `out`; `viewer` is the 3D viewer's HTML section
+/// (`viewer::viewer_section`, empty for none), put after the introduction.
+pub(super) fn write_report(
+    out: &Path,
+    s: &StudySummary,
+    viewer: &str,
+) -> Result<(), PipelineError> {
     let failed = s.shapes.iter().filter(|m| !m.is_ok()).count();
     let rows = member_rows(s);
     let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
@@ -159,6 +176,7 @@ pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineE
         s.options.group,
         total
     );
+    h.push_str(viewer);
     let _ = write!(h, "<h2>Members</h2><table id=\"members\"><tr>");
     for c in HEADERS {
         let _ = write!(h, "<th>{}</th>", esc(c));
@@ -179,7 +197,7 @@ pub(super) fn write_report(out: &Path, s: &StudySummary) -> Result<(), PipelineE
                 h,
                 "<figure><h2>{}</h2><img src=\"{}\" alt=\"{}\"><figcaption>{}.</figcaption></figure>",
                 esc(title),
-                esc(file),
+                png_data_url(out, file)?,
                 esc(what),
                 esc(what)
             );

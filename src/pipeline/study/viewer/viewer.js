@@ -1,0 +1,268 @@
+// The 3D viewer of a study's report (the data format is documented in
+// src/pipeline/study/viewer.rs). Loaded as an inline module: three.js comes from the text of the
+// text/plain script element #viewer-three, imported through a blob: URL, so the page needs no
+// network and no file beside it.
+const section = document.getElementById('viewer');
+const status = document.getElementById('viewer-status');
+const canvas = document.getElementById('viewer-canvas');
+const select = document.getElementById('viewer-select');
+const frameBox = document.getElementById('viewer-frame');
+const slider = document.getElementById('viewer-slider');
+const frameLabel = document.getElementById('viewer-frame-label');
+
+function bytes(b64) {
+  const s = atob(b64);
+  const a = new Uint8Array(s.length);
+  for (let i = 0; i < s.length; i++) a[i] = s.charCodeAt(i);
+  return a;
+}
+
+// Little-endian unsigned integers of `bits` bits.
+function ints(b64, bits) {
+  const b = bytes(b64);
+  const v = new DataView(b.buffer);
+  const w = bits / 8;
+  const out = bits === 16 ? new Uint16Array(b.length / w) : new Uint32Array(b.length / w);
+  for (let i = 0; i < out.length; i++) out[i] = bits === 16 ? v.getUint16(w * i, true) : v.getUint32(w * i, true);
+  return out;
+}
+
+// A frame {min, max, q}: q holds 16-bit codes c, x = min + (max − min) c / 65535 per axis.
+function points(f) {
+  const q = ints(f.q, 16);
+  const out = new Float32Array(q.length);
+  for (let i = 0; i < q.length; i += 3) {
+    for (let c = 0; c < 3; c++) out[i + c] = f.min[c] + (f.max[c] - f.min[c]) * (q[i + c] / 65535);
+  }
+  return out;
+}
+
+async function start() {
+  const data = JSON.parse(document.getElementById('viewer-data').textContent);
+  const url = URL.createObjectURL(new Blob([document.getElementById('viewer-three').textContent], { type: 'text/javascript' }));
+  const THREE = await import(url);
+  URL.revokeObjectURL(url);
+
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+  renderer.setPixelRatio(window.devicePixelRatio || 1);
+  renderer.setClearColor(0xffffff, 1);
+  const scene = new THREE.Scene();
+  const camera = new THREE.OrthographicCamera(-1, 1, 1, -1, 0.01, 100);
+  // The pictures' default view: azimuth 30°, elevation 20°, y up.
+  const az = (data.view.azimuth_deg * Math.PI) / 180;
+  const el = (data.view.elevation_deg * Math.PI) / 180;
+  const toward = new THREE.Vector3(Math.cos(el) * Math.sin(az), Math.sin(el), Math.cos(el) * Math.cos(az));
+  camera.up.set(0, 1, 0);
+
+  const geometry = new THREE.BufferGeometry();
+  const n = data.k.count;
+  geometry.setIndex(new THREE.BufferAttribute(ints(data.faces.b64, data.faces.bits), 1));
+  geometry.setAttribute('sphere', new THREE.BufferAttribute(points(data.k), 3));
+  const position = new THREE.BufferAttribute(new Float32Array(3 * n), 3);
+  geometry.setAttribute('position', position);
+  const c = data.checker;
+  const material = new THREE.ShaderMaterial({
+    uniforms: {
+      squares: { value: c.squares },
+      colorA: { value: new THREE.Vector3(...c.colors[0].map((x) => x / 255)) },
+      colorB: { value: new THREE.Vector3(...c.colors[1].map((x) => x / 255)) },
+      light: { value: new THREE.Vector3(...data.light).normalize() },
+      ambient: { value: data.ambient },
+      diffuse: { value: data.diffuse },
+    },
+    vertexShader: `
+      attribute vec3 sphere;
+      varying vec3 vSphere;
+      varying vec3 vNormal;
+      void main() {
+        vSphere = sphere;
+        vNormal = normalMatrix * normal;
+        gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+      }`,
+    // The checkerboard of the PNGs (Procedural::Checkerboard at the interpolated K point) and
+    // their shading: albedo × (ambient + diffuse max(0, n·l)), two-sided, light fixed to the
+    // camera.
+    fragmentShader: `
+      uniform float squares;
+      uniform vec3 colorA;
+      uniform vec3 colorB;
+      uniform vec3 light;
+      uniform float ambient;
+      uniform float diffuse;
+      varying vec3 vSphere;
+      varying vec3 vNormal;
+      const float PI_ = 3.141592653589793;
+      void main() {
+        vec3 p = normalize(vSphere);
+        float u = (atan(p.y, p.x) + PI_) / (2.0 * PI_);
+        float v = (atan(p.z, length(p.xy)) + 0.5 * PI_) / PI_;
+        float i = clamp(floor(u * squares), 0.0, squares - 1.0);
+        float j = clamp(floor(v * squares / 2.0), 0.0, squares / 2.0 - 1.0);
+        vec3 albedo = mod(i + j, 2.0) < 0.5 ? colorA : colorB;
+        vec3 nn = normalize(vNormal);
+        if (nn.z < 0.0) nn = -nn;
+        float shade = ambient + diffuse * max(dot(nn, light), 0.0);
+        gl_FragColor = vec4(albedo * shade, 1.0);
+      }`,
+    side: THREE.DoubleSide,
+  });
+  const mesh = new THREE.Mesh(geometry, material);
+  mesh.frustumCulled = false;
+  const pivot = new THREE.Group();
+  pivot.add(mesh);
+  scene.add(pivot);
+
+  // Decoded frames and framing (bounding-box centre and radius over all frames) per entry.
+  const cache = new Map();
+  function decoded(index) {
+    if (!cache.has(index)) {
+      const frames = data.shapes[index].frames.map(points);
+      const lo = [Infinity, Infinity, Infinity];
+      const hi = [-Infinity, -Infinity, -Infinity];
+      for (const f of data.shapes[index].frames) {
+        for (let k = 0; k < 3; k++) {
+          lo[k] = Math.min(lo[k], f.min[k]);
+          hi[k] = Math.max(hi[k], f.max[k]);
+        }
+      }
+      const centre = lo.map((x, k) => 0.5 * (x + hi[k]));
+      let r2 = 0;
+      for (const f of frames) {
+        for (let i = 0; i < f.length; i += 3) {
+          const dx = f[i] - centre[0];
+          const dy = f[i + 1] - centre[1];
+          const dz = f[i + 2] - centre[2];
+          r2 = Math.max(r2, dx * dx + dy * dy + dz * dz);
+        }
+      }
+      cache.set(index, { frames, centre, radius: Math.sqrt(r2) || 1 });
+    }
+    return cache.get(index);
+  }
+
+  let zoom = 1;
+  let radius = 1;
+  function render() {
+    const w = canvas.clientWidth || 640;
+    const h = canvas.clientHeight || 480;
+    renderer.setSize(w, h, false);
+    // The bounding sphere's diameter covers data.fill of the smaller side at zoom 1.
+    const half = radius / data.fill / zoom;
+    const s = Math.min(w, h);
+    camera.left = (-half * w) / s;
+    camera.right = (half * w) / s;
+    camera.top = (half * h) / s;
+    camera.bottom = (-half * h) / s;
+    camera.near = 0.01 * radius;
+    camera.far = 20 * radius;
+    camera.position.copy(toward).multiplyScalar(10 * radius);
+    camera.lookAt(0, 0, 0);
+    camera.updateProjectionMatrix();
+    renderer.render(scene, camera);
+  }
+
+  let current = -1;
+  let frame = 0;
+  function show(index, f) {
+    index = Math.max(0, Math.min(data.shapes.length - 1, Math.floor(Number(index)) || 0));
+    const entry = data.shapes[index];
+    const d = decoded(index);
+    f = Math.max(0, Math.min(entry.frames.length - 1, Math.floor(Number(f)) || 0));
+    position.array.set(d.frames[f]);
+    position.needsUpdate = true;
+    geometry.computeVertexNormals();
+    mesh.position.set(-d.centre[0], -d.centre[1], -d.centre[2]);
+    radius = d.radius;
+    current = index;
+    frame = f;
+    select.value = String(index);
+    const many = entry.frames.length > 1;
+    frameBox.hidden = !many;
+    slider.max = String(entry.frames.length - 1);
+    slider.value = String(f);
+    frameLabel.textContent = many ? entry.frame_labels[f] : '';
+    render();
+  }
+
+  function fromHash() {
+    const h = new URLSearchParams(location.hash.replace(/^#/, ''));
+    if (!h.has('viewer')) return false;
+    show(h.get('viewer'), h.get('frame') || 0);
+    const r = section.getBoundingClientRect();
+    if (r.top < 0 || r.bottom > window.innerHeight) section.scrollIntoView();
+    return true;
+  }
+  function toHash() {
+    history.replaceState(null, '', `#viewer=${current}&frame=${frame}`);
+  }
+
+  select.addEventListener('change', () => {
+    show(select.value, 0);
+    toHash();
+  });
+  slider.addEventListener('input', () => {
+    show(current, slider.value);
+    toHash();
+  });
+  window.addEventListener('hashchange', fromHash);
+  window.addEventListener('resize', render);
+
+  // Turning: a drag turns the shape about the screen's vertical and horizontal axes; the wheel
+  // or a pinch zooms; a double click resets.
+  const pointers = new Map();
+  let pinch = 0;
+  canvas.addEventListener('pointerdown', (e) => {
+    canvas.setPointerCapture(e.pointerId);
+    pointers.set(e.pointerId, [e.clientX, e.clientY]);
+  });
+  const forget = (e) => {
+    pointers.delete(e.pointerId);
+    pinch = 0;
+  };
+  canvas.addEventListener('pointerup', forget);
+  canvas.addEventListener('pointercancel', forget);
+  canvas.addEventListener('pointermove', (e) => {
+    const last = pointers.get(e.pointerId);
+    if (!last) return;
+    if (pointers.size === 2) {
+      pointers.set(e.pointerId, [e.clientX, e.clientY]);
+      const [a, b] = [...pointers.values()];
+      const dist = Math.hypot(a[0] - b[0], a[1] - b[1]);
+      if (pinch > 0) zoom = Math.min(20, Math.max(0.2, (zoom * dist) / pinch));
+      pinch = dist;
+      render();
+      return;
+    }
+    const dx = e.clientX - last[0];
+    const dy = e.clientY - last[1];
+    pointers.set(e.pointerId, [e.clientX, e.clientY]);
+    const speed = 4 / Math.max(200, Math.min(canvas.clientWidth, canvas.clientHeight));
+    const right = new THREE.Vector3().setFromMatrixColumn(camera.matrixWorld, 0);
+    const up = new THREE.Vector3().setFromMatrixColumn(camera.matrixWorld, 1);
+    const q = new THREE.Quaternion().setFromAxisAngle(up, dx * speed);
+    q.multiply(new THREE.Quaternion().setFromAxisAngle(right, dy * speed));
+    pivot.quaternion.premultiply(q);
+    render();
+  });
+  canvas.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    zoom = Math.min(20, Math.max(0.2, zoom * Math.exp(-0.001 * e.deltaY)));
+    render();
+  }, { passive: false });
+  canvas.addEventListener('dblclick', () => {
+    pivot.quaternion.identity();
+    zoom = 1;
+    render();
+  });
+
+  window.viewerShow = (index, f) => show(index, f ?? 0);
+  if (!fromHash()) show(0, 0);
+  status.textContent = '';
+  window.viewerReady = true;
+}
+
+start().catch((e) => {
+  status.textContent = `The 3D viewer could not start: ${e && e.message ? e.message : e}`;
+  window.viewerFailed = String(e);
+  throw e;
+});
