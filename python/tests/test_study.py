@@ -1,15 +1,18 @@
 """Studies and the distributed engine: tiles on a 2-worker LocalCluster equal the in-process
 matrix bit for bit (also with a worker killed during the matrix), a study with failures and its
-report (opened in headless Chromium), the cache on a rerun, and the study on Dask equal to the
-in-process one."""
+report (opened in headless Chromium, its 3D viewer through SwiftShader's WebGL), the cache on a
+rerun, and the study on Dask equal to the in-process one."""
 
 import json
 import os
 import pathlib
+import re
 import shutil
+import struct
 import subprocess
 import threading
 import time
+import zlib
 
 import numpy as np
 import pytest
@@ -112,12 +115,20 @@ def open_in_chromium(report: pathlib.Path, shot: pathlib.Path):
     return dom
 
 
-def test_a_study_with_failures_its_report_and_the_cache(data, tmp_path):
-    out = tmp_path / "study"
-    ins = study_inputs(data, tmp_path)
+@pytest.fixture(scope="module")
+def failures_study(data, tmp_path_factory):
+    """The study of 3 horses at level 4 with two failing inputs (made once for the module):
+    its folder, inputs, summary and the seconds it took."""
+    tmp = tmp_path_factory.mktemp("failures")
+    out = tmp / "study"
+    ins = study_inputs(data, tmp)
     t0 = time.perf_counter()
     s = ss.study(ins, out, level=4)
-    first = time.perf_counter() - t0
+    return out, ins, s, time.perf_counter() - t0
+
+
+def test_a_study_with_failures_its_report_and_the_cache(failures_study):
+    out, ins, s, first = failures_study
     status = {m["name"]: (m["status"], m.get("error", "")) for m in s["shapes"]}
     assert status["horse_ref"][0] == "ok" and status["horse-02"][0] == "ok"
     assert status["negative_torus_genus1"][0] == "failed" and "genus 1" in status["negative_torus_genus1"][1]
@@ -125,7 +136,7 @@ def test_a_study_with_failures_its_report_and_the_cache(data, tmp_path):
     assert s["names"] == ["horse_ref", "horse-01", "horse-02"]
     d = np.array(s["distances"])
     assert d.shape == (3, 3) and np.array_equal(d, d.T)
-    # The report in a real browser: every picture loads, the table is there.
+    # The report in a real browser: every picture loads (embedded), the table is there.
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     dom = open_in_chromium(out / "report.html", ARTIFACTS / "study_report.png")
     assert 'id="members"' in dom and "genus 1" in dom
@@ -139,6 +150,181 @@ def test_a_study_with_failures_its_report_and_the_cache(data, tmp_path):
     assert all(m["param"]["cached"] for m in again["shapes"] if m["status"] == "ok")
     assert again["distances"] == s["distances"]
     assert second < 0.5 * first, (first, second)
+
+
+# WebGL in headless Chromium without a GPU: ANGLE over SwiftShader, opted in explicitly (the
+# automatic software fallback is deprecated and prints a console warning).
+WEBGL_FLAGS = ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+WINDOW = "--window-size=1400,900"
+
+# Collects uncaught errors, rejected promises and console errors or warnings from the start of
+# the page, then (once the viewer is ready or failed, or after 10 s) moves the viewer's slider
+# to its last frame, drags on the canvas and turns the wheel, and writes what it saw into
+# <pre id="viewer-probe"> for --dump-dom.
+VIEWER_PROBE = """<script>(function(){var log=[];
+addEventListener('error',function(e){log.push('error: '+e.message)});
+addEventListener('unhandledrejection',function(e){log.push('rejection: '+(e.reason&&e.reason.message||e.reason))});
+['error','warn'].forEach(function(k){var o=console[k];console[k]=function(){log.push(k+': '+Array.prototype.join.call(arguments,' '));return o.apply(console,arguments)}});
+var t0=Date.now();
+function done(){var out={ready:!!window.viewerReady,failed:window.viewerFailed||null,log:log};
+var c=document.getElementById('viewer-canvas');
+if(c){var r=c.getBoundingClientRect();out.canvas=[r.left+scrollX,r.top+scrollY,r.width,r.height];
+var q=document.getElementById('viewer').getBoundingClientRect();out.section=[q.left+scrollX,q.top+scrollY,q.width,q.height];
+out.status=document.getElementById('viewer-status').textContent;
+out.options=document.querySelectorAll('#viewer-select option').length}
+if(window.viewerReady){var s=document.getElementById('viewer-slider');out.slider_hidden=document.getElementById('viewer-frame').hidden;
+var a=c.toDataURL();s.value=s.max;s.dispatchEvent(new Event('input'));
+out.slider_changed=a!==c.toDataURL();out.hash=location.hash;out.frame_label=document.getElementById('viewer-frame-label').textContent;
+var b=c.toDataURL(),r0=c.getBoundingClientRect(),p={pointerId:7,clientX:r0.left+100,clientY:r0.top+100,bubbles:true};
+c.dispatchEvent(new PointerEvent('pointerdown',p));p.clientX+=60;p.clientY+=20;c.dispatchEvent(new PointerEvent('pointermove',p));c.dispatchEvent(new PointerEvent('pointerup',p));
+out.drag_changed=b!==c.toDataURL();b=c.toDataURL();c.dispatchEvent(new WheelEvent('wheel',{deltaY:-300,bubbles:true,cancelable:true}));out.wheel_changed=b!==c.toDataURL()}
+var d=document.createElement('pre');d.id='viewer-probe';d.textContent=JSON.stringify(out);document.body.appendChild(d)}
+function poll(){if(window.viewerReady||window.viewerFailed||Date.now()-t0>10000)done();else setTimeout(poll,100)}
+addEventListener('load',function(){setTimeout(poll,0)});})();</script>"""
+
+
+def chromium_viewer(page: pathlib.Path, hash_: str, profile: pathlib.Path, *mode):
+    """Runs headless Chromium with WebGL on `page` + `hash_` (`--dump-dom` or `--screenshot=…`
+    in `mode`), console messages logged to stderr; returns (stdout, the console lines)."""
+    flags = ["--headless", "--no-sandbox", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={profile}", *WEBGL_FLAGS, WINDOW, "--enable-logging=stderr", "--v=0",
+             "--virtual-time-budget=15000"]
+    r = subprocess.run([chromium(), *flags, *mode, page.as_uri() + hash_],
+                       capture_output=True, text=True, timeout=120)
+    return r.stdout, [line for line in r.stderr.splitlines() if ":CONSOLE" in line]
+
+
+def probe_viewer(report: pathlib.Path, hash_: str, html: str = ""):
+    """The probe's findings on a copy of `report` (or on the page `html` beside it) at `hash_`,
+    and the console lines Chromium logged."""
+    page = report.with_name("report_viewer_probe.html")
+    page.write_text((html or report.read_text()).replace("<head>", "<head>" + VIEWER_PROBE, 1))
+    dom, console = chromium_viewer(page, hash_, report.parent / "chromium-profile", "--dump-dom")
+    page.unlink()
+    m = re.search(r'<pre id="viewer-probe">(.*?)</pre>', dom, re.S)
+    assert m, dom[-2000:]
+    return json.loads(m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")), console
+
+
+def read_png(path: pathlib.Path) -> np.ndarray:
+    """An 8-bit RGB or RGBA non-interlaced PNG (as Chromium writes screenshots) as an
+    h × w × channels uint8 array, with numpy and zlib only."""
+    b = path.read_bytes()
+    assert b[:8] == b"\x89PNG\r\n\x1a\n"
+    i, idat = 8, b""
+    while i < len(b):
+        n, kind = struct.unpack(">I4s", b[i:i + 8])
+        body = b[i + 8:i + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, color, _, _, interlace = struct.unpack(">IIBBBBB", body)
+            assert depth == 8 and color in (2, 6) and interlace == 0, (depth, color, interlace)
+        elif kind == b"IDAT":
+            idat += body
+        i += 12 + n
+    bpp = 3 if color == 2 else 4
+    raw = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(h, 1 + w * bpp)
+    img = np.zeros((h, w * bpp), np.uint8)
+    prev = np.zeros(w * bpp, np.uint8)
+    for y in range(h):
+        f, row = raw[y, 0], raw[y, 1:]
+        if f == 0:
+            cur = row.copy()
+        elif f == 1:  # Sub: a running sum per channel
+            cur = (np.cumsum(row.reshape(w, bpp).astype(np.int64), axis=0) % 256).astype(np.uint8).ravel()
+        elif f == 2:  # Up
+            cur = row + prev
+        else:  # Average or Paeth: sequential along the row
+            cur = bytearray(row.tobytes())
+            up = prev.tolist()
+            for x in range(w * bpp):
+                a = cur[x - bpp] if x >= bpp else 0
+                if f == 3:
+                    cur[x] = (cur[x] + ((a + up[x]) >> 1)) & 255
+                else:
+                    c = up[x - bpp] if x >= bpp else 0
+                    p = a + up[x] - c
+                    pa, pb, pc = abs(p - a), abs(p - up[x]), abs(p - c)
+                    cur[x] = (cur[x] + (a if pa <= pb and pa <= pc else up[x] if pb <= pc else c)) & 255
+            cur = np.frombuffer(bytes(cur), np.uint8)
+        img[y] = cur
+        prev = cur
+    return img.reshape(h, w, bpp)[:, :, :3]
+
+
+def write_png(path: pathlib.Path, rgb: np.ndarray):
+    """An h × w × 3 uint8 array as an RGB PNG (filter 0), with zlib only."""
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[y].tobytes() for y in range(h))
+    chunk = lambda kind, body: (struct.pack(">I", len(body)) + kind + body
+                                + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF))
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                     + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
+
+
+def viewer_entries(report: pathlib.Path):
+    """The viewer's entries embedded in `report`: (section, label, frame count)."""
+    m = re.search(r'<script type="application/json" id="viewer-data">(.*?)</script>', report.read_text(), re.S)
+    assert m
+    return [(e["section"], e["label"], len(e["frames"])) for e in json.loads(m.group(1))["shapes"]]
+
+
+def test_the_report_viewer_turns_the_shapes_in_webgl(failures_study):
+    out, _, s, _ = failures_study
+    report = out / "report.html"
+    html = report.read_text()
+    # One self-contained file: nothing fetched, three.js and the data inline.
+    # (the one URL is three.js's name of the XHTML namespace, not an address)
+    assert "https://" not in html and "http://" not in html.replace('"http://www.w3.org/1999/xhtml"', "")
+    assert not re.search(r'src="(?!data:image/png;base64,)', html)
+    entries = viewer_entries(report)
+    n, modes = len(s["names"]), len(s["pca"]["variance"])
+    sections = [e[0] for e in entries]
+    assert sections == ["means"] + ["members"] * n + ["modes"] * min(3, modes) + ["geodesics"], sections
+    assert [e[1] for e in entries[1:1 + n]] == s["names"]
+    mode = sections.index("modes")
+    assert entries[mode][2] == 5 and entries[-1][2] == 5
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+
+    # The probe catches an error: a page whose module script throws is reported, by the page
+    # and by Chromium's console log.
+    broken, console = probe_viewer(report, "", '<!DOCTYPE html><html><head></head><body>'
+                                   '<script type="module">throw new Error("probe self-check")</script></body></html>')
+    assert any("probe self-check" in line for line in broken["log"]), broken
+    assert any("probe self-check" in line for line in console), console
+
+    # The viewer starts at the hash's entry and frame with no console message at all, and its
+    # slider changes the picture.
+    found, console = probe_viewer(report, f"#viewer={mode}&frame=0")
+    assert found["ready"] and not found["failed"] and found["status"] == "", found
+    assert found["log"] == [] and console == [], (found["log"], console)
+    assert found["options"] == len(entries) and found["slider_hidden"] is False
+    assert found["slider_changed"] and found["drag_changed"] and found["wheel_changed"], found
+    assert found["hash"] == f"#viewer={mode}&frame=4" and found["frame_label"] == "+2σ", found
+
+    # Screenshots of two frames of the first mode: the canvas is drawn (many colours, a good
+    # part of it not background) and the frames differ.
+    x, y, w, h = (round(v) for v in found["canvas"])
+    assert y + h <= 900, found["canvas"]  # in the window without scrolling
+    crops = {}
+    for name, hash_ in [("mode_-2sd", f"#viewer={mode}&frame=0"), ("mode_+2sd", f"#viewer={mode}&frame=4")]:
+        shot = ARTIFACTS / f"study_viewer_{name}.png"
+        shot.unlink(missing_ok=True)
+        _, console = chromium_viewer(report, hash_, out / "chromium-profile", f"--screenshot={shot}")
+        assert console == [], console
+        img = read_png(shot)
+        crop = img[y + 2:y + h - 2, x + 2:x + w - 2].astype(np.int64)
+        crops[name] = crop
+        colours = len(np.unique(crop.reshape(-1, 3) @ np.array([65536, 256, 1])))
+        drawn = np.mean(np.any(crop < 250, axis=2))
+        assert colours > 100 and drawn > 0.03, (name, colours, drawn)
+    changed = np.mean(np.any(np.abs(crops["mode_-2sd"] - crops["mode_+2sd"]) > 8, axis=2))
+    assert changed > 0.01, changed
+    # The viewer section alone, for the docs (docs/img/report_viewer.png is a copy of one).
+    sx, sy, sw, sh = (round(v) for v in found["section"])
+    shot = read_png(ARTIFACTS / "study_viewer_mode_+2sd.png")
+    part = shot[max(0, sy - 8):sy + sh + 8, max(0, sx - 16):sx + min(sw, 1000) + 16]
+    write_png(ARTIFACTS / "report_viewer.png", np.ascontiguousarray(part))
 
 
 def test_the_study_on_dask_equals_the_in_process_study(cluster, data, tmp_path):

@@ -39,7 +39,7 @@
 //!
 //! **Testing hooks.** After the first render the page sets `window.viewerReady = true`;
 //! `window.viewerShow(index, frame)` shows an entry; a hash `#viewer=3&frame=4` is honoured at
-//! load (and scrolls the viewer into view if it is not); the canvas keeps its drawing buffer for screenshots. If
+//! load (the viewer sits near the top of the report, so it is in view); the canvas keeps its drawing buffer for screenshots. If
 //! the viewer cannot start (no WebGL), the section says so.
 
 use crate::texture::procedural::{Procedural, CHECKER_COLORS};

@@ -2,7 +2,6 @@
 // src/pipeline/study/viewer.rs). Loaded as an inline module: three.js comes from the text of the
 // text/plain script element #viewer-three, imported through a blob: URL, so the page needs no
 // network and no file beside it.
-const section = document.getElementById('viewer');
 const status = document.getElementById('viewer-status');
 const canvas = document.getElementById('viewer-canvas');
 const select = document.getElementById('viewer-select');
@@ -188,8 +187,6 @@ async function start() {
     const h = new URLSearchParams(location.hash.replace(/^#/, ''));
     if (!h.has('viewer')) return false;
     show(h.get('viewer'), h.get('frame') || 0);
-    const r = section.getBoundingClientRect();
-    if (r.top < 0 || r.bottom > window.innerHeight) section.scrollIntoView();
     return true;
   }
   function toHash() {
@@ -212,7 +209,11 @@ async function start() {
   const pointers = new Map();
   let pinch = 0;
   canvas.addEventListener('pointerdown', (e) => {
-    canvas.setPointerCapture(e.pointerId);
+    try {
+      canvas.setPointerCapture(e.pointerId);
+    } catch {
+      // A pointer the browser no longer tracks: turn without capture.
+    }
     pointers.set(e.pointerId, [e.clientX, e.clientY]);
   });
   const forget = (e) => {
