@@ -1,4 +1,7 @@
-//! The report of a study: `report.md` and `report.html`. A section per picture listed in
+//! The report of a study: `report.md` and a self-contained `report.html`, one file that opens
+//! offline wherever it is copied: no external style or script, the pictures embedded as
+//! `data:image/png;base64` URLs (the PNGs stay in the study folder, and `report.md` links
+//! them), and the 3D viewer's section (`viewer`) inline. A section per picture listed in
 //! [`StudySummary::pictures`] (a study that drew none still has its tables), the members'
 //! table with its advice once per kind (footnotes), and with several groups the answer to the
 //! question a study of groups asks: do they differ (PERMANOVA, its p-value and R²), how well
@@ -300,17 +303,14 @@ const SECTIONS: [(&str, &str, &str); 9] = [
     ("geodesic.png", "Geodesic", "the shortest path in shape space between the two farthest members"),
 ];
 
-/// The picture `file` of the study folder `out` as a `data:` URI (so report.html is one file
-/// that opens wherever it is copied); the relative file name when it cannot be read.
-fn data_uri(out: &Path, file: &str) -> String {
+/// The picture `out/file` as a `data:image/png;base64,…` URL.
+fn png_data_url(out: &Path, file: &str) -> Result<String, PipelineError> {
     use base64::Engine as _;
-    match std::fs::read(out.join(file)) {
-        Ok(bytes) => format!(
-            "data:image/png;base64,{}",
-            base64::engine::general_purpose::STANDARD.encode(bytes)
-        ),
-        Err(_) => file.to_string(),
-    }
+    let bytes = crate::io::read_bytes(&out.join(file))?;
+    Ok(format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(bytes)
+    ))
 }
 
 /// Writes `report.md` (pictures linked) and `report.html` (one self-contained file: pictures
@@ -438,7 +438,7 @@ pub(super) fn write_report(
                 h,
                 "<figure><h2>{}</h2><img src=\"{}\" alt=\"{}\"><figcaption>{}.</figcaption></figure>",
                 esc(title),
-                data_uri(out, file),
+                png_data_url(out, file)?,
                 esc(what),
                 esc(what)
             );

@@ -261,6 +261,12 @@ pub(super) fn viewer_shapes(
         frame_labels: Vec::new(),
     };
     let mut shapes = vec![one("mean".into(), "means", scaled(&stats.mean.mean))];
+    let g = &stats.groups;
+    if g.names.len() > 1 {
+        for (m, name) in g.means.iter().zip(&g.names) {
+            shapes.push(one(format!("mean of {name}"), "means", scaled(&m.mean)));
+        }
+    }
     for (c, name) in members.clouds.iter().zip(&stats.names) {
         let (q, _) = crate::kendall::aligned_preshape(&stats.mean.mean, c, opts.group)?;
         shapes.push(one(name.clone(), "members", scaled(&q)));
@@ -274,6 +280,26 @@ pub(super) fn viewer_shapes(
             frames: frames.iter().map(|f| scaled(f)).collect(),
             frame_labels: ts.iter().map(|&t| sigma_label(t)).collect(),
         });
+    }
+    let path =
+        |label: String, a: &[[f64; 3]], b: &[[f64; 3]]| -> Result<ViewerShape, PipelineError> {
+            let frames = crate::kendall::geodesic(a, b, opts.group)?.frames(opts.geodesic_frames);
+            let last = (frames.len() - 1).max(1) as f64;
+            Ok(ViewerShape {
+                label,
+                section: "geodesics".into(),
+                frame_labels: (0..frames.len())
+                    .map(|i| format!("t = {:.2}", i as f64 / last))
+                    .collect(),
+                frames: frames.iter().map(|f| scaled(f)).collect(),
+            })
+        };
+    if let Some((a, b, _)) = g.far {
+        shapes.push(path(
+            format!("mean of {} → mean of {}", g.names[a], g.names[b]),
+            &g.means[a].mean,
+            &g.means[b].mean,
+        )?);
     }
     if let Some((a, b, _)) = stats.far {
         let g = crate::kendall::geodesic(&members.clouds[a], &members.clouds[b], opts.group)?;
