@@ -25,10 +25,12 @@
 //! - `checker`, `view`, `light`, `ambient`, `diffuse`, `fill`: the texture and shading above.
 //!
 //! Normals are computed in the page (three.js `computeVertexNormals`). **Size**: a frame at K
-//! level 5 (10,242 points) is 61,452 bytes of codes, 81,936 in base64, plus its box (about
-//! 82.1 kB); K's faces (20,480) are 163,840 bytes and K's points one more frame, once; the
-//! viewer's code and three.js add about 700 kB. A study of 21 members, a mean, 3 modes × 5
-//! frames and a geodesic of 5 frames (42 frames) thus weighs about 4.4 MB.
+//! level 5 (10,242 points) is 61,452 bytes of codes, 81,936 in base64, about 82.1 kB with its
+//! box; K's faces (20,480) are 163,840 bytes and K's points one more frame, once; three.js adds
+//! 691,648 bytes and the viewer's code 10 kB. Measured: the study of 11 horses and 10 cats at
+//! level 5 (a mean, 21 members, 3 modes × 5 frames, a geodesic of 5 frames: 42 frames) embeds
+//! 3.70 MB of shapes in a 5.1 MB `report.html` (with 0.7 MB of pictures); 3 means and 2
+//! geodesics (49 frames) would add 0.6 MB.
 //!
 //! **Why three.js is vendored.** The report must open offline wherever it is copied, so nothing
 //! is fetched at view time: the build of three.js pinned by `validation/vendor_three.sh`
