@@ -707,7 +707,7 @@ fn a_poor_remesh_warns_with_a_remedy() {
             "-o",
             d.join("k0.obj")
         ],
-        "higher level",
+        "finer K (`--level 6`",
     );
     let s = read_json(&d.join("k0.json"));
     assert!(s["hausdorff_rel"].as_f64().unwrap() >= 0.02);

@@ -67,7 +67,7 @@ pub use groups::{parse_groups_csv, read_groups_csv};
 pub use members::{
     expand_inputs, expand_inputs_grouped, param_cached, study_members, Members, ParamCached,
 };
-pub use options::StudyOptions;
+pub use options::{StudyOptions, MEDOID_LEVEL};
 pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
 };

@@ -400,7 +400,7 @@ pub(super) fn write_report(
         h,
         "<h1>Study of {} shapes</h1><p>{}.</p>",
         s.shapes.len(),
-        esc(&intro)
+        esc(&intro.replace('`', ""))
     );
     if let Some(g) = &groups {
         let _ = writeln!(h, "<section id=\"groups\"><h2>Groups</h2>");
