@@ -31,6 +31,8 @@ __all__ = [
     "register_group",
     "distance",
     "distance_matrix",
+    "permanova",
+    "nearest_neighbour",
     "distance_block",
     "mean",
     "geodesic",
