@@ -126,6 +126,18 @@ pub fn check_matrix(d: &[Vec<f64>], labels: &[usize]) -> Result<usize, StatsErro
     Ok(n)
 }
 
+/// The members (indices) of group `g` among dense `labels`, in order.
+pub fn members_of(labels: &[usize], g: usize) -> Vec<usize> {
+    (0..labels.len()).filter(|&i| labels[i] == g).collect()
+}
+
+/// The distance matrix `|x_i − x_j|` of numbers on a line (`N by N`).
+pub fn line_distances(xs: &[f64]) -> Vec<Vec<f64>> {
+    xs.iter()
+        .map(|a| xs.iter().map(|b| (a - b).abs()).collect())
+        .collect()
+}
+
 /// Dense group indices `0..a` (in order of first appearance) of arbitrary group names, and the
 /// names in that order.
 pub fn group_indices<S: AsRef<str>>(names: &[S]) -> (Vec<usize>, Vec<String>) {

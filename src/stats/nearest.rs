@@ -77,11 +77,7 @@ pub fn leave_one_out_1nn(d: &[Vec<f64>], labels: &[usize]) -> Result<NearestNeig
 mod tests {
     use super::*;
 
-    fn line(xs: &[f64]) -> Vec<Vec<f64>> {
-        xs.iter()
-            .map(|a| xs.iter().map(|b| (a - b).abs()).collect())
-            .collect()
-    }
+    use crate::stats::line_distances as line;
 
     #[test]
     fn each_member_takes_its_nearest_neighbours_group() {

@@ -201,9 +201,7 @@ pub fn permanova(
     labels: &[usize],
     opts: &PermanovaOptions,
 ) -> Result<Permanova, StatsError> {
-    check_matrix(d, labels)?;
-    let perms = Permutations::new(labels, opts);
-    permanova_with(d, labels, &perms)
+    permanova_with(d, labels, &Permutations::new(labels, opts))
 }
 
 /// [`permanova`] with permutations drawn beforehand (so that several tests share them).
@@ -288,11 +286,7 @@ pub fn mode_separation(
     let mut out = Vec::with_capacity(m);
     for mode in 0..m {
         let s: Vec<f64> = scores.iter().map(|r| r[mode]).collect();
-        let d: Vec<Vec<f64>> = s
-            .iter()
-            .map(|a| s.iter().map(|b| (a - b).abs()).collect())
-            .collect();
-        let t = permanova_with(&d, labels, perms)?;
+        let t = permanova_with(&super::line_distances(&s), labels, perms)?;
         let mean = s.iter().sum::<f64>() / n as f64;
         let sd = (s.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n as f64).sqrt();
         let group_means_sd = sizes
@@ -328,12 +322,7 @@ pub fn mode_separation(
 mod tests {
     use super::*;
 
-    /// Points on a line: group 0 near 0, group 1 near 10.
-    fn line(xs: &[f64]) -> Vec<Vec<f64>> {
-        xs.iter()
-            .map(|a| xs.iter().map(|b| (a - b).abs()).collect())
-            .collect()
-    }
+    use crate::stats::line_distances as line;
 
     #[test]
     fn the_pseudo_f_of_euclidean_distances_is_the_anova_f() {

@@ -128,7 +128,7 @@ fn group_stage(
     let mut mean_files = Vec::with_capacity(a);
     let mut to_mean = vec![0.0; labels.len()];
     for (g, gname) in names.iter().enumerate() {
-        let idx: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == g).collect();
+        let idx = crate::stats::members_of(&labels, g);
         let mut m = if a == 1 {
             overall.clone()
         } else {
@@ -175,7 +175,7 @@ fn group_stage(
     let far = farthest_pair(&mean_distances);
     let mut flagged = Vec::new();
     for g in 0..a {
-        let idx: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == g).collect();
+        let idx = crate::stats::members_of(&labels, g);
         let r: Vec<f64> = idx.iter().map(|&i| to_mean[i]).collect();
         flagged.extend(outliers(&r).into_iter().map(|o| (idx[o.index], o)));
     }

@@ -125,7 +125,7 @@ impl Painter<'_> {
         sc.x_label = "MDS 1".into();
         sc.y_label = "MDS 2".into();
         for (k, name) in g.names.iter().enumerate() {
-            let idx: Vec<usize> = (0..g.labels.len()).filter(|&i| g.labels[i] == k).collect();
+            let idx = crate::stats::members_of(&g.labels, k);
             let mut series = ScatterSeries::new(
                 format!("{name} ({})", idx.len()),
                 idx.iter()

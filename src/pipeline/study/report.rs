@@ -326,7 +326,7 @@ pub(super) fn write_report(
     let groups = group_section(s);
     let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
     let intro = format!(
-        "{} members in shape space ({} failed) in {} group(s), remeshed over the icosphere K level {} and aligned to `{}` ({}); {}Kendall distances in {}. {:.1} s in all",
+        "{} members in shape space ({} failed) in {} group(s), remeshed over the icosphere K level {} and aligned to `{}`, {}; {}Kendall distances in {}. {:.1} s in all",
         s.names.len(),
         failed,
         s.groups.len(),

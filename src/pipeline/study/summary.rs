@@ -153,7 +153,7 @@ pub(super) fn summarize(
         .iter()
         .enumerate()
         .map(|(k, gname)| {
-            let idx: Vec<usize> = (0..g.labels.len()).filter(|&i| g.labels[i] == k).collect();
+            let idx = crate::stats::members_of(&g.labels, k);
             let r: Vec<f64> = idx.iter().map(|&i| g.to_mean[i]).collect();
             GroupSummary {
                 name: gname.clone(),
