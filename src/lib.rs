@@ -20,6 +20,8 @@
 //!   onto another (heat kernel signatures, spherical-harmonic vector fields), pairwise and
 //!   groupwise;
 //! - [`kendall`]: Kendall shape space of point clouds in correspondence;
+//! - [`elastic`]: elastic shape metrics on a shared triangulation: square-root normal fields
+//!   and the H² metrics, with path energies, geodesics by path straightening and means;
 //! - [`stats`]: group statistics on a distance matrix (PERMANOVA, leave-one-out nearest
 //!   neighbour, robust outliers), whatever metric the distances come from;
 //! - [`texture`]: texture coordinates from sphere points (seams, poles), procedural textures,
@@ -58,6 +60,7 @@ pub mod report;
 
 pub mod align;
 pub mod decimate;
+pub mod elastic;
 pub mod io;
 pub mod kendall;
 pub mod mesh;

@@ -73,6 +73,10 @@ fi
 step "python references (numpy, scipy, geomstats: Kendall shape space)"
 GEOMSTATS_BACKEND=numpy "$venv/bin/python" validation/kendall_reference.py --out validation/out/kendall
 
+step "python references (numpy, scipy: the SRNF and H² elastic metrics, from docs/elastic.md)"
+"$venv/bin/python" validation/elastic_reference.py --self-test
+"$venv/bin/python" validation/elastic_check.py --summary validation/out/elastic_check.json
+
 step "cargo test --release"
 cargo test --release
 

@@ -21,7 +21,11 @@ Stages (see docs/python.md for a tour and docs/pipeline.md for the methods):
 - ``align``: rotation of one parametrization onto another by their normal fields (Mio, Bowers
   et al., sections 3-4).
 - ``distance``, ``distance_matrix``, ``distance_block``, ``mean``, ``geodesic``, ``pca``:
-  Kendall's shape space (Kendall 1984; Dryden & Mardia 1998).
+  Kendall's shape space (Kendall 1984; Dryden & Mardia 1998); ``metric="srnf"``/``"h2"``
+  for the elastic metrics.
+- ``srnf``, ``srnf_distance``, ``h2_norm2``, ``path_energy``, ``path_energy_gradient``,
+  ``h2_geodesic``: square-root normal fields (Jermyn et al., ECCV 2012) and the H² elastic
+  metric (Hartman et al., IJCV 2023), docs/elastic.md.
 - ``chain``, ``ablate``, ``load_shapes``, ``k_level``, ``rotation_recovery``: the pipeline.
 - ``render``, ``write_png``, ``bar_chart``, ``scatter_chart``: pictures without matplotlib.
 - ``study``, ``defaults``: a whole collection with its report; every stage's default options.
@@ -67,6 +71,12 @@ __all__ = [
     "mean",
     "geodesic",
     "pca",
+    "srnf",
+    "srnf_distance",
+    "h2_norm2",
+    "path_energy",
+    "path_energy_gradient",
+    "h2_geodesic",
     "chain",
     "ablate",
     "load_shapes",
@@ -81,6 +91,27 @@ __all__ = [
 ]
 
 Mesh = Tuple[np.ndarray, np.ndarray]
+#: H² coefficients: a preset name or the six numbers (a0, a1, b1, c1, d1, a2).
+Coefficients = Union[str, Sequence[float]]
+
+
+def _coefficients(c: Coefficients) -> str:
+    """A preset name as is, six numbers as ``"a0,a1,b1,c1,d1,a2"`` at full precision."""
+    if isinstance(c, str):
+        return c
+    try:
+        xs = [float(x) for x in c]
+    except (TypeError, ValueError):
+        raise SphereshapeError(f"coefficients must be a preset name or six numbers, got {c!r}") from None
+    return ",".join(repr(x) for x in xs)
+
+
+def _path(a: ArrayLike) -> np.ndarray:
+    """``a`` as a C-contiguous float64 ``T by #V by 3`` array, or a SphereshapeError."""
+    x = np.asarray(a)
+    if x.ndim != 3 or x.shape[2] != 3:
+        raise SphereshapeError(f"path must be T by #V by 3, got shape {x.shape}")
+    return np.ascontiguousarray(x, dtype=np.float64)
 
 
 def _points(a: ArrayLike, name: str) -> np.ndarray:
@@ -383,9 +414,87 @@ def distance(X: ArrayLike, Y: ArrayLike, group: str = "o3", kind: str = "riemann
     return _rs.distance(_points(X, "X"), _points(Y, "Y"), group, kind)
 
 
-def distance_matrix(clouds: Sequence[ArrayLike], group: str = "o3", kind: str = "riemannian") -> np.ndarray:
-    """The symmetric ``k by k`` matrix of :func:`distance` over ``clouds`` (in parallel)."""
-    return _rs.distance_matrix(_clouds(clouds), group, kind)
+def distance_matrix(
+    clouds: Sequence[ArrayLike],
+    group: str = "o3",
+    kind: str = "riemannian",
+    metric: str = "kendall",
+    faces: Optional[ArrayLike] = None,
+    coefficients: Coefficients = "stretch",
+) -> np.ndarray:
+    """The symmetric ``k by k`` matrix of distances over ``clouds`` (in parallel). With
+    ``metric="kendall"`` (the default) the :func:`distance` of ``kind``; with ``"srnf"`` the
+    :func:`srnf_distance` of every pair (``kind`` must stay ``"riemannian"``); with ``"h2"``
+    the H² geodesic distance √E of every pair (one path-straightening solve per pair,
+    ``coefficients`` as in :func:`h2_norm2`). ``srnf`` and ``h2`` need ``faces`` (``#F by 3``)."""
+    if metric == "kendall":
+        return _rs.distance_matrix(_clouds(clouds), group, kind)
+    if kind != "riemannian":
+        raise SphereshapeError(f"kind={kind!r} is a Kendall distance; metric={metric!r} has one distance")
+    f = None if faces is None else _faces(faces, "faces")
+    return _rs.metric_distance_matrix(_clouds(clouds), f, metric, group, _coefficients(coefficients))
+
+
+def srnf(V: ArrayLike, F: ArrayLike) -> np.ndarray:
+    """The square-root normal field (Jermyn, Kurtek, Klassen & Srivastava, ECCV 2012) of the
+    surface ``(V, F)``: per face ``q_f = n_f/√|n_f|`` with ``n_f = ½ (v_j − v_i) × (v_k − v_i)``
+    (``0`` for a face of zero area), a ``#F by 3`` array; ``Σ|q_f|²`` is the area."""
+    return _rs.srnf(_points(V, "V"), _faces(F, "F"))
+
+
+def srnf_distance(A: ArrayLike, B: ArrayLike, F: ArrayLike, group: str = "so3") -> float:
+    """The SRNF distance ``min_R ‖q_A − R q_B‖`` of two shapes on the faces ``F`` (``#V by 3``
+    each), both scaled to unit area first, ``R`` in SO(3) (default) or O(3): in ``[0, 2]``
+    (docs/elastic.md)."""
+    return _rs.srnf_distance(_points(A, "A"), _points(B, "B"), _faces(F, "F"), group)
+
+
+def h2_norm2(q: ArrayLike, h: ArrayLike, F: ArrayLike, coefficients: Coefficients = "stretch") -> float:
+    """``G_q(h, h)``, the squared H² norm of the vertex velocities ``h`` (``#V by 3``) at the
+    shape ``q`` (``#V by 3``) on the faces ``F``: ``a0 Σ m_v|h_v|² + Σ_f a_f (a1|A_m|² +
+    b1|A_+|² + c1|A_⊥|² + d1|A_0|²) + a2 Σ_v |(Lh)_v|²/m_v`` (Su, Bauer, Preston, Laga &
+    Klassen, JMIV 2020; Hartman et al., IJCV 2023; docs/elastic.md). ``coefficients``: a
+    preset (``stretch``, ``second-order``, ``bend``, ``first-order``, ``h1``) or six numbers
+    ``(a0, a1, b1, c1, d1, a2)``."""
+    return _rs.h2_norm2(_points(q, "q"), _points(h, "h"), _faces(F, "F"), _coefficients(coefficients))
+
+
+def path_energy(path: ArrayLike, F: ArrayLike, coefficients: Coefficients = "stretch") -> float:
+    """The discrete path energy ``(T − 1) Σ_i G_{(q_i+q_{i+1})/2}(q_{i+1} − q_i)`` of a
+    ``T by #V by 3`` path of shapes on the faces ``F`` (``+inf`` when a face collapses)."""
+    return _rs.path_energy(_path(path), _faces(F, "F"), _coefficients(coefficients))
+
+
+def path_energy_gradient(
+    path: ArrayLike, F: ArrayLike, coefficients: Coefficients = "stretch"
+) -> Tuple[float, np.ndarray]:
+    """``(E, ∇E)``: :func:`path_energy` and its exact gradient with respect to every shape of
+    the path (``T by #V by 3``, endpoints included)."""
+    return _rs.path_energy_gradient(_path(path), _faces(F, "F"), _coefficients(coefficients))
+
+
+def h2_geodesic(
+    X: ArrayLike,
+    Y: ArrayLike,
+    F: ArrayLike,
+    frames: int = 9,
+    group: str = "o3",
+    coefficients: Coefficients = "stretch",
+    tolerance: float = 1e-7,
+    max_iterations: int = 5000,
+) -> Tuple[np.ndarray, Dict[str, Any]]:
+    """The H² geodesic between two shapes on the faces ``F`` by path straightening: both
+    centred at unit area, Y turned onto X (``group``), the straight line refined coarse to fine
+    in time (3, 5, 9, ... shapes) by preconditioned L-BFGS until the energy falls by less than
+    ``tolerance`` relative over 10 iterations. Returns ``(path, stats)``: the ``frames by #V by
+    3`` path and the stats of ``sphereshape geodesic --metric h2`` (``energy``, ``distance`` =
+    √E, ``linear_energy``, ``step_energies``, ``stages``, ``history``, ``converged``,
+    ``rotation``, ``min_face_area``, ...)."""
+    p, st = _rs.h2_geodesic(
+        _points(X, "X"), _points(Y, "Y"), _faces(F, "F"), int(frames), group,
+        _coefficients(coefficients), float(tolerance), int(max_iterations),
+    )
+    return p, json.loads(st)
 
 
 def permanova(
@@ -444,6 +553,10 @@ def mean(
     method: str = "karcher",
     tol: float = _UNSET,
     max_iter: int = _UNSET,
+    metric: str = "kendall",
+    faces: Optional[ArrayLike] = None,
+    coefficients: Coefficients = "stretch",
+    frames: int = 9,
 ) -> Tuple[np.ndarray, Dict[str, Any]]:
     """The Fréchet (Karcher) mean shape (``method="karcher"``: minimizes Σρᵢ², Mio, Bowers et
     al., eq. 21) or the full Procrustes mean (``"procrustes"``: minimizes Σ sin²ρᵢ).
@@ -453,7 +566,21 @@ def mean(
     again), ``iterations``, ``gradient_norm`` (the tangent-mean norm at the end, ≤ ``tol``,
     default 1e-12), ``distances`` (each shape's ρ to the mean), ``max_distance``, ``status``,
     ``time_s``, ...
+
+    With ``metric="h2"`` (``faces`` needed): the inductive H² mean along geodesics of
+    ``frames`` shapes (docs/elastic.md), near unit area in the first member's frame, with the
+    stats ``step_energies``, ``distances`` (each member's H² distance to the mean),
+    ``frechet`` (their sum of squares), ``converged``, ``iterations``.
     """
+    if metric == "h2":
+        if faces is None:
+            raise SphereshapeError("metric='h2' needs faces (#F by 3)")
+        m, stats = _rs.h2_mean(_clouds(clouds), _faces(faces, "faces"), int(frames), group, _coefficients(coefficients))
+        st = json.loads(stats)
+        st["mean"] = m
+        return m, st
+    if metric != "kendall":
+        raise SphereshapeError(f"metric={metric!r}: the mean is computed under 'kendall' or 'h2'")
     o = _opts({"tol": tol, "max_iter": max_iter})
     m, stats = _rs.mean(_clouds(clouds), group, method, o)
     st = json.loads(stats)
@@ -461,11 +588,31 @@ def mean(
     return m, st
 
 
-def geodesic(X: ArrayLike, Y: ArrayLike, t: Union[float, Sequence[float]], group: str = "o3") -> np.ndarray:
+def geodesic(
+    X: ArrayLike,
+    Y: ArrayLike,
+    t: Union[float, Sequence[float], None] = None,
+    group: str = "o3",
+    metric: str = "kendall",
+    faces: Optional[ArrayLike] = None,
+    coefficients: Coefficients = "stretch",
+    frames: int = 9,
+) -> np.ndarray:
     """Points of the shape-space geodesic Λ(t) = cos(ρt) P + sin(ρt) (Q̂ − cP)/‖Q̂ − cP‖ from
     X's pre-shape P (t = 0) to Y's optimally aligned pre-shape Q̂ (t = 1) (Mio, Bowers et al.,
     eq. 20). A scalar ``t`` gives one ``#points by 3`` pre-shape, a sequence a
-    ``len(t) by #points by 3`` array."""
+    ``len(t) by #points by 3`` array.
+
+    With ``metric="h2"`` (``faces`` needed, ``t`` left out): the ``frames by #V by 3`` H² path
+    of :func:`h2_geodesic` (its stats come from :func:`h2_geodesic` itself)."""
+    if metric == "h2":
+        if faces is None or t is not None:
+            raise SphereshapeError("metric='h2' needs faces and takes frames=T, not t")
+        return h2_geodesic(X, Y, faces, frames=frames, group=group, coefficients=coefficients)[0]
+    if metric != "kendall":
+        raise SphereshapeError(f"metric={metric!r}: geodesics are computed under 'kendall' or 'h2'")
+    if t is None:
+        raise SphereshapeError("metric='kendall' needs t (a time or a sequence of times)")
     scalar = np.ndim(t) == 0
     ts = [float(x) for x in np.atleast_1d(np.asarray(t, dtype=np.float64))]
     frames, _rho = _rs.geodesic(_points(X, "X"), _points(Y, "Y"), ts, group)
@@ -721,7 +868,8 @@ def study(
     first rigid pass), ``groups`` (default: each input folder is a group; a dict
     ``{name: group}`` or the path of a ``name,group`` CSV file), ``permanova`` (a dict:
     ``permutations`` 9999, ``seed`` 0), ``group`` ("o3"), ``jobs`` (0), ``pca_modes`` (3),
-    ``geodesic_frames`` (5),
+    ``geodesic_frames`` (5), ``metric`` ("kendall"; "srnf" or "h2" for the distance matrix,
+    in-process only),
     ``quality`` (True), ``param`` and ``align`` (dicts of those stages' options), ``register``
     (the aligned members registered groupwise before they are remeshed: ``True``, the default,
     with :func:`register_group`'s default options; a dict of its options, ``{}`` the same as
@@ -741,6 +889,8 @@ def study(
     outs = str(out)
     if client is None:
         return json.loads(_rs.study(ins, outs, o))
+    if options.get("metric", "kendall") != "kendall":
+        raise SphereshapeError("a study on a Dask client computes Kendall distances only; leave out client for metric='srnf' or 'h2'")
     from . import distributed
 
     paths = _rs.expand_inputs(ins)

@@ -37,6 +37,12 @@ __all__ = [
     "mean",
     "geodesic",
     "pca",
+    "srnf",
+    "srnf_distance",
+    "h2_norm2",
+    "path_energy",
+    "path_energy_gradient",
+    "h2_geodesic",
     "chain",
     "ablate",
     "load_shapes",
@@ -55,6 +61,7 @@ _I64 = npt.NDArray[np.int64]
 _U8 = npt.NDArray[np.uint8]
 ArrayLike = npt.ArrayLike
 Mesh = Tuple[_F64, _I64]
+Coefficients = Union[str, Sequence[float]]
 _PathLike = Union[str, os.PathLike[str]]
 _Stats = Dict[str, Any]
 
@@ -111,7 +118,31 @@ def register_group(
     **pairwise: Any,
 ) -> Dict[str, Any]: ...
 def distance(X: ArrayLike, Y: ArrayLike, group: str = "o3", kind: str = "riemannian") -> float: ...
-def distance_matrix(clouds: Sequence[ArrayLike], group: str = "o3", kind: str = "riemannian") -> _F64: ...
+def distance_matrix(
+    clouds: Sequence[ArrayLike],
+    group: str = "o3",
+    kind: str = "riemannian",
+    metric: str = "kendall",
+    faces: Optional[ArrayLike] = None,
+    coefficients: Coefficients = "stretch",
+) -> _F64: ...
+def srnf(V: ArrayLike, F: ArrayLike) -> _F64: ...
+def srnf_distance(A: ArrayLike, B: ArrayLike, F: ArrayLike, group: str = "so3") -> float: ...
+def h2_norm2(q: ArrayLike, h: ArrayLike, F: ArrayLike, coefficients: Coefficients = "stretch") -> float: ...
+def path_energy(path: ArrayLike, F: ArrayLike, coefficients: Coefficients = "stretch") -> float: ...
+def path_energy_gradient(
+    path: ArrayLike, F: ArrayLike, coefficients: Coefficients = "stretch"
+) -> Tuple[float, _F64]: ...
+def h2_geodesic(
+    X: ArrayLike,
+    Y: ArrayLike,
+    F: ArrayLike,
+    frames: int = 9,
+    group: str = "o3",
+    coefficients: Coefficients = "stretch",
+    tolerance: float = 1e-7,
+    max_iterations: int = 5000,
+) -> Tuple[_F64, _Stats]: ...
 def permanova(
     distances: ArrayLike, groups: Sequence[str], permutations: int = ..., seed: int = ...
 ) -> Dict[str, Any]: ...
@@ -130,8 +161,21 @@ def mean(
     method: str = "karcher",
     tol: float = ...,
     max_iter: int = ...,
+    metric: str = "kendall",
+    faces: Optional[ArrayLike] = None,
+    coefficients: Coefficients = "stretch",
+    frames: int = 9,
 ) -> Tuple[_F64, _Stats]: ...
-def geodesic(X: ArrayLike, Y: ArrayLike, t: Union[float, Sequence[float]], group: str = "o3") -> _F64: ...
+def geodesic(
+    X: ArrayLike,
+    Y: ArrayLike,
+    t: Union[float, Sequence[float], None] = None,
+    group: str = "o3",
+    metric: str = "kendall",
+    faces: Optional[ArrayLike] = None,
+    coefficients: Coefficients = "stretch",
+    frames: int = 9,
+) -> _F64: ...
 def pca(clouds: Sequence[ArrayLike], group: str = "o3") -> _Stats: ...
 def chain(
     meshes: Sequence[Tuple[ArrayLike, ArrayLike]],

@@ -29,6 +29,14 @@ __all__ = [
     "mean",
     "geodesic",
     "pca",
+    "srnf",
+    "srnf_distance",
+    "h2_norm2",
+    "path_energy",
+    "path_energy_gradient",
+    "h2_geodesic",
+    "h2_mean",
+    "metric_distance_matrix",
     "render",
     "write_png",
     "bar_chart",
@@ -82,6 +90,27 @@ def nearest_neighbour(distances: _F64, groups: Sequence[str]) -> str: ...
 def mean(clouds: Sequence[_F64], group: str = "o3", method: str = "karcher", options: str = "{}") -> Tuple[_F64, str]: ...
 def geodesic(x: _F64, y: _F64, ts: Sequence[float], group: str = "o3") -> Tuple[_F64, float]: ...
 def pca(clouds: Sequence[_F64], group: str = "o3") -> Tuple[_F64, _F64, str]: ...
+def srnf(v: _F64, f: _I64) -> _F64: ...
+def srnf_distance(a: _F64, b: _F64, f: _I64, group: str = "so3") -> float: ...
+def h2_norm2(q: _F64, h: _F64, f: _I64, coefficients: str = "stretch") -> float: ...
+def path_energy(path: _F64, f: _I64, coefficients: str = "stretch") -> float: ...
+def path_energy_gradient(path: _F64, f: _I64, coefficients: str = "stretch") -> Tuple[float, _F64]: ...
+def h2_geodesic(
+    x: _F64,
+    y: _F64,
+    f: _I64,
+    frames: int = 9,
+    group: str = "o3",
+    coefficients: str = "stretch",
+    tolerance: float = 1e-7,
+    max_iterations: int = 5000,
+) -> Tuple[_F64, str]: ...
+def h2_mean(
+    clouds: Sequence[_F64], f: _I64, frames: int = 9, group: str = "o3", coefficients: str = "stretch"
+) -> Tuple[_F64, str]: ...
+def metric_distance_matrix(
+    clouds: Sequence[_F64], f: Optional[_I64], metric: str, group: str = "o3", coefficients: str = "stretch"
+) -> _F64: ...
 def render(
     panels: Sequence[Tuple[_F64, _I64, Optional[_F64], Optional[str], Optional[bool]]],
     options: str,

@@ -10,7 +10,7 @@
 //! or the built-in `OSError` subclass of the operating system's error.
 
 use numpy::ndarray::{Array2, Array3, ArrayView2};
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::{
     PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyValueError,
 };
@@ -592,6 +592,218 @@ fn geodesic<'py>(
     Ok((clouds_array(py, &frames), rho))
 }
 
+/// The coefficients from a preset name or "a0,a1,b1,c1,d1,a2".
+fn coefficients(c: &str) -> R<sphereshape::elastic::Coefficients> {
+    sphereshape::elastic::Coefficients::parse(c).map_err(value)
+}
+
+/// A `T by #V by 3` path as `T·#V` positions.
+fn path_of(p: &PyReadonlyArray3<'_, f64>) -> R<(Vec<[f64; 3]>, usize)> {
+    let a = p.as_array();
+    let (t, n, d) = a.dim();
+    if d != 3 || t < 2 || n == 0 {
+        return Err(Failure::Value(format!(
+            "path must be T by #V by 3 with T >= 2, got shape ({t}, {n}, {d})"
+        )));
+    }
+    let mut out = Vec::with_capacity(t * n);
+    for i in 0..t {
+        for v in 0..n {
+            out.push([a[[i, v, 0]], a[[i, v, 1]], a[[i, v, 2]]]);
+        }
+    }
+    Ok((out, n))
+}
+
+#[pyfunction]
+fn srnf<'py>(
+    py: Python<'py>,
+    v: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let q = points(&v.as_array(), "V")?;
+    let t = faces(&f.as_array(), "F")?;
+    sphereshape::elastic::check_shape(&q, &t, 0)
+        .or_else(|e| match e {
+            sphereshape::elastic::ElasticError::ZeroArea { .. } => Ok(()),
+            e => Err(e),
+        })
+        .map_err(value)?;
+    let field = detached(py, || Ok(sphereshape::elastic::srnf_field(&q, &t)))?;
+    Ok(points_array(py, &field))
+}
+
+#[pyfunction]
+#[pyo3(signature = (a, b, f, group="so3"))]
+fn srnf_distance(
+    py: Python<'_>,
+    a: PyReadonlyArray2<'_, f64>,
+    b: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    group: &str,
+) -> PyResult<f64> {
+    let g = parse(group)?;
+    let (a, b) = (points(&a.as_array(), "A")?, points(&b.as_array(), "B")?);
+    let t = faces(&f.as_array(), "F")?;
+    detached(py, || {
+        Ok(sphereshape::elastic::srnf_distance(&a, &b, &t, g)
+            .map_err(value)?
+            .distance)
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (q, h, f, coefficients="stretch"))]
+fn h2_norm2(
+    py: Python<'_>,
+    q: PyReadonlyArray2<'_, f64>,
+    h: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    coefficients: &str,
+) -> PyResult<f64> {
+    let c = self::coefficients(coefficients)?;
+    let (q, h) = (points(&q.as_array(), "q")?, points(&h.as_array(), "h")?);
+    let t = faces(&f.as_array(), "F")?;
+    if q.len() != h.len() {
+        return Err(Failure::Value(format!("h has {} rows, q has {}", h.len(), q.len())).into());
+    }
+    sphereshape::elastic::check_shape(&q, &t, 0).map_err(value)?;
+    sphereshape::elastic::check_shape(&h, &[], 1)
+        .or_else(|e| match e {
+            sphereshape::elastic::ElasticError::NoFaces => Ok(()),
+            e => Err(e),
+        })
+        .map_err(value)?;
+    detached(py, || Ok(sphereshape::elastic::h2_norm2(&q, &h, &t, &c)))
+}
+
+#[pyfunction]
+#[pyo3(signature = (path, f, coefficients="stretch"))]
+fn path_energy(
+    py: Python<'_>,
+    path: PyReadonlyArray3<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    coefficients: &str,
+) -> PyResult<f64> {
+    let c = self::coefficients(coefficients)?;
+    let (p, n) = path_of(&path)?;
+    let t = faces(&f.as_array(), "F")?;
+    sphereshape::elastic::check_path(&p, n, &t).map_err(value)?;
+    detached(py, || {
+        Ok(sphereshape::elastic::path_energy(&p, n, &t, &c, None, None))
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (path, f, coefficients="stretch"))]
+fn path_energy_gradient<'py>(
+    py: Python<'py>,
+    path: PyReadonlyArray3<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    coefficients: &str,
+) -> PyResult<(f64, Bound<'py, PyArray3<f64>>)> {
+    let c = self::coefficients(coefficients)?;
+    let (p, n) = path_of(&path)?;
+    let t = faces(&f.as_array(), "F")?;
+    sphereshape::elastic::check_path(&p, n, &t).map_err(value)?;
+    let (e, g) = detached(py, || {
+        let mut g = vec![[0.0; 3]; p.len()];
+        let e = sphereshape::elastic::path_energy(&p, n, &t, &c, Some(&mut g), None);
+        Ok((e, g))
+    })?;
+    let frames: Vec<Vec<[f64; 3]>> = g.chunks(n).map(|c| c.to_vec()).collect();
+    Ok((e, clouds_array(py, &frames)))
+}
+
+#[pyfunction]
+#[pyo3(signature = (x, y, f, frames=9, group="o3", coefficients="stretch", tolerance=1e-7, max_iterations=5000))]
+#[allow(clippy::too_many_arguments)]
+fn h2_geodesic<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'_, f64>,
+    y: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    frames: usize,
+    group: &str,
+    coefficients: &str,
+    tolerance: f64,
+    max_iterations: usize,
+) -> PyResult<(Bound<'py, PyArray3<f64>>, String)> {
+    let o = sphereshape::elastic::GeodesicOptions {
+        coefficients: self::coefficients(coefficients)?,
+        frames,
+        group: parse(group)?,
+        tolerance,
+        max_iterations,
+        ..Default::default()
+    };
+    let (x, y) = (points(&x.as_array(), "X")?, points(&y.as_array(), "Y")?);
+    let t = faces(&f.as_array(), "F")?;
+    let (fr, stats) = detached(py, || {
+        let g = sphereshape::elastic::h2_geodesic(&x, &y, &t, &o).map_err(value)?;
+        let stats = to_json(&g)?;
+        Ok((g.frames, stats))
+    })?;
+    Ok((clouds_array(py, &fr), stats))
+}
+
+#[pyfunction]
+#[pyo3(signature = (clouds, f, frames=9, group="o3", coefficients="stretch"))]
+fn h2_mean<'py>(
+    py: Python<'py>,
+    clouds: Vec<PyReadonlyArray2<'_, f64>>,
+    f: PyReadonlyArray2<'_, i64>,
+    frames: usize,
+    group: &str,
+    coefficients: &str,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
+    let o = sphereshape::elastic::MeanOptions {
+        geodesic: sphereshape::elastic::GeodesicOptions {
+            coefficients: self::coefficients(coefficients)?,
+            frames,
+            group: parse(group)?,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let c = cloud_list(clouds)?;
+    let t = faces(&f.as_array(), "F")?;
+    let (mu, stats) = detached(py, || {
+        let m = sphereshape::elastic::h2_mean(&c, &t, &o).map_err(value)?;
+        let stats = to_json(&m)?;
+        Ok((m.mean, stats))
+    })?;
+    Ok((points_array(py, &mu), stats))
+}
+
+#[pyfunction]
+#[pyo3(signature = (clouds, f, metric, group="o3", coefficients="stretch"))]
+fn metric_distance_matrix<'py>(
+    py: Python<'py>,
+    clouds: Vec<PyReadonlyArray2<'_, f64>>,
+    f: Option<PyReadonlyArray2<'_, i64>>,
+    metric: &str,
+    group: &str,
+    coefficients: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let m: sphereshape::elastic::Metric = parse(metric)?;
+    let g = parse(group)?;
+    let o = sphereshape::elastic::GeodesicOptions {
+        coefficients: self::coefficients(coefficients)?,
+        ..Default::default()
+    };
+    let c = cloud_list(clouds)?;
+    let t = match &f {
+        Some(f) => Some(faces(&f.as_array(), "F")?),
+        None => None,
+    };
+    let d = detached(py, || {
+        sphereshape::elastic::distance_matrix(&c, t.as_deref(), m, g, &o).map_err(value)
+    })?;
+    let n = d.len();
+    Ok(Array2::from_shape_fn((n, n), |(i, j)| d[i][j]).into_pyarray(py))
+}
+
 type PcaOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>, String);
 
 #[pyfunction]
@@ -915,6 +1127,14 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mean, m)?)?;
     m.add_function(wrap_pyfunction!(geodesic, m)?)?;
     m.add_function(wrap_pyfunction!(pca, m)?)?;
+    m.add_function(wrap_pyfunction!(srnf, m)?)?;
+    m.add_function(wrap_pyfunction!(srnf_distance, m)?)?;
+    m.add_function(wrap_pyfunction!(h2_norm2, m)?)?;
+    m.add_function(wrap_pyfunction!(path_energy, m)?)?;
+    m.add_function(wrap_pyfunction!(path_energy_gradient, m)?)?;
+    m.add_function(wrap_pyfunction!(h2_geodesic, m)?)?;
+    m.add_function(wrap_pyfunction!(h2_mean, m)?)?;
+    m.add_function(wrap_pyfunction!(metric_distance_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(pictures::render, m)?)?;
     m.add_function(wrap_pyfunction!(pictures::write_png, m)?)?;
     m.add_function(wrap_pyfunction!(pictures::bar_chart, m)?)?;

@@ -1,4 +1,5 @@
-//! `sphereshape distance INPUTS... [--group o3|so3] [--kind riemannian|full|partial] -o D.csv [--json D.json]`.
+//! `sphereshape distance INPUTS... [--metric kendall|srnf|h2] [--group o3|so3]
+//! [--kind riemannian|full|partial] -o D.csv [--json D.json]`.
 
 use super::shapes::{load, ShapeArgs};
 use anyhow::Result;
@@ -31,14 +32,20 @@ pub struct Args {
     json: Option<PathBuf>,
     #[command(flatten)]
     shape: ShapeArgs,
+    #[command(flatten)]
+    metric: super::shapes::MetricArgs,
 }
 
 #[derive(Serialize)]
 struct Json<'a> {
     inputs: &'a [String],
     matrix: &'a [Vec<f64>],
+    metric: sphereshape::elastic::Metric,
     group: Group,
-    kind: Kind,
+    /// Kendall's distance kind (null for srnf and h2).
+    kind: Option<Kind>,
+    /// The H² coefficients (null but for h2).
+    coefficients: Option<sphereshape::elastic::Coefficients>,
     time_s: f64,
 }
 
@@ -55,7 +62,28 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path = super::check_outputs(&a.out, "csv", a.json.clone())?;
     let set = load(&a.inputs, &a.shape, progress)?;
     let t = std::time::Instant::now();
-    let m = pairwise_distances(&set.clouds, a.shape.group, a.kind)?;
+    use sphereshape::elastic::Metric;
+    let metric = a.metric.metric;
+    if metric != Metric::Kendall && a.kind != Kind::Riemannian {
+        anyhow::bail!("--kind is a Kendall distance; --metric {metric} has one distance");
+    }
+    let geo = a.metric.geodesic_options()?;
+    let m = match metric {
+        Metric::Kendall => pairwise_distances(&set.clouds, a.shape.group, a.kind)?,
+        _ => {
+            let faces = set.faces.as_deref().ok_or_else(|| {
+                anyhow::anyhow!("--metric {metric} needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
+            })?;
+            sphereshape::elastic::distance_matrix_with_progress(
+                &set.clouds,
+                Some(faces),
+                metric,
+                a.shape.group,
+                &geo,
+                progress,
+            )?
+        }
+    };
     let time_s = t.elapsed().as_secs_f64();
     write_atomic(&a.out, |w| {
         let header: Vec<String> = set.names.iter().map(|n| csv_field(n)).collect();
@@ -69,18 +97,25 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let j = Json {
         inputs: &set.names,
         matrix: &m,
+        metric,
         group: a.shape.group,
-        kind: a.kind,
+        kind: (metric == Metric::Kendall).then_some(a.kind),
+        coefficients: (metric == Metric::H2).then_some(geo.coefficients),
         time_s,
     };
     super::write_json(&stats_path, &j)?;
     println!(
-        "{} shapes, {} pairs in {:.4} s ({}, {}) -> {}",
+        "{} shapes, {} pairs in {:.4} s ({}, {}, {}) -> {}",
         m.len(),
         m.len() * (m.len() - 1) / 2,
         time_s,
+        metric,
         a.shape.group,
-        a.kind,
+        if metric == Metric::Kendall {
+            a.kind.to_string()
+        } else {
+            "one distance".into()
+        },
         a.out.display()
     );
     Ok(ExitCode::SUCCESS)

@@ -1,11 +1,14 @@
-//! `sphereshape geodesic A B --frames N -o DIR [--texture T] [--view AZ,EL] [--size WxH]`:
-//! frames along the shape-space geodesic Λ(t), as meshes, pre-shapes and one PNG strip.
+//! `sphereshape geodesic A B --frames N -o DIR [--metric kendall|h2] [--coefficients C]
+//! [--texture T] [--view AZ,EL] [--size WxH]`: frames along the geodesic, Kendall's Λ(t) or the
+//! H² path of least energy, as meshes, arrays and one PNG strip.
 
 use super::shapes::{load, require_k, write_picture, write_preshape_mesh, PictureArgs, ShapeArgs};
 use anyhow::{Context, Result};
 use serde::Serialize;
+use sphereshape::elastic::{h2_geodesic_with_progress, GeodesicOptions, H2Geodesic, Metric};
 use sphereshape::io::write_npy_positions;
 use sphereshape::kendall::geodesic;
+use sphereshape::mesh::Mesh;
 use sphereshape::procrustes::Group;
 use sphereshape::render::{Panel, PanelStats};
 use sphereshape::texture::{textured_mesh, write_textured, Texture, TexturedMesh};
@@ -24,6 +27,8 @@ pub struct Args {
     frames: usize,
     #[command(flatten)]
     shape: ShapeArgs,
+    #[command(flatten)]
+    metric: super::shapes::MetricArgs,
     /// Texture the frames (checkerboard, latlong, octants, or an equirectangular PNG) through the
     /// icosphere K's own sphere points: vertex v of every frame gets the UV of K's point v, so
     /// the texture follows the correspondence. Needs shapes remeshed over K (K's vertex count
@@ -36,8 +41,9 @@ pub struct Args {
     resolution: (u32, u32),
     #[command(flatten)]
     picture: PictureArgs,
-    /// Output folder: frame_KKK.obj (scaled to the inputs' mean size), frame_KKK.npy (pre-shapes),
-    /// strip.png (one panel per frame, left to right, one scale, one view), stats.json.
+    /// Output folder: frame_KKK.obj (scaled to the inputs' mean size), frame_KKK.npy (Kendall:
+    /// pre-shapes; h2: the path's shapes at unit area), strip.png (one panel per frame, left to
+    /// right, one scale, one view), stats.json.
     #[arg(short = 'o', long)]
     out: PathBuf,
     /// Stats JSON path (default: OUT/stats.json).
@@ -59,8 +65,14 @@ struct Strip {
 struct Json {
     a: String,
     b: String,
+    metric: Metric,
     group: Group,
-    rho: f64,
+    /// Kendall: the Riemannian distance ρ (null for h2).
+    rho: Option<f64>,
+    /// The geodesic distance under the metric (ρ for Kendall, √E for H²).
+    distance: f64,
+    /// H²: the path energy, its history, stages and per-step energies (null for kendall).
+    h2: Option<H2Geodesic>,
     frames: Vec<(f64, String)>,
     #[serde(skip_serializing_if = "Option::is_none")]
     k_level: Option<u32>,
@@ -87,9 +99,49 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         None => None,
     };
     let t = std::time::Instant::now();
-    let g = geodesic(&set.clouds[0], &set.clouds[1], a.shape.group)?;
-    let frames = g.frames(a.frames);
+    let (frames, rho, h2) = match a.metric.metric {
+        Metric::Kendall => {
+            let g = geodesic(&set.clouds[0], &set.clouds[1], a.shape.group)?;
+            (g.frames(a.frames), Some(g.rho), None)
+        }
+        Metric::H2 => {
+            let faces = set.faces.as_deref().ok_or_else(|| {
+                anyhow::anyhow!("--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
+            })?;
+            let o = GeodesicOptions {
+                frames: a.frames,
+                group: a.shape.group,
+                ..a.metric.geodesic_options()?
+            };
+            let g = h2_geodesic_with_progress(&set.clouds[0], &set.clouds[1], faces, &o, progress)?;
+            (g.frames.clone(), None, Some(g))
+        }
+        Metric::Srnf => anyhow::bail!(
+            "--metric srnf has no geodesic here (the SRNF map is not invertible): use --metric kendall or --metric h2"
+        ),
+    };
     let time_s = t.elapsed().as_secs_f64();
+    // H² frames are at unit area: shown and written at the inputs' mean √area.
+    let h2_scale = match (&h2, &set.faces) {
+        (Some(_), Some(f)) => {
+            let s: f64 = set
+                .clouds
+                .iter()
+                .map(|c| sphereshape::elastic::geodesic::area(c, f).sqrt())
+                .sum();
+            Some(s / set.clouds.len() as f64)
+        }
+        _ => None,
+    };
+    let mesh_of = |f: &[[f64; 3]]| -> Option<Result<Mesh>> {
+        match (h2_scale, &set.faces) {
+            (Some(s), Some(faces)) => Some(
+                Mesh::new(f.iter().map(|p| p.map(|x| x * s)).collect(), faces.clone())
+                    .map_err(anyhow::Error::from),
+            ),
+            _ => set.mesh_of(f).map(|r| r.map_err(anyhow::Error::from)),
+        }
+    };
     // The UVs depend on K only: computed once and shared by every frame.
     let uv = match &k {
         Some((_, km)) => Some(textured_mesh(km, km.positions())?.0.into_parts()),
@@ -106,11 +158,16 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         let p = a.out.join(format!("frame_{i:03}.obj"));
         match (&uv, &texture, &image, &set.faces) {
             (Some((_, uvs, uv_faces)), Some(tex), Some(img), Some(_)) => {
-                let mesh = set.mesh_of(f).context("faces")??;
+                let mesh = mesh_of(f).context("faces")??;
                 let tm = TexturedMesh::new(mesh, uvs.clone(), uv_faces.clone())?;
                 write_textured(&p, &tm, img, false)
                     .with_context(|| format!("writing {}", p.display()))?;
                 panels.push(Panel::textured(tm, tex.clone()));
+            }
+            _ if h2_scale.is_some() => {
+                let mesh = mesh_of(f).context("faces")??;
+                sphereshape::io::write_mesh(&p, &mesh)?;
+                panels.push(Panel::new(mesh));
             }
             _ => {
                 write_preshape_mesh(&p, f, &set)?;
@@ -136,8 +193,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let j = Json {
         a: a.a.display().to_string(),
         b: a.b.display().to_string(),
+        metric: a.metric.metric,
         group: a.shape.group,
-        rho: g.rho,
+        rho,
+        distance: rho.or(h2.as_ref().map(|g| g.distance)).unwrap_or(f64::NAN),
+        h2,
         frames: listed,
         k_level: k.as_ref().map(|(l, _)| *l),
         texture: a.texture.clone(),
@@ -145,9 +205,22 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         time_s,
     };
     super::write_json(&stats_path, &j)?;
+    let length = match &j.h2 {
+        Some(g) => format!(
+            "H² geodesic of length {:.6} (energy {:.6e}, {} iterations, {})",
+            g.distance,
+            g.energy,
+            g.stages.iter().map(|s| s.iterations).sum::<usize>(),
+            if g.converged {
+                "converged"
+            } else {
+                "not converged"
+            }
+        ),
+        None => format!("geodesic of length ρ = {:.6}", j.distance),
+    };
     println!(
-        "geodesic of length ρ = {:.6} ({}), {} frames in {:.4} s{} -> {} (strip {}x{})",
-        g.rho,
+        "{length} ({}), {} frames in {:.4} s{} -> {} (strip {}x{})",
         a.shape.group,
         a.frames,
         time_s,

@@ -35,6 +35,11 @@ pub struct Args {
     tol: f64,
     #[command(flatten)]
     shape: ShapeArgs,
+    #[command(flatten)]
+    metric: super::shapes::MetricArgs,
+    /// H² (`--metric h2`): shapes on each geodesic of the inductive mean.
+    #[arg(long, default_value_t = 9)]
+    frames: usize,
     /// Also write a PNG: the inputs (each optimally aligned onto the mean, in input order), then
     /// the mean in a warmer colour, one row, one scale, one view (`--view`, `--up`, `--size`).
     #[arg(long)]
@@ -52,6 +57,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         super::check_out(p, "png")?;
     }
     let set = load(&a.inputs, &a.shape, progress)?;
+    match a.metric.metric {
+        sphereshape::elastic::Metric::Kendall => {}
+        sphereshape::elastic::Metric::H2 => return h2_mean(&a, &set, &stats_path, progress),
+        m => bail!("--metric {m}: the mean is computed under --metric kendall or --metric h2"),
+    }
     if set.faces.is_none() && a.png.is_some() {
         bail!("--png: the inputs have no faces (all .npy); give --template MESH");
     }
@@ -86,6 +96,90 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         iterations,
         gradient_norm,
         max_distance,
+        time_s,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `mean --metric h2`: the inductive H² mean, written at the inputs' mean √area.
+fn h2_mean(
+    a: &Args,
+    set: &ShapeSet,
+    stats_path: &std::path::Path,
+    progress: &super::CliProgress,
+) -> Result<ExitCode> {
+    use sphereshape::elastic::{geodesic::area, h2_mean_with_progress, GeodesicOptions};
+    let faces = set.faces.as_deref().ok_or_else(|| {
+        anyhow::anyhow!(
+            "--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds"
+        )
+    })?;
+    let o = sphereshape::elastic::MeanOptions {
+        geodesic: GeodesicOptions {
+            frames: a.frames,
+            group: a.shape.group,
+            ..a.metric.geodesic_options()?
+        },
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let m = h2_mean_with_progress(&set.clouds, faces, &o, progress)?;
+    let time_s = t.elapsed().as_secs_f64();
+    let scale = set
+        .clouds
+        .iter()
+        .map(|c| area(c, faces).sqrt())
+        .sum::<f64>()
+        / set.clouds.len() as f64;
+    let mesh = sphereshape::mesh::Mesh::new(
+        m.mean.iter().map(|p| p.map(|x| x * scale)).collect(),
+        faces.to_vec(),
+    )?;
+    if a.out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    {
+        write_npy_positions(&a.out, &m.mean)?;
+    } else {
+        sphereshape::io::write_mesh(&a.out, &mesh)?;
+    }
+    if let Some(p) = &a.npy {
+        write_npy_positions(p, &m.mean)?;
+    }
+    if let Some(p) = &a.png {
+        let panels: Vec<Panel> = vec![Panel::new(mesh.clone())];
+        super::shapes::write_picture(p, &panels, 1, &a.picture)?;
+    }
+    #[derive(serde::Serialize)]
+    struct Json<'a> {
+        metric: sphereshape::elastic::Metric,
+        inputs: &'a [String],
+        coefficients: sphereshape::elastic::Coefficients,
+        #[serde(flatten)]
+        mean: &'a sphereshape::elastic::H2Mean,
+        time_s: f64,
+    }
+    super::write_json(
+        stats_path,
+        &Json {
+            metric: sphereshape::elastic::Metric::H2,
+            inputs: &set.names,
+            coefficients: o.geodesic.coefficients,
+            mean: &m,
+            time_s,
+        },
+    )?;
+    println!(
+        "H² inductive mean of {} shapes: Fréchet function {}, {} iterations{}, {:.2} s -> {}",
+        set.clouds.len(),
+        m.frechet.map_or("-".into(), |f| format!("{f:.6e}")),
+        m.iterations,
+        if m.converged {
+            ""
+        } else {
+            " (a geodesic did not converge)"
+        },
         time_s,
         a.out.display()
     );

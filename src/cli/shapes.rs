@@ -41,6 +41,41 @@ pub struct ShapeArgs {
     pub register: bool,
 }
 
+/// The shape metric and the H² options shared by `geodesic`, `distance`, `mean` and `study`.
+#[derive(clap::Args, Clone)]
+pub struct MetricArgs {
+    /// Shape metric: kendall (Kendall's shape space of the point clouds), srnf (square-root
+    /// normal fields, distances only) or h2 (the second-order Sobolev elastic metric; needs
+    /// the shapes' faces). See docs/elastic.md.
+    #[arg(long, value_parser = super::named::<sphereshape::elastic::Metric>(), default_value_t = sphereshape::elastic::Metric::Kendall)]
+    pub metric: sphereshape::elastic::Metric,
+    /// H² coefficients: a preset (stretch, bend, first-order, h1) or six numbers
+    /// a0,a1,b1,c1,d1,a2.
+    #[arg(long, default_value = "stretch")]
+    pub coefficients: String,
+    /// H²: a stage of path straightening stops when the energy fell by less than this,
+    /// relative, over 10 iterations.
+    #[arg(long, default_value_t = 1e-7)]
+    pub tolerance: f64,
+    /// H²: iterations per stage at most.
+    #[arg(long, default_value_t = 5000)]
+    pub max_iterations: usize,
+}
+
+impl MetricArgs {
+    /// The H² geodesic options these flags give (frames and group at their defaults).
+    pub fn geodesic_options(&self) -> Result<sphereshape::elastic::GeodesicOptions> {
+        let o = sphereshape::elastic::GeodesicOptions {
+            coefficients: sphereshape::elastic::Coefficients::parse(&self.coefficients)?,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            ..Default::default()
+        };
+        o.check()?;
+        Ok(o)
+    }
+}
+
 /// Loads the inputs as shapes in correspondence: files (meshes of one connectivity, `.npy`
 /// clouds), or with `--chain L` raw meshes through the pipeline first.
 pub fn load(

@@ -59,6 +59,11 @@ pub struct Args {
     /// Principal modes pictured.
     #[arg(long, default_value_t = StudyOptions::default().pca_modes)]
     pca_modes: usize,
+    /// Metric of the distance matrix (PERMANOVA, nearest neighbours, outliers, MDS): kendall,
+    /// srnf (square-root normal fields) or h2 (elastic, one path-straightening solve per pair);
+    /// the means and modes stay Kendall's (docs/elastic.md).
+    #[arg(long, value_parser = super::named::<sphereshape::elastic::Metric>(), default_value_t = sphereshape::elastic::Metric::Kendall)]
+    metric: sphereshape::elastic::Metric,
     /// Skip the remesh quality of every member (Hausdorff distance, slivers).
     #[arg(long)]
     no_quality: bool,
@@ -103,6 +108,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         group: a.group,
         jobs: a.jobs,
         pca_modes: a.pca_modes,
+        metric: a.metric,
         quality: !a.no_quality,
         register: (!a.no_register).then(sphereshape::register::group::GroupOptions::default),
         param: ParamOptions {

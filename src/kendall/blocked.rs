@@ -96,6 +96,27 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
     /// Validates and maps every cloud (errors name the cloud as `first + i`); all must have `n`
     /// points (the first cloud's count when `n` is `None`).
     pub fn new(shapes: &'a [S], first: usize, n: Option<usize>) -> Result<Self, KendallError> {
+        Self::mapped(shapes, first, n, true)
+    }
+
+    /// As [`PreshapeBank::new`], but each array is only scaled to unit Frobenius norm, not
+    /// centred: for fields that are not point clouds (such as square-root normal fields, whose
+    /// mean is part of the shape), so that the bank's distances are those of the unit-norm
+    /// fields themselves.
+    pub fn unit_norm(
+        shapes: &'a [S],
+        first: usize,
+        n: Option<usize>,
+    ) -> Result<Self, KendallError> {
+        Self::mapped(shapes, first, n, false)
+    }
+
+    fn mapped(
+        shapes: &'a [S],
+        first: usize,
+        n: Option<usize>,
+        centre: bool,
+    ) -> Result<Self, KendallError> {
         let n = n
             .or_else(|| shapes.first().map(|s| s.as_ref().len()))
             .unwrap_or(0);
@@ -106,9 +127,17 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
                 let x = s.as_ref();
                 let sc = scan(x, first + i)?;
                 check_len(n, x.len(), first + i)?;
-                let size = sum_sq(x, sc.centring()).sqrt();
+                let to = if centre {
+                    sc.centring()
+                } else {
+                    Affine {
+                        a: sc.scale,
+                        b: [0.0; 3],
+                    }
+                };
+                let size = sum_sq(x, to).sqrt();
                 sc.check_size(size, x.len(), first + i)?;
-                Ok(sc.to_preshape(size))
+                Ok(to.divided(size))
             })
             .collect::<Result<_, KendallError>>()?;
         let groups = shapes.len().div_ceil(GROUP);
@@ -462,11 +491,33 @@ pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
     group: Group,
     kind: Kind,
 ) -> Result<Vec<Vec<f64>>, KendallError> {
-    let k = shapes.len();
-    if k == 0 {
+    if shapes.is_empty() {
         return Err(KendallError::NoShapes);
     }
-    let bank = PreshapeBank::new(shapes, 0, None)?;
+    bank_matrix(&PreshapeBank::new(shapes, 0, None)?, group, kind)
+}
+
+/// The symmetric matrix of distances between unit-norm fields (`n by 3` arrays that are scaled
+/// to unit Frobenius norm but not centred, [`PreshapeBank::unit_norm`]) by the same kernel,
+/// with the same determinism: with `kind` [`Kind::Partial`], entry `[i][j]` is
+/// `min_R ‖x̂_i − R x̂_j‖` (`x̂ = x/‖x‖`), the distance of square-root normal fields.
+pub fn unit_norm_distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
+    fields: &[S],
+    group: Group,
+    kind: Kind,
+) -> Result<Vec<Vec<f64>>, KendallError> {
+    if fields.is_empty() {
+        return Err(KendallError::NoShapes);
+    }
+    bank_matrix(&PreshapeBank::unit_norm(fields, 0, None)?, group, kind)
+}
+
+fn bank_matrix<S: AsRef<[[f64; 3]]> + Sync>(
+    bank: &PreshapeBank<'_, S>,
+    group: Group,
+    kind: Kind,
+) -> Result<Vec<Vec<f64>>, KendallError> {
+    let k = bank.len();
     let ts = tile_groups(k);
     let tiles: Vec<((usize, usize), (usize, usize))> = (0..ts.len())
         .flat_map(|a| (a..ts.len()).map(move |b| (a, b)))
@@ -475,7 +526,7 @@ pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
     let blocks: Vec<Vec<(usize, usize, f64)>> = tiles
         .par_iter()
         .map(|&((g0, g1), (h0, h1))| {
-            let m = tile_cov(&bank, &bank, (g0, g1), (h0, h1), true);
+            let m = tile_cov(bank, bank, (g0, g1), (h0, h1), true);
             let mut out = Vec::new();
             for g in g0..g1 {
                 for h in h0.max(g)..h1 {
@@ -488,7 +539,7 @@ pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
                                 out.push((
                                     i,
                                     j,
-                                    pair_distance(&bank, i, &bank, j, &mm, group, kind)?,
+                                    pair_distance(bank, i, bank, j, &mm, group, kind)?,
                                 ));
                             }
                         }

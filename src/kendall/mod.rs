@@ -47,7 +47,7 @@ mod report;
 pub use align::{
     align, aligned_preshape, cross_covariance, orthogonal_fit, Alignment, Group, OrthogonalFit,
 };
-pub use blocked::distance_block;
+pub use blocked::{distance_block, unit_norm_distance_matrix};
 pub use distance::{distance, pairwise_distances, Kind};
 pub use geodesic::{exp_map, geodesic, log_aligned, log_map, Geodesic};
 pub use mds::{classical_mds, Mds};

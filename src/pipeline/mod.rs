@@ -94,6 +94,9 @@ pub enum PipelineError {
     /// The group statistics.
     #[error(transparent)]
     Stats(#[from] crate::stats::StatsError),
+    /// The elastic metrics (a study's distances under `srnf` or `h2`).
+    #[error(transparent)]
+    Elastic(#[from] crate::elastic::ElasticError),
     /// The icosphere K.
     #[error(transparent)]
     Sphere(#[from] SphereError),

@@ -615,6 +615,111 @@ fn shape_space_subcommands_on_a_pose_family() {
     .success());
     let g = read_json(&d.join("geo/stats.json"));
     assert!((g["rho"].as_f64().unwrap() - m[0][1]).abs() < 1e-12);
+    assert_eq!(g["metric"], "kendall");
+    assert!(g["h2"].is_null());
+
+    // The H² geodesic both ways: converged, below the straight line's energy, no face
+    // collapsing, and the path from B to A is the path from A to B reversed (after the
+    // alignment, B's frame is A's turned by the Procrustes rotation, so compare energies,
+    // per-step energies and the midpoints' shapes up to that rotation via their distance).
+    let h2 = |a: &Path, b: &Path, out: &str| {
+        assert!(status(args![
+            "geodesic",
+            a,
+            b,
+            "--metric",
+            "h2",
+            "--frames",
+            "5",
+            "-o",
+            d.join(out)
+        ])
+        .success());
+        read_json(&d.join(out).join("stats.json"))
+    };
+    let ab = h2(&inputs[0], &inputs[5], "h2ab");
+    let ba = h2(&inputs[5], &inputs[0], "h2ba");
+    for j in [&ab, &ba] {
+        assert_eq!(j["metric"], "h2");
+        assert!(j["rho"].is_null());
+        let h = &j["h2"];
+        assert_eq!(h["converged"], true);
+        assert!(h["energy"].as_f64().unwrap() < h["linear_energy"].as_f64().unwrap());
+        assert!(h["min_face_area"].as_f64().unwrap() > 0.01);
+        assert_eq!(h["step_energies"].as_array().unwrap().len(), 4);
+        assert!(
+            (j["distance"].as_f64().unwrap().powi(2) - h["energy"].as_f64().unwrap()).abs() < 1e-12
+        );
+    }
+    let (eab, eba) = (
+        ab["h2"]["energy"].as_f64().unwrap(),
+        ba["h2"]["energy"].as_f64().unwrap(),
+    );
+    assert!((eab - eba).abs() < 1e-6 * eab, "{eab} vs {eba}");
+    let mid_ab = sphereshape::io::read_npy_points(&d.join("h2ab/frame_002.npy")).unwrap();
+    let mid_ba = sphereshape::io::read_npy_points(&d.join("h2ba/frame_002.npy")).unwrap();
+    let rho = sphereshape::kendall::distance(
+        &mid_ab,
+        &mid_ba,
+        sphereshape::procrustes::Group::SO3,
+        sphereshape::kendall::Kind::Riemannian,
+    )
+    .unwrap();
+    assert!(rho < 1e-3, "the two midpoints differ by ρ = {rho}");
+
+    // SRNF distances: symmetric, zero diagonal, and the H² mean of three shapes.
+    let srnf = d.join("srnf.csv");
+    assert!(crate::common::status(
+        [
+            args!["distance", "--metric", "srnf"],
+            crate::common::path_args(&inputs),
+            args!["-o", &srnf]
+        ]
+        .concat()
+    )
+    .success());
+    let sj = read_json(&d.join("srnf.json"));
+    assert_eq!(sj["metric"], "srnf");
+    assert!(sj["kind"].is_null());
+    let sm: Vec<Vec<f64>> = serde_json::from_value(sj["matrix"].clone()).unwrap();
+    for (i, row) in sm.iter().enumerate() {
+        assert_eq!(row[i], 0.0);
+        for (j, x) in row.iter().enumerate() {
+            assert_eq!(x.to_bits(), sm[j][i].to_bits());
+            assert!((0.0..=2.0).contains(x));
+        }
+    }
+    let o = run(args![
+        "distance",
+        &inputs[0],
+        &inputs[1],
+        "--metric",
+        "srnf",
+        "--kind",
+        "full",
+        "-o",
+        d.join("y.csv")
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    crate::common::assert_mentions(&String::from_utf8_lossy(&o.stderr), &["--kind", "--metric"]);
+    assert!(status(args![
+        "mean",
+        &inputs[0],
+        &inputs[1],
+        &inputs[5],
+        "--metric",
+        "h2",
+        "--frames",
+        "3",
+        "-o",
+        d.join("h2mean.obj")
+    ])
+    .success());
+    let hm = read_json(&d.join("h2mean.json"));
+    assert_eq!(hm["metric"], "h2");
+    assert_eq!(hm["step_energies"].as_array().unwrap().len(), 2);
+    assert_eq!(hm["distances"].as_array().unwrap().len(), 3);
+    assert_eq!(hm["converged"], true);
 
     // Different connectivity: a clear error that names the remedy.
     let other = data.join("fixtures/spot_low.obj");

@@ -122,8 +122,8 @@ pub fn study_finish(
 }
 
 /// The whole study in-process: [`study_members`], the distance matrix
-/// ([`crate::kendall::pairwise_distances`], Riemannian, in the study's group; phase
-/// "distances"), [`study_finish`].
+/// ([`crate::elastic::distance_matrix`] under the study's metric, Kendall's Riemannian ρ by
+/// default, in the study's group; phase "distances"), [`study_finish`].
 pub fn study(
     inputs: &[PathBuf],
     out: &Path,
@@ -134,10 +134,13 @@ pub fn study(
     let t = Instant::now();
     progress.begin("distances", None);
     let d = if members.clouds.len() >= 2 {
-        crate::kendall::pairwise_distances(
+        crate::elastic::distance_matrix_with_progress(
             &members.clouds,
+            Some(members.k.faces()),
+            opts.metric,
             opts.group,
-            crate::kendall::Kind::Riemannian,
+            &crate::elastic::GeodesicOptions::default(),
+            progress,
         )?
     } else {
         Vec::new()

@@ -58,6 +58,13 @@ pub struct StudyOptions {
     /// The registered maps are cached under the keys of every good member and the options, so
     /// a change of one member registers the family again.
     pub register: Option<GroupOptions>,
+    /// The metric of the distance matrix (PERMANOVA, nearest neighbours, outliers, MDS):
+    /// `kendall` (default), `srnf` (square-root normal fields over K's faces) or `h2` (the H²
+    /// geodesic distance with the default coefficients, one path-straightening solve per pair;
+    /// long for many members). The means, PCA modes and geodesic pictures stay Kendall's, and
+    /// the report says so. With the members' distances computed elsewhere (the Dask path),
+    /// only `kendall`.
+    pub metric: crate::elastic::Metric,
 }
 
 impl Default for StudyOptions {
@@ -75,6 +82,7 @@ impl Default for StudyOptions {
             geodesic_frames: 5,
             quality: true,
             register: Some(GroupOptions::default()),
+            metric: crate::elastic::Metric::Kendall,
         }
     }
 }

@@ -168,7 +168,8 @@ fn group_section(s: &StudySummary) -> Option<GroupSection> {
     paragraphs.push(format!("{} groups: {}.", s.groups.len(), list.join(", ")));
     if let Some(t) = &s.permanova {
         paragraphs.push(format!(
-            "Do the groups differ? PERMANOVA (Anderson 2001) on the Kendall distances: pseudo-F = {:.4}, {}, seed {}; the grouping explains R² = {:.1} % of the squared distances.",
+            "Do the groups differ? PERMANOVA (Anderson 2001) on the {} distances: pseudo-F = {:.4}, {}, seed {}; the grouping explains R² = {:.1} % of the squared distances.",
+            metric_name(s.options.metric),
             t.pseudo_f,
             p_text(t.p_value, t.p_standard_error, t.permutations),
             t.seed,
@@ -293,7 +294,7 @@ fn html_table(h: &mut String, id: &str, head: &[String], rows: &[Vec<String>]) {
 /// The pictures' sections: file, title, caption.
 const SECTIONS: [(&str, &str, &str); 9] = [
     ("thumbnails.png", "Members through K", "every member aligned onto the mean and textured with one checkerboard through K: a square lands on corresponding parts of every shape"),
-    ("distances.png", "Distances", "Kendall distance ρ between every pair (also distances.csv)"),
+    ("distances.png", "Distances", "the distance between every pair, under the study's metric (also distances.csv)"),
     ("mds.png", "Who is close to whom", "classical MDS of the distance matrix, one colour per group"),
     ("mean.png", "Mean shape", "the Karcher mean of all members (mean.obj, mean.npy)"),
     ("group_means.png", "Group means", "the Karcher mean of all members and of every group (group_means/), on one scale"),
@@ -326,7 +327,7 @@ pub(super) fn write_report(
     let groups = group_section(s);
     let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
     let intro = format!(
-        "{} members in shape space ({} failed) in {} group(s), remeshed over the icosphere K level {} and aligned to `{}`, {}; {}Kendall distances in {}. {:.1} s in all",
+        "{} members in shape space ({} failed) in {} group(s), remeshed over the icosphere K level {} and aligned to `{}`, {}; {}{} distances in {}. {:.1} s in all",
         s.names.len(),
         failed,
         s.groups.len(),
@@ -334,6 +335,7 @@ pub(super) fn write_report(
         s.reference.as_deref().unwrap_or("–"),
         if s.reference_rule.is_empty() { "no member parametrized" } else { s.reference_rule.as_str() },
         if s.options.register.is_some() { "registered groupwise into dense correspondence; " } else { "" },
+        metric_name(s.options.metric),
         s.options.group,
         total
     );
@@ -447,4 +449,18 @@ pub(super) fn write_report(
     let _ = writeln!(h, "</body></html>");
     write_atomic(&out.join("report.html"), |w| w.write_all(h.as_bytes()))?;
     Ok(())
+}
+
+/// How the report names the distances' metric (the means, modes and geodesics are Kendall's
+/// whatever it is).
+fn metric_name(m: crate::elastic::Metric) -> &'static str {
+    match m {
+        crate::elastic::Metric::Kendall => "Kendall",
+        crate::elastic::Metric::Srnf => {
+            "SRNF (square-root normal field; means and modes in Kendall's space)"
+        }
+        crate::elastic::Metric::H2 => {
+            "H² (elastic, default coefficients; means and modes in Kendall's space)"
+        }
+    }
 }

@@ -1,0 +1,79 @@
+"""Midpoint figures of geodesic paths written by `sphereshape geodesic ... -o DIR`.
+
+For each DIR (frame_000.npy ... frame_T-1.npy and frame_000.obj for the faces), with every frame
+scaled to unit area:
+  * the length defect of the midpoint, mean over edges of |ln l_e(1/2) - (ln l_e(0) + ln l_e(1))/2|
+    (zero when every edge length interpolates geometrically; a chord shortens a turning limb);
+  * the midpoint's area (before scaling) against the endpoints' geometric mean;
+  * the smallest face area along the path, relative to the mean face area of its frame.
+Written from the definitions, independently of the Rust code.
+
+    python validation/elastic_evidence.py DIR... [--json OUT.json]
+"""
+
+import argparse
+import glob
+import json
+import os
+import sys
+
+import numpy as np
+
+
+def read_obj_faces(path):
+    faces = []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("f "):
+                faces.append([int(t.split("/")[0]) - 1 for t in line.split()[1:4]])
+    return np.array(faces, dtype=np.int64)
+
+
+def face_areas(v, f):
+    return 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+
+
+def edges(f):
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    return np.unique(np.sort(e, axis=1), axis=0)
+
+
+def figures(d):
+    paths = sorted(glob.glob(os.path.join(d, "frame_*.npy")))
+    frames = [np.load(p) for p in paths]
+    f = read_obj_faces(os.path.join(d, "frame_000.obj"))
+    e = edges(f)
+    areas = [face_areas(v, f).sum() for v in frames]
+    unit = [v / np.sqrt(a) for v, a in zip(frames, areas)]
+    loglen = [np.log(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)) for v in unit]
+    m = (len(frames) - 1) // 2
+    if (len(frames) - 1) % 2:
+        raise SystemExit(f"{d}: an odd number of frames is needed for a midpoint")
+    defect = np.abs(loglen[m] - 0.5 * (loglen[0] + loglen[-1]))
+    min_face = min(float((face_areas(v, f) * len(f)).min()) for v in unit)
+    return {
+        "dir": d,
+        "frames": len(frames),
+        "midpoint_length_defect": float(defect.mean()),
+        "midpoint_length_defect_p95": float(np.percentile(defect, 95)),
+        "midpoint_area_ratio": float(areas[m] / np.sqrt(areas[0] * areas[-1])),
+        "min_face_area_rel": min_face,
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dirs", nargs="+")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    rows = [figures(d) for d in a.dirs]
+    for r in rows:
+        print(f"{r['dir']}: defect {r['midpoint_length_defect']:.5f} (p95 {r['midpoint_length_defect_p95']:.4f}), "
+              f"area {r['midpoint_area_ratio']:.4f}, min face {r['min_face_area_rel']:.3e}")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
