@@ -9,6 +9,12 @@ scaled to unit area:
 Written from the definitions, independently of the Rust code.
 
     python validation/elastic_evidence.py DIR... [--json OUT.json]
+    python validation/elastic_evidence.py --mean MEAN.npy --members A.npy B.npy ... --faces K.obj
+
+With --mean: the mean's length defect against its members, every shape at unit area, the mean
+over edges of |ln l_e(mean) - mean_i ln l_e(member i)| (zero when every edge of the mean is the
+geometric mean of the members'), and its area against the members' geometric mean with every
+shape at unit centroid size (a mean that shrinks its limbs loses area).
 """
 
 import argparse
@@ -61,11 +67,48 @@ def figures(d):
     }
 
 
+def load_points(p):
+    if p.endswith(".npy"):
+        return np.load(p)
+    v = []
+    with open(p) as f:
+        for line in f:
+            if line.startswith("v "):
+                v.append([float(t) for t in line.split()[1:4]])
+    return np.array(v)
+
+
+def mean_figures(mean, members, f):
+    e = edges(f)
+
+    def unit_area_loglen(v):
+        v = v / np.sqrt(face_areas(v, f).sum())
+        return np.log(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1))
+
+    def area_at_unit_size(v):
+        c = v - v.mean(axis=0)
+        return face_areas(c / np.linalg.norm(c), f).sum()
+
+    target = np.mean([unit_area_loglen(m) for m in members], axis=0)
+    defect = np.abs(unit_area_loglen(mean) - target)
+    geo = np.exp(np.mean([np.log(area_at_unit_size(m)) for m in members]))
+    return {"mean_length_defect": float(defect.mean()), "mean_length_defect_p95": float(np.percentile(defect, 95)),
+            "mean_area_ratio": float(area_at_unit_size(mean) / geo)}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("dirs", nargs="+")
+    ap.add_argument("dirs", nargs="*")
     ap.add_argument("--json")
+    ap.add_argument("--mean")
+    ap.add_argument("--members", nargs="*")
+    ap.add_argument("--faces")
     a = ap.parse_args()
+    if a.mean:
+        r = mean_figures(load_points(a.mean), [load_points(m) for m in a.members], read_obj_faces(a.faces))
+        print(f"{a.mean}: defect {r['mean_length_defect']:.5f} (p95 {r['mean_length_defect_p95']:.4f}), "
+              f"area {r['mean_area_ratio']:.4f}")
+        return
     rows = [figures(d) for d in a.dirs]
     for r in rows:
         print(f"{r['dir']}: defect {r['midpoint_length_defect']:.5f} (p95 {r['midpoint_length_defect_p95']:.4f}), "

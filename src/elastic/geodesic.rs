@@ -22,6 +22,7 @@ use super::coefficients::Coefficients;
 use super::h2::path_energy;
 use super::precondition::Preconditioner;
 use super::{check_shape, ElasticError};
+use crate::mesh::geometry::{cross, norm, sub};
 use crate::optim::lbfgs::{armijo, Memory};
 use crate::optim::vector::field_dot;
 use crate::procrustes::{orthogonal_fit, Group};
@@ -172,16 +173,7 @@ pub fn area(q: &[V3], faces: &[[u32; 3]]) -> f64 {
 
 fn face_area(q: &[V3], f: &[u32; 3]) -> f64 {
     let [i, j, k] = f.map(|v| v as usize);
-    let (a, b) = (
-        [q[j][0] - q[i][0], q[j][1] - q[i][1], q[j][2] - q[i][2]],
-        [q[k][0] - q[i][0], q[k][1] - q[i][1], q[k][2] - q[i][2]],
-    );
-    let c = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
-    0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+    0.5 * norm(cross(sub(q[j], q[i]), sub(q[k], q[i])))
 }
 
 /// A and B centred at unit area, and the rotation that turned B onto A.

@@ -30,26 +30,11 @@
 //! thread count.
 
 use super::coefficients::Coefficients;
+use crate::mesh::geometry::{cross, dot, sub};
 use rayon::prelude::*;
 
 type V3 = [f64; 3];
 
-#[inline(always)]
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline(always)]
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline(always)]
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 #[inline(always)]
 fn axpy(y: &mut V3, a: f64, x: V3) {
     y[0] += a * x[0];

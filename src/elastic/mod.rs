@@ -40,6 +40,7 @@ pub use mean::{h2_mean, h2_mean_with_progress, H2Mean, MeanOptions};
 pub use metric::{distance_matrix, distance_matrix_with_progress, Metric};
 pub use srnf::{srnf_distance, srnf_distance_matrix, srnf_field, SrnfDistance};
 
+use crate::mesh::geometry::{cross, dot, sub};
 use thiserror::Error;
 
 /// Errors of the elastic metrics. `shape` is the position of the offending shape in the input
@@ -140,16 +141,8 @@ pub fn check_shape(q: &[[f64; 3]], faces: &[[u32; 3]], shape: usize) -> Result<(
             }
         }
         let [i, j, k] = f.map(|v| v as usize);
-        let (a, b) = (
-            [q[j][0] - q[i][0], q[j][1] - q[i][1], q[j][2] - q[i][2]],
-            [q[k][0] - q[i][0], q[k][1] - q[i][1], q[k][2] - q[i][2]],
-        );
-        let c = [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ];
-        let n2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        let c = cross(sub(q[j], q[i]), sub(q[k], q[i]));
+        let n2 = dot(c, c);
         if n2.is_nan() || n2 <= 0.0 {
             return Err(ElasticError::ZeroArea { shape, face: fi });
         }

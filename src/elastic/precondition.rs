@@ -24,6 +24,7 @@
 
 use super::coefficients::Coefficients;
 use super::ElasticError;
+use crate::mesh::geometry::{dot, sub};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
@@ -70,13 +71,6 @@ fn stiffness(q: &[V3], faces: &[[u32; 3]]) -> (Vec<f64>, BTreeMap<(usize, usize)
         }
     }
     (m, k)
-}
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 impl Preconditioner {

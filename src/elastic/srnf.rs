@@ -25,6 +25,7 @@
 
 use super::ElasticError;
 use crate::kendall::{unit_norm_distance_matrix, Kind};
+use crate::mesh::geometry::{cross, sub};
 use crate::procrustes::{orthogonal_fit, Group};
 use rayon::prelude::*;
 
@@ -37,12 +38,7 @@ pub fn srnf_field(q: &[V3], faces: &[[u32; 3]]) -> Vec<V3> {
         .iter()
         .map(|f| {
             let [i, j, k] = f.map(|v| v as usize);
-            let (a, b) = (sub(q[j], q[i]), sub(q[k], q[i]));
-            let n = [
-                0.5 * (a[1] * b[2] - a[2] * b[1]),
-                0.5 * (a[2] * b[0] - a[0] * b[2]),
-                0.5 * (a[0] * b[1] - a[1] * b[0]),
-            ];
+            let n = cross(sub(q[j], q[i]), sub(q[k], q[i])).map(|t| 0.5 * t);
             let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
             if len > 0.0 {
                 let s = 1.0 / len.sqrt();
@@ -52,10 +48,6 @@ pub fn srnf_field(q: &[V3], faces: &[[u32; 3]]) -> Vec<V3> {
             }
         })
         .collect()
-}
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 /// The SRNF distance of two shapes and the rotation that attains it.
