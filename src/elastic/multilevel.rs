@@ -3,7 +3,7 @@
 //! the straight line carried to the finer levels as the starting path.
 //!
 //! **Method.** K's vertices of level `l` are a prefix of level `l + 1`'s, each new vertex the
-//! (normalized) midpoint of an edge of level `l` ([`crate::sphere::icosphere`]); so the first
+//! (normalized) midpoint of an edge of level `l` ([`mod@crate::sphere::icosphere`]); so the first
 //! `10·4^l + 2` vertices of a shape over K of level `L` are that shape over K of level `l`. The
 //! path is solved at level [`COARSEST`] (coarse to fine in time there), then at each finer
 //! level from the straight line plus the coarser solution's displacement `q_i − ((1 − t_i) q_0 +
