@@ -462,7 +462,7 @@ fn minimize(
         // in P's inner product, cf. Nocedal & Wright (7.20)): the preconditioner gives the
         // shape of the Hessian, the pairs its scale. The other estimate, ⟨s, P s⟩/⟨s, y⟩ (a
         // sparse product instead of a solve), was measured longer: its steps are too long
-        // and the line search halves them (2.5 evaluations per iteration against 1.05;
+        // and the line search halves them (2.4 evaluations per iteration against 1.06;
         // horse_ref → horse-05 in 7.2 s against 5.2 s).
         let (d, slope) = mem.descent(
             &g,

@@ -15,23 +15,19 @@
 //! every time mode and coordinate, `3 (T − 2)` pairs of triangular solves per application.
 //!
 //! **Why this one.** The Laplacian term makes the energy's Hessian scale like the
-//! bi-Laplacian, whose condition number grows like `#V²`; the space-time operator above takes
-//! that and the time coupling out. The exact Gauss–Newton matrix of the frozen metric (the
-//! anisotropic 3 × 3 blocks of the first-order terms) was measured as the alternative and lost:
-//! on horse_ref → horse-05 with the default preset, 1,070 L-BFGS iterations and 5,300
-//! evaluations against 469 and about 600 with this one (the frozen metric misses how fast
+//! bi-Laplacian, whose condition number grows like `#V²`, and the first-order terms like the
+//! Laplacian; the space-time operator above takes both and the time coupling out. The exact
+//! Gauss–Newton matrix of the frozen metric (the anisotropic 3 × 3 blocks of the first-order
+//! terms) was measured as the alternative and lost: on horse_ref → horse-05 with the default
+//! preset (both without the scaling γ of [`super::geodesic`]), 1,070 L-BFGS iterations and
+//! 5,311 evaluations against 469 iterations with this one (the frozen metric misses how fast
 //! `G` grows as a face shrinks, so its steps are too long and the line search halves them).
 
 use super::coefficients::Coefficients;
 use super::ElasticError;
 use crate::mesh::geometry::{dot, sub};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
-};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Par, Side};
+use crate::optim::cholesky::Cholesky;
+use faer::sparse::Triplet;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -39,9 +35,9 @@ type V3 = [f64; 3];
 
 /// The factored spatial operator `A` and the path's frame count.
 pub struct Preconditioner {
-    symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
-    /// `A`'s upper-triangle entries (duplicates summed by the products that use them).
+    factor: Cholesky,
+    /// `A`'s upper-triangle entries (duplicates summed by the product that uses them).
+    #[cfg(test)]
     entries: Vec<(u32, u32, f64)>,
     n: usize,
     frames: usize,
@@ -123,47 +119,23 @@ impl Preconditioner {
                 }
             }
         }
-        let fail = || ElasticError::Factorization { vertices: n };
-        let a =
-            SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).map_err(|_| fail())?;
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|_| fail())?;
-        let mut values = vec![0.0; symbolic.len_val()];
-        let mut mem = MemBuffer::new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Upper,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|_| fail())?;
-        let entries = trip
-            .iter()
-            .map(|t| (t.row as u32, t.col as u32, t.val))
-            .collect();
+        let factor = Cholesky::new(n, &trip).ok_or(ElasticError::Factorization { vertices: n })?;
         Ok(Preconditioner {
-            symbolic,
-            values,
-            entries,
+            factor,
+            #[cfg(test)]
+            entries: trip
+                .iter()
+                .map(|t| (t.row as u32, t.col as u32, t.val))
+                .collect(),
             n,
             frames,
         })
     }
 
     /// `P x = 2 (T − 1) (K_t ⊗ A) x` for `x` over the interior shapes (`(T − 2)·#V`), the model
-    /// Hessian itself (a sparse product, sequential: the same bits on any thread count).
-    pub fn forward(&self, x: &[V3]) -> Vec<V3> {
+    /// Hessian itself (a sparse product): what [`Preconditioner::apply`] inverts, for its test.
+    #[cfg(test)]
+    fn forward(&self, x: &[V3]) -> Vec<V3> {
         let (n, t) = (self.n, self.frames);
         let inner = t - 2;
         let w = 2.0 * (t - 1) as f64;
@@ -224,11 +196,8 @@ impl Preconditioner {
                         *xv += p * rv[d];
                     }
                 }
-                let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values);
-                let mut mem =
-                    MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
-                let col = faer::MatMut::from_column_major_slice_mut(&mut x, n, 1);
-                llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
+                self.factor
+                    .solve_in_place(&mut x, &mut self.factor.scratch());
                 x
             })
             .collect();

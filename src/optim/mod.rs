@@ -7,6 +7,7 @@
 //! Every routine is deterministic: fixed-order sums, no dependence on the thread count, and the
 //! same IEEE operations in the same order wherever a stage's results are pinned bit for bit.
 
+pub mod cholesky;
 pub mod dual;
 pub mod eigen;
 pub mod lbfgs;

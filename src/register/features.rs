@@ -33,14 +33,11 @@
 use super::RegisterError;
 use crate::mesh::geometry::{cross, dot, norm, sub, surface_area, triangle_area};
 use crate::mesh::Mesh;
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
+use crate::optim::cholesky::Cholesky;
+use faer::dyn_stack::MemBuffer;
 use faer::reborrow::ReborrowMut;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
-};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Par, Side};
+use faer::sparse::Triplet;
+use faer::Par;
 
 /// Shift σ of the shift-invert operator (surface at area 4π): positive so that L + σM is
 /// positive definite (L has the constants in its kernel), small against λ_2 (0.3–2 on the shared
@@ -115,8 +112,7 @@ fn cotan_system(mesh: &Mesh) -> (Vec<(usize, usize, f64)>, Vec<f64>) {
 /// The shift-inverted operator C = M^{1/2} (L + σM)^{-1} M^{1/2}, applied through the sparse
 /// Cholesky factor of L + σM.
 struct ShiftInvert {
-    symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
+    factor: Cholesky,
     sqrt_mass: Vec<f64>,
     mem: MemBuffer,
 }
@@ -127,10 +123,7 @@ impl ShiftInvert {
         for ((o, xi), s) in out.iter_mut().zip(x).zip(&self.sqrt_mass) {
             *o = xi * s;
         }
-        let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values);
-        let n = out.len();
-        let col = faer::MatMut::from_column_major_slice_mut(out, n, 1);
-        llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut self.mem));
+        self.factor.solve_in_place(out, &mut self.mem);
         for (o, s) in out.iter_mut().zip(&self.sqrt_mass) {
             *o *= s;
         }
@@ -379,37 +372,11 @@ pub fn spectrum(mesh: &Mesh, count: usize, which: usize) -> Result<Spectrum, Reg
     for (i, m) in mass.iter().enumerate() {
         entries.push(Triplet::new(i, i, SHIFT * m));
     }
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(nv, nv, &entries)
-        .map_err(|_| RegisterError::Eigen { surface: which })?;
-    let symbolic = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Upper,
-        SymmetricOrdering::Amd,
-        CholeskySymbolicParams::default(),
-    )
-    .map_err(|_| RegisterError::Eigen { surface: which })?;
-    let mut values = vec![0.0; symbolic.len_val()];
-    {
-        let mut mem = MemBuffer::new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Upper,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|_| RegisterError::Eigen { surface: which })?;
-    }
+    let factor = Cholesky::new(nv, &entries).ok_or(RegisterError::Eigen { surface: which })?;
     let sqrt_mass: Vec<f64> = mass.iter().map(|m| m.sqrt()).collect();
-    let mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+    let mem = factor.scratch();
     let mut op = ShiftInvert {
-        symbolic,
-        values,
+        factor,
         sqrt_mass,
         mem,
     };
