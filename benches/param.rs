@@ -7,7 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sphereshape::io::read_mesh;
-use sphereshape::param::{parametrize, refine, ParamOptions};
+use sphereshape::param::{parametrize, refine, FinalSolver, ParamOptions};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -42,7 +42,9 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("param_sweep");
     g.throughput(Throughput::Elements(mesh.num_vertices() as u64));
     for sweeps in [0usize, 1] {
+        // The sweeps alone: the projected Newton rounds would run after zero sweeps too.
         let opts = ParamOptions {
+            final_solver: FinalSolver::Newton,
             final_sweeps: sweeps,
             tol: 0.0,
             polish_rounds: 0,

@@ -325,7 +325,7 @@ def align(
     identity, R̂ and the oracle rotation.
 
     Other ``options`` (Rust ``AlignOptions``): ``axes_level`` (2), ``angles`` (12), ``top``
-    (6), ``group`` ("o3"), ``normals`` ("vertex"), ``select`` ("balanced"), ``method``
+    (12), ``group`` ("o3"), ``normals`` ("vertex"), ``select`` ("balanced"), ``method``
     ("gradient"), ...
     """
     o = dict(options)

@@ -94,8 +94,12 @@ pub struct AlignOptions {
     pub axes_level: u32,
     /// Number R of coarse angles in [0, 2π) (default 12: 30° apart).
     pub angles: usize,
-    /// Number of coarse candidates refined (default 6: with 3 the balanced rule misses the
-    /// right basin on one of the 19 pose pairs measured, sumner_cat cat-05).
+    /// Number of coarse candidates refined (default 12). With 6, the best coarse candidates of
+    /// a pose pair can all lie in one front/back basin: on the 19 horse and cat pose pairs,
+    /// maps that differ by rounding alone (two builds of the same optimizer) put 5 of cat-04's
+    /// 6 in the mirrored basin, whose polished H is within 0.6 % of the right one's (aligned /
+    /// oracle error 4.9). With 12 each of the 24 pairs measured (horses, cats, spot_arap) is
+    /// within 1.17 of its oracle; with 3, cat-05 failed already on the earlier maps.
     pub top: usize,
     /// O(3) (reflections allowed in U_R, the choice of Mio, Bowers et al., default) or SO(3).
     pub group: Group,
@@ -137,7 +141,7 @@ impl Default for AlignOptions {
             level: 5,
             axes_level: 2,
             angles: 12,
-            top: 6,
+            top: 12,
             group: Group::O3,
             normals: NormalSource::Vertex,
             grid: 64,

@@ -78,7 +78,7 @@ impl Scalar for f64 {
     }
     #[inline]
     fn atan2(self, x: Self) -> Self {
-        f64::atan2(self, x)
+        super::atan::atan2(self, x)
     }
     #[inline]
     fn recip(self) -> Self {
@@ -252,7 +252,7 @@ impl HyperDual2 {
 
     /// Applies a scalar function with value `f0`, first derivative `f1` and second `f2` at v.
     #[inline(always)]
-    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+    pub(crate) fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
         let [a, b] = self.g;
         HyperDual2 {
             v: f0,
@@ -272,7 +272,7 @@ impl HyperDual2 {
         let fxx = -fyy;
         let (gy, gx) = (y.g, x.g);
         HyperDual2 {
-            v: y.v.atan2(x.v),
+            v: super::atan::atan2(y.v, x.v),
             g: [fy * gy[0] + fx * gx[0], fy * gy[1] + fx * gx[1]],
             h: [
                 fy * y.h[0]
@@ -362,7 +362,7 @@ impl Dual2 {
         let y = self;
         let (fy, fx, _, _) = atan2_partials(y.v, x.v);
         Dual2 {
-            v: y.v.atan2(x.v),
+            v: super::atan::atan2(y.v, x.v),
             g: [fy * y.g[0] + fx * x.g[0], fy * y.g[1] + fx * x.g[1]],
         }
     }
@@ -435,7 +435,7 @@ impl<const N: usize> HyperDual<N> {
     /// Applies a scalar function with value `f0`, first derivative `f1` and second `f2` at v:
     /// gradient `f1 g`, Hessian `f1 H + f2 g gᵀ`.
     #[inline(always)]
-    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+    pub(crate) fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
         let mut out = HyperDual {
             v: f0,
             g: self.g.map(|x| f1 * x),
@@ -454,7 +454,7 @@ impl<const N: usize> HyperDual<N> {
         let y = self;
         let (fy, fx, fyy, fxy) = atan2_partials(y.v, x.v);
         let mut out = HyperDual {
-            v: y.v.atan2(x.v),
+            v: super::atan::atan2(y.v, x.v),
             g: [0.0; N],
             h: [[0.0; N]; N],
         };

@@ -134,7 +134,7 @@ fn cross_vc<V: Scalar>(a: [V; 3], b: [f64; 3]) -> [V; 3] {
 }
 #[inline(always)]
 fn arc64(a: [f64; 3], b: [f64; 3]) -> f64 {
-    norm64(cross64(a, b)).atan2(dot64(a, b))
+    crate::optim::atan::atan2(norm64(cross64(a, b)), dot64(a, b))
 }
 
 /// [`sphere_edges`] for a triangle in which only vertex `j` varies: `pv` is its position (a dual

@@ -24,6 +24,7 @@
 //! `f = ‖K‖²_F`; Γ/γ = σ1/σ2 is its anisotropy (the ratio of the largest to the smallest stretch).
 
 mod batch;
+mod closed_form;
 mod embed;
 pub mod energy;
 pub mod flatten;

@@ -18,6 +18,8 @@
 //! in parallel but is combined in face order, and the factorization and solve are sequential, so
 //! the result does not depend on the thread count.
 
+use super::closed_form::face_invariants6;
+use super::flatten::Flatten;
 use super::lbfgs::{feasible, total_objective_fixed};
 use super::objective::{Objective, Params};
 use crate::mesh::connectivity::Connectivity;
@@ -52,6 +54,11 @@ const SHIFT: f64 = 1e-10;
 /// gained less per iteration (bunny_hr, 6 iterations: 1.65e-3 against 2.35e-3).
 const GUARD_BAND: f64 = 0.8;
 
+/// Relative shift of the per-face positive semi-definiteness test (see [`face_terms`]): far
+/// below the joint system's own [`SHIFT`], so a face that passes adds no negative curvature the
+/// system's shift does not cover.
+const PSD_TEST_SHIFT: f64 = 1e-12;
+
 /// Marks a vertex outside the solved set.
 const FIXED: u32 = u32::MAX;
 
@@ -81,9 +88,31 @@ fn face_terms_avx2(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>
     face_terms_body(obj, f, frame)
 }
 
-/// [`face_terms`] without the dispatch.
+/// The Jacobian invariants `(f, d)` of face `f` as 6-variable hyper-dual numbers in its
+/// corners' tangent coordinates: in closed form for the `exp` flattening
+/// ([`face_invariants6`]), by dual numbers through the flattening for `chord`
+/// ([`face_invariants_dual`]).
 #[inline(always)]
-fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>; 3]) -> FaceTerms {
+fn face_invariants(
+    obj: &Objective,
+    f: u32,
+    frame: [Option<([f64; 3], [f64; 3])>; 3],
+) -> (HyperDual<6>, HyperDual<6>) {
+    if obj.params.flatten == Flatten::Exp {
+        face_invariants6(obj, f, frame)
+    } else {
+        face_invariants_dual(obj, f, frame)
+    }
+}
+
+/// [`face_invariants`] by dual numbers through the whole flattening, for every flattening: the
+/// reference the closed form is tested against.
+#[inline(always)]
+pub(super) fn face_invariants_dual(
+    obj: &Objective,
+    f: u32,
+    frame: [Option<([f64; 3], [f64; 3])>; 3],
+) -> (HyperDual<6>, HyperDual<6>) {
     let c = obj.conn.face(f);
     let p: [[HyperDual<6>; 3]; 3] = std::array::from_fn(|k| {
         let q = obj.sphere[c[k] as usize];
@@ -98,8 +127,14 @@ fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>
             None => q.map(HyperDual::<6>::cst),
         }
     });
-    let (ff, d) = super::flatten::invariants(p, &obj.params.frames[f as usize], obj.params.flatten);
-    let mut e = obj.face_from_invariants(f, c, ff, d);
+    super::flatten::invariants(p, &obj.params.frames[f as usize], obj.params.flatten)
+}
+
+/// [`face_terms`] without the dispatch.
+#[inline(always)]
+fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>; 3]) -> FaceTerms {
+    let (ff, d) = face_invariants(obj, f, frame);
+    let mut e = obj.face_from_invariants(f, obj.conn.face(f), ff, d);
     if let Some(g) = obj.params.guard {
         // The guard's curvature is zero below its knee, so the Newton model would push a triangle
         // just below it far across; within a band below the knee its Gauss–Newton term
@@ -116,8 +151,15 @@ fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>
     }
     // Projection onto the PSD cone: eigenvalues below zero replaced by zero.
     let m = Matrix6::from_fn(|i, j| 0.5 * (e.h[i][j] + e.h[j][i]));
-    // Already positive definite (a Cholesky factor exists): nothing to project.
-    if m.cholesky().is_some() {
+    // Already positive semi-definite up to rounding (a Cholesky factor of m + ε I exists, ε =
+    // 1e-12 of the largest diagonal entry): nothing to project. A face whose three corners all
+    // move has the rigid rotations as a null space, so an unshifted test fails on nearly every
+    // such face for rounding alone and sends it to the eigen-decomposition.
+    let top = (0..6).fold(0.0_f64, |a, i| a.max(m[(i, i)].abs()));
+    if (m + Matrix6::identity() * (PSD_TEST_SHIFT * top))
+        .cholesky()
+        .is_some()
+    {
         return FaceTerms {
             g: e.g,
             h: std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])),

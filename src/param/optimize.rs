@@ -9,6 +9,8 @@
 //! graph colouring ([`crate::mesh::colouring`]) share no face, so a class is relaxed in
 //! parallel.
 
+use super::closed_form::vertex_jet;
+use super::flatten::Flatten;
 use super::objective::{Objective, Params};
 use crate::mesh::connectivity::Connectivity;
 use crate::optim::dual::HyperDual2;
@@ -39,9 +41,22 @@ fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
 }
 
 /// Value, gradient and Hessian of the objective of vertex `v` with respect to the coordinates
-/// (u, w) of `normalize(p + u t1 + w t2)` at (0, 0), `(t1, t2)` = [`tangent_frame`] of p.
+/// (u, w) of `normalize(p + u t1 + w t2)` at (0, 0), `(t1, t2)` = [`tangent_frame`] of p: in
+/// closed form for the `exp` flattening ([`vertex_jet`]), by dual numbers for `chord`.
 #[inline(always)]
 pub fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
+    if obj.params.flatten == Flatten::Exp {
+        let p = obj.sphere[v as usize];
+        vertex_jet(obj, v, tangent_frame(p))
+    } else {
+        vertex_taylor_dual(obj, v)
+    }
+}
+
+/// [`vertex_taylor`] by forward-mode dual numbers through the whole flattening, for every
+/// flattening: the reference the closed form is tested against.
+#[inline(always)]
+pub fn vertex_taylor_dual(obj: &Objective, v: u32) -> HyperDual2 {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
     obj.vertex_local(v, lifted(p, t1, t2))
@@ -112,7 +127,11 @@ pub(crate) fn newton_step_avx2(obj: &Objective, v: u32, omega: f64) -> Step {
 pub(crate) fn newton_step_body(obj: &Objective, v: u32, omega: f64) -> Step {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
-    let e = vertex_taylor(obj, v);
+    let e = if obj.params.flatten == Flatten::Exp {
+        vertex_jet(obj, v, (t1, t2))
+    } else {
+        obj.vertex_local(v, lifted(p, t1, t2))
+    };
     let e0 = e.v;
     let stay = Step {
         position: p,

@@ -40,19 +40,41 @@ fn blob_and_map(amp: [f64; 3]) -> (Mesh, Vec<[f64; 3]>, Vec<SurfaceFrame>, f64) 
     (surf, sphere, frames, area)
 }
 
+/// Remesh terms with a knee low enough (Γ/γ 1.2) that the sliver step is active on many faces.
+fn sliver_terms(weights: &[f64]) -> Active<'_> {
+    Active {
+        weights,
+        feature_weight: 0.3,
+        t_knee: 0.5 * (1.2 + 1.0 / 1.2),
+        price: 2.0,
+    }
+}
+
+/// The map composed with a Möbius dilation about the north pole (stereographic projection from
+/// it, the plane scaled by `s`, back): conformal and orientation-preserving, so still a valid
+/// map, with triangles from about 1/s to about s times their size.
+fn dilated(sphere: &[[f64; 3]], s: f64) -> Vec<[f64; 3]> {
+    sphere
+        .iter()
+        .map(|p| {
+            let (x, y) = (s * p[0] / (1.0 - p[2]), s * p[1] / (1.0 - p[2]));
+            let r2 = x * x + y * y;
+            [
+                2.0 * x / (r2 + 1.0),
+                2.0 * y / (r2 + 1.0),
+                (r2 - 1.0) / (r2 + 1.0),
+            ]
+        })
+        .collect()
+}
+
 #[test]
 fn vertex_gradients_and_hessians_match_finite_differences() {
     // Surface: a bumpy blob; sphere: its icosphere points, slightly perturbed (a valid map).
     let (surf, sphere, frames, area) = blob_and_map([0.01, 0.0, 0.01]);
     let conn = Connectivity::new(&surf);
-    // Remesh terms with a knee low enough (Γ/γ 1.2) that the sliver step is active on many faces.
     let weights = feature_weights(&surf);
-    let terms = Active {
-        weights: &weights,
-        feature_weight: 0.3,
-        t_knee: 0.5 * (1.2 + 1.0 / 1.2),
-        price: 2.0,
-    };
+    let terms = sliver_terms(&weights);
     let above = surf
         .faces()
         .iter()
@@ -180,4 +202,137 @@ fn avx2_newton_steps_are_bit_identical_to_the_baseline_build() {
     }
     // The comparison covers real steps, not only vertices that stay.
     assert!(moved > 1000, "only {moved} steps moved");
+}
+
+#[test]
+fn closed_form_vertex_expansion_matches_the_dual_numbers() {
+    use super::closed_form::vertex_jet;
+    use super::optimize::vertex_taylor_dual;
+    use crate::sphere::spherical::tangent_frame;
+    // The blob's map under Möbius dilations (s = 30: arcs from about 0.01 to more than 1 rad).
+    let (surf, sphere, frames, area) = blob_and_map([0.02, 0.01, 0.02]);
+    let conn = Connectivity::new(&surf);
+    let weights = feature_weights(&surf);
+    let terms = sliver_terms(&weights);
+    let mut checked = 0;
+    let mut worst = 0.0_f64;
+    for s in [1.0, 5.0, 30.0] {
+        let map = dilated(&sphere, s);
+        for &energy in Energy::ALL {
+            for (guard, remesh) in [
+                (None, None),
+                (
+                    Some(Guard {
+                        t_max: 1.01,
+                        weight: 5.0,
+                    }),
+                    Some(terms),
+                ),
+            ] {
+                let params = Params {
+                    frames: &frames,
+                    energy,
+                    flatten: Flatten::Exp,
+                    w6: 1.0 / 3.0,
+                    inv_area: 1.0 / area,
+                    guard,
+                    inv_faces: 1.0 / frames.len() as f64,
+                    remesh,
+                };
+                let obj = Objective {
+                    params: &params,
+                    conn: &conn,
+                    sphere: &map,
+                };
+                for v in 0..surf.num_vertices() as u32 {
+                    let a = vertex_taylor_dual(&obj, v);
+                    let b = vertex_jet(&obj, v, tangent_frame(map[v as usize]));
+                    let scale =
+                        a.g.iter()
+                            .chain(&a.h)
+                            .fold(a.v.abs(), |m, x| m.max(x.abs()));
+                    let dev = [a.v - b.v, a.g[0] - b.g[0], a.g[1] - b.g[1]]
+                        .into_iter()
+                        .chain((0..3).map(|i| a.h[i] - b.h[i]))
+                        .fold(0.0_f64, |m, x| m.max(x.abs()))
+                        / scale;
+                    // The largest deviation measured is 5.6e-15 of the scale.
+                    assert!(
+                        dev <= 1e-13,
+                        "s={s} {energy:?} guard={} v={v}: {a:?} vs {b:?}",
+                        guard.is_some()
+                    );
+                    worst = worst.max(dev);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 3 * Energy::ALL.len() * 2 * surf.num_vertices());
+    eprintln!("largest deviation {worst:e} of the scale over {checked} expansions");
+}
+
+#[test]
+fn closed_form_face_jets_match_the_dual_numbers() {
+    use super::closed_form::face_invariants6;
+    use super::newton::face_invariants_dual;
+    use crate::sphere::spherical::tangent_frame;
+    // The maps of the per-vertex test (Möbius dilations of the blob's map, arcs from about 0.01
+    // to more than 1 rad), every face, every pattern of moving and fixed corners.
+    let (surf, sphere, frames, area) = blob_and_map([0.02, 0.01, 0.02]);
+    let conn = Connectivity::new(&surf);
+    let mut checked = 0;
+    let mut worst = 0.0_f64;
+    for s in [1.0, 5.0, 30.0] {
+        let map = dilated(&sphere, s);
+        let params = Params {
+            frames: &frames,
+            energy: Energy::Log2,
+            flatten: Flatten::Exp,
+            w6: 1.0 / 3.0,
+            inv_area: 1.0 / area,
+            guard: None,
+            inv_faces: 1.0 / frames.len() as f64,
+            remesh: None,
+        };
+        let obj = Objective {
+            params: &params,
+            conn: &conn,
+            sphere: &map,
+        };
+        for f in 0..surf.num_faces() as u32 {
+            let c = conn.face(f);
+            for pattern in 1..8u32 {
+                let frame: [Option<([f64; 3], [f64; 3])>; 3] = std::array::from_fn(|k| {
+                    (pattern >> k & 1 == 1).then(|| tangent_frame(map[c[k] as usize]))
+                });
+                let a = face_invariants_dual(&obj, f, frame);
+                let b = face_invariants6(&obj, f, frame);
+                for (x, y) in [(a.0, b.0), (a.1, b.1)] {
+                    let scale =
+                        x.g.iter()
+                            .chain(x.h.iter().flatten())
+                            .fold(x.v.abs(), |m, t| m.max(t.abs()));
+                    let mut dev = (x.v - y.v).abs();
+                    for i in 0..6 {
+                        dev = dev.max((x.g[i] - y.g[i]).abs());
+                        for j in 0..6 {
+                            dev = dev.max((x.h[i][j] - y.h[i][j]).abs());
+                        }
+                    }
+                    let dev = dev / scale;
+                    // The largest deviation measured is 2.4e-13 of the scale (mostly the dual
+                    // path's own rounding, 4e-13 off a 60-digit reference on det K).
+                    assert!(
+                        dev <= 1e-12,
+                        "s={s} f={f} pattern={pattern}: {x:?} vs {y:?}"
+                    );
+                    worst = worst.max(dev);
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 3 * 7 * surf.num_faces());
+    eprintln!("largest deviation {worst:e} of the scale over {checked} faces");
 }

@@ -46,8 +46,10 @@ impl Default for UntangleOptions {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RegisterOptions {
-    /// Options of the rigid stage (default [`AlignOptions::default`]: normal fields on the
-    /// level-5 icosphere, where the rigid alignment was measured).
+    /// Options of the rigid stage (default [`AlignOptions::default`] with `top` 6: normal
+    /// fields on the level-5 icosphere, where the rigid alignment was measured; every screened
+    /// candidate is then scored by a warp step, and the global search over SO(3) supplies the
+    /// starts the rigid screen misses, so more candidates would only lengthen that stage).
     pub align: AlignOptions,
     /// Score every screened rigid candidate by the first warp step and keep the lowest
     /// (default true: on `smpl_pair` the rigid winner puts the woman's back on the man's front,
@@ -96,7 +98,10 @@ pub struct RegisterOptions {
 impl Default for RegisterOptions {
     fn default() -> Self {
         RegisterOptions {
-            align: AlignOptions::default(),
+            align: AlignOptions {
+                top: 6,
+                ..AlignOptions::default()
+            },
             score_candidates: true,
             global_search: true,
             eigenpairs: 100,

@@ -925,7 +925,10 @@ fn align_writes_the_rotated_sphere_and_contract_stats() {
     assert!((r[0][1].as_f64().unwrap() + 1.0).abs() < 1e-6, "{r}");
     assert!((r[1][0].as_f64().unwrap() - 1.0).abs() < 1e-6, "{r}");
     assert!(st["h"].as_f64().unwrap() < 1e-9 * st["h_identity"].as_f64().unwrap());
-    assert_eq!(st["candidates"].as_array().unwrap().len(), 6);
+    assert_eq!(
+        st["candidates"].as_array().unwrap().len(),
+        sphereshape::align::AlignOptions::default().top
+    );
     // The blob has no rotational symmetry: an unambiguous result, no warning.
     assert_eq!(st["ambiguous"], false);
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));

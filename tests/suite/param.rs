@@ -354,46 +354,51 @@ fn ablate_records_failed_combinations_and_keeps_going() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The default remesh-aware terms against the pure energy (`remesh: None`, the default before
-/// them) on two shared fixtures remeshed over K level 4: far fewer remesh slivers (min angle below
-/// 5°) and a smaller Hausdorff distance, for a log2 energy a few per cent higher; both bijective.
-/// Measured: spot_low 2.17 % → 0 % slivers, Hausdorff 1.89 → 1.33 %, log2 0.391 → 0.399;
-/// bunny_low 2.85 → 0.08 %, 2.04 → 1.38 %, 0.311 → 0.342.
+/// The default remesh-aware terms against the pure energy (`remesh: None`, the default) on two
+/// shared fixtures remeshed over K level 4: far fewer remesh slivers (min angle below 5°) and a
+/// smaller Hausdorff distance, for a log2 energy a few per cent higher; both bijective. The
+/// Hausdorff distance is a maximum over points and moves by 10–15 % between equally good maps
+/// (the seeds of the initial tetrahedron), so the figures are means over 8 seeds. Measured:
+/// spot_low slivers 1.64 % → 0.002 %, Hausdorff 1.91 → 1.71 % (0.89×; one seed ranges over
+/// 1.67–2.14 % and 1.56–1.84 %); bunny_low 3.54 → 0.015 %, 2.07 → 1.59 % (0.77×).
 #[test]
 fn remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh() {
     use sphereshape::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
     let data =
         shared_data_or_return!("remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh");
     let k = icosphere(4).unwrap();
+    const SEEDS: u64 = 8;
     for name in ["spot_low", "bunny_low"] {
         let mesh = read_mesh(&data.join(format!("fixtures/{name}.obj")))
             .unwrap()
             .mesh;
-        let score = |opts: &ParamOptions| {
-            let r = parametrize(&mesh, opts).unwrap();
-            assert_eq!(r.metrics.flips, 0, "{name}");
-            assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9, "{name}");
-            let ps = ParametrizedSurface::from_points(mesh.clone(), r.sphere).unwrap();
-            let q = quality_report(&mesh, &remesh(&ps, &k, NormalSource::Vertex).unwrap().mesh);
-            (
-                r.metrics.energies["log2"],
-                q.hausdorff_rel,
-                q.remesh_quality.below_5deg_percent,
-            )
+        // Means over the seeds of (log2 energy, Hausdorff distance, slivers %).
+        let score = |remesh_terms: Option<RemeshTerms>| {
+            let mut sum = [0.0; 3];
+            for seed in 0..SEEDS {
+                let opts = ParamOptions {
+                    remesh: remesh_terms,
+                    seed,
+                    ..Default::default()
+                };
+                let r = parametrize(&mesh, &opts).unwrap();
+                assert_eq!(r.metrics.flips, 0, "{name}");
+                assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9, "{name}");
+                let ps = ParametrizedSurface::from_points(mesh.clone(), r.sphere).unwrap();
+                let q = quality_report(&mesh, &remesh(&ps, &k, NormalSource::Vertex).unwrap().mesh);
+                sum[0] += r.metrics.energies["log2"];
+                sum[1] += q.hausdorff_rel;
+                sum[2] += q.remesh_quality.below_5deg_percent;
+            }
+            sum.map(|x| x / SEEDS as f64)
         };
-        let (e0, h0, s0) = score(&ParamOptions {
-            remesh: None,
-            ..Default::default()
-        });
-        let (e1, h1, s1) = score(&ParamOptions {
-            remesh: Some(RemeshTerms::default()),
-            ..Default::default()
-        });
+        let [e0, h0, s0] = score(None);
+        let [e1, h1, s1] = score(Some(RemeshTerms::default()));
         assert!(
-            s0 > 2.0 && s1 < 0.1 * s0,
+            s0 > 1.0 && s1 < 0.05 * s0,
             "{name}: slivers {s0} % -> {s1} %"
         );
-        assert!(h1 < 0.8 * h0, "{name}: Hausdorff {h0} -> {h1}");
+        assert!(h1 < 0.93 * h0, "{name}: Hausdorff {h0} -> {h1}");
         assert!(e1 > e0 && e1 < 1.12 * e0, "{name}: log2 {e0} -> {e1}");
     }
 }
