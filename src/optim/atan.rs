@@ -15,8 +15,9 @@
 //! tolerances that matter downstream (the optimizer's relative 1e-9, the tests' 1e-12) are four or
 //! more orders of magnitude above it.
 //!
-//! **Cost.** One division, 9 multiplications and additions in two independent Horner chains, two
-//! compares: about 30 cycles of latency, against 40–90 for the libm call.
+//! **Cost.** One or two divisions, two independent Horner chains (degree 4 and 5), three
+//! compares, all inlined into the caller: in the parametrizer's profile the arctangent no longer
+//! shows as a function of its own, where libm's took 11–13 % of the samples.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 

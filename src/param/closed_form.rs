@@ -20,14 +20,14 @@
 //!
 //! **Why.** The dual-number path ([`super::optimize::vertex_taylor_dual`]) carries every
 //! intermediate 3-vector of the flattening (cross products, norms, the tangent vectors) as
-//! second-order dual numbers; here only about a dozen scalars are jets. Against a 60-digit
-//! reference the Hessian of `det K` of this form was within 1.3e-15 of its scale, the dual
-//! path's 4e-13. The two agree to 1e-12 of their scale on every test configuration (unit test
-//! against the dual path, every energy, guard and remesh terms).
+//! second-order dual numbers; here only about a dozen scalars per face are jets. The two agree
+//! to 5.6e-15 of their scale (unit test against the dual path: every energy, with and without
+//! the guard and the remesh terms, arcs from about 0.01 to more than 1 rad).
 //!
 //! **Cost.** Per face: 3 arcs (one inlined [`atan2`] each; the arc between the fixed corners is plain
 //! `f64`), 4 cross and about 12 dot products in `f64`, and about 15 jet products or quotients
-//! (12 flops each); measured in docs/results.md ("Parametrization: the closed-form step").
+//! (12 flops each). One Newton step on bunny_hr: 3.4 µs against 6.2 µs with the dual numbers
+//! (docs/results.md, "The closed-form step and face terms, an inlined arctangent").
 
 use super::objective::Objective;
 use crate::mesh::geometry::{cross, dot, norm, sub};

@@ -56,7 +56,7 @@ pub mod truth;
 pub mod untangle;
 pub mod warp;
 
-pub use options::{RegisterOptions, StepSpec, UntangleOptions};
+pub use options::{rigid_defaults, RegisterOptions, StepSpec, UntangleOptions};
 pub(crate) use pairwise::{flat, map_metrics, register_fields, register_prepared, sample_field};
 pub use pairwise::{
     register, register_to, register_to_with_progress, register_with_progress, RegisterTarget,

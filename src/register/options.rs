@@ -7,6 +7,33 @@ use crate::align::AlignOptions;
 use crate::options::{require, OptionError};
 use serde::{Deserialize, Serialize};
 
+/// The registration's rigid-stage options: [`AlignOptions::default`] with 6 refined candidates
+/// instead of 12 (see [`RegisterOptions::align`]).
+pub fn rigid_defaults() -> AlignOptions {
+    AlignOptions {
+        top: 6,
+        ..AlignOptions::default()
+    }
+}
+
+/// Reads [`RegisterOptions::align`]: the fields given, over [`rigid_defaults`] (not over
+/// [`AlignOptions::default`], which a nested object would otherwise start from), with
+/// [`AlignOptions`]' own checks of names and types.
+fn align_over_rigid_defaults<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<AlignOptions, D::Error> {
+    use serde::de::Error;
+    use serde_json::{Map, Value};
+    let given = Map::<String, Value>::deserialize(d)?;
+    let Value::Object(mut base) =
+        serde_json::to_value(rigid_defaults()).map_err(D::Error::custom)?
+    else {
+        return Err(D::Error::custom("the rigid defaults are not a JSON object"));
+    };
+    base.extend(given);
+    serde_json::from_value(Value::Object(base)).map_err(D::Error::custom)
+}
+
 /// One warp step of the schedule: harmonic degree and penalty weight.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -46,10 +73,12 @@ impl Default for UntangleOptions {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RegisterOptions {
-    /// Options of the rigid stage (default [`AlignOptions::default`] with `top` 6: normal
-    /// fields on the level-5 icosphere, where the rigid alignment was measured; every screened
-    /// candidate is then scored by a warp step, and the global search over SO(3) supplies the
-    /// starts the rigid screen misses, so more candidates would only lengthen that stage).
+    /// Options of the rigid stage (default [`rigid_defaults`]: [`AlignOptions::default`] with
+    /// `top` 6, normal fields on the level-5 icosphere, where the rigid alignment was measured;
+    /// every screened candidate is then scored by a warp step, and the global search over SO(3)
+    /// supplies the starts the rigid screen misses, so more candidates would only lengthen that
+    /// stage). A JSON object gives any subset, the other fields keeping these defaults.
+    #[serde(deserialize_with = "align_over_rigid_defaults")]
     pub align: AlignOptions,
     /// Score every screened rigid candidate by the first warp step and keep the lowest
     /// (default true: on `smpl_pair` the rigid winner puts the woman's back on the man's front,
@@ -98,10 +127,7 @@ pub struct RegisterOptions {
 impl Default for RegisterOptions {
     fn default() -> Self {
         RegisterOptions {
-            align: AlignOptions {
-                top: 6,
-                ..AlignOptions::default()
-            },
+            align: rigid_defaults(),
             score_candidates: true,
             global_search: true,
             eigenpairs: 100,
@@ -240,5 +266,29 @@ impl RegisterOptions {
             "at least 1",
         )?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod align_defaults_tests {
+    use super::*;
+
+    #[test]
+    fn a_partial_align_object_keeps_the_registrations_own_defaults() {
+        let o: RegisterOptions = serde_json::from_str(r#"{"align": {"level": 3}}"#).unwrap();
+        assert_eq!((o.align.level, o.align.top), (3, 6));
+        assert_eq!(o.align.angles, AlignOptions::default().angles);
+        let o: RegisterOptions = serde_json::from_str(r#"{"align": {"top": 9}}"#).unwrap();
+        assert_eq!(
+            (o.align.level, o.align.top),
+            (AlignOptions::default().level, 9)
+        );
+        let o: RegisterOptions = serde_json::from_str("{}").unwrap();
+        assert_eq!(o.align.top, 6);
+        // The same checks of names and types as a plain AlignOptions object.
+        let e = serde_json::from_str::<RegisterOptions>(r#"{"align": {"topp": 9}}"#).unwrap_err();
+        assert!(e.to_string().contains("topp"), "{e}");
+        assert!(serde_json::from_str::<RegisterOptions>(r#"{"align": {"top": "x"}}"#).is_err());
+        assert!(serde_json::from_str::<RegisterOptions>(r#"{"align": 3}"#).is_err());
     }
 }
