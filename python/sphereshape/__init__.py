@@ -361,7 +361,8 @@ def register(
     Other ``options`` (Rust ``RegisterOptions``): ``eigenpairs`` (100), ``times`` (8),
     ``sample_level`` (4), ``schedule`` (list of ``{"degree", "lambda"}``), ``barrier``,
     ``max_iterations``, ``untangle`` (a dict ``{"weight": 1.0, "rounds": 30, "iterations":
-    100}``, missing keys taking these values), ``align`` (options of :func:`align`), ...
+    100}``, missing keys taking these values), ``align`` (options of :func:`align`, with ``top``
+    6 instead of 12: missing keys take the registration's defaults), ...
     """
     o = dict(options)
     al = dict(o.get("align", {}))
