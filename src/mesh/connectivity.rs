@@ -177,17 +177,25 @@ impl Connectivity {
             .collect()
     }
 
+    /// The corner (0, 1 or 2) of face `f` at vertex `v` (2 when `v` is not among the first two).
+    #[inline]
+    pub fn corner_of(&self, f: u32, v: u32) -> usize {
+        let c = self.faces[f as usize];
+        if c[0] == v {
+            0
+        } else if c[1] == v {
+            1
+        } else {
+            2
+        }
+    }
+
     /// Corners `(a, b)` following `v` in face `f`: the face is `(v, a, b)` up to rotation.
     #[inline]
     fn others(&self, f: u32, v: u32) -> (u32, u32) {
         let c = self.faces[f as usize];
-        if c[0] == v {
-            (c[1], c[2])
-        } else if c[1] == v {
-            (c[2], c[0])
-        } else {
-            (c[0], c[1])
-        }
+        let j = self.corner_of(f, v);
+        (c[(j + 1) % 3], c[(j + 2) % 3])
     }
 
     /// The 1-ring of `v` in counter-clockwise order (seen from outside), appended to `out`

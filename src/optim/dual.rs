@@ -53,6 +53,9 @@ pub trait Scalar:
     fn atan2(self, x: Self) -> Self;
     /// `1 / self`.
     fn recip(self) -> Self;
+    /// A scalar function applied to `self`, given its value `f0` and first and second
+    /// derivatives `f1`, `f2` at `self.re()` (the chain rule; plain `f64` returns `f0`).
+    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self;
 }
 
 impl Scalar for f64 {
@@ -79,6 +82,10 @@ impl Scalar for f64 {
     #[inline]
     fn atan2(self, x: Self) -> Self {
         super::atan::atan2(self, x)
+    }
+    #[inline]
+    fn chain(self, f0: f64, _f1: f64, _f2: f64) -> Self {
+        f0
     }
     #[inline]
     fn recip(self) -> Self {
@@ -194,6 +201,10 @@ macro_rules! dual_ops {
                 let r = 1.0 / self.v;
                 self.chain(r, -r * r, 2.0 * r * r * r)
             }
+            #[inline(always)]
+            fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+                <$ty>::chain(self, f0, f1, f2)
+            }
         }
     };
 }
@@ -252,7 +263,7 @@ impl HyperDual2 {
 
     /// Applies a scalar function with value `f0`, first derivative `f1` and second `f2` at v.
     #[inline(always)]
-    pub(crate) fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
         let [a, b] = self.g;
         HyperDual2 {
             v: f0,
@@ -435,7 +446,7 @@ impl<const N: usize> HyperDual<N> {
     /// Applies a scalar function with value `f0`, first derivative `f1` and second `f2` at v:
     /// gradient `f1 g`, Hessian `f1 H + f2 g gᵀ`.
     #[inline(always)]
-    pub(crate) fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
         let mut out = HyperDual {
             v: f0,
             g: self.g.map(|x| f1 * x),

@@ -47,14 +47,16 @@ fn lin(p: [f64; 3], t1: [f64; 3], t2: [f64; 3], q: [f64; 3]) -> HyperDual2 {
 
 /// Jet of the arc `atan2(s, c)` between unit vectors with cosine jet `c` and sine value `s`.
 #[inline(always)]
-fn arc(c: HyperDual2, s: f64) -> HyperDual2 {
-    c.chain(atan2(s, c.v), -1.0 / s, -c.v / (s * s * s))
+fn arc<D: Scalar>(c: D, s: f64) -> D {
+    let cv = c.re();
+    c.chain(atan2(s, cv), -1.0 / s, -cv / (s * s * s))
 }
 
 /// Jet of the sine `√(1 − c²)` with value `s` (computed as `|x × q|`).
 #[inline(always)]
-fn sine(c: HyperDual2, s: f64) -> HyperDual2 {
-    c.chain(s, -c.v / s, -1.0 / (s * s * s))
+fn sine<D: Scalar>(c: D, s: f64) -> D {
+    let cv = c.re();
+    c.chain(s, -cv / s, -1.0 / (s * s * s))
 }
 
 /// `a − b·s` for 3-vectors.
@@ -83,7 +85,8 @@ fn face_jet(
     let sa = norm(cross(x, a));
     let sb = norm(cross(x, b));
     let cab = dot(a, b);
-    let sab = norm(cross(a, b));
+    let n = cross(a, b);
+    let sab = norm(n);
     let ab = atan2(sab, cab);
     // Arc x–a is opposite corner j2, arc x–b opposite j1, arc a–b opposite j.
     let th_a = arc(ca, sa);
@@ -98,8 +101,7 @@ fn face_jet(
             k = i;
         }
     }
-    // |det[x, a, b]| and its jet.
-    let n = cross(a, b);
+    // |det[x, a, b]| and its jet (its gradient from n = a × b).
     let tv = dot(x, cross(sub(a, x), sub(b, x)));
     let sign = if tv < 0.0 { -1.0 } else { 1.0 };
     let t = HyperDual2 {
@@ -144,14 +146,7 @@ pub fn vertex_jet(obj: &Objective, v: u32, frame: ([f64; 3], [f64; 3])) -> Hyper
     let mut total = HyperDual2::cst(0.0);
     for &f in obj.conn.vertex_faces(v) {
         let c = obj.conn.face(f);
-        let j = if c[0] == v {
-            0
-        } else if c[1] == v {
-            1
-        } else {
-            2
-        };
-        total += face_jet(obj, f, c, j, x, frame);
+        total += face_jet(obj, f, c, obj.conn.corner_of(f, v), x, frame);
     }
     total
 }
@@ -208,7 +203,7 @@ pub(crate) fn face_invariants6(
     let (c20, s20) = pair(2, 0);
     let (c01, s01) = pair(0, 1);
     let cs = [(c12, s12), (c20, s20), (c01, s01)];
-    let arcs = cs.map(|(cj, s)| cj.chain(atan2(s, cj.v), -1.0 / s, -cj.v / (s * s * s)));
+    let arcs = cs.map(|(cj, s)| arc(cj, s));
     let mut k = 0;
     for i in 1..3 {
         if arcs[i].v < arcs[k].v {
@@ -254,8 +249,7 @@ pub(crate) fn face_invariants6(
         minus_scaled(p[k1], p[k], ck1.v),
         minus_scaled(p[k2], p[k], ck2.v),
     );
-    let sine6 = |cj: J, s: f64| cj.chain(s, -cj.v / s, -1.0 / (s * s * s));
-    let inv = (sine6(ck1, sk1) * sine6(ck2, sk2)).recip();
+    let inv = (sine(ck1, sk1) * sine(ck2, sk2)).recip();
     let (m00, l2) = (arcs[k2], arcs[k1]);
     let m01 = l2 * (num * inv);
     let m11 = l2 * (t * inv);

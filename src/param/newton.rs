@@ -153,8 +153,9 @@ fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>
     let m = Matrix6::from_fn(|i, j| 0.5 * (e.h[i][j] + e.h[j][i]));
     // Already positive semi-definite up to rounding (a Cholesky factor of m + ε I exists, ε =
     // 1e-12 of the largest diagonal entry): nothing to project. A face whose three corners all
-    // move has the rigid rotations as a null space, so an unshifted test fails on nearly every
-    // such face for rounding alone and sends it to the eigen-decomposition.
+    // move has the rigid rotations as a null space, so an unshifted test can fail on a face that
+    // is semi-definite up to rounding and send it to the eigen-decomposition (horse-05: the
+    // eigen-decompositions' samples 10.3 → 8.9 %; most faces that reach it are indefinite).
     let top = (0..6).fold(0.0_f64, |a, i| a.max(m[(i, i)].abs()));
     if (m + Matrix6::identity() * (PSD_TEST_SHIFT * top))
         .cholesky()

@@ -88,13 +88,7 @@ impl Objective<'_> {
         let mut total = V::cst(0.0);
         for &f in self.conn.vertex_faces(v) {
             let c = self.conn.face(f);
-            let j = if c[0] == v {
-                0
-            } else if c[1] == v {
-                1
-            } else {
-                2
-            };
+            let j = self.conn.corner_of(f, v);
             let p = [
                 self.sphere[c[0] as usize],
                 self.sphere[c[1] as usize],
