@@ -28,6 +28,19 @@ pub struct MapMetrics {
     pub max_anisotropy: f64,
 }
 
+/// [`measure`] of the map `sphere` (#V unit points) of `mesh` as the parametrizer measures its
+/// own result: the surface scaled to area 4π, exponential-map flattening, stretch6 weight 1/3.
+pub fn measure_map(mesh: &crate::mesh::Mesh, sphere: &[[f64; 3]]) -> MapMetrics {
+    let s = (4.0 * PI / crate::mesh::geometry::surface_area(mesh)).sqrt();
+    let x = mesh.positions();
+    let frames: Vec<SurfaceFrame> = mesh
+        .faces()
+        .iter()
+        .map(|f| SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * s))))
+        .collect();
+    measure(mesh.faces(), &frames, sphere, Flatten::Exp, 1.0 / 3.0)
+}
+
 /// Measures the map `sphere` (per vertex) of the faces `faces` with surface frames `frames`
 /// (indexed like `faces`), flattened with `flatten`; `w6` is the stretch6 weight.
 pub fn measure(

@@ -9,7 +9,6 @@ use super::{
 use crate::mesh::connectivity::Connectivity;
 use crate::mesh::Mesh;
 use crate::progress::{Progress, Silent};
-use std::f64::consts::PI;
 use std::time::Instant;
 
 /// Refines an existing bijective spherical map `init` of `mesh` (#V by 3 unit points, same vertex
@@ -61,15 +60,8 @@ pub fn refine_with_progress(
         }
         sphere.push(p.map(|t| t / norm));
     }
-    let mut omega = 0.0;
-    for (f, c) in mesh.faces().iter().enumerate() {
-        let [a, b, d] = c.map(|v| sphere[v as usize]);
-        if crate::sphere::spherical::orientation(a, b, d) <= 0 {
-            return Err(ParamError::InitFlipped { face: f as u32 });
-        }
-        omega += crate::sphere::spherical::signed_area(a, b, d);
-    }
-    let degree = omega / (4.0 * PI);
+    let degree = crate::sphere::spherical::check_cover(&sphere, mesh.faces())
+        .map_err(|f| ParamError::InitFlipped { face: f as u32 })?;
     if degree.is_nan() || (degree - 1.0).abs() > 1e-6 {
         return Err(ParamError::InitCover(degree));
     }

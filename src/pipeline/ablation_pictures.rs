@@ -4,7 +4,7 @@
 //! report has its tables only.
 
 use super::ablation::{Ablation, AblationRow};
-use super::ablation_report::short_names;
+use super::files::short_names;
 use super::PipelineError;
 use crate::param::pareto::{self, Labelled};
 use crate::param::{Energy, LevelStats};

@@ -5,6 +5,7 @@
 //! [`crate::param::pareto`]). Every file is written atomically.
 
 use super::ablation::{guard_name, remesh_terms_name, Ablation};
+use super::files::short_names;
 use super::PipelineError;
 use crate::io::atomic::write_atomic;
 use crate::io::IoError;
@@ -235,37 +236,4 @@ impl Ablation {
             })
             .collect()
     }
-}
-
-/// File-name-safe short name of each mesh path (its stem, non-alphanumerics as `_`), made
-/// unique by a numeric suffix when two inputs share a stem.
-pub(super) fn short_names(paths: &[&str]) -> Vec<String> {
-    let stems: Vec<String> = paths
-        .iter()
-        .map(|p| {
-            let stem = Path::new(p)
-                .file_stem()
-                .map_or_else(|| "mesh".into(), |s| s.to_string_lossy().into_owned());
-            stem.chars()
-                .map(|c| {
-                    if c.is_ascii_alphanumeric() || c == '-' {
-                        c
-                    } else {
-                        '_'
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    stems
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            if stems.iter().filter(|t| *t == s).count() > 1 {
-                format!("{s}_{}", i + 1)
-            } else {
-                s.clone()
-            }
-        })
-        .collect()
 }

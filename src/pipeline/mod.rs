@@ -43,6 +43,7 @@ mod ablation_pictures {
 mod ablation_report;
 pub mod cache;
 pub mod chain;
+mod files;
 pub mod recovery;
 pub mod shapes;
 pub mod study;

@@ -22,10 +22,9 @@
 //! on one core; the raster is 128 × 64 located points.
 
 use super::objective::FeatureField;
-use super::pairwise::sample_field;
 use crate::mesh::Mesh;
 use crate::sphere::icosphere::icosphere;
-use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, rotation_angle, transpose, Mat3};
+use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, rotation_distance, Mat3};
 use rayon::prelude::*;
 
 /// Icosphere level of the samples (642 points, about 8° apart).
@@ -63,7 +62,7 @@ impl Raster {
             .collect();
         Raster {
             dim: field.dim,
-            values: sample_field(field, &pts),
+            values: field.sample(&pts),
         }
     }
 
@@ -148,7 +147,7 @@ fn energy(raster: &Raster, s: &[[f64; 3]], fa: &[f64], r: &Mat3) -> f64 {
 pub fn search(field_a: &FeatureField, field_b: &FeatureField) -> Vec<(Mat3, f64)> {
     let samples: Mesh = icosphere(SAMPLE_LEVEL).expect("a fixed, valid level");
     let s = samples.positions();
-    let fa = sample_field(field_a, s);
+    let fa = field_a.sample(s);
     let raster = Raster::new(field_b);
     let grid = rotation_grid();
     let scores: Vec<f64> = grid
@@ -162,9 +161,9 @@ pub fn search(field_a: &FeatureField, field_b: &FeatureField) -> Vec<(Mat3, f64)
         if kept.len() == KEEP {
             break;
         }
-        let far = kept.iter().all(|(r, _)| {
-            rotation_angle(&mat_mul(&grid[i], &transpose(r))).to_degrees() >= SEPARATION_DEG
-        });
+        let far = kept
+            .iter()
+            .all(|(r, _)| rotation_distance(r, &grid[i]).to_degrees() >= SEPARATION_DEG);
         if far {
             kept.push((grid[i], scores[i]));
         }
@@ -178,9 +177,10 @@ pub fn search(field_a: &FeatureField, field_b: &FeatureField) -> Vec<(Mat3, f64)
     polished.sort_by(|a, b| a.1.total_cmp(&b.1));
     let mut out: Vec<(Mat3, f64)> = Vec::new();
     for (r, e) in polished {
-        if out.iter().all(|(q, _)| {
-            rotation_angle(&mat_mul(&r, &transpose(q))).to_degrees() >= SEPARATION_DEG
-        }) {
+        if out
+            .iter()
+            .all(|(q, _)| rotation_distance(q, &r).to_degrees() >= SEPARATION_DEG)
+        {
             out.push((r, e));
         }
     }

@@ -23,7 +23,7 @@
 use super::features::{diffusion_times, heat_signatures, spectrum, Spectrum};
 use super::objective::FeatureField;
 use super::{
-    flat, register_fields, register_prepared, sample_field, RegisterError, RegisterOptions,
+    flat, register_fields, register_prepared, FieldPair, RegisterError, RegisterOptions,
     RegisterTarget,
 };
 use crate::align::AlignTarget;
@@ -262,7 +262,7 @@ pub fn register_group_with_progress(
         let sampled: Vec<Vec<f64>> = pss
             .par_iter()
             .zip(&feats)
-            .map(|(ps, f)| sample_field(&member_field(ps, f, dim), k.positions()))
+            .map(|(ps, f)| member_field(ps, f, dim).sample(k.positions()))
             .collect();
         let mut tf = vec![0.0; k.num_vertices() * dim];
         for s in &sampled {
@@ -286,18 +286,15 @@ pub fn register_group_with_progress(
             .zip(&feats)
             .map(|(ps, f)| {
                 let field = member_field(ps, f, dim);
-                let r = register_fields(
-                    &template,
-                    &tfield,
-                    ps,
-                    &field,
-                    &ks,
-                    &[IDENTITY],
-                    0,
-                    None,
-                    po,
-                    &Silent,
-                );
+                let pair = FieldPair {
+                    a: &template,
+                    field_a: &tfield,
+                    b: ps,
+                    field_b: &field,
+                    ks: &ks,
+                    spectral: None,
+                };
+                let r = register_fields(&pair, &[IDENTITY], 0, po, &Silent);
                 steps.step();
                 r
             })
@@ -326,7 +323,7 @@ pub fn register_group_with_progress(
     }
     let flips = pss
         .par_iter()
-        .map(|p| super::map_metrics(&p.surface, p.locator.points()).flips)
+        .map(|p| crate::param::metrics::measure_map(&p.surface, p.locator.points()).flips)
         .sum();
     Ok(GroupRegistration {
         spheres,

@@ -44,11 +44,17 @@
 //! [`UntangleOptions`]) in `options.rs`, the record ([`Registration`]) and the statistics of the
 //! command line and the Python module ([`RegisterStats`]) in `report.rs`, the pairwise driver
 //! ([`register`], [`register_to`] with a prepared [`RegisterTarget`], each with a
-//! `_with_progress` form) in `pairwise.rs`.
+//! `_with_progress` form) in `pairwise.rs`; the rigid starts, their scores, the finalists and the
+//! decision in `candidates.rs`; the finalists' warp and refinement in `finalist.rs`; the
+//! bijective final step and its check in `bijective.rs`; one warp schedule's optimization in
+//! `optimize.rs`.
 
+mod bijective;
+mod candidates;
 pub mod confidence;
 pub mod distortion;
 pub mod features;
+mod finalist;
 pub mod global;
 pub mod group;
 pub mod harmonics;
@@ -63,8 +69,9 @@ pub mod truth;
 pub mod untangle;
 pub mod warp;
 
+pub(crate) use finalist::FieldPair;
 pub use options::{rigid_defaults, RegisterOptions, StepSpec, UntangleOptions};
-pub(crate) use pairwise::{flat, map_metrics, register_fields, register_prepared, sample_field};
+pub(crate) use pairwise::{flat, register_fields, register_prepared};
 pub use pairwise::{
     register, register_to, register_to_with_progress, register_with_progress, RegisterTarget,
 };

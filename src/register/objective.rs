@@ -41,6 +41,22 @@ pub struct FeatureField<'a> {
 }
 
 impl FeatureField<'_> {
+    /// The features at the directions `q` (unit vectors), row-major #q × `dim`, each point
+    /// located from scratch (in parallel; the result does not depend on the thread count).
+    pub(crate) fn sample(&self, q: &[[f64; 3]]) -> Vec<f64> {
+        let d = self.dim;
+        let rows: Vec<Vec<f64>> = q
+            .par_iter()
+            .map(|&p| {
+                let mut out = vec![0.0; d];
+                let loc = self.locator.locate(p);
+                self.eval(p, loc.face, &mut out, None);
+                out
+            })
+            .collect();
+        rows.into_iter().flatten().collect()
+    }
+
     /// Features at the direction `q` (any nonzero length), with dF/dq when `grad` is given
     /// (`dim` rows of 3), locating from face `hint`; returns the face found.
     pub fn eval(

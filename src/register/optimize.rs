@@ -5,9 +5,12 @@
 //! `⟨s, y⟩/⟨y, y⟩` of the newest pair (Nocedal & Wright, "Numerical Optimization", (7.20)); the
 //! memory, recursion and restart are [`crate::optim::lbfgs`].
 
-use super::objective::{Evaluation, StepProblem};
+use super::objective::{Evaluation, FeatureField, StepProblem};
+use super::warp::{Step, Warp};
+use super::{RegisterOptions, StepSpec};
 use crate::optim::lbfgs::{armijo, backtrack, Memory};
 use crate::optim::vector::field_dot;
+use crate::progress::Progress;
 /// Halvings before the line search gives up (2^-30 ≈ 1e-9 of the first trial).
 const MAX_HALVINGS: usize = 30;
 /// Curvature pairs kept (3–20 is the usual range; the problems have 48–1,248 unknowns).
@@ -130,4 +133,71 @@ fn max_displacement(prob: &StepProblem, d: &[f64]) -> f64 {
         m = m.max((disp[0] * disp[0] + disp[1] * disp[1] + disp[2] * disp[2]).sqrt());
     }
     m
+}
+
+/// The warp optimization of a schedule: the warp, per-step stats, the feature mismatch before
+/// and after.
+#[derive(Clone)]
+pub(crate) struct WarpRun {
+    pub warp: Warp,
+    pub steps: Vec<StepStats>,
+    pub before: f64,
+    pub after: f64,
+}
+
+/// Runs `schedule` on the samples `k` (positions + faces) against A's `field`, `target` being
+/// B's features at the samples.
+pub(crate) fn run_schedule(
+    field: &FeatureField,
+    k_pts: &[[f64; 3]],
+    k_faces: &[[u32; 3]],
+    target: &[f64],
+    schedule: &[StepSpec],
+    opts: &RegisterOptions,
+    progress: &dyn Progress,
+) -> WarpRun {
+    let n = k_pts.len();
+    let weights = vec![1.0 / n as f64; n];
+    let mut base = k_pts.to_vec();
+    let mut hints: Vec<u32> = base.iter().map(|&p| field.locator.locate(p).face).collect();
+    let mut warp = Warp::default();
+    let mut steps = Vec::new();
+    let mut before = None;
+    let mut after = 0.0;
+    for (i, spec) in schedule.iter().enumerate() {
+        let mut prob = StepProblem::new(
+            field,
+            base.clone(),
+            k_faces,
+            spec.degree,
+            spec.lambda,
+            opts.barrier,
+            target,
+            &weights,
+            hints.clone(),
+        );
+        let (c, images, st) = minimize(
+            &mut prob,
+            opts.max_iterations,
+            opts.tol,
+            spec.lambda,
+            spec.degree,
+        );
+        before.get_or_insert(st.start);
+        after = st.data;
+        hints = prob.hints.clone();
+        base = images;
+        warp.steps.push(Step {
+            degree: spec.degree,
+            coeffs: c,
+        });
+        steps.push(st);
+        progress.advance(i as u64 + 1);
+    }
+    WarpRun {
+        warp,
+        steps,
+        before: before.unwrap_or(0.0),
+        after,
+    }
 }

@@ -55,6 +55,21 @@ pub fn signed_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     2.0 * det.atan2(1.0 + dot(a, b) + dot(b, c) + dot(c, a))
 }
 
+/// The check every bijective map passes: the first face of `faces` over the unit vectors `pts`
+/// that is not strictly positively oriented (exact predicate) as `Err(face)`, else the cover
+/// degree Σ signed areas / 4π (Van Oosterom–Strackee, summed in face order) as `Ok(degree)`.
+pub fn check_cover(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<f64, usize> {
+    let mut omega = 0.0;
+    for (f, c) in faces.iter().enumerate() {
+        let [a, b, d] = c.map(|v| pts[v as usize]);
+        if orientation(a, b, d) <= 0 {
+            return Err(f);
+        }
+        omega += signed_area(a, b, d);
+    }
+    Ok(omega / (4.0 * std::f64::consts::PI))
+}
+
 /// An orthonormal basis `(t1, t2)` of the tangent plane at the unit vector `p`, with
 /// `t1 × t2 = p` (so counter-clockwise in the (t1, t2) plane is counter-clockwise seen from
 /// outside). Deterministic: t1 is built from the coordinate axis least aligned with p.

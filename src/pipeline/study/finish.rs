@@ -8,7 +8,7 @@
 //! pictures, the summary and the report.
 
 use super::members::Members;
-use crate::io::atomic::write_atomic;
+use crate::pipeline::files::{file_stem, write_text};
 use crate::io::{write_mesh, write_npy_positions};
 use crate::kendall::{
     classical_mds, karcher_mean, tangent_pca, Mds, MeanOptions, MeanResult, TangentPca,
@@ -20,7 +20,6 @@ use crate::stats::{
     group_indices, leave_one_out_1nn, mode_separation, outliers, permanova_with, ModeSeparation,
     NearestNeighbour, Outlier, Permanova, PermanovaOptions, Permutations,
 };
-use std::io::Write;
 use std::path::Path;
 
 /// What the statistics stages compute over the good members.
@@ -76,25 +75,6 @@ pub struct GroupStatistics {
     /// Members far from their group's mean: (member index into the good members, the rule's
     /// figures).
     pub outliers: Vec<(usize, Outlier)>,
-}
-
-/// A group name as a file stem: letters, digits, `-`, `_` and `.` kept, anything else `_`.
-pub(super) fn file_stem(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() || s.starts_with('.') {
-        format!("group{s}")
-    } else {
-        s
-    }
 }
 
 /// Stage *groups*: every group's Karcher mean (aligned onto the overall mean `overall` and
@@ -222,12 +202,6 @@ fn group_stage(
         nearest,
         outliers: flagged,
     })
-}
-
-/// Writes `text` to `path` atomically.
-pub(super) fn write_text(path: &Path, text: &str) -> Result<(), PipelineError> {
-    write_atomic(path, |w| w.write_all(text.as_bytes()))?;
-    Ok(())
 }
 
 /// Per-vertex values of a mean written beside its OBJ: for every vertex v of the mean μ (at

@@ -576,8 +576,8 @@ fn register_stage(
                 .iter()
                 .map(|p| mat_vec(&w.rotation, *p))
                 .collect();
-            let before = crate::register::map_metrics(mesh, &aligned);
-            let after = crate::register::map_metrics(mesh, sphere);
+            let before = crate::param::metrics::measure_map(mesh, &aligned);
+            let after = crate::param::metrics::measure_map(mesh, sphere);
             let moved: f64 = aligned
                 .iter()
                 .zip(sphere)

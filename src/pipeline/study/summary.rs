@@ -3,7 +3,8 @@
 //! and the options. With fewer than two good members, a summary of the members only, so the
 //! failures are on disk. Messages are kept whole (JSON escapes what it needs).
 
-use super::finish::{write_text, Statistics};
+use super::finish::Statistics;
+use crate::pipeline::files::write_text;
 use super::members::Members;
 use super::options::StudyOptions;
 use super::records::MemberRecord;

@@ -9,7 +9,7 @@
 //! exports: `pca_scores.csv`, `pca_eigenvalues.csv`, `vertex_tests/*.csv` and `*.npy`.
 
 use super::covariates::design_of;
-use super::finish::{file_stem, write_text};
+use crate::pipeline::files::{file_stem, write_text};
 use super::members::Members;
 use super::options::StudyOptions;
 use crate::kendall::TangentPca;
