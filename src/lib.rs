@@ -55,6 +55,7 @@
 //! without any of the six.
 
 #![deny(missing_docs)]
+#![warn(unreachable_pub)]
 
 pub mod advice;
 pub mod options;

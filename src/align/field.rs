@@ -18,7 +18,7 @@ use rayon::prelude::*;
 /// n_c] M, and N = m / |m|. Differentiating: dm/dp = (G − m sᵀ) / (s · p) and
 /// dN/dm = (I − N Nᵀ) / |m|. Both are homogeneous of degree 0 in p, as N is.
 /// For [`NormalSource::Face`] N is constant in the face and the derivative is 0.
-pub fn normal_and_jacobian(
+pub(crate) fn normal_and_jacobian(
     ps: &ParametrizedSurface,
     loc: &Location,
     p: [f64; 3],
@@ -80,14 +80,14 @@ pub fn normal_and_jacobian(
 /// field's variation over half a cell (45°/n). Used by the coarse search only, where rotations
 /// are tens of degrees apart.
 #[derive(Debug, Clone)]
-pub struct NormalGrid {
+pub(crate) struct NormalGrid {
     map: CubeMap,
     normals: Vec<[f64; 3]>,
 }
 
 impl NormalGrid {
     /// Tabulates `ps`'s normal field with `n` cells per cube-face side (locations in parallel).
-    pub fn new(ps: &ParametrizedSurface, n: usize, source: NormalSource) -> Self {
+    pub(crate) fn new(ps: &ParametrizedSurface, n: usize, source: NormalSource) -> Self {
         let map = CubeMap::new(n);
         let centres: Vec<[f64; 3]> = (0..map.num_cells()).map(|c| map.cell_center(c)).collect();
         let (locs, _) = ps.locator.locate_all(&centres);
@@ -97,12 +97,7 @@ impl NormalGrid {
 
     /// The tabulated normal of the cell containing direction `p`.
     #[inline]
-    pub fn lookup(&self, p: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn lookup(&self, p: [f64; 3]) -> [f64; 3] {
         self.normals[self.map.cell_of(p)]
-    }
-
-    /// Cells per cube-face side.
-    pub fn side(&self) -> usize {
-        self.map.side()
     }
 }

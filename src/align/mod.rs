@@ -21,13 +21,14 @@
 //!    correspondence error of a rotation against the known vertex correspondence, and the oracle
 //!    rotation.
 
-pub mod coarse;
-pub mod field;
+pub(crate) mod coarse;
+pub(crate) mod field;
 pub mod objective;
-pub mod refine;
+pub(crate) mod refine;
 mod report;
 pub mod truth;
 
+pub use refine::Method;
 pub use report::{align_stats, align_stats_with_progress, AlignReport, AlignStats};
 pub use truth::{ground_truth, GroundTruth};
 

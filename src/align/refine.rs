@@ -21,7 +21,7 @@ use crate::sphere::rotation::{exp_so3, mat_mul, Mat3};
 /// Largest rotation of one descent step, radians (10°): the coarse grid is tens of degrees
 /// apart, so a candidate's basin is reached in a few steps, while larger steps would jump
 /// between basins.
-pub const MAX_STEP_RAD: f64 = 0.1745;
+pub(crate) const MAX_STEP_RAD: f64 = 0.1745;
 
 crate::named_enum! {
     /// Direction of the geodesic descent.
@@ -98,7 +98,7 @@ pub struct Descent {
 /// kept within [0.1, 10] × the last step, or double the last step when the secant curvature is
 /// not positive; every trial is capped at [`MAX_STEP_RAD`] of rotation and halved until Armijo's
 /// sufficient decrease H(new) ≤ H − 1e-4 δ ⟨g, d⟩ holds.
-pub fn descend(
+pub(crate) fn descend(
     ev: &mut Evaluator<'_>,
     r0: Mat3,
     method: Method,

@@ -2,7 +2,7 @@
 //! [--axes-level S] [--angles R] [--top K] [--reflections yes|no] [--ground-truth]`.
 
 use anyhow::{Context, Result};
-use sphereshape::align::refine::Method;
+use sphereshape::align::Method;
 use sphereshape::align::{align_stats_with_progress, AlignOptions, Select};
 use sphereshape::io::write_mesh;
 use sphereshape::procrustes::Group;

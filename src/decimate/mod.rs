@@ -5,9 +5,9 @@
 //! exactly, coarse to fine — the hierarchy the spherical parametrization is built on
 //! (Praun & Hoppe 2003).
 
-pub mod progressive;
-pub mod quadric;
-pub mod record;
+pub(crate) mod progressive;
+pub(crate) mod quadric;
+pub(crate) mod record;
 
 pub use progressive::{decimate, decimate_with_progress};
 pub use record::{Level, ProgressiveMesh, Record};

@@ -10,7 +10,7 @@ use crate::mesh::geometry::{cross, dot, norm, sub};
 /// `[a00 a01 a02; a11 a12; a22]`, the vector `b` and the scalar `c`, so that
 /// `Q(x) = xᵀ A x + 2 bᵀ x + c`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Quadric {
+pub(crate) struct Quadric {
     a: [f64; 6],
     b: [f64; 3],
     c: f64,
@@ -19,7 +19,7 @@ pub struct Quadric {
 impl Quadric {
     /// Quadric of the plane of triangle (p0, p1, p2), weighted by the triangle's area when
     /// `area_weighted` (else by 1). A degenerate triangle gives the zero quadric.
-    pub fn of_triangle(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3], area_weighted: bool) -> Self {
+    pub(crate) fn of_triangle(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3], area_weighted: bool) -> Self {
         let c = cross(sub(p1, p0), sub(p2, p0));
         let len = norm(c);
         if len == 0.0 || !len.is_finite() {
@@ -44,7 +44,7 @@ impl Quadric {
 
     /// Sum of two quadrics.
     #[inline]
-    pub fn add(&self, o: &Quadric) -> Quadric {
+    pub(crate) fn add(&self, o: &Quadric) -> Quadric {
         let mut r = *self;
         for k in 0..6 {
             r.a[k] += o.a[k];
@@ -59,7 +59,7 @@ impl Quadric {
     /// Value `xᵀ A x + 2 bᵀ x + c` at `x`: the area-weighted sum of squared distances of x to the
     /// accumulated planes. Clamped at 0, which rounding can undercut.
     #[inline]
-    pub fn eval(&self, x: [f64; 3]) -> f64 {
+    pub(crate) fn eval(&self, x: [f64; 3]) -> f64 {
         let a = &self.a;
         let v = a[0] * x[0] * x[0]
             + a[3] * x[1] * x[1]

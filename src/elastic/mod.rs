@@ -24,15 +24,15 @@
 //! Bad input (sizes that differ, a face index out of range, NaN coordinates, a face of zero
 //! area) is an [`ElasticError`] naming the shape and the face or vertex; nothing panics.
 
-pub mod coefficients;
+pub(crate) mod coefficients;
 pub mod geodesic;
-pub mod h2;
-pub mod mean;
-pub mod metric;
-pub mod multilevel;
-pub mod precondition;
-pub mod reparam;
-pub mod srnf;
+pub(crate) mod h2;
+pub(crate) mod mean;
+pub(crate) mod metric;
+pub(crate) mod multilevel;
+pub(crate) mod precondition;
+pub(crate) mod reparam;
+pub(crate) mod srnf;
 
 pub use coefficients::{Coefficients, Preset};
 pub use geodesic::{

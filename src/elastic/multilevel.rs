@@ -21,17 +21,17 @@ use std::collections::HashMap;
 type V3 = [f64; 3];
 
 /// The coarsest level solved (642 vertices).
-pub const COARSEST: u32 = 3;
+pub(crate) const COARSEST: u32 = 3;
 
 /// The level `L` of K when `faces` are exactly K's faces of level `L` for `n` vertices.
-pub fn k_level_of(n: usize, faces: &[[u32; 3]]) -> Option<u32> {
+pub(crate) fn k_level_of(n: usize, faces: &[[u32; 3]]) -> Option<u32> {
     let l = (0..=MAX_LEVEL).find(|&l| icosphere_vertex_count(l) == n)?;
     let k = icosphere(l).ok()?;
     (k.faces() == faces).then_some(l)
 }
 
 /// The two parents (level `l` vertices) of every vertex added at level `l + 1`, in order.
-pub fn parents(level: u32) -> Vec<[u32; 2]> {
+pub(crate) fn parents(level: u32) -> Vec<[u32; 2]> {
     let Ok(k) = icosphere(level) else {
         return Vec::new();
     };
@@ -49,13 +49,13 @@ pub fn parents(level: u32) -> Vec<[u32; 2]> {
 }
 
 /// The prefix of a shape over K for the coarser level `l`.
-pub fn restrict(q: &[V3], level: u32) -> Vec<V3> {
+pub(crate) fn restrict(q: &[V3], level: u32) -> Vec<V3> {
     q[..icosphere_vertex_count(level)].to_vec()
 }
 
 /// A field over K of level `l` carried to level `l + 1` (old vertices keep their values, each
 /// new one the mean of its parents').
-pub fn prolong(x: &[V3], level: u32) -> Vec<V3> {
+pub(crate) fn prolong(x: &[V3], level: u32) -> Vec<V3> {
     let mut out = x.to_vec();
     for [u, v] in parents(level) {
         let (a, b) = (x[u as usize], x[v as usize]);

@@ -34,7 +34,7 @@ use std::collections::BTreeMap;
 type V3 = [f64; 3];
 
 /// The factored spatial operator `A` and the path's frame count.
-pub struct Preconditioner {
+pub(crate) struct Preconditioner {
     factor: Cholesky,
     /// `A`'s upper-triangle entries (duplicates summed by the product that uses them).
     #[cfg(test)]
@@ -71,7 +71,7 @@ fn stiffness(q: &[V3], faces: &[[u32; 3]]) -> (Vec<f64>, BTreeMap<(usize, usize)
 
 impl Preconditioner {
     /// Builds and factors `A` at the shape `q` (`#V by 3`) for paths of `frames` shapes.
-    pub fn new(
+    pub(crate) fn new(
         q: &[V3],
         faces: &[[u32; 3]],
         c: &Coefficients,
@@ -176,7 +176,7 @@ impl Preconditioner {
     /// Applies `P⁻¹` to `r`, the gradient over the interior shapes (`(T − 2)·#V` vectors, shape
     /// after shape). Each (mode, coordinate) solve is independent and exact, so the result does
     /// not depend on the thread count.
-    pub fn apply(&self, r: &[V3]) -> Vec<V3> {
+    pub(crate) fn apply(&self, r: &[V3]) -> Vec<V3> {
         let (n, t) = (self.n, self.frames);
         let inner = t - 2;
         let w = (t - 1) as f64;

@@ -282,7 +282,7 @@ impl Reparametrization {
 }
 
 /// One step's problem on K of level `l`.
-pub struct StepObjective<'a> {
+pub(crate) struct StepObjective<'a> {
     /// B's surface and the locator of its sphere map.
     b: &'a ParametrizedSurface,
     /// K's faces of the step's level.
@@ -310,7 +310,7 @@ pub struct StepObjective<'a> {
 
 /// One evaluation of a step's objective.
 #[derive(Debug, Clone)]
-pub struct StepEval {
+pub(crate) struct StepEval {
     /// E(c) (`+∞` when a face turned over).
     pub value: f64,
     /// The squared distance part of E.
@@ -325,8 +325,6 @@ pub struct StepEval {
     pub positions: Vec<V3>,
     /// B's face containing each point.
     pub located: Vec<u32>,
-    /// The Procrustes rotation.
-    pub rotation: [[f64; 3]; 3],
 }
 
 /// The field `n/√|n|` of one face, and `n`.
@@ -356,7 +354,7 @@ impl<'a> StepObjective<'a> {
     /// `base.len()` points warped by the steps so far), with K's `faces` of that level and A's
     /// field `qa` on them.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         b: &'a ParametrizedSurface,
         faces: &'a [[u32; 3]],
         qa: &'a [V3],
@@ -458,7 +456,7 @@ impl<'a> StepObjective<'a> {
     }
 
     /// Value and (with `grad`) gradient of E at `c`.
-    pub fn eval(&self, c: &[f64], grad: bool) -> StepEval {
+    pub(crate) fn eval(&self, c: &[f64], grad: bool) -> StepEval {
         let n = self.base.len();
         let sp = self.b.sphere_points();
         let bf = self.b.surface.faces();
@@ -513,7 +511,6 @@ impl<'a> StepObjective<'a> {
                 points,
                 positions,
                 located,
-                rotation: [[0.0; 3]; 3],
             };
         }
         let fields: Vec<(V3, V3)> = self
@@ -543,7 +540,6 @@ impl<'a> StepObjective<'a> {
                     points,
                     positions,
                     located,
-                    rotation: [[0.0; 3]; 3],
                 }
             }
         };
@@ -559,7 +555,6 @@ impl<'a> StepObjective<'a> {
             points,
             positions,
             located,
-            rotation: o,
         };
         if !grad {
             return out;

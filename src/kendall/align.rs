@@ -51,12 +51,12 @@ pub(crate) struct Fitted {
 
 impl Fitted {
     /// `c = ⟨P, Q̂⟩`.
-    pub fn cos(&self) -> f64 {
+    pub(crate) fn cos(&self) -> f64 {
         self.fit.trace
     }
 
     /// The public record, given the two normalizations.
-    pub fn to_alignment(self, group: Group, p: Normalization, q: Normalization) -> Alignment {
+    pub(crate) fn to_alignment(self, group: Group, p: Normalization, q: Normalization) -> Alignment {
         Alignment {
             group,
             rotation: self.fit.rotation,

@@ -48,7 +48,7 @@ use rayon::prelude::*;
 
 /// Clouds per group: 8 clouds × 3 coordinates are the 24 rows of a micro-kernel, three AVX-512
 /// registers of 8 doubles.
-pub const GROUP: usize = 8;
+pub(crate) const GROUP: usize = 8;
 
 /// Rows of a group (cloud, coordinate), the values stored per point.
 const ROWS: usize = 3 * GROUP;
@@ -60,18 +60,18 @@ const BLOCK: usize = ROWS * ROWS;
 /// and stay in a 48 KB L1 data cache beside the streaming rows; the 8 row groups of a tile are
 /// 8 × 256 × 192 B = 384 KB, resident in L2 (2 MB per core) while every column panel passes.
 /// The chunk size does not change any result (the chains continue across chunks).
-pub const CHUNK: usize = 128;
+pub(crate) const CHUNK: usize = 128;
 
 /// Clouds per tile side of [`distance_matrix`]'s and [`distance_block`]'s parallel work units
 /// (a multiple of [`GROUP`]): 4,096 pairs per task keep the per-task overhead negligible, and a
 /// 1,000-cloud matrix still has 136 tasks to share among threads.
-pub const TILE: usize = 64;
+pub(crate) const TILE: usize = 64;
 
 /// Pairs estimated closer than this (radians) are recomputed by the exact residual path (see
 /// the module documentation): `√(1 − c²)` from a `c` with a `1e-14` error is accurate to
 /// `1e-14/ρ²` relative, i.e. `1e-10` at `ρ = 1e-2`, while the residual path keeps `1e-8`
 /// down to `ρ = 1e-9`.
-pub const CLOSE_RHO: f64 = 1e-2;
+pub(crate) const CLOSE_RHO: f64 = 1e-2;
 
 /// One cache line of the bank: the storage is 64-byte aligned so that every point's 24 values
 /// are exactly three lines and a column panel touches one line per point.
@@ -81,7 +81,7 @@ struct Line([f64; 8]);
 
 /// Pre-shapes of a collection of clouds, in groups of [`GROUP`] interleaved per point (see the
 /// module documentation), with the maps that made them (for the exact path of close pairs).
-pub struct PreshapeBank<'a, S: AsRef<[[f64; 3]]>> {
+pub(crate) struct PreshapeBank<'a, S: AsRef<[[f64; 3]]>> {
     shapes: &'a [S],
     /// Index of `shapes[0]` in the caller's numbering (for errors).
     first: usize,
@@ -95,7 +95,7 @@ pub struct PreshapeBank<'a, S: AsRef<[[f64; 3]]>> {
 impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
     /// Validates and maps every cloud (errors name the cloud as `first + i`); all must have `n`
     /// points (the first cloud's count when `n` is `None`).
-    pub fn new(shapes: &'a [S], first: usize, n: Option<usize>) -> Result<Self, KendallError> {
+    pub(crate) fn new(shapes: &'a [S], first: usize, n: Option<usize>) -> Result<Self, KendallError> {
         Self::mapped(shapes, first, n, true)
     }
 
@@ -103,7 +103,7 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
     /// centred: for fields that are not point clouds (such as square-root normal fields, whose
     /// mean is part of the shape), so that the bank's distances are those of the unit-norm
     /// fields themselves.
-    pub fn unit_norm(
+    pub(crate) fn unit_norm(
         shapes: &'a [S],
         first: usize,
         n: Option<usize>,
@@ -166,13 +166,8 @@ impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
     }
 
     /// Number of clouds.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.shapes.len()
-    }
-
-    /// Whether the bank is empty.
-    pub fn is_empty(&self) -> bool {
-        self.shapes.is_empty()
     }
 
     /// The values of group `g` for points `at..at + len`: its three panels of 8 rows, each
@@ -201,10 +196,10 @@ fn lines_as_mut(lines: &mut [Line]) -> &mut [f64] {
 /// `u = 0..8` of a 24 × 24 block, each 24 rows) over `len` points, `c[u][8v + i] ←
 /// fma(a[v][8k + i], b[8k + u], c[u][8v + i])` in point order: `a` is a row group's three
 /// panels and `b` one column panel, each `len × 8`, point-major.
-pub type Panel = fn(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]);
+pub(crate) type Panel = fn(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]);
 
 /// The fastest panel kernel this processor runs; all of them give the same bits.
-pub fn panel_kernel() -> Panel {
+pub(crate) fn panel_kernel() -> Panel {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -226,7 +221,7 @@ fn check_panel(a: [&[f64]; 3], b: &[f64], len: usize, c: &[f64]) {
 }
 
 /// The portable panel kernel (and the definition of the others' arithmetic).
-pub fn panel_scalar(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]) {
+pub(crate) fn panel_scalar(a: [&[f64]; 3], b: &[f64], len: usize, c: &mut [f64]) {
     check_panel(a, b, len, c);
     for u in 0..8 {
         for row in 0..ROWS {
@@ -486,7 +481,7 @@ pub fn distance_block<S: AsRef<[[f64; 3]]> + Sync>(
 /// diagonal is exactly 0 and `[i][j]` equals `[j][i]` bit for bit. Errors: those of
 /// [`super::distance()`], `shape` being the index in `shapes`; [`KendallError::NoShapes`] for an
 /// empty slice.
-pub fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
+pub(crate) fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
     shapes: &[S],
     group: Group,
     kind: Kind,

@@ -36,15 +36,15 @@
 //! Analysis*, Wiley 1998 (2nd ed. 2016), chapters 4–7; H. Karcher, *Riemannian center of mass and
 //! mollifier smoothing*, CPAM 30 (1977).
 
-pub mod align;
-pub mod blocked;
-pub mod coordinates;
-pub mod distance;
-pub mod geodesic;
-pub mod mds;
-pub mod mean;
-pub mod pca;
-pub mod preshape;
+pub(crate) mod align;
+pub(crate) mod blocked;
+pub(crate) mod coordinates;
+pub(crate) mod distance;
+pub(crate) mod geodesic;
+pub(crate) mod mds;
+pub(crate) mod mean;
+pub(crate) mod pca;
+pub(crate) mod preshape;
 mod report;
 
 pub use align::{

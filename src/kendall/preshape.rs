@@ -51,14 +51,14 @@ pub(crate) struct Affine {
 
 impl Affine {
     /// The identity, for clouds that already are pre-shapes.
-    pub const IDENTITY: Affine = Affine {
+    pub(crate) const IDENTITY: Affine = Affine {
         a: 1.0,
         b: [0.0; 3],
     };
 
     /// The map followed by division by `s`. Every pre-shape map is built by this one function so
     /// that the same cloud gives bitwise the same pre-shape on every path.
-    pub fn divided(self, s: f64) -> Affine {
+    pub(crate) fn divided(self, s: f64) -> Affine {
         Affine {
             a: self.a / s,
             b: [self.b[0] / s, self.b[1] / s, self.b[2] / s],
@@ -66,7 +66,7 @@ impl Affine {
     }
 
     #[inline(always)]
-    pub fn apply(&self, x: &[f64; 3]) -> [f64; 3] {
+    pub(crate) fn apply(&self, x: &[f64; 3]) -> [f64; 3] {
         [
             self.a * x[0] - self.b[0],
             self.a * x[1] - self.b[1],
@@ -88,7 +88,7 @@ pub(crate) struct Scan {
 
 impl Scan {
     /// The map to scaled, centred coordinates.
-    pub fn centring(self) -> Affine {
+    pub(crate) fn centring(self) -> Affine {
         Affine {
             a: self.scale,
             b: self.centroid,
@@ -96,12 +96,12 @@ impl Scan {
     }
 
     /// The map to the pre-shape, given the centred size of the scaled cloud.
-    pub fn to_preshape(self, scaled_size: f64) -> Affine {
+    pub(crate) fn to_preshape(self, scaled_size: f64) -> Affine {
         self.centring().divided(scaled_size)
     }
 
     /// Normalization in the caller's units.
-    pub fn normalization(self, scaled_size: f64) -> Normalization {
+    pub(crate) fn normalization(self, scaled_size: f64) -> Normalization {
         let inv = 1.0 / self.scale;
         Normalization {
             centroid: [
@@ -114,7 +114,7 @@ impl Scan {
     }
 
     /// Reject a cloud whose centred size is at the rounding level (see [`DEGENERATE_REL`]).
-    pub fn check_size(&self, scaled_size: f64, n: usize, shape: usize) -> Result<(), KendallError> {
+    pub(crate) fn check_size(&self, scaled_size: f64, n: usize, shape: usize) -> Result<(), KendallError> {
         // A NaN size is rejected too.
         if scaled_size.is_nan()
             || scaled_size <= DEGENERATE_REL * (n as f64).sqrt() * self.max_scaled

@@ -7,7 +7,7 @@ use super::{Mesh, MeshError};
 
 /// Vertex → incident faces in compressed form for `nv` vertices: the faces around `v` are
 /// `faces_of[offsets[v]..offsets[v + 1]]`, in increasing face order. O(V + F), two passes.
-pub fn vertex_face_csr(nv: usize, faces: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+pub(crate) fn vertex_face_csr(nv: usize, faces: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
     let mut offsets = vec![0u32; nv + 1];
     for t in faces {
         for &v in t {
@@ -35,7 +35,7 @@ pub fn vertex_face_csr(nv: usize, faces: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
 /// the faces around vertex `v` are `vertex_faces[offsets[v]..offsets[v+1]]` (in no particular
 /// order).
 #[derive(Debug, Clone)]
-pub struct FaceAdjacency {
+pub(crate) struct FaceAdjacency {
     neighbors: Vec<[u32; 3]>,
     offsets: Vec<u32>,
     vertex_faces: Vec<u32>,
@@ -46,7 +46,7 @@ impl FaceAdjacency {
     /// when an edge does not have exactly one opposite half-edge (boundary, non-manifold or
     /// inconsistently oriented surface): the walkers that use this structure need a closed
     /// oriented surface.
-    pub fn new(mesh: &Mesh) -> Result<Self, MeshError> {
+    pub(crate) fn new(mesh: &Mesh) -> Result<Self, MeshError> {
         let faces = mesh.faces();
         let nv = mesh.num_vertices();
         // Half-edge (a, b) of face f at corner i; sorted by (a, b) so that the twin (b, a) is
@@ -102,20 +102,15 @@ impl FaceAdjacency {
 
     /// The three faces across the edges opposite corners 0, 1, 2 of face `f`.
     #[inline]
-    pub fn neighbors(&self, f: u32) -> [u32; 3] {
+    pub(crate) fn neighbors(&self, f: u32) -> [u32; 3] {
         self.neighbors[f as usize]
     }
 
     /// Faces incident to vertex `v` (empty for an isolated vertex).
     #[inline]
-    pub fn vertex_faces(&self, v: u32) -> &[u32] {
+    pub(crate) fn vertex_faces(&self, v: u32) -> &[u32] {
         let v = v as usize;
         &self.vertex_faces[self.offsets[v] as usize..self.offsets[v + 1] as usize]
-    }
-
-    /// Number of faces.
-    pub fn num_faces(&self) -> usize {
-        self.neighbors.len()
     }
 }
 

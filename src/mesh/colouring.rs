@@ -11,7 +11,7 @@ use super::connectivity::Connectivity;
 /// Greedy colouring of the live vertices in `order` so that adjacent vertices differ: returns
 /// the colour classes (each an independent set, safe to relax in parallel), each class in visit
 /// order.
-pub fn colour_classes(conn: &Connectivity, order: &[u32]) -> Vec<Vec<u32>> {
+pub(crate) fn colour_classes(conn: &Connectivity, order: &[u32]) -> Vec<Vec<u32>> {
     let mut colour = vec![u32::MAX; conn.num_vertex_slots()];
     let mut classes: Vec<Vec<u32>> = Vec::new();
     let mut ring = Vec::new();

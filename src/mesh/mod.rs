@@ -6,9 +6,9 @@
 //! genus 0, ...) are checked separately by [`check::check`] so that a bad surface can still be
 //! loaded and diagnosed. Adjacency is derived ([`connectivity::Connectivity`]), never stored here.
 
-pub mod adjacency;
+pub(crate) mod adjacency;
 pub mod check;
-pub mod colouring;
+pub(crate) mod colouring;
 pub mod connectivity;
 pub mod geometry;
 

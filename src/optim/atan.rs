@@ -45,7 +45,7 @@ const Q: [f64; 5] = [
 /// `atan2(y, x)`: the angle of the point (x, y) in (−π, π], within 2 ulp of libm's; `atan2(±0,
 /// +0) = ±0`, `atan2(±0, −0 or negative) = ±π`, NaN in gives NaN.
 #[inline(always)]
-pub fn atan2(y: f64, x: f64) -> f64 {
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     let ay = y.abs();
     let ax = x.abs();
     let (base, t, more) = if ay > T3P8 * ax {

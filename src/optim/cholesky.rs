@@ -17,7 +17,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, Par, Side};
 
 /// The Cholesky factor of an `n × n` sparse symmetric positive-definite matrix.
-pub struct Cholesky {
+pub(crate) struct Cholesky {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     n: usize,
@@ -27,7 +27,7 @@ impl Cholesky {
     /// Factors the matrix of the upper-triangle entries `upper` (`(row, col, value)` with
     /// `row ≤ col`; duplicates are summed). `None` when it is not positive definite or the
     /// entries are out of range.
-    pub fn new(n: usize, upper: &[Triplet<usize, usize, f64>]) -> Option<Self> {
+    pub(crate) fn new(n: usize, upper: &[Triplet<usize, usize, f64>]) -> Option<Self> {
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, upper).ok()?;
         let symbolic = factorize_symbolic_cholesky(
             a.symbolic(),
@@ -59,12 +59,12 @@ impl Cholesky {
     }
 
     /// Scratch memory for [`Cholesky::solve_in_place`] (one right-hand side).
-    pub fn scratch(&self) -> MemBuffer {
+    pub(crate) fn scratch(&self) -> MemBuffer {
         MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
     }
 
     /// `x ← A⁻¹ x` (`x` of length `n`), sequential.
-    pub fn solve_in_place(&self, x: &mut [f64], mem: &mut MemBuffer) {
+    pub(crate) fn solve_in_place(&self, x: &mut [f64], mem: &mut MemBuffer) {
         let llt = LltRef::new(&self.symbolic, &self.values);
         let col = faer::MatMut::from_column_major_slice_mut(x, self.n, 1);
         llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(mem));

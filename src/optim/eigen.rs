@@ -16,7 +16,7 @@
 /// λ1 ≥ λ2 and the unit eigenvector (x, y) of λ1 (that of λ2 is (−y, x)). Closed form: λ = m ± r
 /// with m = (a + c)/2, r = √((a − c)²/4 + b²); for |b| ≤ 1e-300 the matrix is diagonal to
 /// working precision and the axis of the larger diagonal entry is returned.
-pub fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, (f64, f64)) {
+pub(crate) fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, (f64, f64)) {
     let mean = 0.5 * (a + c);
     let rad = (0.25 * (a - c) * (a - c) + b * b).sqrt();
     let (l1, l2) = (mean + rad, mean - rad);
@@ -39,7 +39,7 @@ pub fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, (f64, f64)) {
 /// preconditioners) keeps a block with a (near-)zero curvature direction from asking for a huge
 /// move. Entries may be non-finite when the input is; callers test.
 #[inline]
-pub fn sym2_abs_inverse(a: f64, b: f64, c: f64, rel_floor: f64) -> [f64; 3] {
+pub(crate) fn sym2_abs_inverse(a: f64, b: f64, c: f64, rel_floor: f64) -> [f64; 3] {
     let (l1, l2, (x, y)) = sym2_eigen(a, b, c);
     let top = l1.abs().max(l2.abs());
     let floor = (rel_floor * top).max(1e-300);

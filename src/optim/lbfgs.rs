@@ -26,19 +26,19 @@ use super::vector::{field_dot, Coord};
 use std::collections::VecDeque;
 
 /// Armijo sufficient-decrease constant (the usual 1e-4: accept nearly any decrease).
-pub const ARMIJO: f64 = 1e-4;
+pub(crate) const ARMIJO: f64 = 1e-4;
 
 /// Whether a trial value `e1` at step `a` along a direction of slope `slope` from the value `e0`
 /// passes the Armijo test: finite and `e1 ≤ e0 + ARMIJO · a · slope`.
 #[inline]
-pub fn armijo(e0: f64, e1: f64, a: f64, slope: f64) -> bool {
+pub(crate) fn armijo(e0: f64, e1: f64, a: f64, slope: f64) -> bool {
     e1.is_finite() && e1 <= e0 + ARMIJO * a * slope
 }
 
 /// Backtracking: tries `trial(a)` for `a = a0, a0/2, …` (`halvings` trials) and returns the first
 /// step and result that `trial` accepts (`Some`), or `None`.
 #[inline]
-pub fn backtrack<T>(
+pub(crate) fn backtrack<T>(
     a0: f64,
     halvings: usize,
     mut trial: impl FnMut(f64) -> Option<T>,
@@ -64,14 +64,14 @@ struct Pair<E> {
 /// The L-BFGS memory: at most `capacity` curvature pairs in a ring buffer (the oldest dropped
 /// first).
 #[derive(Debug, Clone)]
-pub struct Memory<E> {
+pub(crate) struct Memory<E> {
     pairs: VecDeque<Pair<E>>,
     capacity: usize,
 }
 
 impl<E: Coord> Memory<E> {
     /// An empty memory of `capacity` pairs (the "m" of L-BFGS, at least 1).
-    pub fn new(capacity: usize) -> Self {
+    pub(crate) fn new(capacity: usize) -> Self {
         Memory {
             pairs: VecDeque::with_capacity(capacity),
             capacity: capacity.max(1),
@@ -79,23 +79,23 @@ impl<E: Coord> Memory<E> {
     }
 
     /// Stored pairs.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.pairs.len()
     }
 
     /// Whether no pair is stored.
-    pub fn is_empty(&self) -> bool {
+    pub(crate) fn is_empty(&self) -> bool {
         self.pairs.is_empty()
     }
 
     /// Drops every pair (the restart).
-    pub fn clear(&mut self) {
+    pub(crate) fn clear(&mut self) {
         self.pairs.clear();
     }
 
     /// Stores the pair `(s, y)` with `ρ = 1/⟨s, y⟩`, dropping the oldest when full. The caller
     /// tests the curvature condition (`⟨s, y⟩` clearly positive) first.
-    pub fn push(&mut self, s: Vec<E>, y: Vec<E>) {
+    pub(crate) fn push(&mut self, s: Vec<E>, y: Vec<E>) {
         if self.pairs.len() == self.capacity {
             self.pairs.pop_front();
         }
@@ -104,12 +104,12 @@ impl<E: Coord> Memory<E> {
     }
 
     /// The newest pair `(s, y)`.
-    pub fn last(&self) -> Option<(&[E], &[E])> {
+    pub(crate) fn last(&self) -> Option<(&[E], &[E])> {
         self.pairs.back().map(|p| (&p.s[..], &p.y[..]))
     }
 
     /// `H g` by the two-loop recursion, `h0` applying the initial inverse Hessian to `q`.
-    pub fn direction(&self, g: &[E], h0: impl FnOnce(&[E]) -> Vec<E>) -> Vec<E> {
+    pub(crate) fn direction(&self, g: &[E], h0: impl FnOnce(&[E]) -> Vec<E>) -> Vec<E> {
         let mut q = g.to_vec();
         let mut alpha = vec![0.0; self.pairs.len()];
         for (p, a) in self.pairs.iter().zip(alpha.iter_mut()).rev() {
@@ -134,7 +134,7 @@ impl<E: Coord> Memory<E> {
     /// memory, e.g. for a scaling by the newest pair); `finish` maps `H g` to the direction
     /// (negation, and a projection where the variables live on a manifold). The caller decides
     /// what a non-descent result means (usually: stop).
-    pub fn descent(
+    pub(crate) fn descent(
         &mut self,
         g: &[E],
         h0: impl Fn(&Self, &[E]) -> Vec<E>,

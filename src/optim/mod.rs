@@ -7,14 +7,14 @@
 //! Every routine is deterministic: fixed-order sums, no dependence on the thread count, and the
 //! same IEEE operations in the same order wherever a stage's results are pinned bit for bit.
 
-pub mod atan;
-pub mod cholesky;
-pub mod dual;
-pub mod eigen;
-pub mod lbfgs;
+pub(crate) mod atan;
+pub(crate) mod cholesky;
+pub(crate) mod dual;
+pub(crate) mod eigen;
+pub(crate) mod lbfgs;
 pub mod rng;
-pub mod tangent;
-pub mod vector;
+pub(crate) mod tangent;
+pub(crate) mod vector;
 
 pub use dual::{Dual2, HyperDual, HyperDual2, Scalar};
 pub use rng::SplitMix64;

@@ -32,20 +32,20 @@ use super::vector::{dot, field_dot, project, retract};
 /// Eigenvalue floor of the block preconditioner, relative to the block's largest magnitude:
 /// a block with a (near-)zero curvature direction would otherwise ask that vertex for a huge
 /// move and cap the common step α of all vertices.
-pub const BLOCK_FLOOR: f64 = 1e-3;
+pub(crate) const BLOCK_FLOOR: f64 = 1e-3;
 
 /// The unit sphere point `normalize(p + u t1 + w t2)` for tangent coordinates `(u, w)` in the
 /// orthonormal frame `(t1, t2)` of the unit point `p` (`|p + u t1 + w t2|² = 1 + u² + w²`), in
 /// any [`Scalar`]: the lift of every Newton and gradient evaluation.
 #[inline(always)]
-pub fn lift<D: Scalar>(p: [f64; 3], t1: [f64; 3], t2: [f64; 3], u: D, w: D) -> [D; 3] {
+pub(crate) fn lift<D: Scalar>(p: [f64; 3], t1: [f64; 3], t2: [f64; 3], u: D, w: D) -> [D; 3] {
     let inv = (u * u + w * w + 1.0).sqrt().recip();
     [0, 1, 2].map(|i| (u * t1[i] + w * t2[i] + p[i]) * inv)
 }
 
 /// Per-vertex derivatives: the ambient gradient and the preconditioner block.
 #[derive(Debug, Clone, Copy)]
-pub struct TangentBlock {
+pub(crate) struct TangentBlock {
     /// Gradient as a tangent vector `g_u t1 + g_w t2`.
     pub grad: [f64; 3],
     /// First tangent axis of the point.
@@ -61,7 +61,7 @@ impl TangentBlock {
     /// inverse block by [`sym2_abs_inverse`] with [`BLOCK_FLOOR`]. A non-finite gradient or
     /// inverse gives a zero block (the vertex does not move).
     #[inline]
-    pub fn new(g: [f64; 2], h: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> Self {
+    pub(crate) fn new(g: [f64; 2], h: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> Self {
         let inv = sym2_abs_inverse(h[0], h[1], h[2], BLOCK_FLOOR);
         let ok = g[0].is_finite() && g[1].is_finite() && inv.iter().all(|t| t.is_finite());
         let (g, inv) = if ok { (g, inv) } else { ([0.0; 2], [0.0; 3]) };
@@ -71,7 +71,7 @@ impl TangentBlock {
     /// From the gradient `g` in the frame `(t1, t2)` and a kept inverse block `inv`; a
     /// non-finite gradient is replaced by zero.
     #[inline]
-    pub fn with_inverse(g: [f64; 2], inv: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> Self {
+    pub(crate) fn with_inverse(g: [f64; 2], inv: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> Self {
         let g = if g[0].is_finite() && g[1].is_finite() {
             g
         } else {
@@ -87,7 +87,7 @@ impl TangentBlock {
 }
 
 /// Applies the block preconditioner H0 to a tangent field.
-pub fn precondition(blocks: &[TangentBlock], q: &[[f64; 3]]) -> Vec<[f64; 3]> {
+pub(crate) fn precondition(blocks: &[TangentBlock], q: &[[f64; 3]]) -> Vec<[f64; 3]> {
     blocks
         .iter()
         .zip(q)
@@ -102,7 +102,7 @@ pub fn precondition(blocks: &[TangentBlock], q: &[[f64; 3]]) -> Vec<[f64; 3]> {
 
 /// Settings of [`minimize`].
 #[derive(Debug, Clone, Copy)]
-pub struct TangentLbfgs {
+pub(crate) struct TangentLbfgs {
     /// Iteration cap.
     pub max_iters: usize,
     /// Stored curvature pairs.
@@ -114,7 +114,7 @@ pub struct TangentLbfgs {
 }
 
 /// What the driver needs of a problem over sphere points.
-pub trait TangentProblem {
+pub(crate) trait TangentProblem {
     /// The objective at `trial` (the free vertices moved from `current`), or `None` when the
     /// trial is not admissible.
     fn value(&mut self, current: &[[f64; 3]], trial: &[[f64; 3]]) -> Option<f64>;
@@ -137,7 +137,7 @@ pub trait TangentProblem {
 
 /// Runs the preconditioned L-BFGS on the vertices `verts` of `sphere` (all others fixed) from
 /// the objective `e0`; returns the final objective and the number of accepted iterations.
-pub fn minimize(
+pub(crate) fn minimize(
     opts: &TangentLbfgs,
     prob: &mut impl TangentProblem,
     sphere: &mut [[f64; 3]],

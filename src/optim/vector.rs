@@ -9,11 +9,11 @@
 //! a curvature test) is a sequential sum in index order, so results do not depend on the thread
 //! count or the machine.
 
-pub use crate::mesh::geometry::dot;
+pub(crate) use crate::mesh::geometry::dot;
 
 /// One coordinate of a field the L-BFGS memory works on: a scalar, or a 3-D tangent vector of a
 /// point on the sphere.
-pub trait Coord: Copy {
+pub(crate) trait Coord: Copy {
     /// Inner product of two coordinates.
     fn inner(a: &Self, b: &Self) -> f64;
     /// `y ← y + a x`.
@@ -46,20 +46,20 @@ impl Coord for [f64; 3] {
 
 /// Fixed-order inner product `Σ_i ⟨a_i, b_i⟩` of two fields (index order).
 #[inline]
-pub fn field_dot<E: Coord>(a: &[E], b: &[E]) -> f64 {
+pub(crate) fn field_dot<E: Coord>(a: &[E], b: &[E]) -> f64 {
     a.iter().zip(b).map(|(x, y)| E::inner(x, y)).sum()
 }
 
 /// Projection `a − (a · p) p` of `a` onto the tangent plane at the unit point `p`.
 #[inline]
-pub fn project(a: [f64; 3], p: [f64; 3]) -> [f64; 3] {
+pub(crate) fn project(a: [f64; 3], p: [f64; 3]) -> [f64; 3] {
     let t = dot(a, p);
     [a[0] - t * p[0], a[1] - t * p[1], a[2] - t * p[2]]
 }
 
 /// The unit point `(p + a d) / |p + a d|`: a step `a d` from `p` retracted onto the sphere.
 #[inline]
-pub fn retract(p: [f64; 3], a: f64, d: [f64; 3]) -> [f64; 3] {
+pub(crate) fn retract(p: [f64; 3], a: f64, d: [f64; 3]) -> [f64; 3] {
     let q0 = [0, 1, 2].map(|i| p[i] + a * d[i]);
     let n = dot(q0, q0).sqrt();
     q0.map(|x| x / n)

@@ -28,7 +28,7 @@ use rayon::prelude::*;
 
 /// One split waiting in a batch, with the objective's normalizations at its moment.
 #[derive(Debug, Clone, Copy)]
-pub struct Member<'a> {
+pub(super) struct Member<'a> {
     /// The split (already applied to the connectivity).
     pub rec: &'a Collapse,
     /// 1 / surface area of the level after this split.
@@ -97,7 +97,7 @@ type Writes = Vec<(u32, [f64; 3])>;
 
 /// The constants shared by every member's objective.
 #[derive(Debug, Clone, Copy)]
-pub struct Shared<'a> {
+pub(super) struct Shared<'a> {
     /// Surface frames by face slot.
     pub frames: &'a [SurfaceFrame],
     /// Energy.
@@ -214,7 +214,7 @@ fn run(
 /// reads all positions (a level's relaxation), and [`Batcher::resync`] after anything that moved
 /// them outside the batcher.
 #[derive(Debug)]
-pub struct Batcher<'a> {
+pub(super) struct Batcher<'a> {
     regions: Regions,
     pending: Vec<Member<'a>>,
     /// One position array per worker thread (none with one thread).
@@ -224,7 +224,7 @@ pub struct Batcher<'a> {
 impl<'a> Batcher<'a> {
     /// An empty batch for the positions `sphere` (#V slots), with one worker copy per rayon
     /// thread when there is more than one.
-    pub fn new(sphere: &[[f64; 3]]) -> Self {
+    pub(super) fn new(sphere: &[[f64; 3]]) -> Self {
         let threads = rayon::current_num_threads();
         Batcher {
             regions: Regions::new(sphere.len()),
@@ -239,7 +239,7 @@ impl<'a> Batcher<'a> {
 
     /// Makes room for `rec` before it is applied to `conn`: if its region meets the batch's, the
     /// batch is inserted first ([`Batcher::flush`]); then the region is claimed.
-    pub fn admit(
+    pub(super) fn admit(
         &mut self,
         shared: &Shared,
         conn: &Connectivity,
@@ -255,13 +255,13 @@ impl<'a> Batcher<'a> {
     }
 
     /// Adds a split admitted and applied to the connectivity.
-    pub fn push(&mut self, m: Member<'a>) {
+    pub(super) fn push(&mut self, m: Member<'a>) {
         self.pending.push(m);
     }
 
     /// Inserts and relaxes every pending split (in parallel, see the module docs) and empties
     /// the batch.
-    pub fn flush(
+    pub(super) fn flush(
         &mut self,
         shared: &Shared,
         conn: &Connectivity,
@@ -274,7 +274,7 @@ impl<'a> Batcher<'a> {
     }
 
     /// Copies `sphere` into the worker copies (after positions moved outside the batcher).
-    pub fn resync(&mut self, sphere: &[[f64; 3]]) {
+    pub(super) fn resync(&mut self, sphere: &[[f64; 3]]) {
         for c in &mut self.copies {
             c.copy_from_slice(sphere);
         }

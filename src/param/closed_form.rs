@@ -141,7 +141,7 @@ fn face_jet(
 /// `exp` flattening) with respect to the coordinates (u, w) of `normalize(p + u t1 + w t2)` at
 /// (0, 0), `(t1, t2)` the frame given; equal to the dual-number expansion up to rounding.
 #[inline(always)]
-pub fn vertex_jet(obj: &Objective, v: u32, frame: ([f64; 3], [f64; 3])) -> HyperDual2 {
+pub(super) fn vertex_jet(obj: &Objective, v: u32, frame: ([f64; 3], [f64; 3])) -> HyperDual2 {
     let x = obj.sphere[v as usize];
     let mut total = HyperDual2::cst(0.0);
     for &f in obj.conn.vertex_faces(v) {

@@ -14,7 +14,7 @@ const TETRA: [[f64; 3]; 4] = {
 /// tetrahedron, in increasing vertex order, mirrored if needed so that every base face is
 /// positively oriented (the same orientation as the outward-oriented surface), then applies
 /// `rotation` (rows of a 3×3 rotation matrix).
-pub fn embed_base(
+pub(super) fn embed_base(
     conn: &Connectivity,
     sphere: &mut [[f64; 3]],
     rotation: [[f64; 3]; 3],

@@ -53,7 +53,7 @@ impl Energy {
 /// below 1e-16 relative there) replaces it, and it also extends smoothly to the `c < 1` that
 /// rounding can produce.
 #[inline(always)]
-pub fn acosh_sq<D: Scalar>(c: D) -> D {
+pub(crate) fn acosh_sq<D: Scalar>(c: D) -> D {
     let x = c - 1.0;
     if x.re() < 1e-4 {
         x * (((x * (-1.0 / 35.0) + 4.0 / 45.0) * x - 1.0 / 3.0) * x + 2.0)
@@ -65,7 +65,7 @@ pub fn acosh_sq<D: Scalar>(c: D) -> D {
 
 /// Anisotropy `σ1/σ2 = t + √(t² − 1)` with `t = f/(2d)` (≥ 1).
 #[inline]
-pub fn anisotropy(f: f64, d: f64) -> f64 {
+pub(crate) fn anisotropy(f: f64, d: f64) -> f64 {
     let t = (f / (2.0 * d)).max(1.0);
     t + (t * t - 1.0).sqrt()
 }

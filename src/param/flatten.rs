@@ -28,7 +28,7 @@ crate::named_enum! {
 /// vertex k = 0, 1, 2 (stored as `[i00, i01, i11]`), and the face area (after scaling the
 /// surface), so that the energy loop only multiplies.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct SurfaceFrame {
+pub(crate) struct SurfaceFrame {
     /// `Ms⁻¹` entries per start vertex.
     pub inv: [[f64; 3]; 3],
     /// Surface area of the face.
@@ -38,7 +38,7 @@ pub struct SurfaceFrame {
 impl SurfaceFrame {
     /// Frame of the surface triangle (x0, x1, x2), already scaled. A degenerate triangle gets
     /// infinite inverse entries, so its energy is infinite rather than silently zero.
-    pub fn new(x: [[f64; 3]; 3]) -> Self {
+    pub(crate) fn new(x: [[f64; 3]; 3]) -> Self {
         let mut inv = [[0.0; 3]; 3];
         for (k, slot) in inv.iter_mut().enumerate() {
             let (a, b, c) = upper(x[k], x[(k + 1) % 3], x[(k + 2) % 3]);
@@ -85,7 +85,7 @@ fn scale<D: Scalar>(a: [D; 3], s: D) -> [D; 3] {
 
 /// Sphere-side edge matrix `(k, m00, m01, m11)` of the spherical triangle `p` (unit vectors).
 #[inline(always)]
-pub fn sphere_edges<D: Scalar>(p: [[D; 3]; 3], flatten: Flatten) -> (usize, D, D, D) {
+pub(crate) fn sphere_edges<D: Scalar>(p: [[D; 3]; 3], flatten: Flatten) -> (usize, D, D, D) {
     match flatten {
         Flatten::Exp => {
             // Arc opposite vertex i: atan2(|a×b|, a·b), accurate for tiny and large arcs.
@@ -145,7 +145,7 @@ fn arc64(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// fixed vertices to dual numbers; see the README for the measured speed-up). Only the `exp`
 /// flattening is specialized; `chord` promotes.
 #[inline(always)]
-pub fn sphere_edges_one<V: Scalar>(
+pub(crate) fn sphere_edges_one<V: Scalar>(
     j: usize,
     pv: [V; 3],
     p: [[f64; 3]; 3],
@@ -202,7 +202,7 @@ pub fn sphere_edges_one<V: Scalar>(
 
 /// [`invariants`] for a triangle in which only vertex `j` varies (see [`sphere_edges_one`]).
 #[inline(always)]
-pub fn invariants_one<V: Scalar>(
+pub(crate) fn invariants_one<V: Scalar>(
     j: usize,
     pv: [V; 3],
     p: [[f64; 3]; 3],
@@ -220,7 +220,7 @@ pub fn invariants_one<V: Scalar>(
 /// Jacobian invariants `(f, d) = (‖K‖_F², det K)` of `K = Md Ms⁻¹` for the spherical triangle
 /// `p` and the surface frame `s`.
 #[inline(always)]
-pub fn invariants<D: Scalar>(p: [[D; 3]; 3], s: &SurfaceFrame, flatten: Flatten) -> (D, D) {
+pub(crate) fn invariants<D: Scalar>(p: [[D; 3]; 3], s: &SurfaceFrame, flatten: Flatten) -> (D, D) {
     let (k, m00, m01, m11) = sphere_edges(p, flatten);
     let [i00, i01, i11] = s.inv[k];
     let k00 = m00 * i00;

@@ -90,7 +90,7 @@ const MAX_HALVINGS: usize = 60;
 /// strictly inside the kernel of its star and with a finite objective: a position so close to
 /// `s` that the flattened triangles degenerate in floating point would be positive but
 /// unmovable (its energy and derivatives are infinite).
-pub fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamError> {
+pub(super) fn place_split(obj: &Objective, rec: &Collapse) -> Result<[f64; 3], ParamError> {
     let (conn, sphere) = (obj.conn, obj.sphere);
     let ps = sphere[rec.survivor as usize];
     let (t1, t2) = tangent_frame(ps);

@@ -53,7 +53,7 @@ const PRECOND_REFRESH: usize = 10;
 
 /// Options of [`lbfgs`].
 #[derive(Debug, Clone, Copy)]
-pub struct LbfgsOptions {
+pub(super) struct LbfgsOptions {
     /// Iteration cap.
     pub max_iters: usize,
     /// Stored curvature pairs (the "m" of L-BFGS).
@@ -68,7 +68,7 @@ pub struct LbfgsOptions {
 }
 
 /// Objective total over `faces`, summed in fixed chunks combined in chunk order (deterministic).
-pub fn total_objective_fixed(obj: &Objective, faces: &[u32]) -> f64 {
+pub(super) fn total_objective_fixed(obj: &Objective, faces: &[u32]) -> f64 {
     let parts: Vec<f64> = faces
         .par_chunks(CHUNK)
         .map(|ch| {
@@ -233,7 +233,7 @@ impl TangentProblem for Global<'_> {
 /// iteration they take one Newton step each ([`sweep`], over-relaxation `opts.omega`), class by
 /// class; their moves become part of the next curvature pair (a secant pair stays valid for any
 /// displacement). Returns the objective after each iteration (the first entry before any).
-pub fn lbfgs(
+pub(super) fn lbfgs(
     params: &Params,
     conn: &Connectivity,
     sphere: &mut [[f64; 3]],

@@ -30,7 +30,7 @@ pub struct MapMetrics {
 
 /// [`measure`] of the map `sphere` (#V unit points) of `mesh` as the parametrizer measures its
 /// own result: the surface scaled to area 4π, exponential-map flattening, stretch6 weight 1/3.
-pub fn measure_map(mesh: &crate::mesh::Mesh, sphere: &[[f64; 3]]) -> MapMetrics {
+pub(crate) fn measure_map(mesh: &crate::mesh::Mesh, sphere: &[[f64; 3]]) -> MapMetrics {
     let s = (4.0 * PI / crate::mesh::geometry::surface_area(mesh)).sqrt();
     let x = mesh.positions();
     let frames: Vec<SurfaceFrame> = mesh
@@ -43,7 +43,7 @@ pub fn measure_map(mesh: &crate::mesh::Mesh, sphere: &[[f64; 3]]) -> MapMetrics 
 
 /// Measures the map `sphere` (per vertex) of the faces `faces` with surface frames `frames`
 /// (indexed like `faces`), flattened with `flatten`; `w6` is the stretch6 weight.
-pub fn measure(
+pub(crate) fn measure(
     faces: &[[u32; 3]],
     frames: &[SurfaceFrame],
     sphere: &[[f64; 3]],

@@ -26,20 +26,20 @@
 mod batch;
 mod closed_form;
 mod embed;
-pub mod energy;
-pub mod flatten;
+pub(crate) mod energy;
+pub(crate) mod flatten;
 mod insert;
 mod lbfgs;
 mod level;
-pub mod metrics;
+pub(crate) mod metrics;
 mod newton;
 mod objective;
 mod optimize;
 mod options;
-pub mod pareto;
+pub(crate) mod pareto;
 mod polish;
 mod refine;
-pub mod remesh_terms;
+pub(crate) mod remesh_terms;
 mod report;
 mod schedule;
 #[cfg(test)]

@@ -13,7 +13,7 @@ use crate::mesh::connectivity::Connectivity;
 /// (1/#F), not by area, because the slivers it prevents are tiny surface triangles that cover a
 /// large spherical area, which area weights make almost free.
 #[derive(Debug, Clone, Copy)]
-pub struct Guard {
+pub(crate) struct Guard {
     /// `t_τ = (τ + 1/τ)/2`.
     pub t_max: f64,
     /// Penalty weight λ per triangle.
@@ -21,7 +21,7 @@ pub struct Guard {
 }
 
 /// The constant parts of the objective (everything but connectivity and positions).
-pub struct Params<'a> {
+pub(super) struct Params<'a> {
     /// Surface frames, indexed by face slot.
     pub frames: &'a [SurfaceFrame],
     /// The energy minimized.
@@ -42,7 +42,7 @@ pub struct Params<'a> {
 }
 
 /// The objective over one level: constants, connectivity and current sphere positions.
-pub struct Objective<'a> {
+pub(super) struct Objective<'a> {
     /// Constants.
     pub params: &'a Params<'a>,
     /// Current connectivity (live faces of the level).
@@ -54,7 +54,7 @@ pub struct Objective<'a> {
 impl Objective<'_> {
     /// Objective of one face given its three sphere points.
     #[inline(always)]
-    pub fn face<D: Scalar>(&self, f: u32, p: [[D; 3]; 3]) -> D {
+    pub(super) fn face<D: Scalar>(&self, f: u32, p: [[D; 3]; 3]) -> D {
         let (ff, d) = invariants(p, &self.params.frames[f as usize], self.params.flatten);
         self.face_from_invariants(f, self.conn.face(f), ff, d)
     }
@@ -84,7 +84,7 @@ impl Objective<'_> {
     /// `f64` so that only vertex `v`'s coordinates carry derivatives
     /// ([`invariants_one`]); equal to `vertex` up to rounding.
     #[inline(always)]
-    pub fn vertex_local<V: Scalar>(&self, v: u32, pv: [V; 3]) -> V {
+    pub(super) fn vertex_local<V: Scalar>(&self, v: u32, pv: [V; 3]) -> V {
         let mut total = V::cst(0.0);
         for &f in self.conn.vertex_faces(v) {
             let c = self.conn.face(f);
@@ -109,7 +109,7 @@ impl Objective<'_> {
     /// Objective of vertex `v` placed at `pv` (others at their current positions): the sum over
     /// the faces around v.
     #[inline(always)]
-    pub fn vertex<D: Scalar>(&self, v: u32, pv: [D; 3]) -> D {
+    pub(super) fn vertex<D: Scalar>(&self, v: u32, pv: [D; 3]) -> D {
         let mut total = D::cst(0.0);
         for &f in self.conn.vertex_faces(v) {
             let c = self.conn.face(f);

@@ -44,7 +44,7 @@ fn lifted(p: [f64; 3], t1: [f64; 3], t2: [f64; 3]) -> [HyperDual2; 3] {
 /// (u, w) of `normalize(p + u t1 + w t2)` at (0, 0), `(t1, t2)` = [`tangent_frame`] of p: in
 /// closed form for the `exp` flattening ([`vertex_jet`]), by dual numbers for `chord`.
 #[inline(always)]
-pub fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
+pub(super) fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
     if obj.params.flatten == Flatten::Exp {
         let p = obj.sphere[v as usize];
         vertex_jet(obj, v, tangent_frame(p))
@@ -56,7 +56,7 @@ pub fn vertex_taylor(obj: &Objective, v: u32) -> HyperDual2 {
 /// [`vertex_taylor`] by forward-mode dual numbers through the whole flattening, for every
 /// flattening: the reference the closed form is tested against.
 #[inline(always)]
-pub fn vertex_taylor_dual(obj: &Objective, v: u32) -> HyperDual2 {
+pub(super) fn vertex_taylor_dual(obj: &Objective, v: u32) -> HyperDual2 {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
     obj.vertex_local(v, lifted(p, t1, t2))
@@ -76,11 +76,11 @@ pub fn vertex_value_at(obj: &Objective, v: u32, u: f64, w: f64) -> f64 {
 /// its survivor, whose edges may sit exactly at [`MAX_ARC`](crate::sphere::star::MAX_ARC) (the optimizer pushes them there),
 /// and every direction into the kernel can lengthen one of them by O(ε). The band up to 2.6 rad
 /// is still far from the antipode, and later moves may only shorten such edges.
-pub const INSERT_ARC_SLACK: f64 = 0.1;
+pub(super) const INSERT_ARC_SLACK: f64 = 0.1;
 
 /// Outcome of one vertex update.
 #[derive(Debug, Clone, Copy)]
-pub struct Step {
+pub(super) struct Step {
     /// New position (equal to the old one when no step was accepted).
     pub position: [f64; 3],
     /// Objective decrease achieved (≥ 0).
@@ -104,7 +104,7 @@ pub(crate) fn avx2_fma() -> bool {
 /// order (Rust never contracts a multiply and an add into an FMA), so the result is bit for bit
 /// that of the baseline build, which a unit test checks.
 #[inline]
-pub fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
+pub(super) fn newton_step(obj: &Objective, v: u32, omega: f64) -> Step {
     #[cfg(target_arch = "x86_64")]
     if avx2_fma() {
         // SAFETY: the processor supports AVX2 and FMA (checked just above).
@@ -214,7 +214,7 @@ pub(crate) fn newton_step_body(obj: &Objective, v: u32, omega: f64) -> Step {
 /// marked in `active`. Afterwards `active` marks the vertices worth visiting next time: those
 /// whose step lowered the objective by more than `threshold`, and their neighbours (whose
 /// objective changed with them). Returns the total objective decrease.
-pub fn sweep(
+pub(super) fn sweep(
     params: &Params,
     conn: &Connectivity,
     sphere: &mut [[f64; 3]],

@@ -39,7 +39,7 @@ impl RemeshTradeoff {
 }
 
 /// Does `a` dominate `b` (≤ everywhere, < somewhere; false if either has a NaN).
-pub fn dominates<const N: usize>(a: &[f64; N], b: &[f64; N]) -> bool {
+pub(crate) fn dominates<const N: usize>(a: &[f64; N], b: &[f64; N]) -> bool {
     let mut strictly = false;
     for k in 0..N {
         if a[k].is_nan() || b[k].is_nan() || a[k] > b[k] {
@@ -51,7 +51,7 @@ pub fn dominates<const N: usize>(a: &[f64; N], b: &[f64; N]) -> bool {
 }
 
 /// Indices (increasing) of the points that no other point dominates, NaN points excluded.
-pub fn non_dominated<const N: usize>(points: &[[f64; N]]) -> Vec<usize> {
+pub(crate) fn non_dominated<const N: usize>(points: &[[f64; N]]) -> Vec<usize> {
     (0..points.len())
         .filter(|&i| {
             !points[i].iter().any(|x| x.is_nan())
@@ -62,7 +62,7 @@ pub fn non_dominated<const N: usize>(points: &[[f64; N]]) -> Vec<usize> {
 
 /// Indices (increasing) of the Pareto front of `items` over (log² energy, Hausdorff, share below
 /// 5°).
-pub fn pareto_front(items: &[RemeshTradeoff]) -> Vec<usize> {
+pub(crate) fn pareto_front(items: &[RemeshTradeoff]) -> Vec<usize> {
     let pts: Vec<[f64; 3]> = items.iter().map(RemeshTradeoff::coordinates).collect();
     non_dominated(&pts)
 }
@@ -81,7 +81,7 @@ pub struct Labelled {
 /// Writes a markdown section for one mesh: a heading, then a table with one row per result of
 /// the front (`front`, indices into `items`), sorted by log² energy, numbered as in [`charts`],
 /// and the rows of dominated defaults after it; the default is marked `default`.
-pub fn write_markdown(
+pub(crate) fn write_markdown(
     w: &mut dyn Write,
     title: &str,
     items: &[Labelled],
@@ -137,7 +137,7 @@ fn ordered(items: &[Labelled], front: &[usize]) -> Vec<usize> {
 /// (% of the diagonal) and against the share of remesh triangles below 5° (%). Dominated results
 /// are grey discs, the front blue discs numbered as in [`write_markdown`], the default an orange
 /// ring around its point. Results with a non-finite measure are left out.
-pub fn charts(title: &str, items: &[Labelled], front: &[usize]) -> [ScatterChart; 2] {
+pub(crate) fn charts(title: &str, items: &[Labelled], front: &[usize]) -> [ScatterChart; 2] {
     let numbers: Vec<(usize, String)> = ordered(items, front)
         .into_iter()
         .enumerate()

@@ -72,7 +72,7 @@ use serde::{Deserialize, Serialize};
 /// μ = 0.045 gave 0.261 / 0.170 / 0.442 / 0.187 % at 0.338 / 0.394 / 1.421 / 1.619 (hammer's
 /// Hausdorff distance is taken at a crease, which p = 1 under-weights); p = 3 with μ = 0.03 gave
 /// 0.231 / 0.177 / 0.425 / 0.206 %.
-pub const FEATURE_POWER: i32 = 2;
+pub(crate) const FEATURE_POWER: i32 = 2;
 
 /// Weights of the remesh-aware terms (see the module docs), with their defaults. Every default
 /// was chosen on `paper/bunny_hr`, `paper/spot_hr`, `family/sumner_horse_closed/horse_ref` and
@@ -217,7 +217,7 @@ impl RemeshTerms {
 /// κ). Invariant under scaling and rigid motions of the mesh. A vertex with a non-finite κ
 /// (zero-length edges) gets weight 0; if no vertex has a positive finite κ (impossible for a
 /// closed surface) every weight is 1.
-pub fn feature_weights(mesh: &Mesh) -> Vec<f64> {
+pub(crate) fn feature_weights(mesh: &Mesh) -> Vec<f64> {
     let x = mesh.positions();
     let normals = vertex_normals(mesh);
     let nv = mesh.num_vertices();
@@ -270,7 +270,7 @@ pub fn feature_weights(mesh: &Mesh) -> Vec<f64> {
 /// The sliver step `s(x) = x²/(1 + x²)` of `x = t/t_k − 1` for `t > t_k`, else 0 (see the
 /// module docs).
 #[inline(always)]
-pub fn sliver_step<D: Scalar>(t: D, t_knee: f64) -> D {
+pub(crate) fn sliver_step<D: Scalar>(t: D, t_knee: f64) -> D {
     if t.re() > t_knee {
         let x = t * (1.0 / t_knee) - 1.0;
         let x2 = x * x;
@@ -283,7 +283,7 @@ pub fn sliver_step<D: Scalar>(t: D, t_knee: f64) -> D {
 /// The predicted sliver share `S = Σ_T (A_T / A) d_T s(x_T)` over the faces `live` of the
 /// current map (`frames` of the level, scaled to total area A = 4π, indexed by face slot), summed
 /// in the order of `live` (deterministic).
-pub fn sliver_share(
+pub(crate) fn sliver_share(
     conn: &Connectivity,
     sphere: &[[f64; 3]],
     frames: &[SurfaceFrame],
@@ -303,7 +303,7 @@ pub fn sliver_share(
 }
 
 /// The price `π = λ / √(S + ε)` of the sliver share at share `share` (the slope of `2λ√(S + ε)`).
-pub fn price(terms: &RemeshTerms, share: f64) -> f64 {
+pub(crate) fn price(terms: &RemeshTerms, share: f64) -> f64 {
     terms.sliver_weight / (share.max(0.0) + terms.sliver_epsilon).sqrt()
 }
 
@@ -324,7 +324,7 @@ impl Active<'_> {
     /// The per-area density added to the energy density of a face with invariants `(f, d)` and
     /// corners `c`: `μ w_T (f/(2d²) − 1) + π d s(x)`, with `w_T` the mean corner weight.
     #[inline(always)]
-    pub fn density<D: Scalar>(&self, f: D, d: D, c: [u32; 3]) -> D {
+    pub(crate) fn density<D: Scalar>(&self, f: D, d: D, c: [u32; 3]) -> D {
         let w = (self.weights[c[0] as usize]
             + self.weights[c[1] as usize]
             + self.weights[c[2] as usize])
@@ -350,7 +350,7 @@ pub(crate) struct Prepared {
 
 impl Prepared {
     /// Weights of `mesh` under `terms`.
-    pub fn new(mesh: &Mesh, terms: RemeshTerms) -> Self {
+    pub(crate) fn new(mesh: &Mesh, terms: RemeshTerms) -> Self {
         Prepared {
             weights: feature_weights(mesh),
             terms,
@@ -358,7 +358,7 @@ impl Prepared {
     }
 
     /// The price of the map `sphere` on the faces `live` (see [`price`], [`sliver_share`]).
-    pub fn price_at(
+    pub(crate) fn price_at(
         &self,
         conn: &Connectivity,
         sphere: &[[f64; 3]],
@@ -371,7 +371,7 @@ impl Prepared {
     }
 
     /// The terms of a level with price `price`.
-    pub fn active(&self, price: f64) -> Active<'_> {
+    pub(crate) fn active(&self, price: f64) -> Active<'_> {
         Active {
             weights: &self.weights,
             feature_weight: self.terms.feature_weight,

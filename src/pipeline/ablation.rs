@@ -78,7 +78,7 @@ pub struct RemeshScore {
 }
 
 /// Scores the map `sphere` of `mesh` by its remesh over `k` (level `level`).
-pub fn remesh_score(
+pub(crate) fn remesh_score(
     mesh: &Mesh,
     sphere: &[[f64; 3]],
     k: &Mesh,
@@ -185,12 +185,12 @@ impl AblationRow {
 }
 
 /// [`RemeshTerms::spec`], or `none`.
-pub fn remesh_terms_name(t: Option<RemeshTerms>) -> String {
+pub(crate) fn remesh_terms_name(t: Option<RemeshTerms>) -> String {
     t.map_or("none".to_string(), |t| t.spec())
 }
 
 /// `50` or `none`.
-pub fn guard_name(g: Option<f64>) -> String {
+pub(crate) fn guard_name(g: Option<f64>) -> String {
     g.map_or("none".to_string(), |t| t.to_string())
 }
 
@@ -369,6 +369,6 @@ pub fn ablate_with_progress(
 }
 
 /// One line (newlines become spaces) for tables and CSV (commas become `;`).
-pub fn one_line(s: &str) -> String {
+pub(crate) fn one_line(s: &str) -> String {
     s.replace(['\n', '\r'], " ").replace(',', ";")
 }

@@ -20,7 +20,7 @@
 //! Alignment ground truth for pose families (oracle rotation, correspondence errors) is
 //! [`crate::align::truth::ground_truth`].
 
-pub mod ablation;
+pub(crate) mod ablation;
 #[cfg(feature = "pictures")]
 mod ablation_pictures;
 /// Without the `pictures` feature an ablation's report has its tables only.
@@ -42,9 +42,9 @@ mod ablation_pictures {
 }
 mod ablation_report;
 pub mod cache;
-pub mod chain;
+pub(crate) mod chain;
 mod files;
-pub mod recovery;
+pub(crate) mod recovery;
 pub mod shapes;
 pub mod study;
 

@@ -22,7 +22,7 @@ const VIRIDIS: [Rgb; 9] = [
 ];
 
 /// The colour of `t` in [0, 1] (clamped) on the viridis map.
-pub fn viridis(t: f64) -> Rgb {
+pub(crate) fn viridis(t: f64) -> Rgb {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {

@@ -13,9 +13,9 @@
 
 mod axes;
 pub mod bars;
-pub mod heatmap;
-pub mod line;
-pub mod scatter;
+pub(crate) mod heatmap;
+pub(crate) mod line;
+pub(crate) mod scatter;
 
 pub use bars::{bin_counts, BarChart, BarLayout, BarSeries, Bins};
 pub use heatmap::HeatMap;

@@ -22,22 +22,22 @@
 
 /// Margin at and below which the basin decision carries no confidence: the ambiguity margin of
 /// the numerics standard ([`super::AMBIGUITY_MARGIN`], 5 %).
-pub const MARGIN_LOW: f64 = 0.05;
+pub(crate) const MARGIN_LOW: f64 = 0.05;
 /// Margin at and above which the basin decision is fully confident (3× the ambiguity margin;
 /// the 0.5 level is a 10 % margin).
-pub const MARGIN_HIGH: f64 = 0.15;
+pub(crate) const MARGIN_HIGH: f64 = 0.15;
 /// Distortion at and below which the output is fully confident (calibrated on the
 /// correspondence benchmark, docs/registration.md).
-pub const DISTORTION_LOW: f64 = 1.3;
+pub(crate) const DISTORTION_LOW: f64 = 1.3;
 /// Distortion at and above which the output carries no confidence (the 0.5 level is 1.6).
-pub const DISTORTION_HIGH: f64 = 1.9;
+pub(crate) const DISTORTION_HIGH: f64 = 1.9;
 /// A registration whose confidence is below this is warned about.
-pub const WARN_BELOW: f64 = 0.5;
+pub(crate) const WARN_BELOW: f64 = 0.5;
 
 /// The confidence c in [0, 1] of a registration whose output has correspondence distortion
 /// `distortion` and whose basin decision had relative margin `margin` (`None`: one finalist).
 /// A NaN distortion (unknown, e.g. against a template) leaves the margin term alone.
-pub fn confidence(distortion: f64, margin: Option<f64>) -> f64 {
+pub(crate) fn confidence(distortion: f64, margin: Option<f64>) -> f64 {
     let ramp = |x: f64| x.clamp(0.0, 1.0);
     let cm = margin.map_or(1.0, |m| ramp((m - MARGIN_LOW) / (MARGIN_HIGH - MARGIN_LOW)));
     let cd = if distortion.is_nan() {

@@ -33,7 +33,7 @@ use rayon::prelude::*;
 
 /// Cap on one face's energy: ln² σ₁ + ln² σ₂ = 25 is a singular value of e^±3.5 (33×), far
 /// beyond any isometric pose change (the right basins' faces have a median of 0.07–0.18).
-pub const E_MAX: f64 = 25.0;
+pub(crate) const E_MAX: f64 = 25.0;
 /// Faces per chunk of the fixed-order sums.
 const CHUNK: usize = 512;
 
@@ -41,7 +41,7 @@ const CHUNK: usize = 512;
 /// `a_locator` (A's faces and sphere points), B's vertices at the sphere points `images` (#V_B
 /// by 3, unit vectors in A's sphere frame). Both surfaces are scaled to unit area first, so D is
 /// 0 for an isometry up to scale.
-pub fn correspondence_distortion(
+pub(crate) fn correspondence_distortion(
     a_surface: &Mesh,
     a_locator: &SphereLocator,
     b: &Mesh,

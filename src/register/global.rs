@@ -28,28 +28,28 @@ use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, rotation_distance, Ma
 use rayon::prelude::*;
 
 /// Icosphere level of the samples (642 points, about 8° apart).
-pub const SAMPLE_LEVEL: u32 = 3;
+pub(crate) const SAMPLE_LEVEL: u32 = 3;
 /// Icosphere level of the axis directions of the grid (162 directions, about 17° apart).
-pub const AXIS_LEVEL: u32 = 2;
+pub(crate) const AXIS_LEVEL: u32 = 2;
 /// Spin step of the grid, degrees.
-pub const SPIN_STEP_DEG: f64 = 10.0;
+pub(crate) const SPIN_STEP_DEG: f64 = 10.0;
 /// Rotations kept from the grid.
-pub const KEEP: usize = 4;
+pub(crate) const KEEP: usize = 4;
 /// Least angle between two kept rotations, degrees (distinct basins, not neighbours on the
 /// grid).
-pub const SEPARATION_DEG: f64 = 30.0;
+pub(crate) const SEPARATION_DEG: f64 = 30.0;
 /// Latitude rows of the raster (twice as many longitude columns): 1.4° cells.
 const ROWS: usize = 128;
 
 /// B's features on a latitude–longitude grid (cell centres), bilinear in between.
-pub struct Raster {
+pub(crate) struct Raster {
     dim: usize,
     values: Vec<f64>,
 }
 
 impl Raster {
     /// Samples `field` at the cell centres.
-    pub fn new(field: &FeatureField) -> Self {
+    pub(crate) fn new(field: &FeatureField) -> Self {
         let cols = 2 * ROWS;
         let pts: Vec<[f64; 3]> = (0..ROWS)
             .flat_map(|i| {
@@ -116,7 +116,7 @@ fn rotation_to(axis: [f64; 3], spin: f64) -> Mat3 {
 
 /// The grid over SO(3): every icosphere direction of [`AXIS_LEVEL`] as the image of the
 /// z-axis, with every spin of [`SPIN_STEP_DEG`].
-pub fn rotation_grid() -> Vec<Mat3> {
+pub(crate) fn rotation_grid() -> Vec<Mat3> {
     let dirs = icosphere(AXIS_LEVEL).expect("a fixed, valid level");
     let spins = (360.0 / SPIN_STEP_DEG).round() as usize;
     dirs.positions()
@@ -144,7 +144,7 @@ fn energy(raster: &Raster, s: &[[f64; 3]], fa: &[f64], r: &Mat3) -> f64 {
 
 /// The global search (module documentation): up to [`KEEP`] rotations R (B's sphere → A's
 /// frame), best first, each with its E(R), pairwise at least [`SEPARATION_DEG`] apart.
-pub fn search(field_a: &FeatureField, field_b: &FeatureField) -> Vec<(Mat3, f64)> {
+pub(crate) fn search(field_a: &FeatureField, field_b: &FeatureField) -> Vec<(Mat3, f64)> {
     let samples: Mesh = icosphere(SAMPLE_LEVEL).expect("a fixed, valid level");
     let s = samples.positions();
     let fa = field_a.sample(s);
@@ -210,4 +210,66 @@ fn polish(raster: &Raster, s: &[[f64; 3]], fa: &[f64], mut r: Mat3, mut e: f64) 
         }
     }
     (r, e)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::remesh::ParametrizedSurface;
+
+    /// A surface with its default parametrization, and the sphere points.
+    fn surface(mesh: crate::mesh::Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
+        let p = crate::param::parametrize(&mesh, &crate::param::ParamOptions::default()).unwrap();
+        let sm = mesh.with_positions(p.sphere.clone()).unwrap();
+        (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
+    }
+
+    #[test]
+    fn global_search_finds_a_known_rotation_of_the_map() {
+        use super::{search, SEPARATION_DEG};
+        use crate::register::features::{diffusion_times, heat_signatures, spectrum};
+        use crate::register::objective::FeatureField;
+        use crate::remesh::ParametrizedSurface;
+        use crate::sphere::rotation::{
+            mat_mul, mat_vec, quaternion_to_matrix, rotation_angle, transpose,
+        };
+        // The bumpy blob (no symmetry) and the same surface with its sphere turned by R0: the
+        // search must return R0ᵀ (B's sphere back onto A's) first, within its 1° polishing step.
+        let mesh = crate::shapes::bumpy_blob(3);
+        let (a, sa) = surface(mesh.clone());
+        let r0 = quaternion_to_matrix([0.3, -0.5, 0.7, 0.4]);
+        let sb: Vec<[f64; 3]> = sa.iter().map(|p| mat_vec(&r0, *p)).collect();
+        let b = ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sb).unwrap()).unwrap();
+        let spec = spectrum(&mesh, 30, 0).unwrap();
+        let times = diffusion_times(&spec, 8);
+        assert_eq!(heat_signatures(&spec, &times).len(), mesh.num_vertices());
+        let f: Vec<f64> = heat_signatures(&spec, &times)
+            .into_iter()
+            .flatten()
+            .collect();
+        let (fa, fb) = (
+            FeatureField {
+                locator: &a.locator,
+                values: &f,
+                dim: times.len(),
+            },
+            FeatureField {
+                locator: &b.locator,
+                values: &f,
+                dim: times.len(),
+            },
+        );
+        let found = search(&fa, &fb);
+        assert!(!found.is_empty());
+        let err = rotation_angle(&mat_mul(&found[0].0, &r0)).to_degrees();
+        assert!(err < 1.5, "the best rotation is {err}° from R0ᵀ");
+        // The others are distinct basins with a larger mismatch.
+        for w in found.windows(2) {
+            assert!(w[0].1 <= w[1].1);
+        }
+        for (r, e) in &found[1..] {
+            let apart = rotation_angle(&mat_mul(r, &transpose(&found[0].0))).to_degrees();
+            let min = SEPARATION_DEG;
+            assert!(apart >= min && *e > found[0].1, "{apart}° {e}");
+        }
+    }
 }

@@ -25,17 +25,17 @@
 //! Σ l(l+1) c² on the coefficients is the H¹ (Dirichlet) norm of the displacement.
 
 /// Number of harmonics of degree ≤ `l_max`: (L+1)².
-pub fn harmonic_count(l_max: usize) -> usize {
+pub(crate) fn harmonic_count(l_max: usize) -> usize {
     (l_max + 1) * (l_max + 1)
 }
 
 /// Number of tangent fields of degree 1..=`l_max`: 2L(L+2).
-pub fn field_count(l_max: usize) -> usize {
+pub(crate) fn field_count(l_max: usize) -> usize {
     2 * (harmonic_count(l_max) - 1)
 }
 
 /// Degree l of every tangent field, in the order of [`fields`].
-pub fn field_degrees(l_max: usize) -> Vec<usize> {
+pub(crate) fn field_degrees(l_max: usize) -> Vec<usize> {
     let mut out = Vec::with_capacity(field_count(l_max));
     for l in 1..=l_max {
         for _ in 0..(2 * l + 1) {
@@ -50,7 +50,7 @@ pub fn field_degrees(l_max: usize) -> Vec<usize> {
 /// `p`, ordered by l, then m = 0, 1, −1, 2, −2, ...: `(values, gradients)` pushed into `y` and
 /// `g` (cleared first, (L+1)² entries each).
 #[allow(clippy::needless_range_loop)] // (l, m) index three tables at once
-pub fn harmonics_into(l_max: usize, p: [f64; 3], y: &mut Vec<f64>, g: &mut Vec<[f64; 3]>) {
+pub(crate) fn harmonics_into(l_max: usize, p: [f64; 3], y: &mut Vec<f64>, g: &mut Vec<[f64; 3]>) {
     let [x, yy, z] = p;
     let n = l_max + 2;
     // C_m, S_m for m = 0..=l_max.
@@ -112,7 +112,7 @@ pub fn harmonics_into(l_max: usize, p: [f64; 3], y: &mut Vec<f64>, g: &mut Vec<[
 /// The 2L(L+2) unit tangent fields of degree 1..=`l_max` at the unit point `p` (see the module
 /// documentation), in pairs (gradient field, rotated field) per harmonic, pushed into `out`
 /// (cleared first). `y`, `g` are scratch buffers.
-pub fn fields_into(
+pub(crate) fn fields_into(
     l_max: usize,
     p: [f64; 3],
     out: &mut Vec<[f64; 3]>,
@@ -144,7 +144,8 @@ pub fn fields_into(
 }
 
 /// [`fields_into`] with fresh buffers.
-pub fn fields(l_max: usize, p: [f64; 3]) -> Vec<[f64; 3]> {
+#[cfg(test)]
+pub(crate) fn fields(l_max: usize, p: [f64; 3]) -> Vec<[f64; 3]> {
     let (mut out, mut y, mut g) = (Vec::new(), Vec::new(), Vec::new());
     fields_into(l_max, p, &mut out, &mut y, &mut g);
     out

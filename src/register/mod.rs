@@ -51,20 +51,20 @@
 
 mod bijective;
 mod candidates;
-pub mod confidence;
-pub mod distortion;
+pub(crate) mod confidence;
+pub(crate) mod distortion;
 pub mod features;
 mod finalist;
-pub mod global;
+pub(crate) mod global;
 pub mod group;
-pub mod harmonics;
-pub mod objective;
-pub mod optimize;
+pub(crate) mod harmonics;
+pub(crate) mod objective;
+pub(crate) mod optimize;
 mod options;
 mod pairwise;
-pub mod project;
+pub(crate) mod project;
 mod report;
-pub mod spectral;
+pub(crate) mod spectral;
 pub mod truth;
 pub mod untangle;
 pub mod warp;

@@ -31,7 +31,7 @@ use rayon::prelude::*;
 const CHUNK: usize = 256;
 
 /// A per-vertex feature field on a parametrized sphere.
-pub struct FeatureField<'a> {
+pub(crate) struct FeatureField<'a> {
     /// Locator of the parametrization.
     pub locator: &'a SphereLocator,
     /// Features per vertex (#V rows of `dim` values, row-major).
@@ -59,7 +59,7 @@ impl FeatureField<'_> {
 
     /// Features at the direction `q` (any nonzero length), with dF/dq when `grad` is given
     /// (`dim` rows of 3), locating from face `hint`; returns the face found.
-    pub fn eval(
+    pub(crate) fn eval(
         &self,
         q: [f64; 3],
         hint: u32,
@@ -102,7 +102,7 @@ impl FeatureField<'_> {
 }
 
 /// One warp step's problem: fixed sample positions and fields, targets, weights, penalties.
-pub struct StepProblem<'a> {
+pub(crate) struct StepProblem<'a> {
     /// A's feature field.
     pub field: &'a FeatureField<'a>,
     /// Current sample positions p_v (#S).
@@ -111,8 +111,6 @@ pub struct StepProblem<'a> {
     basis: Vec<[f64; 3]>,
     /// Number of fields nb.
     pub nb: usize,
-    /// Harmonic degree of the step.
-    pub degree: usize,
     /// F_B(v), #S × dim.
     pub target: &'a [f64],
     /// Sample weights w_v / W.
@@ -130,7 +128,7 @@ pub struct StepProblem<'a> {
 }
 
 /// Value, gradient and images of one evaluation.
-pub struct Evaluation {
+pub(crate) struct Evaluation {
     /// E(c) (+∞ when a sample face folds).
     pub value: f64,
     /// Feature part of E (without the penalties).
@@ -151,7 +149,7 @@ impl<'a> StepProblem<'a> {
     /// Sets up the step of `degree` with penalty weights `lambda` (Dirichlet) and `mu` (area
     /// barrier over `faces`) at the sample positions `base`.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         field: &'a FeatureField<'a>,
         base: Vec<[f64; 3]>,
         faces: &'a [[u32; 3]],
@@ -193,7 +191,6 @@ impl<'a> StepProblem<'a> {
             base,
             basis,
             nb,
-            degree,
             target,
             weights,
             kappa,
@@ -205,7 +202,7 @@ impl<'a> StepProblem<'a> {
     }
 
     /// Σ_j d_j e_j(p_v): the tangent displacement of sample v for coefficients d.
-    pub fn displacement(&self, v: usize, d: &[f64]) -> [f64; 3] {
+    pub(crate) fn displacement(&self, v: usize, d: &[f64]) -> [f64; 3] {
         let mut q = [0.0; 3];
         let e = &self.basis[v * self.nb..(v + 1) * self.nb];
         for (dj, ej) in d.iter().zip(e) {
@@ -217,7 +214,7 @@ impl<'a> StepProblem<'a> {
     }
 
     /// Evaluates E, its gradient (if `with_grad`) and the images; updates the walk hints.
-    pub fn eval(&mut self, c: &[f64], with_grad: bool) -> Evaluation {
+    pub(crate) fn eval(&mut self, c: &[f64], with_grad: bool) -> Evaluation {
         let dim = self.field.dim;
         let n = self.base.len();
         let nb = self.nb;
@@ -372,7 +369,7 @@ impl<'a> StepProblem<'a> {
 /// Whether the positively oriented triangulation `faces` over `pts` covers the sphere once:
 /// Σ signed areas (Van Oosterom–Strackee) / 4π within 0.5 of 1 (it is an integer up to
 /// rounding when no face is flipped).
-pub fn covers_once(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
+pub(crate) fn covers_once(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
     let omega: f64 = faces
         .par_chunks(CHUNK)
         .map(|ch| {
@@ -394,7 +391,7 @@ pub fn covers_once(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
 
 /// Number of faces of `faces` (over the points `pts`) that are not strictly positively oriented
 /// (exact predicate): folds of a warped sample triangulation.
-pub fn folded_faces(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> usize {
+pub(crate) fn folded_faces(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> usize {
     faces
         .par_iter()
         .filter(|f| orientation(pts[f[0] as usize], pts[f[1] as usize], pts[f[2] as usize]) <= 0)

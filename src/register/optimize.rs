@@ -44,7 +44,7 @@ pub struct StepStats {
 /// Minimizes the step's objective from c = 0; returns the coefficients, final images and stats.
 /// `tol` is the relative decrease below which it stops (after 3 such iterations in a row);
 /// `max_iter` the iteration cap.
-pub fn minimize(
+pub(crate) fn minimize(
     prob: &mut StepProblem,
     max_iter: usize,
     tol: f64,

@@ -33,11 +33,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 /// Bisection steps on the admissible fraction of a refused move (2^-8 resolution).
-pub const BISECTIONS: usize = 8;
+pub(crate) const BISECTIONS: usize = 8;
 
 /// Moves shorter than this (radians) do not count as progress when deciding whether another
 /// final pass is worth running (1e-9 rad is 6e-6 of the finest K edge at level 8).
-pub const MIN_MOVE: f64 = 1e-9;
+pub(crate) const MIN_MOVE: f64 = 1e-9;
 
 /// Result of [`project`].
 #[derive(Debug, Clone, Serialize)]
@@ -75,7 +75,7 @@ fn gap(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Projects the path `path(k)` (k = 1..=steps; `path(steps)` are the final targets) onto
 /// bijective maps (see the module documentation), starting from the bijective map `sphere`
 /// (modified in place); `max_passes` caps the final passes at the targets.
-pub fn project(
+pub(crate) fn project(
     conn: &Connectivity,
     sphere: &mut [[f64; 3]],
     path: &dyn Fn(usize) -> Vec<[f64; 3]>,

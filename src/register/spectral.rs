@@ -50,7 +50,7 @@ pub struct SpectralStep {
 
 /// The first `k` eigenfunctions of `spec` at every vertex, scaled by √(4π / k): #V rows of k
 /// values, row-major.
-pub fn embedding(spec: &Spectrum, k: usize) -> Vec<f64> {
+pub(crate) fn embedding(spec: &Spectrum, k: usize) -> Vec<f64> {
     let nv = spec.mass.len();
     let k = k.min(spec.vectors.len());
     let s = (4.0 * std::f64::consts::PI / k.max(1) as f64).sqrt();
@@ -65,7 +65,7 @@ pub fn embedding(spec: &Spectrum, k: usize) -> Vec<f64> {
 
 /// A's scaled embedding (`emb_a`, #V_A × k) interpolated at every direction of `images` (one per
 /// vertex of B) in A's map: Π Φ_A,k, #V_B × k.
-pub fn pulled_back(
+pub(crate) fn pulled_back(
     emb_a: &[f64],
     k: usize,
     locator: &SphereLocator,
@@ -89,7 +89,7 @@ pub fn pulled_back(
 /// The functional map C = Φ_B,kᵀ M_B P (k × k, row-major; P = Π Φ_A,k from [`pulled_back`],
 /// `emb_b` B's scaled embedding) and B's features Φ_B,k C (#V_B × k): the least-squares fit of
 /// P in B's first k eigenfunctions, both in the scaled units.
-pub fn functional_map(emb_b: &[f64], mass_b: &[f64], p: &[f64], k: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn functional_map(emb_b: &[f64], mass_b: &[f64], p: &[f64], k: usize) -> (Vec<f64>, Vec<f64>) {
     let nv = mass_b.len();
     // The scaled embedding is orthonormal for the inner product (k / 4π) Σ_i m_i x_i y_i.
     let w = k as f64 / (4.0 * std::f64::consts::PI);
@@ -131,7 +131,7 @@ pub fn functional_map(emb_b: &[f64], mass_b: &[f64], p: &[f64], k: usize) -> (Ve
 const CHUNK: usize = 256;
 
 /// What the refinement needs of the two surfaces and of the samples.
-pub struct SpectralPair<'a> {
+pub(crate) struct SpectralPair<'a> {
     /// A's eigenpairs.
     pub a: &'a Spectrum,
     /// A's parametrization (where B's images are located).
@@ -144,7 +144,7 @@ pub struct SpectralPair<'a> {
 
 /// Outcome of the refinement: the warp steps taken (apply after the earlier ones) and their
 /// stats.
-pub struct Refinement {
+pub(crate) struct Refinement {
     /// Steps, first applied first.
     pub steps: Vec<Step>,
     /// Per-stage optimizer stats.
@@ -157,7 +157,7 @@ pub struct Refinement {
 /// triangulation, `images` their images under the warp so far. `mu`: weight of the area
 /// barrier; `max_iterations`, `tol`: as the warp's steps ([`super::optimize::minimize`]).
 #[allow(clippy::too_many_arguments)]
-pub fn refine(
+pub(crate) fn refine(
     pair: &SpectralPair,
     mut vertices: Vec<[f64; 3]>,
     samples: (&[[f64; 3]], &[[u32; 3]]),
@@ -257,4 +257,54 @@ fn area_density(b: &Spectrum, locator: &SphereLocator) -> Vec<f64> {
                 / 3.0
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::remesh::ParametrizedSurface;
+
+    /// A surface with its default parametrization, and the sphere points.
+    fn surface(mesh: crate::mesh::Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
+        let p = crate::param::parametrize(&mesh, &crate::param::ParamOptions::default()).unwrap();
+        let sm = mesh.with_positions(p.sphere.clone()).unwrap();
+        (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
+    }
+
+    #[test]
+    fn functional_map_of_the_identity_is_the_identity() {
+        use super::{embedding, functional_map, pulled_back};
+        use crate::register::features::spectrum;
+        // B = A with its own map: every vertex lands on itself, so Π = I and C = Φᵀ M Φ = I (the
+        // eigenvectors are M-orthonormal); the fitted features are A's own embedding.
+        let mesh = crate::shapes::bumpy_blob(2);
+        let (a, sa) = surface(mesh.clone());
+        let spec = spectrum(&mesh, 20, 0).unwrap();
+        for k in [5, 20] {
+            let e = embedding(&spec, k);
+            let p = pulled_back(&e, k, &a.locator, &sa);
+            let worst_p = p
+                .iter()
+                .zip(&e)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            assert!(worst_p < 1e-9, "pull-back through the identity: {worst_p}");
+            let (c, fitted) = functional_map(&e, &spec.mass, &p, k);
+            for i in 0..k {
+                for j in 0..k {
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!(
+                        (c[i * k + j] - want).abs() < 1e-8,
+                        "C[{i}][{j}] = {}",
+                        c[i * k + j]
+                    );
+                }
+            }
+            let worst = fitted
+                .iter()
+                .zip(&e)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-8, "fitted features: {worst}");
+        }
+    }
 }

@@ -21,7 +21,7 @@ use serde::Serialize;
 pub struct Step {
     /// Highest spherical-harmonic degree L of the step's fields.
     pub degree: usize,
-    /// Coefficients c_j of the fields, in the order of [`super::harmonics::fields`].
+    /// Coefficients c_j of the fields, in the order of the harmonics' tangent fields e_j (degree by degree, as the harmonics module lists them).
     pub coeffs: Vec<f64>,
 }
 

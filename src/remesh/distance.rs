@@ -41,7 +41,7 @@ impl PointDistance for Tri {
 /// Ericson, *Real-Time Collision Detection* (2005), §5.1.5: vertex regions, then edge regions,
 /// then the interior through barycentric coordinates. Degenerate triangles fall into an edge or
 /// vertex region and are handled by the same cases.
-pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+pub(crate) fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
     let ab = sub(b, a);
     let ac = sub(c, a);
     let ap = sub(p, a);
@@ -84,13 +84,13 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
 }
 
 /// Exact (to rounding) distance from points to a triangle mesh's surface.
-pub struct SurfaceDistance {
+pub(crate) struct SurfaceDistance {
     tree: RTree<Tri>,
 }
 
 impl SurfaceDistance {
     /// Indexes the triangles of `mesh` (bulk-loaded R-tree, O(F log F)).
-    pub fn new(mesh: &Mesh) -> Self {
+    pub(crate) fn new(mesh: &Mesh) -> Self {
         let p = mesh.positions();
         let tris: Vec<Tri> = mesh
             .faces()
@@ -105,7 +105,7 @@ impl SurfaceDistance {
     }
 
     /// Euclidean distance from `q` to the nearest point of the surface.
-    pub fn distance(&self, q: [f64; 3]) -> f64 {
+    pub(crate) fn distance(&self, q: [f64; 3]) -> f64 {
         self.tree
             .nearest_neighbor_with_distance_2(q)
             .map(|(_, d2)| d2.sqrt())
@@ -113,7 +113,7 @@ impl SurfaceDistance {
     }
 
     /// Distances of many points, in parallel (same order as `queries`).
-    pub fn distances(&self, queries: &[[f64; 3]]) -> Vec<f64> {
+    pub(crate) fn distances(&self, queries: &[[f64; 3]]) -> Vec<f64> {
         queries.par_iter().map(|&q| self.distance(q)).collect()
     }
 }
@@ -124,7 +124,7 @@ impl SurfaceDistance {
 /// closed manifold every edge is met exactly once that way), and every face centroid (#F).
 /// Vertices of a remesh lie on the input surface, so the edge and face samples are what measure
 /// its chords cutting through the input.
-pub fn surface_samples(mesh: &Mesh) -> Vec<[f64; 3]> {
+pub(crate) fn surface_samples(mesh: &Mesh) -> Vec<[f64; 3]> {
     let p = mesh.positions();
     let mut out = p.to_vec();
     for f in mesh.faces() {
@@ -181,7 +181,7 @@ fn one_sided(samples: &[[f64; 3]], target: &SurfaceDistance) -> (OneSided, f64) 
 }
 
 /// Two-sided sampled Hausdorff and RMS distances between two surfaces.
-pub fn compare_surfaces(a: &Mesh, b: &Mesh) -> SurfaceComparison {
+pub(crate) fn compare_surfaces(a: &Mesh, b: &Mesh) -> SurfaceComparison {
     let (da, db) = rayon::join(|| SurfaceDistance::new(a), || SurfaceDistance::new(b));
     let sa = surface_samples(a);
     let sb = surface_samples(b);

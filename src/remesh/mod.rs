@@ -11,7 +11,7 @@
 //! Quality: [`distance::compare_surfaces`] (two-sided sampled Hausdorff and RMS distance to the
 //! input) and [`quality::triangle_quality`] (min-angle histogram, aspect ratios).
 
-pub mod distance;
+pub(crate) mod distance;
 pub mod locate;
 pub mod quality;
 

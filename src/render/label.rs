@@ -15,7 +15,7 @@ fn font() -> Option<&'static FontRef<'static>> {
 }
 
 /// Width in pixels of `text` at `size` pixels.
-pub fn text_width(text: &str, size: f32) -> f32 {
+pub(crate) fn text_width(text: &str, size: f32) -> f32 {
     let Some(f) = font() else {
         return 0.0;
     };
@@ -36,7 +36,7 @@ pub fn text_width(text: &str, size: f32) -> f32 {
 /// Draws `text` with its top-left corner at (`x`, `y`) pixels, `size` pixels tall, in `color`,
 /// clipped to the image and to the rectangle `clip` (x, y, width, height). Returns the width
 /// drawn. A missing glyph is drawn as the font's replacement box; nothing panics.
-pub fn draw_text(
+pub(crate) fn draw_text(
     img: &mut Image,
     text: &str,
     x: f32,

@@ -10,9 +10,9 @@
 //! averaged over s × s samples per pixel ([`scene`]); panels may carry a label ([`label`]).
 
 pub mod camera;
-pub mod label;
-pub mod raster;
-pub mod scene;
+pub(crate) mod label;
+pub(crate) mod raster;
+pub(crate) mod scene;
 
 pub use crate::texture::Image;
 pub use camera::{Camera, Up, View};

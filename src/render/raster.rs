@@ -7,7 +7,7 @@
 //! shared edge (once per direction) need not be exact negatives of each other.
 
 /// Sub-sample resolution of snapped vertex coordinates (8 bits, as in common GPUs).
-pub const SUBPIXEL: i64 = 256;
+pub(crate) const SUBPIXEL: i64 = 256;
 
 /// Snapped coordinates are clamped to ±this many samples so that edge products fit in i64.
 const LIMIT: f64 = (1u64 << 22) as f64;
@@ -15,7 +15,7 @@ const LIMIT: f64 = (1u64 << 22) as f64;
 /// A covered sample: its position, the barycentric weights of the three vertices (summing to
 /// 1), and its distance in samples to each edge (edge k is the one opposite vertex k).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Fragment {
+pub(crate) struct Fragment {
     /// Sample column.
     pub x: u32,
     /// Sample row (from the top).
@@ -30,7 +30,7 @@ pub struct Fragment {
 /// `v` (screen positions, any orientation; degenerate triangles cover nothing). A centre on an
 /// edge is covered only if the edge is a top edge (horizontal, interior below) or a left edge
 /// (interior to its right).
-pub fn rasterize(v: [[f64; 2]; 3], width: u32, height: u32, mut f: impl FnMut(Fragment)) {
+pub(crate) fn rasterize(v: [[f64; 2]; 3], width: u32, height: u32, mut f: impl FnMut(Fragment)) {
     if v.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
         return;
     }

@@ -12,7 +12,7 @@ use crate::texture::{Image, Texture};
 
 /// Per-corner texture coordinates: `(uvs #T by 2, uv_faces #F by 3)`, the UV indices of each
 /// face's corners, parallel to the mesh's faces (OBJ `f v/vt`).
-pub type UvLayer = (Vec<[f64; 2]>, Vec<[u32; 3]>);
+pub(crate) type UvLayer = (Vec<[f64; 2]>, Vec<[u32; 3]>);
 
 /// One mesh to draw in its own panel, optionally textured.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,16 +22,16 @@
 //! diagonal; labels of another length; fewer than two groups) is a [`StatsError`] naming the
 //! offending indices; nothing here panics on it.
 
-pub mod adonis;
-pub mod design;
-pub mod fdr;
-pub mod glm;
-pub mod nearest;
-pub mod permanova;
-pub mod quality;
-pub mod robust;
-pub mod tfce;
-pub mod vertex;
+pub(crate) mod adonis;
+pub(crate) mod design;
+pub(crate) mod fdr;
+pub(crate) mod glm;
+pub(crate) mod nearest;
+pub(crate) mod permanova;
+pub(crate) mod quality;
+pub(crate) mod robust;
+pub(crate) mod tfce;
+pub(crate) mod vertex;
 
 pub use adonis::{adonis, Adonis, AdonisTerm, SumsOfSquares};
 pub use design::{Design, Term};

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 pub const OUTLIER_MADS: f64 = 3.0;
 
 /// The normal consistency factor of the MAD, `1/Φ⁻¹(3/4)`.
-pub const MAD_TO_SD: f64 = 1.482_602_218_505_602;
+pub(crate) const MAD_TO_SD: f64 = 1.482_602_218_505_602;
 
 /// The smallest group that gets an outlier rule (module docs).
 pub const OUTLIER_MIN_MEMBERS: usize = 4;

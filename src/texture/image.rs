@@ -4,7 +4,7 @@
 use super::TextureError;
 
 /// Largest accepted width or height, so that a corrupt header cannot request gigabytes.
-pub const MAX_DIMENSION: u32 = 1 << 15;
+pub(crate) const MAX_DIMENSION: u32 = 1 << 15;
 
 /// An 8-bit RGB image: `rgb` holds `width × height × 3` bytes, row-major from the top row,
 /// 3 bytes (R, G, B) per pixel. Plain data, so later stages can compose images freely; every

@@ -13,13 +13,13 @@
 //! bilinear sampling), `png` (its PNG codec, with the `pictures` feature), [`obj`] (textured OBJ
 //! writer, with `pictures`, and reader).
 
-pub mod image;
-pub mod obj;
+pub(crate) mod image;
+pub(crate) mod obj;
 #[cfg(feature = "pictures")]
-pub mod png;
+pub(crate) mod png;
 pub mod procedural;
 pub mod seam;
-pub mod uv;
+pub(crate) mod uv;
 
 use std::path::PathBuf;
 

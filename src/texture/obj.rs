@@ -26,7 +26,7 @@ use crate::mesh::geometry::vertex_normals;
 use crate::mesh::Mesh;
 
 /// Name of the one material written by [`write_textured`].
-pub const MATERIAL: &str = "sphereshape_texture";
+pub(crate) const MATERIAL: &str = "sphereshape_texture";
 
 /// The three files written by [`write_textured`].
 #[derive(Debug, Clone, PartialEq, Eq)]

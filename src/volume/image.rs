@@ -133,7 +133,7 @@ fn values_of(
 // ---------------------------------------------------------------- NIfTI
 
 /// Parses NIfTI-1 or NIfTI-2 content (single file, `n+1` / `n+2`, already gunzipped).
-pub fn parse_nifti(path: &Path, b: &[u8]) -> Result<LabelMap, IoError> {
+pub(crate) fn parse_nifti(path: &Path, b: &[u8]) -> Result<LabelMap, IoError> {
     let bad = |m: String| IoError::format(path, m);
     if b.len() < 4 {
         return Err(bad(format!(
@@ -418,7 +418,7 @@ fn data_path(header: &Path, name: &str) -> PathBuf {
 }
 
 /// Parses NRRD content: `.nrrd` with attached data or `.nhdr` with a `data file`.
-pub fn parse_nrrd(path: &Path, b: &[u8], data_file: DataFile<'_>) -> Result<LabelMap, IoError> {
+pub(crate) fn parse_nrrd(path: &Path, b: &[u8], data_file: DataFile<'_>) -> Result<LabelMap, IoError> {
     if !b.starts_with(b"NRRD000") {
         return Err(IoError::format(
             path,
@@ -631,7 +631,7 @@ pub fn parse_nrrd(path: &Path, b: &[u8], data_file: DataFile<'_>) -> Result<Labe
 }
 
 /// Parses MetaImage content: `.mha` with attached data or `.mhd` with an `ElementDataFile`.
-pub fn parse_metaimage(
+pub(crate) fn parse_metaimage(
     path: &Path,
     b: &[u8],
     data_file: DataFile<'_>,

@@ -24,7 +24,7 @@
 //! ITK's and SimpleITK's world). Faces are oriented outward in either.
 
 pub(crate) mod grid;
-pub mod image;
+pub(crate) mod image;
 pub(crate) mod smooth;
 pub(crate) mod tetra;
 

@@ -8,12 +8,12 @@
 //! pictures, the summary and the report.
 
 use super::members::Members;
-use crate::pipeline::files::{file_stem, write_text};
 use crate::io::{write_mesh, write_npy_positions};
 use crate::kendall::{
     classical_mds, karcher_mean, tangent_pca, Mds, MeanOptions, MeanResult, TangentPca,
 };
 use crate::mesh::Mesh;
+use crate::pipeline::files::{file_stem, write_text};
 use crate::pipeline::PipelineError;
 use crate::procrustes::Group;
 use crate::stats::{
@@ -23,7 +23,7 @@ use crate::stats::{
 use std::path::Path;
 
 /// What the statistics stages compute over the good members.
-pub struct Statistics {
+pub(super) struct Statistics {
     /// The good members' names, in order.
     pub names: Vec<String>,
     /// Their mean size (the centroid size of the clouds, averaged): the scale of the mean and
@@ -50,7 +50,7 @@ pub struct Statistics {
 }
 
 /// The statistics of the groups of a study (one group when every member is in one).
-pub struct GroupStatistics {
+pub(super) struct GroupStatistics {
     /// Group names, in order of first appearance among the good members.
     pub names: Vec<String>,
     /// Each good member's group (index into `names`).

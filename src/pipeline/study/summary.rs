@@ -4,10 +4,10 @@
 //! failures are on disk. Messages are kept whole (JSON escapes what it needs).
 
 use super::finish::Statistics;
-use crate::pipeline::files::write_text;
 use super::members::Members;
 use super::options::StudyOptions;
 use super::records::MemberRecord;
+use crate::pipeline::files::write_text;
 use crate::pipeline::PipelineError;
 use crate::stats::{median, ModeSeparation, Permanova};
 use serde::Serialize;

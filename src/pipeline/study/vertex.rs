@@ -9,11 +9,11 @@
 //! exports: `pca_scores.csv`, `pca_eigenvalues.csv`, `vertex_tests/*.csv` and `*.npy`.
 
 use super::covariates::design_of;
-use crate::pipeline::files::{file_stem, write_text};
 use super::members::Members;
 use super::options::StudyOptions;
 use crate::kendall::TangentPca;
 use crate::options::OptionError;
+use crate::pipeline::files::{file_stem, write_text};
 use crate::pipeline::PipelineError;
 use crate::stats::{
     adonis, linear_model, model_quality, two_sample_tests, Adonis, LinearModel, LinearModelOptions,
@@ -52,7 +52,7 @@ pub const CONTRAST_COLUMNS: [&str; 25] = [
 ];
 
 /// One pair of groups tested vertex by vertex.
-pub struct Contrast {
+pub(super) struct Contrast {
     /// The two groups (a, b): the effect is b − a.
     pub groups: [String; 2],
     /// The tests.
@@ -62,7 +62,7 @@ pub struct Contrast {
 }
 
 /// The linear model of the tested term with the covariates.
-pub struct Model {
+pub(super) struct Model {
     /// The nuisance terms.
     pub nuisance: Vec<String>,
     /// Per vertex (the normal displacement).
@@ -74,7 +74,7 @@ pub struct Model {
 }
 
 /// What the stage computes.
-pub struct VertexStatistics {
+pub(super) struct VertexStatistics {
     /// The surface data (members in Procrustes coordinates, the mean, its normals and areas).
     pub surface: Surface,
     /// Every pair of groups.
