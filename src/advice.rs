@@ -4,7 +4,7 @@
 //! command line's own parser, and another finds every `--flag` in the library's messages and
 //! requires it to be one of [`ALL`]'s.
 //!
-//! A message that ends with the text of one of [`FOOTNOTED`] prints the finding first and this
+//! A message that ends with the text of one of `FOOTNOTED` prints the finding first and this
 //! advice last, so that a report can show the finding per member and the advice once per kind.
 
 /// One remedy: its text (as printed, after the finding) and the flags it names.
@@ -19,7 +19,7 @@ pub struct Advice {
 }
 
 /// An ambiguous alignment ([`crate::align::AlignResult::warning`]).
-pub const ALIGN_AMBIGUOUS: Advice = Advice {
+pub(crate) const ALIGN_AMBIGUOUS: Advice = Advice {
     kind: "align-ambiguous",
     text: "The shape may be nearly symmetric (front/back, left/right); check the aligned result, \
            or compare the candidates' choice by `--select objective` and by `--select shape` \
@@ -33,7 +33,7 @@ pub const ALIGN_AMBIGUOUS: Advice = Advice {
 };
 
 /// Many slivers in a remesh ([`crate::remesh::QualityReport::warnings`]).
-pub const REMESH_SLIVERS: Advice = Advice {
+pub(crate) const REMESH_SLIVERS: Advice = Advice {
     kind: "remesh-slivers",
     text: "A parametrization with a higher price on slivers helps (`--remesh-terms sliver=0.6` \
            or `--max-anisotropy 10`, flags of param and study), at some cost in distortion",
@@ -46,7 +46,7 @@ pub const REMESH_SLIVERS: Advice = Advice {
 };
 
 /// A remesh far from its input ([`crate::remesh::QualityReport::warnings`]).
-pub const REMESH_HAUSDORFF: Advice = Advice {
+pub(crate) const REMESH_HAUSDORFF: Advice = Advice {
     kind: "remesh-hausdorff",
     text: "A finer K (`--level 6` has 4× the points of level 5; a flag of remesh and study) or a \
            parametrization with less area distortion (`--energy stretch`, a flag of param and \
@@ -60,14 +60,14 @@ pub const REMESH_HAUSDORFF: Advice = Advice {
 };
 
 /// Signatures that still disagree after a registration ([`crate::register`]).
-pub const REGISTER_MISMATCH: Advice = Advice {
+pub(crate) const REGISTER_MISMATCH: Advice = Advice {
     kind: "register-mismatch",
     text: "The maps may not correspond; make both with param's defaults (`--remesh-terms none`)",
     flags: &[("param", "--remesh-terms none")],
 };
 
 /// Shapes that do not share a connectivity ([`crate::pipeline::shapes`]).
-pub const USE_CHAIN: Advice = Advice {
+pub(crate) const USE_CHAIN: Advice = Advice {
     kind: "use-chain",
     text: "for meshes of different connectivity use `--chain 5` (any level L; a flag of \
            distance, mean, pca and geodesic; Rust: pipeline::chain, Python: sphereshape.chain), \
@@ -81,7 +81,7 @@ pub const USE_CHAIN: Advice = Advice {
 };
 
 /// `.npy` clouds of K without faces ([`crate::pipeline::shapes`]).
-pub const USE_TEMPLATE: Advice = Advice {
+pub(crate) const USE_TEMPLATE: Advice = Advice {
     kind: "use-template",
     text: "give K itself as the template mesh (`--template K.obj`, a flag of distance, mean, pca \
            and geodesic)",
@@ -95,7 +95,7 @@ pub const USE_TEMPLATE: Advice = Advice {
 
 /// A parametrization level or the final level stopped by its sweep cap
 /// ([`crate::param::ParamReport`]'s phase notes).
-pub const SWEEP_CAPS: Advice = Advice {
+pub(crate) const SWEEP_CAPS: Advice = Advice {
     kind: "sweep-caps",
     text: "raise the caps (`--level-sweeps 400`, `--final-sweeps 4000`, flags of param)",
     flags: &[
@@ -105,7 +105,7 @@ pub const SWEEP_CAPS: Advice = Advice {
 };
 
 /// A label map whose surface has tunnels ([`crate::volume::VolumeError::Genus`]).
-pub const LABEL_TUNNELS: Advice = Advice {
+pub(crate) const LABEL_TUNNELS: Advice = Advice {
     kind: "label-tunnels",
     text: "a morphological closing of radius R voxels fills tunnels up to about 2R voxels wide \
            (`--close 1`, a flag of surface, or the option `closing` of the library's \
@@ -114,7 +114,7 @@ pub const LABEL_TUNNELS: Advice = Advice {
 };
 
 /// The advice a report prints once per kind, as a footnote.
-pub const FOOTNOTED: &[&Advice] = &[&ALIGN_AMBIGUOUS, &REMESH_SLIVERS, &REMESH_HAUSDORFF];
+pub(crate) const FOOTNOTED: &[&Advice] = &[&ALIGN_AMBIGUOUS, &REMESH_SLIVERS, &REMESH_HAUSDORFF];
 
 /// Every remedy of the library.
 pub const ALL: &[&Advice] = &[

@@ -39,7 +39,7 @@ impl OptionError {
 }
 
 /// Checks `ok`, or returns the [`OptionError`] for `option = value` with `reason`.
-pub fn require(
+pub(crate) fn require(
     ok: bool,
     option: &'static str,
     value: impl std::fmt::Display,
@@ -111,6 +111,8 @@ macro_rules! named_enum {
     ) => {
         $(#[$meta])*
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        // An enum of a stage's internals is declared `pub` in its private module.
+        #[allow(unreachable_pub)]
         $vis enum $name {
             $( $(#[$vmeta])* $variant ),+
         }
@@ -125,6 +127,7 @@ macro_rules! named_enum {
             }
         }
 
+        #[allow(unreachable_pub)]
         impl $name {
             /// Every value, in declaration order.
             pub const ALL: &'static [Self] = <Self as $crate::options::NamedEnum>::ALL;

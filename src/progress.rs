@@ -9,12 +9,12 @@
 //! time otherwise; [`Silent`] shows nothing.
 //!
 //! A phase with a number of steps advances to it before it ends: a phase whose steps run in
-//! parallel counts them with a [`StepCounter`], and a loop that may stop early (converged
+//! parallel counts them with a `StepCounter`, and a loop that may stop early (converged
 //! sweeps, Newton rounds) reports its total when it stops, the remaining steps not being
 //! needed. So a finished phase always reads `total/total`.
 //!
 //! The calls come from the computing thread, at most a few hundred times a second, so an
-//! implementation may do I/O; the one exception is `advance` through a [`StepCounter`], which
+//! implementation may do I/O; the one exception is `advance` through a `StepCounter`, which
 //! rayon workers call one at a time (under the counter's lock) while its phase is the innermost
 //! open one.
 
@@ -64,14 +64,14 @@ pub fn phase<T>(
 /// [`Progress::advance`], both under one lock, so the counts reported are 1, 2, ... in order
 /// whatever the thread. The work inside a step must report to [`Silent`] (its own phases would
 /// interleave with the other threads').
-pub struct StepCounter<'a> {
+pub(crate) struct StepCounter<'a> {
     progress: &'a dyn Progress,
     done: Mutex<u64>,
 }
 
 impl<'a> StepCounter<'a> {
     /// A counter at 0 reporting to `progress` (whose current phase it counts).
-    pub fn new(progress: &'a dyn Progress) -> Self {
+    pub(crate) fn new(progress: &'a dyn Progress) -> Self {
         StepCounter {
             progress,
             done: Mutex::new(0),
@@ -79,14 +79,15 @@ impl<'a> StepCounter<'a> {
     }
 
     /// One more step is complete.
-    pub fn step(&self) {
+    pub(crate) fn step(&self) {
         let mut done = self.done.lock().unwrap_or_else(|p| p.into_inner());
         *done += 1;
         self.progress.advance(*done);
     }
 
     /// The steps counted so far.
-    pub fn done(&self) -> u64 {
+    #[cfg(test)]
+    fn done(&self) -> u64 {
         *self.done.lock().unwrap_or_else(|p| p.into_inner())
     }
 }

@@ -24,7 +24,10 @@ pub struct CoarseRotation {
 /// (−η, 2π − θ), so keeping both halves of the pairs would evaluate every rotation twice) the
 /// angles θ_j = 2πj / `angles`, j = 1 … angles − 1 (θ = 0 is the identity for every axis).
 /// Size: 1 + (5·4^S + 1)(R − 1).
-pub(crate) fn coarse_rotations(axes_level: u32, angles: usize) -> Result<Vec<CoarseRotation>, AlignError> {
+pub(crate) fn coarse_rotations(
+    axes_level: u32,
+    angles: usize,
+) -> Result<Vec<CoarseRotation>, AlignError> {
     if angles < 2 {
         return Err(crate::options::OptionError::new(
             "angles",

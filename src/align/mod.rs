@@ -11,10 +11,10 @@
 //! U_R = U Wᵀ; reflections allowed by default as in Mio, Bowers et al., SO(3)-only as an option): U_R takes
 //! out the rigid rotation between the two surfaces *in space*, R the rotation of B's sphere.
 //!
-//! 1. **Coarse** ([`coarse`]): every rotation R(η, θ) with axes η at the vertices of an icosphere
+//! 1. **Coarse** (`coarse`): every rotation R(η, θ) with axes η at the vertices of an icosphere
 //!    (one per antipodal pair) and angles θ uniform in [0, 2π), scored with B's normal field
-//!    tabulated on a cube map ([`field::NormalGrid`]); the best `top` distinct ones are kept.
-//! 2. **Refinement** ([`refine`]): geodesic gradient descent from each candidate with the exact
+//!    tabulated on a cube map (`field::NormalGrid`); the best `top` distinct ones are kept.
+//! 2. **Refinement** (`refine`): geodesic gradient descent from each candidate with the exact
 //!    normal field (B's point locator) and its analytic gradient ([`objective`]); the lowest H
 //!    wins.
 //! 3. **Evaluation** ([`truth`]): for surfaces sharing one connectivity (pose families), the
@@ -189,7 +189,7 @@ pub struct Candidate {
 /// Candidates screened farther than this from the winner lie in another basin of H (the coarse
 /// angular spacing is 30°, and a screened descent moves a candidate by at most a few degrees
 /// inside its basin), so agreement with them is not agreement with the winner.
-pub const AMBIGUITY_MIN_DEG: f64 = 30.0;
+pub(crate) const AMBIGUITY_MIN_DEG: f64 = 30.0;
 
 /// A candidate in another basin is a competitor when its screened H is within this relative
 /// margin of the winner's (or below it). Measured on the 24 ground-truth pose pairs and the
@@ -198,7 +198,7 @@ pub const AMBIGUITY_MIN_DEG: f64 = 30.0;
 /// 4 %), by 14–70 % where the shape decides (most horses, spot_arap: 3–19×). 5 % flags the
 /// first kind (plus the pairs whose lowest-H and lowest-ρ candidates are far apart: cat-05,
 /// horse-05, and the humans, the one wrong result) and none of the second.
-pub const AMBIGUITY_H_MARGIN: f64 = 0.05;
+pub(crate) const AMBIGUITY_H_MARGIN: f64 = 0.05;
 
 /// Absolute part of the near-equal test, per screening point (H / #points is a mean squared
 /// normal mismatch): candidates within this of the winner match about as perfectly as the
@@ -206,10 +206,10 @@ pub const AMBIGUITY_H_MARGIN: f64 = 0.05;
 /// its half-turns have 2.7e-6 per point (two parametrizations of one surface are not exactly
 /// symmetric); real pose pairs have 0.026–1.0 per point at their best, so 1e-3 (an RMS normal
 /// mismatch of 1.8°) adds less than the 5 % margin on every one of them.
-pub const AMBIGUITY_H_FLOOR: f64 = 1e-3;
+pub(crate) const AMBIGUITY_H_FLOOR: f64 = 1e-3;
 
 /// A screened candidate that disagrees with the winner: in another basin (more than
-/// [`AMBIGUITY_MIN_DEG`] away) and nearly as good by one of the two measures, or the best by one
+/// `AMBIGUITY_MIN_DEG` away) and nearly as good by one of the two measures, or the best by one
 /// of them. Its presence makes [`AlignResult::ambiguous`] true.
 #[derive(Debug, Clone, Serialize)]
 pub struct Competitor {
@@ -481,7 +481,7 @@ pub fn align_to(
 }
 
 /// [`align_to`] reporting the phases "coarse search" and "refinement" to `progress`.
-pub fn align_to_with_progress(
+pub(crate) fn align_to_with_progress(
     target: &AlignTarget,
     b: &ParametrizedSurface,
     opts: &AlignOptions,

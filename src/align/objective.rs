@@ -7,7 +7,7 @@ use super::AlignError;
 use crate::mesh::geometry::cross;
 use crate::procrustes::{orthogonal_fit, Group};
 use crate::remesh::{NormalSource, ParametrizedSurface};
-use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, mat_vec, Mat3};
+use crate::sphere::rotation::{exp_so3, mat_mul, mat_t_vec, Mat3};
 use rayon::prelude::*;
 
 /// K vertices per partial sum of the parallel reductions (fixed, so sums are combined in the
@@ -17,7 +17,7 @@ const CHUNK: usize = 512;
 /// H and U_R from the cross-covariance `m = Σ_v N_A(v) N_B(v; R)ᵀ` and the squared norms:
 /// H = Σ‖N_A‖² + Σ‖N_B‖² − 2 max_U tr(m Uᵀ) (the maximum from [`orthogonal_fit`]: σ₁+σ₂+σ₃ in
 /// O(3), σ₁+σ₂−σ₃ when SO(3) has to flip). Returns (H, U, whether U is a reflection).
-pub fn h_from_cov(
+pub(crate) fn h_from_cov(
     m: &Mat3,
     na2: f64,
     nb2: f64,
@@ -214,16 +214,5 @@ impl<'a> Evaluator<'a> {
             grad,
             gauss_newton,
         })
-    }
-
-    /// N_B(Rᵀv) for every K vertex at rotation `r` (exact location), e.g. for output.
-    pub fn normals_at(&mut self, r: &Mat3) -> Vec<[f64; 3]> {
-        let _ = self.eval(r, false);
-        self.work.iter().map(|w| w.1).collect()
-    }
-
-    /// Applies `u` to B's normals at the last evaluation: U N_B(Rᵀv).
-    pub fn transformed_last(&self, u: &Mat3) -> Vec<[f64; 3]> {
-        self.work.iter().map(|w| mat_vec(u, w.1)).collect()
     }
 }

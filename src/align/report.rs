@@ -48,7 +48,7 @@ pub fn align_stats(
     align_stats_with_progress(a, b, opts, with_ground_truth, &Silent)
 }
 
-/// [`align_stats`] reporting the phases of [`align_to_with_progress`] to `progress`.
+/// [`align_stats`] reporting the phases of `align_to_with_progress` to `progress`.
 pub fn align_stats_with_progress(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,

@@ -19,7 +19,7 @@ use crate::remesh::{interpolate, ParametrizedSurface, RemeshError};
 use crate::sphere::rotation::{mat_t_vec, Mat3};
 
 /// Checks that A and B have the same faces (hence the same vertex correspondence).
-pub fn check_same_connectivity(
+pub(crate) fn check_same_connectivity(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,
 ) -> Result<(), AlignError> {
@@ -48,7 +48,7 @@ pub fn correspondence_error(
 }
 
 /// [`correspondence_error`] of several rotations: the true images of φ_A(K) are located once.
-pub fn correspondence_errors(
+pub(crate) fn correspondence_errors(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,
     k: &[[f64; 3]],

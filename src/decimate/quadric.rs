@@ -19,7 +19,12 @@ pub(crate) struct Quadric {
 impl Quadric {
     /// Quadric of the plane of triangle (p0, p1, p2), weighted by the triangle's area when
     /// `area_weighted` (else by 1). A degenerate triangle gives the zero quadric.
-    pub(crate) fn of_triangle(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3], area_weighted: bool) -> Self {
+    pub(crate) fn of_triangle(
+        p0: [f64; 3],
+        p1: [f64; 3],
+        p2: [f64; 3],
+        area_weighted: bool,
+    ) -> Self {
         let c = cross(sub(p1, p0), sub(p2, p0));
         let len = norm(c);
         if len == 0.0 || !len.is_finite() {

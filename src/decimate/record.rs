@@ -62,7 +62,7 @@ impl ProgressiveMesh {
 
     /// Connectivity of the base mesh (all other vertex and face slots dead), ready for
     /// [`Connectivity::split`] in reverse collapse order.
-    pub fn base_connectivity(&self) -> Result<Connectivity, DecimateError> {
+    pub(crate) fn base_connectivity(&self) -> Result<Connectivity, DecimateError> {
         Ok(Connectivity::from_live_faces(
             self.input.num_vertices(),
             self.input.num_faces(),

@@ -71,7 +71,7 @@ impl Preset {
 
 impl Coefficients {
     /// From `[a0, a1, b1, c1, d1, a2]` (not checked; see [`Coefficients::check`]).
-    pub fn from_array(c: [f64; 6]) -> Self {
+    pub(crate) fn from_array(c: [f64; 6]) -> Self {
         Coefficients {
             a0: c[0],
             a1: c[1],
@@ -83,7 +83,7 @@ impl Coefficients {
     }
 
     /// `[a0, a1, b1, c1, d1, a2]`.
-    pub fn to_array(self) -> [f64; 6] {
+    pub(crate) fn to_array(self) -> [f64; 6] {
         [self.a0, self.a1, self.b1, self.c1, self.d1, self.a2]
     }
 

@@ -10,8 +10,8 @@
 //! not done). The path starts as the straight line between the aligned endpoints and is
 //! refined coarse to fine in time: `3, 5, 9, …` shapes (the interior shapes of a finer stage are
 //! the linear interpolation of the coarser path), each stage minimized by L-BFGS
-//! ([`crate::optim::lbfgs`], 10 pairs) with the space-time preconditioner of
-//! [`super::precondition`] as its initial inverse Hessian and a backtracking Armijo line search
+//! (`crate::optim::lbfgs`, 10 pairs) with the space-time preconditioner of
+//! `super::precondition` as its initial inverse Hessian and a backtracking Armijo line search
 //! that refuses a step collapsing a face (the energy is `+∞` there).
 //!
 //! **Stopping.** A stage stops when the energy fell by less than `tolerance` (1e-7) relative
@@ -161,7 +161,7 @@ pub struct H2Geodesic {
 }
 
 /// A shape centred (vertex mean) and scaled to unit area.
-pub fn unit_area(q: &[V3], faces: &[[u32; 3]]) -> Vec<V3> {
+pub(crate) fn unit_area(q: &[V3], faces: &[[u32; 3]]) -> Vec<V3> {
     let n = q.len() as f64;
     let mut c = [0.0; 3];
     for p in q {
@@ -187,10 +187,10 @@ fn face_area(q: &[V3], f: &[u32; 3]) -> f64 {
 }
 
 /// A and B centred at unit area, and the rotation that turned B onto A.
-pub type Endpoints = (Vec<V3>, Vec<V3>, [[f64; 3]; 3]);
+pub(crate) type Endpoints = (Vec<V3>, Vec<V3>, [[f64; 3]; 3]);
 
 /// The endpoints in the common frame: A and B at unit area, B turned onto A.
-pub fn aligned_endpoints(
+pub(crate) fn aligned_endpoints(
     a: &[V3],
     b: &[V3],
     faces: &[[u32; 3]],
@@ -336,7 +336,7 @@ pub fn h2_geodesic_with_progress(
 }
 
 /// `frames` shapes evenly spaced on the straight line from `a` to `b`.
-pub fn linear_path(a: &[V3], b: &[V3], frames: usize) -> Vec<Vec<V3>> {
+pub(crate) fn linear_path(a: &[V3], b: &[V3], frames: usize) -> Vec<Vec<V3>> {
     (0..frames)
         .map(|i| {
             let t = i as f64 / (frames - 1).max(1) as f64;
@@ -349,7 +349,7 @@ pub fn linear_path(a: &[V3], b: &[V3], frames: usize) -> Vec<Vec<V3>> {
 }
 
 /// A path of `frames` shapes at times `k/(frames − 1)`, linearly interpolated from `path`.
-pub fn resample(path: &[Vec<V3>], frames: usize) -> Vec<Vec<V3>> {
+pub(crate) fn resample(path: &[Vec<V3>], frames: usize) -> Vec<Vec<V3>> {
     let tc = path.len() - 1;
     (0..frames)
         .map(|k| {
@@ -386,7 +386,7 @@ fn schedule(start: usize, frames: usize) -> Vec<usize> {
 
 /// Minimizes the path energy of `start` (its endpoints fixed) coarse to fine in time up to
 /// `options.frames` shapes; `rotation` is reported as the endpoints' alignment.
-pub fn solve_path(
+pub(crate) fn solve_path(
     start: Vec<Vec<V3>>,
     faces: &[[u32; 3]],
     options: &GeodesicOptions,

@@ -34,13 +34,6 @@ crate::named_enum! {
     }
 }
 
-impl Metric {
-    /// Whether the metric needs the shapes' faces.
-    pub fn needs_faces(self) -> bool {
-        self != Metric::Kendall
-    }
-}
-
 /// The symmetric matrix of distances between `shapes` (`#V by 3` each, in correspondence)
 /// under `metric`: `faces` (`#F by 3`) are needed for `srnf` and `h2`; `group` is the rotation
 /// group of the alignment; `geodesic` the H² options (its `group` is replaced by `group`).

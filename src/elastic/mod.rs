@@ -3,22 +3,22 @@
 //! (`#V by 3` positions on shared `#F by 3` faces: the icosphere K after remeshing, or meshes
 //! sharing their connectivity). The formulas are in docs/elastic.md.
 //!
-//! * [`srnf`](mod@srnf): the field `q = n/√|n|` over the faces (Jermyn, Kurtek, Klassen &
+//! * `srnf`: the field `q = n/√|n|` over the faces (Jermyn, Kurtek, Klassen &
 //!   Srivastava, ECCV 2012), its distance up to rotation and the pairwise matrix through
 //!   Kendall's blocked kernel.
-//! * [`coefficients`](mod@coefficients): the six coefficients `(a0, a1, b1, c1, d1, a2)` and the
+//! * `coefficients`: the six coefficients `(a0, a1, b1, c1, d1, a2)` and the
 //!   named presets.
-//! * [`h2`](mod@h2): the metric `G_q(h, h)`, the discrete path energy and its exact gradient (Su,
+//! * `h2`: the metric `G_q(h, h)`, the discrete path energy and its exact gradient (Su,
 //!   Bauer, Preston, Laga & Klassen, JMIV 2020; Hartman, Sukurdeep, Klassen, Charon & Bauer,
 //!   IJCV 2023).
-//! * [`precondition`](mod@precondition): the space-time preconditioner of path straightening.
+//! * `precondition`: the space-time preconditioner of path straightening.
 //! * [`geodesic`](mod@geodesic): H² geodesics and distances by path straightening.
-//! * [`multilevel`](mod@multilevel): coarse to fine over the levels of K for shapes remeshed
+//! * `multilevel`: coarse to fine over the levels of K for shapes remeshed
 //!   over it.
-//! * [`mean`](mod@mean): the inductive H² mean of a family.
-//! * [`reparam`](mod@reparam): the SRNF distance modulo reparametrization, B's sphere map
+//! * `mean`: the inductive H² mean of a family.
+//! * `reparam`: the SRNF distance modulo reparametrization, B's sphere map
 //!   composed with a flip-free warp of the sphere found coarse to fine.
-//! * [`metric`](mod@metric): the choice of metric (`kendall`, `srnf`, `h2`) that the distance,
+//! * `metric`: the choice of metric (`kendall`, `srnf`, `h2`) that the distance,
 //!   geodesic, mean and study front ends take, and the distance matrix under each.
 //!
 //! Bad input (sizes that differ, a face index out of range, NaN coordinates, a face of zero

@@ -87,7 +87,7 @@ pub struct ReparamStep {
     /// Highest harmonic degree L (2L(L+2) coefficients, 1 to 16), or 0 for a free-form step:
     /// every point of the level moves in its tangent plane (3 #N unknowns, a Dirichlet term
     /// `λ Σ_edges |d_i − d_j|²` on the displacements), the finer points following by the
-    /// displacement prolongated as in [`super::multilevel::prolong`].
+    /// displacement prolongated as in `super::multilevel::prolong`.
     pub degree: usize,
 }
 

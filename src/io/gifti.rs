@@ -30,7 +30,7 @@ use crate::mesh::Mesh;
 
 /// One `DataArray` of a GIfTI file, decoded.
 #[derive(Debug, Clone, PartialEq)]
-pub struct GiftiArray {
+pub(crate) struct GiftiArray {
     /// The `Intent` attribute, e.g. `NIFTI_INTENT_POINTSET`, `NIFTI_INTENT_SHAPE`.
     pub intent: String,
     /// The `Name` entry of the array's metadata, if any.
@@ -42,14 +42,14 @@ pub struct GiftiArray {
 }
 
 /// Reads every data array of a GIfTI file (see the module doc for what is accepted).
-pub fn read_gifti(path: &Path) -> Result<Vec<GiftiArray>, IoError> {
+pub(crate) fn read_gifti(path: &Path) -> Result<Vec<GiftiArray>, IoError> {
     let bytes = super::read_bytes(path)?;
     let bytes = super::maybe_gunzip(path, bytes)?;
     parse_gifti(path, &bytes)
 }
 
 /// Parses GIfTI content held in memory; `path` is only used in error messages.
-pub fn parse_gifti(path: &Path, bytes: &[u8]) -> Result<Vec<GiftiArray>, IoError> {
+pub(crate) fn parse_gifti(path: &Path, bytes: &[u8]) -> Result<Vec<GiftiArray>, IoError> {
     check_not_empty(path, bytes)?;
     let root = parse(path, bytes)?;
     if root.name != "GIFTI" {
@@ -206,7 +206,7 @@ pub fn read_gifti_surface(path: &Path) -> Result<LoadedMesh, IoError> {
 }
 
 /// The mesh of decoded GIfTI arrays (see [`read_gifti_surface`]).
-pub fn gifti_to_mesh(path: &Path, arrays: &[GiftiArray]) -> Result<LoadedMesh, IoError> {
+pub(crate) fn gifti_to_mesh(path: &Path, arrays: &[GiftiArray]) -> Result<LoadedMesh, IoError> {
     let find = |intent: &str| arrays.iter().position(|a| a.intent == intent);
     let Some(ip) = find("NIFTI_INTENT_POINTSET") else {
         return Err(IoError::format(

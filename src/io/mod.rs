@@ -199,7 +199,7 @@ pub const READ_EXTENSIONS: &str = "obj, ply, off, stl, gii, vtk, vtp";
 pub const WRITE_EXTENSIONS: &str = "obj, ply, off, gii, vtk, vtp";
 /// Extensions accepted by [`write_mesh_with_values`]: the formats that hold per-vertex values
 /// in the mesh file itself.
-pub const VALUE_EXTENSIONS: &str = "ply, vtk, vtp";
+pub(crate) const VALUE_EXTENSIONS: &str = "ply, vtk, vtp";
 
 /// Reads a mesh, choosing the format by extension (case-insensitive): obj, ply, off, stl,
 /// gii (a GIfTI surface, `.surf.gii`, also gzipped as `.gii.gz`), vtk (legacy POLYDATA), vtp.
@@ -256,7 +256,7 @@ pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
 /// vtp (Float64 `PointData` arrays). A GIfTI surface holds no values: write them beside it
 /// with [`write_gifti_data`]. Bad names or lengths are [`IoError::InvalidInput`], nothing
 /// written.
-pub fn write_mesh_with_values(
+pub(crate) fn write_mesh_with_values(
     path: &Path,
     mesh: &Mesh,
     values: &BTreeMap<String, Vec<f64>>,

@@ -32,7 +32,7 @@ const IGNORED: &[&str] = &[
 ];
 
 /// Reads an OBJ file (see the module doc for the accepted subset).
-pub fn read_obj(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_obj(path: &Path) -> Result<LoadedMesh, IoError> {
     super::read_with(path, parse_obj)
 }
 
@@ -207,7 +207,7 @@ fn parse_corner(path: &Path, line: usize, word: &str, defined: usize) -> Result<
 /// Writes an OBJ file atomically: a `# sphereshape` header with the counts, one `v` line per
 /// vertex with the shortest decimal that parses back to the identical f64 (Rust's `{:?}`), and
 /// 1-based `f` lines in face order.
-pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+pub(crate) fn write_obj(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
     atomic::write_atomic(path, |w| {
         writeln!(
             w,

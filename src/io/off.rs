@@ -17,7 +17,7 @@ use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
 /// Reads an OFF file (see the module doc for the accepted variants).
-pub fn read_off(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_off(path: &Path) -> Result<LoadedMesh, IoError> {
     super::read_with(path, parse_off)
 }
 
@@ -195,7 +195,7 @@ fn parse_word<T: std::str::FromStr>(
 
 /// Writes an OFF file atomically: `OFF`, a `# sphereshape` comment, `#V #F 0`, vertices with
 /// the shortest decimal that parses back to the identical f64, then `3 a b c` faces (0-based).
-pub fn write_off(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+pub(crate) fn write_off(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
     atomic::write_atomic(path, |w| {
         writeln!(
             w,

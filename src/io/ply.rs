@@ -188,7 +188,7 @@ macro_rules! property_access {
 property_access!(VertexRow, FaceRow, Skip);
 
 /// Reads a PLY file (see the module doc for what is accepted).
-pub fn read_ply(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_ply(path: &Path) -> Result<LoadedMesh, IoError> {
     super::read_with(path, parse_ply)
 }
 
@@ -492,11 +492,11 @@ fn strip_line_prefix(msg: &str) -> &str {
 
 /// Writes a binary little-endian PLY atomically: `double x, y, z`, faces as
 /// `list uchar int vertex_indices`. Coordinates round-trip bit for bit.
-pub fn write_ply(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+pub(crate) fn write_ply(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
     write_ply_with_properties(path, mesh, &BTreeMap::new())
 }
 
-/// Like [`write_ply`], with extra per-vertex `double` properties written after `x, y, z` in
+/// Like `write_ply`, with extra per-vertex `double` properties written after `x, y, z` in
 /// key order (each value vector #V long; NaN and infinities are stored as they are).
 ///
 /// Names must be non-empty printable ASCII without spaces and must not be `x`, `y` or `z`.

@@ -27,7 +27,7 @@ use std::path::Path;
 use super::{build_mesh, check_not_empty, IoError, LoadedMesh};
 
 /// Reads an ascii or binary STL file (see the module doc for detection and merging).
-pub fn read_stl(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_stl(path: &Path) -> Result<LoadedMesh, IoError> {
     super::read_with(path, parse_stl)
 }
 

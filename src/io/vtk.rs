@@ -139,7 +139,7 @@ fn dtype(c: &Cursor<'_>, name: &str) -> Result<DType, IoError> {
 }
 
 /// Parses legacy VTK content held in memory; `path` is only used in error messages.
-pub fn parse_vtk(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
+pub(crate) fn parse_vtk(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     check_not_empty(path, bytes)?;
     let mut c = Cursor {
         path,

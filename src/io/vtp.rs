@@ -282,7 +282,7 @@ impl Ctx<'_> {
 }
 
 /// Parses VTP content held in memory; `path` is only used in error messages.
-pub fn parse_vtp(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
+pub(crate) fn parse_vtp(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     check_not_empty(path, bytes)?;
     // Raw appended data are not XML: cut them out before parsing.
     let (xml_bytes, appended) = split_appended(bytes);

@@ -56,7 +56,12 @@ impl Fitted {
     }
 
     /// The public record, given the two normalizations.
-    pub(crate) fn to_alignment(self, group: Group, p: Normalization, q: Normalization) -> Alignment {
+    pub(crate) fn to_alignment(
+        self,
+        group: Group,
+        p: Normalization,
+        q: Normalization,
+    ) -> Alignment {
         Alignment {
             group,
             rotation: self.fit.rotation,

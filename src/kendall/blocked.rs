@@ -95,7 +95,11 @@ pub(crate) struct PreshapeBank<'a, S: AsRef<[[f64; 3]]>> {
 impl<'a, S: AsRef<[[f64; 3]]> + Sync> PreshapeBank<'a, S> {
     /// Validates and maps every cloud (errors name the cloud as `first + i`); all must have `n`
     /// points (the first cloud's count when `n` is `None`).
-    pub(crate) fn new(shapes: &'a [S], first: usize, n: Option<usize>) -> Result<Self, KendallError> {
+    pub(crate) fn new(
+        shapes: &'a [S],
+        first: usize,
+        n: Option<usize>,
+    ) -> Result<Self, KendallError> {
         Self::mapped(shapes, first, n, true)
     }
 
@@ -417,15 +421,15 @@ fn pair_distance<S: AsRef<[[f64; 3]]> + Sync>(
         } else {
             fit_mapped(x, rows.maps[i], y, cols.maps[j], group)?
         };
-        return Ok(kind.from_rho(f.rho));
+        return Ok(kind.of_rho(f.rho));
     }
-    Ok(kind.from_rho(rho))
+    Ok(kind.of_rho(rho))
 }
 
 /// The `r × c` block of distances between the clouds `rows` and `cols` (each `n by 3`, all in
 /// correspondence), row-major: entry `[i][j]` is the distance of `rows[i]` and `cols[j]`.
 /// `first_row`/`first_col` number the clouds in errors. Bitwise equal to the same entries of
-/// [`distance_matrix`] over any collection containing these clouds (see the module
+/// `distance_matrix` over any collection containing these clouds (see the module
 /// documentation); in parallel over 64 × 64 tiles.
 pub fn distance_block<S: AsRef<[[f64; 3]]> + Sync>(
     rows: &[S],
@@ -493,7 +497,7 @@ pub(crate) fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
 }
 
 /// The symmetric matrix of distances between unit-norm fields (`n by 3` arrays that are scaled
-/// to unit Frobenius norm but not centred, [`PreshapeBank::unit_norm`]) by the same kernel,
+/// to unit Frobenius norm but not centred, `PreshapeBank::unit_norm`) by the same kernel,
 /// with the same determinism: with `kind` [`Kind::Partial`], entry `[i][j]` is
 /// `min_R ‖x̂_i − R x̂_j‖` (`x̂ = x/‖x‖`), the distance of square-root normal fields.
 pub fn unit_norm_distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(

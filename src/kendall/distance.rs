@@ -25,7 +25,7 @@ crate::named_enum! {
 
 impl Kind {
     /// The distance of this kind for a Riemannian distance `rho`.
-    pub fn from_rho(self, rho: f64) -> f64 {
+    pub(crate) fn of_rho(self, rho: f64) -> f64 {
         match self {
             Kind::Riemannian => rho,
             Kind::Full => rho.sin(),
@@ -55,7 +55,7 @@ pub fn distance(
     if p == q {
         return Ok(0.0);
     }
-    Ok(kind.from_rho(f.rho))
+    Ok(kind.of_rho(f.rho))
 }
 
 /// Symmetric `k × k` matrix of shape distances between `k` configurations (each `n by 3`, all in
@@ -63,7 +63,7 @@ pub fn distance(
 /// `kind`.
 ///
 /// Every cloud is normalised once; the pairs' cross-covariances come from the cache-blocked kernel
-/// of [`super::blocked`] (tiles in parallel, bitwise independent of the thread count and of
+/// of `super::blocked` (tiles in parallel, bitwise independent of the thread count and of
 /// tiling), close pairs (`ρ < 1e-2`) from the exact residual path of [`distance`], so the
 /// accuracy near 0 is that of [`distance`]; other entries agree with it to ~`1e-14` relative.
 /// The diagonal is exactly 0 and `[i][j]` and `[j][i]` are the same number. Errors: those of

@@ -6,23 +6,23 @@
 //! (section 5) write the same data as a `3 × n` matrix; every formula below is theirs with
 //! `P Qᵀ = Σᵢ pᵢ qᵢᵀ`.
 //!
-//! * [`preshape`](mod@preshape): the *pre-shape* of a configuration is the centred cloud scaled to unit
+//! * `preshape`: the *pre-shape* of a configuration is the centred cloud scaled to unit
 //!   Frobenius norm, a point of the sphere `S^{3n-4}` of centred `n by 3` arrays.
-//! * [`align`](mod@align): optimal orthogonal alignment of one pre-shape onto another. From the SVD
+//! * `align`: optimal orthogonal alignment of one pre-shape onto another. From the SVD
 //!   `P Qᵀ = V₁ Σ V₂ᵀ` the optimal transform is `Û = V₁ V₂ᵀ` (group [`Group::O3`], reflections
 //!   allowed, the default of Mio, Bowers et al.) or, for [`Group::SO3`], `V₁ diag(1, 1, -1) V₂ᵀ` when
 //!   `det(V₁)·det(V₂) < 0`. The aligned pre-shape is `Q̂ = Û Q`.
-//! * [`distance`](mod@distance): Riemannian distance `ρ = atan2(‖Q̂ − cP‖, c)` with `c = ⟨P, Q̂⟩` (never a bare
+//! * `distance`: Riemannian distance `ρ = atan2(‖Q̂ − cP‖, c)` with `c = ⟨P, Q̂⟩` (never a bare
 //!   `arccos c`, which loses half the digits near 0), full Procrustes `sin ρ` and partial Procrustes
-//!   `2 sin(ρ/2)` distances, and the parallel pairwise matrix ([`blocked`](mod@blocked): a
+//!   `2 sin(ρ/2)` distances, and the parallel pairwise matrix (`blocked`: a
 //!   cache-blocked kernel for collections of thousands of clouds, tiles bitwise reproducible).
-//! * [`geodesic`](mod@geodesic): log and exp maps on the pre-shape sphere and the shape-space geodesic
+//! * `geodesic`: log and exp maps on the pre-shape sphere and the shape-space geodesic
 //!   `Λ(t) = cos(ρt) P + sin(ρt) (Q̂ − cP)/‖Q̂ − cP‖`.
-//! * [`mean`](mod@mean): Fréchet (Karcher) mean by gradient descent and the full Procrustes (GPA) mean.
-//! * [`pca`](mod@pca): tangent PCA at the mean (Dryden & Mardia 1998).
-//! * [`coordinates`](mod@coordinates): Procrustes coordinates, every member aligned onto a mean
+//! * `mean`: Fréchet (Karcher) mean by gradient descent and the full Procrustes (GPA) mean.
+//! * `pca`: tangent PCA at the mean (Dryden & Mardia 1998).
+//! * `coordinates`: Procrustes coordinates, every member aligned onto a mean
 //!   in the input's units (the data of the per-vertex tests).
-//! * [`mds`](mod@mds): classical multidimensional scaling of a distance matrix (a 2-D map of who
+//! * `mds`: classical multidimensional scaling of a distance matrix (a 2-D map of who
 //!   is close to whom).
 //!
 //! Every output says which group it was computed in: shape spaces with and without reflections

@@ -114,7 +114,12 @@ impl Scan {
     }
 
     /// Reject a cloud whose centred size is at the rounding level (see [`DEGENERATE_REL`]).
-    pub(crate) fn check_size(&self, scaled_size: f64, n: usize, shape: usize) -> Result<(), KendallError> {
+    pub(crate) fn check_size(
+        &self,
+        scaled_size: f64,
+        n: usize,
+        shape: usize,
+    ) -> Result<(), KendallError> {
         // A NaN size is rejected too.
         if scaled_size.is_nan()
             || scaled_size <= DEGENERATE_REL * (n as f64).sqrt() * self.max_scaled

@@ -82,7 +82,7 @@ impl Connectivity {
     /// Builds a structure with `num_vertices` vertex slots and `num_faces` face slots of which only
     /// `live` (slot, corners) are present: the base mesh of a progressive mesh, from which
     /// vertex splits replay the refinement.
-    pub fn from_live_faces(
+    pub(crate) fn from_live_faces(
         num_vertices: usize,
         num_faces: usize,
         live: &[(u32, [u32; 3])],
@@ -130,12 +130,12 @@ impl Connectivity {
     }
 
     /// Number of vertex slots (live or not).
-    pub fn num_vertex_slots(&self) -> usize {
+    pub(crate) fn num_vertex_slots(&self) -> usize {
         self.vertex_alive.len()
     }
 
     /// Number of face slots (live or not).
-    pub fn num_face_slots(&self) -> usize {
+    pub(crate) fn num_face_slots(&self) -> usize {
         self.faces.len()
     }
 
@@ -150,12 +150,12 @@ impl Connectivity {
     }
 
     /// True when vertex `v` is live.
-    pub fn is_vertex_alive(&self, v: u32) -> bool {
+    pub(crate) fn is_vertex_alive(&self, v: u32) -> bool {
         self.vertex_alive.get(v as usize).copied().unwrap_or(false)
     }
 
     /// True when face slot `f` is live.
-    pub fn is_face_alive(&self, f: u32) -> bool {
+    pub(crate) fn is_face_alive(&self, f: u32) -> bool {
         self.face_alive.get(f as usize).copied().unwrap_or(false)
     }
 
@@ -165,12 +165,12 @@ impl Connectivity {
     }
 
     /// Live faces incident to `v`, in no particular order.
-    pub fn vertex_faces(&self, v: u32) -> &[u32] {
+    pub(crate) fn vertex_faces(&self, v: u32) -> &[u32] {
         &self.vertex_faces[v as usize]
     }
 
     /// Live faces as `(slot, corners)`, by increasing slot.
-    pub fn live_face_list(&self) -> Vec<(u32, [u32; 3])> {
+    pub(crate) fn live_face_list(&self) -> Vec<(u32, [u32; 3])> {
         (0..self.faces.len())
             .filter(|&f| self.face_alive[f])
             .map(|f| (f as u32, self.faces[f]))
@@ -179,7 +179,7 @@ impl Connectivity {
 
     /// The corner (0, 1 or 2) of face `f` at vertex `v` (2 when `v` is not among the first two).
     #[inline]
-    pub fn corner_of(&self, f: u32, v: u32) -> usize {
+    pub(crate) fn corner_of(&self, f: u32, v: u32) -> usize {
         let c = self.faces[f as usize];
         if c[0] == v {
             0
@@ -201,7 +201,7 @@ impl Connectivity {
     /// The 1-ring of `v` in counter-clockwise order (seen from outside), appended to `out`
     /// (cleared first). Starts at the ring vertex following `v` in its lowest-slot face, so the
     /// order is deterministic. For a non-manifold vertex the walk stops after one fan.
-    pub fn one_ring_into(&self, v: u32, out: &mut Vec<u32>) {
+    pub(crate) fn one_ring_into(&self, v: u32, out: &mut Vec<u32>) {
         out.clear();
         let fs = &self.vertex_faces[v as usize];
         let Some(&f0) = fs.iter().min() else {
@@ -229,7 +229,7 @@ impl Connectivity {
     }
 
     /// The 1-ring of `v` in counter-clockwise order (allocating convenience form of
-    /// [`Connectivity::one_ring_into`]).
+    /// `Connectivity::one_ring_into`).
     pub fn one_ring(&self, v: u32) -> Vec<u32> {
         let mut out = Vec::new();
         self.one_ring_into(v, &mut out);
@@ -238,7 +238,7 @@ impl Connectivity {
 
     /// The two faces on edge (a, b) as `(face where b follows a, face where a follows b)`, or
     /// `None` if the edge is not shared by exactly those two faces.
-    pub fn edge_faces(&self, a: u32, b: u32) -> Option<(u32, u32)> {
+    pub(crate) fn edge_faces(&self, a: u32, b: u32) -> Option<(u32, u32)> {
         let mut ab = None;
         let mut ba = None;
         for &f in &self.vertex_faces[a as usize] {
@@ -275,7 +275,7 @@ impl Connectivity {
     /// exactly the two apexes of the edge's faces (Dey et al. 1999; Hoppe 1996). On a closed
     /// manifold this is exactly the condition under which the result is again a closed manifold
     /// of the same genus. Returns the failure reason.
-    pub fn check_collapse(
+    pub(crate) fn check_collapse(
         &mut self,
         removed: u32,
         survivor: u32,
@@ -320,7 +320,7 @@ impl Connectivity {
         Ok((left, right, f_left, f_right))
     }
 
-    /// Performs the half-edge collapse `removed → survivor` after [`Connectivity::check_collapse`]
+    /// Performs the half-edge collapse `removed → survivor` after `Connectivity::check_collapse`
     /// succeeds, returning the record that [`Connectivity::split`] undoes exactly.
     pub fn collapse(&mut self, removed: u32, survivor: u32) -> Result<Collapse, MeshError> {
         let (left, right, f_left, f_right) =

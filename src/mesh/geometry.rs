@@ -65,14 +65,14 @@ pub fn triangle_cross(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 
 /// Area of triangle (a, b, c): `|(b - a) × (c - a)| / 2`.
 #[inline]
-pub fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+pub(crate) fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     0.5 * norm(triangle_cross(a, b, c))
 }
 
 /// Scale-free shape quality `4√3 A / (ℓ0² + ℓ1² + ℓ2²)` of triangle (a, b, c): 1 for an
 /// equilateral triangle, 0 for a degenerate one (collinear or repeated points).
 #[inline]
-pub fn triangle_quality(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+pub(crate) fn triangle_quality(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     let l2 = dot(sub(b, a), sub(b, a)) + dot(sub(c, b), sub(c, b)) + dot(sub(a, c), sub(a, c));
     if l2 > 0.0 {
         4.0 * 3f64.sqrt() * triangle_area(a, b, c) / l2
@@ -83,14 +83,14 @@ pub fn triangle_quality(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 
 /// The three corner positions of face `f`.
 #[inline]
-pub fn face_points(mesh: &Mesh, f: usize) -> [[f64; 3]; 3] {
+pub(crate) fn face_points(mesh: &Mesh, f: usize) -> [[f64; 3]; 3] {
     let p = mesh.positions();
     let [a, b, c] = mesh.faces()[f];
     [p[a as usize], p[b as usize], p[c as usize]]
 }
 
 /// Total surface area Σ_f A_f.
-pub fn surface_area(mesh: &Mesh) -> f64 {
+pub(crate) fn surface_area(mesh: &Mesh) -> f64 {
     (0..mesh.num_faces())
         .map(|f| {
             let [a, b, c] = face_points(mesh, f);
@@ -102,7 +102,7 @@ pub fn surface_area(mesh: &Mesh) -> f64 {
 /// Signed enclosed volume by the divergence theorem, Σ_f a · (b × c) / 6; positive for a closed
 /// outward-oriented surface. Points are taken relative to the bounding-box centre so that a mesh far
 /// from the origin does not lose digits to cancellation.
-pub fn signed_volume(mesh: &Mesh) -> f64 {
+pub(crate) fn signed_volume(mesh: &Mesh) -> f64 {
     let (lo, hi) = bounding_box(mesh);
     let c = scale(add(lo, hi), 0.5);
     (0..mesh.num_faces())
@@ -114,7 +114,7 @@ pub fn signed_volume(mesh: &Mesh) -> f64 {
 }
 
 /// Axis-aligned bounding box `(min, max)` of all vertices (unreferenced ones included).
-pub fn bounding_box(mesh: &Mesh) -> ([f64; 3], [f64; 3]) {
+pub(crate) fn bounding_box(mesh: &Mesh) -> ([f64; 3], [f64; 3]) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in mesh.positions() {

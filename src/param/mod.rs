@@ -15,9 +15,9 @@
 //! the map stays bijective throughout. Consecutive splits whose neighbourhoods do not interact
 //! are inserted in parallel (`batch.rs`, with its correctness argument), with the same result as
 //! one after another. The finest level ends with the final guard pass (`polish.rs`). By default
-//! the objective adds the [`remesh_terms`] to the energy (a curvature-weighted stretch and the
+//! the objective adds the `remesh_terms` to the energy (a curvature-weighted stretch and the
 //! sphere-area share of anisotropic triangles), so that the map's remesh over an icosphere has
-//! fewer slivers and lies closer to the surface; [`pareto`] finds the trade-offs of an ablation.
+//! fewer slivers and lies closer to the surface; `pareto` finds the trade-offs of an ablation.
 //!
 //! Symbols: for a triangle, K is the 2 × 2 Jacobian of the affine map from the flattened surface
 //! triangle to the flattened sphere triangle, σ1 ≥ σ2 its singular values, `d = det K = σ1σ2`,

@@ -64,7 +64,7 @@ pub(super) fn vertex_taylor_dual(obj: &Objective, v: u32) -> HyperDual2 {
 
 /// The objective of vertex `v` moved to `normalize(p + u t1 + w t2)` (for finite differences).
 #[cfg(test)]
-pub fn vertex_value_at(obj: &Objective, v: u32, u: f64, w: f64) -> f64 {
+pub(crate) fn vertex_value_at(obj: &Objective, v: u32, u: f64, w: f64) -> f64 {
     let p = obj.sphere[v as usize];
     let (t1, t2) = tangent_frame(p);
     let q0 = [0, 1, 2].map(|i| p[i] + u * t1[i] + w * t2[i]);

@@ -18,7 +18,7 @@ use std::io::Write;
 
 /// The three measures of one parametrization that the ablation trades off, all lower-is-better.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RemeshTradeoff {
+pub(crate) struct RemeshTradeoff {
     /// log² energy of the map (pure energy, as in [`super::MapMetrics::energies`]).
     pub log2_energy: f64,
     /// Two-sided Hausdorff distance of its remesh over K to the surface / bounding-box diagonal.
@@ -29,7 +29,7 @@ pub struct RemeshTradeoff {
 
 impl RemeshTradeoff {
     /// The coordinates `[log2_energy, hausdorff_rel, below_5deg_percent]`.
-    pub fn coordinates(&self) -> [f64; 3] {
+    pub(crate) fn coordinates(&self) -> [f64; 3] {
         [
             self.log2_energy,
             self.hausdorff_rel,
@@ -69,7 +69,7 @@ pub(crate) fn pareto_front(items: &[RemeshTradeoff]) -> Vec<usize> {
 
 /// One scored result of an ablation, for [`write_markdown`] and [`charts`].
 #[derive(Debug, Clone)]
-pub struct Labelled {
+pub(crate) struct Labelled {
     /// Name of the configuration (e.g. `log2 exp 50 default`).
     pub label: String,
     /// Its measures.

@@ -152,7 +152,7 @@ impl RemeshTerms {
 
     /// The specification [`RemeshTerms::parse_spec`] reads back: `on`, or the keys that
     /// differ from the defaults.
-    pub fn spec(&self) -> String {
+    pub(crate) fn spec(&self) -> String {
         let d = RemeshTerms::default();
         let mut parts = Vec::new();
         for (key, v, dv) in [
@@ -203,7 +203,7 @@ impl RemeshTerms {
     }
 
     /// `t_k = (τ_k + 1/τ_k)/2` of the knee.
-    pub fn knee_t(&self) -> f64 {
+    pub(crate) fn knee_t(&self) -> f64 {
         0.5 * (self.sliver_knee + 1.0 / self.sliver_knee)
     }
 }

@@ -164,7 +164,7 @@ impl AblationRow {
 
     /// The row's (log² energy, remesh Hausdorff, share below 5°), when it has a map and a remesh
     /// score.
-    pub fn tradeoff(&self) -> Option<RemeshTradeoff> {
+    pub(crate) fn tradeoff(&self) -> Option<RemeshTradeoff> {
         let (m, q) = (self.metrics.as_ref()?, self.remesh.as_ref()?);
         Some(RemeshTradeoff {
             log2_energy: *m.energies.get("log2")?,
@@ -175,7 +175,7 @@ impl AblationRow {
 
     /// Whether the row is the parametrization's default ([`ParamOptions::default`]'s energy,
     /// flattening, guard and remesh terms).
-    pub fn is_default(&self) -> bool {
+    pub(crate) fn is_default(&self) -> bool {
         let d = ParamOptions::default();
         self.energy_name == d.energy
             && self.flatten == d.flatten

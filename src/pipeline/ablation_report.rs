@@ -206,7 +206,7 @@ impl Ablation {
 
     /// Per mesh with remesh scores: its name, its short file name, its scored rows as
     /// [`Labelled`] results and the indices of their Pareto front ([`pareto::pareto_front`]).
-    pub fn pareto_fronts(&self) -> Vec<(String, String, Vec<Labelled>, Vec<usize>)> {
+    pub(crate) fn pareto_fronts(&self) -> Vec<(String, String, Vec<Labelled>, Vec<usize>)> {
         let mut meshes: Vec<&str> = Vec::new();
         for r in self.rows.iter().filter(|r| r.tradeoff().is_some()) {
             if !meshes.contains(&r.mesh.as_str()) {

@@ -34,7 +34,7 @@ const HEADER: usize = 8 + 32;
 pub struct Key(pub String);
 
 /// The SHA-256 of a file's bytes, as hex.
-pub fn file_hash(path: &Path) -> Result<String, IoError> {
+pub(crate) fn file_hash(path: &Path) -> Result<String, IoError> {
     let bytes = std::fs::read(path).map_err(|e| IoError::Io {
         path: path.to_path_buf(),
         error: e,
@@ -137,13 +137,13 @@ impl Cache {
 }
 
 /// `#points by 3` points as little-endian f64 bytes (the cache's own compact format: exact).
-pub fn points_to_bytes(p: &[[f64; 3]]) -> Vec<u8> {
+pub(crate) fn points_to_bytes(p: &[[f64; 3]]) -> Vec<u8> {
     p.iter().flatten().flat_map(|x| x.to_le_bytes()).collect()
 }
 
 /// The inverse of [`points_to_bytes`]; `None` for a length that is not a whole number of
 /// points (a damaged entry, recomputed by the caller).
-pub fn points_from_bytes(b: &[u8]) -> Option<Vec<[f64; 3]>> {
+pub(crate) fn points_from_bytes(b: &[u8]) -> Option<Vec<[f64; 3]>> {
     if !b.len().is_multiple_of(24) {
         return None;
     }

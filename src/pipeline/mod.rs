@@ -1,7 +1,7 @@
 //! The stages chained together, as a library: what a study of several surfaces needs beyond
 //! one stage at a time.
 //!
-//! - [`chain`](mod@chain): raw closed genus-0 meshes of any connectivity → parametrization
+//! - `chain`: raw closed genus-0 meshes of any connectivity → parametrization
 //!   ([`crate::param`]) → alignment of every parametrization to the first one's
 //!   ([`crate::align`]) or, optionally, groupwise registration of the family
 //!   ([`crate::register::group`]) → remesh over one icosphere K ([`crate::remesh`]): ordered
@@ -9,12 +9,12 @@
 //! - [`shapes`]: shapes in correspondence from meshes sharing one connectivity or `.npy` clouds
 //!   (with the correspondence check), and recognition of the icosphere K a set of shapes lives
 //!   over.
-//! - [`ablation`]: the grid energy × flattening × sliver guard of parametrizations over a set of
+//! - `ablation`: the grid energy × flattening × sliver guard of parametrizations over a set of
 //!   meshes, every map scored under every energy and, optionally, by the quality of its remesh
 //!   over K; with its report (tables, convergence curves, charts).
 //! - [`study`](mod@study): a whole collection end to end (per-member stages with an on-disk
 //!   [`cache`], statistics, pictures, a report).
-//! - [`recovery`]: the rotation-recovery check (a surface against its own parametrization
+//! - `recovery`: the rotation-recovery check (a surface against its own parametrization
 //!   turned by a known rotation).
 //!
 //! Alignment ground truth for pose families (oracle rotation, correspondence errors) is
@@ -167,7 +167,7 @@ impl PipelineError {
 
 impl PipelineError {
     /// Wraps `self` as the error of input `index` named `name`.
-    pub fn for_input(self, index: usize, name: impl Into<String>) -> Self {
+    pub(crate) fn for_input(self, index: usize, name: impl Into<String>) -> Self {
         PipelineError::Input {
             index,
             name: name.into(),

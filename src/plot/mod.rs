@@ -1,5 +1,5 @@
-//! Charts as PNG files: line charts ([`mod@line`]), histograms / grouped bar charts ([`bars`]) and
-//! scatter charts ([`scatter`]),
+//! Charts as PNG files: line charts (`mod@line`), histograms / grouped bar charts ([`bars`]) and
+//! scatter charts (`scatter`),
 //! drawn with `plotters` into an in-memory RGB buffer, encoded with `png` and written with
 //! [`write_atomic`], so a reader never sees a half-written picture.
 //!
@@ -31,9 +31,9 @@ use std::sync::OnceLock;
 use thiserror::Error;
 
 /// Smallest accepted image side, pixels: below it axes, labels and legend cannot fit.
-pub const MIN_SIDE: u32 = 160;
+pub(crate) const MIN_SIDE: u32 = 160;
 /// Largest accepted image side, pixels (bounds the RGB buffer to 16384² × 3 bytes).
-pub const MAX_SIDE: u32 = 16384;
+pub(crate) const MAX_SIDE: u32 = 16384;
 
 /// Errors of the plotting module.
 #[derive(Debug, Error)]
@@ -65,7 +65,7 @@ pub enum PlotError {
     /// a series whose length does not match the bins, a marker index past the last point.
     #[error("invalid input: {0}")]
     Invalid(String),
-    /// The requested image size is outside [`MIN_SIDE`]..=[`MAX_SIDE`].
+    /// The requested image size is outside `MIN_SIDE`..=`MAX_SIDE`.
     #[error("image size {width}x{height} outside {MIN_SIDE}..={MAX_SIDE} pixels per side")]
     Size {
         /// Requested width.
@@ -89,7 +89,7 @@ pub type Rgb = [u8; 3];
 
 /// Default series colours (the Tableau 10 palette, chosen to stay distinct side by side), used in
 /// order and cycled when there are more series; see [`palette`].
-pub const PALETTE: [Rgb; 10] = [
+pub(crate) const PALETTE: [Rgb; 10] = [
     [31, 119, 180],
     [255, 127, 14],
     [44, 160, 44],
@@ -102,12 +102,12 @@ pub const PALETTE: [Rgb; 10] = [
     [23, 190, 207],
 ];
 
-/// Colour of series number `i` when none is given: [`PALETTE`], cycled.
+/// Colour of series number `i` when none is given: `PALETTE`, cycled.
 pub fn palette(i: usize) -> Rgb {
     PALETTE[i % PALETTE.len()]
 }
 
-/// One panel of a figure made of several charts side by side (see [`render_row`]).
+/// One panel of a figure made of several charts side by side (see `render_row`).
 #[derive(Debug, Clone, Copy)]
 pub enum Panel<'a> {
     /// A line chart.
@@ -229,7 +229,11 @@ pub(crate) fn padded(lo: f64, hi: f64, log: bool) -> (f64, f64) {
 
 /// Renders panels side by side (equal widths) into one `width` × `height` RGB image and returns
 /// it PNG-encoded. All panels are validated before anything is drawn.
-pub fn render_row(panels: &[Panel<'_>], width: u32, height: u32) -> Result<Vec<u8>, PlotError> {
+pub(crate) fn render_row(
+    panels: &[Panel<'_>],
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, PlotError> {
     if panels.is_empty() {
         return Err(PlotError::Empty("no panels".into()));
     }
@@ -260,7 +264,7 @@ pub fn render_row(panels: &[Panel<'_>], width: u32, height: u32) -> Result<Vec<u
 }
 
 /// Renders panels side by side (see [`render_row`]) and writes the PNG atomically to `path`.
-pub fn write_row_png(
+pub(crate) fn write_row_png(
     path: &Path,
     panels: &[Panel<'_>],
     width: u32,

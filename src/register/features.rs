@@ -43,20 +43,20 @@ use faer::Par;
 /// positive definite (L has the constants in its kernel), small against λ_2 (0.3–2 on the shared
 /// meshes at area 4π; 2 for the round sphere), so the wanted eigenvalues 1/(λ + σ) stay well
 /// separated.
-pub const SHIFT: f64 = 0.01;
+pub(crate) const SHIFT: f64 = 0.01;
 
 /// Relative residual bound of every wanted Ritz pair: far below the 1e-3 relative precision that
 /// matters for signatures standardized per time (and reached within the first 3 × count
 /// Lanczos vectors on every shared pose).
-pub const EIGEN_TOL: f64 = 1e-8;
+pub(crate) const EIGEN_TOL: f64 = 1e-8;
 
 /// First Lanczos basis size, as a multiple of the eigenpairs wanted (3: every shared pose
 /// converges there for 20–100 eigenpairs; the basis grows by `count` vectors when not).
-pub const BASIS_FACTOR: usize = 3;
+pub(crate) const BASIS_FACTOR: usize = 3;
 
 /// Largest Lanczos basis, as a multiple of the eigenpairs wanted (then the solver reports
 /// failure).
-pub const MAX_BASIS_FACTOR: usize = 8;
+pub(crate) const MAX_BASIS_FACTOR: usize = 8;
 
 /// Laplace–Beltrami eigenpairs of a surface scaled to area 4π.
 #[derive(Debug, Clone)]
@@ -414,7 +414,7 @@ pub fn spectrum(mesh: &Mesh, count: usize, which: usize) -> Result<Spectrum, Reg
 /// 4 ln 10 / λ_1 (Sun, Ovsjanikov & Guibas 2009, section 4: at the smallest time the truncated
 /// series still holds e^{-4 ln 10} = 1e-4 of its last term, at the largest the signature is
 /// dominated by the first non-constant mode).
-pub fn diffusion_times(spec: &Spectrum, count: usize) -> Vec<f64> {
+pub(crate) fn diffusion_times(spec: &Spectrum, count: usize) -> Vec<f64> {
     let l1 = spec.values.get(1).copied().unwrap_or(1.0).max(1e-6);
     let lmax = spec.values.last().copied().unwrap_or(1.0).max(l1 * 1.0001);
     let (t0, t1) = (4.0 * 10f64.ln() / lmax, 4.0 * 10f64.ln() / l1);
@@ -428,7 +428,7 @@ pub fn diffusion_times(spec: &Spectrum, count: usize) -> Vec<f64> {
 
 /// Log-standardized heat kernel signatures (see the module documentation): `out[i]` holds the
 /// `times.len()` features of vertex i.
-pub fn heat_signatures(spec: &Spectrum, times: &[f64]) -> Vec<Vec<f64>> {
+pub(crate) fn heat_signatures(spec: &Spectrum, times: &[f64]) -> Vec<Vec<f64>> {
     let nv = spec.mass.len();
     let total: f64 = spec.mass.iter().sum();
     let mut out = vec![vec![0.0; times.len()]; nv];

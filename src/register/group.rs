@@ -82,7 +82,7 @@ pub struct Round {
 /// rounds then start from the chain's map.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct MemberCheck {
-    /// The chain registration's confidence ([`super::confidence`]; `None` for the first
+    /// The chain registration's confidence (`super::confidence`; `None` for the first
     /// member, the chain's reference).
     pub confidence: Option<f64>,
     /// The chain registration's correspondence distortion onto the first member.

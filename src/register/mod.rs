@@ -9,33 +9,33 @@
 //!
 //! 1. **Rigid starts**: [`crate::align::align_to`] (normal fields, coarse search + descent)
 //!    gives its screened candidate rotations and a global search over SO(3) of the signatures'
-//!    correlation ([`global`]) adds its own; each distinct one is scored by the first warp step
+//!    correlation (`global`) adds its own; each distinct one is scored by the first warp step
 //!    below; the best of every basin within [`RegisterOptions::finalist_ratio`] of the best is
 //!    carried through the whole signature warp and the spectral refinement, and the finalist
-//!    with the lowest product of its correspondence's isometric distortion ([`distortion`]: the
+//!    with the lowest product of its correspondence's isometric distortion (`distortion`: the
 //!    symmetric log² energy of the map from B's surface onto A's) and its final data term wins.
 //!    The data term cannot tell an intrinsic near-symmetry from the truth (a body turned front
 //!    to back puts the left arm on the right arm at almost the same mismatch); the distortion
 //!    can, because the symmetric basin must twist every limb. Near-equal finalists are
-//!    reported as ambiguous, and every result has a [`confidence`]. This also
+//!    reported as ambiguous, and every result has a `confidence`. This also
 //!    recovers from a rigid winner on the wrong side of a near-symmetric shape and from rigid
 //!    candidates that all lie in wrong basins.
 //! 2. **Features** ([`features`]): heat kernel signatures from the Laplace–Beltrami eigenpairs
 //!    of each surface's cotangent Laplacian, log-standardized per diffusion time. They are
 //!    intrinsic, hence pose-invariant, where normal fields change with every bent leg.
-//! 3. **Warp** ([`warp`], [`objective`], [`optimize`]): coarse to fine, a composition of steps
+//! 3. **Warp** ([`warp`], `objective`, `optimize`): coarse to fine, a composition of steps
 //!    normalize(p + Σ c_j e_j(p)) with e_j the tangent fields from gradients of spherical harmonics
-//!    ([`harmonics`]), each step's coefficients minimizing the feature mismatch over the vertices
+//!    (`harmonics`), each step's coefficients minimizing the feature mismatch over the vertices
 //!    of an icosphere plus a Dirichlet penalty and an area barrier, by L-BFGS whose line search
 //!    refuses folds of the warped sample triangulation.
-//! 4. **Spectral refinement** ([`spectral`]): ZoomOut's functional-map upsampling (Melzi et
+//! 4. **Spectral refinement** (`spectral`): ZoomOut's functional-map upsampling (Melzi et
 //!    al. 2019) with its point-map step replaced by warp steps of rising degree that minimize
 //!    the spectral-embedding distance, k = 10 … 100 eigenfunctions.
 //! 5. **Bijective map** ([`untangle`]): the warp applied to B's vertices flips a few dozen of
 //!    B's large thin spherical triangles; the neighbourhoods of the flipped triangles are
 //!    untangled from the warped targets themselves, everything else stays exactly at its
 //!    target, so the map keeps what the warp achieved. If the untangling fails the homotopy
-//!    projection ([`project`]) is the fallback. The output is checked: every triangle strictly
+//!    projection (`project`) is the fallback. The output is checked: every triangle strictly
 //!    positive (exact orientation test), cover degree 1, unit norms.
 //!
 //! No vertex index is ever read across the two meshes: A and B may have any connectivity.
@@ -79,10 +79,10 @@ pub use report::{CandidateScore, FinalStep, RegisterStats, RegisterTimes, Regist
 
 /// Candidates closer than this (degrees) lie in one basin: only the better is a finalist (the
 /// rigid stage's screened candidates are often within a few degrees of each other).
-pub const FINALIST_SEPARATION_DEG: f64 = 20.0;
+pub(crate) const FINALIST_SEPARATION_DEG: f64 = 20.0;
 /// Candidates closer than this (degrees) to an earlier one start the warp at the same place
 /// (the first warp step's basin is tens of degrees wide): they are scored once.
-pub const DUPLICATE_DEG: f64 = 5.0;
+pub(crate) const DUPLICATE_DEG: f64 = 5.0;
 /// Two finalists whose maps differ by less than this mean arc (degrees, over B's vertices)
 /// ended in one basin from different starts: the runner-up of the decision is the best finalist
 /// farther than this from the winner (maps of one basin differ by a few degrees, maps of
@@ -90,7 +90,7 @@ pub const DUPLICATE_DEG: f64 = 5.0;
 pub const SAME_MAP_DEG: f64 = 10.0;
 /// Two finalists whose warped mismatches are within this fraction are reported as ambiguous
 /// (the numerics standard: a 1–5 % margin between candidates is not a decision).
-pub const AMBIGUITY_MARGIN: f64 = 0.05;
+pub(crate) const AMBIGUITY_MARGIN: f64 = 0.05;
 
 /// A final signature mismatch (mean squared difference of the 8 standardized signatures after
 /// the signature warp) above this draws a warning: on the registered horse, cat, human and spot

@@ -86,7 +86,7 @@ pub struct RegisterOptions {
     /// stage's own winner.
     pub score_candidates: bool,
     /// Add the rotations of a global search over SO(3) of the signatures' correlation
-    /// ([`super::global`]) to the candidates (default true: on cat-reference → cat-05 every
+    /// (`super::global`) to the candidates (default true: on cat-reference → cat-05 every
     /// candidate of the rigid stage lies in a wrong basin).
     pub global_search: bool,
     /// Finalists: the best candidate of each basin whose first warp step is within this factor
@@ -109,7 +109,7 @@ pub struct RegisterOptions {
     pub sample_level: u32,
     /// Warp steps, coarse to fine (default degrees 4, 4, 8, 8 with λ = 0.01).
     pub schedule: Vec<StepSpec>,
-    /// Stages of the spectral refinement after the warp ([`super::spectral`]; default k = 10,
+    /// Stages of the spectral refinement after the warp (`super::spectral`; default k = 10,
     /// 20, 30, 40, 60, 80, 100 with degrees 4 … 16, λ = 1e-3; empty turns it off).
     pub spectral: Vec<SpectralStep>,
     /// Weight μ of the spectral stages' area barrier over B's triangles (default 0.1).
@@ -126,7 +126,7 @@ pub struct RegisterOptions {
     /// Options of the untangling of the warp's targets ([`super::untangle`], default
     /// [`UntangleOptions::default`]).
     pub untangle: UntangleOptions,
-    /// Path steps N of the fallback homotopy projection ([`super::project`], default 16).
+    /// Path steps N of the fallback homotopy projection (`super::project`, default 16).
     pub projection_steps: usize,
     /// Cap on the fallback projection's final passes (default 30).
     pub projection_passes: usize,

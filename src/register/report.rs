@@ -32,7 +32,7 @@ pub struct CandidateScore {
     /// stage's data term), for the finalists when the refinement runs; `None` otherwise.
     pub refined: Option<f64>,
     /// Isometric distortion of the correspondence after the signature warp
-    /// ([`super::distortion`]), for the finalists.
+    /// (`super::distortion`), for the finalists.
     pub distortion: Option<f64>,
     /// Isometric distortion of the correspondence after the spectral refinement, for the
     /// finalists when the refinement runs.
@@ -57,7 +57,7 @@ pub struct RegisterTimes {
     pub candidates_s: f64,
     /// The warp schedule from the chosen candidate.
     pub warp_s: f64,
-    /// The spectral refinement ([`super::spectral`]).
+    /// The spectral refinement (`super::spectral`).
     pub spectral_s: f64,
     /// The warp applied to B's vertices and the untangling (or the fallback projection).
     pub untangle_s: f64,
@@ -101,11 +101,11 @@ pub struct Registration {
     /// Every screened rigid candidate's score.
     pub candidates: Vec<CandidateScore>,
     /// Whether the runner-up finalist's decision key (D · M) is within
-    /// [`super::AMBIGUITY_MARGIN`] of the winner's: two basins the decision cannot tell apart
+    /// `super::AMBIGUITY_MARGIN` of the winner's: two basins the decision cannot tell apart
     /// (reported, not hidden).
     pub ambiguous: bool,
     /// Isometric distortion D of the output correspondence, B's surface onto A's
-    /// ([`super::distortion::correspondence_distortion`]: area-weighted mean of ln² σ₁ + ln² σ₂
+    /// (`super::distortion::correspondence_distortion`: area-weighted mean of ln² σ₁ + ln² σ₂
     /// over B's faces, both surfaces at unit area; 0 for an isometry). In the template rounds of
     /// a groupwise registration A is the mean shape.
     pub distortion: f64,
@@ -113,14 +113,14 @@ pub struct Registration {
     /// decision key K₂ (D · M, [`CandidateScore::decision`]) and the winner's K₁; `None` with a
     /// single finalist.
     pub basin_margin: Option<f64>,
-    /// Confidence in the correspondence, in [0, 1] ([`super::confidence`]): the weaker of the
+    /// Confidence in the correspondence, in [0, 1] (`super::confidence`): the weaker of the
     /// basin decision's margin and the output's distortion, each mapped linearly between the
     /// levels that the benchmark separates (docs/registration.md). Below
-    /// [`super::confidence::WARN_BELOW`] the result carries a warning.
+    /// `super::confidence::WARN_BELOW` the result carries a warning.
     pub confidence: f64,
     /// What the caller should know about this result, in words (ambiguous finalists, a final
     /// signature mismatch above [`super::MISMATCH_WARNING`], a confidence below
-    /// [`super::confidence::WARN_BELOW`]); empty when all is well.
+    /// `super::confidence::WARN_BELOW`); empty when all is well.
     pub warnings: Vec<String>,
     /// The warp ψ.
     pub warp: Warp,

@@ -89,7 +89,12 @@ pub(crate) fn pulled_back(
 /// The functional map C = Φ_B,kᵀ M_B P (k × k, row-major; P = Π Φ_A,k from [`pulled_back`],
 /// `emb_b` B's scaled embedding) and B's features Φ_B,k C (#V_B × k): the least-squares fit of
 /// P in B's first k eigenfunctions, both in the scaled units.
-pub(crate) fn functional_map(emb_b: &[f64], mass_b: &[f64], p: &[f64], k: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn functional_map(
+    emb_b: &[f64],
+    mass_b: &[f64],
+    p: &[f64],
+    k: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let nv = mass_b.len();
     // The scaled embedding is orthonormal for the inner product (k / 4π) Σ_i m_i x_i y_i.
     let w = k as f64 / (4.0 * std::f64::consts::PI);

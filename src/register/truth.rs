@@ -17,7 +17,7 @@ use crate::remesh::{interpolate, ParametrizedSurface};
 use serde::Serialize;
 
 /// Threshold of [`Score::within`], relative to √area(B).
-pub const WITHIN: f64 = 0.025;
+pub(crate) const WITHIN: f64 = 0.025;
 
 /// Correspondence error of one map of B.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -26,7 +26,7 @@ pub struct Score {
     pub mean: f64,
     /// Median of the same.
     pub median: f64,
-    /// Fraction of A's vertices with error ≤ [`WITHIN`].
+    /// Fraction of A's vertices with error ≤ `WITHIN`.
     pub within: f64,
 }
 
@@ -74,7 +74,7 @@ fn score_located(
 /// The forward error of B's sphere points `b_sphere` (any points, valid map or not): B's vertex
 /// i at b_sphere\[i\] is located on A's sphere, giving a point of A; the error is its distance to
 /// A's vertex i over √area(A). Needs no bijective map, so it also scores raw warp targets.
-pub fn forward_score(
+pub(crate) fn forward_score(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,
     b_sphere: &[[f64; 3]],
@@ -95,7 +95,7 @@ pub struct GroundTruth {
     pub rigid: Score,
     /// The registered map.
     pub registered: Score,
-    /// Forward error ([`forward_score`]) of the warp's raw targets ψ(R s_B): with
+    /// Forward error (`forward_score`) of the warp's raw targets ψ(R s_B): with
     /// `forward_registered`, what the bijective final step keeps of the warp.
     pub forward_targets: Score,
     /// Forward error of the registered map.

@@ -8,7 +8,7 @@
 //! targets are what the registration achieved (scored on their own they are as good as the
 //! warp), so the bijective map should equal them wherever possible and deviate only around the
 //! flips. Moving from the rigid map towards the targets by flip-free moves (the homotopy of
-//! [`super::project`], or flip-free descent on the energy below) stalls where a dense cluster of
+//! `super::project`, or flip-free descent on the energy below) stalls where a dense cluster of
 //! B's vertices (a leg) must travel 0.7 rad through a fan of thin triangles, and leaves whole
 //! regions behind; untangling starts at the targets and only repairs.
 //!
@@ -34,20 +34,20 @@
 //! a compromise is counted in rings of the mesh, not in radians). The face term is the
 //! conformal plus area energy of Garanzha et al. (‖J‖²/D and (D² + 1)/D, each ≥ 2 with equality
 //! at a rotation), finite and smooth for every configuration thanks to χ; ε is kept at most
-//! [`EPS_MAX`] so that a triangle equal to its reference (D = 1) sees the exact energy, whose
+//! `EPS_MAX` so that a triangle equal to its reference (D = 1) sees the exact energy, whose
 //! gradient vanishes there: every vertex whose faces all match their targets is stationary.
 //!
-//! Minimization: only the vertices within [`REGION_RINGS`] rings of the flipped faces move (the
+//! Minimization: only the vertices within `REGION_RINGS` rings of the flipped faces move (the
 //! rest stays exactly at the targets); preconditioned L-BFGS on their tangent-plane displacements
 //! (the block-diagonal 2×2 Hessians by forward-mode dual numbers as H0, curvature pairs
-//! transported by projection: the shared driver [`crate::optim::tangent`], as in the parametrizer's
+//! transported by projection: the shared driver `crate::optim::tangent`, as in the parametrizer's
 //! global stage) with an Armijo line search (no feasibility test: F_ε is defined everywhere), one
 //! run per ε round. Between rounds ε
 //! shrinks by the rule of Garanzha et al. (Algorithm 1, with their χ = (D + √(ε² + D²))/2): with
 //! σ = max(1 − F_new/F_old, 0.1) and m = (1 − σ) χ(D_min, ε), ε ← 2 √(m (m − D_min)) while
 //! D_min < m. The rounds stop as soon as every triangle is strictly positive by the exact
 //! orientation test; if the region is too tight it is widened (twice the rings, up to
-//! [`MAX_RINGS`]). Measured per-vertex Newton sweeps instead of L-BFGS stalled on fans of thin
+//! `MAX_RINGS`). Measured per-vertex Newton sweeps instead of L-BFGS stalled on fans of thin
 //! triangles (horse-05 with a degree-12 warp step: 6–10 flips left after 30 rounds).
 //!
 //! Everything is sequential or per-vertex parallel with fixed-order sums, so the result does not
@@ -67,15 +67,15 @@ const MAX_HALVINGS: usize = 30;
 const MAX_STEP: f64 = 0.25;
 /// Rings of vertices around the flipped faces that the untangling moves first (the rest stays
 /// at the targets).
-pub const REGION_RINGS: usize = 4;
+pub(crate) const REGION_RINGS: usize = 4;
 /// Widest region, in rings.
-pub const MAX_RINGS: usize = 32;
+pub(crate) const MAX_RINGS: usize = 32;
 /// Curvature pairs of the L-BFGS.
-pub const MEMORY: usize = 8;
+pub(crate) const MEMORY: usize = 8;
 /// Largest ε: the regularized χ replaces D only below ε, so ε below the reference's
 /// determinant 1 leaves every triangle that is at least half its reference area on the exact
 /// barrier (and a triangle equal to its reference exactly stationary).
-pub const EPS_MAX: f64 = 0.5;
+pub(crate) const EPS_MAX: f64 = 0.5;
 
 pub use super::options::UntangleOptions;
 

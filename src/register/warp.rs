@@ -1,6 +1,6 @@
 //! The warp of the sphere: a composition ψ = ψ_S ∘ … ∘ ψ_1 of small steps, each
 //! ψ_k(p) = normalize(p + Σ_j c_kj e_j(p)) with e_j the unit tangent fields of spherical-harmonic
-//! degree ≤ L_k ([`super::harmonics`]).
+//! degree ≤ L_k (`super::harmonics`).
 //!
 //! Composing small smooth steps instead of one large displacement follows Kurtek et al. (IEEE TMI
 //! 2011, section III-B: the reparametrization is updated by γ ← γ ∘ (id + ε v) with v in the span
@@ -9,7 +9,7 @@
 //! Jacobian stays positive where a single large field would fold, and the composition reaches
 //! large deformations (a leg swinging by 30°) that one smooth field of low degree cannot.
 //! A step with |∇v| < 1 everywhere is a diffeomorphism; the optimizer checks folds on the
-//! sample triangulation (exact orientation test) and the final projection ([`super::project`])
+//! sample triangulation (exact orientation test) and the final projection (`super::project`)
 //! makes the map of B's vertices bijective whatever the warp does between samples.
 
 use super::harmonics::fields_into;
@@ -27,7 +27,7 @@ pub struct Step {
 
 /// ψ_k(p) for one step.
 #[inline]
-pub fn step_apply(step: &Step, p: [f64; 3], scratch: &mut Scratch) -> [f64; 3] {
+pub(crate) fn step_apply(step: &Step, p: [f64; 3], scratch: &mut Scratch) -> [f64; 3] {
     fields_into(
         step.degree,
         p,
@@ -53,7 +53,7 @@ pub fn normalize(q: [f64; 3]) -> [f64; 3] {
 
 /// Scratch buffers for evaluating tangent fields.
 #[derive(Debug, Default, Clone)]
-pub struct Scratch {
+pub(crate) struct Scratch {
     /// Fields.
     pub e: Vec<[f64; 3]>,
     /// Harmonic values.

@@ -41,7 +41,12 @@ impl PointDistance for Tri {
 /// Ericson, *Real-Time Collision Detection* (2005), §5.1.5: vertex regions, then edge regions,
 /// then the interior through barycentric coordinates. Degenerate triangles fall into an edge or
 /// vertex region and are handled by the same cases.
-pub(crate) fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+pub(crate) fn closest_point_on_triangle(
+    p: [f64; 3],
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+) -> [f64; 3] {
     let ab = sub(b, a);
     let ac = sub(c, a);
     let ap = sub(p, a);

@@ -7,7 +7,7 @@
 //! great circle separates it from the query, until no edge does. The sides are decided by the
 //! exact sign of `det[a, b, p]` (Shewchuk's orient3d against the origin), so a query on an edge
 //! or at a vertex is found in one of the faces that share it, never in none. The walk visits
-//! O(√(faces per cell)) faces from a good start; a step cap (see [`SphereLocator::max_steps`])
+//! O(√(faces per cell)) faces from a good start; a step cap (4 √#F + 64 steps)
 //! followed by an exhaustive scan keeps the answer correct even if a walk ever cycled, and the
 //! number of such fallbacks is reported.
 
@@ -131,11 +131,6 @@ impl SphereLocator {
         })
     }
 
-    /// Walk length after which a query is answered by an exhaustive scan instead.
-    pub fn max_steps(&self) -> u64 {
-        self.max_steps
-    }
-
     /// The sphere points of the parametrization (#V by 3).
     pub fn points(&self) -> &[[f64; 3]] {
         &self.points
@@ -205,7 +200,7 @@ impl SphereLocator {
     /// cube-map cell; `rng` picks the first edge tested at each step (stochastic walk) and is
     /// advanced. Returns the location, the number of faces visited and whether the exhaustive
     /// fallback answered.
-    pub fn locate_counted(&self, p: [f64; 3], rng: &mut u64) -> (Location, u64, bool) {
+    pub(crate) fn locate_counted(&self, p: [f64; 3], rng: &mut u64) -> (Location, u64, bool) {
         self.walk_from(self.seeds[self.grid.cell_of(p)], p, rng)
     }
 
@@ -213,7 +208,12 @@ impl SphereLocator {
     /// alignment stage re-locates K under slightly different rotations, and a walk from the
     /// previous face is one or two steps). Same result guarantees as
     /// [`SphereLocator::locate_counted`]; an out-of-range `start` falls back to the grid seed.
-    pub fn walk_from(&self, start: u32, p: [f64; 3], rng: &mut u64) -> (Location, u64, bool) {
+    pub(crate) fn walk_from(
+        &self,
+        start: u32,
+        p: [f64; 3],
+        rng: &mut u64,
+    ) -> (Location, u64, bool) {
         let mut f = if (start as usize) < self.faces.len() {
             start
         } else {
@@ -282,7 +282,7 @@ impl SphereLocator {
         }
     }
 
-    /// Locates one direction (see [`SphereLocator::locate_counted`]).
+    /// Locates one direction (see `SphereLocator::locate_counted`).
     pub fn locate(&self, p: [f64; 3]) -> Location {
         let mut rng = 0x9E37_79B9_7F4A_7C15;
         self.locate_counted(p, &mut rng).0

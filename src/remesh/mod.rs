@@ -8,8 +8,8 @@
 //! N(v). Every surface remeshed over the same K is then an ordered point cloud (#K by 3) in
 //! correspondence through the sphere: the input of alignment and Kendall shape analysis.
 //!
-//! Quality: [`distance::compare_surfaces`] (two-sided sampled Hausdorff and RMS distance to the
-//! input) and [`quality::triangle_quality`] (min-angle histogram, aspect ratios).
+//! Quality: `distance::compare_surfaces` (two-sided sampled Hausdorff and RMS distance to the
+//! input) and `quality::triangle_quality` (min-angle histogram, aspect ratios).
 
 pub(crate) mod distance;
 pub mod locate;
@@ -109,7 +109,7 @@ pub struct Remesh {
 }
 
 /// Checks that `sphere` is a parametrization of `surface`: same vertex count, same faces.
-pub fn check_pair(surface: &Mesh, sphere: &Mesh) -> Result<(), RemeshError> {
+pub(crate) fn check_pair(surface: &Mesh, sphere: &Mesh) -> Result<(), RemeshError> {
     use crate::mesh::ConnectivityDiff as D;
     match surface.connectivity_diff(sphere) {
         None => Ok(()),
@@ -158,7 +158,7 @@ pub struct ParametrizedSurface {
 
 impl ParametrizedSurface {
     /// Checks that `sphere` is a parametrization of `surface` (same vertex count and faces, see
-    /// [`check_pair`]) and builds the locator (see [`SphereLocator::new`] for its checks: unit
+    /// `check_pair`) and builds the locator (see [`SphereLocator::new`] for its checks: unit
     /// points, every spherical triangle positive by the exact predicate, cover degree 1).
     pub fn new(surface: Mesh, sphere: &Mesh) -> Result<Self, RemeshError> {
         let t0 = Instant::now();
@@ -197,7 +197,7 @@ impl ParametrizedSurface {
     }
 
     /// The sphere points of the parametrization (#V by 3).
-    pub fn sphere_points(&self) -> &[[f64; 3]] {
+    pub(crate) fn sphere_points(&self) -> &[[f64; 3]] {
         self.locator.points()
     }
 
@@ -280,12 +280,12 @@ pub struct QualityReport {
 /// warning ([`QualityReport::warnings`]): remeshed at level 6, the default map of bunny_hr and
 /// spot_hr has none, the hard thin shapes 10 % (horse_ref) and 27 % (hammer); the pure log²
 /// map (`param --remesh-terms none`) has 5–11 % and 25–46 %.
-pub const SLIVER_WARN_PERCENT: f64 = 20.0;
+pub(crate) const SLIVER_WARN_PERCENT: f64 = 20.0;
 
 /// A remesh whose Hausdorff distance to the input reaches this fraction of the input's
 /// bounding-box diagonal gets a warning: the default maps remeshed at level 5 stay within
 /// 0.06–1.2 % on the shared meshes except the thinnest (scorpion 2.4 %, lions up to 3.3 %).
-pub const HAUSDORFF_WARN_REL: f64 = 0.02;
+pub(crate) const HAUSDORFF_WARN_REL: f64 = 0.02;
 
 impl QualityReport {
     /// Percent of remesh triangles with a min angle below 5°
@@ -295,7 +295,7 @@ impl QualityReport {
     }
 
     /// Warnings for a person when the remesh is poor: many slivers
-    /// ([`SLIVER_WARN_PERCENT`]) or a large distance to the input ([`HAUSDORFF_WARN_REL`]),
+    /// (`SLIVER_WARN_PERCENT`) or a large distance to the input (`HAUSDORFF_WARN_REL`),
     /// each with what helps. Empty for a good remesh.
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
@@ -415,7 +415,7 @@ pub struct RemeshFiles {
 /// them ([`crate::report::Stats::new`] of a [`RemeshReport`]).
 pub type RemeshStats = crate::report::Stats<RemeshFiles, RemeshReport>;
 
-/// Distances ([`distance::compare_surfaces`], remesh as A, input as B) and triangle quality.
+/// Distances (`distance::compare_surfaces`, remesh as A, input as B) and triangle quality.
 pub fn quality_report(input: &Mesh, remesh: &Mesh) -> QualityReport {
     let diag = bbox_diagonal(input);
     let d = distance::compare_surfaces(remesh, input);

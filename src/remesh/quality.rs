@@ -7,13 +7,13 @@ use crate::mesh::Mesh;
 
 /// Width of the min-angle histogram bins, in degrees: 12 bins over [0°, 60°] (the minimum angle
 /// of a triangle is at most 60°).
-pub const MIN_ANGLE_BIN_DEG: f64 = 5.0;
+pub(crate) const MIN_ANGLE_BIN_DEG: f64 = 5.0;
 
 /// Min-angle threshold of a sliver in [`TriangleQuality::below_5deg_percent`], degrees.
-pub const SLIVER_DEG: f64 = 5.0;
+pub(crate) const SLIVER_DEG: f64 = 5.0;
 
 /// Min-angle threshold of [`TriangleQuality::below_10deg_percent`], degrees.
-pub const THIN_DEG: f64 = 10.0;
+pub(crate) const THIN_DEG: f64 = 10.0;
 
 /// Quality summary of a triangle mesh.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -28,10 +28,10 @@ pub struct TriangleQuality {
     pub mean_min_angle_deg: f64,
     /// Smallest angle over all triangles, degrees.
     pub worst_min_angle_deg: f64,
-    /// Percent of the triangles whose smallest angle is below [`SLIVER_DEG`] (5°): slivers.
+    /// Percent of the triangles whose smallest angle is below `SLIVER_DEG` (5°): slivers.
     /// Equals the first histogram bin as a percentage.
     pub below_5deg_percent: f64,
-    /// Percent of the triangles whose smallest angle is below [`THIN_DEG`] (10°). Equals the
+    /// Percent of the triangles whose smallest angle is below `THIN_DEG` (10°). Equals the
     /// first two histogram bins as a percentage.
     pub below_10deg_percent: f64,
     /// Mean aspect ratio R / (2r) over non-degenerate triangles.
@@ -44,7 +44,7 @@ pub struct TriangleQuality {
 
 /// Angles of triangle (a, b, c) at a, b, c, radians, each by atan2(|u × v|, u · v) (accurate for
 /// angles near 0 and π, unlike arccos of the normalized dot product).
-pub fn triangle_angles(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+pub(crate) fn triangle_angles(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
     let ang = |o: [f64; 3], p: [f64; 3], q: [f64; 3]| {
         let u = sub(p, o);
         let v = sub(q, o);
@@ -56,7 +56,7 @@ pub fn triangle_angles(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 /// Aspect ratio R / (2r) of a triangle with side lengths from its corners: with s the
 /// semi-perimeter and A the area, R = abc / (4A) and r = A / s, so R / (2r) = abc·s / (8A²).
 /// `None` for a zero-area triangle.
-pub fn aspect_ratio(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<f64> {
+pub(crate) fn aspect_ratio(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<f64> {
     let la = norm(sub(b, c));
     let lb = norm(sub(c, a));
     let lc = norm(sub(a, b));
@@ -69,7 +69,7 @@ pub fn aspect_ratio(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<f64> {
 }
 
 /// Computes the [`TriangleQuality`] of every face of `mesh`.
-pub fn triangle_quality(mesh: &Mesh) -> TriangleQuality {
+pub(crate) fn triangle_quality(mesh: &Mesh) -> TriangleQuality {
     let p = mesh.positions();
     let nb = (60.0 / MIN_ANGLE_BIN_DEG).round() as usize;
     let mut hist = vec![0usize; nb];

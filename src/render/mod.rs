@@ -5,9 +5,9 @@
 //! (about that centre) fills [`RenderOptions::fill`] of its panel's smaller side, or with one
 //! scale for all panels ([`RenderOptions::same_scale`]). The camera is orthographic, from an
 //! azimuth and elevation ([`camera::View`]). Triangles are rasterized with exact fixed-point
-//! edge functions and the top-left rule ([`raster`]), depth-tested in a z-buffer, shaded with
+//! edge functions and the top-left rule (`raster`), depth-tested in a z-buffer, shaded with
 //! Lambert + ambient from interpolated vertex normals, optionally textured and wireframed, and
-//! averaged over s × s samples per pixel ([`scene`]); panels may carry a label ([`label`]).
+//! averaged over s × s samples per pixel (`scene`); panels may carry a label (`label`).
 
 pub mod camera;
 pub(crate) mod label;

@@ -10,29 +10,24 @@ use std::f64::consts::FRAC_PI_4;
 
 /// An equiangular cube map with `n × n` cells on each of the 6 faces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct CubeMap {
+pub(crate) struct CubeMap {
     n: usize,
 }
 
 impl CubeMap {
     /// `n` cells per face side (at least 1).
-    pub fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         CubeMap { n: n.max(1) }
     }
 
-    /// Cells per face side.
-    pub fn side(&self) -> usize {
-        self.n
-    }
-
     /// Total number of cells, 6 n².
-    pub fn num_cells(&self) -> usize {
+    pub(crate) fn num_cells(&self) -> usize {
         6 * self.n * self.n
     }
 
     /// Cell of a nonzero direction (need not be unit); index `(face · n + i) · n + j`.
     #[inline]
-    pub fn cell_of(&self, p: [f64; 3]) -> usize {
+    pub(crate) fn cell_of(&self, p: [f64; 3]) -> usize {
         let n = self.n;
         let (ax, ay, az) = (p[0].abs(), p[1].abs(), p[2].abs());
         let (face, m, u, v) = if ax >= ay && ax >= az {
@@ -50,7 +45,7 @@ impl CubeMap {
     }
 
     /// Unit direction of the centre of cell `c` (inverse of [`CubeMap::cell_of`] at the centre).
-    pub fn cell_center(&self, c: usize) -> [f64; 3] {
+    pub(crate) fn cell_center(&self, c: usize) -> [f64; 3] {
         let n = self.n;
         let face = c / (n * n);
         let i = (c / n) % n;

@@ -19,7 +19,7 @@ pub const MAX_LEVEL: u32 = 8;
 /// Checks an option that names an icosphere level: `level` ≤ [`MAX_LEVEL`], or the
 /// [`OptionError`] `option NAME = L: must be at most 8` (the bound formatted from
 /// [`MAX_LEVEL`], so every stage's message follows the constant).
-pub fn require_level(option: &'static str, level: u32) -> Result<(), OptionError> {
+pub(crate) fn require_level(option: &'static str, level: u32) -> Result<(), OptionError> {
     require(
         level <= MAX_LEVEL,
         option,
@@ -29,7 +29,7 @@ pub fn require_level(option: &'static str, level: u32) -> Result<(), OptionError
 }
 
 /// Number of vertices of the level-`level` icosphere, 10·4^L + 2.
-pub fn icosphere_vertex_count(level: u32) -> usize {
+pub(crate) fn icosphere_vertex_count(level: u32) -> usize {
     10 * 4usize.pow(level) + 2
 }
 

@@ -74,7 +74,7 @@ pub fn exp_so3(w: [f64; 3]) -> Mat3 {
 /// Rotation angle of a rotation matrix, in [0, π]: `atan2(|v|, tr R − 1)` with
 /// `v = (R₃₂ − R₂₃, R₁₃ − R₃₁, R₂₁ − R₁₂)` (|v| = 2 sin θ, tr R − 1 = 2 cos θ), accurate for
 /// small angles where `acos((tr R − 1)/2)` loses half the digits.
-pub fn rotation_angle(r: &Mat3) -> f64 {
+pub(crate) fn rotation_angle(r: &Mat3) -> f64 {
     let v = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
     let s = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     s.atan2(r[0][0] + r[1][1] + r[2][2] - 1.0)

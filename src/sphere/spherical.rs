@@ -12,8 +12,8 @@ pub fn arc(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// Spherical angle at `a` between the great arcs to `b` and to `c`, in [0, π]:
 /// `atan2(|t_b × t_c|, t_b · t_c)` with the tangent vectors `t_x = x − (a · x) a`.
-#[inline]
-pub fn angle_at(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+#[cfg(test)]
+fn angle_at(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     let tb = sub(b, scale(a, dot(a, b)));
     let tc = sub(c, scale(a, dot(a, c)));
     norm(cross(tb, tc)).atan2(dot(tb, tc))
@@ -58,7 +58,7 @@ pub fn signed_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 /// The check every bijective map passes: the first face of `faces` over the unit vectors `pts`
 /// that is not strictly positively oriented (exact predicate) as `Err(face)`, else the cover
 /// degree Σ signed areas / 4π (Van Oosterom–Strackee, summed in face order) as `Ok(degree)`.
-pub fn check_cover(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<f64, usize> {
+pub(crate) fn check_cover(pts: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<f64, usize> {
     let mut omega = 0.0;
     for (f, c) in faces.iter().enumerate() {
         let [a, b, d] = c.map(|v| pts[v as usize]);

@@ -11,7 +11,7 @@
 //! **Arc bound.** The exponential map of the sphere is singular at the antipode: a spherical
 //! triangle with two sides near π is a degenerate lune that an `exp` flattening sees as a fat
 //! planar triangle, so an energy minimizer can park vertices there at almost no cost
-//! ("near-antipodal slivers"). Edges are therefore kept below [`MAX_ARC`].
+//! ("near-antipodal slivers"). Edges are therefore kept below `MAX_ARC`.
 
 use super::spherical::orientation;
 use crate::mesh::connectivity::Connectivity;
@@ -20,14 +20,14 @@ use crate::mesh::geometry::dot;
 /// Longest admissible great-circle arc of an edge, 2.5 rad (143°): bounding arcs keeps every
 /// triangle where its flattening measures it; 2.5 rad is well above the base tetrahedron's
 /// 1.91 rad, so no sensible configuration is excluded.
-pub const MAX_ARC: f64 = 2.5;
+pub(crate) const MAX_ARC: f64 = 2.5;
 
 /// Is moving vertex `v` from `from` to `q` admissible: every face around it positively oriented
 /// (exact predicate), and every edge at it shorter than [`MAX_ARC`] or at least not longer than
 /// it was at `from` (so that an edge already at the bound can always be repaired); `slack` is
 /// added to the bound (the parametrizer's insertions allow 0.1 rad).
 #[inline(always)]
-pub fn star_positive(
+pub(crate) fn star_positive(
     conn: &Connectivity,
     sphere: &[[f64; 3]],
     v: u32,

@@ -19,7 +19,8 @@ pub struct Term {
 
 impl Term {
     /// Whether the term is numeric (a continuous covariate).
-    pub fn is_numeric(&self) -> bool {
+    #[cfg(test)]
+    pub(crate) fn is_numeric(&self) -> bool {
         self.levels.is_empty()
     }
 }

@@ -3,19 +3,19 @@
 //! plain data, an `n by n` distance matrix (any metric: Kendall's ρ today) and a group label
 //! per member, so that the statistics do not depend on how the distances were computed.
 //!
-//! - [`permanova`](mod@permanova): Anderson's permutation test of the group difference
+//! - `permanova`: Anderson's permutation test of the group difference
 //!   (pseudo-F and a p-value from seeded label permutations), and the same test of each
 //!   principal mode's scores ([`mode_separation`]);
-//! - [`nearest`](mod@nearest): leave-one-out 1-nearest-neighbour classification by the
+//! - `nearest`: leave-one-out 1-nearest-neighbour classification by the
 //!   distances;
-//! - [`vertex`](mod@vertex): where two groups differ, per vertex of K (Hotelling's T² of the
+//! - `vertex`: where two groups differ, per vertex of K (Hotelling's T² of the
 //!   3-D displacement, t of the normal displacement) with max-statistic family-wise p-values,
-//!   [`fdr`](mod@fdr) q-values and [`tfce`](mod@tfce) threshold-free cluster enhancement;
-//! - [`glm`](mod@glm): the linear model of every vertex (or mode) on a [`design`](mod@design) of
-//!   covariates, with Freedman–Lane permutations; [`adonis`](mod@adonis): PERMANOVA of every
+//!   `fdr` q-values and `tfce` threshold-free cluster enhancement;
+//! - `glm`: the linear model of every vertex (or mode) on a `design` of
+//!   covariates, with Freedman–Lane permutations; `adonis`: PERMANOVA of every
 //!   term of the design (sequential or marginal sums of squares, as vegan's `adonis2`);
-//! - [`quality`](mod@quality): compactness, generalization and specificity of the shape model;
-//! - [`robust`](mod@robust): medians, the median absolute deviation and the outlier rule of a
+//! - `quality`: compactness, generalization and specificity of the shape model;
+//! - `robust`: medians, the median absolute deviation and the outlier rule of a
 //!   group (members far from their group's mean).
 //!
 //! Bad input (a matrix that is not square, symmetric, finite and non-negative with a zero
@@ -150,7 +150,7 @@ pub enum StatsError {
 
 /// Checks that `d` is an `n by n` distance matrix (square, finite, non-negative, zero diagonal,
 /// symmetric to the bit) and that `labels` has `n` entries. Returns `n`.
-pub fn check_matrix(d: &[Vec<f64>], labels: &[usize]) -> Result<usize, StatsError> {
+pub(crate) fn check_matrix(d: &[Vec<f64>], labels: &[usize]) -> Result<usize, StatsError> {
     let n = d.len();
     for (i, row) in d.iter().enumerate() {
         if row.len() != n {
@@ -192,12 +192,12 @@ pub fn check_matrix(d: &[Vec<f64>], labels: &[usize]) -> Result<usize, StatsErro
 }
 
 /// The members (indices) of group `g` among dense `labels`, in order.
-pub fn members_of(labels: &[usize], g: usize) -> Vec<usize> {
+pub(crate) fn members_of(labels: &[usize], g: usize) -> Vec<usize> {
     (0..labels.len()).filter(|&i| labels[i] == g).collect()
 }
 
 /// The distance matrix `|x_i − x_j|` of numbers on a line (`N by N`).
-pub fn line_distances(xs: &[f64]) -> Vec<Vec<f64>> {
+pub(crate) fn line_distances(xs: &[f64]) -> Vec<Vec<f64>> {
     xs.iter()
         .map(|a| xs.iter().map(|b| (a - b).abs()).collect())
         .collect()

@@ -140,7 +140,7 @@ impl Tfce {
     /// any vertex `u` that was in its cluster when `v` was added (`|f_u| ≥ |f_v|`), so
     /// `TFCE(u) ≥ TFCE(v)`, and every cluster holds one of those maxima. It equals the maximum
     /// of [`Tfce::enhance`]'s map to rounding (the sums of potentials run over the same paths).
-    pub fn enhance_max(&self, f: &[f64], s: &mut TfceScratch) -> f64 {
+    pub(crate) fn enhance_max(&self, f: &[f64], s: &mut TfceScratch) -> f64 {
         self.sweep(f, s);
         let TfceScratch { leaves, nodes, .. } = s;
         leaves

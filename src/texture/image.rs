@@ -21,7 +21,7 @@ pub struct Image {
 
 impl Image {
     /// A `width × height` image filled with `color`; error for a zero dimension or one above
-    /// [`MAX_DIMENSION`].
+    /// `MAX_DIMENSION`.
     pub fn new(width: u32, height: u32, color: [u8; 3]) -> Result<Self, TextureError> {
         check_size(width, height)?;
         let n = width as usize * height as usize;

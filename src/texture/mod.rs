@@ -8,9 +8,9 @@
 //! triangle wraps around the image; `obj::write_textured` writes the result (with the `pictures`
 //! feature).
 //!
-//! One algorithm per file: [`uv`] (the equirectangular convention), [`seam`] (vertex splitting),
-//! [`procedural`] (checkerboard, latitude/longitude grid, octants), [`image`] (RGB image,
-//! bilinear sampling), `png` (its PNG codec, with the `pictures` feature), [`obj`] (textured OBJ
+//! One algorithm per file: `uv` (the equirectangular convention), [`seam`] (vertex splitting),
+//! [`procedural`] (checkerboard, latitude/longitude grid, octants), `image` (RGB image,
+//! bilinear sampling), `png` (its PNG codec, with the `pictures` feature), `obj` (textured OBJ
 //! writer, with `pictures`, and reader).
 
 pub(crate) mod image;
@@ -35,7 +35,7 @@ pub use seam::{textured_mesh, SeamStats, TexturedMesh};
 pub use uv::{sphere_to_uv, uv_to_sphere};
 
 /// Largest accepted deviation | |s| − 1 | of a sphere point from the unit sphere.
-pub const UNIT_TOLERANCE: f64 = 1e-9;
+pub(crate) const UNIT_TOLERANCE: f64 = 1e-9;
 
 /// Every error of the texture stage; `Display` is one line naming the offending index or path.
 #[derive(Debug, thiserror::Error)]
@@ -68,7 +68,7 @@ pub enum TextureError {
         /// The face in the sphere mesh.
         sphere: [u32; 3],
     },
-    /// A sphere point is not on the unit sphere within [`UNIT_TOLERANCE`].
+    /// A sphere point is not on the unit sphere within `UNIT_TOLERANCE`.
     #[error("sphere point {vertex} has norm {norm} (not within {UNIT_TOLERANCE:e} of 1)")]
     NotOnSphere {
         /// 0-based index of the first offending vertex.

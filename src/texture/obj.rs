@@ -42,7 +42,7 @@ pub struct TexturedPaths {
 
 impl TexturedPaths {
     /// The MTL and PNG paths of an OBJ path (same stem, same directory).
-    pub fn for_obj(obj: &Path) -> Self {
+    pub(crate) fn for_obj(obj: &Path) -> Self {
         TexturedPaths {
             obj: obj.to_path_buf(),
             mtl: obj.with_extension("mtl"),

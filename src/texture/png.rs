@@ -34,7 +34,7 @@ impl Image {
     }
 
     /// Decodes PNG bytes held in memory; `path` is only used in error messages.
-    pub fn decode_png(path: &Path, bytes: &[u8]) -> Result<Self, TextureError> {
+    pub(crate) fn decode_png(path: &Path, bytes: &[u8]) -> Result<Self, TextureError> {
         let png_err = |e: png::DecodingError| TextureError::Png {
             path: path.to_path_buf(),
             message: crate::io::one_line(&e.to_string()),
@@ -89,7 +89,7 @@ impl Image {
     }
 
     /// Encodes the image as an 8-bit RGB PNG into `w`.
-    pub fn encode_png<W: Write>(&self, w: W) -> Result<(), TextureError> {
+    pub(crate) fn encode_png<W: Write>(&self, w: W) -> Result<(), TextureError> {
         self.check()?;
         let enc_err =
             |e: png::EncodingError| std::io::Error::other(crate::io::one_line(&e.to_string()));

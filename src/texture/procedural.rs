@@ -11,19 +11,16 @@ use super::image::Image;
 use super::uv::{sphere_to_uv, uv_to_sphere};
 use super::TextureError;
 
-/// Default resolution of generated texture images (equirectangular, width = 2 × height).
-pub const DEFAULT_RESOLUTION: (u32, u32) = (2048, 1024);
-
 /// Light background of the latitude/longitude grid.
-pub const GRID_BACKGROUND: [u8; 3] = [245, 245, 240];
+pub(crate) const GRID_BACKGROUND: [u8; 3] = [245, 245, 240];
 /// Colour of ordinary grid lines.
-pub const GRID_LINE: [u8; 3] = [90, 90, 90];
+pub(crate) const GRID_LINE: [u8; 3] = [90, 90, 90];
 /// Colour of the equator (latitude 0).
-pub const GRID_EQUATOR: [u8; 3] = [220, 40, 40];
+pub(crate) const GRID_EQUATOR: [u8; 3] = [220, 40, 40];
 /// Colour of the prime meridian (longitude 0, the +x half-plane, u = 1/2).
-pub const GRID_PRIME_MERIDIAN: [u8; 3] = [30, 80, 220];
+pub(crate) const GRID_PRIME_MERIDIAN: [u8; 3] = [30, 80, 220];
 /// The two checkerboard colours (the square containing u = 0⁺, v = 0⁺ has the first).
-pub const CHECKER_COLORS: [[u8; 3]; 2] = [[40, 60, 150], [240, 200, 80]];
+pub(crate) const CHECKER_COLORS: [[u8; 3]; 2] = [[40, 60, 150], [240, 200, 80]];
 /// Octant colours indexed by `(x ≥ 0) + 2 (y ≥ 0) + 4 (z ≥ 0)`.
 pub const OCTANT_COLORS: [[u8; 3]; 8] = [
     [128, 0, 128],   // − − −  purple
@@ -39,14 +36,14 @@ pub const OCTANT_COLORS: [[u8; 3]; 8] = [
 /// A texture given as a function of the unit-sphere point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Procedural {
-    /// `squares` × `squares`/2 equal squares in (u, v), alternating [`CHECKER_COLORS`].
+    /// `squares` × `squares`/2 equal squares in (u, v), alternating `CHECKER_COLORS`.
     Checkerboard {
         /// Squares along u (the full 360° of longitude); must be even and ≥ 2 (default 16).
         squares: u32,
     },
     /// Parallels and meridians every `spacing_deg` degrees (default 15), `half_width_deg` wide
     /// on each side in latitude resp. longitude degrees (default 0.5), on a light background;
-    /// equator [`GRID_EQUATOR`], prime meridian [`GRID_PRIME_MERIDIAN`], others [`GRID_LINE`].
+    /// equator `GRID_EQUATOR`, prime meridian `GRID_PRIME_MERIDIAN`, others `GRID_LINE`.
     Latlong {
         /// Spacing of the lines in degrees.
         spacing_deg: f64,
@@ -59,15 +56,15 @@ pub enum Procedural {
 
 impl Procedural {
     /// The default checkerboard (16 × 8 squares).
-    pub const CHECKERBOARD: Procedural = Procedural::Checkerboard { squares: 16 };
+    pub(crate) const CHECKERBOARD: Procedural = Procedural::Checkerboard { squares: 16 };
     /// The default grid (every 15°, lines 1° wide).
-    pub const LATLONG: Procedural = Procedural::Latlong {
+    pub(crate) const LATLONG: Procedural = Procedural::Latlong {
         spacing_deg: 15.0,
         half_width_deg: 0.5,
     };
 
     /// The default texture of a name: `checkerboard`, `latlong` or `octants`.
-    pub fn from_name(name: &str) -> Option<Self> {
+    pub(crate) fn from_name(name: &str) -> Option<Self> {
         match name {
             "checkerboard" => Some(Self::CHECKERBOARD),
             "latlong" => Some(Self::LATLONG),
@@ -76,7 +73,7 @@ impl Procedural {
         }
     }
 
-    /// The name accepted by [`Procedural::from_name`].
+    /// The name accepted by `Procedural::from_name`.
     pub fn name(&self) -> &'static str {
         match self {
             Procedural::Checkerboard { .. } => "checkerboard",
@@ -127,7 +124,7 @@ impl Procedural {
     }
 
     /// Colour at texture coordinates (u, v) (see [`uv_to_sphere`]).
-    pub fn color_uv(&self, u: f64, v: f64) -> [u8; 3] {
+    pub(crate) fn color_uv(&self, u: f64, v: f64) -> [u8; 3] {
         self.color(uv_to_sphere([u, v]))
     }
 
@@ -156,7 +153,7 @@ pub enum Texture {
 }
 
 impl Texture {
-    /// Parses a texture argument: a procedural name ([`Procedural::from_name`]) or a path to a
+    /// Parses a texture argument: a procedural name (`Procedural::from_name`) or a path to a
     /// `.png` file, which is read.
     pub fn from_arg(arg: &str) -> Result<Self, TextureError> {
         if let Some(p) = Procedural::from_name(arg) {

@@ -141,7 +141,7 @@ pub struct SeamStats {
 }
 
 /// Checks that `sphere` is a parametrization of `mesh`: same vertex count, identical faces,
-/// every point within [`UNIT_TOLERANCE`] of the unit sphere.
+/// every point within `UNIT_TOLERANCE` of the unit sphere.
 pub fn check_parametrization(mesh: &Mesh, sphere: &Mesh) -> Result<(), TextureError> {
     use crate::mesh::ConnectivityDiff as D;
     match mesh.connectivity_diff(sphere) {
@@ -154,7 +154,7 @@ pub fn check_parametrization(mesh: &Mesh, sphere: &Mesh) -> Result<(), TextureEr
     }
 }
 
-/// Error for the first point farther than [`UNIT_TOLERANCE`] from the unit sphere.
+/// Error for the first point farther than `UNIT_TOLERANCE` from the unit sphere.
 pub fn check_unit(points: &[[f64; 3]]) -> Result<(), TextureError> {
     match points.iter().position(|&p| !on_unit_sphere(p)) {
         Some(vertex) => Err(TextureError::NotOnSphere {
@@ -167,12 +167,12 @@ pub fn check_unit(points: &[[f64; 3]]) -> Result<(), TextureError> {
 
 /// Whether | |p| − 1 | ≤ [`UNIT_TOLERANCE`] (false for NaN).
 #[inline]
-pub fn on_unit_sphere(p: [f64; 3]) -> bool {
+pub(crate) fn on_unit_sphere(p: [f64; 3]) -> bool {
     (norm(p) - 1.0).abs() <= UNIT_TOLERANCE
 }
 
 /// The textured mesh of `mesh` with texture coordinates from its sphere points (`sphere`, #V by
-/// 3, unit norm within [`UNIT_TOLERANCE`]), seams and poles handled as in the module doc.
+/// 3, unit norm within `UNIT_TOLERANCE`), seams and poles handled as in the module doc.
 pub fn textured_mesh(
     mesh: &Mesh,
     sphere: &[[f64; 3]],

@@ -418,7 +418,11 @@ fn data_path(header: &Path, name: &str) -> PathBuf {
 }
 
 /// Parses NRRD content: `.nrrd` with attached data or `.nhdr` with a `data file`.
-pub(crate) fn parse_nrrd(path: &Path, b: &[u8], data_file: DataFile<'_>) -> Result<LabelMap, IoError> {
+pub(crate) fn parse_nrrd(
+    path: &Path,
+    b: &[u8],
+    data_file: DataFile<'_>,
+) -> Result<LabelMap, IoError> {
     if !b.starts_with(b"NRRD000") {
         return Err(IoError::format(
             path,

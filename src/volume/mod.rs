@@ -19,7 +19,7 @@
 //! 7. a uniform scaling about the centroid that gives back the volume of the unsmoothed surface
 //!    (what smoothing and decimation shrank), so the enclosed volume is the extraction's.
 //!
-//! Coordinates are RAS millimetres by default ([`Space::Ras`]; [`image`] says how each format's
+//! Coordinates are RAS millimetres by default ([`Space::Ras`]; `image` says how each format's
 //! geometry is read, consistently with nibabel, pynrrd and SimpleITK), or LPS (x and y negated,
 //! ITK's and SimpleITK's world). Faces are oriented outward in either.
 
@@ -619,16 +619,6 @@ pub struct SurfaceFiles {
 /// The stats of `sphereshape surface` (and of Python's `label_surface`): the files, the
 /// [`SurfaceReport`] and the peak memory.
 pub type SurfaceStats = crate::report::Stats<SurfaceFiles, SurfaceReport>;
-
-/// The mesh of a file: a label map ([`is_label_map_path`]) through [`surface_from_file`] with
-/// `opts`, any other file through [`crate::io::read_mesh`].
-pub fn read_surface(path: &Path, opts: &SurfaceOptions) -> Result<Mesh, VolumeError> {
-    if is_label_map_path(path) {
-        Ok(surface_from_file(path, opts)?.mesh)
-    } else {
-        Ok(crate::io::read_mesh(path)?.mesh)
-    }
-}
 
 #[cfg(test)]
 mod tests;

@@ -70,7 +70,7 @@ pub struct StudyOptions {
     /// members ignore it.
     pub surface: crate::volume::SurfaceOptions,
     /// The per-vertex tests of every pair of groups (default `Some`: 9,999 permutations, seed
-    /// 0, TFCE with `H = 2`, `E = 1`, Procrustes with scale; [`crate::stats::vertex`]); `None`
+    /// 0, TFCE with `H = 2`, `E = 1`, Procrustes with scale; `crate::stats::vertex`); `None`
     /// skips them. Their permutations also serve the covariate tests.
     pub vertex_tests: Option<VertexTestOptions>,
     /// Covariates of the members (from `--covariates FILE.csv`,
@@ -86,7 +86,7 @@ pub struct StudyOptions {
     pub model_quality: Option<QualityOptions>,
     /// With `metric` srnf or h2: every pair compared modulo reparametrization (the second
     /// shape's map composed with the flip-free warp minimizing the SRNF distance,
-    /// [`crate::elastic::reparam`]). Default true.
+    /// `crate::elastic::reparam`). Default true.
     pub reparametrize: bool,
 }
 

@@ -106,7 +106,7 @@ pub struct RegisterSummary {
     /// cache without it).
     #[serde(default)]
     pub confidence: Option<f64>,
-    /// Correspondence distortion of that registration ([`crate::register::distortion`]).
+    /// Correspondence distortion of that registration (`crate::register::distortion`).
     #[serde(default)]
     pub distortion: Option<f64>,
     /// Its warnings (a doubtful correspondence is named in the report).

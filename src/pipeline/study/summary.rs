@@ -54,7 +54,7 @@ pub struct StudySummary {
     /// Leave-one-out 1-nearest-neighbour classification by the distances (two groups or
     /// more).
     pub nearest_neighbour: Option<NearestSummary>,
-    /// Members far from their group's mean ([`crate::stats::robust`]'s rule), with the reason.
+    /// Members far from their group's mean (`crate::stats::robust`'s rule), with the reason.
     pub outliers: Vec<OutlierSummary>,
     /// Where the groups differ, vertex by vertex: the statistics, permutations, seed and every
     /// file (per-vertex tables as CSV and `.npy`, the PCA scores and eigenvalues as CSV).
