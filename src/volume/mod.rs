@@ -23,8 +23,12 @@
 //! geometry is read, consistently with nibabel, pynrrd and SimpleITK), or LPS (x and y negated,
 //! ITK's and SimpleITK's world). Faces are oriented outward in either.
 
+mod formats;
 pub(crate) mod grid;
 pub(crate) mod image;
+mod metaimage;
+mod nifti;
+mod nrrd;
 pub(crate) mod smooth;
 pub(crate) mod tetra;
 
@@ -33,7 +37,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-pub use image::{is_label_map_path, read_label_map, LabelMap, LABEL_MAP_EXTENSIONS};
+pub use formats::{is_label_map_path, read_label_map, LABEL_MAP_EXTENSIONS};
+pub use image::LabelMap;
 
 use crate::decimate::{DecimateError, DecimateOptions};
 use crate::io::IoError;
