@@ -64,6 +64,20 @@ impl Default for GroupOptions {
     }
 }
 
+impl GroupOptions {
+    /// Checks every option: the pairwise options, K's level, a finite non-negative `tol`.
+    pub fn validate(&self) -> Result<(), crate::options::OptionError> {
+        self.pairwise.validate()?;
+        crate::sphere::icosphere::require_level("level", self.level)?;
+        crate::options::require(
+            self.tol.is_finite() && self.tol >= 0.0,
+            "tol",
+            self.tol,
+            "must be finite and at least 0",
+        )
+    }
+}
+
 /// One round of [`register_group`].
 #[derive(Debug, Clone, Serialize)]
 pub struct Round {
@@ -186,8 +200,8 @@ pub fn register_group_with_progress(
     if members.len() < 2 {
         return Err(RegisterError::TooFewMembers(members.len()));
     }
+    opts.validate()?;
     let po = &opts.pairwise;
-    po.validate()?;
     let k = icosphere(opts.level)?;
     let n = members.len();
     progress.begin("eigenpairs", Some(n as u64));

@@ -38,13 +38,19 @@
 //! did not change; changing one file recomputes that member (and, if it is the reference, every
 //! alignment); an interrupted study resumes from the last entry written.
 
+mod align_stage;
 mod covariates;
 mod finish;
 mod groups;
+mod inputs;
 mod members;
 mod options;
+mod param_stage;
 #[cfg(feature = "pictures")]
 mod pictures;
+mod register_stage;
+mod remesh_stage;
+mod work;
 /// Without the `pictures` feature a study draws nothing (its report lists no picture).
 #[cfg(not(feature = "pictures"))]
 mod pictures {
@@ -72,11 +78,10 @@ mod viewer;
 
 pub use covariates::{design_of, parse_covariates_csv, read_covariates_csv, Covariates};
 pub use groups::{parse_groups_csv, read_groups_csv};
-pub use members::{
-    expand_inputs, expand_inputs_grouped, param_cached, param_cached_with, study_members, Members,
-    ParamCached,
-};
+pub use inputs::{expand_inputs, expand_inputs_grouped};
+pub use members::{study_members, Members};
 pub use options::{StudyOptions, MEDOID_LEVEL};
+pub use param_stage::{param_cached, param_cached_with, ParamCached};
 pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
 };

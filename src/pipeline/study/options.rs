@@ -135,6 +135,10 @@ impl StudyOptions {
         self.param.validate()?;
         self.align.validate()?;
         self.surface.validate()?;
+        // Every permutation count and seed is valid (0 permutations: no p-value).
+        if let Some(r) = &self.register {
+            r.validate()?;
+        }
         if let Some(v) = &self.vertex_tests {
             v.validate()?;
         }
