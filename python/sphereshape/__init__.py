@@ -101,8 +101,9 @@ __all__ = [
 ]
 
 Mesh = Tuple[np.ndarray, np.ndarray]
-#: H² coefficients: a preset name or the six numbers (a0, a1, b1, c1, d1, a2).
-Coefficients = Union[str, Sequence[float]]
+#: H² coefficients: a preset name, the six numbers (a0, a1, b1, c1, d1, a2), or a dict of any of
+#: those six names (the others from the default preset), as the library reads them from JSON.
+Coefficients = Union[str, Sequence[float], Dict[str, float]]
 
 
 def _coefficients(c: Coefficients) -> str:
@@ -114,6 +115,25 @@ def _coefficients(c: Coefficients) -> str:
     except (TypeError, ValueError):
         raise SphereshapeError(f"coefficients must be a preset name or six numbers, got {c!r}") from None
     return ",".join(repr(x) for x in xs)
+
+
+def _coefficients_json(c: Any) -> Any:
+    """The coefficients as the library reads them from JSON: a preset name (or the text
+    ``"a0,a1,b1,c1,d1,a2"``) as is, a dict of the six names as is, six numbers as a list."""
+    if c is _UNSET or isinstance(c, (str, dict)):
+        return c
+    try:
+        return [float(x) for x in c]
+    except (TypeError, ValueError):
+        raise SphereshapeError(f"coefficients must be a preset name or six numbers, got {c!r}") from None
+
+
+def _geodesic_options(**kw: Any) -> Dict[str, Any]:
+    """The H² geodesic options given (the library's ``GeodesicOptions``; the ones left
+    ``_UNSET`` take the library's defaults, ``sphereshape.defaults()["h2_geodesic"]``)."""
+    if "coefficients" in kw:
+        kw["coefficients"] = _coefficients_json(kw["coefficients"])
+    return {k: v for k, v in kw.items() if v is not _UNSET}
 
 
 def _path(a: ArrayLike) -> np.ndarray:
@@ -436,8 +456,9 @@ def distance_matrix(
     kind: str = "riemannian",
     metric: str = "kendall",
     faces: Optional[ArrayLike] = None,
-    coefficients: Coefficients = "stretch",
-    reparametrize: bool = True,
+    coefficients: Coefficients = _UNSET,
+    reparametrize: bool = _UNSET,
+    **geodesic: Any,
 ) -> np.ndarray:
     """The symmetric ``k by k`` matrix of distances over ``clouds`` (in parallel). With
     ``metric="kendall"`` (the default) the :func:`distance` of ``kind``; with ``"srnf"`` the
@@ -445,13 +466,16 @@ def distance_matrix(
     the H² geodesic distance √E of every pair (one path-straightening solve per pair,
     ``coefficients`` as in :func:`h2_norm2`). ``srnf`` and ``h2`` need ``faces`` (``#F by 3``).
     For shapes over the icosphere K, ``reparametrize`` (default) compares every pair modulo
-    reparametrization (:func:`srnf_reparametrize` of the second onto the first)."""
+    reparametrization (:func:`srnf_reparametrize` of the second onto the first). Other
+    ``geodesic`` keywords: the H² options of :func:`h2_geodesic` (``tolerance``,
+    ``max_iterations``, ...; ``frames`` and ``group`` are the matrix's own)."""
     if metric == "kendall":
         return _rs.distance_matrix(_clouds(clouds), group, kind)
     if kind != "riemannian":
         raise SphereshapeError(f"kind={kind!r} is a Kendall distance; metric={metric!r} has one distance")
     f = None if faces is None else _faces(faces, "faces")
-    return _rs.metric_distance_matrix(_clouds(clouds), f, metric, group, _coefficients(coefficients), bool(reparametrize))
+    o = _geodesic_options(coefficients=coefficients, reparametrize=reparametrize, **geodesic)
+    return _rs.metric_distance_matrix(_clouds(clouds), f, metric, group, _opts(o))
 
 
 def srnf(V: ArrayLike, F: ArrayLike) -> np.ndarray:
@@ -536,26 +560,33 @@ def h2_geodesic(
     X: ArrayLike,
     Y: ArrayLike,
     F: ArrayLike,
-    frames: int = 9,
-    group: str = "o3",
-    coefficients: Coefficients = "stretch",
-    tolerance: float = 1e-7,
-    max_iterations: int = 5000,
-    reparametrize: bool = True,
+    frames: int = _UNSET,
+    group: str = _UNSET,
+    coefficients: Coefficients = _UNSET,
+    tolerance: float = _UNSET,
+    max_iterations: int = _UNSET,
+    reparametrize: bool = _UNSET,
+    window: int = _UNSET,
 ) -> Tuple[np.ndarray, Dict[str, Any]]:
     """The H² geodesic between two shapes on the faces ``F`` by path straightening: both
     centred at unit area, Y turned onto X (``group``), the straight line refined coarse to fine
     in time (3, 5, 9, ... shapes) by preconditioned L-BFGS until the energy falls by less than
-    ``tolerance`` relative over 10 iterations. Returns ``(path, stats)``: the ``frames by #V by
-    3`` path and the stats of ``sphereshape geodesic --metric h2`` (``energy``, ``distance`` =
-    √E, ``linear_energy``, ``step_energies``, ``stages``, ``history``, ``converged``,
-    ``rotation``, ``min_face_area``, ``reparametrization``, ...). For shapes over the
-    icosphere K, ``reparametrize`` (default) first reparametrizes Y onto X
+    ``tolerance`` relative over ``window`` iterations. The keywords are the library's
+    ``GeodesicOptions`` (``sphereshape.defaults()["h2_geodesic"]``: ``frames`` 9, ``group``
+    ``"o3"``, ``coefficients`` the ``stretch`` preset, ``tolerance`` 1e-7, ``window`` 10,
+    ``max_iterations`` 5000, ``reparametrize`` true), the same keys as ``sphereshape geodesic
+    --options``. Returns ``(path, stats)``: the ``frames by #V by 3`` path and the stats of
+    ``sphereshape geodesic --metric h2`` (``a``, ``b``, ``frames`` and ``strip``, the files,
+    ``None``; ``metric``, ``energy``, ``distance`` = √E, ``linear_energy``, ``step_energies``,
+    ``stages``, ``history``, ``converged``, ``rotation``, ``group``, ``coefficients``,
+    ``min_face_area``, ``reparametrization``, ``time_s``, ``peak_memory_bytes``). For shapes over
+    the icosphere K, ``reparametrize`` (default) first reparametrizes Y onto X
     (:func:`srnf_reparametrize`): the path ends at Y ∘ γ."""
-    p, st = _rs.h2_geodesic(
-        _points(X, "X"), _points(Y, "Y"), _faces(F, "F"), int(frames), group,
-        _coefficients(coefficients), float(tolerance), int(max_iterations), bool(reparametrize),
+    o = _geodesic_options(
+        frames=frames, group=group, coefficients=coefficients, tolerance=tolerance,
+        max_iterations=max_iterations, reparametrize=reparametrize, window=window,
     )
+    p, st = _rs.h2_geodesic(_points(X, "X"), _points(Y, "Y"), _faces(F, "F"), _opts(o))
     return p, json.loads(st)
 
 
@@ -617,9 +648,10 @@ def mean(
     max_iter: int = _UNSET,
     metric: str = "kendall",
     faces: Optional[ArrayLike] = None,
-    coefficients: Coefficients = "stretch",
-    frames: int = 9,
-    reparametrize: bool = True,
+    coefficients: Coefficients = _UNSET,
+    frames: int = _UNSET,
+    reparametrize: bool = _UNSET,
+    frechet: bool = _UNSET,
 ) -> Tuple[np.ndarray, Dict[str, Any]]:
     """The Fréchet (Karcher) mean shape (``method="karcher"``: minimizes Σρᵢ², Mio, Bowers et
     al., eq. 21) or the full Procrustes mean (``"procrustes"``: minimizes Σ sin²ρᵢ).
@@ -632,16 +664,22 @@ def mean(
 
     With ``metric="h2"`` (``faces`` needed): the inductive H² mean along geodesics of
     ``frames`` shapes (docs/elastic.md), near unit area in the first member's frame, with the
-    stats ``step_energies``, ``distances`` (each member's H² distance to the mean),
-    ``frechet`` (their sum of squares), ``converged``, ``iterations``; for shapes over K,
-    ``reparametrize`` (default) reparametrizes each member onto the running mean first.
+    stats of ``sphereshape mean --metric h2`` (``inputs``, ``None``; ``metric``,
+    ``coefficients``, ``step_energies``, ``distances`` (each member's H² distance to the mean),
+    ``frechet`` (their sum of squares), ``converged``, ``iterations``, ``time_s``,
+    ``peak_memory_bytes``) and ``mean``; for shapes over K, ``reparametrize`` (default)
+    reparametrizes each member onto the running mean first. ``coefficients``, ``frames``,
+    ``reparametrize`` and ``group`` set the geodesics' options and ``frechet`` (default true)
+    whether the distances are computed: the library's ``MeanOptions``
+    (``sphereshape.defaults()["h2_mean"]``), the keys of ``sphereshape mean --metric h2
+    --options``.
     """
     if metric == "h2":
         if faces is None:
             raise SphereshapeError("metric='h2' needs faces (#F by 3)")
+        geo = _geodesic_options(coefficients=coefficients, frames=frames, reparametrize=reparametrize, group=group)
         m, stats = _rs.h2_mean(
-            _clouds(clouds), _faces(faces, "faces"), int(frames), group, _coefficients(coefficients),
-            bool(reparametrize),
+            _clouds(clouds), _faces(faces, "faces"), _opts({"geodesic": geo, "frechet": frechet})
         )
         st = json.loads(stats)
         st["mean"] = m
@@ -662,9 +700,9 @@ def geodesic(
     group: str = "o3",
     metric: str = "kendall",
     faces: Optional[ArrayLike] = None,
-    coefficients: Coefficients = "stretch",
-    frames: int = 9,
-    reparametrize: bool = True,
+    coefficients: Coefficients = _UNSET,
+    frames: int = _UNSET,
+    reparametrize: bool = _UNSET,
 ) -> np.ndarray:
     """Points of the shape-space geodesic Λ(t) = cos(ρt) P + sin(ρt) (Q̂ − cP)/‖Q̂ − cP‖ from
     X's pre-shape P (t = 0) to Y's optimally aligned pre-shape Q̂ (t = 1) (Mio, Bowers et al.,

@@ -71,7 +71,7 @@ _I64 = npt.NDArray[np.int64]
 _U8 = npt.NDArray[np.uint8]
 ArrayLike = npt.ArrayLike
 Mesh = Tuple[_F64, _I64]
-Coefficients = Union[str, Sequence[float]]
+Coefficients = Union[str, Sequence[float], Dict[str, float]]
 _PathLike = Union[str, os.PathLike[str]]
 _Stats = Dict[str, Any]
 
@@ -134,8 +134,9 @@ def distance_matrix(
     kind: str = "riemannian",
     metric: str = "kendall",
     faces: Optional[ArrayLike] = None,
-    coefficients: Coefficients = "stretch",
-    reparametrize: bool = True,
+    coefficients: Coefficients = ...,
+    reparametrize: bool = ...,
+    **geodesic: Any,
 ) -> _F64: ...
 def srnf(V: ArrayLike, F: ArrayLike) -> _F64: ...
 def srnf_reparametrize(
@@ -163,12 +164,13 @@ def h2_geodesic(
     X: ArrayLike,
     Y: ArrayLike,
     F: ArrayLike,
-    frames: int = 9,
-    group: str = "o3",
-    coefficients: Coefficients = "stretch",
-    tolerance: float = 1e-7,
-    max_iterations: int = 5000,
-    reparametrize: bool = True,
+    frames: int = ...,
+    group: str = ...,
+    coefficients: Coefficients = ...,
+    tolerance: float = ...,
+    max_iterations: int = ...,
+    reparametrize: bool = ...,
+    window: int = ...,
 ) -> Tuple[_F64, _Stats]: ...
 def permanova(
     distances: ArrayLike, groups: Sequence[str], permutations: int = ..., seed: int = ...
@@ -190,9 +192,10 @@ def mean(
     max_iter: int = ...,
     metric: str = "kendall",
     faces: Optional[ArrayLike] = None,
-    coefficients: Coefficients = "stretch",
-    frames: int = 9,
-    reparametrize: bool = True,
+    coefficients: Coefficients = ...,
+    frames: int = ...,
+    reparametrize: bool = ...,
+    frechet: bool = ...,
 ) -> Tuple[_F64, _Stats]: ...
 def geodesic(
     X: ArrayLike,
@@ -201,9 +204,9 @@ def geodesic(
     group: str = "o3",
     metric: str = "kendall",
     faces: Optional[ArrayLike] = None,
-    coefficients: Coefficients = "stretch",
-    frames: int = 9,
-    reparametrize: bool = True,
+    coefficients: Coefficients = ...,
+    frames: int = ...,
+    reparametrize: bool = ...,
 ) -> _F64: ...
 def pca(clouds: Sequence[ArrayLike], group: str = "o3") -> _Stats: ...
 def chain(

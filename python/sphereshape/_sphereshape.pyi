@@ -105,32 +105,10 @@ def srnf_distance(a: _F64, b: _F64, f: _I64, group: str = "so3") -> float: ...
 def h2_norm2(q: _F64, h: _F64, f: _I64, coefficients: str = "stretch") -> float: ...
 def path_energy(path: _F64, f: _I64, coefficients: str = "stretch") -> float: ...
 def path_energy_gradient(path: _F64, f: _I64, coefficients: str = "stretch") -> Tuple[float, _F64]: ...
-def h2_geodesic(
-    x: _F64,
-    y: _F64,
-    f: _I64,
-    frames: int = 9,
-    group: str = "o3",
-    coefficients: str = "stretch",
-    tolerance: float = 1e-7,
-    max_iterations: int = 5000,
-    reparametrize: bool = True,
-) -> Tuple[_F64, str]: ...
-def h2_mean(
-    clouds: Sequence[_F64],
-    f: _I64,
-    frames: int = 9,
-    group: str = "o3",
-    coefficients: str = "stretch",
-    reparametrize: bool = True,
-) -> Tuple[_F64, str]: ...
+def h2_geodesic(x: _F64, y: _F64, f: _I64, options: str = "{}") -> Tuple[_F64, str]: ...
+def h2_mean(clouds: Sequence[_F64], f: _I64, options: str = "{}") -> Tuple[_F64, str]: ...
 def metric_distance_matrix(
-    clouds: Sequence[_F64],
-    f: Optional[_I64],
-    metric: str,
-    group: str = "o3",
-    coefficients: str = "stretch",
-    reparametrize: bool = True,
+    clouds: Sequence[_F64], f: Optional[_I64], metric: str, group: str = "o3", options: str = "{}"
 ) -> _F64: ...
 def srnf_reparametrize(
     a: _F64, b: _F64, f: _I64, group: str = "o3", options: Optional[str] = None

@@ -716,88 +716,66 @@ fn path_energy_gradient<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (x, y, f, frames=9, group="o3", coefficients="stretch", tolerance=1e-7, max_iterations=5000, reparametrize=true))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (x, y, f, options="{}"))]
 fn h2_geodesic<'py>(
     py: Python<'py>,
     x: PyReadonlyArray2<'_, f64>,
     y: PyReadonlyArray2<'_, f64>,
     f: PyReadonlyArray2<'_, i64>,
-    frames: usize,
-    group: &str,
-    coefficients: &str,
-    tolerance: f64,
-    max_iterations: usize,
-    reparametrize: bool,
+    options: &str,
 ) -> PyResult<(Bound<'py, PyArray3<f64>>, String)> {
-    let o = sphereshape::elastic::GeodesicOptions {
-        coefficients: self::coefficients(coefficients)?,
-        frames,
-        group: parse(group)?,
-        tolerance,
-        max_iterations,
-        reparametrize,
-        ..Default::default()
-    };
+    let o: sphereshape::elastic::GeodesicOptions = options_or(options, "h2 geodesic options")?;
     let (x, y) = (points(&x.as_array(), "X")?, points(&y.as_array(), "Y")?);
     let t = faces(&f.as_array(), "F")?;
     let (fr, stats) = detached(py, || {
-        let g = sphereshape::elastic::h2_geodesic(&x, &y, &t, &o).map_err(value)?;
-        let stats = to_json(&g)?;
-        Ok((g.frames, stats))
+        let mut st =
+            sphereshape::elastic::h2_geodesic_stats(&x, &y, &t, &o, &sphereshape::progress::Silent)
+                .map_err(value)?;
+        let frames = st
+            .report
+            .h2
+            .as_mut()
+            .map(|g| std::mem::take(&mut g.frames))
+            .unwrap_or_default();
+        Ok((frames, to_json(&st)?))
     })?;
     Ok((clouds_array(py, &fr), stats))
 }
 
 #[pyfunction]
-#[pyo3(signature = (clouds, f, frames=9, group="o3", coefficients="stretch", reparametrize=true))]
+#[pyo3(signature = (clouds, f, options="{}"))]
 fn h2_mean<'py>(
     py: Python<'py>,
     clouds: Vec<PyReadonlyArray2<'_, f64>>,
     f: PyReadonlyArray2<'_, i64>,
-    frames: usize,
-    group: &str,
-    coefficients: &str,
-    reparametrize: bool,
+    options: &str,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
-    let o = sphereshape::elastic::MeanOptions {
-        geodesic: sphereshape::elastic::GeodesicOptions {
-            coefficients: self::coefficients(coefficients)?,
-            frames,
-            group: parse(group)?,
-            reparametrize,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let o: sphereshape::elastic::MeanOptions = options_or(options, "h2 mean options")?;
     let c = cloud_list(clouds)?;
     let t = faces(&f.as_array(), "F")?;
     let (mu, stats) = detached(py, || {
-        let m = sphereshape::elastic::h2_mean(&c, &t, &o).map_err(value)?;
-        let stats = to_json(&m)?;
-        Ok((m.mean, stats))
+        let mut st =
+            sphereshape::elastic::h2_mean_stats(&c, &t, &o, &sphereshape::progress::Silent)
+                .map_err(value)?;
+        let mean = std::mem::take(&mut st.report.mean.mean);
+        Ok((mean, to_json(&st)?))
     })?;
     Ok((points_array(py, &mu), stats))
 }
 
 #[pyfunction]
-#[pyo3(signature = (clouds, f, metric, group="o3", coefficients="stretch", reparametrize=true))]
+#[pyo3(signature = (clouds, f, metric, group="o3", options="{}"))]
 fn metric_distance_matrix<'py>(
     py: Python<'py>,
     clouds: Vec<PyReadonlyArray2<'_, f64>>,
     f: Option<PyReadonlyArray2<'_, i64>>,
     metric: &str,
     group: &str,
-    coefficients: &str,
-    reparametrize: bool,
+    options: &str,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let m: sphereshape::elastic::Metric = parse(metric)?;
     let g = parse(group)?;
-    let o = sphereshape::elastic::GeodesicOptions {
-        coefficients: self::coefficients(coefficients)?,
-        reparametrize,
-        ..Default::default()
-    };
+    let o: sphereshape::elastic::GeodesicOptions = options_or(options, "h2 geodesic options")?;
     let c = cloud_list(clouds)?;
     let t = match &f {
         Some(f) => Some(faces(&f.as_array(), "F")?),
@@ -1367,6 +1345,9 @@ fn default_options() -> PyResult<String> {
         "register_group": sphereshape::register::group::GroupOptions::default(),
         "ablate": sphereshape::pipeline::AblationOptions::default(),
         "mean": sphereshape::kendall::MeanOptions::default(),
+        "h2_geodesic": sphereshape::elastic::GeodesicOptions::default(),
+        "h2_mean": sphereshape::elastic::MeanOptions::default(),
+        "h2_coefficients": sphereshape::elastic::Coefficients::default(),
         "render": sphereshape::render::RenderOptions::default(),
         "study": sphereshape::pipeline::StudyOptions::default(),
         "vertex_tests": sphereshape::stats::VertexTestOptions::default(),

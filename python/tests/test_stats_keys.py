@@ -1,8 +1,11 @@
 """The stats of every command with a Python twin have the command line's keys: both serialize
 one report struct of the library (CheckStats, DecimateReport, ParamStats, RemeshStats,
-AlignStats, RegisterStats, MeanStats, PcaStats, AblationStats, the study's summary), so the key
-sets, nested ones included, are equal. Python adds only the arrays it returns as numpy (remesh's
-``normals``, pca's ``mean`` and ``modes``) and ablate's ``rows``. Small generated shapes: seconds."""
+AlignStats, RegisterStats, MeanStats, PcaStats, AblationStats, GeodesicStats, H2MeanStats, the
+study's summary), so the key sets, nested ones included, are equal. Python adds only the arrays
+it returns as numpy (remesh's ``normals``, pca's ``mean`` and ``modes``, the H² mean's ``mean``)
+and ablate's ``rows``; a file Python does not write is ``None`` there, standing for whatever the
+command line records about it (the geodesic's ``frames`` and ``strip``). Small generated shapes:
+seconds."""
 
 import json
 import pathlib
@@ -21,6 +24,7 @@ PYTHON_ONLY = {
     "remesh": {"normals"},
     "pca": {"mean", "modes"},
     "ablate": {"rows"},
+    "mean --metric h2": {"mean"},
 }
 
 
@@ -39,11 +43,24 @@ def key_paths(x, prefix=""):
     return out
 
 
+def none_paths(x, prefix=""):
+    """The key paths of a JSON-like value whose value is ``None``."""
+    out = set()
+    if isinstance(x, dict):
+        for k, v in x.items():
+            p = f"{prefix}.{k}" if prefix else k
+            out |= {p} if v is None else none_paths(v, p)
+    return out
+
+
 def assert_same_keys(command, cli_stats, py_stats):
     extra = PYTHON_ONLY.get(command, set())
     py = {k: v for k, v in py_stats.items() if k not in extra}
     assert set(py_stats) >= extra, f"{command}: Python lacks {extra - set(py_stats)}"
     a, b = key_paths(cli_stats), key_paths(py)
+    # What the command line records below a key Python has as None (a file it did not write).
+    nones = none_paths(py)
+    a = {k for k in a if not any(k.startswith(n + ".") or k.startswith(n + "[]") for n in nones)}
     assert a == b, f"{command}: only the CLI has {sorted(a - b)}, only Python has {sorted(b - a)}"
 
 
@@ -164,6 +181,55 @@ def test_ablate_keys(inputs, cli):
     assert_same_keys("ablate", c, p)
 
 
+def test_h2_geodesic_keys(inputs, cli):
+    d = inputs["dir"]
+    (VA, F, _), (VB, _, _) = inputs["blob"], inputs["peanut"]
+    small = ["--metric", "h2", "--frames", "3", "--no-reparam"]
+    c = cli_json(cli, d / "h2geo" / "stats.json", "geodesic", d / "blob.obj", d / "peanut.obj", *small, "-o", d / "h2geo")
+    path, p = ss.h2_geodesic(VA, VB, F, frames=3, reparametrize=False)
+    assert_same_keys("geodesic --metric h2", c, p)
+    assert p["a"] is None and p["strip"] is None and c["strip"]["width"] > 0
+    assert path.shape == (3, len(VA), 3) and p["metric"] == "h2"
+    # The same solve: the same numbers (the timings and the memory aside).
+    for k in ("energy", "distance", "linear_energy", "step_energies", "history", "rotation", "coefficients"):
+        assert c[k] == p[k], k
+    # The command line's --options reads the keys of defaults()["h2_geodesic"].
+    o = ss.defaults()["h2_geodesic"]
+    o.update(frames=3, reparametrize=False, coefficients="bend")
+    (d / "geo_options.json").write_text(json.dumps(o))
+    c2 = cli_json(
+        cli, d / "h2geo2" / "stats.json", "geodesic", d / "blob.obj", d / "peanut.obj", "--metric", "h2",
+        "--options", d / "geo_options.json", "-o", d / "h2geo2",
+    )
+    _, p2 = ss.h2_geodesic(VA, VB, F, frames=3, reparametrize=False, coefficients="bend")
+    assert c2["energy"] == p2["energy"] and c2["energy"] != c["energy"]
+    assert c2["coefficients"] == {"a0": 0.01, "a1": 1.0, "b1": 1.0, "c1": 10.0, "d1": 1.0, "a2": 1.0}
+    # Kendall's geodesic: its own row of keys, no H² keys.
+    k = cli_json(cli, d / "kgeo" / "stats.json", "geodesic", d / "blob.obj", d / "peanut.obj", "--frames", "3", "-o", d / "kgeo")
+    assert k["metric"] == "kendall" and k["distance"] == k["rho"] and "energy" not in k
+
+
+def test_h2_mean_keys(inputs, cli):
+    d = inputs["dir"]
+    small = ["--metric", "h2", "--frames", "3", "--no-reparam"]
+    c = cli_json(cli, d / "h2mean.json", "mean", *three(d), *small, "-o", d / "h2mean.obj")
+    m, p = ss.mean(clouds(inputs), metric="h2", faces=inputs["blob"][1], frames=3, reparametrize=False)
+    assert_same_keys("mean --metric h2", c, p)
+    assert p["inputs"] is None and p["metric"] == "h2" and np.array_equal(p["mean"], m)
+    for k in ("step_energies", "distances", "frechet", "iterations", "coefficients"):
+        assert c[k] == p[k], k
+    # --options with the keys of defaults()["h2_mean"].
+    o = ss.defaults()["h2_mean"]
+    o["geodesic"].update(frames=3, reparametrize=False)
+    o["frechet"] = False
+    (d / "mean_options.json").write_text(json.dumps(o))
+    c2 = cli_json(
+        cli, d / "h2mean2.json", "mean", *three(d), "--metric", "h2", "--options", d / "mean_options.json",
+        "-o", d / "h2mean2.obj",
+    )
+    assert c2["frechet"] is None and c2["distances"] is None and c2["step_energies"] == c["step_energies"]
+
+
 def test_study_keys(inputs, cli):
     d = inputs["dir"]
     c = cli_json(cli, d / "st" / "summary.json", "study", *three(d), "--level", "2", "-o", d / "st")
@@ -190,7 +256,7 @@ def documented_keys():
             continue
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
         assert len(cells) == 3, f"docs/cli.md stats keys: a row needs 3 cells: {line}"
-        command = re.match(r"`([a-z]+)`", cells[0]).group(1)
+        command = re.match(r"`([a-z][^`]*)`", cells[0]).group(1)
         keys, depth, i, cell = [], 0, 0, cells[2]
         while i < len(cell):
             ch = cell[i]
@@ -256,10 +322,19 @@ def real_stats(inputs, cli):
     for command, (args, path) in runs.items():
         cli(*args)
         out[command] = json.loads(path.read_text())
-    # The geodesic between two remeshes over K, textured through K.
+    # The geodesic between two remeshes over K, textured through K, under both metrics.
     cli("remesh", p, ps, "--level", "2", "-o", d / "rp.obj")
     cli("geodesic", d / "rb.obj", d / "rp.obj", "--frames", "3", "--texture", "checkerboard", "-o", d / "geo")
     out["geodesic"] = json.loads((d / "geo" / "stats.json").read_text())
+    h2 = ["--metric", "h2", "--frames", "3"]
+    cli("geodesic", d / "rb.obj", d / "rp.obj", *h2, "--texture", "checkerboard", "-o", d / "h2geo")
+    out["geodesic --metric h2"] = json.loads((d / "h2geo" / "stats.json").read_text())
+    cli("mean", *three_meshes, *h2, "--no-reparam", "-o", d / "h2mean.obj", "--png", d / "h2mean.png")
+    out["mean --metric h2"] = json.loads((d / "h2mean.json").read_text())
+    # The elastic distances write the distance row's keys.
+    for metric in ("srnf", "h2"):
+        cli("distance", *three_meshes, "--metric", metric, "--no-reparam", "-o", d / f"{metric}.csv")
+        out[f"distance --metric {metric}"] = json.loads((d / f"{metric}.json").read_text())
     return out
 
 
@@ -270,7 +345,10 @@ def test_cli_doc_lists_a_stats_row_for_every_subcommand():
     if not path.is_file():
         pytest.skip(f"SKIPPED: no sphereshape binary at {path}")
     doc = documented_keys()
-    assert sorted(doc) == sorted(subcommands(path)), "docs/cli.md's stats keys table vs sphereshape --help"
+    # One row per subcommand, and rows for the variants whose keys differ (`geodesic --metric h2`).
+    assert sorted({c.split()[0] for c in doc}) == sorted(subcommands(path)), (
+        "docs/cli.md's stats keys table vs sphereshape --help"
+    )
     for command, keys in doc.items():
         assert len(keys) == len(set(keys)), f"{command}: a key listed twice in docs/cli.md"
 
@@ -280,7 +358,8 @@ def test_cli_doc_stats_keys_are_the_real_ones(real_stats):
     problems = []
     for command, stats in real_stats.items():
         real = list(stats)
-        listed = [k for k in doc[command] if k != "peak_memory_bytes" or sys.platform.startswith("linux")]
+        row = command if command in doc else command.split()[0]
+        listed = [k for k in doc[row] if k != "peak_memory_bytes" or sys.platform.startswith("linux")]
         if real != listed:
             problems.append(
                 f"{command}: only in the file {[k for k in real if k not in listed]}, "

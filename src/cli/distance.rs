@@ -67,9 +67,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     if metric != Metric::Kendall && a.kind != Kind::Riemannian {
         anyhow::bail!("--kind is a Kendall distance; --metric {metric} has one distance");
     }
-    let geo = a.metric.geodesic_options()?;
+    let geo = a
+        .metric
+        .geodesic_options(sphereshape::elastic::GeodesicOptions::default())?;
     let m = match metric {
-        Metric::Kendall => pairwise_distances(&set.clouds, a.shape.group, a.kind)?,
+        Metric::Kendall => pairwise_distances(&set.clouds, a.shape.group(), a.kind)?,
         _ => {
             let faces = set.faces.as_deref().ok_or_else(|| {
                 anyhow::anyhow!("--metric {metric} needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
@@ -78,7 +80,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 &set.clouds,
                 Some(faces),
                 metric,
-                a.shape.group,
+                a.shape.group(),
                 &geo,
                 progress,
             )?
@@ -98,7 +100,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         inputs: &set.names,
         matrix: &m,
         metric,
-        group: a.shape.group,
+        group: a.shape.group(),
         kind: (metric == Metric::Kendall).then_some(a.kind),
         coefficients: (metric == Metric::H2).then_some(geo.coefficients),
         time_s,
@@ -110,7 +112,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         m.len() * (m.len() - 1) / 2,
         time_s,
         metric,
-        a.shape.group,
+        a.shape.group(),
         if metric == Metric::Kendall {
             a.kind.to_string()
         } else {

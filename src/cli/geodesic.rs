@@ -1,16 +1,16 @@
 //! `sphereshape geodesic A B --frames N -o DIR [--metric kendall|h2] [--coefficients C]
-//! [--texture T] [--view AZ,EL] [--size WxH]`: frames along the geodesic, Kendall's Λ(t) or the
-//! H² path of least energy, as meshes, arrays and one PNG strip.
+//! [--options GEODESIC.json] [--texture T] [--view AZ,EL] [--size WxH]`: frames along the
+//! geodesic, Kendall's Λ(t) or the H² path of least energy, as meshes, arrays and one PNG strip.
 
 use super::shapes::{load, require_k, write_picture, write_preshape_mesh, PictureArgs, ShapeArgs};
 use anyhow::{Context, Result};
-use serde::Serialize;
-use sphereshape::elastic::{h2_geodesic_with_progress, GeodesicOptions, H2Geodesic, Metric};
+use sphereshape::elastic::{
+    h2_geodesic_stats, GeodesicOptions, GeodesicReport, GeodesicStats, KendallLength, Metric, Strip,
+};
 use sphereshape::io::write_npy_positions;
 use sphereshape::kendall::geodesic;
 use sphereshape::mesh::Mesh;
-use sphereshape::procrustes::Group;
-use sphereshape::render::{Panel, PanelStats};
+use sphereshape::render::Panel;
 use sphereshape::texture::{textured_mesh, write_textured, Texture, TexturedMesh};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,9 +22,13 @@ pub struct Args {
     a: PathBuf,
     /// Second shape, in correspondence with the first: Λ(1) is its optimally aligned pre-shape.
     b: PathBuf,
-    /// Number of frames, t = k/(N − 1).
-    #[arg(long, default_value_t = 9)]
-    frames: usize,
+    /// Number of frames, t = k/(N − 1) (default: the options' `frames`, 9).
+    #[arg(long)]
+    frames: Option<usize>,
+    /// H² options as a JSON file (the library's GeodesicOptions, the keys of
+    /// `sphereshape.defaults()["h2_geodesic"]`, any subset); the flags override it.
+    #[arg(long, value_name = "JSON")]
+    options: Option<PathBuf>,
     #[command(flatten)]
     shape: ShapeArgs,
     #[command(flatten)]
@@ -51,42 +55,22 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct Strip {
-    path: String,
-    width: u32,
-    height: u32,
-    textured: bool,
-    panels: Vec<PanelStats>,
-    time_s: f64,
-}
-
-#[derive(Serialize)]
-struct Json {
-    a: String,
-    b: String,
-    metric: Metric,
-    group: Group,
-    /// Kendall: the Riemannian distance ρ (null for h2).
-    rho: Option<f64>,
-    /// The geodesic distance under the metric (ρ for Kendall, √E for H²).
-    distance: f64,
-    /// H²: the path energy, its history, stages and per-step energies (null for kendall).
-    h2: Option<H2Geodesic>,
-    frames: Vec<(f64, String)>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    k_level: Option<u32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    texture: Option<String>,
-    strip: Strip,
-    /// Geodesic and frames only (no file I/O, no rendering).
-    time_s: f64,
+/// The H² options: the library's defaults, then the JSON file, then the flags.
+fn options(a: &Args) -> Result<GeodesicOptions> {
+    let mut base: GeodesicOptions =
+        super::shapes::options_file(a.options.as_deref(), "geodesic options")?;
+    if let Some(f) = a.frames {
+        base.frames = f;
+    }
+    if let Some(g) = a.shape.group {
+        base.group = g;
+    }
+    a.metric.geodesic_options(base)
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    if a.frames < 2 {
-        anyhow::bail!("--frames must be at least 2");
-    }
+    let opts = options(&a)?;
+    let n_frames = opts.frames;
     // Before any work, so a bad texture name, an unwritable folder or a non-K input fails at
     // once.
     let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
@@ -98,31 +82,42 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         Some(_) => Some(require_k(&set, "--texture")?),
         None => None,
     };
-    let t = std::time::Instant::now();
-    let (frames, rho, h2) = match a.metric.metric {
+    let (frames, mut stats) = match a.metric.metric {
         Metric::Kendall => {
-            let g = geodesic(&set.clouds[0], &set.clouds[1], a.shape.group)?;
-            (g.frames(a.frames), Some(g.rho), None)
+            let t = std::time::Instant::now();
+            let g = geodesic(&set.clouds[0], &set.clouds[1], opts.group)?;
+            let frames = g.frames(n_frames);
+            let report = GeodesicReport {
+                metric: Metric::Kendall,
+                kendall: Some(KendallLength {
+                    group: opts.group,
+                    rho: g.rho,
+                    distance: g.rho,
+                }),
+                h2: None,
+                time_s: t.elapsed().as_secs_f64(),
+            };
+            (frames, GeodesicStats::new(report))
         }
         Metric::H2 => {
             let faces = set.faces.as_deref().ok_or_else(|| {
                 anyhow::anyhow!("--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
             })?;
-            let o = GeodesicOptions {
-                frames: a.frames,
-                group: a.shape.group,
-                ..a.metric.geodesic_options()?
-            };
-            let g = h2_geodesic_with_progress(&set.clouds[0], &set.clouds[1], faces, &o, progress)?;
-            (g.frames.clone(), None, Some(g))
+            let mut st = h2_geodesic_stats(&set.clouds[0], &set.clouds[1], faces, &opts, progress)?;
+            let frames = st
+                .report
+                .h2
+                .as_mut()
+                .map(|g| std::mem::take(&mut g.frames))
+                .unwrap_or_default();
+            (frames, st)
         }
         Metric::Srnf => anyhow::bail!(
             "--metric srnf has no geodesic here (the SRNF map is not invertible): use --metric kendall or --metric h2"
         ),
     };
-    let time_s = t.elapsed().as_secs_f64();
     // H² frames are at unit area: shown and written at the inputs' mean √area.
-    let h2_scale = match (&h2, &set.faces) {
+    let h2_scale = match (&stats.report.h2, &set.faces) {
         (Some(_), Some(f)) => {
             let s: f64 = set
                 .clouds
@@ -154,7 +149,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let mut listed = Vec::new();
     let mut panels = Vec::with_capacity(frames.len());
     for (i, f) in frames.iter().enumerate() {
-        let tk = i as f64 / (a.frames - 1) as f64;
+        let tk = i as f64 / (n_frames - 1) as f64;
         let p = a.out.join(format!("frame_{i:03}.obj"));
         match (&uv, &texture, &image, &set.faces) {
             (Some((_, uvs, uv_faces)), Some(tex), Some(img), Some(_)) => {
@@ -182,30 +177,29 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let strip_path = a.out.join("strip.png");
     let t = std::time::Instant::now();
     let r = write_picture(&strip_path, &panels, panels.len() as u32, &a.picture)?;
-    let strip = Strip {
+    stats.files.strip = Some(Strip {
         path: strip_path.display().to_string(),
         width: r.image.width,
         height: r.image.height,
         textured: texture.is_some(),
         panels: r.panels,
         time_s: t.elapsed().as_secs_f64(),
-    };
-    let j = Json {
-        a: a.a.display().to_string(),
-        b: a.b.display().to_string(),
-        metric: a.metric.metric,
-        group: a.shape.group,
-        rho,
-        distance: rho.or(h2.as_ref().map(|g| g.distance)).unwrap_or(f64::NAN),
-        h2,
-        frames: listed,
-        k_level: k.as_ref().map(|(l, _)| *l),
-        texture: a.texture.clone(),
-        strip,
-        time_s,
-    };
-    super::write_json(&stats_path, &j)?;
-    let length = match &j.h2 {
+    });
+    stats.files.a = Some(a.a.display().to_string());
+    stats.files.b = Some(a.b.display().to_string());
+    stats.files.frames = Some(listed);
+    stats.files.k_level = k.as_ref().map(|(l, _)| *l);
+    stats.files.texture = a.texture.clone();
+    // The peak memory after the frames and the picture, not only the geodesic's.
+    stats.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
+    super::write_json(&stats_path, &stats)?;
+    let (width, height) = stats
+        .files
+        .strip
+        .as_ref()
+        .map_or((0, 0), |s| (s.width, s.height));
+    let report = &stats.report;
+    let length = match &report.h2 {
         Some(g) => format!(
             "H² geodesic of length {:.6} (energy {:.6e}, {} iterations, {})",
             g.distance,
@@ -217,20 +211,23 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 "not converged"
             }
         ),
-        None => format!("geodesic of length ρ = {:.6}", j.distance),
+        None => format!(
+            "geodesic of length ρ = {:.6}",
+            report.kendall.map_or(f64::NAN, |k| k.distance)
+        ),
     };
     println!(
         "{length} ({}), {} frames in {:.4} s{} -> {} (strip {}x{})",
-        a.shape.group,
-        a.frames,
-        time_s,
+        opts.group,
+        n_frames,
+        report.time_s,
         a.texture
             .as_deref()
             .map(|t| format!(", textured with {t} through K"))
             .unwrap_or_default(),
         a.out.display(),
-        j.strip.width,
-        j.strip.height
+        width,
+        height
     );
     Ok(ExitCode::SUCCESS)
 }

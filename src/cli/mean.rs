@@ -1,4 +1,5 @@
-//! `sphereshape mean INPUTS... -o MEAN.obj [--npy MEAN.npy] [--json M.json] [--method karcher|procrustes]`.
+//! `sphereshape mean INPUTS... -o MEAN.obj [--npy MEAN.npy] [--json M.json] [--method karcher|procrustes]
+//! [--metric kendall|h2] [--options MEAN.json]`.
 
 use super::shapes::{load, write_preshape_mesh, PictureArgs, ShapeArgs};
 use anyhow::{bail, Context, Result};
@@ -30,16 +31,23 @@ pub struct Args {
     /// Procrustes / GPA mean, minimizes Σ sin²ρ).
     #[arg(long, value_parser = super::named::<MeanMethod>(), default_value_t = MeanMethod::Karcher)]
     method: MeanMethod,
-    /// Stop when the tangent-mean norm is at most this (radians, not scaled by dimension).
-    #[arg(long, default_value_t = MeanOptions::default().tol)]
-    tol: f64,
+    /// Stop when the tangent-mean norm is at most this (radians, not scaled by dimension;
+    /// default: the options' `tol`).
+    #[arg(long)]
+    tol: Option<f64>,
+    /// Options as a JSON file, any subset of their fields: Kendall's mean options (the keys of
+    /// `sphereshape.defaults()["mean"]`), or with `--metric h2` the H² mean's (the keys of
+    /// `sphereshape.defaults()["h2_mean"]`: `geodesic`, `frechet`); the flags override it.
+    #[arg(long, value_name = "JSON")]
+    options: Option<PathBuf>,
     #[command(flatten)]
     shape: ShapeArgs,
     #[command(flatten)]
     metric: super::shapes::MetricArgs,
-    /// H² (`--metric h2`): shapes on each geodesic of the inductive mean.
-    #[arg(long, default_value_t = 9)]
-    frames: usize,
+    /// H² (`--metric h2`): shapes on each geodesic of the inductive mean (default: the options'
+    /// `geodesic.frames`, 9).
+    #[arg(long)]
+    frames: Option<usize>,
     /// Also write a PNG: the inputs (each optimally aligned onto the mean, in input order), then
     /// the mean in a warmer colour, one row, one scale, one view (`--view`, `--up`, `--size`).
     #[arg(long)]
@@ -65,11 +73,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     if set.faces.is_none() && a.png.is_some() {
         bail!("--png: the inputs have no faces (all .npy); give --template MESH");
     }
-    let opts = MeanOptions {
-        tol: a.tol,
-        ..Default::default()
-    };
-    let mut j = mean_stats(&set.clouds, a.shape.group, a.method, &opts)?;
+    let mut opts: MeanOptions = super::shapes::options_file(a.options.as_deref(), "mean options")?;
+    if let Some(t) = a.tol {
+        opts.tol = t;
+    }
+    let mut j = mean_stats(&set.clouds, a.shape.group(), a.method, &opts)?;
     let (r, time_s) = (&j.result, j.time_s);
     if a.out
         .extension()
@@ -109,29 +117,28 @@ fn h2_mean(
     stats_path: &std::path::Path,
     progress: &super::CliProgress,
 ) -> Result<ExitCode> {
-    use sphereshape::elastic::{geodesic::area, h2_mean_with_progress, GeodesicOptions};
+    use sphereshape::elastic::{geodesic::area, h2_mean_stats, MeanOptions};
     let faces = set.faces.as_deref().ok_or_else(|| {
         anyhow::anyhow!(
             "--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds"
         )
     })?;
-    let o = sphereshape::elastic::MeanOptions {
-        geodesic: GeodesicOptions {
-            frames: a.frames,
-            group: a.shape.group,
-            ..a.metric.geodesic_options()?
-        },
-        ..Default::default()
-    };
-    let t = std::time::Instant::now();
-    let m = h2_mean_with_progress(&set.clouds, faces, &o, progress)?;
-    let time_s = t.elapsed().as_secs_f64();
+    let mut o: MeanOptions = super::shapes::options_file(a.options.as_deref(), "H² mean options")?;
+    if let Some(f) = a.frames {
+        o.geodesic.frames = f;
+    }
+    if let Some(g) = a.shape.group {
+        o.geodesic.group = g;
+    }
+    o.geodesic = a.metric.geodesic_options(o.geodesic)?;
+    let mut stats = h2_mean_stats(&set.clouds, faces, &o, progress)?;
     let scale = set
         .clouds
         .iter()
         .map(|c| area(c, faces).sqrt())
         .sum::<f64>()
         / set.clouds.len() as f64;
+    let m = &stats.report.mean;
     let mesh = sphereshape::mesh::Mesh::new(
         m.mean.iter().map(|p| p.map(|x| x * scale)).collect(),
         faces.to_vec(),
@@ -151,25 +158,11 @@ fn h2_mean(
         let panels: Vec<Panel> = vec![Panel::new(mesh.clone())];
         super::shapes::write_picture(p, &panels, 1, &a.picture)?;
     }
-    #[derive(serde::Serialize)]
-    struct Json<'a> {
-        metric: sphereshape::elastic::Metric,
-        inputs: &'a [String],
-        coefficients: sphereshape::elastic::Coefficients,
-        #[serde(flatten)]
-        mean: &'a sphereshape::elastic::H2Mean,
-        time_s: f64,
-    }
-    super::write_json(
-        stats_path,
-        &Json {
-            metric: sphereshape::elastic::Metric::H2,
-            inputs: &set.names,
-            coefficients: o.geodesic.coefficients,
-            mean: &m,
-            time_s,
-        },
-    )?;
+    stats.files.inputs = Some(set.names.clone());
+    stats.files.png = a.png.as_ref().map(|p| p.display().to_string());
+    stats.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
+    super::write_json(stats_path, &stats)?;
+    let (m, time_s) = (&stats.report.mean, stats.report.time_s);
     println!(
         "H² inductive mean of {} shapes: Fréchet function {}, {} iterations{}, {:.2} s -> {}",
         set.clouds.len(),

@@ -54,7 +54,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path = super::dir_stats_path(&a.out, a.json.clone());
     super::check_out(&stats_path, "json")?;
     let set = load(&a.inputs, &a.shape, progress)?;
-    let run = karcher_pca(&set.clouds, a.shape.group)?;
+    let run = karcher_pca(&set.clouds, a.shape.group())?;
     let (mean, pca, time_s) = (&run.mean, &run.pca, run.time_s);
     write_preshape_mesh(&a.out.join("mean.obj"), &mean.mean, &set)?;
     let k = a.modes.min(pca.modes.len());

@@ -18,9 +18,10 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args)]
 pub struct ShapeArgs {
     /// Orthogonal group quotiented out: o3 (rotations and reflections, as Mio, Bowers et al.)
-    /// or so3 (rotations only).
-    #[arg(long, value_parser = super::named::<Group>(), default_value_t = Group::O3)]
-    pub group: Group,
+    /// or so3 (rotations only). Default o3 (with `--options`: the file's `group`, o3 when it
+    /// has none).
+    #[arg(long, value_parser = super::named::<Group>())]
+    pub group: Option<Group>,
     /// Mesh giving the faces when every input is an `.npy` cloud.
     #[arg(long)]
     pub template: Option<PathBuf>,
@@ -41,6 +42,13 @@ pub struct ShapeArgs {
     pub register: bool,
 }
 
+impl ShapeArgs {
+    /// The group: `--group`, or the library's default (o3).
+    pub fn group(&self) -> Group {
+        self.group.unwrap_or_default()
+    }
+}
+
 /// The shape metric and the H² options shared by `geodesic`, `distance`, `mean` and `study`.
 #[derive(clap::Args, Clone)]
 pub struct MetricArgs {
@@ -49,17 +57,18 @@ pub struct MetricArgs {
     /// the shapes' faces). See docs/elastic.md.
     #[arg(long, value_parser = super::named::<sphereshape::elastic::Metric>(), default_value_t = sphereshape::elastic::Metric::Kendall)]
     pub metric: sphereshape::elastic::Metric,
-    /// H² coefficients: a preset (stretch, bend, first-order, h1) or six numbers
-    /// a0,a1,b1,c1,d1,a2.
-    #[arg(long, default_value = "stretch")]
-    pub coefficients: String,
+    /// H² coefficients: a preset (stretch, second-order, bend, first-order, h1) or six numbers
+    /// a0,a1,b1,c1,d1,a2 (default: the options' `coefficients`, the stretch preset).
+    #[arg(long)]
+    pub coefficients: Option<String>,
     /// H²: a stage of path straightening stops when the energy fell by less than this,
-    /// relative, over 10 iterations.
-    #[arg(long, default_value_t = 1e-7)]
-    pub tolerance: f64,
-    /// H²: iterations per stage at most.
-    #[arg(long, default_value_t = 5000)]
-    pub max_iterations: usize,
+    /// relative, over the options' `window` iterations (default: the options' `tolerance`,
+    /// 1e-7).
+    #[arg(long)]
+    pub tolerance: Option<f64>,
+    /// H²: iterations per stage at most (default: the options' `max_iterations`, 5000).
+    #[arg(long)]
+    pub max_iterations: Option<usize>,
     /// srnf and h2 on shapes over the icosphere K: compare the shapes as parametrized, without
     /// the default search over reparametrizations of the second shape of every pair (B's
     /// sphere map composed with a flip-free warp minimizing the SRNF distance; docs/elastic.md).
@@ -68,18 +77,39 @@ pub struct MetricArgs {
 }
 
 impl MetricArgs {
-    /// The H² geodesic options these flags give (frames and group at their defaults).
-    pub fn geodesic_options(&self) -> Result<sphereshape::elastic::GeodesicOptions> {
-        let o = sphereshape::elastic::GeodesicOptions {
-            coefficients: sphereshape::elastic::Coefficients::parse(&self.coefficients)?,
-            tolerance: self.tolerance,
-            max_iterations: self.max_iterations,
-            reparametrize: !self.no_reparam,
-            ..Default::default()
-        };
-        o.check()?;
+    /// The H² geodesic options: `base` (the library's defaults, or an options file) with these
+    /// flags over it, checked.
+    pub fn geodesic_options(
+        &self,
+        base: sphereshape::elastic::GeodesicOptions,
+    ) -> Result<sphereshape::elastic::GeodesicOptions> {
+        let mut o = base;
+        if let Some(c) = &self.coefficients {
+            o.coefficients = sphereshape::elastic::Coefficients::parse(c)?;
+        }
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
+        }
+        if let Some(m) = self.max_iterations {
+            o.max_iterations = m;
+        }
+        o.reparametrize &= !self.no_reparam;
+        o.validate()?;
         Ok(o)
     }
+}
+
+/// Options of type `T` from a JSON file (any subset of its fields, the others at the library's
+/// defaults; an unknown name is an error), or the defaults without a file.
+pub fn options_file<T: serde::de::DeserializeOwned + Default>(
+    path: Option<&std::path::Path>,
+    what: &str,
+) -> Result<T> {
+    let Some(p) = path else {
+        return Ok(T::default());
+    };
+    let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not valid {what}", p.display()))
 }
 
 /// Loads the inputs as shapes in correspondence: files (meshes of one connectivity, `.npy`

@@ -7,9 +7,14 @@
 //! in the split form of docs/elastic.md: `a0` the L² term, `a1` shearing (trace-free symmetric
 //! part of `dh`), `b1` stretching (its trace), `c1` the normal part (turning the surface),
 //! `d1` the antisymmetric part (rotation within the tangent plane), `a2` the Laplacian term.
+//!
+//! In JSON (options files, Python's keywords) the coefficients are any of: a preset's name
+//! (`"bend"`), the text `"a0,a1,b1,c1,d1,a2"`, six numbers `[a0, a1, b1, c1, d1, a2]`, or an
+//! object of any subset of the six names, the others taking the default (`stretch`) preset's
+//! values; they are written as the object.
 
 use crate::options::OptionError;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 crate::named_enum! {
     /// A named choice of the six H² coefficients `(a0, a1, b1, c1, d1, a2)`.
@@ -32,7 +37,8 @@ crate::named_enum! {
 }
 
 /// The coefficients `(a0, a1, b1, c1, d1, a2)` of the H² metric, each finite and ≥ 0, with
-/// `a0 > 0` (without it the interior shapes of a path could translate at no cost).
+/// `a0 > 0` (without it the interior shapes of a path could translate at no cost). Default: the
+/// `stretch` preset ([`Preset::default`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Coefficients {
     /// L² term.
@@ -70,7 +76,7 @@ impl Preset {
 }
 
 impl Coefficients {
-    /// From `[a0, a1, b1, c1, d1, a2]` (not checked; see [`Coefficients::check`]).
+    /// From `[a0, a1, b1, c1, d1, a2]` (not checked; see [`Coefficients::validate`]).
     pub fn from_array(c: [f64; 6]) -> Self {
         Coefficients {
             a0: c[0],
@@ -87,8 +93,13 @@ impl Coefficients {
         [self.a0, self.a1, self.b1, self.c1, self.d1, self.a2]
     }
 
-    /// Every coefficient finite and ≥ 0, and `a0 > 0`.
-    pub fn check(&self) -> Result<(), OptionError> {
+    /// Checks every coefficient finite and ≥ 0, and `a0 > 0`.
+    pub fn validate(&self) -> Result<(), super::ElasticError> {
+        Ok(self.check()?)
+    }
+
+    /// [`Coefficients::validate`] as the option's own error.
+    fn check(&self) -> Result<(), OptionError> {
         let c = self.to_array();
         if c.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || self.a0 <= 0.0 {
             return Err(OptionError::new(
@@ -141,6 +152,89 @@ impl Coefficients {
     }
 }
 
+/// The object form of [`Coefficients`] in JSON: any subset of the six names, the others from the
+/// default preset.
+#[derive(Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct Fields {
+    a0: f64,
+    a1: f64,
+    b1: f64,
+    c1: f64,
+    d1: f64,
+    a2: f64,
+}
+
+impl Default for Fields {
+    fn default() -> Self {
+        let Coefficients {
+            a0,
+            a1,
+            b1,
+            c1,
+            d1,
+            a2,
+        } = Coefficients::default();
+        Fields {
+            a0,
+            a1,
+            b1,
+            c1,
+            d1,
+            a2,
+        }
+    }
+}
+
+/// Reads a preset's name or `"a0,a1,b1,c1,d1,a2"` ([`Coefficients::parse`]), six numbers, or an
+/// object of the six names (see the module documentation); each form is then checked as
+/// [`Coefficients::validate`] does.
+impl<'de> Deserialize<'de> for Coefficients {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Coefficients;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(
+                    "a preset name, \"a0,a1,b1,c1,d1,a2\", six numbers or an object of a0, a1, b1, c1, d1, a2",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Coefficients, E> {
+                Coefficients::parse(s).map_err(E::custom)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Coefficients, A::Error> {
+                use serde::de::Error;
+                let mut c = [0.0; 6];
+                for (i, x) in c.iter_mut().enumerate() {
+                    *x = seq
+                        .next_element()?
+                        .ok_or_else(|| A::Error::invalid_length(i, &"six numbers"))?;
+                }
+                if seq.next_element::<f64>()?.is_some() {
+                    return Err(A::Error::invalid_length(7, &"six numbers"));
+                }
+                let c = Coefficients::from_array(c);
+                c.check().map_err(A::Error::custom)?;
+                Ok(c)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Coefficients, A::Error> {
+                use serde::de::Error;
+                let f = Fields::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                let c = Coefficients::from_array([f.a0, f.a1, f.b1, f.c1, f.d1, f.a2]);
+                c.check().map_err(A::Error::custom)?;
+                Ok(c)
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
 impl std::fmt::Display for Coefficients {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let c = self.to_array();
@@ -157,7 +251,7 @@ mod tests {
         for p in Preset::ALL {
             let c = Coefficients::parse(&p.to_string()).unwrap();
             assert_eq!(c, p.coefficients());
-            assert!(c.check().is_ok());
+            assert!(c.validate().is_ok());
             assert_eq!(Coefficients::parse(&c.to_string()).unwrap(), c);
             assert_eq!(c.preset(), Some(*p));
         }

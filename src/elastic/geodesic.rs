@@ -27,14 +27,17 @@ use crate::optim::lbfgs::{armijo, Memory};
 use crate::optim::vector::field_dot;
 use crate::procrustes::{orthogonal_fit, Group};
 use crate::progress::{Progress, Silent};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 type V3 = [f64; 3];
 
-/// Options of [`h2_geodesic`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// Options of [`h2_geodesic`] (every field has a default; a JSON object may give any subset, an
+/// unknown name is an error).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct GeodesicOptions {
-    /// The metric's coefficients (default: the `stretch` preset).
+    /// The metric's coefficients (default: the `stretch` preset; in JSON also a preset's name
+    /// or six numbers, see [`Coefficients`]).
     pub coefficients: Coefficients,
     /// Shapes on the path, endpoints included (default 9, at least 2).
     pub frames: usize,
@@ -69,9 +72,9 @@ impl Default for GeodesicOptions {
 }
 
 impl GeodesicOptions {
-    /// Checks every option.
-    pub fn check(&self) -> Result<(), ElasticError> {
-        self.coefficients.check()?;
+    /// Checks every option's range.
+    pub fn validate(&self) -> Result<(), ElasticError> {
+        self.coefficients.validate()?;
         crate::options::require(self.frames >= 2, "frames", self.frames, "at least 2")?;
         crate::options::require(
             self.tolerance > 0.0 && self.tolerance.is_finite(),
@@ -241,7 +244,7 @@ pub fn h2_geodesic_with_progress(
     options: &GeodesicOptions,
     progress: &dyn Progress,
 ) -> Result<H2Geodesic, ElasticError> {
-    options.check()?;
+    options.validate()?;
     if options.reparametrize && super::multilevel::k_level_of(a.len(), faces).is_some() {
         check_shape(a, faces, 0)?;
         let ro = super::reparam::ReparamOptions {

@@ -17,12 +17,14 @@
 use super::geodesic::{h2_geodesic_with_progress, GeodesicOptions};
 use super::ElasticError;
 use crate::progress::{Progress, Silent};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 type V3 = [f64; 3];
 
-/// Options of [`h2_mean`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// Options of [`h2_mean`] (every field has a default; a JSON object may give any subset, the
+/// nested `geodesic` too, an unknown name is an error).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct MeanOptions {
     /// The geodesics' options (their `frames` is the `T` above, default 9).
     pub geodesic: GeodesicOptions,
@@ -37,6 +39,13 @@ impl Default for MeanOptions {
             geodesic: GeodesicOptions::default(),
             frechet: true,
         }
+    }
+}
+
+impl MeanOptions {
+    /// Checks every option's range (the geodesics').
+    pub fn validate(&self) -> Result<(), ElasticError> {
+        self.geodesic.validate()
     }
 }
 
@@ -74,7 +83,7 @@ pub fn h2_mean_with_progress<S: AsRef<[V3]> + Sync>(
     options: &MeanOptions,
     progress: &dyn Progress,
 ) -> Result<H2Mean, ElasticError> {
-    options.geodesic.check()?;
+    options.validate()?;
     let first = shapes.first().ok_or(ElasticError::NoShapes)?.as_ref();
     for (i, s) in shapes.iter().enumerate() {
         super::check_shape(s.as_ref(), faces, i)?;

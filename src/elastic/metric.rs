@@ -85,7 +85,7 @@ pub fn distance_matrix_with_progress<S: AsRef<[V3]> + Sync>(
                 return Err(ElasticError::NoShapes);
             }
             let o = GeodesicOptions { group, ..*geodesic };
-            o.check()?;
+            o.validate()?;
             let pairs: Vec<(usize, usize)> = (0..k)
                 .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
                 .collect();

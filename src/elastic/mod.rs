@@ -20,6 +20,12 @@
 //!   composed with a flip-free warp of the sphere found coarse to fine.
 //! * [`metric`](mod@metric): the choice of metric (`kendall`, `srnf`, `h2`) that the distance,
 //!   geodesic, mean and study front ends take, and the distance matrix under each.
+//! * [`report`](mod@report): the geodesic's and the mean's records as the command line and
+//!   Python emit them ([`h2_geodesic_stats`], [`h2_mean_stats`]).
+//!
+//! The options ([`GeodesicOptions`], [`MeanOptions`], [`Coefficients`]) deserialize from JSON
+//! objects of any subset of their fields (the others at their defaults, unknown names an error)
+//! and are checked by their `validate`.
 //!
 //! Bad input (sizes that differ, a face index out of range, NaN coordinates, a face of zero
 //! area) is an [`ElasticError`] naming the shape and the face or vertex; nothing panics.
@@ -32,6 +38,7 @@ pub mod metric;
 pub mod multilevel;
 pub mod precondition;
 pub mod reparam;
+pub mod report;
 pub mod srnf;
 
 pub use coefficients::{Coefficients, Preset};
@@ -44,6 +51,10 @@ pub use metric::{distance_matrix, distance_matrix_with_progress, Metric};
 pub use reparam::{
     srnf_reparametrize, srnf_reparametrize_surface, srnf_step_objective, ReparamOptions,
     ReparamStep, Reparametrization,
+};
+pub use report::{
+    h2_geodesic_stats, h2_mean_stats, GeodesicFiles, GeodesicReport, GeodesicStats, H2MeanReport,
+    H2MeanStats, KendallLength, MeanFiles, Strip,
 };
 pub use srnf::{srnf_distance, srnf_distance_matrix, srnf_field, SrnfDistance};
 

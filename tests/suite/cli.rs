@@ -367,6 +367,126 @@ pub(crate) fn documented_stats_keys(command: &str) -> Vec<String> {
     keys
 }
 
+/// The sorted top-level keys of a stats file (serde_json's map is sorted).
+fn top_keys(path: &Path) -> Vec<String> {
+    read_json(path)
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect()
+}
+
+#[test]
+fn elastic_stats_keys_are_the_documented_ones() {
+    // docs/cli.md's rows `geodesic`, `geodesic --metric h2`, `mean --metric h2` and `distance`
+    // (also under --metric srnf and h2) against the files written, as key sets; the order is
+    // python/tests/test_stats_keys.py's. Two level-2 shapes of one connectivity, 3 frames.
+    let d = tmpdir("elastic-keys");
+    let a = blob(&d);
+    let b = d.join("peanut.obj");
+    sphereshape::io::write_mesh(&b, &sphereshape::shapes::peanut(2)).unwrap();
+    // `absent`: the keys the row lists "with" a flag these runs do not give.
+    let check = |row: &str, file: &Path, absent: &[&str]| {
+        let mut listed = documented_stats_keys(row);
+        listed.retain(|k| !absent.contains(&k.as_str()));
+        if !cfg!(target_os = "linux") {
+            listed.retain(|k| k != "peak_memory_bytes");
+        }
+        listed.sort();
+        assert_eq!(
+            top_keys(file),
+            listed,
+            "{} vs docs/cli.md's {row}",
+            file.display()
+        );
+    };
+    let small = args!["--frames", "3", "--no-reparam"];
+    run_ok(args![
+        "geodesic",
+        &a,
+        &b,
+        "--frames",
+        "3",
+        "-o",
+        d.join("k")
+    ]);
+    let no_texture = ["k_level", "texture"];
+    check("geodesic", &d.join("k/stats.json"), &no_texture);
+    run_ok(
+        [
+            args!["geodesic", &a, &b, "--metric", "h2", "-o", d.join("h")],
+            small.clone(),
+        ]
+        .concat(),
+    );
+    check("geodesic --metric h2", &d.join("h/stats.json"), &no_texture);
+    let h = read_json(&d.join("h/stats.json"));
+    assert_eq!(h["metric"], "h2");
+    let (dist, energy) = (
+        h["distance"].as_f64().unwrap(),
+        h["energy"].as_f64().unwrap(),
+    );
+    assert_eq!(dist, energy.sqrt());
+    run_ok(
+        [
+            args!["mean", &a, &b, "--metric", "h2", "-o", d.join("m.obj")],
+            small.clone(),
+        ]
+        .concat(),
+    );
+    check("mean --metric h2", &d.join("m.json"), &["png"]);
+    for metric in ["srnf", "h2"] {
+        let csv = d.join(format!("{metric}.csv"));
+        run_ok(args![
+            "distance",
+            &a,
+            &b,
+            "--metric",
+            metric,
+            "--no-reparam",
+            "-o",
+            &csv
+        ]);
+        check("distance", &csv.with_extension("json"), &[]);
+    }
+    // An options file: the library's names, an unknown one refused with exit 2 naming it.
+    let opts = d.join("o.json");
+    std::fs::write(
+        &opts,
+        r#"{"frames": 3, "reparametrize": false, "coefficients": "bend"}"#,
+    )
+    .unwrap();
+    run_ok(args![
+        "geodesic",
+        &a,
+        &b,
+        "--metric",
+        "h2",
+        "--options",
+        &opts,
+        "-o",
+        d.join("o")
+    ]);
+    let o = read_json(&d.join("o/stats.json"));
+    assert_eq!(o["coefficients"]["c1"], 10.0);
+    assert_eq!(o["frames"].as_array().unwrap().len(), 3);
+    std::fs::write(&opts, r#"{"frame": 3}"#).unwrap();
+    let out = run(args![
+        "geodesic",
+        &a,
+        &b,
+        "--metric",
+        "h2",
+        "--options",
+        &opts,
+        "-o",
+        d.join("x")
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    crate::common::assert_mentions(&String::from_utf8_lossy(&out.stderr), &["frame", "o.json"]);
+}
+
 #[test]
 fn demo_runs_and_writes_the_teaching_picture() {
     let d = tmpdir("demo");
@@ -616,7 +736,8 @@ fn shape_space_subcommands_on_a_pose_family() {
     let g = read_json(&d.join("geo/stats.json"));
     assert!((g["rho"].as_f64().unwrap() - m[0][1]).abs() < 1e-12);
     assert_eq!(g["metric"], "kendall");
-    assert!(g["h2"].is_null());
+    assert_eq!(g["distance"], g["rho"]);
+    assert!(g.get("energy").is_none());
 
     // The H² geodesic both ways: converged, below the straight line's energy, no face
     // collapsing, and the path from B to A is the path from A to B reversed (after the
@@ -641,8 +762,8 @@ fn shape_space_subcommands_on_a_pose_family() {
     let ba = h2(&inputs[5], &inputs[0], "h2ba");
     for j in [&ab, &ba] {
         assert_eq!(j["metric"], "h2");
-        assert!(j["rho"].is_null());
-        let h = &j["h2"];
+        assert!(j.get("rho").is_none());
+        let h = j;
         assert_eq!(h["converged"], true);
         assert!(h["energy"].as_f64().unwrap() < h["linear_energy"].as_f64().unwrap());
         assert!(h["min_face_area"].as_f64().unwrap() > 0.01);
@@ -652,8 +773,8 @@ fn shape_space_subcommands_on_a_pose_family() {
         );
     }
     let (eab, eba) = (
-        ab["h2"]["energy"].as_f64().unwrap(),
-        ba["h2"]["energy"].as_f64().unwrap(),
+        ab["energy"].as_f64().unwrap(),
+        ba["energy"].as_f64().unwrap(),
     );
     assert!((eab - eba).abs() < 1e-6 * eab, "{eab} vs {eba}");
     let mid_ab = sphereshape::io::read_npy_points(&d.join("h2ab/frame_002.npy")).unwrap();
