@@ -40,6 +40,16 @@ pub struct PairFiles {
     pub b: Option<String>,
 }
 
+/// The files of an operation on a family of shapes (the means).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct MeanFiles {
+    /// The inputs' names.
+    pub inputs: Option<Vec<String>>,
+    /// The picture's file, when one was drawn.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub png: Option<String>,
+}
+
 /// Peak resident memory of this process so far, bytes: the kernel's high-water mark of the
 /// process's own address space (`VmHWM` of `/proc/self/status`, Linux). `getrusage`'s
 /// `ru_maxrss` is not used because Linux carries the parent's peak across `fork` + `exec`, so a

@@ -564,7 +564,7 @@ fn mean<'py>(
     let c = cloud_list(clouds)?;
     let (mu, stats) = detached(py, || {
         let st = sphereshape::kendall::mean_stats(&c, g, m, &opts).map_err(value)?;
-        Ok((st.result.mean.clone(), to_json(&st)?))
+        Ok((st.report.result.mean.clone(), to_json(&st)?))
     })?;
     Ok((points_array(py, &mu), stats))
 }

@@ -78,7 +78,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         opts.tol = t;
     }
     let mut j = mean_stats(&set.clouds, a.shape.group(), a.method, &opts)?;
-    let (r, time_s) = (&j.result, j.time_s);
+    let (r, time_s) = (&j.report.result, j.report.time_s);
     if a.out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
@@ -94,8 +94,9 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         mean_picture(p, &set, r, &a.picture).with_context(|| format!("writing {}", p.display()))?;
     }
     let (iterations, gradient_norm, max_distance) = (r.iterations, r.gradient_norm, r.max_distance);
-    j.inputs = Some(set.names.clone());
-    j.png = a.png.as_ref().map(|p| p.display().to_string());
+    j.files.inputs = Some(set.names.clone());
+    j.files.png = a.png.as_ref().map(|p| p.display().to_string());
+    j.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
     super::write_json(&stats_path, &j)?;
     println!(
         "{} mean of {} shapes: {} iterations, tangent-mean norm {:.3e}, max ρ to the mean {:.4}, {:.4} s -> {}",

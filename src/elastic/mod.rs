@@ -54,7 +54,7 @@ pub use reparam::{
 };
 pub use report::{
     h2_geodesic_stats, h2_mean_stats, GeodesicFiles, GeodesicReport, GeodesicStats, H2MeanReport,
-    H2MeanStats, KendallLength, MeanFiles, Strip,
+    H2MeanStats, KendallLength, Strip,
 };
 pub use srnf::{srnf_distance, srnf_distance_matrix, srnf_field, SrnfDistance};
 

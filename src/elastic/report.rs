@@ -10,7 +10,7 @@ use super::{Coefficients, ElasticError};
 use crate::procrustes::Group;
 use crate::progress::Progress;
 use crate::render::PanelStats;
-use crate::report::Stats;
+use crate::report::{MeanFiles, Stats};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -100,16 +100,6 @@ pub fn h2_geodesic_stats(
         h2: Some(g),
         time_s: t.elapsed().as_secs_f64(),
     }))
-}
-
-/// The files of a mean (`None` for shapes given as arrays, from Python).
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct MeanFiles {
-    /// The inputs' names.
-    pub inputs: Option<Vec<String>>,
-    /// The picture's file, when one was drawn.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub png: Option<String>,
 }
 
 /// The inductive H² mean with its coefficients.

@@ -58,7 +58,7 @@ pub use mds::{classical_mds, Mds};
 pub use mean::{karcher_mean, procrustes_mean, MeanMethod, MeanOptions, MeanResult, MeanStatus};
 pub use pca::{tangent_pca, TangentPca};
 pub use preshape::{check_preshape, normalization, preshape, Normalization, PRESHAPE_TOL};
-pub use report::{karcher_pca, mean_stats, KarcherPca, MeanStats, PcaStats};
+pub use report::{karcher_pca, mean_stats, KarcherPca, MeanReport, MeanStats, PcaStats};
 
 use thiserror::Error;
 

@@ -6,23 +6,23 @@ use super::align::Group;
 use super::mean::{karcher_mean, procrustes_mean, MeanMethod, MeanOptions, MeanResult};
 use super::pca::{tangent_pca, TangentPca};
 use super::KendallError;
+use crate::report::{MeanFiles, Stats};
 use serde::Serialize;
 use std::time::Instant;
 
-/// The statistics of a mean shape: the result with the inputs' names and the picture.
+/// A mean shape with its convergence record, timed.
 #[derive(Debug, Clone, Serialize)]
-pub struct MeanStats {
-    /// The inputs' names (`None` for clouds given as arrays, from Python).
-    pub inputs: Option<Vec<String>>,
+pub struct MeanReport {
     /// The mean with its convergence record (the mean pre-shape included).
     #[serde(flatten)]
     pub result: MeanResult,
-    /// The picture's file, when one was drawn.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub png: Option<String>,
     /// Seconds to compute the mean.
     pub time_s: f64,
 }
+
+/// The statistics of a mean shape ([`Stats`] of a [`MeanReport`]; the files are the inputs'
+/// names and the picture, `None` for clouds given as arrays, from Python).
+pub type MeanStats = Stats<MeanFiles, MeanReport>;
 
 /// The `method` mean of `shapes` in `group` ([`karcher_mean`] or [`procrustes_mean`]), timed
 /// (the inputs' names are `None`; the command line names them).
@@ -37,12 +37,10 @@ pub fn mean_stats<S: AsRef<[[f64; 3]]> + Sync>(
         MeanMethod::Karcher => karcher_mean(shapes, group, opts)?,
         MeanMethod::FullProcrustes => procrustes_mean(shapes, group, opts)?,
     };
-    Ok(MeanStats {
-        inputs: None,
+    Ok(Stats::new(MeanReport {
         result,
-        png: None,
         time_s: t.elapsed().as_secs_f64(),
-    })
+    }))
 }
 
 /// Tangent PCA at the Karcher mean: the mean, the decomposition and the seconds of both.
