@@ -468,7 +468,7 @@ def distance_matrix(
     For shapes over the icosphere K, ``reparametrize`` (default) compares every pair modulo
     reparametrization (:func:`srnf_reparametrize` of the second onto the first). Other
     ``geodesic`` keywords: the H² options of :func:`h2_geodesic` (``tolerance``,
-    ``max_iterations``, ...; ``frames`` and ``group`` are the matrix's own)."""
+    ``max_iterations``, ``frames``, ...; ``group`` is the matrix's own, for every metric)."""
     if metric == "kendall":
         return _rs.distance_matrix(_clouds(clouds), group, kind)
     if kind != "riemannian":

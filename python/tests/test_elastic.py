@@ -60,6 +60,25 @@ def test_h2_mean_and_coefficients_as_numbers():
     assert by_name == by_numbers
 
 
+def test_h2_options_take_the_library_forms_and_defaults():
+    """The keywords go through the library's GeodesicOptions: the coefficients as a preset's
+    name, six numbers or a dict of some of the six names (the others from the default
+    ``stretch``) give the same solve; bad values are the library's errors; ``defaults()`` lists
+    the same options once."""
+    xs, F = shapes(level=1, k=2)
+    run = lambda **kw: ss.h2_geodesic(xs[0], xs[1], F, frames=3, reparametrize=False, **kw)[1]
+    a = run(coefficients="first-order")
+    assert a["energy"] == run(coefficients=(1, 1, 1, 0.1, 0, 0))["energy"] == run(coefficients={"b1": 1.0})["energy"]
+    assert a["energy"] != run()["energy"]
+    with pytest.raises(ss.SphereshapeError, match="coefficients"):
+        run(coefficients={"a0": 0.0})
+    with pytest.raises(ss.SphereshapeError, match="frames"):
+        ss.h2_geodesic(xs[0], xs[1], F, frames=1)
+    d = ss.defaults()
+    assert d["h2_geodesic"]["frames"] == 9 and d["h2_mean"]["geodesic"] == d["h2_geodesic"]
+    assert d["h2_coefficients"] == d["h2_geodesic"]["coefficients"] and d["h2_mean"]["frechet"] is True
+
+
 def test_errors_are_exceptions():
     xs, F = shapes(k=2)
     with pytest.raises(ss.SphereshapeError, match="faces"):
