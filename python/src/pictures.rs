@@ -1,7 +1,11 @@
 //! The pictures of the Python module: `render` (meshes side by side), `write_png` and the
 //! bar and scatter charts, each a thin layer over the library's `render` and `plot`.
 
-use super::*;
+use crate::convert::*;
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray3, PyReadonlyArray2};
+use pyo3::prelude::*;
+use std::path::PathBuf;
 
 /// One panel to render: vertices, faces, optional per-vertex sphere points for a procedural
 /// texture, optional label, optional wireframe.
