@@ -55,7 +55,7 @@ pub type ParamCached = (Key, Mesh, Vec<[f64; 3]>, ParamSummary);
 
 /// The parametrization of one mesh file through the cache (`cache/param`): its key, sphere
 /// points and report; computed and stored when missing (the stages read, check, param). Used
-/// by [`study_members`] and by distributed runners that parametrize the members elsewhere (the
+/// by [`study_members`](super::study_members) and by distributed runners that parametrize the members elsewhere (the
 /// same key, the same bytes).
 pub fn param_cached(
     path: &Path,
