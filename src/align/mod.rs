@@ -95,12 +95,9 @@ pub struct AlignOptions {
     pub axes_level: u32,
     /// Number R of coarse angles in [0, 2π) (default 12: 30° apart).
     pub angles: usize,
-    /// Number of coarse candidates refined (default 12). With 6, the best coarse candidates of
-    /// a pose pair can all lie in one front/back basin: on the 19 horse and cat pose pairs,
-    /// maps that differ by rounding alone (two builds of the same optimizer) put 5 of cat-04's
-    /// 6 in the mirrored basin, whose polished H is within 0.6 % of the right one's (aligned /
-    /// oracle error 4.9). With 12 each of the 24 pairs measured (horses, cats, spot_arap) is
-    /// within 1.17 of its oracle; with 3, cat-05 failed already on the earlier maps.
+    /// Number of coarse candidates refined (default 12). Fewer can leave every refined
+    /// candidate of a pose pair in one front/back basin (docs/results.md, "Measurements behind
+    /// the defaults").
     pub top: usize,
     /// O(3) (reflections allowed in U_R, the choice of Mio, Bowers et al., default) or SO(3).
     pub group: Group,
@@ -192,12 +189,10 @@ pub struct Candidate {
 pub(crate) const AMBIGUITY_MIN_DEG: f64 = 30.0;
 
 /// A candidate in another basin is a competitor when its screened H is within this relative
-/// margin of the winner's (or below it). Measured on the 24 ground-truth pose pairs and the
-/// human pair (K level 5): the correct basin and its 180° flip differ by 2–6 % in H on the
-/// quadrupeds whose front and back look alike to the normals (cat-04 2 %, horse-03 and horse-06
-/// 4 %), by 14–70 % where the shape decides (most horses, spot_arap: 3–19×). 5 % flags the
-/// first kind (plus the pairs whose lowest-H and lowest-ρ candidates are far apart: cat-05,
-/// horse-05, and the humans, the one wrong result) and none of the second.
+/// margin of the winner's (or below it): the right basin and its 180° flip differ by a few
+/// per cent in H where front and back look alike to the normals, by far more where the shape
+/// decides, and 5 % separates the two kinds (docs/results.md, "Measurements behind the
+/// defaults").
 pub(crate) const AMBIGUITY_H_MARGIN: f64 = 0.05;
 
 /// Absolute part of the near-equal test, per screening point (H / #points is a mean squared

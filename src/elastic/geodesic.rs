@@ -490,9 +490,9 @@ fn minimize(
         // H0 = γ P⁻¹ with γ = ⟨s, y⟩/⟨y, P⁻¹ y⟩ of the newest pair (the Barzilai–Borwein scaling
         // in P's inner product, cf. Nocedal & Wright (7.20)): the preconditioner gives the
         // shape of the Hessian, the pairs its scale. The other estimate, ⟨s, P s⟩/⟨s, y⟩ (a
-        // sparse product instead of a solve), was measured longer: its steps are too long
-        // and the line search halves them (2.4 evaluations per iteration against 1.06;
-        // horse_ref → horse-05 in 7.2 s against 5.2 s).
+        // sparse product instead of a solve), was measured slower: its steps are too long
+        // and the line search halves them (docs/results.md, "Measurements behind the
+        // defaults").
         let (d, slope) = mem.descent(
             &g,
             |_, q| {

@@ -329,8 +329,7 @@ mod tests {
             batch.push(rec);
         }
         check(&conn, &batch);
-        // Batching groups splits even on this small mesh (638 splits: 322 batches, the largest
-        // of 9; paper/bunny_hr: 2,580 batches of 11.6 splits on average, the largest 64).
+        // Batching groups splits even on this small mesh (several splits per batch).
         assert!(largest >= 4, "largest batch {largest}");
         assert!(3 * batches < 2 * pm.collapses.len(), "{batches} batches");
     }

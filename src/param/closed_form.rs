@@ -26,8 +26,8 @@
 //!
 //! **Cost.** Per face: 3 arcs (one inlined [`atan2`] each; the arc between the fixed corners is plain
 //! `f64`), 4 cross and about 12 dot products in `f64`, and about 15 jet products or quotients
-//! (12 flops each). One Newton step on bunny_hr: 3.4 µs against 6.2 µs with the dual numbers
-//! (docs/results.md, "The closed-form step and face terms, an inlined arctangent").
+//! (12 flops each), about half the time of the dual numbers (docs/results.md, "The closed-form
+//! step and face terms, an inlined arctangent").
 
 use super::objective::Objective;
 use crate::mesh::geometry::{cross, dot, norm, sub};

@@ -48,10 +48,9 @@ const SHIFT: f64 = 1e-10;
 
 /// Lower edge of the band below the guard's knee `t_τ` in which the guard's curvature is added
 /// to a face's Hessian as if the guard were active (0.8 `t_τ`): without it the full Newton step
-/// pushes triangles just below the knee far across it and the line search halves the step to
-/// 1/32 (bunny_hr: the first trial raised the objective by 5.9, against a predicted decrease of
-/// 1.6e-3); with it the full step is accepted in most iterations. 0.5 accepted full steps too but
-/// gained less per iteration (bunny_hr, 6 iterations: 1.65e-3 against 2.35e-3).
+/// pushes triangles just below the knee far across it and the line search halves the step
+/// again and again; with it the full step is accepted in most iterations, and a wider band
+/// gains less per iteration (docs/results.md, "Measurements behind the defaults").
 const GUARD_BAND: f64 = 0.8;
 
 /// Relative shift of the per-face positive semi-definiteness test (see [`face_terms`]): far

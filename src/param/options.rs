@@ -46,7 +46,7 @@ pub(crate) const NEWTON_ITERATIONS: usize = 3;
 
 /// Curvature pairs kept by the L-BFGS stage (the "m" of Liu & Nocedal 1989): 3–20 is the usual
 /// range; 8 pairs of 3·#V doubles cost 1.4 MB at 30k vertices and the two-loop recursion
-/// stays below 5 % of an iteration (measured on `paper/bunny_hr`).
+/// stays a small part of an iteration.
 pub(crate) const LBFGS_MEMORY: usize = 8;
 
 /// The L-BFGS stage stops after this many consecutive iterations that each lower the objective
@@ -58,10 +58,8 @@ pub const LBFGS_PATIENCE: usize = 3;
 /// `t_τ` are held out of the L-BFGS variables and take one Newton step after each L-BFGS
 /// iteration instead. The guard is only C¹ at its knee (its curvature jumps from 0 to
 /// 2λ/(#F t_τ²)), so a global step sized for the smooth energy pushes triangles across the knee
-/// and the line search halves down to almost nothing (bunny_hr with every vertex free: steps of
-/// 1/32, relative decrease 3e-5 per iteration, stopped after 7 iterations at log2 0.3026). On
-/// bunny_hr a fraction of 0.7 (477 vertices held) reached log2 0.29998 and 0.4 (563 held)
-/// 0.2988–0.2982.
+/// and the line search halves down to almost nothing; holding more vertices out reached lower
+/// energies (docs/results.md, "Measurements behind the defaults").
 pub(crate) const LBFGS_GUARD_FREEZE: f64 = 0.4;
 
 /// Options of [`parametrize`](super::parametrize) and [`refine`](super::refine), with their

@@ -2,7 +2,7 @@
 //! guard left just above its threshold τ back below it.
 //!
 //! The soft guard `λ (t/t_τ − 1)²` balances its penalty against the energy's pull, so a few
-//! hundred triangles end a hair above τ (bunny_hr: 309 above 50, max 50.7). The pass moves only
+//! hundred triangles end a hair above τ. The pass moves only
 //! the vertices of those triangles and their neighbours, under a guard [`POLISH_STIFFNESS`] times
 //! stiffer with its knee at [`POLISH_MARGIN`]·τ, one vertex at a time in increasing index
 //! (deterministic, independent of the thread count). Every step is a flip-free Newton step of
@@ -21,10 +21,9 @@ use rayon::prelude::*;
 pub(crate) const POLISH_STIFFNESS: f64 = 100.0;
 
 /// Knee of the final guard pass as a fraction of τ (0.995): a knee exactly at τ leaves the
-/// triangles balanced a hair above τ again (bunny_hr, λ × 1000: 50.0008, and the pass did not
-/// settle); 0.5 % inside lands them below τ. Measured on bunny_hr (× 100, rings moved too): knee
-/// 0.98 / 0.99 / 0.995 τ give log2 0.3009 / 0.3001 / 0.2998 (0.2995 before the pass), each with
-/// max Γ/γ ≤ 50: the deeper knee squeezes the 309 offending triangles further than needed.
+/// triangles balanced a hair above τ again; 0.5 % inside lands them below τ, and a deeper knee
+/// squeezes them further than needed, at a higher energy (docs/results.md, "Measurements
+/// behind the defaults").
 pub(crate) const POLISH_MARGIN: f64 = 0.995;
 
 /// Final guard pass: for up to `rounds` rounds, every vertex of a live face whose Γ/γ exceeds

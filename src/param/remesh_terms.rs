@@ -49,10 +49,8 @@
 //!
 //! Costs (measured in `docs/parametrization-quality.md`): the curvature κ is extrinsic, so two
 //! poses of one shape get different weights where a joint bends, and their maps agree less than
-//! the log² maps do (the best-rotation correspondence error of 19 horse and cat pose pairs is
-//! 1.23× the log² maps' in geometric mean; one of them, cat-09, is then aligned 180° off by the
-//! balanced selection). Intrinsic weights (the Gaussian curvature) cost more energy on
-//! horse_ref and hammer and agreed little better. And a near-isotropic map of a shape with a
+//! the log² maps do. Intrinsic weights (the Gaussian curvature) cost more energy and agreed
+//! little better. And a near-isotropic map of a shape with a
 //! continuous symmetry (a surface of revolution) is nearly equivariant under it, so the
 //! alignment of two such maps is ambiguous about that rotation (it reports so).
 
@@ -66,23 +64,17 @@ use serde::{Deserialize, Serialize};
 
 /// Exponent p of the curvature ratio in [`feature_weights`]: `w_v ∝ (κ_v / κ̄)^p`. With p = 2 the
 /// term concentrates on the most curved parts (tips, creases), where the Hausdorff distance is
-/// taken. Measured at K level 6 with λ = 0.3 (an earlier form of the price, normalized by the
-/// flattened sphere area): p = 1 with μ = 0.09 gave Hausdorff 0.295 / 0.216 / 0.380 / 0.233 % on
-/// bunny_hr / spot_hr / horse_ref / hammer at log2 0.337 / 0.390 / 1.405 / 1.568; p = 2 with
-/// μ = 0.045 gave 0.261 / 0.170 / 0.442 / 0.187 % at 0.338 / 0.394 / 1.421 / 1.619 (hammer's
-/// Hausdorff distance is taken at a crease, which p = 1 under-weights); p = 3 with μ = 0.03 gave
-/// 0.231 / 0.177 / 0.425 / 0.206 %.
+/// taken, and a crease, which p = 1 under-weights (p = 1, 2, 3 compared in docs/results.md,
+/// "Measurements behind the defaults").
 pub(crate) const FEATURE_POWER: i32 = 2;
 
 /// Weights of the remesh-aware terms (see the module docs), with their defaults. Every default
 /// was chosen on `paper/bunny_hr`, `paper/spot_hr`, `family/sumner_horse_closed/horse_ref` and
 /// `hard/hammer` remeshed over K level 6 (`sphereshape ablate --remesh-level 6 --remesh-terms
 /// ...`, the other settings at their defaults; the figures are in
-/// `docs/parametrization-quality.md`), where the Praun–Hoppe map's remesh has Hausdorff 0.305 /
-/// 0.269 / 0.523 / 0.208 % of the diagonal, 0.81 / 0.002 / 18.9 / 29.75 % of its triangles below
-/// 5° and log2 0.368 / 0.407 / 1.464 / 1.676. Of the eight settings one step from the default
-/// (each weight alone moved), six beat that map on all three counts on all four meshes too;
-/// λ = 0.2 leaves hammer 34.7 % below 5° and τ_k = 10 leaves spot_hr 16 remesh slivers.
+/// `docs/parametrization-quality.md`, against the Praun–Hoppe map's remesh; the settings one
+/// step from each default are compared in docs/results.md, "Measurements behind the
+/// defaults").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RemeshTerms {

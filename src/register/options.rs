@@ -97,12 +97,10 @@ pub struct RegisterOptions {
     /// At most this many finalists (default 5; each costs one signature warp and one spectral
     /// refinement).
     pub max_finalists: usize,
-    /// Laplace–Beltrami eigenpairs per surface (default 100: on horse_ref → horse-05 / cat-04
-    /// / human pair the registered error is 0.0259 / 0.0302 / 0.0249 √area with 60 eigenpairs
-    /// and 0.0227 / 0.0290 / 0.0236 with 100; 30 gives 0.0274 / 0.0364 / 0.0257).
+    /// Laplace–Beltrami eigenpairs per surface (default 100; fewer register less accurately,
+    /// docs/results.md, "Measurements behind the defaults").
     pub eigenpairs: usize,
-    /// Diffusion times of the heat kernel signatures (default 8; 16 gave 0.0243 instead of
-    /// 0.0227 on horse-05).
+    /// Diffusion times of the heat kernel signatures (default 8; more did not help).
     pub times: usize,
     /// Level of the icosphere whose vertices are the objective's samples (default 4: 2,562
     /// points, ~4° apart, finer than the finest step's fields).
@@ -115,8 +113,8 @@ pub struct RegisterOptions {
     /// Weight μ of the spectral stages' area barrier over B's triangles (default 0.1).
     pub spectral_barrier: f64,
     /// Weight μ of the per-step area-distortion barrier (μ/#faces) Σ ln²(det/det₀) over the
-    /// sample triangulation (default 1: horse-05 0.0427 √area against 0.0446 at μ = 0.1 and
-    /// 0.0430 at μ = 10; without a barrier the fold-refusing line search stalls at 0.0609).
+    /// sample triangulation (default 1; without a barrier the fold-refusing line search stalls,
+    /// docs/results.md, "Measurements behind the defaults").
     pub barrier: f64,
     /// L-BFGS iteration cap per warp step (default 100).
     pub max_iterations: usize,

@@ -277,14 +277,13 @@ pub struct QualityReport {
 }
 
 /// A remesh whose share of triangles with a min angle below 5° reaches this percentage gets a
-/// warning ([`QualityReport::warnings`]): remeshed at level 6, the default map of bunny_hr and
-/// spot_hr has none, the hard thin shapes 10 % (horse_ref) and 27 % (hammer); the pure log²
-/// map (`param --remesh-terms none`) has 5–11 % and 25–46 %.
+/// warning ([`QualityReport::warnings`]): above what the hard thin shapes reach with the
+/// remesh-aware map (docs/results.md, "Measurements behind the defaults").
 pub(crate) const SLIVER_WARN_PERCENT: f64 = 20.0;
 
 /// A remesh whose Hausdorff distance to the input reaches this fraction of the input's
-/// bounding-box diagonal gets a warning: the default maps remeshed at level 5 stay within
-/// 0.06–1.2 % on the shared meshes except the thinnest (scorpion 2.4 %, lions up to 3.3 %).
+/// bounding-box diagonal gets a warning: above what all but the thinnest shared meshes reach at
+/// level 5 (docs/results.md, "Measurements behind the defaults").
 pub(crate) const HAUSDORFF_WARN_REL: f64 = 0.02;
 
 impl QualityReport {
