@@ -54,8 +54,9 @@ impl DecimateError {
     }
 }
 
-/// Options of [`decimate`].
-#[derive(Debug, Clone, Serialize)]
+/// Options of [`decimate`]; every field has a default.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct DecimateOptions {
     /// Stop when this many vertices remain. Default 4: the tetrahedron, the base of the
     /// parametrization hierarchy.

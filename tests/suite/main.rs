@@ -13,6 +13,7 @@ mod decimation;
 mod elastic;
 mod io_formats;
 mod kendall;
+mod options;
 mod param;
 mod pictures;
 mod plot;
