@@ -176,6 +176,111 @@ pub fn check(mesh: &Mesh) -> CheckReport {
     let nf = faces.len();
     let pos = mesh.positions();
 
+    let EdgeClasses {
+        edges,
+        boundary_edges,
+        non_manifold_edges,
+        inconsistent_edges,
+        adjacency,
+    } = edge_classes(faces);
+
+    let (components, unreferenced_vertices) = components(nv, faces);
+
+    let non_manifold_vertices = non_manifold_vertices(nv, faces);
+
+    // Orientation classes: faces joined across a manifold edge must agree (opposite traversal);
+    // a parity union-find finds the faces to flip, or proves non-orientability.
+    let edge_manifold = non_manifold_edges.is_empty();
+    let (orientable, flipped_faces) = if edge_manifold {
+        orientation_classes(nf, &adjacency, !inconsistent_edges.is_empty())
+    } else {
+        (false, Vec::new())
+    };
+
+    let degenerate_faces = degenerate_faces(faces, pos);
+    let duplicate_faces = duplicate_faces(faces);
+
+    let euler = nv as i64 - edges as i64 + nf as i64;
+    let closed = boundary_edges.is_empty();
+    let manifold = edge_manifold && non_manifold_vertices.is_empty();
+    let genus = if closed
+        && manifold
+        && orientable
+        && components == 1
+        && unreferenced_vertices.is_empty()
+    {
+        Some((2 - euler) / 2)
+    } else {
+        None
+    };
+
+    let (bbox_min, bbox_max) = bounding_box(mesh);
+    let area = surface_area(mesh);
+    let volume = signed_volume(mesh);
+
+    let problems = problems(Found {
+        boundary_edges: &boundary_edges,
+        non_manifold_edges: &non_manifold_edges,
+        non_manifold_vertices: &non_manifold_vertices,
+        inconsistent_edges: &inconsistent_edges,
+        flipped_faces: &flipped_faces,
+        orientable,
+        edge_manifold,
+        components,
+        unreferenced_vertices: &unreferenced_vertices,
+        genus,
+        euler,
+        degenerate_faces: &degenerate_faces,
+        duplicate_faces: &duplicate_faces,
+    });
+    let mut warnings = Vec::new();
+    if problems.is_empty() && volume < 0.0 {
+        warnings.push(format!(
+            "faces are oriented inward (signed volume {volume:e} < 0)"
+        ));
+    }
+
+    CheckReport {
+        vertices: nv,
+        edges,
+        faces: nf,
+        euler_characteristic: euler,
+        genus,
+        components,
+        unreferenced_vertices,
+        boundary_edges,
+        non_manifold_edges,
+        non_manifold_vertices,
+        consistently_oriented: inconsistent_edges.is_empty(),
+        inconsistent_edges,
+        flipped_faces,
+        orientable,
+        degenerate_faces,
+        duplicate_faces,
+        area,
+        volume,
+        bbox_min,
+        bbox_max,
+        problems,
+        warnings,
+    }
+}
+
+/// The edges of `faces` by how many faces use them: the count of undirected edges, the boundary
+/// (one use), non-manifold (three or more) and inconsistently oriented (two uses in one
+/// direction) edges, and the face adjacency across manifold edges.
+struct EdgeClasses {
+    edges: usize,
+    boundary_edges: Vec<[u32; 2]>,
+    non_manifold_edges: Vec<[u32; 2]>,
+    inconsistent_edges: Vec<[u32; 2]>,
+    /// Face-adjacency pairs across manifold edges: (f, g, same_direction).
+    adjacency: Vec<(u32, u32, bool)>,
+}
+
+/// [`EdgeClasses`] of `faces`, from the directed edge uses sorted by undirected edge.
+fn edge_classes(faces: &[[u32; 3]]) -> EdgeClasses {
+    let nf = faces.len();
     // Directed edge uses, sorted so that the uses of one undirected edge are adjacent.
     let mut uses: Vec<EdgeUse> = Vec::with_capacity(3 * nf);
     for (fi, f) in faces.iter().enumerate() {
@@ -198,7 +303,6 @@ pub fn check(mesh: &Mesh) -> CheckReport {
     let mut boundary_edges = Vec::new();
     let mut non_manifold_edges = Vec::new();
     let mut inconsistent_edges = Vec::new();
-    // Face-adjacency pairs across manifold edges: (f, g, same_direction).
     let mut adjacency: Vec<(u32, u32, bool)> = Vec::with_capacity(3 * nf / 2);
     let mut i = 0;
     while i < uses.len() {
@@ -222,7 +326,17 @@ pub fn check(mesh: &Mesh) -> CheckReport {
         i = j;
     }
 
-    // Components over referenced vertices.
+    EdgeClasses {
+        edges,
+        boundary_edges,
+        non_manifold_edges,
+        inconsistent_edges,
+        adjacency,
+    }
+}
+
+/// The connected components over the referenced vertices, and the unreferenced vertices.
+fn components(nv: usize, faces: &[[u32; 3]]) -> (usize, Vec<u32>) {
     let mut uf = UnionFind::new(nv);
     let mut referenced = vec![false; nv];
     for f in faces {
@@ -242,18 +356,12 @@ pub fn check(mesh: &Mesh) -> CheckReport {
         }
     }
 
-    let non_manifold_vertices = non_manifold_vertices(nv, faces);
+    (components, unreferenced_vertices)
+}
 
-    // Orientation classes: faces joined across a manifold edge must agree (opposite traversal);
-    // a parity union-find finds the faces to flip, or proves non-orientability.
-    let edge_manifold = non_manifold_edges.is_empty();
-    let (orientable, flipped_faces) = if edge_manifold {
-        orientation_classes(nf, &adjacency, !inconsistent_edges.is_empty())
-    } else {
-        (false, Vec::new())
-    };
-
-    // Degenerate and duplicate faces.
+/// Faces with a repeated vertex or collinear corners (cross product below
+/// [`DEGENERATE_REL`] times the longest squared edge).
+fn degenerate_faces(faces: &[[u32; 3]], pos: &[[f64; 3]]) -> Vec<u32> {
     let mut degenerate_faces = Vec::new();
     for (fi, f) in faces.iter().enumerate() {
         if f[0] == f[1] || f[1] == f[2] || f[2] == f[0] {
@@ -273,6 +381,11 @@ pub fn check(mesh: &Mesh) -> CheckReport {
             degenerate_faces.push(fi as u32);
         }
     }
+    degenerate_faces
+}
+
+/// Pairs (first face of the group, duplicate) of faces with the same three vertices.
+fn duplicate_faces(faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
     let mut sorted: Vec<([u32; 3], u32)> = faces
         .iter()
         .enumerate()
@@ -301,24 +414,43 @@ pub fn check(mesh: &Mesh) -> CheckReport {
         d[0] = f0;
     }
 
-    let euler = nv as i64 - edges as i64 + nf as i64;
-    let closed = boundary_edges.is_empty();
-    let manifold = edge_manifold && non_manifold_vertices.is_empty();
-    let genus = if closed
-        && manifold
-        && orientable
-        && components == 1
-        && unreferenced_vertices.is_empty()
-    {
-        Some((2 - euler) / 2)
-    } else {
-        None
-    };
+    duplicate_faces
+}
 
-    let (bbox_min, bbox_max) = bounding_box(mesh);
-    let area = surface_area(mesh);
-    let volume = signed_volume(mesh);
+/// What [`check`] found, for its list of problems.
+struct Found<'a> {
+    boundary_edges: &'a [[u32; 2]],
+    non_manifold_edges: &'a [[u32; 2]],
+    non_manifold_vertices: &'a [u32],
+    inconsistent_edges: &'a [[u32; 2]],
+    flipped_faces: &'a [u32],
+    orientable: bool,
+    edge_manifold: bool,
+    components: usize,
+    unreferenced_vertices: &'a [u32],
+    genus: Option<i64>,
+    euler: i64,
+    degenerate_faces: &'a [u32],
+    duplicate_faces: &'a [[u32; 2]],
+}
 
+/// Every failure of the check in words, naming element indices.
+fn problems(found: Found) -> Vec<String> {
+    let Found {
+        boundary_edges,
+        non_manifold_edges,
+        non_manifold_vertices,
+        inconsistent_edges,
+        flipped_faces,
+        orientable,
+        edge_manifold,
+        components,
+        unreferenced_vertices,
+        genus,
+        euler,
+        degenerate_faces,
+        duplicate_faces,
+    } = found;
     let mut problems = Vec::new();
     if !boundary_edges.is_empty() {
         problems.push(format!(
@@ -400,37 +532,7 @@ pub fn check(mesh: &Mesh) -> CheckReport {
             )
         ));
     }
-    let mut warnings = Vec::new();
-    if problems.is_empty() && volume < 0.0 {
-        warnings.push(format!(
-            "faces are oriented inward (signed volume {volume:e} < 0)"
-        ));
-    }
-
-    CheckReport {
-        vertices: nv,
-        edges,
-        faces: nf,
-        euler_characteristic: euler,
-        genus,
-        components,
-        unreferenced_vertices,
-        boundary_edges,
-        non_manifold_edges,
-        non_manifold_vertices,
-        consistently_oriented: inconsistent_edges.is_empty(),
-        inconsistent_edges,
-        flipped_faces,
-        orientable,
-        degenerate_faces,
-        duplicate_faces,
-        area,
-        volume,
-        bbox_min,
-        bbox_max,
-        problems,
-        warnings,
-    }
+    problems
 }
 
 /// Vertices whose link is not connected: the faces around v, joined when they share an edge at v,
