@@ -214,14 +214,7 @@ fn polish(raster: &Raster, s: &[[f64; 3]], fa: &[f64], mut r: Mat3, mut e: f64) 
 
 #[cfg(test)]
 mod tests {
-    use crate::remesh::ParametrizedSurface;
-
-    /// A surface with its default parametrization, and the sphere points.
-    fn surface(mesh: crate::mesh::Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
-        let p = crate::param::parametrize(&mesh, &crate::param::ParamOptions::default()).unwrap();
-        let sm = mesh.with_positions(p.sphere.clone()).unwrap();
-        (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
-    }
+    use crate::register::test_support::surface;
 
     #[test]
     fn global_search_finds_a_known_rotation_of_the_map() {

@@ -70,6 +70,19 @@ pub mod untangle;
 pub mod warp;
 
 pub(crate) use finalist::FieldPair;
+
+/// What the stage's unit tests share.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use crate::remesh::ParametrizedSurface;
+
+    /// A surface with its default parametrization, and the sphere points.
+    pub(crate) fn surface(mesh: crate::mesh::Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
+        let p = crate::param::parametrize(&mesh, &crate::param::ParamOptions::default()).unwrap();
+        let sm = mesh.with_positions(p.sphere.clone()).unwrap();
+        (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
+    }
+}
 pub use options::{rigid_defaults, RegisterOptions, StepSpec, UntangleOptions};
 pub(crate) use pairwise::{flat, register_fields, register_prepared};
 pub use pairwise::{

@@ -266,14 +266,7 @@ fn area_density(b: &Spectrum, locator: &SphereLocator) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    use crate::remesh::ParametrizedSurface;
-
-    /// A surface with its default parametrization, and the sphere points.
-    fn surface(mesh: crate::mesh::Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
-        let p = crate::param::parametrize(&mesh, &crate::param::ParamOptions::default()).unwrap();
-        let sm = mesh.with_positions(p.sphere.clone()).unwrap();
-        (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
-    }
+    use crate::register::test_support::surface;
 
     #[test]
     fn functional_map_of_the_identity_is_the_identity() {
