@@ -440,17 +440,202 @@ fn exceed_p(sorted: &[f64], v: f64) -> f64 {
     (1 + sorted.len() - below) as f64 / (1 + sorted.len()) as f64
 }
 
-/// Per-vertex two-sample tests of the groups `labels` (0 = a, 1 = b; one per member) on the
-/// surface data `surface` (module docs), with `opts.permutations` seeded permutations. Errors:
-/// [`StatsError::LabelCount`]; [`StatsError::TooFewGroups`] unless both groups are present and
-/// there are at least 5 members (Hotelling's T² in 3-D needs `n − 2 ≥ 3`); [`StatsError::Option`].
-pub fn two_sample_tests(
+/// The two-sample statistics' constants: the whitened data, the label whose members are
+/// summed and its sign, κ = n/(n_a n_b), the degrees of freedom n − 2, and TFCE over K.
+struct Kernel<'a> {
+    w: &'a Whitened,
+    hot_label: usize,
+    sign: f64,
+    kappa: f64,
+    df: f64,
+    tfce: Option<Tfce>,
+    nv: usize,
+}
+
+impl Kernel<'_> {
+    /// The members carrying the summed label under `labels`.
+    fn hot(&self, labels: &[usize]) -> Vec<usize> {
+        (0..labels.len())
+            .filter(|&i| labels[i] == self.hot_label)
+            .collect()
+    }
+
+    /// The T² map and the normal t map of `at` and `sig` (one labelling's kernel output).
+    fn t_maps(&self, at: &[f64], sig: &[f64], tmap: &mut [f64], smap: &mut [f64]) {
+        for v in 0..self.nv {
+            tmap[v] = from_a(at[v], self.df).sqrt();
+            smap[v] = t_of(sig[v], self.kappa, self.df, self.sign);
+        }
+    }
+
+    /// The observed labelling's `a_T` (T²'s monotone transform) and normal sums.
+    fn observed(&self, labels: &[usize]) -> (Vec<f64>, Vec<f64>) {
+        let hot = self.hot(labels);
+        let mut at = vec![0.0; self.nv];
+        let mut sig = vec![0.0; self.nv];
+        for t in 0..self.w.tiles {
+            tile_maps(self.w, t, &hot, self.kappa, &mut at, &mut sig);
+        }
+        (at, sig)
+    }
+
+    /// One chunk of permutations (`labels[r]`): per vertex, how many reach the observed
+    /// statistics, and per permutation the maxima over K (of the enhanced maps too).
+    fn null_chunk(
+        &self,
+        labels: &[Vec<usize>],
+        r: std::ops::Range<usize>,
+        obs_at: &[f64],
+        obs_as: &[f64],
+    ) -> ChunkOut {
+        let (nv, c) = (self.nv, r.len());
+        let hots: Vec<Vec<usize>> = r.map(|k| self.hot(&labels[k])).collect();
+        let mut at = vec![0.0; c * nv];
+        let mut sig = vec![0.0; c * nv];
+        for t in 0..self.w.tiles {
+            for (k, h) in hots.iter().enumerate() {
+                tile_maps(
+                    self.w,
+                    t,
+                    h,
+                    self.kappa,
+                    &mut at[k * nv..(k + 1) * nv],
+                    &mut sig[k * nv..(k + 1) * nv],
+                );
+            }
+        }
+        let mut out = ChunkOut {
+            count_t: vec![0; nv],
+            count_s: vec![0; nv],
+            max_t: Vec::with_capacity(c),
+            max_s: Vec::with_capacity(c),
+            max_tfce_t: Vec::with_capacity(c),
+            max_tfce_s: Vec::with_capacity(c),
+        };
+        let mut scratch = TfceScratch::default();
+        let mut tmap = vec![0.0; nv];
+        let mut smap = vec![0.0; nv];
+        for k in 0..c {
+            let at = &at[k * nv..(k + 1) * nv];
+            let sig = &sig[k * nv..(k + 1) * nv];
+            let (mut mt, mut ms) = (0.0f64, 0.0f64);
+            for v in 0..nv {
+                let a_s = self.kappa * sig[v] * sig[v];
+                out.count_t[v] += u32::from(at[v] >= obs_at[v] * (1.0 - TIE_REL));
+                out.count_s[v] += u32::from(a_s >= obs_as[v] * (1.0 - TIE_REL));
+                mt = mt.max(at[v]);
+                ms = ms.max(a_s);
+            }
+            out.max_t.push(mt);
+            out.max_s.push(ms);
+            if let Some(tf) = &self.tfce {
+                self.t_maps(at, sig, &mut tmap, &mut smap);
+                out.max_tfce_t.push(tf.enhance_max(&tmap, &mut scratch));
+                out.max_tfce_s.push(tf.enhance_max(&smap, &mut scratch));
+            }
+        }
+        out
+    }
+}
+
+/// The chunks' outputs summed and concatenated in chunk order: the exceedance counts of T²
+/// and of t, and the null maxima of T², t and their enhanced maps.
+fn merge_chunks(outs: Vec<ChunkOut>, nv: usize) -> (Vec<u64>, Vec<u64>, [Vec<f64>; 4]) {
+    let mut count_t = vec![0u64; nv];
+    let mut count_s = vec![0u64; nv];
+    let (mut max_t, mut max_s, mut max_tt, mut max_ts) = (vec![], vec![], vec![], vec![]);
+    for o in outs {
+        for v in 0..nv {
+            count_t[v] += u64::from(o.count_t[v]);
+            count_s[v] += u64::from(o.count_s[v]);
+        }
+        max_t.extend(o.max_t);
+        max_s.extend(o.max_s);
+        max_tt.extend(o.max_tfce_t);
+        max_ts.extend(o.max_tfce_s);
+    }
+    (count_t, count_s, [max_t, max_s, max_tt, max_ts])
+}
+
+/// One statistic's map with its p-values: uncorrected from the exceedance `counts` of
+/// `permutations`, family-wise from the null maxima `null_a` of its transform `obs_a`, q-values,
+/// and the TFCE p-values of `enhanced` from `null_tfce`; vertices flagged at `alpha`.
+fn vertex_map(
+    statistic: Vec<f64>,
+    obs_a: &[f64],
+    counts: &[u64],
+    null_a: Vec<f64>,
+    enhanced: Vec<f64>,
+    null_tfce: Vec<f64>,
+    (permutations, alpha, df): (usize, f64, f64),
+) -> VertexMap {
+    let sorted = |x: &[f64]| {
+        let mut s = x.to_vec();
+        s.sort_by(f64::total_cmp);
+        s
+    };
+    let p: Vec<f64> = counts
+        .iter()
+        .map(|&k| (1 + k) as f64 / (1 + permutations) as f64)
+        .collect();
+    let sa = sorted(&null_a);
+    let p_fwe: Vec<f64> = obs_a.iter().map(|&a| exceed_p(&sa, a)).collect();
+    let q = bh_qvalues(&p);
+    let st = sorted(&null_tfce);
+    let p_tfce: Vec<f64> = if enhanced.is_empty() {
+        Vec::new()
+    } else {
+        enhanced.iter().map(|&x| exceed_p(&st, x.abs())).collect()
+    };
+    let count = |x: &[f64]| x.iter().filter(|&&p| p <= alpha).count();
+    VertexMap {
+        flagged_fwe: count(&p_fwe),
+        flagged_q: count(&q),
+        flagged_tfce: count(&p_tfce),
+        statistic,
+        p,
+        p_fwe,
+        q,
+        tfce: enhanced,
+        p_tfce,
+        null_max: null_a.iter().map(|&a| from_a(a, df)).collect(),
+        null_max_tfce: null_tfce,
+    }
+}
+
+/// The mean difference x̄_b − x̄_a per vertex and its component along the mean's normal.
+fn mean_difference(
     surface: &Surface,
     labels: &[usize],
-    opts: &VertexTestOptions,
-) -> Result<VertexTests, StatsError> {
-    opts.validate()?;
-    let n = surface.points.len();
+    (na, nb): (usize, usize),
+) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let difference: Vec<[f64; 3]> = (0..surface.mean.len())
+        .map(|v| {
+            let mut d = [0.0; 3];
+            for (p, &l) in surface.points.iter().zip(labels) {
+                let wgt = if l == 1 {
+                    1.0 / nb as f64
+                } else {
+                    -1.0 / na as f64
+                };
+                for k in 0..3 {
+                    d[k] += wgt * p[v][k];
+                }
+            }
+            d
+        })
+        .collect();
+    let effect = difference
+        .iter()
+        .zip(&surface.normals)
+        .map(|(d, nu)| d[0] * nu[0] + d[1] * nu[1] + d[2] * nu[2])
+        .collect();
+    (difference, effect)
+}
+
+/// The sizes of groups 0 and 1 of `labels` (one per member of `n`); an error unless both are
+/// present, nothing else is, and `n ≥ 5`.
+fn two_group_sizes(labels: &[usize], n: usize) -> Result<(usize, usize), StatsError> {
     if labels.len() != n {
         return Err(StatsError::LabelCount {
             len: labels.len(),
@@ -463,31 +648,47 @@ pub fn two_sample_tests(
         let groups = usize::from(na > 0) + usize::from(nb > 0);
         return Err(StatsError::TooFewGroups { groups, n });
     }
+    Ok((na, nb))
+}
+
+/// Per-vertex two-sample tests of the groups `labels` (0 = a, 1 = b; one per member) on the
+/// surface data `surface` (module docs), with `opts.permutations` seeded permutations. Errors:
+/// [`StatsError::LabelCount`]; [`StatsError::TooFewGroups`] unless both groups are present and
+/// there are at least 5 members (Hotelling's T² in 3-D needs `n − 2 ≥ 3`); [`StatsError::Option`].
+pub fn two_sample_tests(
+    surface: &Surface,
+    labels: &[usize],
+    opts: &VertexTestOptions,
+) -> Result<VertexTests, StatsError> {
+    opts.validate()?;
+    let n = surface.points.len();
+    let (na, nb) = two_group_sizes(labels, n)?;
     let nv = surface.mean.len();
     let (w, degenerate) = whiten(surface);
     // Sum the smaller group (fewer additions); its sum is −(the other's), hence the sign.
     let hot_label = usize::from(nb < na);
-    let sign = if hot_label == 0 { -1.0 } else { 1.0 };
-    let kappa = n as f64 / (na * nb) as f64;
-    let df = (n - 2) as f64;
-    let hot_of = |l: &[usize]| -> Vec<usize> { (0..n).filter(|&i| l[i] == hot_label).collect() };
+    let kernel = Kernel {
+        w: &w,
+        hot_label,
+        sign: if hot_label == 0 { -1.0 } else { 1.0 },
+        kappa: n as f64 / (na * nb) as f64,
+        df: (n - 2) as f64,
+        tfce: opts
+            .tfce
+            .map(|o| Tfce::new(nv, &surface.faces, surface.areas.clone(), o)),
+        nv,
+    };
+    let (kappa, df, sign) = (kernel.kappa, kernel.df, kernel.sign);
 
     // The observed maps, through the permutations' own kernel.
-    let hot = hot_of(labels);
-    let mut obs_at = vec![0.0; nv];
-    let mut obs_sig = vec![0.0; nv];
-    for t in 0..w.tiles {
-        tile_maps(&w, t, &hot, kappa, &mut obs_at, &mut obs_sig);
-    }
+    let (obs_at, obs_sig) = kernel.observed(labels);
     let obs_as: Vec<f64> = obs_sig.iter().map(|s| kappa * s * s).collect();
-    let tfce = opts
-        .tfce
-        .map(|o| Tfce::new(nv, &surface.faces, surface.areas.clone(), o));
-    let mut scratch = TfceScratch::default();
-    let (obs_tfce_t, obs_tfce_s) = match &tfce {
+    let (obs_tfce_t, obs_tfce_s) = match &kernel.tfce {
         Some(tf) => {
-            let tmap: Vec<f64> = obs_at.iter().map(|&a| from_a(a, df).sqrt()).collect();
-            let smap: Vec<f64> = obs_sig.iter().map(|&s| t_of(s, kappa, df, sign)).collect();
+            let mut tmap = vec![0.0; nv];
+            let mut smap = vec![0.0; nv];
+            kernel.t_maps(&obs_at, &obs_sig, &mut tmap, &mut smap);
+            let mut scratch = TfceScratch::default();
             let mut a = vec![0.0; nv];
             let mut b = vec![0.0; nv];
             tf.enhance(&tmap, &mut a, &mut scratch);
@@ -510,144 +711,17 @@ pub fn two_sample_tests(
         .collect();
     let outs: Vec<ChunkOut> = chunks
         .par_iter()
-        .map(|r| {
-            let c = r.len();
-            let hots: Vec<Vec<usize>> = r.clone().map(|k| hot_of(&perms.labels[k])).collect();
-            let mut at = vec![0.0; c * nv];
-            let mut sig = vec![0.0; c * nv];
-            for t in 0..w.tiles {
-                for (k, h) in hots.iter().enumerate() {
-                    tile_maps(
-                        &w,
-                        t,
-                        h,
-                        kappa,
-                        &mut at[k * nv..(k + 1) * nv],
-                        &mut sig[k * nv..(k + 1) * nv],
-                    );
-                }
-            }
-            let mut out = ChunkOut {
-                count_t: vec![0; nv],
-                count_s: vec![0; nv],
-                max_t: Vec::with_capacity(c),
-                max_s: Vec::with_capacity(c),
-                max_tfce_t: Vec::with_capacity(c),
-                max_tfce_s: Vec::with_capacity(c),
-            };
-            let mut scratch = TfceScratch::default();
-            let mut tmap = vec![0.0; nv];
-            let mut smap = vec![0.0; nv];
-            for k in 0..c {
-                let at = &at[k * nv..(k + 1) * nv];
-                let sig = &sig[k * nv..(k + 1) * nv];
-                let (mut mt, mut ms) = (0.0f64, 0.0f64);
-                for v in 0..nv {
-                    let a_s = kappa * sig[v] * sig[v];
-                    out.count_t[v] += u32::from(at[v] >= obs_at[v] * (1.0 - TIE_REL));
-                    out.count_s[v] += u32::from(a_s >= obs_as[v] * (1.0 - TIE_REL));
-                    mt = mt.max(at[v]);
-                    ms = ms.max(a_s);
-                }
-                out.max_t.push(mt);
-                out.max_s.push(ms);
-                if let Some(tf) = &tfce {
-                    for v in 0..nv {
-                        tmap[v] = from_a(at[v], df).sqrt();
-                        smap[v] = t_of(sig[v], kappa, df, sign);
-                    }
-                    out.max_tfce_t.push(tf.enhance_max(&tmap, &mut scratch));
-                    out.max_tfce_s.push(tf.enhance_max(&smap, &mut scratch));
-                }
-            }
-            out
-        })
+        .map(|r| kernel.null_chunk(&perms.labels, r.clone(), &obs_at, &obs_as))
         .collect();
-
-    let mut count_t = vec![0u64; nv];
-    let mut count_s = vec![0u64; nv];
-    let (mut max_t, mut max_s, mut max_tt, mut max_ts) = (vec![], vec![], vec![], vec![]);
-    for o in outs {
-        for v in 0..nv {
-            count_t[v] += u64::from(o.count_t[v]);
-            count_s[v] += u64::from(o.count_s[v]);
-        }
-        max_t.extend(o.max_t);
-        max_s.extend(o.max_s);
-        max_tt.extend(o.max_tfce_t);
-        max_ts.extend(o.max_tfce_s);
-    }
-    let p_of = |c: &[u64]| -> Vec<f64> {
-        c.iter()
-            .map(|&k| (1 + k) as f64 / (1 + opts.permutations) as f64)
-            .collect()
-    };
-    let sorted = |x: &[f64]| {
-        let mut s = x.to_vec();
-        s.sort_by(f64::total_cmp);
-        s
-    };
+    let (count_t, count_s, [max_t, max_s, max_tt, max_ts]) = merge_chunks(outs, nv);
     let alpha = opts.alpha;
-    let finish = |statistic: Vec<f64>,
-                  obs_a: &[f64],
-                  counts: &[u64],
-                  null_a: Vec<f64>,
-                  enhanced: Vec<f64>,
-                  null_tfce: Vec<f64>|
-     -> VertexMap {
-        let p = p_of(counts);
-        let sa = sorted(&null_a);
-        let p_fwe: Vec<f64> = obs_a.iter().map(|&a| exceed_p(&sa, a)).collect();
-        let q = bh_qvalues(&p);
-        let st = sorted(&null_tfce);
-        let p_tfce: Vec<f64> = if enhanced.is_empty() {
-            Vec::new()
-        } else {
-            enhanced.iter().map(|&x| exceed_p(&st, x.abs())).collect()
-        };
-        let count = |x: &[f64]| x.iter().filter(|&&p| p <= alpha).count();
-        VertexMap {
-            flagged_fwe: count(&p_fwe),
-            flagged_q: count(&q),
-            flagged_tfce: count(&p_tfce),
-            statistic,
-            p,
-            p_fwe,
-            q,
-            tfce: enhanced,
-            p_tfce,
-            null_max: null_a.iter().map(|&a| from_a(a, df)).collect(),
-            null_max_tfce: null_tfce,
-        }
-    };
+    let consts = (opts.permutations, alpha, df);
     let t2: Vec<f64> = obs_at.iter().map(|&a| from_a(a, df)).collect();
     let tvals: Vec<f64> = obs_sig.iter().map(|&s| t_of(s, kappa, df, sign)).collect();
-    let hotelling = finish(t2, &obs_at, &count_t, max_t, obs_tfce_t, max_tt);
-    let mut normal = finish(tvals, &obs_as, &count_s, max_s, obs_tfce_s, max_ts);
+    let hotelling = vertex_map(t2, &obs_at, &count_t, max_t, obs_tfce_t, max_tt, consts);
+    let mut normal = vertex_map(tvals, &obs_as, &count_s, max_s, obs_tfce_s, max_ts, consts);
     normal.null_max = normal.null_max.iter().map(|x| x.sqrt()).collect();
-
-    // The mean difference x̄_b − x̄_a and its normal component.
-    let difference: Vec<[f64; 3]> = (0..nv)
-        .map(|v| {
-            let mut d = [0.0; 3];
-            for (p, &l) in surface.points.iter().zip(labels) {
-                let wgt = if l == 1 {
-                    1.0 / nb as f64
-                } else {
-                    -1.0 / na as f64
-                };
-                for k in 0..3 {
-                    d[k] += wgt * p[v][k];
-                }
-            }
-            d
-        })
-        .collect();
-    let effect = difference
-        .iter()
-        .zip(&surface.normals)
-        .map(|(d, nu)| d[0] * nu[0] + d[1] * nu[1] + d[2] * nu[2])
-        .collect();
+    let (difference, effect) = mean_difference(surface, labels, (na, nb));
     Ok(VertexTests {
         members: n,
         vertices: nv,
