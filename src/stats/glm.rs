@@ -92,6 +92,141 @@ pub struct LinearModel {
     pub seed: u64,
 }
 
+/// The model's residuals after the nuisance and its bases: the reduced model's residuals `e`
+/// (member-major), their squared norms per response, the rows of [Q_Z Q_X] member-major, the
+/// ranks q of the nuisance and r of the term, the residual degrees of freedom and the sizes.
+struct Reduced {
+    e: Vec<Vec<f64>>,
+    ee: Vec<f64>,
+    basis: Vec<Vec<f64>>,
+    q: usize,
+    r: usize,
+    df: usize,
+    m: usize,
+}
+
+impl Reduced {
+    /// Residuals of `y` (`n` rows of `m`) after projecting out the orthonormal columns `qz`,
+    /// with the bases `qz` and `qx`.
+    fn new(y: &[Vec<f64>], qz: &[Vec<f64>], qx: &[Vec<f64>], df: usize) -> Self {
+        let (n, m) = (y.len(), y.first().map_or(0, Vec::len));
+        let mut e: Vec<Vec<f64>> = y.to_vec();
+        for k in 0..m {
+            for b in qz {
+                let d: f64 = e.iter().zip(b).map(|(row, bi)| bi * row[k]).sum();
+                for (row, bi) in e.iter_mut().zip(b) {
+                    row[k] -= d * bi;
+                }
+            }
+        }
+        let ee: Vec<f64> = (0..m)
+            .map(|k| (0..n).map(|i| e[i][k] * e[i][k]).sum())
+            .collect();
+        let basis: Vec<Vec<f64>> = (0..n)
+            .map(|i| qz.iter().chain(qx).map(|b| b[i]).collect())
+            .collect();
+        Reduced {
+            e,
+            ee,
+            basis,
+            q: qz.len(),
+            r: qx.len(),
+            df,
+            m,
+        }
+    }
+
+    /// F of response `k` from `a`, its (q + r) inner products, and the first X product.
+    fn fstat(&self, a: &[f64], k: usize) -> (f64, f64) {
+        let (q, r) = (self.q, self.r);
+        let ssz: f64 = a[..q].iter().map(|x| x * x).sum();
+        let ssx: f64 = a[q..].iter().map(|x| x * x).sum();
+        let sse = (self.ee[k] - ssz - ssx).max(0.0);
+        let f = if sse > 0.0 {
+            (ssx / r as f64) / (sse / self.df as f64)
+        } else if ssx > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        (f, a[q])
+    }
+
+    /// Inner products of the permuted rows with the residuals over one tile of responses:
+    /// `out[c][k] = Σ_j Mπ[j][c] e[j][k]`.
+    fn products(&self, perm: &[usize], tile: usize, out: &mut [f64]) {
+        let first = tile * TILE;
+        let w = TILE.min(self.m - first);
+        let c = self.q + self.r;
+        out[..c * TILE].iter_mut().for_each(|x| *x = 0.0);
+        for (i, &j) in perm.iter().enumerate() {
+            // Position i receives member j's residual: (P e)_i = e_j.
+            let row = &self.e[j][first..first + w];
+            for (cc, &b) in self.basis[i].iter().enumerate() {
+                let o = &mut out[cc * TILE..cc * TILE + w];
+                for (x, &v) in o.iter_mut().zip(row) {
+                    *x += b * v;
+                }
+            }
+        }
+    }
+
+    /// `f(k, F, lead)` for every response `k` under the permutation `perm`.
+    fn each_f(&self, perm: &[usize], buf: &mut [f64], mut f: impl FnMut(usize, f64, f64)) {
+        let mut a = vec![0.0; self.q + self.r];
+        for tile in 0..self.m.div_ceil(TILE) {
+            self.products(perm, tile, buf);
+            for j in 0..TILE.min(self.m - tile * TILE) {
+                for cc in 0..self.q + self.r {
+                    a[cc] = buf[cc * TILE + j];
+                }
+                let k = tile * TILE + j;
+                let (fk, lead) = self.fstat(&a, k);
+                f(k, fk, lead);
+            }
+        }
+    }
+}
+
+/// The number of responses of `y`, checking one row per member of `n` and rows of one length.
+fn response_count(y: &[Vec<f64>], n: usize) -> Result<usize, StatsError> {
+    if y.len() != n {
+        return Err(StatsError::LabelCount { len: y.len(), n });
+    }
+    let m = y.first().map_or(0, Vec::len);
+    if let Some((member, row)) = y.iter().enumerate().find(|(_, r)| r.len() != m) {
+        return Err(StatsError::ScoreCount {
+            member,
+            len: row.len(),
+            modes: m,
+        });
+    }
+    Ok(m)
+}
+
+/// Coefficients β = R⁻¹ Q_Xᵀ e per response (back substitution): by the Frisch–Waugh–Lovell
+/// theorem the full model's coefficients of X.
+fn coefficients(qx: &[Vec<f64>], rx: &[Vec<f64>], e: &[Vec<f64>], m: usize) -> Vec<Vec<f64>> {
+    let (n, r) = (e.len(), qx.len());
+    (0..m)
+        .map(|k| {
+            let u: Vec<f64> = qx
+                .iter()
+                .map(|b| (0..n).map(|i| b[i] * e[i][k]).sum())
+                .collect();
+            let mut beta = vec![0.0; r];
+            for i in (0..r).rev() {
+                let mut s = u[i];
+                for j in i + 1..r {
+                    s -= rx[i][j] * beta[j];
+                }
+                beta[i] = s / rx[i][i];
+            }
+            beta
+        })
+        .collect()
+}
+
 /// The linear model of the responses `y` (`N` rows of `m`: row `i` is member `i`'s responses)
 /// on `design`, testing the term `term` with the other terms as nuisance (module docs).
 /// Errors: [`StatsError::LabelCount`] for rows of another count, [`StatsError::ScoreCount`]
@@ -104,17 +239,7 @@ pub fn linear_model(
     opts: &LinearModelOptions,
 ) -> Result<LinearModel, StatsError> {
     let n = design.members;
-    if y.len() != n {
-        return Err(StatsError::LabelCount { len: y.len(), n });
-    }
-    let m = y.first().map_or(0, Vec::len);
-    if let Some((member, row)) = y.iter().enumerate().find(|(_, r)| r.len() != m) {
-        return Err(StatsError::ScoreCount {
-            member,
-            len: row.len(),
-            modes: m,
-        });
-    }
+    let m = response_count(y, n)?;
     let t = design.terms.get(term).ok_or(StatsError::Collinear {
         term: format!("#{term} (no such term)"),
     })?;
@@ -131,71 +256,14 @@ pub fn linear_model(
         return Err(StatsError::TooFewGroups { groups: r + 1, n });
     }
     let df = n - q - r;
-    // Residuals of the reduced model, member-major.
-    let mut e: Vec<Vec<f64>> = y.to_vec();
-    for k in 0..m {
-        for b in &qz {
-            let d: f64 = e.iter().zip(b).map(|(row, bi)| bi * row[k]).sum();
-            for (row, bi) in e.iter_mut().zip(b) {
-                row[k] -= d * bi;
-            }
-        }
-    }
-    let ee: Vec<f64> = (0..m)
-        .map(|k| (0..n).map(|i| e[i][k] * e[i][k]).sum())
-        .collect();
-    // The rows of [Q_Z Q_X], member-major: basis[i] = (Q_Z[.][i], Q_X[.][i]).
-    let basis: Vec<Vec<f64>> = (0..n)
-        .map(|i| qz.iter().chain(&qx).map(|b| b[i]).collect())
-        .collect();
-    let tiles = m.div_ceil(TILE);
-    let fstat = |a: &[f64], k: usize, ee: f64| -> (f64, f64) {
-        // a: the (q + r) inner products of response k; returns (F, the first X product).
-        let ssz: f64 = a[..q].iter().map(|x| x * x).sum();
-        let ssx: f64 = a[q..].iter().map(|x| x * x).sum();
-        let sse = (ee - ssz - ssx).max(0.0);
-        let _ = k;
-        let f = if sse > 0.0 {
-            (ssx / r as f64) / (sse / df as f64)
-        } else if ssx > 0.0 {
-            f64::INFINITY
-        } else {
-            0.0
-        };
-        (f, a[q])
-    };
-    // Inner products of the permuted rows with the residuals: a[c][k] = Σ_j Mπ[j][c] e[j][k].
-    let products = |perm: &[usize], tile: usize, out: &mut [f64]| {
-        let first = tile * TILE;
-        let w = TILE.min(m - first);
-        let c = q + r;
-        out[..c * TILE].iter_mut().for_each(|x| *x = 0.0);
-        for (i, &j) in perm.iter().enumerate() {
-            // Position i receives member j's residual: (P e)_i = e_j.
-            let row = &e[j][first..first + w];
-            for (cc, &b) in basis[i].iter().enumerate() {
-                let o = &mut out[cc * TILE..cc * TILE + w];
-                for (x, &v) in o.iter_mut().zip(row) {
-                    *x += b * v;
-                }
-            }
-        }
-    };
+    let model = Reduced::new(y, &qz, &qx, df);
     let identity: Vec<usize> = (0..n).collect();
     let mut buf = vec![0.0; (q + r) * TILE];
     let mut obs_f = vec![0.0; m];
     let mut obs_lead = vec![0.0; m];
-    let mut a = vec![0.0; q + r];
-    for tile in 0..tiles {
-        products(&identity, tile, &mut buf);
-        for j in 0..TILE.min(m - tile * TILE) {
-            for cc in 0..q + r {
-                a[cc] = buf[cc * TILE + j];
-            }
-            let k = tile * TILE + j;
-            (obs_f[k], obs_lead[k]) = fstat(&a, k, ee[k]);
-        }
-    }
+    model.each_f(&identity, &mut buf, |k, f, lead| {
+        (obs_f[k], obs_lead[k]) = (f, lead);
+    });
     let perms = Permutations::new(
         &identity,
         &super::PermanovaOptions {
@@ -213,20 +281,11 @@ pub fn linear_model(
             let mut counts = vec![0u32; m];
             let mut maxes = vec![0.0f64; rg.len()];
             let mut buf = vec![0.0; (q + r) * TILE];
-            let mut a = vec![0.0; q + r];
-            for tile in 0..tiles {
-                for (slot, kp) in rg.clone().enumerate() {
-                    products(&perms.labels[kp], tile, &mut buf);
-                    for j in 0..TILE.min(m - tile * TILE) {
-                        for cc in 0..q + r {
-                            a[cc] = buf[cc * TILE + j];
-                        }
-                        let k = tile * TILE + j;
-                        let (f, _) = fstat(&a, k, ee[k]);
-                        counts[k] += u32::from(f >= obs_f[k] * (1.0 - TIE_REL));
-                        maxes[slot] = maxes[slot].max(f);
-                    }
-                }
+            for (slot, kp) in rg.clone().enumerate() {
+                model.each_f(&perms.labels[kp], &mut buf, |k, f, _| {
+                    counts[k] += u32::from(f >= obs_f[k] * (1.0 - TIE_REL));
+                    maxes[slot] = maxes[slot].max(f);
+                });
             }
             (counts, maxes)
         })
@@ -251,25 +310,6 @@ pub fn linear_model(
         })
         .collect();
     let q_values = bh_qvalues(&p);
-    // Coefficients: β = R⁻¹ Q_Xᵀ y (back substitution), by the Frisch–Waugh–Lovell theorem
-    // the full model's coefficients of X.
-    let coefficients: Vec<Vec<f64>> = (0..m)
-        .map(|k| {
-            let u: Vec<f64> = qx
-                .iter()
-                .map(|b| (0..n).map(|i| b[i] * e[i][k]).sum())
-                .collect();
-            let mut beta = vec![0.0; r];
-            for i in (0..r).rev() {
-                let mut s = u[i];
-                for j in i + 1..r {
-                    s -= rx[i][j] * beta[j];
-                }
-                beta[i] = s / rx[i][i];
-            }
-            beta
-        })
-        .collect();
     let is_t = r == 1;
     let statistic: Vec<f64> = if is_t {
         obs_f
@@ -286,7 +326,7 @@ pub fn linear_model(
         df_term: r,
         df_residual: df,
         responses: m,
-        coefficients,
+        coefficients: coefficients(&qx, &rx, &model.e, m),
         statistic,
         is_t,
         flagged_fwe: count(&p_fwe),
