@@ -35,173 +35,191 @@ impl Ablation {
             error,
         })?;
         let names: Vec<&str> = Energy::ALL.iter().map(|e| e.name()).collect();
-        write_atomic(&dir.join("results.csv"), |w| {
-            write!(w, "mesh,vertices,energy,flatten,guard,remesh_terms,status,error,flips,cover_degree,l2_efficiency,mean_angle_distortion,mean_abs_log_area_ratio,max_anisotropy,time_s")?;
-            for n in &names {
-                write!(w, ",E_{n}")?;
-            }
-            if self.options.remesh_level.is_some() {
-                write!(w, ",remesh_level,remesh_hausdorff_rel,remesh_mean_min_angle_deg,remesh_below_5deg_percent,remesh_below_10deg_percent,remesh_above_45deg_percent,remesh_mean_aspect_ratio")?;
-            }
-            writeln!(w)?;
-            for r in &self.rows {
-                let Some(m) = &r.metrics else {
-                    // A failed combination: its keys and error, the measures empty.
-                    writeln!(
-                        w,
-                        "{},{},{},{},{},{},failed,{}{}",
-                        r.mesh,
-                        r.vertices,
-                        r.energy_name.name(),
-                        r.flatten.name(),
-                        guard_name(r.max_anisotropy_threshold),
-                        remesh_terms_name(r.remesh_terms),
-                        r.error.as_deref().unwrap_or(""),
-                        ",".repeat(
-                            7 + names.len()
-                                + if self.options.remesh_level.is_some() {
-                                    7
-                                } else {
-                                    0
-                                }
-                        )
-                    )?;
-                    continue;
-                };
-                write!(
+        write_atomic(&dir.join("results.csv"), |w| self.write_csv(w, &names))?;
+        write_json(&dir.join("results.json"), &self.rows)?;
+        let fronts = self.pareto_fronts();
+        write_atomic(&dir.join("results.md"), |w| {
+            self.write_markdown(w, &names, &fronts)
+        })?;
+        write_atomic(&dir.join("convergence.csv"), |w| self.write_convergence(w))?;
+        super::ablation_pictures::write_pictures(self, dir, &fronts)
+    }
+
+    /// `results.csv`: one row per combination (its keys, status, every measure, every
+    /// energy, the remesh scores), full precision; a failed one has its error and empty measures.
+    fn write_csv(&self, w: &mut impl Write, names: &[&str]) -> std::io::Result<()> {
+        write!(w, "mesh,vertices,energy,flatten,guard,remesh_terms,status,error,flips,cover_degree,l2_efficiency,mean_angle_distortion,mean_abs_log_area_ratio,max_anisotropy,time_s")?;
+        for n in names {
+            write!(w, ",E_{n}")?;
+        }
+        if self.options.remesh_level.is_some() {
+            write!(w, ",remesh_level,remesh_hausdorff_rel,remesh_mean_min_angle_deg,remesh_below_5deg_percent,remesh_below_10deg_percent,remesh_above_45deg_percent,remesh_mean_aspect_ratio")?;
+        }
+        writeln!(w)?;
+        for r in &self.rows {
+            let Some(m) = &r.metrics else {
+                // A failed combination: its keys and error, the measures empty.
+                writeln!(
                     w,
-                    "{},{},{},{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
+                    "{},{},{},{},{},{},failed,{}{}",
                     r.mesh,
                     r.vertices,
                     r.energy_name.name(),
                     r.flatten.name(),
                     guard_name(r.max_anisotropy_threshold),
                     remesh_terms_name(r.remesh_terms),
-                    m.flips,
-                    m.cover_degree,
-                    m.l2_efficiency,
-                    m.mean_angle_distortion,
-                    m.mean_abs_log_area_ratio,
-                    m.max_anisotropy,
-                    r.time_s
+                    r.error.as_deref().unwrap_or(""),
+                    ",".repeat(
+                        7 + names.len()
+                            + if self.options.remesh_level.is_some() {
+                                7
+                            } else {
+                                0
+                            }
+                    )
                 )?;
-                for n in &names {
-                    write!(w, ",{:?}", m.energies[*n])?;
-                }
-                if let Some(q) = &r.remesh {
-                    write!(
-                        w,
-                        ",{},{:?},{:?},{:?},{:?},{:?},{:?}",
-                        q.level,
-                        q.hausdorff_rel,
-                        q.mean_min_angle_deg,
-                        q.below_5deg_percent,
-                        q.below_10deg_percent,
-                        q.above_45deg_percent,
-                        q.mean_aspect_ratio
-                    )?;
-                }
-                writeln!(w)?;
-            }
-            Ok(())
-        })?;
-        write_json(&dir.join("results.json"), &self.rows)?;
-        let fronts = self.pareto_fronts();
-        write_atomic(&dir.join("results.md"), |w| {
+                continue;
+            };
             write!(
                 w,
-                "| mesh | minimized | flatten | guard | remesh terms | flips | l2 eff | max Γ/γ | time s |"
+                "{},{},{},{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
+                r.mesh,
+                r.vertices,
+                r.energy_name.name(),
+                r.flatten.name(),
+                guard_name(r.max_anisotropy_threshold),
+                remesh_terms_name(r.remesh_terms),
+                m.flips,
+                m.cover_degree,
+                m.l2_efficiency,
+                m.mean_angle_distortion,
+                m.mean_abs_log_area_ratio,
+                m.max_anisotropy,
+                r.time_s
             )?;
-            for n in &names {
-                write!(w, " E {n} |")?;
+            for n in names {
+                write!(w, ",{:?}", m.energies[*n])?;
             }
-            let extra = if self.options.remesh_level.is_some() {
+            if let Some(q) = &r.remesh {
                 write!(
                     w,
-                    " remesh Hausdorff % | min angle mean | < 5° % | < 10° % | ≥ 45° % | mean R/2r |"
+                    ",{},{:?},{:?},{:?},{:?},{:?},{:?}",
+                    q.level,
+                    q.hausdorff_rel,
+                    q.mean_min_angle_deg,
+                    q.below_5deg_percent,
+                    q.below_10deg_percent,
+                    q.above_45deg_percent,
+                    q.mean_aspect_ratio
                 )?;
-                6
-            } else {
-                0
-            };
+            }
             writeln!(w)?;
-            writeln!(w, "|{}", "---|".repeat(9 + names.len() + extra))?;
-            for r in &self.rows {
-                let Some(m) = &r.metrics else {
-                    writeln!(
-                        w,
-                        "| {} | {} | {} | {} | {} | failed: {} |{}",
-                        r.mesh,
-                        r.energy_name.name(),
-                        r.flatten.name(),
-                        guard_name(r.max_anisotropy_threshold),
-                        remesh_terms_name(r.remesh_terms),
-                        r.error.as_deref().unwrap_or("").replace('|', "/"),
-                        " |".repeat(3 + names.len() + extra)
-                    )?;
-                    continue;
-                };
-                write!(
+        }
+        Ok(())
+    }
+
+    /// `results.md`: the table of `write_csv` at display precision, then every mesh's Pareto
+    /// front.
+    fn write_markdown(
+        &self,
+        w: &mut impl Write,
+        names: &[&str],
+        fronts: &[(String, String, Vec<Labelled>, Vec<usize>)],
+    ) -> std::io::Result<()> {
+        write!(
+            w,
+            "| mesh | minimized | flatten | guard | remesh terms | flips | l2 eff | max Γ/γ | time s |"
+        )?;
+        for n in names {
+            write!(w, " E {n} |")?;
+        }
+        let extra = if self.options.remesh_level.is_some() {
+            write!(
+                w,
+                " remesh Hausdorff % | min angle mean | < 5° % | < 10° % | ≥ 45° % | mean R/2r |"
+            )?;
+            6
+        } else {
+            0
+        };
+        writeln!(w)?;
+        writeln!(w, "|{}", "---|".repeat(9 + names.len() + extra))?;
+        for r in &self.rows {
+            let Some(m) = &r.metrics else {
+                writeln!(
                     w,
-                    "| {} | {} | {} | {} | {} | {} | {:.4} | {:.1} | {:.2} |",
+                    "| {} | {} | {} | {} | {} | failed: {} |{}",
                     r.mesh,
                     r.energy_name.name(),
                     r.flatten.name(),
                     guard_name(r.max_anisotropy_threshold),
                     remesh_terms_name(r.remesh_terms),
-                    m.flips,
-                    m.l2_efficiency,
-                    m.max_anisotropy,
-                    r.time_s
+                    r.error.as_deref().unwrap_or("").replace('|', "/"),
+                    " |".repeat(3 + names.len() + extra)
                 )?;
-                for n in &names {
-                    write!(w, " {:.4} |", m.energies[*n])?;
-                }
-                if let Some(q) = &r.remesh {
-                    write!(
+                continue;
+            };
+            write!(
+                w,
+                "| {} | {} | {} | {} | {} | {} | {:.4} | {:.1} | {:.2} |",
+                r.mesh,
+                r.energy_name.name(),
+                r.flatten.name(),
+                guard_name(r.max_anisotropy_threshold),
+                remesh_terms_name(r.remesh_terms),
+                m.flips,
+                m.l2_efficiency,
+                m.max_anisotropy,
+                r.time_s
+            )?;
+            for n in names {
+                write!(w, " {:.4} |", m.energies[*n])?;
+            }
+            if let Some(q) = &r.remesh {
+                write!(
+                    w,
+                    " {:.3} | {:.1}° | {:.2} | {:.1} | {:.1} | {:.2} |",
+                    100.0 * q.hausdorff_rel,
+                    q.mean_min_angle_deg,
+                    q.below_5deg_percent,
+                    q.below_10deg_percent,
+                    q.above_45deg_percent,
+                    q.mean_aspect_ratio
+                )?;
+            }
+            writeln!(w)?;
+        }
+        for (mesh, _, items, front) in fronts {
+            pareto::write_markdown(w, mesh, items, front)?;
+        }
+        Ok(())
+    }
+
+    /// `convergence.csv`: the objective after every sweep of every level of every combination.
+    fn write_convergence(&self, w: &mut impl Write) -> std::io::Result<()> {
+        writeln!(
+            w,
+            "mesh,energy,flatten,guard,remesh_terms,level_vertices,sweep,objective"
+        )?;
+        for r in &self.rows {
+            for l in &r.levels {
+                for (k, e) in l.history.iter().enumerate() {
+                    writeln!(
                         w,
-                        " {:.3} | {:.1}° | {:.2} | {:.1} | {:.1} | {:.2} |",
-                        100.0 * q.hausdorff_rel,
-                        q.mean_min_angle_deg,
-                        q.below_5deg_percent,
-                        q.below_10deg_percent,
-                        q.above_45deg_percent,
-                        q.mean_aspect_ratio
+                        "{},{},{},{},{},{},{},{:?}",
+                        r.mesh,
+                        r.energy_name.name(),
+                        r.flatten.name(),
+                        guard_name(r.max_anisotropy_threshold),
+                        remesh_terms_name(r.remesh_terms),
+                        l.vertices,
+                        k,
+                        e
                     )?;
                 }
-                writeln!(w)?;
             }
-            for (mesh, _, items, front) in &fronts {
-                pareto::write_markdown(w, mesh, items, front)?;
-            }
-            Ok(())
-        })?;
-        write_atomic(&dir.join("convergence.csv"), |w| {
-            writeln!(
-                w,
-                "mesh,energy,flatten,guard,remesh_terms,level_vertices,sweep,objective"
-            )?;
-            for r in &self.rows {
-                for l in &r.levels {
-                    for (k, e) in l.history.iter().enumerate() {
-                        writeln!(
-                            w,
-                            "{},{},{},{},{},{},{},{:?}",
-                            r.mesh,
-                            r.energy_name.name(),
-                            r.flatten.name(),
-                            guard_name(r.max_anisotropy_threshold),
-                            remesh_terms_name(r.remesh_terms),
-                            l.vertices,
-                            k,
-                            e
-                        )?;
-                    }
-                }
-            }
-            Ok(())
-        })?;
-        super::ablation_pictures::write_pictures(self, dir, &fronts)
+        }
+        Ok(())
     }
 
     /// Per mesh with remesh scores: its name, its short file name, its scored rows as

@@ -127,45 +127,27 @@ fn group_stage(
         let file = if a == 1 {
             "mean.obj".to_string()
         } else {
+            let clouds: Vec<&[[f64; 3]]> =
+                idx.iter().map(|&i| members.clouds[i].as_slice()).collect();
             let mut file = format!("group_means/{}.obj", file_stem(gname));
             if mean_files.contains(&file) {
                 file = format!("group_means/{}_{g}.obj", file_stem(gname));
             }
-            let mesh = Mesh::new(
-                m.mean.iter().map(|p| p.map(|x| x * size)).collect(),
-                members.k.faces().to_vec(),
+            write_group_mean(
+                out,
+                &file,
+                &m.mean,
+                &overall.mean,
+                &clouds,
+                members.k.faces(),
+                (group, size),
             )?;
-            write_mesh(&out.join(&file), &mesh)?;
-            let clouds: Vec<&[[f64; 3]]> =
-                idx.iter().map(|&i| members.clouds[i].as_slice()).collect();
-            let mut values = mean_values(&m.mean, &clouds, group, size)?;
-            values.insert(
-                "distance_to_overall_mean_mm".to_string(),
-                m.mean
-                    .iter()
-                    .zip(&overall.mean)
-                    .map(|(p, q)| size * (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt())
-                    .collect(),
-            );
-            write_with_values(out, &file, &mesh, &values)?;
             file
         };
         means.push(m);
         mean_files.push(file);
     }
-    let mut mean_distances = vec![vec![0.0; a]; a];
-    for i in 0..a {
-        for j in i + 1..a {
-            let d = crate::kendall::distance(
-                &means[i].mean,
-                &means[j].mean,
-                group,
-                crate::kendall::Kind::Riemannian,
-            )?;
-            mean_distances[i][j] = d;
-            mean_distances[j][i] = d;
-        }
-    }
+    let mean_distances = distances_between(&means, group)?;
     let far = farthest_pair(&mean_distances);
     let mut flagged = Vec::new();
     for g in 0..a {
@@ -202,6 +184,53 @@ fn group_stage(
         nearest,
         outliers: flagged,
     })
+}
+
+/// A group's mean `mean` (pre-shape, scaled by `size`, over K's `faces`) written as `file`
+/// under `out`, with its per-vertex values: the members' distances to it ([`mean_values`]) and
+/// its distance to the overall mean `overall`.
+fn write_group_mean(
+    out: &Path,
+    file: &str,
+    mean: &[[f64; 3]],
+    overall: &[[f64; 3]],
+    clouds: &[&[[f64; 3]]],
+    faces: &[[u32; 3]],
+    (group, size): (Group, f64),
+) -> Result<(), PipelineError> {
+    let mesh = Mesh::new(
+        mean.iter().map(|p| p.map(|x| x * size)).collect(),
+        faces.to_vec(),
+    )?;
+    write_mesh(&out.join(file), &mesh)?;
+    let mut values = mean_values(mean, clouds, group, size)?;
+    values.insert(
+        "distance_to_overall_mean_mm".to_string(),
+        mean.iter()
+            .zip(overall)
+            .map(|(p, q)| size * (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt())
+            .collect(),
+    );
+    write_with_values(out, file, &mesh, &values)
+}
+
+/// The Riemannian Kendall distances between the group means (symmetric, zero diagonal).
+fn distances_between(means: &[MeanResult], group: Group) -> Result<Vec<Vec<f64>>, PipelineError> {
+    let a = means.len();
+    let mut d = vec![vec![0.0; a]; a];
+    for i in 0..a {
+        for j in i + 1..a {
+            let x = crate::kendall::distance(
+                &means[i].mean,
+                &means[j].mean,
+                group,
+                crate::kendall::Kind::Riemannian,
+            )?;
+            d[i][j] = x;
+            d[j][i] = x;
+        }
+    }
+    Ok(d)
 }
 
 /// Per-vertex values of a mean written beside its OBJ: for every vertex v of the mean μ (at
