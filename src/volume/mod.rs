@@ -364,14 +364,7 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
         (None, Some(t)) => v >= t,
         _ => v != 0.0 && !v.is_nan(),
     };
-    let spacing = map.spacing();
-    let smax = spacing.iter().copied().fold(0.0, f64::max);
-    let sigma = spacing.map(|s| if s > 0.0 { opts.blur * smax / s } else { 0.0 });
-    let blur_pad = sigma
-        .iter()
-        .map(|s| (3.0 * s).ceil() as usize)
-        .max()
-        .unwrap_or(0);
+    let (sigma, blur_pad) = blur_sigma(map, opts.blur);
     let pad = opts.closing + 1 + blur_pad;
     let mut g = grid::Grid::from_values(map.dims, &map.values, pad, select);
     let voxels_selected = g.count();
@@ -430,37 +423,10 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
             handles,
         });
     }
-    let a = &map.affine;
-    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-    let n = g.n;
-    let coords = |p: usize| [p % n[0], (p / n[0]) % n[1], p / (n[0] * n[1])].map(|c| 2 * c as i64);
+    let det = determinant(&map.affine);
     let mut positions: Vec<[f64; 3]> = match &field {
         None => ex.vertices2.iter().map(|&p| to_world(p)).collect(),
-        Some(f) => ex
-            .edges
-            .iter()
-            .map(|&(a, b)| {
-                let (fa, fb) = (f[a], f[b]);
-                // Inside a has f ≥ 1/2 after thresholding, unless the cleaning changed it:
-                // then the midpoint. Clamped off the ends so no triangle degenerates.
-                let t = if fa >= 0.5 && fb < 0.5 {
-                    ((fa - 0.5) / (fa - fb)).clamp(0.02, 0.98)
-                } else {
-                    0.5
-                };
-                let (pa, pb) = (coords(a), coords(b));
-                let ijk: [f64; 3] = std::array::from_fn(|k| {
-                    (pa[k] as f64 + t * (pb[k] - pa[k]) as f64) / 2.0 + origin[k]
-                });
-                let w = map.world(ijk);
-                match opts.space {
-                    Space::Ras => w,
-                    Space::Lps => [-w[0], -w[1], w[2]],
-                }
-            })
-            .collect(),
+        Some(f) => level_set_points(map, &g, &ex.edges, f, origin, opts.space),
     };
     let mut faces = ex.faces;
     if det < 0.0 {
@@ -480,14 +446,7 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
     );
     let mut mesh = Mesh::new(positions, faces)?;
     phases.smooth = lap();
-    if opts.max_vertices > 0 && mesh.num_vertices() > opts.max_vertices {
-        let dopts = DecimateOptions {
-            target_vertices: opts.max_vertices,
-            ..DecimateOptions::default()
-        };
-        let (pm, _) = crate::decimate::decimate(&mesh, &dopts)?;
-        mesh = pm.level(opts.max_vertices)?.mesh;
-    }
+    mesh = decimate_to(mesh, opts.max_vertices)?;
     phases.decimate = lap();
     let (mut positions, faces) = mesh.into_parts();
     smooth::restore_volume(&mut positions, &faces, target_volume);
@@ -522,6 +481,78 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
         },
     };
     Ok(LabelSurface { mesh, report })
+}
+
+/// The blur's standard deviations in voxels per axis (`blur` voxels of the coarsest spacing,
+/// anisotropic voxels blurred alike in millimetres) and the padding its kernel needs.
+fn blur_sigma(map: &LabelMap, blur: f64) -> ([f64; 3], usize) {
+    let spacing = map.spacing();
+    let smax = spacing.iter().copied().fold(0.0, f64::max);
+    let sigma = spacing.map(|s| if s > 0.0 { blur * smax / s } else { 0.0 });
+    let pad = sigma
+        .iter()
+        .map(|s| (3.0 * s).ceil() as usize)
+        .max()
+        .unwrap_or(0);
+    (sigma, pad)
+}
+
+/// The determinant of the affine's 3 × 3 part (negative: the voxel axes are left-handed in
+/// the world, and the faces are turned to keep the normals outward).
+fn determinant(a: &[[f64; 4]; 3]) -> f64 {
+    a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+}
+
+/// The extraction's vertices on the blurred field's 1/2 level set, in world coordinates: on
+/// each grid edge `(a, b)` (inside, outside) at the linear interpolation of `field`, the grid
+/// of `g` offset by `origin` voxels.
+fn level_set_points(
+    map: &LabelMap,
+    g: &grid::Grid,
+    edges: &[(usize, usize)],
+    field: &[f64],
+    origin: [f64; 3],
+    space: Space,
+) -> Vec<[f64; 3]> {
+    let n = g.n;
+    let coords = |p: usize| [p % n[0], (p / n[0]) % n[1], p / (n[0] * n[1])].map(|c| 2 * c as i64);
+    edges
+        .iter()
+        .map(|&(a, b)| {
+            let (fa, fb) = (field[a], field[b]);
+            // Inside a has f ≥ 1/2 after thresholding, unless the cleaning changed it:
+            // then the midpoint. Clamped off the ends so no triangle degenerates.
+            let t = if fa >= 0.5 && fb < 0.5 {
+                ((fa - 0.5) / (fa - fb)).clamp(0.02, 0.98)
+            } else {
+                0.5
+            };
+            let (pa, pb) = (coords(a), coords(b));
+            let ijk: [f64; 3] = std::array::from_fn(|k| {
+                (pa[k] as f64 + t * (pb[k] - pa[k]) as f64) / 2.0 + origin[k]
+            });
+            let w = map.world(ijk);
+            match space {
+                Space::Ras => w,
+                Space::Lps => [-w[0], -w[1], w[2]],
+            }
+        })
+        .collect()
+}
+
+/// `mesh` decimated to `max_vertices` when it has more (0: no limit).
+fn decimate_to(mesh: Mesh, max_vertices: usize) -> Result<Mesh, VolumeError> {
+    if max_vertices == 0 || mesh.num_vertices() <= max_vertices {
+        return Ok(mesh);
+    }
+    let dopts = DecimateOptions {
+        target_vertices: max_vertices,
+        ..DecimateOptions::default()
+    };
+    let (pm, _) = crate::decimate::decimate(&mesh, &dopts)?;
+    Ok(pm.level(max_vertices)?.mesh)
 }
 
 /// Tunnels of `g`: for closing radii 1 to 3, the clusters (14-adjacency) of voxels the closing
