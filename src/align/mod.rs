@@ -475,14 +475,9 @@ pub fn align_to(
     align_to_with_progress(target, b, opts, &Silent)
 }
 
-/// [`align_to`] reporting the phases "coarse search" and "refinement" to `progress`.
-pub(crate) fn align_to_with_progress(
-    target: &AlignTarget,
-    b: &ParametrizedSurface,
-    opts: &AlignOptions,
-    progress: &dyn Progress,
-) -> Result<AlignResult, AlignError> {
-    opts.validate()?;
+/// Checks that `target` fits the options: A's normals at every K vertex, and A's surface
+/// points there when the selection needs them.
+fn check_target(target: &AlignTarget, opts: &AlignOptions) -> Result<(), AlignError> {
     let (a_normals, k) = (target.normals.as_slice(), target.k.as_slice());
     let a_positions = target.positions.as_deref();
     if opts.select != Select::Objective && a_positions.is_none_or(|p| p.len() != k.len()) {
@@ -499,10 +494,21 @@ pub(crate) fn align_to_with_progress(
             k: k.len(),
         });
     }
-    let t0 = Instant::now();
+    Ok(())
+}
+
+/// The coarse search: every rotation of the grid scored on the first `coarse_points` of K
+/// (in chunks, so that the progress moves; each chunk is parallel inside), and the best `top`
+/// distinct ones; with the number of rotations scored.
+fn coarse_candidates(
+    target: &AlignTarget,
+    b: &ParametrizedSurface,
+    opts: &AlignOptions,
+    progress: &dyn Progress,
+) -> Result<(Vec<Candidate>, usize), AlignError> {
+    let (a_normals, k) = (target.normals.as_slice(), target.k.as_slice());
     let rotations = coarse::coarse_rotations(opts.axes_level, opts.angles)?;
     let grid = field::NormalGrid::new(b, opts.grid, opts.normals);
-    // Scored in chunks so the progress bar moves; each chunk is parallel inside.
     let mut scores = Vec::with_capacity(rotations.len());
     let chunk = 64;
     let nc = opts.coarse_points.clamp(1, k.len());
@@ -539,6 +545,73 @@ pub(crate) fn align_to_with_progress(
             });
         }
     }
+    Ok((candidates, rotations.len()))
+}
+
+/// Kendall ρ between A's surface points `ap` at the screening points `k` and B's at their
+/// images under each refined rotation.
+fn screen_rhos(
+    refinements: &[refine::Descent],
+    k: &[[f64; 3]],
+    ap: &[[f64; 3]],
+    b: &ParametrizedSurface,
+    group: Group,
+) -> Result<Vec<f64>, AlignError> {
+    let mut rhos = Vec::with_capacity(refinements.len());
+    for d in refinements {
+        let q: Vec<[f64; 3]> = k
+            .iter()
+            .map(|v| crate::sphere::rotation::mat_t_vec(&d.rotation, *v))
+            .collect();
+        let (locs, _) = b.locator.locate_all(&q);
+        let bp: Vec<[f64; 3]> = locs.iter().map(|l| b.position(l)).collect();
+        rhos.push(crate::kendall::align::align(ap, &bp, group)?.rho);
+    }
+    Ok(rhos)
+}
+
+/// The candidate to polish under `select` (lowest H, lowest ρ, or the balanced choice between
+/// them), and the lowest-H one.
+fn select_lead(
+    refinements: &[refine::Descent],
+    screen_rho: Option<&[f64]>,
+    select: Select,
+) -> (usize, usize) {
+    let argmin = |key: &dyn Fn(usize) -> f64| {
+        (0..refinements.len())
+            .min_by(|&i, &j| key(i).total_cmp(&key(j)))
+            .unwrap_or(0)
+    };
+    let by_h = argmin(&|i| refinements[i].h);
+    let lead = match (screen_rho, select) {
+        (Some(r), Select::Shape) => argmin(&|i| r[i]),
+        (Some(r), Select::Balanced) => {
+            let by_rho = argmin(&|i| r[i]);
+            let (hi, hj) = (refinements[by_h].h, refinements[by_rho].h);
+            if r[by_rho] > 0.0 && hi > 0.0 && r[by_h] / r[by_rho] > hj / hi {
+                by_rho
+            } else {
+                by_h
+            }
+        }
+        _ => by_h,
+    };
+    (lead, by_h)
+}
+
+/// [`align_to`] reporting the phases "coarse search" and "refinement" to `progress`.
+pub(crate) fn align_to_with_progress(
+    target: &AlignTarget,
+    b: &ParametrizedSurface,
+    opts: &AlignOptions,
+    progress: &dyn Progress,
+) -> Result<AlignResult, AlignError> {
+    opts.validate()?;
+    check_target(target, opts)?;
+    let (a_normals, k) = (target.normals.as_slice(), target.k.as_slice());
+    let a_positions = target.positions.as_deref();
+    let t0 = Instant::now();
+    let (candidates, coarse_evaluations) = coarse_candidates(target, b, opts, progress)?;
     let coarse_time_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
@@ -558,40 +631,16 @@ pub(crate) fn align_to_with_progress(
         progress.advance(refinements.len() as u64);
     }
     let screen_rho = match (opts.select, a_positions) {
-        (Select::Shape | Select::Balanced, Some(ap)) => {
-            let mut rhos = Vec::with_capacity(refinements.len());
-            for d in &refinements {
-                let q: Vec<[f64; 3]> = k[..ns]
-                    .iter()
-                    .map(|v| crate::sphere::rotation::mat_t_vec(&d.rotation, *v))
-                    .collect();
-                let (locs, _) = b.locator.locate_all(&q);
-                let bp: Vec<[f64; 3]> = locs.iter().map(|l| b.position(l)).collect();
-                rhos.push(crate::kendall::align::align(&ap[..ns], &bp, opts.group)?.rho);
-            }
-            Some(rhos)
-        }
+        (Select::Shape | Select::Balanced, Some(ap)) => Some(screen_rhos(
+            &refinements,
+            &k[..ns],
+            &ap[..ns],
+            b,
+            opts.group,
+        )?),
         _ => None,
     };
-    let argmin = |key: &dyn Fn(usize) -> f64| {
-        (0..refinements.len())
-            .min_by(|&i, &j| key(i).total_cmp(&key(j)))
-            .unwrap_or(0)
-    };
-    let by_h = argmin(&|i| refinements[i].h);
-    let lead = match (&screen_rho, opts.select) {
-        (Some(r), Select::Shape) => argmin(&|i| r[i]),
-        (Some(r), Select::Balanced) => {
-            let by_rho = argmin(&|i| r[i]);
-            let (hi, hj) = (refinements[by_h].h, refinements[by_rho].h);
-            if r[by_rho] > 0.0 && hi > 0.0 && r[by_h] / r[by_rho] > hj / hi {
-                by_rho
-            } else {
-                by_h
-            }
-        }
-        _ => by_h,
-    };
+    let (lead, by_h) = select_lead(&refinements, screen_rho.as_deref(), opts.select);
     let mut ev = objective::Evaluator::new(a_normals, k, b, opts.normals, opts.group);
     let first = refinements[lead].clone();
     let mut polish = refine::descend(
@@ -639,7 +688,7 @@ pub(crate) fn align_to_with_progress(
         screen_h,
         screen_rho,
         best,
-        coarse_evaluations: rotations.len(),
+        coarse_evaluations,
         coarse_time_s,
         refine_time_s,
         time_s,
