@@ -189,6 +189,105 @@ pub fn register_group(
     register_group_with_progress(members, opts, &Silent)
 }
 
+/// Every member's eigenpairs, in parallel, one progress step each ("eigenpairs").
+fn spectra(
+    members: &[ParametrizedSurface],
+    eigenpairs: usize,
+    progress: &dyn Progress,
+) -> Result<Vec<Spectrum>, RegisterError> {
+    progress.begin("eigenpairs", Some(members.len() as u64));
+    let steps = StepCounter::new(progress);
+    let specs = members
+        .par_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let s = spectrum(&m.surface, eigenpairs, i);
+            steps.step();
+            s
+        })
+        .collect::<Result<_, _>>()?;
+    progress.end();
+    Ok(specs)
+}
+
+/// The chain: every member of `rest` (with its spectrum) registered onto the prepared first
+/// member, in parallel ("chain").
+fn chain_to(
+    target: &RegisterTarget,
+    rest: &[ParametrizedSurface],
+    specs: &[Spectrum],
+    po: &RegisterOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<super::Registration>, RegisterError> {
+    progress.begin("chain", Some(rest.len() as u64));
+    let steps = StepCounter::new(progress);
+    let chain = rest
+        .par_iter()
+        .zip(specs)
+        .map(|(b, sb)| {
+            let r = register_prepared(target, b, sb, po, &Silent);
+            steps.step();
+            r
+        })
+        .collect::<Result<_, _>>()?;
+    progress.end();
+    Ok(chain)
+}
+
+/// The template's features on K: the mean of the members' features (`dim` per vertex) at
+/// their maps `pss`.
+fn template_features(
+    pss: &[ParametrizedSurface],
+    feats: &[Vec<f64>],
+    dim: usize,
+    k: &Mesh,
+) -> Vec<f64> {
+    let sampled: Vec<Vec<f64>> = pss
+        .par_iter()
+        .zip(feats)
+        .map(|(ps, f)| member_field(ps, f, dim).sample(k.positions()))
+        .collect();
+    let n = pss.len();
+    let mut tf = vec![0.0; k.num_vertices() * dim];
+    for s in &sampled {
+        for (t, x) in tf.iter_mut().zip(s) {
+            *t += x / n as f64;
+        }
+    }
+    tf
+}
+
+/// One round: every member (at its current map) registered onto the template, from the
+/// identity, in parallel, one progress step each.
+fn to_template(
+    template: &ParametrizedSurface,
+    tfield: &FeatureField,
+    pss: &[ParametrizedSurface],
+    feats: &[Vec<f64>],
+    ks: &Mesh,
+    po: &RegisterOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<super::Registration>, RegisterError> {
+    let steps = StepCounter::new(progress);
+    pss.par_iter()
+        .zip(feats)
+        .map(|(ps, f)| {
+            let field = member_field(ps, f, tfield.dim);
+            let pair = FieldPair {
+                a: template,
+                field_a: tfield,
+                b: ps,
+                field_b: &field,
+                ks,
+                spectral: None,
+            };
+            let r = register_fields(&pair, &[IDENTITY], 0, po, &Silent);
+            steps.step();
+            r
+        })
+        .collect()
+}
+
 /// [`register_group`] reporting its phases ("eigenpairs", "chain", "round 1", ...) to
 /// `progress`, one step per member.
 pub fn register_group_with_progress(
@@ -204,18 +303,7 @@ pub fn register_group_with_progress(
     let po = &opts.pairwise;
     let k = icosphere(opts.level)?;
     let n = members.len();
-    progress.begin("eigenpairs", Some(n as u64));
-    let steps = StepCounter::new(progress);
-    let specs: Vec<Spectrum> = members
-        .par_iter()
-        .enumerate()
-        .map(|(i, m)| {
-            let s = spectrum(&m.surface, po.eigenpairs, i);
-            steps.step();
-            s
-        })
-        .collect::<Result<_, _>>()?;
-    progress.end();
+    let specs = spectra(members, po.eigenpairs, progress)?;
     let features_time_s = t0.elapsed().as_secs_f64();
     let times = diffusion_times(&specs[0], po.times);
     let feats: Vec<Vec<f64>> = specs
@@ -232,18 +320,7 @@ pub fn register_group_with_progress(
         features: feats[0].clone(),
         spectrum: specs[0].clone(),
     };
-    progress.begin("chain", Some(n as u64 - 1));
-    let steps = StepCounter::new(progress);
-    let chain: Vec<super::Registration> = members[1..]
-        .par_iter()
-        .zip(&specs[1..])
-        .map(|(b, sb)| {
-            let r = register_prepared(&target, b, sb, po, &Silent);
-            steps.step();
-            r
-        })
-        .collect::<Result<_, _>>()?;
-    progress.end();
+    let chain = chain_to(&target, &members[1..], &specs[1..], po, progress)?;
     let mut fallbacks = chain
         .iter()
         .filter(|r| r.final_step.projection.is_some())
@@ -272,18 +349,7 @@ pub fn register_group_with_progress(
     let ks = icosphere(po.sample_level)?;
     for round in 0..opts.max_rounds {
         let tr = Instant::now();
-        // Template features on K: the mean of the members' features at their maps.
-        let sampled: Vec<Vec<f64>> = pss
-            .par_iter()
-            .zip(&feats)
-            .map(|(ps, f)| member_field(ps, f, dim).sample(k.positions()))
-            .collect();
-        let mut tf = vec![0.0; k.num_vertices() * dim];
-        for s in &sampled {
-            for (t, x) in tf.iter_mut().zip(s) {
-                *t += x / n as f64;
-            }
-        }
+        let tf = template_features(&pss, &feats, dim, &k);
         let mean_mesh = k
             .with_positions(mean.mean.clone())
             .map_err(crate::remesh::RemeshError::from)?;
@@ -294,25 +360,7 @@ pub fn register_group_with_progress(
             dim,
         };
         progress.begin(&format!("round {}", round + 1), Some(n as u64));
-        let steps = StepCounter::new(progress);
-        let next: Vec<super::Registration> = pss
-            .par_iter()
-            .zip(&feats)
-            .map(|(ps, f)| {
-                let field = member_field(ps, f, dim);
-                let pair = FieldPair {
-                    a: &template,
-                    field_a: &tfield,
-                    b: ps,
-                    field_b: &field,
-                    ks: &ks,
-                    spectral: None,
-                };
-                let r = register_fields(&pair, &[IDENTITY], 0, po, &Silent);
-                steps.step();
-                r
-            })
-            .collect::<Result<_, _>>()?;
+        let next = to_template(&template, &tfield, &pss, &feats, &ks, po, progress)?;
         progress.end();
         fallbacks = next
             .iter()
