@@ -424,7 +424,7 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
         });
     }
     let det = determinant(&map.affine);
-    let mut positions: Vec<[f64; 3]> = match &field {
+    let positions: Vec<[f64; 3]> = match &field {
         None => ex.vertices2.iter().map(|&p| to_world(p)).collect(),
         Some(f) => level_set_points(map, &g, &ex.edges, f, origin, opts.space),
     };
@@ -437,21 +437,7 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
     let (raw_vertices, raw_faces) = (positions.len(), faces.len());
     // The volume to keep: the voxels' (the unblurred selection after cleaning).
     let target_volume = voxel_volume * det.abs();
-    smooth::taubin(
-        &mut positions,
-        &faces,
-        opts.smoothing_iterations,
-        opts.lambda,
-        opts.mu,
-    );
-    let mut mesh = Mesh::new(positions, faces)?;
-    phases.smooth = lap();
-    mesh = decimate_to(mesh, opts.max_vertices)?;
-    phases.decimate = lap();
-    let (mut positions, faces) = mesh.into_parts();
-    smooth::restore_volume(&mut positions, &faces, target_volume);
-    let mesh = Mesh::new(positions, faces)?;
-    mesh.require_genus_zero()?;
+    let mesh = smooth_and_decimate(positions, faces, opts, target_volume, &mut phases, &mut lap)?;
     let (volume, centroid) = smooth::volume_and_centroid(mesh.positions(), mesh.faces());
     let report = SurfaceReport {
         format: map.format.to_string(),
@@ -540,6 +526,34 @@ fn level_set_points(
             }
         })
         .collect()
+}
+
+/// The extracted surface smoothed (Taubin λ|μ), decimated to the vertex budget and scaled
+/// back to `target_volume`, checked closed genus 0; the phases' seconds from `lap`.
+fn smooth_and_decimate(
+    mut positions: Vec<[f64; 3]>,
+    faces: Vec<[u32; 3]>,
+    opts: &SurfaceOptions,
+    target_volume: f64,
+    phases: &mut SurfacePhases,
+    lap: &mut impl FnMut() -> f64,
+) -> Result<Mesh, VolumeError> {
+    smooth::taubin(
+        &mut positions,
+        &faces,
+        opts.smoothing_iterations,
+        opts.lambda,
+        opts.mu,
+    );
+    let mesh = Mesh::new(positions, faces)?;
+    phases.smooth = lap();
+    let mesh = decimate_to(mesh, opts.max_vertices)?;
+    phases.decimate = lap();
+    let (mut positions, faces) = mesh.into_parts();
+    smooth::restore_volume(&mut positions, &faces, target_volume);
+    let mesh = Mesh::new(positions, faces)?;
+    mesh.require_genus_zero()?;
+    Ok(mesh)
 }
 
 /// `mesh` decimated to `max_vertices` when it has more (0: no limit).
