@@ -84,6 +84,8 @@ fn edge_key(a: u32, b: u32) -> u64 {
     ((lo as u64) << 32) | hi as u64
 }
 
+/// The decimation in progress: the connectivity, the vertices' quadrics and stamps, the heap of
+/// candidates and the fallback heap, the parked edges.
 struct State<'a> {
     conn: Connectivity,
     pos: &'a [[f64; 3]],
@@ -100,7 +102,65 @@ struct State<'a> {
     pops: usize,
 }
 
-impl State<'_> {
+impl<'a> State<'a> {
+    /// The start: every vertex's quadric (the sum of its faces' plane quadrics), every edge a
+    /// candidate in the heap.
+    fn new(mesh: &'a Mesh, opts: &DecimateOptions) -> Self {
+        let pos = mesh.positions();
+        let nv = mesh.num_vertices();
+        let mut quadrics = vec![Quadric::default(); nv];
+        for f in mesh.faces() {
+            let q = Quadric::of_triangle(
+                pos[f[0] as usize],
+                pos[f[1] as usize],
+                pos[f[2] as usize],
+                opts.area_weighted,
+            );
+            for &v in f {
+                quadrics[v as usize] = quadrics[v as usize].add(&q);
+            }
+        }
+        let mut st = State {
+            conn: Connectivity::new(mesh),
+            pos,
+            quadrics,
+            stamps: vec![0; nv],
+            heap: QuaternaryHeap::new(),
+            fallback: QuaternaryHeap::new(),
+            min_quality: opts.min_quality,
+            parked: vec![Vec::new(); nv],
+            parked_keys: HashSet::new(),
+            pops: 0,
+        };
+        let mut initial = Vec::with_capacity(3 * nv);
+        for f in mesh.faces() {
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                // Each undirected edge appears once with a < b in a closed oriented mesh.
+                if a < b {
+                    initial.push(st.edge_candidate(a, b));
+                }
+            }
+        }
+        st.heap = QuaternaryHeap::from(initial);
+        st
+    }
+
+    /// The next candidate: the cheapest of the heap, else of the fallback heap (marked so);
+    /// an error when both are empty.
+    fn pop(&mut self) -> Result<(Candidate, bool), DecimateError> {
+        self.pops += 1;
+        match self.heap.pop() {
+            Some(c) => Ok((c, false)),
+            None => match self.fallback.pop() {
+                Some(c) => Ok((c, true)),
+                None => Err(DecimateError::Stuck {
+                    vertices: self.conn.live_vertices(),
+                }),
+            },
+        }
+    }
+
     /// Both directions of edge (a, b) cost one quadric sum; returns the cheaper direction.
     fn edge_candidate(&self, a: u32, b: u32) -> Candidate {
         let q = self.quadrics[a as usize].add(&self.quadrics[b as usize]);
@@ -241,43 +301,8 @@ fn decimate_impl(
     if opts.target_vertices < 4 {
         return Err(DecimateError::TargetTooSmall(opts.target_vertices));
     }
-    let pos = mesh.positions();
     let nv = mesh.num_vertices();
-    let mut quadrics = vec![Quadric::default(); nv];
-    for f in mesh.faces() {
-        let q = Quadric::of_triangle(
-            pos[f[0] as usize],
-            pos[f[1] as usize],
-            pos[f[2] as usize],
-            opts.area_weighted,
-        );
-        for &v in f {
-            quadrics[v as usize] = quadrics[v as usize].add(&q);
-        }
-    }
-    let mut st = State {
-        conn: Connectivity::new(mesh),
-        pos,
-        quadrics,
-        stamps: vec![0; nv],
-        heap: QuaternaryHeap::new(),
-        fallback: QuaternaryHeap::new(),
-        min_quality: opts.min_quality,
-        parked: vec![Vec::new(); nv],
-        parked_keys: HashSet::new(),
-        pops: 0,
-    };
-    let mut initial = Vec::with_capacity(3 * nv);
-    for f in mesh.faces() {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            // Each undirected edge appears once with a < b in a closed oriented mesh.
-            if a < b {
-                initial.push(st.edge_candidate(a, b));
-            }
-        }
-    }
-    st.heap = QuaternaryHeap::from(initial);
+    let mut st = State::new(mesh, opts);
 
     let mut stats = DecimateStats {
         input_vertices: nv,
@@ -292,18 +317,7 @@ fn decimate_impl(
     let mut ring2 = Vec::with_capacity(16);
 
     while st.conn.live_vertices() > opts.target_vertices {
-        st.pops += 1;
-        let (cand, is_fallback) = match st.heap.pop() {
-            Some(c) => (c, false),
-            None => match st.fallback.pop() {
-                Some(c) => (c, true),
-                None => {
-                    return Err(DecimateError::Stuck {
-                        vertices: st.conn.live_vertices(),
-                    })
-                }
-            },
-        };
+        let (cand, is_fallback) = st.pop()?;
         if !st.is_current(&cand) {
             continue;
         }
