@@ -234,15 +234,7 @@ fn lanczos_run(
             len += 1;
         }
         let m = alpha.len();
-        let mut t = nalgebra::DMatrix::<f64>::zeros(m, m);
-        for i in 0..m {
-            t[(i, i)] = alpha[i];
-            if i + 1 < m {
-                t[(i, i + 1)] = beta[i];
-                t[(i + 1, i)] = beta[i];
-            }
-        }
-        let eig = nalgebra::SymmetricEigen::new(t);
+        let eig = tridiagonal_eigen(&alpha, &beta);
         let mut idx: Vec<usize> = (0..m).collect();
         idx.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
         idx.truncate(want);
@@ -261,30 +253,56 @@ fn lanczos_run(
                 .filter(|(_, &o)| o)
                 .map(|(&i, _)| i)
                 .collect();
-            let mut s = Mat::<f64>::zeros(m, good.len());
-            for (col, &i) in good.iter().enumerate() {
-                for k in 0..m {
-                    s[(k, col)] = eig.eigenvectors[(k, i)];
-                }
-            }
-            let mut ritz = Mat::<f64>::zeros(n, good.len());
-            matmul(
-                ritz.as_mut(),
-                Accum::Replace,
-                basis.as_ref().subcols(0, m),
-                s.as_ref(),
-                1.0,
-                Par::Seq,
-            );
-            let pairs = good
-                .iter()
-                .enumerate()
-                .map(|(col, &i)| (eig.eigenvalues[i], (0..n).map(|r| ritz[(r, col)]).collect()))
-                .collect();
-            return (pairs, all);
+            return (ritz_pairs(&basis, &eig, &good), all);
         }
         target = (target + step).min(cap);
     }
+}
+
+/// The eigen-decomposition of the symmetric tridiagonal matrix with diagonal `alpha` and
+/// off-diagonal `beta` (its first `alpha.len() − 1` entries).
+fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> nalgebra::SymmetricEigen<f64, nalgebra::Dyn> {
+    let m = alpha.len();
+    let mut t = nalgebra::DMatrix::<f64>::zeros(m, m);
+    for i in 0..m {
+        t[(i, i)] = alpha[i];
+        if i + 1 < m {
+            t[(i, i + 1)] = beta[i];
+            t[(i + 1, i)] = beta[i];
+        }
+    }
+    nalgebra::SymmetricEigen::new(t)
+}
+
+/// The Ritz pairs of the tridiagonal eigenpairs `good` of `eig`: each eigenvalue with the
+/// Lanczos basis (its first `m` columns, m the tridiagonal's size) times the eigenvector.
+fn ritz_pairs(
+    basis: &faer::Mat<f64>,
+    eig: &nalgebra::SymmetricEigen<f64, nalgebra::Dyn>,
+    good: &[usize],
+) -> Vec<(f64, Vec<f64>)> {
+    use faer::linalg::matmul::matmul;
+    use faer::{Accum, Mat};
+    let (n, m) = (basis.nrows(), eig.eigenvalues.len());
+    let mut s = Mat::<f64>::zeros(m, good.len());
+    for (col, &i) in good.iter().enumerate() {
+        for k in 0..m {
+            s[(k, col)] = eig.eigenvectors[(k, i)];
+        }
+    }
+    let mut ritz = Mat::<f64>::zeros(n, good.len());
+    matmul(
+        ritz.as_mut(),
+        Accum::Replace,
+        basis.as_ref().subcols(0, m),
+        s.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    good.iter()
+        .enumerate()
+        .map(|(col, &i)| (eig.eigenvalues[i], (0..n).map(|r| ritz[(r, col)]).collect()))
+        .collect()
 }
 
 /// The `count` largest eigenpairs of the symmetric positive operator `op` (descending), or
