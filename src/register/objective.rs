@@ -213,12 +213,16 @@ impl<'a> StepProblem<'a> {
         q
     }
 
-    /// Evaluates E, its gradient (if `with_grad`) and the images; updates the walk hints.
-    pub(crate) fn eval(&mut self, c: &[f64], with_grad: bool) -> Evaluation {
+    /// Phase 1 of [`Self::eval`], per sample in fixed chunks: the displaced point q̃, the
+    /// features there, the data term Σ w |F(q̃) − F_B|² and its gradient in q̃, the faces found.
+    fn data_term(
+        &self,
+        c: &[f64],
+        with_grad: bool,
+    ) -> (f64, Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<u32>) {
         let dim = self.field.dim;
         let n = self.base.len();
-        let nb = self.nb;
-        let this = &*self;
+        let this = self;
         // Phase 1, per sample: image, features, data term and its gradient in q̃.
         struct Part {
             data: f64,
@@ -278,18 +282,17 @@ impl<'a> StepProblem<'a> {
             g3.extend(p.g3);
             hint_faces.extend(p.faces);
         }
-        let images: Vec<[f64; 3]> = raw.iter().map(|&q| normalize(q)).collect();
-        // Phase 2, per sample face (sequential: fixed order): fold test, cover degree and area
-        // barrier. Positive triangles can still wrap the sphere twice (a large step of a
-        // high-degree warp): a sample triangulation that covers the sphere other than once
-        // counts as folded.
-        let mut folds = folded_faces(&images, self.faces);
-        if folds == 0 && !covers_once(&images, self.faces) {
-            folds = 1;
-        }
+        (data, raw, g3, hint_faces)
+    }
+
+    /// Phase 2 of [`Self::eval`], per sample face in a fixed order: the area barrier
+    /// (μ/#F) Σ ln²(det/det₀) of the unfolded sample triangulation and its gradient in the
+    /// images.
+    fn barrier(&self, images: &[[f64; 3]], with_grad: bool) -> (f64, Vec<[f64; 3]>) {
+        let n = images.len();
         let mut barrier = 0.0;
         let mut gq = vec![[0.0; 3]; if with_grad && self.mu > 0.0 { n } else { 0 }];
-        if folds == 0 && self.mu > 0.0 {
+        if self.mu > 0.0 {
             let wf = self.mu / self.faces.len().max(1) as f64;
             for (f, t) in self.faces.iter().enumerate() {
                 let p = t.map(|v| images[v as usize]);
@@ -309,9 +312,23 @@ impl<'a> StepProblem<'a> {
                 }
             }
         }
-        // Phase 3, per sample: chain to the coefficients in fixed chunks.
-        let mut grad = vec![0.0; if with_grad { nb } else { 0 }];
-        if with_grad {
+        (barrier, gq)
+    }
+
+    /// Phase 3 of [`Self::eval`], per sample in fixed chunks: the gradient chained to the
+    /// coefficients (through the normalization for the barrier's part).
+    fn chain(
+        &self,
+        g3: &[[f64; 3]],
+        gq: &[[f64; 3]],
+        images: &[[f64; 3]],
+        raw: &[[f64; 3]],
+    ) -> Vec<f64> {
+        let n = images.len();
+        let nb = self.nb;
+        let this = self;
+        let mut grad = vec![0.0; nb];
+        {
             let partial: Vec<Vec<f64>> = (0..n.div_ceil(CHUNK))
                 .into_par_iter()
                 .map(|ch| {
@@ -344,6 +361,40 @@ impl<'a> StepProblem<'a> {
                 }
             }
         }
+        grad
+    }
+
+    /// Evaluates E, its gradient (if `with_grad`) and the images; updates the walk hints.
+    pub(crate) fn eval(&mut self, c: &[f64], with_grad: bool) -> Evaluation {
+        let (data, raw, g3, hint_faces) = self.data_term(c, with_grad);
+        let images: Vec<[f64; 3]> = raw.iter().map(|&q| normalize(q)).collect();
+        // Positive triangles can still wrap the sphere twice (a large step of a high-degree
+        // warp): a sample triangulation that covers the sphere other than once counts as
+        // folded.
+        let mut folds = folded_faces(&images, self.faces);
+        if folds == 0 && !covers_once(&images, self.faces) {
+            folds = 1;
+        }
+        let (barrier, gq) = if folds == 0 {
+            self.barrier(&images, with_grad)
+        } else {
+            (
+                0.0,
+                vec![
+                    [0.0; 3];
+                    if with_grad && self.mu > 0.0 {
+                        images.len()
+                    } else {
+                        0
+                    }
+                ],
+            )
+        };
+        let mut grad = if with_grad {
+            self.chain(&g3, &gq, &images, &raw)
+        } else {
+            Vec::new()
+        };
         let mut pen = 0.0;
         for (j, cj) in c.iter().enumerate() {
             pen += self.kappa[j] * cj * cj;
