@@ -215,6 +215,7 @@ impl<'a> StepProblem<'a> {
 
     /// Phase 1 of [`Self::eval`], per sample in fixed chunks: the displaced point q̃, the
     /// features there, the data term Σ w |F(q̃) − F_B|² and its gradient in q̃, the faces found.
+    #[allow(clippy::type_complexity)]
     fn data_term(
         &self,
         c: &[f64],

@@ -191,14 +191,15 @@ impl<'a> StepObjective<'a> {
         t
     }
 
-    /// Value and (with `grad`) gradient of E at `c`.
-    pub(crate) fn eval(&self, c: &[f64], grad: bool) -> StepEval {
+    /// Per point of K: the warped point p = normalize(u + Σ c_j e_j(u)), B's surface point
+    /// there (central-projection barycentric interpolation in B's spherical triangle), B's face
+    /// and |u + d| (the normalization's length).
+    fn warp_and_sample(&self, c: &[f64]) -> Vec<(V3, V3, u32, f64)> {
         let n = self.base.len();
         let sp = self.b.sphere_points();
         let bf = self.b.surface.faces();
         let bp = self.b.surface.positions();
-        // Warp, locate, interpolate.
-        let per: Vec<(V3, V3, u32, f64)> = (0..n)
+        (0..n)
             .into_par_iter()
             .map(|v| {
                 let d = self.displacement(v, c);
@@ -222,37 +223,17 @@ impl<'a> StepObjective<'a> {
                 }
                 (p, x, loc.face, len)
             })
-            .collect();
-        let points: Vec<V3> = per.iter().map(|t| t.0).collect();
-        let positions: Vec<V3> = per.iter().map(|t| t.1).collect();
-        let located: Vec<u32> = per.iter().map(|t| t.2).collect();
-        let flips = self
-            .faces
-            .par_iter()
-            .filter(|f| {
-                orientation(
-                    points[f[0] as usize],
-                    points[f[1] as usize],
-                    points[f[2] as usize],
-                ) <= 0
-            })
-            .count();
-        let penalty = self.penalty(c, None);
-        if flips > 0 {
-            return StepEval {
-                value: f64::INFINITY,
-                data: f64::INFINITY,
-                grad: Vec::new(),
-                flips,
-                points,
-                positions,
-                located,
-            };
-        }
+            .collect()
+    }
+
+    /// The SRNF of `positions` over K's faces (each face's q and n), the scatter
+    /// M = Σ_f q_{A,f} q_fᵀ and ‖q‖².
+    #[allow(clippy::type_complexity)]
+    fn fields_and_scatter(&self, positions: &[V3]) -> (Vec<(V3, V3)>, [[f64; 3]; 3], f64) {
         let fields: Vec<(V3, V3)> = self
             .faces
             .iter()
-            .map(|&f| face_field(&positions, f))
+            .map(|&f| face_field(positions, f))
             .collect();
         let mut m = [[0.0; 3]; 3];
         let mut nq2 = 0.0;
@@ -264,40 +245,23 @@ impl<'a> StepObjective<'a> {
                 }
             }
         }
-        let sigma = self.qa_norm * nq2.sqrt();
-        let fit = match orthogonal_fit(&m.map(|r| r.map(|x| x / sigma)), self.group) {
-            Ok(f) => f,
-            Err(_) => {
-                return StepEval {
-                    value: f64::INFINITY,
-                    data: f64::INFINITY,
-                    grad: Vec::new(),
-                    flips,
-                    points,
-                    positions,
-                    located,
-                }
-            }
-        };
-        let o = fit.rotation;
-        let cc = fit.trace;
-        let data = 2.0 - 2.0 * cc;
-        let value = data + penalty;
-        let mut out = StepEval {
-            value,
-            data,
-            grad: Vec::new(),
-            flips,
-            points,
-            positions,
-            located,
-        };
-        if !grad {
-            return out;
-        }
-        // ∂E/∂x per vertex (the scatter over faces is sequential: fixed order).
+        (fields, m, nq2)
+    }
+
+    /// ∂E/∂x per vertex of K (the scatter over faces is sequential: fixed order), at the fit
+    /// `o` with trace `cc`, σ = ‖q_A‖ ‖q_x‖ and ‖q_x‖² = `nq2`.
+    fn position_gradient(
+        &self,
+        fields: &[(V3, V3)],
+        x: &[V3],
+        o: [[f64; 3]; 3],
+        cc: f64,
+        sigma: f64,
+        nq2: f64,
+    ) -> Vec<V3> {
+        let n = x.len();
         let mut gx = vec![[0.0; 3]; n];
-        for ((f, (q, nf)), a) in self.faces.iter().zip(&fields).zip(self.qa) {
+        for ((f, (q, nf)), a) in self.faces.iter().zip(fields).zip(self.qa) {
             // Oᵀ a
             let ota = [0, 1, 2].map(|s| o[0][s] * a[0] + o[1][s] * a[1] + o[2][s] * a[2]);
             let gq = [0, 1, 2].map(|d| -2.0 * (ota[d] / sigma - cc * q[d] / nq2));
@@ -310,7 +274,6 @@ impl<'a> StepObjective<'a> {
             let rs = 1.0 / len.sqrt();
             let gn = [0, 1, 2].map(|d| (gq[d] - 0.5 * pr * nh[d]) * rs);
             let [i, j, k] = f.map(|v| v as usize);
-            let x = &out.positions;
             let e1 = sub(x[j], x[i]);
             let e2 = sub(x[k], x[i]);
             let gj = cross(e2, gn).map(|t| 0.5 * t);
@@ -321,14 +284,29 @@ impl<'a> StepObjective<'a> {
                 gx[i][d] -= gj[d] + gk[d];
             }
         }
-        // Back through the interpolation and the normalization to c, in fixed chunks.
+        gx
+    }
+
+    /// ∂E/∂c from ∂E/∂x: back through the interpolation and the normalization, in fixed
+    /// chunks (per point for a free-form step).
+    fn coefficient_gradient(
+        &self,
+        points: &[V3],
+        located: &[u32],
+        per: &[(V3, V3, u32, f64)],
+        gx: &[V3],
+    ) -> Vec<f64> {
+        let n = points.len();
+        let sp = self.b.sphere_points();
+        let bf = self.b.surface.faces();
+        let bp = self.b.surface.positions();
         let partial: Vec<Vec<f64>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|ch| {
                 let mut g = vec![0.0; if self.free { 3 * CHUNK } else { self.nb }];
                 for v in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
-                    let p = out.points[v];
-                    let t = bf[out.located[v] as usize];
+                    let p = points[v];
+                    let t = bf[located[v] as usize];
                     let r = bary_rows(sp, t);
                     let rr = [0, 1, 2].map(|d| r[0][d] + r[1][d] + r[2][d]);
                     let s = dot(rr, p);
@@ -375,6 +353,72 @@ impl<'a> StepObjective<'a> {
                 }
             }
         }
+        g
+    }
+
+    /// Value and (with `grad`) gradient of E at `c`.
+    pub(crate) fn eval(&self, c: &[f64], grad: bool) -> StepEval {
+        let per = self.warp_and_sample(c);
+        let points: Vec<V3> = per.iter().map(|t| t.0).collect();
+        let positions: Vec<V3> = per.iter().map(|t| t.1).collect();
+        let located: Vec<u32> = per.iter().map(|t| t.2).collect();
+        let flips = self
+            .faces
+            .par_iter()
+            .filter(|f| {
+                orientation(
+                    points[f[0] as usize],
+                    points[f[1] as usize],
+                    points[f[2] as usize],
+                ) <= 0
+            })
+            .count();
+        let penalty = self.penalty(c, None);
+        if flips > 0 {
+            return StepEval {
+                value: f64::INFINITY,
+                data: f64::INFINITY,
+                grad: Vec::new(),
+                flips,
+                points,
+                positions,
+                located,
+            };
+        }
+        let (fields, m, nq2) = self.fields_and_scatter(&positions);
+        let sigma = self.qa_norm * nq2.sqrt();
+        let fit = match orthogonal_fit(&m.map(|r| r.map(|x| x / sigma)), self.group) {
+            Ok(f) => f,
+            Err(_) => {
+                return StepEval {
+                    value: f64::INFINITY,
+                    data: f64::INFINITY,
+                    grad: Vec::new(),
+                    flips,
+                    points,
+                    positions,
+                    located,
+                }
+            }
+        };
+        let o = fit.rotation;
+        let cc = fit.trace;
+        let data = 2.0 - 2.0 * cc;
+        let value = data + penalty;
+        let mut out = StepEval {
+            value,
+            data,
+            grad: Vec::new(),
+            flips,
+            points,
+            positions,
+            located,
+        };
+        if !grad {
+            return out;
+        }
+        let gx = self.position_gradient(&fields, &out.positions, o, cc, sigma, nq2);
+        let mut g = self.coefficient_gradient(&out.points, &out.located, &per, &gx);
         self.penalty(c, Some(&mut g));
         out.grad = g;
         out
