@@ -52,15 +52,13 @@ mod options;
 mod search;
 
 use super::ElasticError;
-use crate::mesh::geometry::{dot, sub};
 use crate::mesh::Mesh;
 use crate::procrustes::Group;
 use crate::register::harmonics::field_count;
-use crate::register::warp::{step_apply, Scratch, Step, Warp};
+use crate::register::warp::Warp;
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::icosphere::icosphere;
 use objective::StepObjective;
-use rayon::prelude::*;
 use search::*;
 
 pub use options::*;
@@ -153,67 +151,19 @@ pub fn srnf_reparametrize_surface(
                 stats.push(st);
                 continue;
             }
-            let mut disp: Vec<V3> = ev
-                .points
-                .iter()
-                .zip(&cur)
-                .map(|(p, u)| sub(*p, *u))
-                .collect();
-            for m in l..level {
-                disp = super::multilevel::prolong(&disp, m);
-            }
-            let mut scale = 1.0;
-            let mut halvings = 0;
-            loop {
-                let moved: Vec<V3> = cur
-                    .par_iter()
-                    .zip(&disp)
-                    .map(|(u, d)| {
-                        let w = [
-                            u[0] + scale * d[0],
-                            u[1] + scale * d[1],
-                            u[2] + scale * d[2],
-                        ];
-                        let n = dot(w, w).sqrt();
-                        w.map(|t| t / n)
-                    })
-                    .collect();
-                if count_flips(&moved, k.faces()) == 0 {
-                    cur = moved;
-                    break;
-                }
-                if halvings >= MAX_FINE_HALVINGS {
-                    break;
-                }
-                halvings += 1;
-                scale *= 0.5;
+            let (moved, halvings) = prolong_free_step(&cur, &ev.points, (l, level), k.faces());
+            if let Some(moved) = moved {
+                cur = moved;
             }
             st.fine_halvings = halvings;
             stats.push(st);
             continue;
         }
-        // Apply to all of K, halving while the finest K flips.
-        let mut halvings = 0;
-        let next = loop {
-            let step = Step {
-                degree: spec.degree,
-                coeffs: c.clone(),
-            };
-            let moved: Vec<V3> = cur
-                .par_iter()
-                .map_init(Scratch::default, |s, &p| step_apply(&step, p, s))
-                .collect();
-            let flips = count_flips(&moved, k.faces());
-            if flips == 0 || halvings >= MAX_FINE_HALVINGS {
-                break (moved, step, flips);
-            }
-            halvings += 1;
-            c.iter_mut().for_each(|x| *x *= 0.5);
-        };
+        let (next, halvings) = apply_on_k(&cur, &mut c, spec.degree, k.faces());
         st.fine_halvings = halvings;
-        if next.2 == 0 {
-            cur = next.0;
-            steps.push(next.1);
+        if let Some((moved, step)) = next {
+            cur = moved;
+            steps.push(step);
         }
         stats.push(st);
     }

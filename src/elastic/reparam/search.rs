@@ -4,8 +4,9 @@
 use super::objective::{face_field, StepEval, StepObjective};
 use super::options::*;
 use super::ElasticError;
-use crate::mesh::geometry::dot;
+use crate::mesh::geometry::{dot, sub};
 use crate::mesh::Mesh;
+use crate::register::warp::{step_apply, Scratch, Step};
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::icosphere::{icosphere, icosphere_vertex_count};
 use crate::sphere::spherical::{orientation, signed_area};
@@ -207,4 +208,76 @@ pub(crate) fn new_sphere_map(b: &ParametrizedSurface, k: &Mesh, warped: &[V3]) -
         .collect();
     let flips = count_flips(&sphere, b.surface.faces());
     (sphere, flips)
+}
+
+/// A free-form step's displacement on level `l` (the accepted points `points` against the
+/// warp so far `cur` there) prolongated level by level to the finest K (`levels.1`, each new
+/// point the mean of its edge's ends) and applied, halved while a face of K's `faces` flips;
+/// the warp moved (none after [`MAX_FINE_HALVINGS`] halvings) and the halvings.
+pub(crate) fn prolong_free_step(
+    cur: &[V3],
+    points: &[V3],
+    (l, level): (u32, u32),
+    faces: &[[u32; 3]],
+) -> (Option<Vec<V3>>, usize) {
+    let mut disp: Vec<V3> = points.iter().zip(cur).map(|(p, u)| sub(*p, *u)).collect();
+    for m in l..level {
+        disp = super::super::multilevel::prolong(&disp, m);
+    }
+    let mut scale = 1.0;
+    let mut halvings = 0;
+    loop {
+        let moved: Vec<V3> = cur
+            .par_iter()
+            .zip(&disp)
+            .map(|(u, d)| {
+                let w = [
+                    u[0] + scale * d[0],
+                    u[1] + scale * d[1],
+                    u[2] + scale * d[2],
+                ];
+                let n = dot(w, w).sqrt();
+                w.map(|t| t / n)
+            })
+            .collect();
+        if count_flips(&moved, faces) == 0 {
+            return (Some(moved), halvings);
+        }
+        if halvings >= MAX_FINE_HALVINGS {
+            return (None, halvings);
+        }
+        halvings += 1;
+        scale *= 0.5;
+    }
+}
+
+/// A harmonic step of `degree` with coefficients `c` applied to all of K (`cur`, the warp so
+/// far), `c` halved while a face of `faces` flips; the warp moved and the step (none after
+/// [`MAX_FINE_HALVINGS`] halvings), and the halvings.
+pub(crate) fn apply_on_k(
+    cur: &[V3],
+    c: &mut [f64],
+    degree: usize,
+    faces: &[[u32; 3]],
+) -> (Option<(Vec<V3>, Step)>, usize) {
+    let mut halvings = 0;
+    loop {
+        let step = Step {
+            degree,
+            coeffs: c.to_vec(),
+        };
+        let moved: Vec<V3> = cur
+            .par_iter()
+            .map_init(Scratch::default, |s, &p| step_apply(&step, p, s))
+            .collect();
+        let flips = count_flips(&moved, faces);
+        if flips == 0 {
+            return (Some((moved, step)), halvings);
+        }
+        if halvings >= MAX_FINE_HALVINGS {
+            return (None, halvings);
+        }
+        halvings += 1;
+        c.iter_mut().for_each(|x| *x *= 0.5);
+    }
 }

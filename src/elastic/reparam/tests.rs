@@ -1,8 +1,10 @@
 //! Tests of the search over reparametrizations.
 
 use super::*;
+use crate::mesh::geometry::dot;
 use crate::optim::rng::SplitMix64;
 use crate::register::harmonics::fields_into;
+use crate::register::warp::{step_apply, Scratch, Step};
 
 /// A smooth, non-convex test shape over the points `k` (bumps of low degree and an
 /// anisotropic stretch).
