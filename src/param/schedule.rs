@@ -5,7 +5,7 @@
 use super::batch;
 use super::embed;
 use super::flatten::SurfaceFrame;
-use super::level::relax_level;
+use super::level::{relax_level, Relaxed};
 use super::objective::Guard;
 use super::remesh_terms::{Active, Prepared};
 use super::{
@@ -48,6 +48,48 @@ fn refresh_frames(
         area += frames[f as usize].area;
     }
     area
+}
+
+/// Rescales the level of the live faces `live` to area 4π, so that its own isometry has zero
+/// energy: their frames refreshed at the scale s; returns s and the frames' total area.
+fn rescale_level(
+    conn: &Connectivity,
+    x: &[[f64; 3]],
+    frames: &mut [SurfaceFrame],
+    live: &[u32],
+) -> (f64, f64) {
+    let a: f64 = live
+        .iter()
+        .map(|&f| {
+            let c = conn.face(f).map(|v| x[v as usize]);
+            crate::mesh::geometry::triangle_area(c[0], c[1], c[2])
+        })
+        .sum();
+    let s = (4.0 * PI / a).sqrt();
+    (s, refresh_frames(conn, x, s, frames, live))
+}
+
+impl PhaseTimes {
+    /// The finest level's phases from its relaxation.
+    fn record_finest(&mut self, r: &Relaxed) {
+        self.final_sweeps_s = r.sweeps_s;
+        self.lbfgs_s = r.lbfgs_s;
+        self.newton_s = r.newton_s;
+        self.polish_s = r.polish_s;
+    }
+}
+
+impl LevelStats {
+    /// The record of a level of `vertices` relaxed as `r`, begun at `start`.
+    fn of(vertices: usize, r: Relaxed, start: Instant) -> Self {
+        LevelStats {
+            vertices,
+            energy: r.energy,
+            sweeps: r.history.len() - 1,
+            history: r.history,
+            time_s: start.elapsed().as_secs_f64(),
+        }
+    }
 }
 
 /// The constants of an insertion batch under `opts`.
@@ -113,17 +155,27 @@ pub fn parametrize_with_progress(
 
     let mut levels = Vec::new();
     let mut live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
-    // Each level is rescaled to area 4π so that its own isometry has zero energy.
-    let rescale = |conn: &Connectivity, frames: &mut [SurfaceFrame], live: &[u32]| -> (f64, f64) {
-        let a: f64 = live
-            .iter()
-            .map(|&f| {
-                let c = conn.face(f).map(|v| x[v as usize]);
-                crate::mesh::geometry::triangle_area(c[0], c[1], c[2])
-            })
-            .sum();
-        let s = (4.0 * PI / a).sqrt();
-        (s, refresh_frames(conn, x, s, frames, live))
+    let rescale = |conn: &Connectivity, frames: &mut [SurfaceFrame], live: &[u32]| {
+        rescale_level(conn, x, frames, live)
+    };
+    // One level's relaxation: (live faces, their area, the sweeps, whether it is the finest).
+    let relax = |conn: &Connectivity,
+                 sphere: &mut [[f64; 3]],
+                 frames: &[SurfaceFrame],
+                 (live, area, sweeps, finest): (&[u32], f64, usize, bool)| {
+        relax_level(
+            opts,
+            guard,
+            remesh.as_ref(),
+            conn,
+            sphere,
+            frames,
+            live,
+            area,
+            sweeps,
+            finest,
+            progress,
+        )
     };
     let (mut level_scale, mut level_area) = rescale(&conn, &mut frames, &live_faces);
     let mut next_level = 4.0 * opts.growth;
@@ -185,37 +237,17 @@ pub fn parametrize_with_progress(
                 progress.note(&format!("level of {live} vertices"));
             }
             let t_relax = Instant::now();
-            let relaxed = relax_level(
-                opts,
-                guard,
-                remesh.as_ref(),
-                &conn,
-                &mut sphere,
-                &frames,
-                &live_faces,
-                level_area,
-                sweeps,
-                finest,
-                progress,
-            );
+            let level = (live_faces.as_slice(), level_area, sweeps, finest);
+            let relaxed = relax(&conn, &mut sphere, &frames, level);
             if let Some(r) = &remesh {
                 price = r.price_at(&conn, &sphere, &frames, &live_faces, opts.flatten);
             }
             if finest {
-                phases.final_sweeps_s = relaxed.sweeps_s;
-                phases.lbfgs_s = relaxed.lbfgs_s;
-                phases.newton_s = relaxed.newton_s;
-                phases.polish_s = relaxed.polish_s;
+                phases.record_finest(&relaxed);
             } else {
                 phases.level_sweeps_s += t_relax.elapsed().as_secs_f64();
             }
-            levels.push(LevelStats {
-                vertices: live,
-                energy: relaxed.energy,
-                sweeps: relaxed.history.len() - 1,
-                history: relaxed.history,
-                time_s: t_level.elapsed().as_secs_f64(),
-            });
+            levels.push(LevelStats::of(live, relaxed, t_level));
             t_level = Instant::now();
             batcher.resync(&sphere);
         } else {
@@ -231,36 +263,17 @@ pub fn parametrize_with_progress(
     phases.insertion_s = insertion_s;
     if total == 0 {
         // The input is the tetrahedron itself.
-        let relaxed = relax_level(
-            opts,
-            guard,
-            remesh.as_ref(),
-            &conn,
-            &mut sphere,
-            &frames,
-            &live_faces,
-            level_area,
-            opts.final_sweeps,
-            true,
-            progress,
-        );
-        phases.final_sweeps_s = relaxed.sweeps_s;
-        phases.lbfgs_s = relaxed.lbfgs_s;
-        phases.newton_s = relaxed.newton_s;
-        phases.polish_s = relaxed.polish_s;
-        levels.push(LevelStats {
-            vertices: nv,
-            energy: relaxed.energy,
-            sweeps: relaxed.history.len() - 1,
-            history: relaxed.history,
-            time_s: t_level.elapsed().as_secs_f64(),
-        });
+        let level = (live_faces.as_slice(), level_area, opts.final_sweeps, true);
+        let relaxed = relax(&conn, &mut sphere, &frames, level);
+        phases.record_finest(&relaxed);
+        levels.push(LevelStats::of(nv, relaxed, t_level));
     }
     // Final measures on the input scaled to area 4π (level scale of the full mesh).
     let t_metrics = Instant::now();
+    let frames = input_frames(mesh);
     let metrics = metrics::measure(
         mesh.faces(),
-        &input_frames(mesh),
+        &frames,
         &sphere,
         opts.flatten,
         opts.stretch6_weight,
