@@ -88,7 +88,9 @@ pub(crate) use pairwise::{flat, register_fields, register_prepared};
 pub use pairwise::{
     register, register_to, register_to_with_progress, register_with_progress, RegisterTarget,
 };
-pub use report::{CandidateScore, FinalStep, RegisterStats, RegisterTimes, Registration};
+pub use report::{
+    CandidateScore, FinalStep, RegisterReport, RegisterStats, RegisterTimes, Registration,
+};
 
 /// Candidates closer than this (degrees) lie in one basin: only the better is a finalist (the
 /// rigid stage's screened candidates are often within a few degrees of each other).

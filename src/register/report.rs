@@ -154,14 +154,10 @@ pub struct Registration {
     pub options: RegisterOptions,
 }
 
-/// The statistics of a registration: the record with the files it was computed from and the
-/// rigid stage's K level. The command line's stats JSON and the Python module's stats dict are
-/// this struct serialized, so their keys are the same.
+/// The report of a registration: the rigid stage's K level, the record and the ground-truth
+/// scores when asked for.
 #[derive(Debug, Clone, Serialize)]
-pub struct RegisterStats {
-    /// The files of A and B (`None` for surfaces given as arrays, from Python).
-    #[serde(flatten)]
-    pub files: PairFiles,
+pub struct RegisterReport {
     /// Level of the icosphere K of the rigid stage.
     pub level: u32,
     /// The record (B's sphere points and the warp's targets are not serialized).
@@ -172,15 +168,19 @@ pub struct RegisterStats {
     pub ground_truth: Option<GroundTruth>,
 }
 
+/// The statistics of a registration: the files of A and B, the [`RegisterReport`] and the peak
+/// memory. The command line's stats JSON and the Python module's stats dict are this struct
+/// serialized, so their keys are the same.
+pub type RegisterStats = crate::report::Stats<PairFiles, RegisterReport>;
+
 impl Registration {
     /// The statistics of this registration with its `ground_truth` scores, if any (the files
     /// are `None`; the command line names them).
     pub fn stats(self, ground_truth: Option<GroundTruth>) -> RegisterStats {
-        RegisterStats {
-            files: PairFiles::default(),
+        crate::report::Stats::new(RegisterReport {
             level: self.options.align.level,
             result: self,
             ground_truth,
-        }
+        })
     }
 }
