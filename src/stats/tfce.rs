@@ -367,14 +367,8 @@ pub fn vertex_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
     let mut a = vec![0.0; positions.len()];
     for f in faces {
         let [p, q, r] = f.map(|i| positions[i as usize]);
-        let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-        let w = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
-        let c = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        let third = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt() / 6.0;
+        let c = crate::mesh::geometry::triangle_cross(p, q, r);
+        let third = crate::mesh::geometry::norm(c) / 6.0;
         for &i in f {
             a[i as usize] += third;
         }

@@ -154,13 +154,7 @@ impl Surface {
             let mut n = vec![[0.0f64; 3]; nv];
             for f in &faces {
                 let [p, q, r] = f.map(|i| mean[i as usize]);
-                let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-                let w = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
-                let c = [
-                    u[1] * w[2] - u[2] * w[1],
-                    u[2] * w[0] - u[0] * w[2],
-                    u[0] * w[1] - u[1] * w[0],
-                ];
+                let c = crate::mesh::geometry::triangle_cross(p, q, r);
                 for &i in f {
                     for k in 0..3 {
                         n[i as usize][k] += c[k];
