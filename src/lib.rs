@@ -43,7 +43,9 @@
 //! - [`progress`]: the progress-reporting trait of every long entry point;
 //! - [`report`]: the shared parts of every operation's statistics (the files, the peak memory),
 //!   which the command line and Python emit alike;
-//! - [`shapes`]: built-in generated surfaces (demo, tests, examples).
+//! - [`shapes`]: built-in generated surfaces (demo, tests, examples);
+//! - [`view`]: views and the shapes' own upright frame (principal axes, signs from the third
+//!   moments), shared by the pictures and the report's 3D viewer.
 //!
 //! Pictures (the `pictures` feature, on by default):
 //! - [`plot`]: line, scatter, bar charts, histograms and heat maps as PNG;
@@ -81,4 +83,5 @@ pub mod shapes;
 pub mod sphere;
 pub mod stats;
 pub mod texture;
+pub mod view;
 pub mod volume;

@@ -219,12 +219,16 @@ fn mean_picture(
     solo.columns = None;
     solo.same_scale = false;
     solo.base_color = [235, 170, 120];
+    // The mean in the frame of the whole row, not its own.
+    solo.frame = Some(whole.frame);
     let common = whole.panels[n - 1].radius;
-    let own = sphereshape::render::camera::normalization(&all[n - 1].mesh).1;
+    let cam = sphereshape::render::Camera::in_frame(&opts.view, &whole.frame);
+    let own = sphereshape::render::camera::normalization_in(&all[n - 1].mesh, &cam).1;
     solo.fill = opts.fill * own / common.max(f64::MIN_POSITIVE);
     let mean_img: Image = render(&all[n - 1..], &solo)?.image;
     let mut img = whole.image;
     img.blit(&mean_img, last[0], last[1]);
     img.write_png(path)?;
+    super::shapes::print_view_notes(whole.orientation.as_ref());
     Ok(())
 }

@@ -2,7 +2,9 @@
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
-use sphereshape::render::{render, Light, Panel, PanelStats, RenderOptions, Up, View};
+use sphereshape::render::{
+    render, Frame, Light, Orientation, Panel, PanelStats, RenderOptions, Up, View,
+};
 use sphereshape::texture::seam::check_unit;
 use sphereshape::texture::{read_textured_obj, textured_mesh, Image, Texture};
 use std::path::{Path, PathBuf};
@@ -35,11 +37,13 @@ pub struct Args {
     /// dense input shaded next to its wireframed remesh).
     #[arg(long, value_delimiter = ',')]
     wireframe_panels: Vec<usize>,
-    /// Camera azimuth,elevation in degrees.
+    /// Camera azimuth,elevation in degrees, measured in the up frame (`--up`).
     #[arg(long, default_value = "30,20", value_parser = parse_view, allow_hyphen_values = true)]
     view: (f64, f64),
-    /// World axis pointing up on screen: y or z.
-    #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Y)]
+    /// Up on screen: auto (the meshes' own upright frame: their principal axes, the one of the
+    /// two longest that is the more lopsided up, looked at along the thinnest; docs/cli.md) or
+    /// a world axis x, y, z, -x, -y, -z.
+    #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Auto, allow_hyphen_values = true)]
     up: Up,
     /// Image size WxH (default: 600 × 600 per panel, in one row).
     #[arg(long, value_parser = super::parse_size)]
@@ -87,6 +91,8 @@ struct Stats<'a> {
     height: u32,
     supersample: u32,
     view: View,
+    frame: Frame,
+    orientation: Option<Orientation>,
     wireframe: bool,
     same_scale: bool,
     covered_fraction: f64,
@@ -205,6 +211,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         height,
         supersample: a.supersample,
         view: opts.view,
+        frame: r.frame,
+        orientation: r.orientation.clone(),
         wireframe: a.wireframe,
         same_scale: a.same_scale,
         covered_fraction: r.covered_fraction,
@@ -223,6 +231,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         time_s,
     };
     super::write_json(&stats_path, &stats)?;
+    super::shapes::print_view_notes(r.orientation.as_ref());
     for (p, st) in a.meshes.iter().zip(&r.panels) {
         if st.wireframe_omitted {
             eprintln!(

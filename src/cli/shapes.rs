@@ -203,11 +203,13 @@ pub fn require_k(set: &ShapeSet, what: &str) -> Result<(u32, sphereshape::mesh::
 /// Picture options shared by `geodesic`, `pca` and `mean` (the same meaning as in `render`).
 #[derive(clap::Args, Clone)]
 pub struct PictureArgs {
-    /// Camera azimuth,elevation in degrees of the picture (one fixed view for every panel).
+    /// Camera azimuth,elevation in degrees of the picture (one fixed view for every panel),
+    /// measured in the up frame (`--up`).
     #[arg(long, default_value = "30,20", value_parser = super::render::parse_view, allow_hyphen_values = true)]
     pub view: (f64, f64),
-    /// World axis pointing up in the picture: y or z.
-    #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Y)]
+    /// Up in the picture: auto (the shapes' own upright frame, one for every panel, as
+    /// `render --up auto`) or a world axis x, y, z, -x, -y, -z.
+    #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Auto, allow_hyphen_values = true)]
     pub up: Up,
     /// Picture size WxH (default: 320 × 320 per panel).
     #[arg(long, value_parser = super::parse_size)]
@@ -246,5 +248,13 @@ pub fn write_picture(
     let r = render(panels, &args.options(columns, rows))
         .with_context(|| format!("rendering {}", path.display()))?;
     r.image.write_png(path)?;
+    print_view_notes(r.orientation.as_ref());
     Ok(r)
+}
+
+/// Prints the upright rule's ambiguities (`--up auto`) as notes on stderr.
+pub fn print_view_notes(o: Option<&sphereshape::render::Orientation>) {
+    for n in o.map(|o| o.notes.as_slice()).unwrap_or_default() {
+        eprintln!("sphereshape: note: view: {n}");
+    }
 }

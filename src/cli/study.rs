@@ -117,6 +117,14 @@ pub struct Args {
     /// objective or shape.
     #[arg(long, value_parser = super::named::<Select>(), default_value_t = AlignOptions::default().select)]
     select: Select,
+    /// Camera azimuth,elevation in degrees of every picture and of the 3D viewer's first
+    /// frame, measured in the up frame (`--up`).
+    #[arg(long, default_value = "30,20", value_parser = super::render::parse_view, allow_hyphen_values = true)]
+    view: (f64, f64),
+    /// Up in the pictures and the viewer: auto (the Karcher mean's upright frame, one for every
+    /// picture; `summary.json` `view` records it) or a world axis x, y, z, -x, -y, -z.
+    #[arg(long, value_parser = super::named::<sphereshape::view::Up>(), default_value_t = sphereshape::view::Up::Auto, allow_hyphen_values = true)]
+    up: sphereshape::view::Up,
 }
 
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
@@ -173,6 +181,11 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         covariates,
         test: Some(a.test.clone()),
         model_quality: (!a.no_model_quality).then(QualityOptions::default),
+        view: sphereshape::view::View {
+            azimuth_deg: a.view.0,
+            elevation_deg: a.view.1,
+            up: a.up,
+        },
         ..defaults
     };
     opts.validate()?;
@@ -188,6 +201,9 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             }
             for w in &s.cache_warnings {
                 progress.println(&format!("sphereshape: warning: {w}"));
+            }
+            for n in s.view.orientation.iter().flat_map(|o| &o.notes) {
+                progress.println(&format!("sphereshape: note: view: {n}"));
             }
             for m in &s.shapes {
                 if let Some(w) = m.align.as_ref().and_then(|x| x.warning.as_ref()) {

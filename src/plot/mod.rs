@@ -20,7 +20,7 @@ pub mod scatter;
 pub use bars::{bin_counts, BarChart, BarLayout, BarSeries, Bins};
 pub use heatmap::HeatMap;
 pub use line::{LegendPosition, LineChart, LineSeries};
-pub use scatter::{Marker, ScatterChart, ScatterSeries};
+pub use scatter::{LabelBox, Marker, ScatterChart, ScatterLayout, ScatterSeries};
 
 use crate::io::atomic::write_atomic;
 use crate::io::IoError;
@@ -251,7 +251,9 @@ pub fn render_row(panels: &[Panel<'_>], width: u32, height: u32) -> Result<Vec<u
             match p {
                 Panel::Line(c) => c.draw(area)?,
                 Panel::Bars(c) => c.draw(area)?,
-                Panel::Scatter(c) => c.draw(area)?,
+                Panel::Scatter(c) => {
+                    c.draw(area)?;
+                }
             }
         }
         root.present().map_err(draw_err)?;

@@ -1,6 +1,15 @@
 //! Scatter charts: several named series of (x, y) points drawn as markers, optional log scale on
 //! either axis, optional short text labels next to points (e.g. the row numbers of a table), axis
-//! labels, title, legend. Used for trade-off plots such as the Pareto fronts of `ablate`.
+//! labels, title, legend. Used for trade-off plots such as the Pareto fronts of `ablate` and a
+//! study's MDS map.
+//!
+//! **Point labels do not collide** ([`ScatterChart::layout`]): each label is placed greedily
+//! (the most crowded points first) at the first of 8 positions around its point (upper right,
+//! right, lower right, above, below, upper left, left, lower left, at the marker's radius + 3
+//! px), then on rings 2, 3 and 4 times as far with a grey leader line to the point, that
+//! overlaps no label placed before (with 3 px to spare side by side, 1 px above each other), no marker, no legend and stays inside the plot; when every
+//! candidate collides, the one with the least overlapping area. The boxes are the text's own
+//! extent as the font measures it.
 
 use super::axes::{draw_mesh, frame};
 use super::line::{draw_legend, LegendPosition};
@@ -10,6 +19,137 @@ use super::{PlotError, Rgb};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use std::path::Path;
+
+/// Where one point label was drawn, in pixels of the chart's image (x right, y down).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LabelBox {
+    /// Series index.
+    pub series: usize,
+    /// Point index in the series.
+    pub point: usize,
+    /// The text.
+    pub text: String,
+    /// The text's box: left, top, width, height.
+    pub rect: [i32; 4],
+    /// The point's pixel.
+    pub anchor: (i32, i32),
+    /// Whether the label sits away from its point, joined by a leader line.
+    pub leader: bool,
+}
+
+/// The placed labels of a chart and the boxes they avoid ([`ScatterChart::layout`]).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ScatterLayout {
+    /// Every label drawn.
+    pub labels: Vec<LabelBox>,
+    /// Every marker's box (left, top, width, height).
+    pub markers: Vec<[i32; 4]>,
+    /// The legend's estimated box, if shown.
+    pub legend: Option<[i32; 4]>,
+    /// The plotting area (left, top, width, height).
+    pub plot: [i32; 4],
+}
+
+/// Overlapping area of two boxes (left, top, width, height), pixels².
+pub fn overlap(a: [i32; 4], b: [i32; 4]) -> i64 {
+    let w = (a[0] + a[2]).min(b[0] + b[2]) - a[0].max(b[0]);
+    let h = (a[1] + a[3]).min(b[1] + b[3]) - a[1].max(b[1]);
+    if w > 0 && h > 0 {
+        i64::from(w) * i64::from(h)
+    } else {
+        0
+    }
+}
+
+impl ScatterLayout {
+    /// Pairs of labels whose boxes overlap.
+    pub fn label_overlaps(&self) -> usize {
+        let l = &self.labels;
+        (0..l.len())
+            .flat_map(|i| (i + 1..l.len()).map(move |j| (i, j)))
+            .filter(|&(i, j)| overlap(l[i].rect, l[j].rect) > 0)
+            .count()
+    }
+
+    /// (label, marker) pairs that overlap, the label's own marker included.
+    pub fn marker_overlaps(&self) -> usize {
+        self.labels
+            .iter()
+            .map(|l| {
+                self.markers
+                    .iter()
+                    .filter(|&&m| overlap(l.rect, m) > 0)
+                    .count()
+            })
+            .sum()
+    }
+}
+
+/// Greedy placement of `texts` (point pixel, marker radius, text size) inside `plot` avoiding
+/// `markers`, `legend` and each other (see the module doc). Returns one box per text.
+fn place_labels(
+    items: &[((i32, i32), i32, (i32, i32))],
+    markers: &[[i32; 4]],
+    legend: Option<[i32; 4]>,
+    plot: [i32; 4],
+) -> Vec<([i32; 4], bool)> {
+    // Most crowded first: the number of other points within 60 px, then the index.
+    let crowd = |i: usize| {
+        let (p, _, _) = items[i];
+        items
+            .iter()
+            .filter(|(q, _, _)| (q.0 - p.0).pow(2) + (q.1 - p.1).pow(2) < 3600)
+            .count()
+    };
+    let mut order: Vec<usize> = (0..items.len()).collect();
+    order.sort_by_key(|&i| (std::cmp::Reverse(crowd(i)), i));
+    let mut placed: Vec<Option<([i32; 4], bool)>> = vec![None; items.len()];
+    let mut boxes: Vec<[i32; 4]> = Vec::new();
+    for &i in &order {
+        let ((px, py), size, (w, h)) = items[i];
+        let mut best: Option<(i64, [i32; 4], bool)> = None;
+        'rings: for ring in 1..=4 {
+            let r = (size + 3) * ring + 6 * (ring - 1);
+            let d = (r as f64 * std::f64::consts::FRAC_1_SQRT_2).round() as i32;
+            let cands = [
+                (px + d, py - d - h),
+                (px + r, py - h / 2),
+                (px + d, py + d),
+                (px - w / 2, py - r - h),
+                (px - w / 2, py + r),
+                (px - d - w, py - d - h),
+                (px - r - w, py - h / 2),
+                (px - d - w, py + d),
+            ];
+            for (x, y) in cands {
+                let b = [x, y, w, h];
+                // Labels keep 3 px apart side by side and 1 px above each other, so that two
+                // never read as one.
+                let padded = [x - 3, y - 1, w + 6, h + 2];
+                let mut cost: i64 = boxes.iter().map(|&o| 4 * overlap(padded, o)).sum();
+                cost += markers.iter().map(|&m| overlap(b, m)).sum::<i64>();
+                cost += legend.map_or(0, |l| 4 * overlap(b, l));
+                // Outside the plot: the area not inside it.
+                cost += i64::from(w) * i64::from(h) - overlap(b, plot);
+                // A farther ring is worse than a small overlap only when it does not clear.
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, b, ring > 1));
+                }
+                if cost == 0 {
+                    break 'rings;
+                }
+            }
+        }
+        if let Some((_, b, leader)) = best {
+            boxes.push(b);
+            placed[i] = Some((b, leader));
+        }
+    }
+    placed
+        .into_iter()
+        .map(|p| p.unwrap_or(([0; 4], false)))
+        .collect()
+}
 
 /// The label of a key point of a log axis: `1`, `2` or `5` times a power of ten written
 /// compactly (`0.5`, `20`, `5e5`), any other key point unlabelled.
@@ -60,8 +200,8 @@ pub struct ScatterSeries {
     pub marker: Marker,
     /// Marker radius (half-size), pixels. Default 5.
     pub size: u32,
-    /// Text drawn to the upper right of each point: empty (no labels, the default) or one
-    /// entry per point (an empty string skips that point); any other length is
+    /// Text drawn next to each point (where it collides with nothing, see the module doc):
+    /// empty (no labels, the default) or one entry per point (an empty string skips that point); any other length is
     /// [`PlotError::Invalid`].
     pub labels: Vec<String>,
 }
@@ -146,6 +286,19 @@ impl ScatterChart {
         Ok(())
     }
 
+    /// Where the point labels land in a `width` × `height` picture, and the boxes they avoid
+    /// (drawn into a scratch buffer exactly as [`ScatterChart::render_png`] draws).
+    pub fn layout(&self, width: u32, height: u32) -> Result<ScatterLayout, PlotError> {
+        self.validate()?;
+        super::check_size(width, height)?;
+        super::ensure_font()?;
+        let mut buf = vec![255u8; width as usize * height as usize * 3];
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let l = self.draw(&root)?;
+        Ok(l)
+    }
+
     /// Renders a `width` × `height` PNG and returns its bytes.
     pub fn render_png(&self, width: u32, height: u32) -> Result<Vec<u8>, PlotError> {
         render_row(&[Panel::Scatter(self)], width, height)
@@ -168,8 +321,9 @@ impl ScatterChart {
         ((x0, x1), padded(yb.0, yb.1, self.log_y))
     }
 
-    /// Draws into `area`; the data must have passed [`ScatterChart::validate`].
-    pub(crate) fn draw(&self, area: &Area<'_>) -> Result<(), PlotError> {
+    /// Draws into `area`; the data must have passed [`ScatterChart::validate`]. Returns where
+    /// the labels landed.
+    pub(crate) fn draw(&self, area: &Area<'_>) -> Result<ScatterLayout, PlotError> {
         let ((x0, x1), (y0, y1)) = self.bounds();
         match (self.log_x, self.log_y) {
             (false, false) => self.draw_with(area, x0..x1, y0..y1),
@@ -179,7 +333,7 @@ impl ScatterChart {
         }
     }
 
-    fn draw_with<X, Y>(&self, area: &Area<'_>, xr: X, yr: Y) -> Result<(), PlotError>
+    fn draw_with<X, Y>(&self, area: &Area<'_>, xr: X, yr: Y) -> Result<ScatterLayout, PlotError>
     where
         X: AsRangedCoord<Value = f64>,
         X::CoordDescType: ValueFormatter<f64>,
@@ -272,23 +426,110 @@ impl ScatterChart {
                     }
                 }
             }
-            if !s.labels.is_empty() {
-                let style = ("sans-serif", 13).into_font().color(&BLACK);
-                chart
-                    .draw_series(
-                        s.points
-                            .iter()
-                            .zip(&s.labels)
-                            .filter(|(_, l)| !l.is_empty())
-                            .map(|(&p, l)| {
-                                EmptyElement::at(p)
-                                    + Text::new(l.clone(), (size + 2, -(size + 14)), style.clone())
-                            }),
-                    )
-                    .map_err(draw_err)?;
+        }
+        // Labels last, over every series, placed where they collide with nothing.
+        let base = area.get_base_pixel();
+        let to_px = |p: (f64, f64)| {
+            let (x, y) = chart.backend_coord(&p);
+            (x - base.0, y - base.1)
+        };
+        let mut markers = Vec::new();
+        for s in &self.series {
+            let r = s.size as i32;
+            for &p in &s.points {
+                let (x, y) = to_px(p);
+                markers.push([x - r, y - r, 2 * r + 1, 2 * r + 1]);
             }
         }
-        draw_legend(&mut chart, self.legend)
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let plot = [
+            xs.start - base.0,
+            ys.start - base.1,
+            xs.end - xs.start,
+            ys.end - ys.start,
+        ];
+        let style = ("sans-serif", 13).into_font().color(&BLACK);
+        let legend = self.legend_box(area, plot)?;
+        let mut items = Vec::new();
+        let mut keys = Vec::new();
+        for (si, s) in self.series.iter().enumerate() {
+            for (pi, (&p, l)) in s.points.iter().zip(&s.labels).enumerate() {
+                if l.is_empty() {
+                    continue;
+                }
+                let (w, h) = area.estimate_text_size(l, &style).map_err(draw_err)?;
+                items.push((to_px(p), s.size as i32, (w as i32, h as i32)));
+                keys.push((si, pi, l.clone()));
+            }
+        }
+        let boxes = place_labels(&items, &markers, legend, plot);
+        let mut labels = Vec::with_capacity(boxes.len());
+        for ((b, leader), ((si, pi, text), item)) in
+            boxes.into_iter().zip(keys.into_iter().zip(&items))
+        {
+            let anchor = item.0;
+            if leader {
+                // From the marker's rim to the nearest point of the box.
+                let nx = anchor.0.clamp(b[0], b[0] + b[2]);
+                let ny = anchor.1.clamp(b[1], b[1] + b[3]);
+                let (dx, dy) = (f64::from(nx - anchor.0), f64::from(ny - anchor.1));
+                let len = dx.hypot(dy).max(1.0);
+                let r = f64::from(item.1 + 1);
+                let start = (
+                    anchor.0 + (dx / len * r).round() as i32,
+                    anchor.1 + (dy / len * r).round() as i32,
+                );
+                area.draw(&PathElement::new(
+                    vec![start, (nx, ny)],
+                    RGBColor(120, 120, 120),
+                ))
+                .map_err(draw_err)?;
+            }
+            area.draw(&Text::new(text.clone(), (b[0], b[1]), style.clone()))
+                .map_err(draw_err)?;
+            labels.push(LabelBox {
+                series: si,
+                point: pi,
+                text,
+                rect: b,
+                anchor,
+                leader,
+            });
+        }
+        draw_legend(&mut chart, self.legend)?;
+        Ok(ScatterLayout {
+            labels,
+            markers,
+            legend,
+            plot,
+        })
+    }
+
+    /// The legend's box as plotters places it (estimated: 5 px from the plot's corner, one
+    /// row of the text's height + 8 px per series, the marker area 30 px, 5 px padding), with 4
+    /// px to spare; `None` when hidden.
+    fn legend_box(&self, area: &Area<'_>, plot: [i32; 4]) -> Result<Option<[i32; 4]>, PlotError> {
+        if self.legend == LegendPosition::Hidden {
+            return Ok(None);
+        }
+        let font = ("sans-serif", 13).into_font().color(&BLACK);
+        let mut w = 0;
+        let mut h = 0;
+        for s in &self.series {
+            let (tw, th) = area.estimate_text_size(&s.name, &font).map_err(draw_err)?;
+            w = w.max(tw as i32);
+            h += th as i32 + 8;
+        }
+        let (bw, bh) = (w + 30 + 10 + 8, h + 10 + 8);
+        let (l, r) = (plot[0] + 1, plot[0] + plot[2] - 1 - bw);
+        let (t, b) = (plot[1] + 1, plot[1] + plot[3] - 1 - bh);
+        let (x, y) = match self.legend {
+            LegendPosition::UpperLeft => (l, t),
+            LegendPosition::LowerRight => (r, b),
+            LegendPosition::LowerLeft => (l, b),
+            _ => (r, t),
+        };
+        Ok(Some([x, y, bw, bh]))
     }
 }
 

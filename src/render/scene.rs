@@ -3,8 +3,9 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::camera::{normalization, Camera, View};
+use super::camera::{normalization_in, Camera, View};
 use super::raster::{rasterize, Fragment};
+use super::upright::{principal_orientation, Frame, Orientation};
 use super::RenderError;
 use crate::mesh::geometry::{dot, normalize, scale, sub, vertex_normals};
 use crate::mesh::Mesh;
@@ -72,7 +73,8 @@ crate::named_enum! {
     }
 }
 
-/// How to render. Defaults: 800 × 600, one row of panels, [`View::default`], no wireframe,
+/// How to render. Defaults: 800 × 600, one row of panels, [`View::default`] (the panels' own
+/// upright frame), no wireframe,
 /// 2 × 2 supersampling, white background, key light, ambient 0.25 + diffuse 0.75, each mesh
 /// scaled on its own, bounding sphere filling 90 % of the panel's smaller side.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
@@ -88,6 +90,11 @@ pub struct RenderOptions {
     pub columns: Option<u32>,
     /// Camera direction.
     pub view: View,
+    /// The frame of a view whose up is [`super::Up::Auto`], given by the caller (a study's
+    /// mean's, so that every picture of the study shares it); `None` computes it from all the
+    /// panels' meshes together ([`principal_orientation`]). Ignored when the view's up is a
+    /// world axis.
+    pub frame: Option<Frame>,
     /// Draw the visible edges.
     pub wireframe: bool,
     /// Wireframe line width in output pixels.
@@ -107,7 +114,7 @@ pub struct RenderOptions {
     /// Diffuse (Lambert) weight.
     pub diffuse: f64,
     /// One scale for all panels (the largest bounding-sphere radius) instead of one per mesh,
-    /// so that sizes are comparable; each mesh stays centred on its bounding-box centre.
+    /// so that sizes are comparable; each mesh stays centred on its own bounding-box centre.
     pub same_scale: bool,
     /// Fraction of the panel's smaller side covered by the bounding sphere's diameter.
     pub fill: f64,
@@ -120,6 +127,7 @@ impl Default for RenderOptions {
             height: 600,
             columns: None,
             view: View::default(),
+            frame: None,
             wireframe: false,
             wire_width: 1.0,
             supersample: 2,
@@ -154,7 +162,7 @@ pub struct PanelStats {
     pub textured: bool,
     /// Fraction of the panel's samples covered by the mesh.
     pub covered_fraction: f64,
-    /// Bounding-box centre of the mesh (world).
+    /// Centre of the mesh's bounding box in the camera's axes, in world coordinates.
     pub centre: [f64; 3],
     /// Bounding-sphere radius used for the scale (world).
     pub radius: f64,
@@ -185,6 +193,11 @@ pub struct Rendered {
     pub panels: Vec<PanelStats>,
     /// Fraction of all samples of the image covered by some mesh.
     pub covered_fraction: f64,
+    /// The frame the view was taken in.
+    pub frame: Frame,
+    /// With [`super::Up::Auto`] and no [`RenderOptions::frame`]: the rule's figures
+    /// (axes, extents, skewness, ambiguities).
+    pub orientation: Option<Orientation>,
 }
 
 /// Panel rectangles `(x, y, width, height)` of `n` panels in a grid of `columns` columns
@@ -247,9 +260,23 @@ pub fn render(panels: &[Panel], opts: &RenderOptions) -> Result<Rendered, Render
             )));
         }
     }
-    let norms: Vec<([f64; 3], f64)> = panels.iter().map(|p| normalization(&p.mesh)).collect();
+    let (frame, orientation) = match (opts.view.up.axis_frame(), opts.frame) {
+        (Some(f), _) | (None, Some(f)) => (f, None),
+        (None, None) => {
+            let meshes: Vec<&Mesh> = panels.iter().map(|p| &p.mesh).collect();
+            match principal_orientation(&meshes) {
+                Some(o) => (o.frame, Some(o)),
+                // No area at all: nothing is drawn, any frame does.
+                None => (Frame::axis(1, false), None),
+            }
+        }
+    };
+    let camera = Camera::in_frame(&opts.view, &frame);
+    let norms: Vec<([f64; 3], f64)> = panels
+        .iter()
+        .map(|p| normalization_in(&p.mesh, &camera))
+        .collect();
     let common = norms.iter().map(|n| n.1).fold(0.0, f64::max);
-    let camera = Camera::new(&opts.view);
     let results: Vec<(Image, PanelStats, u64)> = panels
         .par_iter()
         .zip(rects.par_iter())
@@ -271,6 +298,8 @@ pub fn render(panels: &[Panel], opts: &RenderOptions) -> Result<Rendered, Render
         image,
         panels: stats,
         covered_fraction: covered as f64 / total as f64,
+        frame,
+        orientation,
     })
 }
 

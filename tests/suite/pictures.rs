@@ -439,3 +439,322 @@ fn texture_on_raw_pose_family_meshes_is_a_clear_error() {
         "8431 points",
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Upright views: the frame comes from the shapes, not from their files.
+
+/// A rotation from a seeded axis and angle (Rodrigues).
+fn seeded_rotation(seed: u64) -> [[f64; 3]; 3] {
+    // A small linear congruential generator: the test needs one fixed, arbitrary rotation.
+    let mut s = seed;
+    let mut next = || {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (z, t, angle) = (
+        2.0 * next() - 1.0,
+        2.0 * std::f64::consts::PI * next(),
+        0.5 + 2.5 * next(),
+    );
+    let r = (1.0 - z * z).sqrt();
+    let a = [r * t.cos(), r * t.sin(), z];
+    let (sn, c) = angle.sin_cos();
+    let k = 1.0 - c;
+    [
+        [
+            c + a[0] * a[0] * k,
+            a[0] * a[1] * k - a[2] * sn,
+            a[0] * a[2] * k + a[1] * sn,
+        ],
+        [
+            a[1] * a[0] * k + a[2] * sn,
+            c + a[1] * a[1] * k,
+            a[1] * a[2] * k - a[0] * sn,
+        ],
+        [
+            a[2] * a[0] * k - a[1] * sn,
+            a[2] * a[1] * k + a[0] * sn,
+            c + a[2] * a[2] * k,
+        ],
+    ]
+}
+
+fn rotated(m: &Mesh, r: [[f64; 3]; 3]) -> Mesh {
+    let pos = m
+        .positions()
+        .iter()
+        .map(|p| [0, 1, 2].map(|i| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2]))
+        .collect();
+    m.with_positions(pos).unwrap()
+}
+
+/// Pixels of `a` and `b` (same size) whose largest channel difference exceeds 32 (an edge
+/// pixel's antialiasing may change by one sample of four, 64 levels at most), as a fraction,
+/// and the mean absolute difference over all channels.
+fn image_difference(a: &Image, b: &Image) -> (f64, f64) {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let mut big = 0usize;
+    let mut sum = 0u64;
+    for (p, q) in a.rgb.chunks(3).zip(b.rgb.chunks(3)) {
+        let d = (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap();
+        if d > 32 {
+            big += 1;
+        }
+        sum += (0..3).map(|c| u64::from(p[c].abs_diff(q[c]))).sum::<u64>();
+    }
+    let n = a.rgb.len() / 3;
+    (big as f64 / n as f64, sum as f64 / a.rgb.len() as f64)
+}
+
+/// The silhouette's bounding box (width, height) in pixels of the panel `rect` of `img`: every
+/// pixel that is not the white background.
+fn silhouette(img: &Image, rect: [u32; 4]) -> (u32, u32) {
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+    for y in rect[1]..rect[1] + rect[3] {
+        for x in rect[0]..rect[0] + rect[2] {
+            if img.get(x, y).unwrap() != BG {
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+        }
+    }
+    if x0 > x1 {
+        return (0, 0);
+    }
+    (x1 - x0 + 1, y1 - y0 + 1)
+}
+
+/// The twelve tosca5k humans, by name.
+fn tosca_humans(data: &Path) -> Vec<(String, Mesh)> {
+    let names = [
+        "david0",
+        "david1",
+        "david10",
+        "david6",
+        "michael0",
+        "michael1",
+        "michael2",
+        "michael3",
+        "victoria0",
+        "victoria1",
+        "victoria2",
+        "victoria4",
+    ];
+    names
+        .iter()
+        .map(|n| {
+            let p = data.join(format!("tosca5k/{n}.off"));
+            (n.to_string(), sphereshape::io::read_mesh(&p).unwrap().mesh)
+        })
+        .collect()
+}
+
+fn render_family(meshes: &[Mesh]) -> sphereshape::render::Rendered {
+    use sphereshape::render::{render, Panel, RenderOptions};
+    let panels: Vec<Panel> = meshes.iter().cloned().map(Panel::new).collect();
+    let opts = RenderOptions {
+        width: 6 * 200,
+        height: 2 * 260,
+        columns: Some(6),
+        ..RenderOptions::default()
+    };
+    render(&panels, &opts).unwrap()
+}
+
+#[test]
+fn tosca_humans_stand_upright_in_their_family_frame_whatever_the_files_frame() {
+    let Some(data) = crate::common::shared_data("tosca_humans_upright") else {
+        return;
+    };
+    let humans = tosca_humans(&data);
+    let meshes: Vec<Mesh> = humans.iter().map(|h| h.1.clone()).collect();
+    let r = render_family(&meshes);
+    let o = r.orientation.as_ref().unwrap();
+    // The files are z up; the rule finds it from the shapes (up the person's height, the first
+    // axis, decided by a margin: |γ₁| 0.41 against |γ₂| 0.12).
+    assert!(r.frame.up[2] > 0.99, "{o:?}");
+    assert_eq!(o.up_axis, 1);
+    assert!(!o.ambiguous, "{o:?}");
+    let rects = sphereshape::render::grid_layout(12, Some(6), 1200, 520);
+    for ((name, _), rect) in humans.iter().zip(&rects) {
+        let (w, h) = silhouette(&r.image, *rect);
+        // victoria2 lies on her side in her own file (relative to the others): in a study,
+        // aligned onto the mean, she stands too (docs/results.md).
+        if name == "victoria2" {
+            assert!(w > h, "{name}: {w} x {h}");
+        } else {
+            assert!(h > w, "{name}: {w} wide, {h} tall");
+        }
+    }
+    // Every input turned by one rotation: the same picture, within antialiasing.
+    let turn = seeded_rotation(38);
+    let turned: Vec<Mesh> = meshes.iter().map(|m| rotated(m, turn)).collect();
+    let t = render_family(&turned);
+    let (big, mean) = image_difference(&r.image, &t.image);
+    assert!(big < 1e-3 && mean < 0.05, "{big} {mean}");
+}
+
+/// An asymmetric bumpy ellipsoid over K: longest along y, wider on its upper half, a longer
+/// tail towards −z, so that every choice of the upright rule is decided by a margin.
+fn lopsided(level: u32, squash: f64) -> Mesh {
+    let k = icosphere(level).unwrap();
+    let pos = k
+        .positions()
+        .iter()
+        .map(|p| {
+            let w = if p[1] > 0.0 { 1.0 + 0.6 * p[1] } else { 1.0 };
+            let r = 1.0 + 0.05 * (3.0 * p[0]).sin() * (2.0 * p[1]).cos();
+            [
+                r * w * p[0],
+                r * 3.0 * p[1],
+                r * squash * (0.5 * w * p[2] - 0.25 * p[2] * p[2]),
+            ]
+        })
+        .collect();
+    k.with_positions(pos).unwrap()
+}
+
+#[test]
+fn pictures_do_not_change_when_every_input_is_turned_by_one_rotation() {
+    let family: Vec<Mesh> = [1.0, 0.8, 1.2].iter().map(|&s| lopsided(4, s)).collect();
+    let r = render_family(&family);
+    let o = r.orientation.clone().unwrap();
+    assert!(!o.ambiguous, "{o:?}");
+    assert!(r.frame.up[1] > 0.999, "{o:?}");
+    for seed in [1, 2, 3] {
+        let turn = seeded_rotation(seed);
+        let turned: Vec<Mesh> = family.iter().map(|m| rotated(m, turn)).collect();
+        let t = render_family(&turned);
+        let (big, mean) = image_difference(&r.image, &t.image);
+        assert!(big < 1e-3 && mean < 0.05, "seed {seed}: {big} {mean}");
+    }
+    // A world axis overrides the rule: y up in the files' frame draws the shapes as the
+    // files hold them, so a turned input draws differently.
+    use sphereshape::render::{render, Panel, RenderOptions, Up, View};
+    let opts = RenderOptions {
+        view: View {
+            up: Up::Y,
+            ..View::default()
+        },
+        ..RenderOptions::default()
+    };
+    let a = render(&[Panel::new(family[0].clone())], &opts).unwrap();
+    let b = render(
+        &[Panel::new(rotated(&family[0], seeded_rotation(1)))],
+        &opts,
+    )
+    .unwrap();
+    assert!(a.orientation.is_none() && a.frame.up == [0.0, 1.0, 0.0]);
+    assert!(image_difference(&a.image, &b.image).0 > 0.01);
+}
+
+#[test]
+fn a_study_s_view_turns_with_its_inputs() {
+    use sphereshape::pipeline::{study, StudyOptions};
+    use sphereshape::progress::Silent;
+    let d = crate::common::tmpdir("pictures", "study_turned");
+    let turn = seeded_rotation(7);
+    let mut runs = Vec::new();
+    for (tag, r) in [("plain", None), ("turned", Some(turn))] {
+        let mut folders = Vec::new();
+        for (group, squashes) in [("tall", [1.0, 0.9]), ("flat", [0.6, 0.5])] {
+            let g = d.join(tag).join(group);
+            std::fs::create_dir_all(&g).unwrap();
+            for (i, &s) in squashes.iter().enumerate() {
+                let m = lopsided(3, s);
+                let m = r.map_or(m.clone(), |r| rotated(&m, r));
+                write_mesh(&g.join(format!("{group}{i}.obj")), &m).unwrap();
+            }
+            folders.push(g);
+        }
+        let opts = StudyOptions {
+            level: 3,
+            register: None,
+            vertex_tests: None,
+            model_quality: None,
+            ..StudyOptions::default()
+        };
+        let out = d.join(tag).join("out");
+        let s = study(&folders, &out, &opts, &Silent).unwrap();
+        runs.push((out, s));
+    }
+    let (a, b) = (&runs[0], &runs[1]);
+    // The view turns with the inputs: the turned study's frame is the plain one's turned, to
+    // within what the members' own pipeline (parametrization, alignment over K of level 3)
+    // changes in the mean when the inputs turn (its distances move by up to 0.04 here).
+    let (fa, fb) = (a.1.view.frame, b.1.view.frame);
+    let apply =
+        |v: [f64; 3]| [0, 1, 2].map(|i| turn[i][0] * v[0] + turn[i][1] * v[1] + turn[i][2] * v[2]);
+    let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    assert!(dot(apply(fa.up), fb.up) > 0.99, "{fa:?} {fb:?}");
+    assert!(dot(apply(fa.front), fb.front) > 0.99, "{fa:?} {fb:?}");
+    let (oa, ob) = (
+        a.1.view.orientation.as_ref().unwrap(),
+        b.1.view.orientation.as_ref().unwrap(),
+    );
+    assert_eq!((oa.up_axis, oa.ambiguous), (ob.up_axis, ob.ambiguous));
+    // So the untextured mean draws the same within a few edge pixels.
+    let ia = Image::read_png(&a.0.join("mean.png")).unwrap();
+    let ib = Image::read_png(&b.0.join("mean.png")).unwrap();
+    let (big, _) = image_difference(&ia, &ib);
+    assert!(big < 0.02, "mean.png: {big}");
+    let j = crate::common::read_json(&a.0.join("summary.json"));
+    crate::common::assert_keys(&j["view"], &["view", "frame", "orientation"]);
+}
+
+/// Every `--up` value the docs show parses, every file the upright docs name exists, and the
+/// JSON keys `render` writes are the ones docs/cli.md lists.
+#[test]
+fn the_documented_views_exist() {
+    use sphereshape::view::Up;
+    let root = crate::common::root();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(root.join("docs")).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_none_or(|e| e != "md") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        for (i, _) in text.match_indices("--up ") {
+            let token: String = text[i + 5..]
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || "-|\\".contains(*c))
+                .collect();
+            for v in token.split('|').map(|v| v.trim_end_matches('\\')) {
+                if v.is_empty() {
+                    continue;
+                }
+                assert!(v.parse::<Up>().is_ok(), "{}: --up {v}", p.display());
+                seen += 1;
+            }
+        }
+    }
+    assert!(seen >= 10, "{seen}");
+    let cli = std::fs::read_to_string(root.join("docs/cli.md")).unwrap();
+    for path in ["validation/viewer_framing.py"] {
+        assert!(root.join(path).is_file(), "{path}");
+    }
+    assert!(cli.contains("sphereshape::view::principal_orientation"));
+    let _ = sphereshape::view::principal_orientation;
+    assert!(crate::cli::documented_stats_keys("study").contains(&"view".to_string()));
+    // render's keys.
+    let d = crate::common::tmpdir("pictures", "render_keys");
+    let m = save(&d, "a.obj", &lopsided(2, 1.0));
+    let png = d.join("a.png");
+    run_ok(path_args(&[
+        Path::new("render"),
+        m.as_path(),
+        Path::new("-o"),
+        png.as_path(),
+        Path::new("--size"),
+        Path::new("200x200"),
+    ]));
+    let j = crate::common::read_json(&d.join("a.json"));
+    let keys: Vec<String> = j.as_object().unwrap().keys().cloned().collect();
+    let mut listed = crate::cli::documented_stats_keys("render");
+    listed.sort();
+    assert_eq!(keys, listed, "a.json vs docs/cli.md");
+    assert_eq!(j["view"]["up"], "auto");
+    assert_eq!(j["orientation"]["up_axis"], 1);
+}

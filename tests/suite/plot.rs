@@ -271,3 +271,92 @@ fn scatter_chart_png_has_every_series_colour_and_refuses_bad_points() {
     }
     assert!(!bad.exists());
 }
+
+/// The MDS map of the study of 11 horses and 10 cats (K level 5, registered; the coordinates
+/// of its summary.json to 4 decimals): name, group, MDS 1, MDS 2.
+const HORSES_CATS_MDS: [(&str, usize, f64, f64); 21] = [
+    ("horse-01", 0, -0.1404, 0.0634),
+    ("horse-02", 0, -0.0884, -0.0437),
+    ("horse-03", 0, -0.1083, -0.0349),
+    ("horse-04", 0, -0.1003, -0.0680),
+    ("horse-05", 0, -0.0948, -0.1285),
+    ("horse-06", 0, -0.1112, -0.1087),
+    ("horse-07", 0, -0.1241, 0.0456),
+    ("horse-08", 0, -0.1830, -0.0504),
+    ("horse-09", 0, 0.0345, 0.0165),
+    ("horse-10", 0, -0.0376, -0.0941),
+    ("horse_ref", 0, -0.1214, -0.1011),
+    ("cat-01", 1, -0.1508, 0.4551),
+    ("cat-02", 1, 0.1331, 0.1065),
+    ("cat-03", 1, -0.0440, -0.1304),
+    ("cat-04", 1, 0.3669, -0.0021),
+    ("cat-05", 1, -0.1805, 0.0957),
+    ("cat-06", 1, -0.1488, 0.0818),
+    ("cat-07", 1, 0.5508, 0.1752),
+    ("cat-08", 1, 0.2973, -0.1284),
+    ("cat-09", 1, 0.2715, -0.1103),
+    ("cat-reference", 1, -0.0205, -0.0391),
+];
+
+fn mds_chart(points: &[(&str, usize, f64, f64)]) -> sphereshape::plot::ScatterChart {
+    use sphereshape::plot::{ScatterChart, ScatterSeries};
+    let mut sc = ScatterChart::new("Classical MDS of the distances, 2 groups");
+    sc.x_label = "MDS 1".into();
+    sc.y_label = "MDS 2".into();
+    for (g, name) in ["horses (11)", "cats (10)"].iter().enumerate() {
+        let members: Vec<_> = points.iter().filter(|p| p.1 == g).collect();
+        let mut s = ScatterSeries::new(*name, members.iter().map(|p| (p.2, p.3)).collect());
+        s.labels = members.iter().map(|p| p.0.to_string()).collect();
+        sc.series.push(s);
+    }
+    sc.legend = LegendPosition::UpperRight;
+    sc
+}
+
+#[test]
+fn scatter_labels_overlap_no_label_no_marker_and_no_legend() {
+    let sc = mds_chart(&HORSES_CATS_MDS);
+    // A cramped size: no two labels overlap (a label may touch a crowded marker).
+    let l = sc.layout(600, 450).unwrap();
+    assert_eq!(l.label_overlaps(), 0, "{:#?}", l.labels);
+    // The study's size (900 by 700): nothing overlaps.
+    {
+        let (w, h) = (900, 700);
+        let l = sc.layout(w, h).unwrap();
+        assert_eq!(l.labels.len(), 21);
+        assert_eq!(l.label_overlaps(), 0, "{w}x{h}: {:#?}", l.labels);
+        assert_eq!(l.marker_overlaps(), 0, "{w}x{h}");
+        let legend = l.legend.unwrap();
+        for b in &l.labels {
+            assert_eq!(
+                sphereshape::plot::scatter::overlap(b.rect, legend),
+                0,
+                "{b:?}"
+            );
+            // Inside the plot.
+            assert_eq!(
+                sphereshape::plot::scatter::overlap(b.rect, l.plot),
+                i64::from(b.rect[2]) * i64::from(b.rect[3]),
+                "{b:?}"
+            );
+        }
+    }
+    // The old placement (every label at the upper right of its point) collided: horse-05
+    // and horse-10's, cat-05 and cat-06's boxes at those offsets overlap, so the test above
+    // is not trivially met. Measured from the layout's own boxes: the same text sizes at the
+    // fixed offset.
+    let l = sc.layout(900, 700).unwrap();
+    let fixed: Vec<[i32; 4]> = l
+        .labels
+        .iter()
+        .map(|b| [b.anchor.0 + 7, b.anchor.1 - 19, b.rect[2], b.rect[3]])
+        .collect();
+    let collisions = (0..fixed.len())
+        .flat_map(|i| (i + 1..fixed.len()).map(move |j| (i, j)))
+        .filter(|&(i, j)| sphereshape::plot::scatter::overlap(fixed[i], fixed[j]) > 0)
+        .count();
+    assert!(collisions >= 2, "{collisions}");
+    // The picture still renders, with the legend.
+    let png = sc.render_png(900, 700).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}

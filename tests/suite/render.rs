@@ -295,6 +295,9 @@ fn cli_renders_plain_and_textured_meshes_side_by_side() {
         "--wireframe",
         "--view",
         "-30,10",
+        // The octants are named in the file's axes: y up, not the spheres' (ambiguous) own frame.
+        "--up",
+        "y",
         "--size",
         "300x100"
     ]);

@@ -28,6 +28,7 @@
 //!   groups, with covariates the linear model and PERMANOVA of every term), the model's
 //!   quality and the exports (`pca_scores.csv`, `pca_eigenvalues.csv`, `vertex_tests/`);
 //! - `summary`: [`StudySummary`] and `summary.json`;
+//! - `upright`: the one view of every picture and of the viewer (the mean's upright frame);
 //! - `viewer`: the 3D viewer of `report.html` (three.js, inline; plain data in, HTML out);
 //! - `report`: `report.md` and `report.html`.
 //!
@@ -60,6 +61,7 @@ mod pictures {
         _: &Members,
         _: &Statistics,
         _: &[Vec<f64>],
+        _: &super::upright::StudyView,
     ) -> Result<Vec<String>, PipelineError> {
         Ok(Vec::new())
     }
@@ -67,6 +69,7 @@ mod pictures {
 mod records;
 mod report;
 mod summary;
+mod upright;
 mod vertex;
 mod viewer;
 
@@ -81,6 +84,7 @@ pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
 };
 pub use summary::{GroupSummary, NearestSummary, OutlierSummary, PcaSummary, StudySummary};
+pub use upright::StudyView;
 pub use vertex::{ContrastSummary, MapSummary, ModelSummary, VertexTestsSummary, CONTRAST_COLUMNS};
 
 use super::PipelineError;
@@ -118,15 +122,16 @@ pub fn study_finish(
 
     progress.begin("pictures", None);
     let t = Instant::now();
-    let pictures = pictures::draw_all(out, opts, members, &stats, &distances)?;
+    let view = upright::study_view(opts, members, &stats)?;
+    let pictures = pictures::draw_all(out, opts, members, &stats, &distances, &view)?;
     times.push(("pictures".to_string(), t.elapsed().as_secs_f64()));
     progress.end();
 
     let shapes = viewer::viewer_shapes(opts, members, &stats)?;
     let k = &members.k;
     let colorings = vertex::colorings(&stats.vertex);
-    let viewer = viewer::viewer_section(k.faces(), k.positions(), &shapes, &colorings);
-    let summary = summary::summarize(opts, members, distances, stats, pictures, times);
+    let viewer = viewer::viewer_section(k.faces(), k.positions(), &shapes, &colorings, &view);
+    let summary = summary::summarize(opts, members, distances, stats, pictures, times, view);
     report::write_report(out, &summary, &viewer)?;
     summary::write_summary(out, &summary)?;
     Ok(summary)

@@ -88,6 +88,10 @@ pub struct StudyOptions {
     /// shape's map composed with the flip-free warp minimizing the SRNF distance,
     /// [`crate::elastic::reparam`]). Default true.
     pub reparametrize: bool,
+    /// The view of every picture and of the 3D viewer's first frame (default: azimuth 30°,
+    /// elevation 20° in the mean's upright frame, [`crate::view::Up::Auto`]; a world axis as up
+    /// overrides the frame, `--up` and `--view` on the command line).
+    pub view: crate::view::View,
 }
 
 impl Default for StudyOptions {
@@ -112,6 +116,7 @@ impl Default for StudyOptions {
             test: None,
             model_quality: Some(QualityOptions::default()),
             reparametrize: true,
+            view: crate::view::View::default(),
         }
     }
 }
@@ -135,6 +140,12 @@ impl StudyOptions {
         self.param.validate()?;
         self.align.validate()?;
         self.surface.validate()?;
+        require(
+            self.view.azimuth_deg.is_finite() && self.view.elevation_deg.is_finite(),
+            "view",
+            format!("{},{}", self.view.azimuth_deg, self.view.elevation_deg),
+            "azimuth and elevation must be finite",
+        )?;
         if let Some(v) = &self.vertex_tests {
             v.validate()?;
         }

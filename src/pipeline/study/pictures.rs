@@ -6,7 +6,8 @@
 //! (`geodesic.png`), and for every pair of groups the mean coloured by the per-vertex tests
 //! (`vertex_tests/A_vs_B.png`: −log₁₀ of the family-wise p of Hotelling's T², and the effect,
 //! the signed normal displacement b − a in the input's units, each with its colour bar) and
-//! the model's quality curves (`model_quality.png`).
+//! the model's quality curves (`model_quality.png`). Every picture shares one view, in the
+//! mean's upright frame (`super::upright`).
 //! All calls into [`crate::plot`], [`crate::render`] and [`crate::texture`] of the study are
 //! here; each function returns the pictures it wrote (relative to the study folder), so the
 //! report lists exactly those.
@@ -29,6 +30,8 @@ struct Painter<'a> {
     opts: &'a StudyOptions,
     members: &'a Members,
     stats: &'a Statistics,
+    /// The view of every picture, in the mean's frame.
+    view: &'a super::upright::StudyView,
     /// The checkerboard texture.
     tex: Texture,
     /// K's texture coordinates and their faces.
@@ -56,7 +59,8 @@ impl Painter<'_> {
         shape.iter().map(|q| q.map(|x| x * size)).collect()
     }
 
-    /// Renders `panels` to `out/file` with `opts` (the study's view and fill), returning `file`.
+    /// Renders `panels` to `out/file` with `opts` (the study's view in the mean's frame, and
+    /// fill), returning `file`.
     fn render_png(
         &self,
         file: &str,
@@ -65,7 +69,8 @@ impl Painter<'_> {
     ) -> Result<String, PipelineError> {
         let opts = RenderOptions {
             fill: 0.8,
-            view: View::default(),
+            view: self.view.view,
+            frame: Some(self.view.frame),
             ..opts
         };
         render(panels, &opts)?
@@ -396,19 +401,21 @@ impl Painter<'_> {
             let mut img = crate::render::Image::new(4 * w, h + 70, [255; 3])
                 .map_err(|e| texture_err("picture", e))?;
             for (i, (panel, back)) in panels.into_iter().enumerate() {
+                let front = self.view.view;
                 let view = if back {
                     View {
-                        azimuth_deg: View::default().azimuth_deg + 180.0,
-                        ..View::default()
+                        azimuth_deg: front.azimuth_deg + 180.0,
+                        ..front
                     }
                 } else {
-                    View::default()
+                    front
                 };
                 let o = RenderOptions {
                     width: w,
                     height: h,
                     fill: 0.8,
                     view,
+                    frame: Some(self.view.frame),
                     ..RenderOptions::default()
                 };
                 let r = render(&[panel], &o)?;
@@ -507,6 +514,7 @@ pub(super) fn draw_all(
     members: &Members,
     stats: &Statistics,
     distances: &[Vec<f64>],
+    view: &super::upright::StudyView,
 ) -> Result<Vec<String>, PipelineError> {
     let k = &members.k;
     let tex = Texture::from_arg("checkerboard").map_err(|e| texture_err("checkerboard", e))?;
@@ -517,6 +525,7 @@ pub(super) fn draw_all(
         opts,
         members,
         stats,
+        view,
         tex,
         uvs,
         uv_faces,

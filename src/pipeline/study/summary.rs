@@ -62,6 +62,9 @@ pub struct StudySummary {
     pub model_quality: Option<crate::stats::ModelQuality>,
     /// The pictures written, relative to the study folder.
     pub pictures: Vec<String>,
+    /// The view of every picture and of the 3D viewer's first frame, with the frame it was
+    /// measured in and, with up `auto`, the upright rule's figures and ambiguities.
+    pub view: super::upright::StudyView,
     /// Seconds per stage.
     pub time_s: Vec<(String, f64)>,
     /// Damaged cache entries met and recomputed (never used), one sentence each.
@@ -141,6 +144,7 @@ pub(super) fn summarize(
     stats: Statistics,
     pictures: Vec<String>,
     time_s: Vec<(String, f64)>,
+    view: super::upright::StudyView,
 ) -> StudySummary {
     let Statistics {
         names,
@@ -225,6 +229,7 @@ pub(super) fn summarize(
         vertex_tests,
         model_quality,
         pictures,
+        view,
         time_s,
         cache_warnings: members.cache_warnings.clone(),
         options: opts.clone(),

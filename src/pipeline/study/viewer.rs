@@ -9,8 +9,10 @@
 //! pixel with the checkerboard of the PNGs ([`Procedural::CHECKERBOARD`], [`CHECKER_COLORS`],
 //! the equirectangular convention of [`crate::texture::uv`]) evaluated at the interpolated K
 //! point, and shades it as `crate::render` does (albedo × (ambient + diffuse · max(0, n·l)),
-//! two-sided, the key light fixed to the camera, the default view, white background), so the
-//! viewer matches the pictures.
+//! two-sided, the key light fixed to the camera, white background) in the study's view (the
+//! mean's upright frame, `super::upright`: the camera's `toward`, `up` and `right` are in the
+//! data), so the viewer matches the pictures. The first frame fits the shape's projected
+//! bounding box to [`FILL`] of the canvas; a double click returns to it.
 //!
 //! **Data format**, embedded once as JSON in `<script type="application/json"
 //! id="viewer-data">` (every `<` written `\u003c`, so no label can end the element):
@@ -53,6 +55,7 @@ use std::fmt::Write as _;
 use super::finish::Statistics;
 use super::members::Members;
 use super::options::StudyOptions;
+use super::upright::StudyView;
 use super::vertex::Coloring;
 use crate::pipeline::PipelineError;
 
@@ -61,15 +64,14 @@ const THREE_JS: &str = include_str!("viewer/three.module.min.js");
 /// The viewer's own code (an ES module).
 const VIEWER_JS: &str = include_str!("viewer/viewer.js");
 
-/// The pictures' default view (`crate::render::View::default()`): azimuth and elevation, degrees,
-/// y up.
-const VIEW_DEG: [f64; 2] = [30.0, 20.0];
 /// The pictures' key light in camera coordinates (right, up, toward), before normalizing.
 const KEY_LIGHT: [f64; 3] = [-0.45, 0.55, 0.70];
 /// The pictures' shading: ambient and diffuse weights (`crate::render::RenderOptions`).
 const AMBIENT_DIFFUSE: [f64; 2] = [0.25, 0.75];
-/// The study pictures' fill: the bounding sphere's diameter over the canvas's smaller side.
-const FILL: f64 = 0.8;
+/// The viewer's first frame: the shape's projected bounding box, in the study's view, covers
+/// this fraction of the canvas along the side it fills first (its width or its height), so a
+/// tall shape fills 90 % of the height, a long one 90 % of the width.
+const FILL: f64 = 0.9;
 
 /// One entry of the viewer's list: a static shape (one frame) or a family of frames with a
 /// slider (a principal mode from −2σ to +2σ, a geodesic over t).
@@ -138,6 +140,7 @@ fn data_json(
     k_points: &[[f64; 3]],
     shapes: &[ViewerShape],
     colorings: &[Coloring],
+    view: &StudyView,
 ) -> String {
     let small = k_points.len() <= 1 << 16;
     let face_bytes: Vec<u8> = faces
@@ -171,12 +174,19 @@ fn data_json(
             })
         })
         .collect();
+    let camera = crate::view::Camera::in_frame(&view.view, &view.frame);
     let data = json!({
         "faces": { "bits": if small { 16 } else { 32 }, "b64": B64.encode(face_bytes) },
         "k": k,
         "shapes": shapes,
         "checker": { "squares": squares, "colors": CHECKER_COLORS },
-        "view": { "azimuth_deg": VIEW_DEG[0], "elevation_deg": VIEW_DEG[1] },
+        "view": {
+            "azimuth_deg": view.view.azimuth_deg,
+            "elevation_deg": view.view.elevation_deg,
+            "toward": camera.toward,
+            "up": camera.up,
+            "right": camera.right,
+        },
         "light": KEY_LIGHT,
         "ambient": AMBIENT_DIFFUSE[0],
         "diffuse": AMBIENT_DIFFUSE[1],
@@ -198,12 +208,14 @@ fn data_json(
 /// `<section id="viewer">` with the canvas `#viewer-canvas`, the list `#viewer-select` (one
 /// option per shape, grouped by section), the slider `#viewer-slider` (shown for an entry of
 /// more than one frame, with its frame's label), the data, three.js and the viewer's script,
-/// all inline (see the module doc). With no shape, an empty string.
+/// all inline (see the module doc); the first frame in the study's `view`, framed by
+/// [`FILL`]. With no shape, an empty string.
 pub(super) fn viewer_section(
     faces: &[[u32; 3]],
     k_points: &[[f64; 3]],
     shapes: &[ViewerShape],
     colorings: &[Coloring],
+    view: &StudyView,
 ) -> String {
     if shapes.is_empty() {
         return String::new();
@@ -240,7 +252,7 @@ pub(super) fn viewer_section(
     let _ = writeln!(
         h,
         "<script type=\"application/json\" id=\"viewer-data\">{}</script>",
-        data_json(faces, k_points, shapes, colorings)
+        data_json(faces, k_points, shapes, colorings, view)
     );
     let _ = writeln!(
         h,
@@ -354,6 +366,15 @@ mod tests {
     use super::*;
     use crate::sphere::icosphere;
 
+    /// The default view in the frame y up, front z.
+    fn view() -> StudyView {
+        StudyView {
+            view: crate::view::View::default(),
+            frame: crate::view::Frame::axis(1, false),
+            orientation: None,
+        }
+    }
+
     const XHTML_NAMESPACE: &str = "\"http://www.w3.org/1999/xhtml\"";
 
     /// Decodes base64 little-endian `u16`s.
@@ -406,7 +427,7 @@ mod tests {
     #[test]
     fn the_fragment_is_self_contained_and_lists_every_entry() {
         let (k, shapes) = sample();
-        let h = viewer_section(k.faces(), k.positions(), &shapes, &[]);
+        let h = viewer_section(k.faces(), k.positions(), &shapes, &[], &view());
         assert!(h.starts_with("<section id=\"viewer\">") && h.ends_with("</section>\n"));
         // The one URL is a name, not an address: three.js creates its canvas in the XHTML
         // namespace.
@@ -434,13 +455,13 @@ mod tests {
             assert!(h.contains(&format!("id=\"{id}\"")), "{id}");
         }
         assert_eq!(data_of(&h)["shapes"].as_array().unwrap().len(), 3);
-        assert!(viewer_section(k.faces(), k.positions(), &[], &[]).is_empty());
+        assert!(viewer_section(k.faces(), k.positions(), &[], &[], &view()).is_empty());
     }
 
     #[test]
     fn labels_are_escaped_in_the_list_and_in_the_data() {
         let (k, shapes) = sample();
-        let h = viewer_section(k.faces(), k.positions(), &shapes, &[]);
+        let h = viewer_section(k.faces(), k.positions(), &shapes, &[], &view());
         assert!(
             h.contains("<option value=\"1\">a&lt;/script&gt;&lt;b&gt;&amp;&quot;x&quot;</option>")
         );
@@ -454,7 +475,13 @@ mod tests {
     #[test]
     fn positions_and_faces_decode_back_within_the_stated_bound() {
         let (k, shapes) = sample();
-        let d = data_of(&viewer_section(k.faces(), k.positions(), &shapes, &[]));
+        let d = data_of(&viewer_section(
+            k.faces(),
+            k.positions(),
+            &shapes,
+            &[],
+            &view(),
+        ));
         let faces = u16s(d["faces"]["b64"].as_str().unwrap());
         assert_eq!(d["faces"]["bits"], 16);
         let want: Vec<u16> = k.faces().iter().flatten().map(|&i| i as u16).collect();
@@ -491,7 +518,13 @@ mod tests {
             frames: vec![pts.clone()],
             frame_labels: vec![],
         }];
-        let d = data_of(&viewer_section(&[[0, 1, 69_999]], &pts, &shapes, &[]));
+        let d = data_of(&viewer_section(
+            &[[0, 1, 69_999]],
+            &pts,
+            &shapes,
+            &[],
+            &view(),
+        ));
         assert_eq!(d["faces"]["bits"], 32);
         let b = B64.decode(d["faces"]["b64"].as_str().unwrap()).unwrap();
         assert_eq!(b.len(), 12);
@@ -505,8 +538,8 @@ mod tests {
     #[test]
     fn the_shading_is_the_pictures_one() {
         let d = crate::render::RenderOptions::default();
-        assert_eq!([d.view.azimuth_deg, d.view.elevation_deg], VIEW_DEG);
-        assert_eq!(d.view.up, crate::render::Up::Y);
+        assert_eq!(d.view, super::super::options::StudyOptions::default().view);
+        assert_eq!(d.view.up, crate::render::Up::Auto);
         assert_eq!([d.ambient, d.diffuse], AMBIENT_DIFFUSE);
         assert_eq!(d.light, crate::render::Light::Key);
     }
@@ -523,10 +556,10 @@ mod tests {
             frames: vec![k.positions().to_vec()],
             frame_labels: vec![],
         }];
-        let base = viewer_section(k.faces(), k.positions(), &one, &[]).len();
+        let base = viewer_section(k.faces(), k.positions(), &one, &[], &view()).len();
         let mut two = one.to_vec();
         two.push(one[0].clone());
-        let per_shape = viewer_section(k.faces(), k.positions(), &two, &[]).len() - base;
+        let per_shape = viewer_section(k.faces(), k.positions(), &two, &[], &view()).len() - base;
         assert!((81_936..82_400).contains(&per_shape), "{per_shape}");
         assert!(base < 1_200_000, "{base}");
     }

@@ -47,11 +47,10 @@ async function start() {
   renderer.setClearColor(0xffffff, 1);
   const scene = new THREE.Scene();
   const camera = new THREE.OrthographicCamera(-1, 1, 1, -1, 0.01, 100);
-  // The pictures' default view: azimuth 30°, elevation 20°, y up.
-  const az = (data.view.azimuth_deg * Math.PI) / 180;
-  const el = (data.view.elevation_deg * Math.PI) / 180;
-  const toward = new THREE.Vector3(Math.cos(el) * Math.sin(az), Math.sin(el), Math.cos(el) * Math.cos(az));
-  camera.up.set(0, 1, 0);
+  // The study's view, as in the pictures: the camera's axes in the mean's upright frame.
+  const toward = new THREE.Vector3(...data.view.toward);
+  const right0 = new THREE.Vector3(...data.view.right);
+  camera.up.set(...data.view.up);
 
   const geometry = new THREE.BufferGeometry();
   const n = data.k.count;
@@ -121,20 +120,28 @@ async function start() {
   pivot.add(mesh);
   scene.add(pivot);
 
-  // Decoded frames and framing (bounding-box centre and radius over all frames) per entry.
+  // Decoded frames and framing per entry, over all its frames: the centre of the projected
+  // bounding box in the study's view (so the first frame is centred), its width and height on
+  // screen, and the radius about that centre (for the depth range).
   const cache = new Map();
   function decoded(index) {
     if (!cache.has(index)) {
       const frames = data.shapes[index].frames.map(points);
+      const up0 = new THREE.Vector3(...data.view.up);
       const lo = [Infinity, Infinity, Infinity];
       const hi = [-Infinity, -Infinity, -Infinity];
-      for (const f of data.shapes[index].frames) {
-        for (let k = 0; k < 3; k++) {
-          lo[k] = Math.min(lo[k], f.min[k]);
-          hi[k] = Math.max(hi[k], f.max[k]);
+      const axes = [right0, up0, toward];
+      for (const f of frames) {
+        for (let i = 0; i < f.length; i += 3) {
+          for (let k = 0; k < 3; k++) {
+            const t = axes[k].x * f[i] + axes[k].y * f[i + 1] + axes[k].z * f[i + 2];
+            lo[k] = Math.min(lo[k], t);
+            hi[k] = Math.max(hi[k], t);
+          }
         }
       }
-      const centre = lo.map((x, k) => 0.5 * (x + hi[k]));
+      const mid = lo.map((x, k) => 0.5 * (x + hi[k]));
+      const centre = [0, 1, 2].map((c) => mid[0] * right0.getComponent(c) + mid[1] * up0.getComponent(c) + mid[2] * toward.getComponent(c));
       let r2 = 0;
       for (const f of frames) {
         for (let i = 0; i < f.length; i += 3) {
@@ -144,20 +151,25 @@ async function start() {
           r2 = Math.max(r2, dx * dx + dy * dy + dz * dz);
         }
       }
-      cache.set(index, { frames, centre, radius: Math.sqrt(r2) || 1 });
+      const radius = Math.sqrt(r2) || 1;
+      const width = hi[0] - lo[0] || radius;
+      const height = hi[1] - lo[1] || radius;
+      cache.set(index, { frames, centre, radius, width, height });
     }
     return cache.get(index);
   }
 
   let zoom = 1;
   let radius = 1;
+  let box = [2, 2];
   function render() {
     const w = canvas.clientWidth || 640;
     const h = canvas.clientHeight || 480;
     renderer.setSize(w, h, false);
-    // The bounding sphere's diameter covers data.fill of the smaller side at zoom 1.
-    const half = radius / data.fill / zoom;
+    // At zoom 1 the projected bounding box covers data.fill of the canvas along the side it
+    // fills first (the visible world extent is 2 half w / s by 2 half h / s).
     const s = Math.min(w, h);
+    const half = Math.max((box[0] * s) / (2 * data.fill * w), (box[1] * s) / (2 * data.fill * h)) / zoom;
     camera.left = (-half * w) / s;
     camera.right = (half * w) / s;
     camera.top = (half * h) / s;
@@ -182,6 +194,7 @@ async function start() {
     geometry.computeVertexNormals();
     mesh.position.set(-d.centre[0], -d.centre[1], -d.centre[2]);
     radius = d.radius;
+    box = [d.width, d.height];
     current = index;
     frame = f;
     select.value = String(index);
@@ -286,6 +299,15 @@ async function start() {
   });
 
   window.viewerShow = (index, f) => show(index, f ?? 0);
+  // The share of the canvas the current entry covers at zoom 1, unturned: its projected box
+  // over the canvas's width and height (for tests of the framing).
+  window.viewerFraming = () => {
+    const w = canvas.clientWidth || 640;
+    const h = canvas.clientHeight || 480;
+    const s = Math.min(w, h);
+    const half = Math.max((box[0] * s) / (2 * data.fill * w), (box[1] * s) / (2 * data.fill * h));
+    return { width: (box[0] * s) / (2 * half * w), height: (box[1] * s) / (2 * half * h) };
+  };
   if (!fromHash()) show(0, 0);
   status.textContent = '';
   window.viewerReady = true;

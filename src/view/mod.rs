@@ -1,0 +1,10 @@
+//! How a shape is looked at, with or without the `pictures` feature: the view (azimuth,
+//! elevation, up) and its camera ([`camera`]), and the shapes' own upright frame ([`upright`]:
+//! principal axes with signs from the third moments), which the renderer, a study's pictures
+//! and its 3D viewer share.
+
+pub mod camera;
+pub mod upright;
+
+pub use camera::{Camera, Up, View};
+pub use upright::{principal_orientation, Frame, Orientation};
