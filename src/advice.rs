@@ -113,6 +113,25 @@ pub const LABEL_TUNNELS: Advice = Advice {
     flags: &[("surface", "--close 1")],
 };
 
+/// An ambiguous upright view ([`crate::view::Orientation::notes`]).
+pub const VIEW_AMBIGUOUS: Advice = Advice {
+    kind: "view-ambiguous",
+    text: "give the view yourself: `--up y` (or x, z, -x, -y, -z) and `--view 30,20` (flags of \
+           render, mean, pca, geodesic and study)",
+    flags: &[
+        ("render", "--up y"),
+        ("render", "--view 30,20"),
+        ("mean", "--up y"),
+        ("mean", "--view 30,20"),
+        ("pca", "--up y"),
+        ("pca", "--view 30,20"),
+        ("geodesic", "--up y"),
+        ("geodesic", "--view 30,20"),
+        ("study", "--up y"),
+        ("study", "--view 30,20"),
+    ],
+};
+
 /// The advice a report prints once per kind, as a footnote.
 pub const FOOTNOTED: &[&Advice] = &[&ALIGN_AMBIGUOUS, &REMESH_SLIVERS, &REMESH_HAUSDORFF];
 
@@ -126,6 +145,7 @@ pub const ALL: &[&Advice] = &[
     &USE_TEMPLATE,
     &SWEEP_CAPS,
     &LABEL_TUNNELS,
+    &VIEW_AMBIGUOUS,
 ];
 
 #[cfg(test)]

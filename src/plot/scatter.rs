@@ -85,10 +85,13 @@ impl ScatterLayout {
     }
 }
 
-/// Greedy placement of `texts` (point pixel, marker radius, text size) inside `plot` avoiding
+/// A label to place: its point's pixel, the marker's radius and the text's (width, height).
+type LabelItem = ((i32, i32), i32, (i32, i32));
+
+/// Greedy placement of `items` (point pixel, marker radius, text size) inside `plot` avoiding
 /// `markers`, `legend` and each other (see the module doc). Returns one box per text.
 fn place_labels(
-    items: &[((i32, i32), i32, (i32, i32))],
+    items: &[LabelItem],
     markers: &[[i32; 4]],
     legend: Option<[i32; 4]>,
     plot: [i32; 4],

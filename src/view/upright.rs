@@ -110,7 +110,8 @@ fn moments(mesh: &Mesh) -> Option<Moments> {
     for f in mesh.faces() {
         let v = f.map(|i| sub(p[i as usize], o));
         let a = 0.5 * crate::mesh::geometry::norm(cross(sub(v[1], v[0]), sub(v[2], v[0])));
-        if !(a > 0.0) {
+        // Degenerate (or NaN) triangles carry no area.
+        if a.is_nan() || a <= 0.0 {
             continue;
         }
         let s = [0, 1, 2].map(|k| v[0][k] + v[1][k] + v[2][k]);
@@ -125,7 +126,7 @@ fn moments(mesh: &Mesh) -> Option<Moments> {
             }
         }
     }
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return None;
     }
     let m = first.map(|x| x / area);
@@ -150,7 +151,8 @@ fn odd_moments(mesh: &Mesh, c: [f64; 3], axis: [f64; 3]) -> (f64, f64) {
     for f in mesh.faces() {
         let v = f.map(|i| p[i as usize]);
         let a = 0.5 * crate::mesh::geometry::norm(cross(sub(v[1], v[0]), sub(v[2], v[0])));
-        if !(a > 0.0) {
+        // Degenerate (or NaN) triangles carry no area.
+        if a.is_nan() || a <= 0.0 {
             continue;
         }
         let t = v.map(|w| dot(sub(w, c), axis));
@@ -223,10 +225,11 @@ pub fn principal_orientation(meshes: &[&Mesh]) -> Option<Orientation> {
     for (k, name) in [(0usize, "1 and 2"), (1, "2 and 3")] {
         if extents[k] > 0.0 && extents[k] - extents[k + 1] < EXTENT_MARGIN * extents[k] {
             notes.push(format!(
-                "principal extents {name} within {:.0} % ({:.4} and {:.4}): their axes are ill-defined, a small change of the shapes may turn the view; give --up and --view to fix it",
+                "principal extents {name} within {:.0} % ({:.4} and {:.4}): their axes are ill-defined, a small change of the shapes may turn the view; {}",
                 100.0 * EXTENT_MARGIN,
                 extents[k],
-                extents[k + 1]
+                extents[k + 1],
+                crate::advice::VIEW_AMBIGUOUS.text
             ));
         }
     }

@@ -732,8 +732,21 @@ fn the_documented_views_exist() {
     }
     assert!(seen >= 10, "{seen}");
     let cli = std::fs::read_to_string(root.join("docs/cli.md")).unwrap();
-    for path in ["validation/viewer_framing.py"] {
+    for path in [
+        "validation/viewer_framing.py",
+        "src/pipeline/study/viewer/viewer.js",
+    ] {
         assert!(root.join(path).is_file(), "{path}");
+    }
+    // The hooks the framing check uses.
+    let js = std::fs::read_to_string(root.join("src/pipeline/study/viewer/viewer.js")).unwrap();
+    for hook in [
+        "window.viewerReady",
+        "window.viewerShow",
+        "window.viewerFraming",
+        "dblclick",
+    ] {
+        assert!(js.contains(hook), "{hook}");
     }
     assert!(cli.contains("sphereshape::view::principal_orientation"));
     let _ = sphereshape::view::principal_orientation;

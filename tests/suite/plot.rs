@@ -355,6 +355,7 @@ fn scatter_labels_overlap_no_label_no_marker_and_no_legend() {
         .flat_map(|i| (i + 1..fixed.len()).map(move |j| (i, j)))
         .filter(|&(i, j)| sphereshape::plot::scatter::overlap(fixed[i], fixed[j]) > 0)
         .count();
+    eprintln!("fixed upper-right offsets: {collisions} overlapping pairs of labels");
     assert!(collisions >= 2, "{collisions}");
     // The picture still renders, with the legend.
     let png = sc.render_png(900, 700).unwrap();
