@@ -48,7 +48,7 @@ def main():
         frames = ss.geodesic(mu, c, [1.0])  # the pose optimally aligned onto the mean
         panels.append((frames[0] * size, FK))
     panels.append((mu * size, FK))
-    ss.render(panels, labels=poses + ["mean"], view=(75, 10), size=(220 * len(panels), 240),
+    ss.render(panels, labels=poses + ["mean"], view=(75, 10), up="y", size=(220 * len(panels), 240),
               out=a.out / "mean.png")
     print(f"wrote {a.out}/mean.obj, mean.npy, mean.png")
 

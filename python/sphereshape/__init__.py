@@ -820,7 +820,7 @@ def render(
     size: Optional[Tuple[int, int]] = None,
     columns: Optional[int] = None,
     view: Tuple[float, float] = (30.0, 20.0),
-    up: str = "y",
+    up: str = "auto",
     wireframe: bool = False,
     labels: Optional[Sequence[Optional[str]]] = None,
     texture: Optional[str] = None,
@@ -829,8 +829,9 @@ def render(
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
 ) -> np.ndarray:
     """Renders meshes side by side into one RGB image (the renderer of ``sphereshape render``):
-    orthographic camera from azimuth, elevation ``view`` in degrees with ``up`` (``"y"`` or
-    ``"z"``), z-buffer, Lambert shading, optional wireframe (left out on a panel whose edges are
+    orthographic camera from azimuth, elevation ``view`` in degrees, measured in the meshes' own
+    upright frame (``up="auto"``: their pooled principal axes, docs/cli.md "the upright view")
+    or a world axis's (``"x"``, ``"y"``, ``"z"``, ``"-x"``, ``"-y"``, ``"-z"``), z-buffer, Lambert shading, optional wireframe (left out on a panel whose edges are
     shorter than 3 pixels), ``labels`` above the panels, ``supersample²`` samples per pixel.
 
     ``meshes``: ``(V, F)`` pairs, or ``(V, F, S)`` with per-vertex sphere points ``S`` to texture

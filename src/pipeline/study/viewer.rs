@@ -24,7 +24,9 @@
 //!   coordinate (x₀ y₀ z₀ x₁ …), x = min + (max − min) c / 65535 per axis. A coordinate is
 //!   recovered within half a step, (max − min) / 131,070 of its axis's extent (and exactly at
 //!   the box's faces);
-//! - `checker`, `view`, `light`, `ambient`, `diffuse`, `fill`: the texture and shading above.
+//! - `checker`, `light`, `ambient`, `diffuse`: the texture and shading above; `view`: the
+//!   study's azimuth and elevation and the camera's `toward`, `up` and `right` (world, unit);
+//!   `fill`: the share of the canvas the first frame's projected box covers ([`FILL`]).
 //!
 //! Normals are computed in the page (three.js `computeVertexNormals`). **Size**: a frame at K
 //! level 5 (10,242 points) is 61,452 bytes of codes, 81,936 in base64, about 82.1 kB with its
