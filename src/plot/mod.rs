@@ -20,7 +20,7 @@ pub(crate) mod scatter;
 pub use bars::{bin_counts, BarChart, BarLayout, BarSeries, Bins};
 pub use heatmap::HeatMap;
 pub use line::{LegendPosition, LineChart, LineSeries};
-pub use scatter::{Marker, ScatterChart, ScatterSeries};
+pub use scatter::{LabelBox, Marker, ScatterChart, ScatterLayout, ScatterSeries};
 
 use crate::io::atomic::write_atomic;
 use crate::io::IoError;
@@ -255,7 +255,9 @@ pub(crate) fn render_row(
             match p {
                 Panel::Line(c) => c.draw(area)?,
                 Panel::Bars(c) => c.draw(area)?,
-                Panel::Scatter(c) => c.draw(area)?,
+                Panel::Scatter(c) => {
+                    c.draw(area)?;
+                }
             }
         }
         root.present().map_err(draw_err)?;
