@@ -114,7 +114,7 @@ pub(crate) const LABEL_TUNNELS: Advice = Advice {
 };
 
 /// An ambiguous upright view ([`crate::view::Orientation::notes`]).
-pub const VIEW_AMBIGUOUS: Advice = Advice {
+pub(crate) const VIEW_AMBIGUOUS: Advice = Advice {
     kind: "view-ambiguous",
     text: "give the view yourself: `--up y` (or x, z, -x, -y, -z) and `--view 30,20` (flags of \
            render, mean, pca, geodesic and study)",

@@ -29,7 +29,7 @@ crate::named_enum! {
 
 impl Up {
     /// The world frame of an axis (see [`Frame::axis`]); `None` for [`Up::Auto`].
-    pub fn axis_frame(self) -> Option<Frame> {
+    pub(crate) fn axis_frame(self) -> Option<Frame> {
         let (axis, neg) = match self {
             Up::Auto => return None,
             Up::X => (0, false),
@@ -103,7 +103,7 @@ impl Camera {
 
     /// Camera coordinates `(x right, y up, depth towards the viewer)` of a world point.
     #[inline]
-    pub fn to_camera(&self, p: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn to_camera(&self, p: [f64; 3]) -> [f64; 3] {
         [dot(p, self.right), dot(p, self.up), dot(p, self.toward)]
     }
 }

@@ -18,9 +18,9 @@
 //!   so they are seen from the front); the side axis is up × front.
 //!
 //! **Ambiguous cases are said, never hidden** ([`Orientation::notes`]): when |γ₁| and |γ₂|
-//! differ by less than [`SKEW_MARGIN`], up falls back to e₁ (the longest axis); when an axis's
-//! |γ| is below [`SKEW_MARGIN`] its sign is taken from the sign of its fifth moment, and said;
-//! when two standard deviations are within [`EXTENT_MARGIN`] of each other the two axes are
+//! differ by less than `SKEW_MARGIN`, up falls back to e₁ (the longest axis); when an axis's
+//! |γ| is below `SKEW_MARGIN` its sign is taken from the sign of its fifth moment, and said;
+//! when two standard deviations are within `EXTENT_MARGIN` of each other the two axes are
 //! ill-defined (any rotation in their plane fits almost as well) and a small change of the
 //! shapes may turn the view: said. Only the unambiguous cases are invariant under rotation
 //! beyond rounding.
@@ -34,12 +34,12 @@ use serde::{Deserialize, Serialize};
 /// smaller than this does not decide a sign. 0.1 is about a fifth of the humans' |γ₁| and a
 /// seventh of the horses' |γ₂|, and about 5 times the skewness of a mirror-symmetric axis
 /// (≤ 0.02 measured): a margin larger than the noise between poses.
-pub const SKEW_MARGIN: f64 = 0.1;
+pub(crate) const SKEW_MARGIN: f64 = 0.1;
 
 /// Two standard deviations within this fraction of the larger one are called equal (their
 /// axes ill-defined). 5 %: a 1–5 % margin is exactly where a view may flip between similar
 /// shapes, so it is reported.
-pub const EXTENT_MARGIN: f64 = 0.05;
+pub(crate) const EXTENT_MARGIN: f64 = 0.05;
 
 /// The world frame a view's azimuth and elevation are measured in: `up` (screen up at
 /// elevation 0) and `front` (the viewing direction, from the scene towards the viewer, at
