@@ -170,6 +170,53 @@ pub(crate) fn parse_floats(
     Ok(v)
 }
 
+/// Parses a `sizes` / `DimSize` value: three positive integers (`what` names the field in the
+/// messages).
+pub(crate) fn parse_sizes(
+    path: &Path,
+    line: usize,
+    s: &str,
+    what: &str,
+) -> Result<[usize; 3], IoError> {
+    let v = parse_floats(path, line, s, 3, what)?;
+    if v.iter()
+        .any(|&x| !(x >= 1.0 && x.fract() == 0.0 && x < 1e9))
+    {
+        return Err(IoError::parse(
+            path,
+            line,
+            format!("{what} must be positive integers"),
+        ));
+    }
+    Ok([v[0] as usize, v[1] as usize, v[2] as usize])
+}
+
+/// The data bytes of a text header: the attached bytes, or the file `name` beside the header.
+pub(crate) fn header_data<'a>(
+    path: &Path,
+    attached: &'a [u8],
+    name: Option<&str>,
+    data_file: DataFile<'_>,
+) -> Result<std::borrow::Cow<'a, [u8]>, IoError> {
+    Ok(match name {
+        Some(name) => std::borrow::Cow::Owned(data_file(&data_path(path, name))?),
+        None => std::borrow::Cow::Borrowed(attached),
+    })
+}
+
+/// Decodes `n` voxels of `dtype` from `data` after its first `skip` bytes (none left when
+/// `skip` passes the end).
+pub(crate) fn values_after(
+    path: &Path,
+    data: &[u8],
+    skip: usize,
+    dtype: DType,
+    n: usize,
+    big: bool,
+) -> Result<Vec<f64>, IoError> {
+    values_of(path, data.get(skip..).unwrap_or(&[]), dtype, n, big)
+}
+
 pub(crate) fn data_path(header: &Path, name: &str) -> PathBuf {
     let p = Path::new(name);
     if p.is_absolute() {
