@@ -19,6 +19,7 @@ pub mod npy;
 pub mod obj;
 pub mod off;
 pub mod ply;
+mod polydata;
 pub mod stl;
 pub(crate) mod typed;
 pub mod vtk;
@@ -401,6 +402,35 @@ pub(crate) fn build_mesh(
         path: path.to_path_buf(),
         error,
     })
+}
+
+/// The vertex index `v` as a `u32` when it names one of `nv` vertices.
+pub(crate) fn vertex_index<T: TryInto<u32>>(v: T, nv: usize) -> Option<u32> {
+    v.try_into().ok().filter(|&v| (v as usize) < nv)
+}
+
+/// The [`LoadedMesh`] of a format without vertex values: the checked mesh of `positions` and
+/// `faces`, and how many polygons were split into triangles.
+pub(crate) fn without_values(
+    path: &Path,
+    positions: Vec<[f64; 3]>,
+    faces: Vec<[u32; 3]>,
+    polygons_triangulated: usize,
+) -> Result<LoadedMesh, IoError> {
+    Ok(LoadedMesh {
+        mesh: build_mesh(path, positions, faces)?,
+        vertex_properties: BTreeMap::new(),
+        polygons_triangulated,
+        duplicate_vertices_merged: 0,
+    })
+}
+
+/// Fan-triangulates the polygon `corners` (at least 3) into `out`: `[c0, ci, ci+1]` for each
+/// `i` from 1 to #corners - 2.
+pub(crate) fn fan_triangulate(corners: &[u32], out: &mut Vec<[u32; 3]>) {
+    for pair in corners[1..].windows(2) {
+        out.push([corners[0], pair[0], pair[1]]);
+    }
 }
 
 /// Collapses line breaks and tabs of foreign messages (ply-rs uses `\n\t`) so that every

@@ -14,11 +14,11 @@
 //! random text fails at line 1 instead of loading as nothing). Not supported: `\` line
 //! continuation.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-use super::{atomic, build_mesh, decode_nonempty_text, numbered_lines, quote};
+use super::without_values;
+use super::{atomic, decode_nonempty_text, fan_triangulate, numbered_lines, quote};
 use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
@@ -103,10 +103,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
                 if polygon.len() > 3 {
                     polygons_triangulated += 1;
                 }
-                let first = polygon[0];
-                for pair in polygon[1..].windows(2) {
-                    faces.push([first, pair[0], pair[1]]);
-                }
+                fan_triangulate(&polygon, &mut faces);
             }
             k if IGNORED.contains(&k) => {}
             other => {
@@ -132,13 +129,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         ));
     }
 
-    let mesh = build_mesh(path, positions, faces)?;
-    Ok(LoadedMesh {
-        mesh,
-        vertex_properties: BTreeMap::new(),
-        polygons_triangulated,
-        duplicate_vertices_merged: 0,
-    })
+    without_values(path, positions, faces, polygons_triangulated)
 }
 
 /// The first `(line, 1-based index)` of a face corner with a positive vertex index above

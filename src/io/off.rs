@@ -8,11 +8,11 @@
 //! anywhere; blank lines are skipped. Rejected with a clear error: `4OFF`/`nOFF` (not 3-D) and
 //! `OFF BINARY`. A vertex written across several lines is not supported.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-use super::{atomic, build_mesh, decode_nonempty_text, numbered_lines, quote};
+use super::{atomic, decode_nonempty_text, fan_triangulate, numbered_lines, quote};
+use super::{vertex_index, without_values};
 use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
@@ -32,7 +32,26 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     });
     // Line number reported for "file ends ...": the last line, not the empty one after it.
     let last_line = text.lines().count().max(1);
+    let [nv, nf] = read_header(path, &mut lines, last_line)?;
+    let mut items = OffItems {
+        path,
+        lines,
+        last_line,
+        // Counts come from the file: never pre-allocate more than the text could hold.
+        cap: bytes.len() / 4,
+    };
+    let positions = items.vertices(nv)?;
+    let (faces, polygons_triangulated) = items.faces(nf, nv)?;
+    without_values(path, positions, faces, polygons_triangulated)
+}
 
+/// Reads the keyword line (see the module doc) and the counts `#V #F [#E]`, on the keyword's
+/// line or the next; returns `[#V, #F]`.
+fn read_header<'a>(
+    path: &Path,
+    lines: &mut impl Iterator<Item = (usize, Vec<&'a str>)>,
+    last_line: usize,
+) -> Result<[usize; 2], IoError> {
     let Some((header_line, header)) = lines.next() else {
         return Err(IoError::format(path, "file contains only comments"));
     };
@@ -92,94 +111,107 @@ pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     for (slot, word) in parsed.iter_mut().zip(&counts) {
         *slot = parse_word(path, counts_line, "count", word)?;
     }
-    let [nv, nf] = parsed;
-    // Counts come from the file: never pre-allocate more than the text could hold.
-    let cap = bytes.len() / 4;
-    // The line of item `i` of `n` (vertices or faces), or the error that the file ends before.
-    let mut next_item = |i: usize, n: usize, items: &str| {
-        lines.next().ok_or_else(|| {
+    Ok(parsed)
+}
+
+/// The vertex and face lines after the header.
+struct OffItems<'p, I> {
+    path: &'p Path,
+    lines: I,
+    last_line: usize,
+    /// The most items to pre-allocate for.
+    cap: usize,
+}
+
+impl<'p, 'a, I: Iterator<Item = (usize, Vec<&'a str>)>> OffItems<'p, I> {
+    /// The line of item `i` of `n` (vertices or faces), or the error that the file ends before.
+    fn next_item(
+        &mut self,
+        i: usize,
+        n: usize,
+        items: &str,
+    ) -> Result<(usize, Vec<&'a str>), IoError> {
+        self.lines.next().ok_or_else(|| {
             IoError::parse(
-                path,
-                last_line,
+                self.path,
+                self.last_line,
                 format!("file ends after {i} of {n} {items}"),
             )
         })
-    };
+    }
 
-    let mut positions = Vec::with_capacity(nv.min(cap));
-    for i in 0..nv {
-        let (line, words) = next_item(i, nv, "vertices")?;
-        if words.len() < 3 {
-            return Err(IoError::parse(
-                path,
-                line,
-                format!("vertex {i} has {} coordinates, expected 3", words.len()),
-            ));
-        }
-        let mut p = [0.0f64; 3];
-        for (c, word) in p.iter_mut().zip(&words) {
-            *c = parse_word(path, line, "coordinate", word)?;
-            if !c.is_finite() {
+    /// Reads `nv` vertex lines: the first three numbers of each, finite.
+    fn vertices(&mut self, nv: usize) -> Result<Vec<[f64; 3]>, IoError> {
+        let path = self.path;
+        let mut positions = Vec::with_capacity(nv.min(self.cap));
+        for i in 0..nv {
+            let (line, words) = self.next_item(i, nv, "vertices")?;
+            if words.len() < 3 {
                 return Err(IoError::parse(
                     path,
                     line,
-                    format!("vertex {i} has a non-finite coordinate {c}"),
+                    format!("vertex {i} has {} coordinates, expected 3", words.len()),
                 ));
             }
+            let mut p = [0.0f64; 3];
+            for (c, word) in p.iter_mut().zip(&words) {
+                *c = parse_word(path, line, "coordinate", word)?;
+                if !c.is_finite() {
+                    return Err(IoError::parse(
+                        path,
+                        line,
+                        format!("vertex {i} has a non-finite coordinate {c}"),
+                    ));
+                }
+            }
+            positions.push(p);
         }
-        positions.push(p);
+        Ok(positions)
     }
 
-    let mut faces = Vec::with_capacity(nf.min(cap));
-    let mut polygons_triangulated = 0;
-    let mut polygon: Vec<u32> = Vec::with_capacity(8);
-    for i in 0..nf {
-        let (line, words) = next_item(i, nf, "faces")?;
-        let k: usize = parse_word(path, line, "vertex count", words[0])?;
-        if k < 3 {
-            return Err(IoError::parse(
-                path,
-                line,
-                format!("face has {k} vertices, at least 3 needed"),
-            ));
-        }
-        if words.len() - 1 < k {
-            return Err(IoError::parse(
-                path,
-                line,
-                format!("face announces {k} vertices but lists {}", words.len() - 1),
-            ));
-        }
-        polygon.clear();
-        for word in &words[1..=k] {
-            let v: u64 = parse_word(path, line, "vertex index", word)?;
-            let v = u32::try_from(v)
-                .ok()
-                .filter(|&v| (v as usize) < nv)
-                .ok_or_else(|| {
+    /// Reads `nf` face lines `k i1 .. ik` (indices below `nv`), fan-triangulated; returns the
+    /// triangles and how many polygons were split.
+    fn faces(&mut self, nf: usize, nv: usize) -> Result<(Vec<[u32; 3]>, usize), IoError> {
+        let path = self.path;
+        let mut faces = Vec::with_capacity(nf.min(self.cap));
+        let mut polygons_triangulated = 0;
+        let mut polygon: Vec<u32> = Vec::with_capacity(8);
+        for i in 0..nf {
+            let (line, words) = self.next_item(i, nf, "faces")?;
+            let k: usize = parse_word(path, line, "vertex count", words[0])?;
+            if k < 3 {
+                return Err(IoError::parse(
+                    path,
+                    line,
+                    format!("face has {k} vertices, at least 3 needed"),
+                ));
+            }
+            if words.len() - 1 < k {
+                return Err(IoError::parse(
+                    path,
+                    line,
+                    format!("face announces {k} vertices but lists {}", words.len() - 1),
+                ));
+            }
+            polygon.clear();
+            for word in &words[1..=k] {
+                let v: u64 = parse_word(path, line, "vertex index", word)?;
+                let v = vertex_index(v, nv).ok_or_else(|| {
                     IoError::parse(
                         path,
                         line,
                         format!("face refers to vertex {v}, but the file has {nv} vertices"),
                     )
                 })?;
-            polygon.push(v);
+                polygon.push(v);
+            }
+            if k > 3 {
+                polygons_triangulated += 1;
+            }
+            fan_triangulate(&polygon, &mut faces);
         }
-        if k > 3 {
-            polygons_triangulated += 1;
-        }
-        for pair in polygon[1..].windows(2) {
-            faces.push([polygon[0], pair[0], pair[1]]);
-        }
+        Ok((faces, polygons_triangulated))
     }
-
-    let mesh = build_mesh(path, positions, faces)?;
-    Ok(LoadedMesh {
-        mesh,
-        vertex_properties: BTreeMap::new(),
-        polygons_triangulated,
-        duplicate_vertices_merged: 0,
-    })
 }
 
 /// Parses one number of the file, `what` naming it in the error ("cannot parse `what` `word`").

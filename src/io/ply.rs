@@ -31,7 +31,8 @@ use ply_rs_bw::ply::{
     ScalarType,
 };
 
-use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
+use super::{atomic, build_mesh, check_not_empty, fan_triangulate, quote, vertex_index};
+use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
 /// A decoded `vertex` element: its scalar values in header order (the parser calls the setters
@@ -262,7 +263,31 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     }
     let parser = Parser::<Skip>::new();
     let mut reader = Reader::new(Cursor::new(bytes));
-    let header = parser.read_header(&mut reader).map_err(|e| {
+    let header = read_header(path, &parser, &mut reader)?;
+    let (scalar_names, xyz_slot) = vertex_layout(path, &header)?;
+    check_face_def(path, &header)?;
+    let pos = usize::try_from(reader.get_ref().position()).unwrap_or(usize::MAX);
+    let rest = bytes.get(pos..).unwrap_or_default();
+    check_counts(path, &header, rest)?;
+    let (vertex_rows, face_rows) = read_rows(path, &parser, &mut reader, &header, rest.len())?;
+    let (positions, properties) = vertex_columns(path, &vertex_rows, &scalar_names, xyz_slot)?;
+    let (faces, polygons_triangulated) = face_triangles(path, &face_rows, vertex_rows.len())?;
+    let mesh = build_mesh(path, positions, faces)?;
+    Ok(LoadedMesh {
+        mesh,
+        vertex_properties: properties,
+        polygons_triangulated,
+        duplicate_vertices_merged: 0,
+    })
+}
+
+/// The header as `ply-rs-bw` reads it, its errors reworded to one line.
+fn read_header(
+    path: &Path,
+    parser: &Parser<Skip>,
+    reader: &mut Reader<Cursor<&[u8]>>,
+) -> Result<Header, IoError> {
+    parser.read_header(reader).map_err(|e| {
         let full = super::one_line(&e.to_string());
         let msg = strip_line_prefix(&full);
         let message = match quoted_content(msg) {
@@ -273,13 +298,19 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
             Some(line) => IoError::parse(path, line, message),
             None => IoError::format(path, message),
         }
-    })?;
+    })
+}
 
+/// The names of the `vertex` element's scalar properties in header order (their positions
+/// within a vertex row) and the positions of `x`, `y`, `z` among them.
+fn vertex_layout<'h>(
+    path: &Path,
+    header: &'h Header,
+) -> Result<(Vec<&'h str>, [usize; 3]), IoError> {
     let vertex_def = header
         .elements
         .get("vertex")
         .ok_or_else(|| IoError::format(path, "PLY header has no 'vertex' element"))?;
-    // Positions of the scalar properties within a vertex row, in header order.
     let scalar_names: Vec<&str> = vertex_def
         .properties
         .values()
@@ -298,47 +329,54 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
                 )
             })?;
     }
-    if let Some(face_def) = header.elements.get("face") {
-        match face_def
-            .properties
-            .values()
-            .find(|p| is_index_list(&p.name))
-        {
-            Some(p) => match &p.data_type {
-                PropertyType::List(c, t) if is_integer(c) && is_integer(t) => {}
-                other => {
-                    return Err(IoError::format(
-                        path,
-                        format!(
-                            "face property '{}' must be a list of integers, found {other:?}",
-                            p.name
-                        ),
-                    ))
-                }
-            },
-            None => {
-                return Err(IoError::format(
-                    path,
-                    "face element has no 'vertex_indices' list",
-                ))
-            }
-        }
+    Ok((scalar_names, xyz_slot))
+}
+
+/// A `face` element, when there is one, must have an integer index list.
+fn check_face_def(path: &Path, header: &Header) -> Result<(), IoError> {
+    let Some(face_def) = header.elements.get("face") else {
+        return Ok(());
+    };
+    match face_def
+        .properties
+        .values()
+        .find(|p| is_index_list(&p.name))
+    {
+        Some(p) => match &p.data_type {
+            PropertyType::List(c, t) if is_integer(c) && is_integer(t) => Ok(()),
+            other => Err(IoError::format(
+                path,
+                format!(
+                    "face property '{}' must be a list of integers, found {other:?}",
+                    p.name
+                ),
+            )),
+        },
+        None => Err(IoError::format(
+            path,
+            "face element has no 'vertex_indices' list",
+        )),
     }
+}
 
-    let pos = usize::try_from(reader.get_ref().position()).unwrap_or(usize::MAX);
-    let rest = bytes.get(pos..).unwrap_or_default();
-    check_counts(path, &header, rest)?;
-
+/// Decodes every element's rows in header order, keeping the `vertex` and `face` rows; lists
+/// are limited to the `rest_len` bytes after the header.
+fn read_rows(
+    path: &Path,
+    parser: &Parser<Skip>,
+    reader: &mut Reader<Cursor<&[u8]>>,
+    header: &Header,
+    rest_len: usize,
+) -> Result<(Vec<VertexRow>, Vec<FaceRow>), IoError> {
     let mut vertex_rows: Vec<VertexRow> = Vec::new();
     let mut face_rows: Vec<FaceRow> = Vec::new();
-    let _limit = ListLimit::set(rest.len());
+    let _limit = ListLimit::set(rest_len);
     let payload_error = |e: ply_rs_bw::parser::ParseError, def: &ElementDef| {
         let message = match LIST_REFUSED.get() {
             Some(len) => format!(
                 "element '{}' has a list of {len} values, more than the {} bytes after the \
                  header can hold",
-                def.name,
-                rest.len()
+                def.name, rest_len
             ),
             None => payload_error_message(&e, def),
         };
@@ -351,22 +389,32 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         match def.name.as_str() {
             "vertex" => {
                 vertex_rows = Parser::<VertexRow>::new()
-                    .read_payload_for_element(&mut reader, def, &header)
+                    .read_payload_for_element(reader, def, header)
                     .map_err(|e| payload_error(e, def))?;
             }
             "face" => {
                 face_rows = Parser::<FaceRow>::new()
-                    .read_payload_for_element(&mut reader, def, &header)
+                    .read_payload_for_element(reader, def, header)
                     .map_err(|e| payload_error(e, def))?;
             }
             _ => {
                 parser
-                    .read_payload_for_element(&mut reader, def, &header)
+                    .read_payload_for_element(reader, def, header)
                     .map_err(|e| payload_error(e, def))?;
             }
         }
     }
+    Ok((vertex_rows, face_rows))
+}
 
+/// The positions and the extra scalar columns (by property name) of the vertex rows; every row
+/// must hold all the scalars the header declares.
+fn vertex_columns(
+    path: &Path,
+    vertex_rows: &[VertexRow],
+    scalar_names: &[&str],
+    xyz_slot: [usize; 3],
+) -> Result<(Vec<[f64; 3]>, BTreeMap<String, Vec<f64>>), IoError> {
     let n = vertex_rows.len();
     let mut positions = Vec::with_capacity(n);
     // (slot in the row, name) of every extra scalar, and its column of values.
@@ -400,9 +448,19 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
         .map(|&(_, name)| name.to_string())
         .zip(columns)
         .collect();
+    Ok((positions, properties))
+}
 
+/// The face rows' index lists (at least 3 indices below `n`), fan-triangulated; returns the
+/// triangles and how many polygons were split.
+fn face_triangles(
+    path: &Path,
+    face_rows: &[FaceRow],
+    n: usize,
+) -> Result<(Vec<[u32; 3]>, usize), IoError> {
     let mut faces = Vec::with_capacity(face_rows.len());
     let mut polygons_triangulated = 0;
+    let mut corners: Vec<u32> = Vec::new();
     for (i, row) in face_rows.iter().enumerate() {
         let list = row.0.as_deref().unwrap_or_default();
         if list.len() < 3 {
@@ -413,39 +471,24 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
                 format!("has {} vertices, at least 3 needed", list.len()),
             ));
         }
-        let corner = |k: usize| -> Result<u32, IoError> {
-            let v = list[k];
-            u32::try_from(v)
-                .ok()
-                .filter(|&v| (v as usize) < n)
-                .ok_or_else(|| {
-                    IoError::element(
-                        path,
-                        "face",
-                        i,
-                        format!("refers to vertex {v}, but the file has {n} vertices"),
-                    )
-                })
-        };
-        let first = corner(0)?;
-        let mut prev = corner(1)?;
-        for k in 2..list.len() {
-            let next = corner(k)?;
-            faces.push([first, prev, next]);
-            prev = next;
+        corners.clear();
+        for &v in list {
+            let c = vertex_index(v, n).ok_or_else(|| {
+                IoError::element(
+                    path,
+                    "face",
+                    i,
+                    format!("refers to vertex {v}, but the file has {n} vertices"),
+                )
+            })?;
+            corners.push(c);
         }
+        fan_triangulate(&corners, &mut faces);
         if list.len() > 3 {
             polygons_triangulated += 1;
         }
     }
-
-    let mesh = build_mesh(path, positions, faces)?;
-    Ok(LoadedMesh {
-        mesh,
-        vertex_properties: properties,
-        polygons_triangulated,
-        duplicate_vertices_merged: 0,
-    })
+    Ok((faces, polygons_triangulated))
 }
 
 /// Condenses a ply-rs payload error (multi-line, with nested "String: ... Error: ..." parts) to

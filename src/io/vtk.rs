@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
+use super::polydata::{add_cell, insert_numbered, insert_xyz};
 use super::typed::{decode, DType};
 use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
 use crate::mesh::Mesh;
@@ -147,10 +148,37 @@ pub(crate) fn parse_vtk(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError
         pos: 0,
         binary: false,
     };
+    read_header(&mut c)?;
+    let mut r = VtkReader {
+        c,
+        positions: None,
+        faces: Vec::new(),
+        polygons_triangulated: 0,
+        props: BTreeMap::new(),
+        in_point_data: false,
+        section_n: 0,
+    };
+    while let Some(kw) = r.c.word() {
+        r.keyword(kw)?;
+    }
+    let Some(positions) = r.positions else {
+        return Err(IoError::format(path, "no POINTS section"));
+    };
+    Ok(LoadedMesh {
+        mesh: build_mesh(path, positions, r.faces)?,
+        vertex_properties: r.props,
+        polygons_triangulated: r.polygons_triangulated,
+        duplicate_vertices_merged: 0,
+    })
+}
+
+/// Reads the version line, the title, `ASCII` or `BINARY` (setting the cursor's mode) and
+/// `DATASET POLYDATA`.
+fn read_header(c: &mut Cursor<'_>) -> Result<(), IoError> {
     let first = c.line();
     if !first.starts_with("# vtk DataFile Version") {
         return Err(IoError::format(
-            path,
+            c.path,
             "not a legacy VTK file: it must start with '# vtk DataFile Version'",
         ));
     }
@@ -174,247 +202,262 @@ pub(crate) fn parse_vtk(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError
             quote(kind)
         )));
     }
-    let mut positions: Option<Vec<[f64; 3]>> = None;
-    let mut faces: Vec<[u32; 3]> = Vec::new();
-    let mut polygons_triangulated = 0usize;
-    let mut props: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    // Which data section we are in: point data are kept, cell data dropped.
-    let mut in_point_data = false;
-    let mut section_n = 0usize;
-    let nv = |p: &Option<Vec<[f64; 3]>>| p.as_ref().map_or(0, Vec::len);
-    while let Some(kw) = c.word() {
-        match kw.to_ascii_uppercase().as_str() {
-            "POINTS" => {
-                let n = c.usize("POINTS count")?;
-                let t = c.need_word("POINTS type")?;
-                let t = dtype(&c, t)?;
-                let n3 = n
-                    .checked_mul(3)
-                    .ok_or_else(|| c.err("POINTS count overflows"))?;
-                let v = c.values(n3, t, "POINTS")?;
-                positions = Some(v.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect());
-            }
-            k @ ("POLYGONS" | "TRIANGLE_STRIPS" | "VERTICES" | "LINES") => {
-                let k = k.to_string();
-                let ncells = c.usize("cell count")?;
-                let size = c.usize("cell list size")?;
-                // Version 5: OFFSETS type, then CONNECTIVITY type.
-                let save = c.pos;
-                let (offsets, conn): (Vec<f64>, Vec<f64>) =
-                    if c.word().is_some_and(|w| w.eq_ignore_ascii_case("OFFSETS")) {
-                        let t = c.need_word("OFFSETS type")?;
-                        let t = dtype(&c, t)?;
-                        let offsets = c.values(ncells, t, "OFFSETS")?;
-                        if !c
-                            .need_word("CONNECTIVITY")?
-                            .eq_ignore_ascii_case("CONNECTIVITY")
-                        {
-                            return Err(c.err("expected CONNECTIVITY after OFFSETS"));
-                        }
-                        let t = c.need_word("CONNECTIVITY type")?;
-                        let t = dtype(&c, t)?;
-                        let conn = c.values(size, t, "CONNECTIVITY")?;
-                        (offsets, conn)
-                    } else {
-                        c.pos = save;
-                        // Classic layout: `k i0 .. ik-1` per cell, int32 in binary files.
-                        let flat = c.values(size, DType::I32, &k)?;
-                        let mut offsets = Vec::with_capacity(ncells + 1);
-                        let mut conn = Vec::with_capacity(size);
-                        let mut i = 0usize;
-                        offsets.push(0.0);
-                        for cell in 0..ncells {
-                            let cnt = *flat.get(i).ok_or_else(|| {
-                                c.err(format!("{k}: cell {cell} beyond the list size {size}"))
-                            })?;
-                            if cnt.is_nan()
-                                || cnt < 0.0
-                                || cnt.fract() != 0.0
-                                || i + 1 + cnt as usize > flat.len()
-                            {
-                                return Err(c.err(format!(
-                                    "{k}: cell {cell} has a bad corner count {cnt}"
-                                )));
-                            }
-                            conn.extend_from_slice(&flat[i + 1..i + 1 + cnt as usize]);
-                            i += 1 + cnt as usize;
-                            offsets.push(conn.len() as f64);
-                        }
-                        (offsets, conn)
-                    };
-                if k == "POLYGONS" || k == "TRIANGLE_STRIPS" {
-                    let n = nv(&positions);
-                    let mut cell_corners: Vec<u32> = Vec::new();
-                    for (cell, w) in offsets.windows(2).enumerate() {
-                        let (a, b) = (w[0], w[1]);
-                        if !(a >= 0.0 && b >= a && b <= conn.len() as f64) {
-                            return Err(c.err(format!("{k}: cell {cell} has bad offsets {a}..{b}")));
-                        }
-                        cell_corners.clear();
-                        for &v in &conn[a as usize..b as usize] {
-                            if !(v >= 0.0 && v.fract() == 0.0 && v < n as f64) {
-                                return Err(IoError::element(
-                                    path,
-                                    "polygon",
-                                    cell,
-                                    format!("vertex index {v} outside 0..{n}"),
-                                ));
-                            }
-                            cell_corners.push(v as u32);
-                        }
-                        let m = cell_corners.len();
-                        if m < 3 {
-                            return Err(IoError::element(
-                                path,
-                                "polygon",
-                                cell,
-                                format!("{m} corners"),
-                            ));
-                        }
-                        if k == "POLYGONS" {
-                            if m > 3 {
-                                polygons_triangulated += 1;
-                            }
-                            for i in 1..m - 1 {
-                                faces.push([cell_corners[0], cell_corners[i], cell_corners[i + 1]]);
-                            }
-                        } else {
-                            for i in 0..m - 2 {
-                                let (p, q, r) =
-                                    (cell_corners[i], cell_corners[i + 1], cell_corners[i + 2]);
-                                faces.push(if i % 2 == 0 { [p, q, r] } else { [q, p, r] });
-                            }
-                        }
-                    }
-                }
-            }
-            "POINT_DATA" => {
-                section_n = c.usize("POINT_DATA count")?;
-                if section_n != nv(&positions) {
-                    return Err(c.err(format!(
-                        "POINT_DATA {section_n} does not match the {} points",
-                        nv(&positions)
-                    )));
-                }
-                in_point_data = true;
-            }
-            "CELL_DATA" => {
-                section_n = c.usize("CELL_DATA count")?;
-                in_point_data = false;
-            }
-            "SCALARS" => {
-                let name = c.need_word("SCALARS name")?.to_string();
-                let t = c.need_word("SCALARS type")?;
-                let t = dtype(&c, t)?;
-                // Optional component count on the same line.
-                let rest = c.line().trim();
-                let ncomp: usize = if rest.is_empty() {
-                    1
-                } else {
-                    rest.parse()
-                        .map_err(|_| c.err("SCALARS: bad component count"))?
-                };
-                if !(1..=4).contains(&ncomp) {
-                    return Err(c.err("SCALARS: 1 to 4 components"));
-                }
-                let save = c.pos;
-                if c.word()
-                    .is_some_and(|w| w.eq_ignore_ascii_case("LOOKUP_TABLE"))
-                {
-                    c.need_word("table name")?;
-                } else {
-                    c.pos = save;
-                }
-                let n = section_n
-                    .checked_mul(ncomp)
-                    .ok_or_else(|| c.err("count overflows"))?;
-                let v = c.values(n, t, "SCALARS")?;
-                if in_point_data {
-                    insert_components(&mut props, &name, &v, ncomp, &["0", "1", "2", "3"]);
-                }
-            }
-            "NORMALS" | "VECTORS" => {
-                let name = c.need_word("array name")?.to_string();
-                let t = c.need_word("array type")?;
-                let t = dtype(&c, t)?;
-                let n = section_n
-                    .checked_mul(3)
-                    .ok_or_else(|| c.err("count overflows"))?;
-                let v = c.values(n, t, "vectors")?;
-                if in_point_data {
-                    insert_components(&mut props, &name, &v, 3, &["x", "y", "z"]);
-                }
-            }
-            "FIELD" => {
-                c.need_word("field name")?;
-                let narrays = c.usize("FIELD array count")?;
-                for _ in 0..narrays {
-                    let mut name = c.need_word("array name")?;
-                    // VTK 9 may write METADATA blocks after an array.
-                    while name.eq_ignore_ascii_case("METADATA") {
-                        skip_metadata(&mut c)?;
-                        name = c.need_word("array name")?;
-                    }
-                    let name = name.replace("%20", " ");
-                    let ncomp = c.usize("components")?;
-                    let ntuples = c.usize("tuples")?;
-                    let t = c.need_word("array type")?;
-                    let t = dtype(&c, t)?;
-                    let n = ncomp
-                        .checked_mul(ntuples)
-                        .ok_or_else(|| c.err("count overflows"))?;
-                    let v = c.values(n, t, "FIELD array")?;
-                    if in_point_data && ntuples == section_n && (1..=9).contains(&ncomp) {
-                        let names: Vec<String> = (0..ncomp).map(|k| k.to_string()).collect();
-                        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-                        insert_components(&mut props, &name, &v, ncomp, &refs);
-                    }
-                }
-            }
-            "METADATA" => skip_metadata(&mut c)?,
-            "LOOKUP_TABLE" => {
-                c.need_word("table name")?;
-                let n = c.usize("table size")?;
-                let n4 = n.checked_mul(4).ok_or_else(|| c.err("count overflows"))?;
-                if c.binary {
-                    c.values(n4, DType::U8, "LOOKUP_TABLE")?;
-                } else {
-                    c.values(n4, DType::F64, "LOOKUP_TABLE")?;
-                }
-            }
-            o => {
-                return Err(c.err(format!("unknown or unsupported keyword {}", quote(o))));
-            }
-        }
-    }
-    let Some(positions) = positions else {
-        return Err(IoError::format(path, "no POINTS section"));
-    };
-    Ok(LoadedMesh {
-        mesh: build_mesh(path, positions, faces)?,
-        vertex_properties: props,
-        polygons_triangulated,
-        duplicate_vertices_merged: 0,
-    })
+    Ok(())
 }
 
-fn insert_components(
-    props: &mut BTreeMap<String, Vec<f64>>,
-    name: &str,
-    v: &[f64],
-    ncomp: usize,
-    suffixes: &[&str],
-) {
-    if ncomp == 1 {
-        props.insert(name.to_string(), v.to_vec());
-        return;
+/// The sections after the header, read one keyword at a time.
+struct VtkReader<'a> {
+    c: Cursor<'a>,
+    positions: Option<Vec<[f64; 3]>>,
+    faces: Vec<[u32; 3]>,
+    polygons_triangulated: usize,
+    props: BTreeMap<String, Vec<f64>>,
+    /// Which data section we are in: point data are kept, cell data dropped.
+    in_point_data: bool,
+    /// The tuple count of the current data section.
+    section_n: usize,
+}
+
+impl VtkReader<'_> {
+    /// The number of points read so far (0 before `POINTS`).
+    fn nv(&self) -> usize {
+        self.positions.as_ref().map_or(0, Vec::len)
     }
-    for (k, s) in suffixes.iter().enumerate().take(ncomp) {
-        props.insert(
-            format!("{name}_{s}"),
-            v.iter().skip(k).step_by(ncomp).copied().collect(),
-        );
+
+    /// Reads the section that keyword `kw` starts.
+    fn keyword(&mut self, kw: &str) -> Result<(), IoError> {
+        match kw.to_ascii_uppercase().as_str() {
+            "POINTS" => self.points()?,
+            k @ ("POLYGONS" | "TRIANGLE_STRIPS" | "VERTICES" | "LINES") => self.cells(k)?,
+            "POINT_DATA" => {
+                self.section_n = self.c.usize("POINT_DATA count")?;
+                if self.section_n != self.nv() {
+                    return Err(self.c.err(format!(
+                        "POINT_DATA {} does not match the {} points",
+                        self.section_n,
+                        self.nv()
+                    )));
+                }
+                self.in_point_data = true;
+            }
+            "CELL_DATA" => {
+                self.section_n = self.c.usize("CELL_DATA count")?;
+                self.in_point_data = false;
+            }
+            "SCALARS" => self.scalars()?,
+            "NORMALS" | "VECTORS" => self.vectors()?,
+            "FIELD" => self.field()?,
+            "METADATA" => skip_metadata(&mut self.c)?,
+            "LOOKUP_TABLE" => self.lookup_table()?,
+            o => {
+                return Err(self
+                    .c
+                    .err(format!("unknown or unsupported keyword {}", quote(o))));
+            }
+        }
+        Ok(())
     }
+
+    /// `POINTS n type` and its 3·n coordinates.
+    fn points(&mut self) -> Result<(), IoError> {
+        let c = &mut self.c;
+        let n = c.usize("POINTS count")?;
+        let t = c.need_word("POINTS type")?;
+        let t = dtype(c, t)?;
+        let n3 = n
+            .checked_mul(3)
+            .ok_or_else(|| c.err("POINTS count overflows"))?;
+        let v = c.values(n3, t, "POINTS")?;
+        self.positions = Some(v.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect());
+        Ok(())
+    }
+
+    /// A cell section `k n size` in either layout; polygons and strips become triangles,
+    /// vertices and lines are skipped.
+    fn cells(&mut self, k: &str) -> Result<(), IoError> {
+        let ncells = self.c.usize("cell count")?;
+        let size = self.c.usize("cell list size")?;
+        let (offsets, conn) = cell_lists(&mut self.c, k, ncells, size)?;
+        if k != "POLYGONS" && k != "TRIANGLE_STRIPS" {
+            return Ok(());
+        }
+        let n = self.nv();
+        let mut cell_corners: Vec<u32> = Vec::new();
+        for (cell, w) in offsets.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            if !(a >= 0.0 && b >= a && b <= conn.len() as f64) {
+                return Err(self
+                    .c
+                    .err(format!("{k}: cell {cell} has bad offsets {a}..{b}")));
+            }
+            let strip = k == "TRIANGLE_STRIPS";
+            let conn = &conn[a as usize..b as usize];
+            let split = add_cell(
+                self.c.path,
+                cell,
+                conn,
+                n,
+                strip,
+                &mut cell_corners,
+                &mut self.faces,
+            )?;
+            self.polygons_triangulated += usize::from(split);
+        }
+        Ok(())
+    }
+
+    /// The `ncomp` values of each tuple of the current data section.
+    fn section_array(&mut self, ncomp: usize, t: DType, what: &str) -> Result<Vec<f64>, IoError> {
+        let n = self
+            .section_n
+            .checked_mul(ncomp)
+            .ok_or_else(|| self.c.err("count overflows"))?;
+        self.c.values(n, t, what)
+    }
+
+    /// `SCALARS name type [ncomp]`, an optional `LOOKUP_TABLE name`, and the values.
+    fn scalars(&mut self) -> Result<(), IoError> {
+        let c = &mut self.c;
+        let name = c.need_word("SCALARS name")?.to_string();
+        let t = c.need_word("SCALARS type")?;
+        let t = dtype(c, t)?;
+        // Optional component count on the same line.
+        let rest = c.line().trim();
+        let ncomp: usize = if rest.is_empty() {
+            1
+        } else {
+            rest.parse()
+                .map_err(|_| c.err("SCALARS: bad component count"))?
+        };
+        if !(1..=4).contains(&ncomp) {
+            return Err(c.err("SCALARS: 1 to 4 components"));
+        }
+        let save = c.pos;
+        if c.word()
+            .is_some_and(|w| w.eq_ignore_ascii_case("LOOKUP_TABLE"))
+        {
+            c.need_word("table name")?;
+        } else {
+            c.pos = save;
+        }
+        let v = self.section_array(ncomp, t, "SCALARS")?;
+        if self.in_point_data {
+            insert_numbered(&mut self.props, &name, &v, ncomp);
+        }
+        Ok(())
+    }
+
+    /// `NORMALS` or `VECTORS name type` and 3 values a tuple.
+    fn vectors(&mut self) -> Result<(), IoError> {
+        let c = &mut self.c;
+        let name = c.need_word("array name")?.to_string();
+        let t = c.need_word("array type")?;
+        let t = dtype(c, t)?;
+        let v = self.section_array(3, t, "vectors")?;
+        if self.in_point_data {
+            insert_xyz(&mut self.props, &name, &v);
+        }
+        Ok(())
+    }
+
+    /// `FIELD name n` and its `n` arrays `name ncomp ntuples type`; point-data arrays of one
+    /// tuple a point and 1 to 9 components are kept.
+    fn field(&mut self) -> Result<(), IoError> {
+        let c = &mut self.c;
+        c.need_word("field name")?;
+        let narrays = c.usize("FIELD array count")?;
+        for _ in 0..narrays {
+            let mut name = c.need_word("array name")?;
+            // VTK 9 may write METADATA blocks after an array.
+            while name.eq_ignore_ascii_case("METADATA") {
+                skip_metadata(c)?;
+                name = c.need_word("array name")?;
+            }
+            let name = name.replace("%20", " ");
+            let ncomp = c.usize("components")?;
+            let ntuples = c.usize("tuples")?;
+            let t = c.need_word("array type")?;
+            let t = dtype(c, t)?;
+            let n = ncomp
+                .checked_mul(ntuples)
+                .ok_or_else(|| c.err("count overflows"))?;
+            let v = c.values(n, t, "FIELD array")?;
+            if self.in_point_data && ntuples == self.section_n && (1..=9).contains(&ncomp) {
+                insert_numbered(&mut self.props, &name, &v, ncomp);
+            }
+        }
+        Ok(())
+    }
+
+    /// `LOOKUP_TABLE name n` and its n RGBA entries, dropped.
+    fn lookup_table(&mut self) -> Result<(), IoError> {
+        let c = &mut self.c;
+        c.need_word("table name")?;
+        let n = c.usize("table size")?;
+        let n4 = n.checked_mul(4).ok_or_else(|| c.err("count overflows"))?;
+        if c.binary {
+            c.values(n4, DType::U8, "LOOKUP_TABLE")?;
+        } else {
+            c.values(n4, DType::F64, "LOOKUP_TABLE")?;
+        }
+        Ok(())
+    }
+}
+
+/// The cell offsets (#cells + 1, from 0) and the concatenated corners of a cell section: the
+/// `OFFSETS type` / `CONNECTIVITY type` arrays of version 5, else the classic `k i0 .. ik-1`
+/// per cell.
+fn cell_lists(
+    c: &mut Cursor<'_>,
+    k: &str,
+    ncells: usize,
+    size: usize,
+) -> Result<(Vec<f64>, Vec<f64>), IoError> {
+    let save = c.pos;
+    if !c.word().is_some_and(|w| w.eq_ignore_ascii_case("OFFSETS")) {
+        c.pos = save;
+        return classic_cells(c, k, ncells, size);
+    }
+    let t = c.need_word("OFFSETS type")?;
+    let t = dtype(c, t)?;
+    let offsets = c.values(ncells, t, "OFFSETS")?;
+    if !c
+        .need_word("CONNECTIVITY")?
+        .eq_ignore_ascii_case("CONNECTIVITY")
+    {
+        return Err(c.err("expected CONNECTIVITY after OFFSETS"));
+    }
+    let t = c.need_word("CONNECTIVITY type")?;
+    let t = dtype(c, t)?;
+    let conn = c.values(size, t, "CONNECTIVITY")?;
+    Ok((offsets, conn))
+}
+
+/// The classic cell layout: `size` numbers (int32 in binary files), a corner count before
+/// each cell's corners; returned as offsets and corners like [`cell_lists`].
+fn classic_cells(
+    c: &mut Cursor<'_>,
+    k: &str,
+    ncells: usize,
+    size: usize,
+) -> Result<(Vec<f64>, Vec<f64>), IoError> {
+    let flat = c.values(size, DType::I32, k)?;
+    let mut offsets = Vec::with_capacity(ncells + 1);
+    let mut conn = Vec::with_capacity(size);
+    let mut i = 0usize;
+    offsets.push(0.0);
+    for cell in 0..ncells {
+        let cnt = *flat
+            .get(i)
+            .ok_or_else(|| c.err(format!("{k}: cell {cell} beyond the list size {size}")))?;
+        if cnt.is_nan() || cnt < 0.0 || cnt.fract() != 0.0 || i + 1 + cnt as usize > flat.len() {
+            return Err(c.err(format!("{k}: cell {cell} has a bad corner count {cnt}")));
+        }
+        conn.extend_from_slice(&flat[i + 1..i + 1 + cnt as usize]);
+        i += 1 + cnt as usize;
+        offsets.push(conn.len() as f64);
+    }
+    Ok((offsets, conn))
 }
 
 /// `METADATA` then `INFORMATION n` with its entries, or a blank line: skipped up to the first

@@ -20,6 +20,7 @@ use std::path::Path;
 
 use base64::Engine;
 
+use super::polydata::{add_cell, insert_numbered};
 use super::typed::{decode, inflate, DType, Packing};
 use super::xml::{escape, parse, Node};
 use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
@@ -287,6 +288,53 @@ pub(crate) fn parse_vtp(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError
     // Raw appended data are not XML: cut them out before parsing.
     let (xml_bytes, appended) = split_appended(bytes);
     let root = parse(path, &xml_bytes)?;
+    // The base64 appended text must outlive the context: it borrows from `root`.
+    let ctx = context(path, &root, appended)?;
+    let poly = root
+        .child("PolyData")
+        .ok_or_else(|| ctx.bad("no <PolyData> element"))?;
+    let pieces: Vec<&Node> = poly.children_named("Piece").collect();
+    if pieces.len() != 1 {
+        return Err(ctx.bad(format!(
+            "{} pieces; one is supported (merge them in ParaView first)",
+            pieces.len()
+        )));
+    }
+    let piece = pieces[0];
+    let nv = count(&ctx, piece, "NumberOfPoints")?;
+    let points = piece
+        .child("Points")
+        .and_then(|p| p.child("DataArray"))
+        .ok_or_else(|| ctx.bad("no <Points> array"))?;
+    let p = ctx.array(points, Some(3), nv)?;
+    let positions: Vec<[f64; 3]> = p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let mut faces = Vec::new();
+    let mut polygons_triangulated = 0;
+    for (tag, ncount, strips) in [
+        ("Polys", "NumberOfPolys", false),
+        ("Strips", "NumberOfStrips", true),
+    ] {
+        let n = count(&ctx, piece, ncount)?;
+        if let Some(cells) = piece.child(tag) {
+            let cells = CellArrays { tag, cells, n };
+            polygons_triangulated += cells.read(&ctx, nv, bytes.len(), strips, &mut faces)?;
+        }
+    }
+    Ok(LoadedMesh {
+        mesh: build_mesh(path, positions, faces)?,
+        vertex_properties: point_data(&ctx, piece, nv)?,
+        polygons_triangulated,
+        duplicate_vertices_merged: 0,
+    })
+}
+
+/// Checks the `<VTKFile>` root (type, compressor) and makes the decoding context of its
+/// arrays: byte order, header type, compression and the appended data.
+fn context<'a>(
+    path: &'a Path,
+    root: &'a Node,
+    appended: Option<&'a [u8]>,
+) -> Result<Ctx<'a>, IoError> {
     if root.name != "VTKFile" || root.attr("type") != Some("PolyData") {
         return Err(IoError::format(
             path,
@@ -313,145 +361,108 @@ pub(crate) fn parse_vtp(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError
         }
         _ => None,
     };
-    // The base64 appended text must outlive the context: it borrows from `root`.
-    let ctx = Ctx {
+    Ok(Ctx {
         path,
         big: root.attr("byte_order") == Some("BigEndian"),
         header64: root.attr("header_type") == Some("UInt64"),
         zlib: !compressor.is_empty(),
         appended,
-    };
-    let poly = root
-        .child("PolyData")
-        .ok_or_else(|| ctx.bad("no <PolyData> element"))?;
-    let pieces: Vec<&Node> = poly.children_named("Piece").collect();
-    if pieces.len() != 1 {
-        return Err(ctx.bad(format!(
-            "{} pieces; one is supported (merge them in ParaView first)",
-            pieces.len()
-        )));
-    }
-    let piece = pieces[0];
-    let count = |k: &str| -> Result<usize, IoError> {
-        piece
-            .attr(k)
-            .unwrap_or("0")
-            .trim()
-            .parse()
-            .map_err(|_| ctx.bad(format!("bad {k}")))
-    };
-    let nv = count("NumberOfPoints")?;
-    let points = piece
-        .child("Points")
-        .and_then(|p| p.child("DataArray"))
-        .ok_or_else(|| ctx.bad("no <Points> array"))?;
-    let p = ctx.array(points, Some(3), nv)?;
-    let positions: Vec<[f64; 3]> = p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let mut faces = Vec::new();
-    let mut polygons_triangulated = 0;
-    for (tag, ncount, strips) in [
-        ("Polys", "NumberOfPolys", false),
-        ("Strips", "NumberOfStrips", true),
-    ] {
-        let n = count(ncount)?;
-        let Some(cells) = piece.child(tag) else {
-            continue;
-        };
+    })
+}
+
+/// The count attribute `k` of the piece (0 when absent).
+fn count(ctx: &Ctx<'_>, piece: &Node, k: &str) -> Result<usize, IoError> {
+    piece
+        .attr(k)
+        .unwrap_or("0")
+        .trim()
+        .parse()
+        .map_err(|_| ctx.bad(format!("bad {k}")))
+}
+
+/// One cell element (`<Polys>` or `<Strips>`) of a piece with its declared cell count.
+struct CellArrays<'n> {
+    tag: &'n str,
+    cells: &'n Node,
+    n: usize,
+}
+
+impl CellArrays<'_> {
+    /// Reads the `offsets` and `connectivity` arrays (at most `len` corners, the file's size)
+    /// and appends the cells' triangles to `faces`; returns how many polygons were split.
+    fn read(
+        &self,
+        ctx: &Ctx<'_>,
+        nv: usize,
+        len: usize,
+        strips: bool,
+        faces: &mut Vec<[u32; 3]>,
+    ) -> Result<usize, IoError> {
+        let tag = self.tag;
         let find = |name: &str| {
-            cells
+            self.cells
                 .children_named("DataArray")
                 .find(|d| d.attr("Name") == Some(name))
         };
         let (Some(offs), Some(conn)) = (find("offsets"), find("connectivity")) else {
             return Err(ctx.bad(format!("<{tag}> needs connectivity and offsets arrays")));
         };
-        let offsets = ctx.array(offs, Some(1), n)?;
+        let offsets = ctx.array(offs, Some(1), self.n)?;
         let total = offsets.last().copied().unwrap_or(0.0);
-        if !(total >= 0.0 && total <= bytes.len() as f64) {
+        if !(total >= 0.0 && total <= len as f64) {
             return Err(ctx.bad(format!("<{tag}>: bad offsets")));
         }
         let conn = ctx.array(conn, Some(1), total as usize)?;
+        let mut split = 0;
+        let mut corners = Vec::new();
         let mut start = 0.0;
         for (cell, &end) in offsets.iter().enumerate() {
             if !(end >= start && end <= conn.len() as f64) {
                 return Err(IoError::element(
-                    path,
+                    ctx.path,
                     "polygon",
                     cell,
                     "offsets decrease or overrun",
                 ));
             }
-            let mut corners = Vec::new();
-            for &v in &conn[start as usize..end as usize] {
-                if !(v >= 0.0 && v.fract() == 0.0 && v < nv as f64) {
-                    return Err(IoError::element(
-                        path,
-                        "polygon",
-                        cell,
-                        format!("vertex index {v} outside 0..{nv}"),
-                    ));
-                }
-                corners.push(v as u32);
-            }
+            let cell_conn = &conn[start as usize..end as usize];
             start = end;
-            let m = corners.len();
-            if m < 3 {
-                return Err(IoError::element(
-                    path,
-                    "polygon",
-                    cell,
-                    format!("{m} corners"),
-                ));
-            }
-            if strips {
-                for i in 0..m - 2 {
-                    let (a, b, c) = (corners[i], corners[i + 1], corners[i + 2]);
-                    faces.push(if i % 2 == 0 { [a, b, c] } else { [b, a, c] });
-                }
-            } else {
-                if m > 3 {
-                    polygons_triangulated += 1;
-                }
-                for i in 1..m - 1 {
-                    faces.push([corners[0], corners[i], corners[i + 1]]);
-                }
+            if add_cell(ctx.path, cell, cell_conn, nv, strips, &mut corners, faces)? {
+                split += 1;
             }
         }
+        Ok(split)
     }
+}
+
+/// The piece's `<PointData>` arrays of 1 to 9 components (others skipped), named by `Name`
+/// (else `array{k}`), multi-component ones split into `name_0`, `name_1`, ... .
+fn point_data(
+    ctx: &Ctx<'_>,
+    piece: &Node,
+    nv: usize,
+) -> Result<BTreeMap<String, Vec<f64>>, IoError> {
     let mut props = BTreeMap::new();
-    if let Some(pd) = piece.child("PointData") {
-        for (k, da) in pd.children_named("DataArray").enumerate() {
-            let name = da
-                .attr("Name")
-                .map_or_else(|| format!("array{k}"), str::to_string);
-            let ncomp: usize = da
-                .attr("NumberOfComponents")
-                .unwrap_or("1")
-                .trim()
-                .parse()
-                .unwrap_or(0);
-            if !(1..=9).contains(&ncomp) {
-                continue;
-            }
-            let v = ctx.array(da, Some(ncomp), nv)?;
-            if ncomp == 1 {
-                props.insert(name, v);
-            } else {
-                for c in 0..ncomp {
-                    props.insert(
-                        format!("{name}_{c}"),
-                        v.iter().skip(c).step_by(ncomp).copied().collect(),
-                    );
-                }
-            }
+    let Some(pd) = piece.child("PointData") else {
+        return Ok(props);
+    };
+    for (k, da) in pd.children_named("DataArray").enumerate() {
+        let name = da
+            .attr("Name")
+            .map_or_else(|| format!("array{k}"), str::to_string);
+        let ncomp: usize = da
+            .attr("NumberOfComponents")
+            .unwrap_or("1")
+            .trim()
+            .parse()
+            .unwrap_or(0);
+        if !(1..=9).contains(&ncomp) {
+            continue;
         }
+        let v = ctx.array(da, Some(ncomp), nv)?;
+        insert_numbered(&mut props, &name, &v, ncomp);
     }
-    Ok(LoadedMesh {
-        mesh: build_mesh(path, positions, faces)?,
-        vertex_properties: props,
-        polygons_triangulated,
-        duplicate_vertices_merged: 0,
-    })
+    Ok(props)
 }
 
 /// Splits raw appended data (after `<AppendedData encoding="raw">` and its `_` marker, up to the
