@@ -20,7 +20,9 @@ use super::seam::TexturedMesh;
 use super::TextureError;
 #[cfg(feature = "pictures")]
 use crate::io::atomic::write_atomic;
-use crate::io::{build_mesh, decode_nonempty_text, decode_text, numbered_lines, quote, IoError};
+use crate::io::{
+    build_mesh, decode_nonempty_text, decode_text, fan_triangulate, numbered_lines, quote, IoError,
+};
 #[cfg(feature = "pictures")]
 use crate::mesh::geometry::vertex_normals;
 use crate::mesh::Mesh;
@@ -161,18 +163,7 @@ pub fn read_textured_obj(path: &Path) -> Result<TexturedObj, TextureError> {
         error: e,
     })?;
     let text = decode_nonempty_text(path, &bytes)?;
-    let mut positions: Vec<[f64; 3]> = Vec::new();
-    let mut uvs: Vec<[f64; 2]> = Vec::new();
-    let mut faces: Vec<[u32; 3]> = Vec::new();
-    let mut uv_faces: Vec<[u32; 3]> = Vec::new();
-    // (line, 0-based index, is_uv) of every positive index, checked once all lines are read.
-    let mut max_ref: Vec<(usize, u64, bool)> = Vec::new();
-    let mut has_uv: Option<(bool, usize)> = None;
-    let mut mtllib: Option<String> = None;
-    let mut usemtl: Option<String> = None;
-    let mut corner_v: Vec<u32> = Vec::with_capacity(8);
-    let mut corner_t: Vec<u32> = Vec::with_capacity(8);
-
+    let mut obj = ObjState::default();
     for (line_no, line) in numbered_lines(text) {
         let trimmed = line.trim();
         let mut words = trimmed.split_ascii_whitespace();
@@ -184,121 +175,35 @@ pub fn read_textured_obj(path: &Path) -> Result<TexturedObj, TextureError> {
         }
         let err = |m: String| TextureError::Io(IoError::parse(path, line_no, m));
         match keyword {
-            "v" => {
-                let mut p = [0.0f64; 3];
-                for (axis, c) in p.iter_mut().enumerate() {
-                    let w = words
-                        .next()
-                        .ok_or_else(|| err(format!("vertex has {axis} coordinates, expected 3")))?;
-                    *c = parse_number(w)
-                        .ok_or_else(|| err(format!("cannot parse coordinate {}", quote(w))))?;
-                }
-                positions.push(p);
-            }
-            "vt" => {
-                let w = words
-                    .next()
-                    .ok_or_else(|| err("texture vertex without coordinates".to_string()))?;
-                let u = parse_number(w)
-                    .ok_or_else(|| err(format!("cannot parse texture coordinate {}", quote(w))))?;
-                let v = match words.next() {
-                    Some(w) => parse_number(w).ok_or_else(|| {
-                        err(format!("cannot parse texture coordinate {}", quote(w)))
-                    })?,
-                    None => 0.0,
-                };
-                uvs.push([u, v]);
-            }
-            "f" => {
-                corner_v.clear();
-                corner_t.clear();
-                for w in words {
-                    let mut parts = w.split('/');
-                    let vi = parts.next().unwrap_or_default();
-                    let ti = parts.next().unwrap_or_default();
-                    let ni = parts.next().unwrap_or_default();
-                    if parts.next().is_some() || (!ni.is_empty() && ni.parse::<i64>().is_err()) {
-                        return Err(err(format!("cannot parse face corner {}", quote(w))));
-                    }
-                    let v = resolve(vi, positions.len())
-                        .map_err(|m| err(format!("face corner {}: {m}", quote(w))))?;
-                    corner_v.push(v);
-                    let with_t = !ti.is_empty();
-                    match has_uv {
-                        None => has_uv = Some((with_t, line_no)),
-                        Some((h, first)) if h != with_t => {
-                            return Err(err(format!(
-                                "face corner {} {} a texture index but line {first} {}: all corners must agree",
-                                quote(w),
-                                if with_t { "has" } else { "lacks" },
-                                if h { "has one" } else { "has none" }
-                            )))
-                        }
-                        _ => {}
-                    }
-                    if with_t {
-                        let t = resolve(ti, uvs.len())
-                            .map_err(|m| err(format!("face corner {}: {m}", quote(w))))?;
-                        corner_t.push(t);
-                        max_ref.push((line_no, u64::from(t), true));
-                    }
-                    max_ref.push((line_no, u64::from(v), false));
-                }
-                if corner_v.len() < 3 {
-                    return Err(err(format!(
-                        "face has {} vertices, at least 3 needed",
-                        corner_v.len()
-                    )));
-                }
-                for i in 1..corner_v.len() - 1 {
-                    faces.push([corner_v[0], corner_v[i], corner_v[i + 1]]);
-                    if !corner_t.is_empty() {
-                        uv_faces.push([corner_t[0], corner_t[i], corner_t[i + 1]]);
-                    }
-                }
-            }
+            "v" => obj.vertex(words, &err)?,
+            "vt" => obj.texture_vertex(words, &err)?,
+            "f" => obj.face(words, line_no, &err)?,
             "mtllib" => {
                 let name = trimmed["mtllib".len()..].trim();
                 if name.is_empty() {
                     return Err(err("mtllib without a file name".to_string()));
                 }
-                mtllib.get_or_insert_with(|| name.to_string());
+                obj.mtllib.get_or_insert_with(|| name.to_string());
             }
             "usemtl" => {
                 let name = trimmed["usemtl".len()..].trim();
-                usemtl.get_or_insert_with(|| name.to_string());
+                obj.usemtl.get_or_insert_with(|| name.to_string());
             }
             k if IGNORED.contains(&k) => {}
             other => return Err(err(format!("unknown OBJ statement {}", quote(other)))),
         }
     }
-    for &(line, index, is_uv) in &max_ref {
-        let (count, what) = if is_uv {
-            (uvs.len(), "texture vertices")
-        } else {
-            (positions.len(), "vertices")
-        };
-        if index >= count as u64 {
-            return Err(TextureError::Io(IoError::parse(
-                path,
-                line,
-                format!(
-                    "face refers to index {}, but the file has {count} {what}",
-                    index + 1
-                ),
-            )));
-        }
-    }
-    let mesh = build_mesh(path, positions, faces)?;
-    let textured = if uv_faces.is_empty() {
+    obj.check_refs(path)?;
+    let mesh = build_mesh(path, obj.positions, obj.faces)?;
+    let textured = if obj.uv_faces.is_empty() {
         None
     } else {
-        Some(TexturedMesh::new(mesh.clone(), uvs, uv_faces)?)
+        Some(TexturedMesh::new(mesh.clone(), obj.uvs, obj.uv_faces)?)
     };
     let dir = path.parent().unwrap_or(Path::new(""));
-    let mtllib = mtllib.map(|m| dir.join(m));
+    let mtllib = obj.mtllib.map(|m| dir.join(m));
     let texture = match &mtllib {
-        Some(m) => map_kd(m, usemtl.as_deref())?,
+        Some(m) => map_kd(m, obj.usemtl.as_deref())?,
         None => None,
     };
     Ok(TexturedObj {
@@ -307,6 +212,148 @@ pub fn read_textured_obj(path: &Path) -> Result<TexturedObj, TextureError> {
         mtllib,
         texture,
     })
+}
+
+/// The statements of a textured OBJ read so far.
+#[derive(Default)]
+struct ObjState {
+    positions: Vec<[f64; 3]>,
+    uvs: Vec<[f64; 2]>,
+    faces: Vec<[u32; 3]>,
+    uv_faces: Vec<[u32; 3]>,
+    /// (line, 0-based index, is_uv) of every positive index, checked once all lines are read.
+    max_ref: Vec<(usize, u64, bool)>,
+    /// Whether the first face corner had a texture index, and its line.
+    has_uv: Option<(bool, usize)>,
+    mtllib: Option<String>,
+    usemtl: Option<String>,
+    corner_v: Vec<u32>,
+    corner_t: Vec<u32>,
+}
+
+/// Makes the error of one line from its message.
+type LineError<'a> = &'a dyn Fn(String) -> TextureError;
+
+impl ObjState {
+    /// `v x y z [...]`: the first three numbers.
+    fn vertex<'w>(
+        &mut self,
+        mut words: impl Iterator<Item = &'w str>,
+        err: LineError<'_>,
+    ) -> Result<(), TextureError> {
+        let mut p = [0.0f64; 3];
+        for (axis, c) in p.iter_mut().enumerate() {
+            let w = words
+                .next()
+                .ok_or_else(|| err(format!("vertex has {axis} coordinates, expected 3")))?;
+            *c = parse_number(w)
+                .ok_or_else(|| err(format!("cannot parse coordinate {}", quote(w))))?;
+        }
+        self.positions.push(p);
+        Ok(())
+    }
+
+    /// `vt u [v [w]]`: v defaults to 0.
+    fn texture_vertex<'w>(
+        &mut self,
+        mut words: impl Iterator<Item = &'w str>,
+        err: LineError<'_>,
+    ) -> Result<(), TextureError> {
+        let w = words
+            .next()
+            .ok_or_else(|| err("texture vertex without coordinates".to_string()))?;
+        let u = parse_number(w)
+            .ok_or_else(|| err(format!("cannot parse texture coordinate {}", quote(w))))?;
+        let v = match words.next() {
+            Some(w) => parse_number(w)
+                .ok_or_else(|| err(format!("cannot parse texture coordinate {}", quote(w))))?,
+            None => 0.0,
+        };
+        self.uvs.push([u, v]);
+        Ok(())
+    }
+
+    /// `f` with corners `i`, `i/t`, `i//n`, `i/t/n` on line `line_no`, fan-triangulated.
+    fn face<'w>(
+        &mut self,
+        words: impl Iterator<Item = &'w str>,
+        line_no: usize,
+        err: LineError<'_>,
+    ) -> Result<(), TextureError> {
+        self.corner_v.clear();
+        self.corner_t.clear();
+        for w in words {
+            self.corner(w, line_no, err)?;
+        }
+        if self.corner_v.len() < 3 {
+            return Err(err(format!(
+                "face has {} vertices, at least 3 needed",
+                self.corner_v.len()
+            )));
+        }
+        fan_triangulate(&self.corner_v, &mut self.faces);
+        if !self.corner_t.is_empty() {
+            fan_triangulate(&self.corner_t, &mut self.uv_faces);
+        }
+        Ok(())
+    }
+
+    /// One face corner `w`: its vertex and, when the file's corners have them, texture index.
+    fn corner(&mut self, w: &str, line_no: usize, err: LineError<'_>) -> Result<(), TextureError> {
+        let mut parts = w.split('/');
+        let vi = parts.next().unwrap_or_default();
+        let ti = parts.next().unwrap_or_default();
+        let ni = parts.next().unwrap_or_default();
+        if parts.next().is_some() || (!ni.is_empty() && ni.parse::<i64>().is_err()) {
+            return Err(err(format!("cannot parse face corner {}", quote(w))));
+        }
+        let v = resolve(vi, self.positions.len())
+            .map_err(|m| err(format!("face corner {}: {m}", quote(w))))?;
+        self.corner_v.push(v);
+        let with_t = !ti.is_empty();
+        match self.has_uv {
+            None => self.has_uv = Some((with_t, line_no)),
+            Some((h, first)) if h != with_t => {
+                return Err(err(format!(
+                    "face corner {} {} a texture index but line {first} {}: all corners must agree",
+                    quote(w),
+                    if with_t { "has" } else { "lacks" },
+                    if h { "has one" } else { "has none" }
+                )))
+            }
+            _ => {}
+        }
+        if with_t {
+            let t = resolve(ti, self.uvs.len())
+                .map_err(|m| err(format!("face corner {}: {m}", quote(w))))?;
+            self.corner_t.push(t);
+            self.max_ref.push((line_no, u64::from(t), true));
+        }
+        self.max_ref.push((line_no, u64::from(v), false));
+        Ok(())
+    }
+
+    /// Every index the faces use must name a vertex (or texture vertex) of the whole file.
+    fn check_refs(&self, path: &Path) -> Result<(), TextureError> {
+        for &(line, index, is_uv) in &self.max_ref {
+            let (count, what) = if is_uv {
+                (self.uvs.len(), "texture vertices")
+            } else {
+                (self.positions.len(), "vertices")
+            };
+            if index >= count as u64 {
+                return Err(TextureError::Io(IoError::parse(
+                    path,
+                    line,
+                    format!(
+                        "face refers to index {}, but the file has {count} {what}",
+                        index + 1
+                    ),
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The `map_Kd` of material `wanted` (or of the first material having one), relative to the
