@@ -407,6 +407,9 @@ fn read_rows(
     Ok((vertex_rows, face_rows))
 }
 
+/// Per-vertex values by name.
+type Values = BTreeMap<String, Vec<f64>>;
+
 /// The positions and the extra scalar columns (by property name) of the vertex rows; every row
 /// must hold all the scalars the header declares.
 fn vertex_columns(
@@ -414,7 +417,7 @@ fn vertex_columns(
     vertex_rows: &[VertexRow],
     scalar_names: &[&str],
     xyz_slot: [usize; 3],
-) -> Result<(Vec<[f64; 3]>, BTreeMap<String, Vec<f64>>), IoError> {
+) -> Result<(Vec<[f64; 3]>, Values), IoError> {
     let n = vertex_rows.len();
     let mut positions = Vec::with_capacity(n);
     // (slot in the row, name) of every extra scalar, and its column of values.
@@ -443,7 +446,7 @@ fn vertex_columns(
             column.push(row.0[slot]);
         }
     }
-    let properties: BTreeMap<String, Vec<f64>> = extras
+    let properties: Values = extras
         .iter()
         .map(|&(_, name)| name.to_string())
         .zip(columns)

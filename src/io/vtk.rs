@@ -277,7 +277,7 @@ impl VtkReader<'_> {
     fn cells(&mut self, k: &str) -> Result<(), IoError> {
         let ncells = self.c.usize("cell count")?;
         let size = self.c.usize("cell list size")?;
-        let (offsets, conn) = cell_lists(&mut self.c, k, ncells, size)?;
+        let (offsets, conn) = CellSection { k, ncells, size }.lists(&mut self.c)?;
         if k != "POLYGONS" && k != "TRIANGLE_STRIPS" {
             return Ok(());
         }
@@ -404,60 +404,63 @@ impl VtkReader<'_> {
     }
 }
 
-/// The cell offsets (#cells + 1, from 0) and the concatenated corners of a cell section: the
-/// `OFFSETS type` / `CONNECTIVITY type` arrays of version 5, else the classic `k i0 .. ik-1`
-/// per cell.
-fn cell_lists(
-    c: &mut Cursor<'_>,
-    k: &str,
+/// A cell section's keyword `k`, cell count and list size.
+struct CellSection<'k> {
+    k: &'k str,
     ncells: usize,
     size: usize,
-) -> Result<(Vec<f64>, Vec<f64>), IoError> {
-    let save = c.pos;
-    if !c.word().is_some_and(|w| w.eq_ignore_ascii_case("OFFSETS")) {
-        c.pos = save;
-        return classic_cells(c, k, ncells, size);
-    }
-    let t = c.need_word("OFFSETS type")?;
-    let t = dtype(c, t)?;
-    let offsets = c.values(ncells, t, "OFFSETS")?;
-    if !c
-        .need_word("CONNECTIVITY")?
-        .eq_ignore_ascii_case("CONNECTIVITY")
-    {
-        return Err(c.err("expected CONNECTIVITY after OFFSETS"));
-    }
-    let t = c.need_word("CONNECTIVITY type")?;
-    let t = dtype(c, t)?;
-    let conn = c.values(size, t, "CONNECTIVITY")?;
-    Ok((offsets, conn))
 }
 
-/// The classic cell layout: `size` numbers (int32 in binary files), a corner count before
-/// each cell's corners; returned as offsets and corners like [`cell_lists`].
-fn classic_cells(
-    c: &mut Cursor<'_>,
-    k: &str,
-    ncells: usize,
-    size: usize,
-) -> Result<(Vec<f64>, Vec<f64>), IoError> {
-    let flat = c.values(size, DType::I32, k)?;
-    let mut offsets = Vec::with_capacity(ncells + 1);
-    let mut conn = Vec::with_capacity(size);
-    let mut i = 0usize;
-    offsets.push(0.0);
-    for cell in 0..ncells {
-        let cnt = *flat
-            .get(i)
-            .ok_or_else(|| c.err(format!("{k}: cell {cell} beyond the list size {size}")))?;
-        if cnt.is_nan() || cnt < 0.0 || cnt.fract() != 0.0 || i + 1 + cnt as usize > flat.len() {
-            return Err(c.err(format!("{k}: cell {cell} has a bad corner count {cnt}")));
+/// Cell offsets (#cells + 1, from 0) and the concatenated corners.
+type CellLists = (Vec<f64>, Vec<f64>);
+
+impl CellSection<'_> {
+    /// The offsets and corners of the section: the `OFFSETS type` / `CONNECTIVITY type` arrays
+    /// of version 5, else the classic `k i0 .. ik-1` per cell.
+    fn lists(&self, c: &mut Cursor<'_>) -> Result<CellLists, IoError> {
+        let save = c.pos;
+        if !c.word().is_some_and(|w| w.eq_ignore_ascii_case("OFFSETS")) {
+            c.pos = save;
+            return self.classic(c);
         }
-        conn.extend_from_slice(&flat[i + 1..i + 1 + cnt as usize]);
-        i += 1 + cnt as usize;
-        offsets.push(conn.len() as f64);
+        let t = c.need_word("OFFSETS type")?;
+        let t = dtype(c, t)?;
+        let offsets = c.values(self.ncells, t, "OFFSETS")?;
+        if !c
+            .need_word("CONNECTIVITY")?
+            .eq_ignore_ascii_case("CONNECTIVITY")
+        {
+            return Err(c.err("expected CONNECTIVITY after OFFSETS"));
+        }
+        let t = c.need_word("CONNECTIVITY type")?;
+        let t = dtype(c, t)?;
+        let conn = c.values(self.size, t, "CONNECTIVITY")?;
+        Ok((offsets, conn))
     }
-    Ok((offsets, conn))
+
+    /// The classic layout: `size` numbers (int32 in binary files), a corner count before each
+    /// cell's corners.
+    fn classic(&self, c: &mut Cursor<'_>) -> Result<CellLists, IoError> {
+        let (k, ncells, size) = (self.k, self.ncells, self.size);
+        let flat = c.values(size, DType::I32, k)?;
+        let mut offsets = Vec::with_capacity(ncells + 1);
+        let mut conn = Vec::with_capacity(size);
+        let mut i = 0usize;
+        offsets.push(0.0);
+        for cell in 0..ncells {
+            let cnt = *flat
+                .get(i)
+                .ok_or_else(|| c.err(format!("{k}: cell {cell} beyond the list size {size}")))?;
+            if cnt.is_nan() || cnt < 0.0 || cnt.fract() != 0.0 || i + 1 + cnt as usize > flat.len()
+            {
+                return Err(c.err(format!("{k}: cell {cell} has a bad corner count {cnt}")));
+            }
+            conn.extend_from_slice(&flat[i + 1..i + 1 + cnt as usize]);
+            i += 1 + cnt as usize;
+            offsets.push(conn.len() as f64);
+        }
+        Ok((offsets, conn))
+    }
 }
 
 /// `METADATA` then `INFORMATION n` with its entries, or a blank line: skipped up to the first
