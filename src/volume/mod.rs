@@ -358,12 +358,7 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
         dt
     };
     let selection = opts.selection();
-    let (label, threshold) = (opts.label, opts.threshold);
-    let select = move |v: f64| match (label, threshold) {
-        (Some(l), _) => v == l,
-        (None, Some(t)) => v >= t,
-        _ => v != 0.0 && !v.is_nan(),
-    };
+    let select = voxel_test(opts.label, opts.threshold);
     let (sigma, blur_pad) = blur_sigma(map, opts.blur);
     let pad = opts.closing + 1 + blur_pad;
     let mut g = grid::Grid::from_values(map.dims, &map.values, pad, select);
@@ -467,6 +462,16 @@ pub fn label_surface(map: &LabelMap, opts: &SurfaceOptions) -> Result<LabelSurfa
         },
     };
     Ok(LabelSurface { mesh, report })
+}
+
+/// Whether a voxel value is selected: equal to `label`, else at least `threshold`, else any
+/// non-zero value.
+fn voxel_test(label: Option<f64>, threshold: Option<f64>) -> impl Fn(f64) -> bool + Copy {
+    move |v: f64| match (label, threshold) {
+        (Some(l), _) => v == l,
+        (None, Some(t)) => v >= t,
+        _ => v != 0.0 && !v.is_nan(),
+    }
 }
 
 /// The blur's standard deviations in voxels per axis (`blur` voxels of the coarsest spacing,
