@@ -103,7 +103,7 @@ impl Camera {
 
     /// Camera coordinates `(x right, y up, depth towards the viewer)` of a world point.
     #[inline]
-    pub(crate) fn to_camera(&self, p: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn to_camera(self, p: [f64; 3]) -> [f64; 3] {
         [dot(p, self.right), dot(p, self.up), dot(p, self.toward)]
     }
 }
