@@ -223,6 +223,6 @@ fn mean_picture(
     let mut img = whole.image;
     img.blit(&mean_img, last[0], last[1]);
     img.write_png(path)?;
-    super::shapes::print_view_notes(whole.orientation.as_ref());
+    super::view::print_view_notes(whole.orientation.as_ref());
     Ok(())
 }

@@ -21,6 +21,7 @@ mod shapes;
 mod study;
 mod surface;
 mod texture;
+mod view;
 
 use anyhow::{Context, Result};
 use clap::{CommandFactory, Parser, Subcommand};

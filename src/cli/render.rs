@@ -38,7 +38,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     wireframe_panels: Vec<usize>,
     /// Camera azimuth,elevation in degrees, measured in the up frame (`--up`).
-    #[arg(long, default_value = "30,20", value_parser = parse_view, allow_hyphen_values = true)]
+    #[arg(long, default_value = "30,20", value_parser = super::view::parse_view, allow_hyphen_values = true)]
     view: (f64, f64),
     /// Up on screen: auto (the meshes' own upright frame: their principal axes, the one of the
     /// two longest that is the more lopsided up, looked at along the thinnest; docs/cli.md) or
@@ -63,17 +63,6 @@ pub struct Args {
     /// Stats JSON path (default: OUT with the extension .json).
     #[arg(long)]
     json: Option<PathBuf>,
-}
-
-pub(crate) fn parse_view(s: &str) -> Result<(f64, f64), String> {
-    let bad = || format!("expected AZIMUTH,ELEVATION in degrees, e.g. 30,20, got `{s}`");
-    let (a, e) = s.split_once(',').ok_or_else(bad)?;
-    let a: f64 = a.trim().parse().map_err(|_| bad())?;
-    let e: f64 = e.trim().parse().map_err(|_| bad())?;
-    if !a.is_finite() || !e.is_finite() {
-        return Err(bad());
-    }
-    Ok((a, e))
 }
 
 #[derive(Serialize)]
@@ -231,7 +220,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         time_s,
     };
     super::write_json(&stats_path, &stats)?;
-    super::shapes::print_view_notes(r.orientation.as_ref());
+    super::view::print_view_notes(r.orientation.as_ref());
     for (p, st) in a.meshes.iter().zip(&r.panels) {
         if st.wireframe_omitted {
             eprintln!(

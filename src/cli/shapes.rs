@@ -235,7 +235,7 @@ pub fn require_k(set: &ShapeSet, what: &str) -> Result<(u32, sphereshape::mesh::
 pub struct PictureArgs {
     /// Camera azimuth,elevation in degrees of the picture (one fixed view for every panel),
     /// measured in the up frame (`--up`).
-    #[arg(long, default_value = "30,20", value_parser = super::render::parse_view, allow_hyphen_values = true)]
+    #[arg(long, default_value = "30,20", value_parser = super::view::parse_view, allow_hyphen_values = true)]
     pub view: (f64, f64),
     /// Up in the picture: auto (the shapes' own upright frame, one for every panel, as
     /// `render --up auto`) or a world axis x, y, z, -x, -y, -z.
@@ -278,13 +278,6 @@ pub fn write_picture(
     let r = render(panels, &args.options(columns, rows))
         .with_context(|| format!("rendering {}", path.display()))?;
     r.image.write_png(path)?;
-    print_view_notes(r.orientation.as_ref());
+    super::view::print_view_notes(r.orientation.as_ref());
     Ok(r)
-}
-
-/// Prints the upright rule's ambiguities (`--up auto`) as notes on stderr.
-pub fn print_view_notes(o: Option<&sphereshape::render::Orientation>) {
-    for n in o.map(|o| o.notes.as_slice()).unwrap_or_default() {
-        eprintln!("sphereshape: note: view: {n}");
-    }
 }

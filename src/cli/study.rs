@@ -119,7 +119,7 @@ pub struct Args {
     select: Select,
     /// Camera azimuth,elevation in degrees of every picture and of the 3D viewer's first
     /// frame, measured in the up frame (`--up`).
-    #[arg(long, default_value = "30,20", value_parser = super::render::parse_view, allow_hyphen_values = true)]
+    #[arg(long, default_value = "30,20", value_parser = super::view::parse_view, allow_hyphen_values = true)]
     view: (f64, f64),
     /// Up in the pictures and the viewer: auto (the Karcher mean's upright frame, one for every
     /// picture; `summary.json` `view` records it) or a world axis x, y, z, -x, -y, -z.

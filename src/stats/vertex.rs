@@ -46,21 +46,13 @@ use super::tfce::{vertex_areas, Tfce, TfceOptions, TfceScratch};
 use super::{Permutations, StatsError};
 use crate::options::{require, OptionError};
 use crate::procrustes::Group;
+use kernel::{merge_chunks, ChunkOut, Kernel, TIE_REL};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-
-/// Relative tolerance of a tie between a permuted and the observed statistic (as PERMANOVA's:
-/// the same partition summed in another order differs by rounding only).
-const TIE_REL: f64 = 1e-12;
-
-/// Vertices per tile of the hot loop (4 sums of 256 numbers: 8 KB, in the first-level cache).
-const TILE: usize = 256;
+use whiten::{from_a, t_of, whiten};
 
 /// Permutations per parallel chunk (their maps, 32 × 2 × #V numbers, stay in the second level).
 const CHUNK: usize = 32;
-
-/// Smallest Cholesky pivot, relative to the trace of the scatter, of a non-degenerate vertex.
-const PIVOT_REL: f64 = 1e-12;
 
 /// Options of the per-vertex tests.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -245,310 +237,11 @@ pub struct VertexTests {
     pub degenerate: Vec<usize>,
 }
 
-/// The whitened data in tiles: `blocks[((tile · N) + i) · 4·TILE ..]` holds member `i`'s
-/// `z_x, z_y, z_z` and normal `z_s` of the tile's vertices, each `TILE` long.
-struct Whitened {
-    blocks: Vec<f64>,
-    tiles: usize,
-    n: usize,
-    nv: usize,
-}
-
-impl Whitened {
-    fn block(&self, tile: usize, i: usize) -> &[f64] {
-        let o = (tile * self.n + i) * 4 * TILE;
-        &self.blocks[o..o + 4 * TILE]
-    }
-}
-
-/// The lower Cholesky factor of a symmetric 3 × 3 matrix, `None` if a pivot is below `tol`.
-fn cholesky3(s: &[[f64; 3]; 3], tol: f64) -> Option<[[f64; 3]; 3]> {
-    let mut l = [[0.0; 3]; 3];
-    for j in 0..3 {
-        let mut d = s[j][j];
-        for x in &l[j][..j] {
-            d -= x * x;
-        }
-        if d.is_nan() || d <= tol {
-            return None;
-        }
-        l[j][j] = d.sqrt();
-        for i in j + 1..3 {
-            let mut x = s[i][j];
-            for (a, b) in l[i][..j].iter().zip(&l[j][..j]) {
-                x -= a * b;
-            }
-            l[i][j] = x / l[j][j];
-        }
-    }
-    Some(l)
-}
-
-fn whiten(surface: &Surface) -> (Whitened, Vec<usize>) {
-    let n = surface.points.len();
-    let nv = surface.mean.len();
-    let tiles = nv.div_ceil(TILE);
-    let inv_n = 1.0 / n as f64;
-    let per_tile: Vec<(Vec<f64>, Vec<usize>)> = (0..tiles)
-        .into_par_iter()
-        .map(|t| {
-            let mut blk = vec![0.0; n * 4 * TILE];
-            let mut degenerate = Vec::new();
-            for j in 0..TILE {
-                let v = t * TILE + j;
-                if v >= nv {
-                    break;
-                }
-                let mut mean = [0.0; 3];
-                for p in &surface.points {
-                    for k in 0..3 {
-                        mean[k] += p[v][k] * inv_n;
-                    }
-                }
-                let c: Vec<[f64; 3]> = surface
-                    .points
-                    .iter()
-                    .map(|p| [p[v][0] - mean[0], p[v][1] - mean[1], p[v][2] - mean[2]])
-                    .collect();
-                let mut s = [[0.0; 3]; 3];
-                for x in &c {
-                    for a in 0..3 {
-                        for b in 0..3 {
-                            s[a][b] += x[a] * x[b];
-                        }
-                    }
-                }
-                let trace = s[0][0] + s[1][1] + s[2][2];
-                let nu = surface.normals[v];
-                let sc: Vec<f64> = c
-                    .iter()
-                    .map(|x| x[0] * nu[0] + x[1] * nu[1] + x[2] * nu[2])
-                    .collect();
-                let ss: f64 = sc.iter().map(|x| x * x).sum();
-                match cholesky3(&s, PIVOT_REL * trace) {
-                    Some(l) if trace > 0.0 => {
-                        for (i, x) in c.iter().enumerate() {
-                            let z0 = x[0] / l[0][0];
-                            let z1 = (x[1] - l[1][0] * z0) / l[1][1];
-                            let z2 = (x[2] - l[2][0] * z0 - l[2][1] * z1) / l[2][2];
-                            let o = i * 4 * TILE;
-                            blk[o + j] = z0;
-                            blk[o + TILE + j] = z1;
-                            blk[o + 2 * TILE + j] = z2;
-                            blk[o + 3 * TILE + j] = if ss > PIVOT_REL * trace {
-                                sc[i] / ss.sqrt()
-                            } else {
-                                0.0
-                            };
-                        }
-                    }
-                    _ => degenerate.push(v),
-                }
-            }
-            (blk, degenerate)
-        })
-        .collect();
-    let mut blocks = Vec::with_capacity(tiles * n * 4 * TILE);
-    let mut degenerate = Vec::new();
-    for (b, d) in per_tile {
-        blocks.extend(b);
-        degenerate.extend(d);
-    }
-    (
-        Whitened {
-            blocks,
-            tiles,
-            n,
-            nv,
-        },
-        degenerate,
-    )
-}
-
-/// The two maps of one labelling: `a_T` (the squared norm of the summed whitened 3-D data
-/// times `κ = n/(n_a n_b)`) and the summed whitened normal data `σ` of the members `hot`, for
-/// the vertices of `tile`, into `at[..]` and `sig[..]` (offset by the tile's first vertex).
-#[inline]
-fn tile_maps(
-    w: &Whitened,
-    tile: usize,
-    hot: &[usize],
-    kappa: f64,
-    at: &mut [f64],
-    sig: &mut [f64],
-) {
-    let mut acc = [0.0f64; 4 * TILE];
-    for kb in (0..4 * TILE).step_by(8) {
-        let mut a = [0.0f64; 8];
-        for &i in hot {
-            let b = &w.block(tile, i)[kb..kb + 8];
-            for l in 0..8 {
-                a[l] += b[l];
-            }
-        }
-        acc[kb..kb + 8].copy_from_slice(&a);
-    }
-    let first = tile * TILE;
-    let m = TILE.min(w.nv - first);
-    for j in 0..m {
-        let (x, y, z) = (acc[j], acc[TILE + j], acc[2 * TILE + j]);
-        at[first + j] = kappa * (x * x + y * y + z * z);
-        sig[first + j] = acc[3 * TILE + j];
-    }
-}
-
-/// `T² = (n − 2) a / (1 − a)` (∞ where the within-group scatter vanishes).
-fn from_a(a: f64, df: f64) -> f64 {
-    if a < 1.0 {
-        df * a / (1.0 - a)
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The signed t of the summed normal data `sig` (`sign` turns the hot group's sum into
-/// `s̄_b − s̄_a`).
-fn t_of(sig: f64, kappa: f64, df: f64, sign: f64) -> f64 {
-    let t2 = from_a(kappa * sig * sig, df);
-    if sig == 0.0 {
-        0.0
-    } else {
-        sign * sig.signum() * t2.sqrt()
-    }
-}
-
-/// What one chunk of permutations returns.
-struct ChunkOut {
-    count_t: Vec<u32>,
-    count_s: Vec<u32>,
-    max_t: Vec<f64>,
-    max_s: Vec<f64>,
-    max_tfce_t: Vec<f64>,
-    max_tfce_s: Vec<f64>,
-}
-
 /// `(1 + #{x ∈ sorted : x ≥ v (1 − tie)}) / (1 + P)` by binary search in the ascending `sorted`.
 fn exceed_p(sorted: &[f64], v: f64) -> f64 {
     let thr = v * (1.0 - TIE_REL);
     let below = sorted.partition_point(|&x| x < thr);
     (1 + sorted.len() - below) as f64 / (1 + sorted.len()) as f64
-}
-
-/// The two-sample statistics' constants: the whitened data, the label whose members are
-/// summed and its sign, κ = n/(n_a n_b), the degrees of freedom n − 2, and TFCE over K.
-struct Kernel<'a> {
-    w: &'a Whitened,
-    hot_label: usize,
-    sign: f64,
-    kappa: f64,
-    df: f64,
-    tfce: Option<Tfce>,
-    nv: usize,
-}
-
-impl Kernel<'_> {
-    /// The members carrying the summed label under `labels`.
-    fn hot(&self, labels: &[usize]) -> Vec<usize> {
-        (0..labels.len())
-            .filter(|&i| labels[i] == self.hot_label)
-            .collect()
-    }
-
-    /// The T² map and the normal t map of `at` and `sig` (one labelling's kernel output).
-    fn t_maps(&self, at: &[f64], sig: &[f64], tmap: &mut [f64], smap: &mut [f64]) {
-        for v in 0..self.nv {
-            tmap[v] = from_a(at[v], self.df).sqrt();
-            smap[v] = t_of(sig[v], self.kappa, self.df, self.sign);
-        }
-    }
-
-    /// The observed labelling's `a_T` (T²'s monotone transform) and normal sums.
-    fn observed(&self, labels: &[usize]) -> (Vec<f64>, Vec<f64>) {
-        let hot = self.hot(labels);
-        let mut at = vec![0.0; self.nv];
-        let mut sig = vec![0.0; self.nv];
-        for t in 0..self.w.tiles {
-            tile_maps(self.w, t, &hot, self.kappa, &mut at, &mut sig);
-        }
-        (at, sig)
-    }
-
-    /// One chunk of permutations (`labels[r]`): per vertex, how many reach the observed
-    /// statistics, and per permutation the maxima over K (of the enhanced maps too).
-    fn null_chunk(
-        &self,
-        labels: &[Vec<usize>],
-        r: std::ops::Range<usize>,
-        obs_at: &[f64],
-        obs_as: &[f64],
-    ) -> ChunkOut {
-        let (nv, c) = (self.nv, r.len());
-        let hots: Vec<Vec<usize>> = r.map(|k| self.hot(&labels[k])).collect();
-        let mut at = vec![0.0; c * nv];
-        let mut sig = vec![0.0; c * nv];
-        for t in 0..self.w.tiles {
-            for (k, h) in hots.iter().enumerate() {
-                tile_maps(
-                    self.w,
-                    t,
-                    h,
-                    self.kappa,
-                    &mut at[k * nv..(k + 1) * nv],
-                    &mut sig[k * nv..(k + 1) * nv],
-                );
-            }
-        }
-        let mut out = ChunkOut {
-            count_t: vec![0; nv],
-            count_s: vec![0; nv],
-            max_t: Vec::with_capacity(c),
-            max_s: Vec::with_capacity(c),
-            max_tfce_t: Vec::with_capacity(c),
-            max_tfce_s: Vec::with_capacity(c),
-        };
-        let mut scratch = TfceScratch::default();
-        let mut tmap = vec![0.0; nv];
-        let mut smap = vec![0.0; nv];
-        for k in 0..c {
-            let at = &at[k * nv..(k + 1) * nv];
-            let sig = &sig[k * nv..(k + 1) * nv];
-            let (mut mt, mut ms) = (0.0f64, 0.0f64);
-            for v in 0..nv {
-                let a_s = self.kappa * sig[v] * sig[v];
-                out.count_t[v] += u32::from(at[v] >= obs_at[v] * (1.0 - TIE_REL));
-                out.count_s[v] += u32::from(a_s >= obs_as[v] * (1.0 - TIE_REL));
-                mt = mt.max(at[v]);
-                ms = ms.max(a_s);
-            }
-            out.max_t.push(mt);
-            out.max_s.push(ms);
-            if let Some(tf) = &self.tfce {
-                self.t_maps(at, sig, &mut tmap, &mut smap);
-                out.max_tfce_t.push(tf.enhance_max(&tmap, &mut scratch));
-                out.max_tfce_s.push(tf.enhance_max(&smap, &mut scratch));
-            }
-        }
-        out
-    }
-}
-
-/// The chunks' outputs summed and concatenated in chunk order: the exceedance counts of T²
-/// and of t, and the null maxima of T², t and their enhanced maps.
-fn merge_chunks(outs: Vec<ChunkOut>, nv: usize) -> (Vec<u64>, Vec<u64>, [Vec<f64>; 4]) {
-    let mut count_t = vec![0u64; nv];
-    let mut count_s = vec![0u64; nv];
-    let (mut max_t, mut max_s, mut max_tt, mut max_ts) = (vec![], vec![], vec![], vec![]);
-    for o in outs {
-        for v in 0..nv {
-            count_t[v] += u64::from(o.count_t[v]);
-            count_s[v] += u64::from(o.count_s[v]);
-        }
-        max_t.extend(o.max_t);
-        max_s.extend(o.max_s);
-        max_tt.extend(o.max_tfce_t);
-        max_ts.extend(o.max_tfce_s);
-    }
-    (count_t, count_s, [max_t, max_s, max_tt, max_ts])
 }
 
 /// One statistic's map with its p-values: uncorrected from the exceedance `counts` of
@@ -658,7 +351,7 @@ pub fn two_sample_tests(
     let n = surface.points.len();
     let (na, nb) = two_group_sizes(labels, n)?;
     let nv = surface.mean.len();
-    let (w, degenerate) = whiten(surface);
+    let (w, degenerate) = whiten(&surface.points, &surface.normals);
     // Sum the smaller group (fewer additions); its sum is −(the other's), hence the sign.
     let hot_label = usize::from(nb < na);
     let kernel = Kernel {
@@ -745,6 +438,9 @@ pub fn vertex_tests(
     let surface = Surface::of_clouds(clouds, faces, group, opts.scale)?;
     two_sample_tests(&surface, labels, opts)
 }
+
+mod kernel;
+mod whiten;
 
 #[cfg(test)]
 mod tests;
