@@ -9,8 +9,8 @@ use super::metric::Metric;
 use super::{Coefficients, ElasticError};
 use crate::procrustes::Group;
 use crate::progress::Progress;
-use crate::render::PanelStats;
 use crate::report::{MeanFiles, Stats};
+use crate::view::PanelStats;
 use serde::Serialize;
 use std::time::Instant;
 

@@ -28,9 +28,11 @@ use crate::mesh::geometry::vertex_normals;
 use crate::mesh::Mesh;
 
 /// Name of the one material written by [`write_textured`].
+#[cfg(feature = "pictures")]
 pub(crate) const MATERIAL: &str = "sphereshape_texture";
 
 /// The three files written by [`write_textured`].
+#[cfg(feature = "pictures")]
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TexturedPaths {
     /// The OBJ, as given.
@@ -42,6 +44,7 @@ pub struct TexturedPaths {
     pub png: PathBuf,
 }
 
+#[cfg(feature = "pictures")]
 impl TexturedPaths {
     /// The MTL and PNG paths of an OBJ path (same stem, same directory).
     pub(crate) fn for_obj(obj: &Path) -> Self {

@@ -4,7 +4,9 @@
 //! and its 3D viewer share.
 
 pub mod camera;
+mod panel;
 pub mod upright;
 
 pub use camera::{Camera, Up, View};
+pub use panel::PanelStats;
 pub use upright::{principal_orientation, Frame, Orientation};

@@ -75,7 +75,9 @@ pub(super) struct Model {
 
 /// What the stage computes.
 pub(super) struct VertexStatistics {
-    /// The surface data (members in Procrustes coordinates, the mean, its normals and areas).
+    /// The surface data (members in Procrustes coordinates, the mean, its normals and areas;
+    /// read by the pictures).
+    #[cfg_attr(not(feature = "pictures"), allow(dead_code))]
     pub surface: Surface,
     /// Every pair of groups.
     pub contrasts: Vec<Contrast>,
