@@ -237,7 +237,7 @@ def render(
     size: Optional[Tuple[int, int]] = None,
     columns: Optional[int] = None,
     view: Tuple[float, float] = (30.0, 20.0),
-    up: str = "y",
+    up: str = "auto",
     wireframe: bool = False,
     labels: Optional[Sequence[Optional[str]]] = None,
     texture: Optional[str] = None,
