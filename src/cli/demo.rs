@@ -87,17 +87,8 @@ fn bent_peanut(level: u32) -> Mesh {
         .expect("a bend keeps the vertex count and the faces")
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let t0 = std::time::Instant::now();
-    sphereshape::io::prepare_output_dir(&a.out)?;
-    let shapes: Vec<(&str, Mesh)> = vec![
-        ("blob", bumpy_blob(a.level)),
-        ("peanut", bent_peanut(a.level)),
-        ("torus", torus(48, 24)),
-    ];
-    println!(
-        "sphereshape demo: check → decimate (progressive mesh, exact replay) → parametrize over the sphere (log² energy) → remesh over K level {DEMO_K_LEVEL} → align (recovering a known rotation) → Kendall distance and geodesic"
-    );
+/// Prints the table's header.
+fn print_header() {
     println!(
         "{:<8} {:>7} {:>7} {:>6} {:>6} {:>9} {:>8} {:>8} {:>7} {:>6} {:>8} {:>9} {:>10}",
         "shape",
@@ -114,11 +105,20 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         "Hausd. %",
         "align err°"
     );
+}
+
+/// Every shape checked and written to `out`; the valid ones decimated (with their exact
+/// replay checked): their summaries, and the valid shapes by name.
+#[allow(clippy::type_complexity)]
+fn check_and_decimate(
+    shapes: &[(&str, Mesh)],
+    out: &std::path::Path,
+) -> Result<(Vec<ShapeSummary>, Vec<(String, Mesh)>)> {
     let mut summaries = Vec::new();
     let mut good: Vec<(String, Mesh)> = Vec::new();
-    for (name, mesh) in &shapes {
+    for (name, mesh) in shapes {
         let report = check(mesh);
-        write_mesh(&a.out.join(format!("{name}.obj")), mesh)?;
+        write_mesh(&out.join(format!("{name}.obj")), mesh)?;
         let mut s = ShapeSummary {
             name: name.to_string(),
             vertices: mesh.num_vertices(),
@@ -149,16 +149,17 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         }
         summaries.push(s);
     }
-    // The pipeline on the genus-0 shapes: parametrize, align to the first, remesh over K.
-    let meshes: Vec<Mesh> = good.iter().map(|(_, m)| m.clone()).collect();
-    let chain = chain_with_progress(
-        &meshes,
-        &ChainOptions {
-            level: DEMO_K_LEVEL,
-            ..ChainOptions::default()
-        },
-        progress,
-    )?;
+    Ok((summaries, good))
+}
+
+/// Each chained shape's parametrization, remesh and the recovery of a known rotation in its
+/// summary; its sphere and remesh written to `out`.
+fn measure_members(
+    good: &[(String, Mesh)],
+    chain: &sphereshape::pipeline::Chain,
+    summaries: &mut [ShapeSummary],
+    out: &std::path::Path,
+) -> Result<()> {
     for ((name, mesh), m) in good.iter().zip(&chain.members) {
         let p = &m.parametrization;
         let s = summaries
@@ -183,15 +184,20 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         s.align_recovery_error_deg = Some(rec.error_deg);
         s.align_time_s = Some(rec.alignment.time_s);
         write_mesh(
-            &a.out.join(format!("{name}_sphere.obj")),
+            &out.join(format!("{name}_sphere.obj")),
             &mesh.with_positions(p.sphere.clone())?,
         )?;
         write_mesh(
-            &a.out.join(format!("{name}_k{DEMO_K_LEVEL}.obj")),
+            &out.join(format!("{name}_k{DEMO_K_LEVEL}.obj")),
             &m.remesh.mesh,
         )?;
     }
-    for s in &summaries {
+    Ok(())
+}
+
+/// Prints one row of the table per shape, with the problems of the rejected ones.
+fn print_rows(summaries: &[ShapeSummary]) {
+    for s in summaries {
         let opt =
             |x: Option<f64>, prec: usize| x.map_or("-".to_string(), |v| format!("{v:.prec$}"));
         println!(
@@ -219,6 +225,63 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             println!("         rejected as expected: {p}");
         }
     }
+}
+
+/// A small study of the generated shapes (the blob at two resolutions, the peanut and the
+/// torus, which is listed as failed): distances, mean, modes, a report, under `out/study`.
+fn demo_study(out: &std::path::Path, level: u32, progress: &super::CliProgress) -> Result<()> {
+    let coarse = out.join("blob_coarse.obj");
+    write_mesh(&coarse, &bumpy_blob(level.saturating_sub(1).max(1)))?;
+    let members = vec![
+        out.join("blob.obj"),
+        coarse,
+        out.join("peanut.obj"),
+        out.join("torus.obj"),
+    ];
+    let study_dir = out.join("study");
+    let st = sphereshape::pipeline::study(
+        &members,
+        &study_dir,
+        &sphereshape::pipeline::StudyOptions {
+            level: DEMO_K_LEVEL,
+            ..Default::default()
+        },
+        progress,
+    )?;
+    println!(
+        "study of {} generated shapes ({} in shape space, the torus refused): report -> {}",
+        st.shapes.len(),
+        st.names.len(),
+        study_dir.join("report.html").display()
+    );
+    Ok(())
+}
+
+pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let t0 = std::time::Instant::now();
+    sphereshape::io::prepare_output_dir(&a.out)?;
+    let shapes: Vec<(&str, Mesh)> = vec![
+        ("blob", bumpy_blob(a.level)),
+        ("peanut", bent_peanut(a.level)),
+        ("torus", torus(48, 24)),
+    ];
+    println!(
+        "sphereshape demo: check → decimate (progressive mesh, exact replay) → parametrize over the sphere (log² energy) → remesh over K level {DEMO_K_LEVEL} → align (recovering a known rotation) → Kendall distance and geodesic"
+    );
+    print_header();
+    let (mut summaries, good) = check_and_decimate(&shapes, &a.out)?;
+    // The pipeline on the genus-0 shapes: parametrize, align to the first, remesh over K.
+    let meshes: Vec<Mesh> = good.iter().map(|(_, m)| m.clone()).collect();
+    let chain = chain_with_progress(
+        &meshes,
+        &ChainOptions {
+            level: DEMO_K_LEVEL,
+            ..ChainOptions::default()
+        },
+        progress,
+    )?;
+    measure_members(&good, &chain, &mut summaries, &a.out)?;
+    print_rows(&summaries);
     let clouds = chain.clouds();
     let rho = distance(&clouds[0], &clouds[1], Group::O3, Kind::Riemannian)?;
     println!(
@@ -238,32 +301,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let summary_path = a.out.join("demo.json");
     super::write_json(&summary_path, &summary)?;
     println!("summary -> {}", summary_path.display());
-    // A small study of the generated shapes (the blob at two resolutions, the peanut and the
-    // torus, which is listed as failed): distances, mean, modes, a report.
-    let coarse = a.out.join("blob_coarse.obj");
-    write_mesh(&coarse, &bumpy_blob(a.level.saturating_sub(1).max(1)))?;
-    let members = vec![
-        a.out.join("blob.obj"),
-        coarse,
-        a.out.join("peanut.obj"),
-        a.out.join("torus.obj"),
-    ];
-    let study_dir = a.out.join("study");
-    let st = sphereshape::pipeline::study(
-        &members,
-        &study_dir,
-        &sphereshape::pipeline::StudyOptions {
-            level: DEMO_K_LEVEL,
-            ..Default::default()
-        },
-        progress,
-    )?;
-    println!(
-        "study of {} generated shapes ({} in shape space, the torus refused): report -> {}",
-        st.shapes.len(),
-        st.names.len(),
-        study_dir.join("report.html").display()
-    );
+    demo_study(&a.out, a.level, progress)?;
     println!(
         "next: your own mesh: `sphereshape check MESH`, then `sphereshape param MESH -o MESH_sphere.obj`, \
          `sphereshape remesh MESH MESH_sphere.obj --level 5 -o MESH_k5.obj`; a family of shapes: \
