@@ -68,21 +68,15 @@ fn options(a: &Args) -> Result<GeodesicOptions> {
     a.metric.geodesic_options(base)
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let opts = options(&a)?;
+/// The frames and the record of the geodesic under `metric` (Kendall's or H²'s; SRNF has none).
+fn geodesic_of(
+    set: &sphereshape::pipeline::ShapeSet,
+    opts: &GeodesicOptions,
+    metric: Metric,
+    progress: &super::CliProgress,
+) -> Result<(Vec<Vec<[f64; 3]>>, GeodesicStats)> {
     let n_frames = opts.frames;
-    // Before any work, so a bad texture name, an unwritable folder or a non-K input fails at
-    // once.
-    let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
-    sphereshape::io::prepare_output_dir(&a.out)?;
-    let stats_path = super::dir_stats_path(&a.out, a.json.clone());
-    super::check_out(&stats_path, "json")?;
-    let set = load(&[a.a.clone(), a.b.clone()], &a.shape, progress)?;
-    let k = match &texture {
-        Some(_) => Some(require_k(&set, "--texture")?),
-        None => None,
-    };
-    let (frames, mut stats) = match a.metric.metric {
+    Ok(match metric {
         Metric::Kendall => {
             let t = std::time::Instant::now();
             let g = geodesic(&set.clouds[0], &set.clouds[1], opts.group)?;
@@ -115,9 +109,13 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         Metric::Srnf => anyhow::bail!(
             "--metric srnf has no geodesic here (the SRNF map is not invertible): use --metric kendall or --metric h2"
         ),
-    };
-    // H² frames are at unit area: shown and written at the inputs' mean √area.
-    let h2_scale = match (&stats.report.h2, &set.faces) {
+    })
+}
+
+/// H² frames are at unit area: the scale that shows and writes them at the inputs' mean
+/// √area (none for Kendall's).
+fn h2_scale(stats: &GeodesicStats, set: &sphereshape::pipeline::ShapeSet) -> Option<f64> {
+    match (&stats.report.h2, &set.faces) {
         (Some(_), Some(f)) => {
             let s: f64 = set
                 .clouds
@@ -127,7 +125,71 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             Some(s / set.clouds.len() as f64)
         }
         _ => None,
+    }
+}
+
+/// The line printed after a geodesic: its length, the group, the frames, the time, the
+/// texture, the folder and the strip's size.
+fn summary_line(
+    stats: &GeodesicStats,
+    opts: &GeodesicOptions,
+    n_frames: usize,
+    a: &Args,
+) -> String {
+    let (width, height) = stats
+        .files
+        .strip
+        .as_ref()
+        .map_or((0, 0), |s| (s.width, s.height));
+    let report = &stats.report;
+    let length = match &report.h2 {
+        Some(g) => format!(
+            "H² geodesic of length {:.6} (energy {:.6e}, {} iterations, {})",
+            g.distance,
+            g.energy,
+            g.stages.iter().map(|s| s.iterations).sum::<usize>(),
+            if g.converged {
+                "converged"
+            } else {
+                "not converged"
+            }
+        ),
+        None => format!(
+            "geodesic of length ρ = {:.6}",
+            report.kendall.map_or(f64::NAN, |k| k.distance)
+        ),
     };
+    format!(
+        "{length} ({}), {} frames in {:.4} s{} -> {} (strip {}x{})",
+        opts.group,
+        n_frames,
+        report.time_s,
+        a.texture
+            .as_deref()
+            .map(|t| format!(", textured with {t} through K"))
+            .unwrap_or_default(),
+        a.out.display(),
+        width,
+        height
+    )
+}
+
+pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let opts = options(&a)?;
+    let n_frames = opts.frames;
+    // Before any work, so a bad texture name, an unwritable folder or a non-K input fails at
+    // once.
+    let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
+    sphereshape::io::prepare_output_dir(&a.out)?;
+    let stats_path = super::dir_stats_path(&a.out, a.json.clone());
+    super::check_out(&stats_path, "json")?;
+    let set = load(&[a.a.clone(), a.b.clone()], &a.shape, progress)?;
+    let k = match &texture {
+        Some(_) => Some(require_k(&set, "--texture")?),
+        None => None,
+    };
+    let (frames, mut stats) = geodesic_of(&set, &opts, a.metric.metric, progress)?;
+    let h2_scale = h2_scale(&stats, &set);
     let mesh_of = |f: &[[f64; 3]]| -> Option<Result<Mesh>> {
         match (h2_scale, &set.faces) {
             (Some(s), Some(faces)) => Some(
@@ -193,41 +255,6 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     // The peak memory after the frames and the picture, not only the geodesic's.
     stats.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
     super::write_json(&stats_path, &stats)?;
-    let (width, height) = stats
-        .files
-        .strip
-        .as_ref()
-        .map_or((0, 0), |s| (s.width, s.height));
-    let report = &stats.report;
-    let length = match &report.h2 {
-        Some(g) => format!(
-            "H² geodesic of length {:.6} (energy {:.6e}, {} iterations, {})",
-            g.distance,
-            g.energy,
-            g.stages.iter().map(|s| s.iterations).sum::<usize>(),
-            if g.converged {
-                "converged"
-            } else {
-                "not converged"
-            }
-        ),
-        None => format!(
-            "geodesic of length ρ = {:.6}",
-            report.kendall.map_or(f64::NAN, |k| k.distance)
-        ),
-    };
-    println!(
-        "{length} ({}), {} frames in {:.4} s{} -> {} (strip {}x{})",
-        opts.group,
-        n_frames,
-        report.time_s,
-        a.texture
-            .as_deref()
-            .map(|t| format!(", textured with {t} through K"))
-            .unwrap_or_default(),
-        a.out.display(),
-        width,
-        height
-    );
+    println!("{}", summary_line(&stats, &opts, n_frames, &a));
     Ok(ExitCode::SUCCESS)
 }
