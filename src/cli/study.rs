@@ -127,15 +127,12 @@ pub struct Args {
     up: sphereshape::view::Up,
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let groups = match &a.groups {
-        Some(p) => Some(read_groups_csv(p)?),
-        None => None,
-    };
-    let covariates = match &a.covariates {
-        Some(p) => Some(read_covariates_csv(p)?),
-        None => None,
-    };
+/// The study's options from the flags (the groups and covariates already read).
+fn study_options(
+    a: &Args,
+    groups: Option<std::collections::BTreeMap<String, String>>,
+    covariates: Option<sphereshape::pipeline::study::Covariates>,
+) -> StudyOptions {
     let defaults = StudyOptions::default();
     let vertex_tests = (!a.no_vertex_tests).then(|| VertexTestOptions {
         permutations: a.permutations,
@@ -148,7 +145,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         scale: !a.form,
         ..VertexTestOptions::default()
     });
-    let opts = StudyOptions {
+    StudyOptions {
         level: a.level,
         reference: a.reference.clone(),
         groups,
@@ -187,87 +184,105 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             up: a.up,
         },
         ..defaults
+    }
+}
+
+/// What the command prints after a study: the failed members, the cache's and the view's
+/// notes, the alignment warnings, the summary line, the group test and the vertex tests.
+fn report(s: &sphereshape::pipeline::StudySummary, a: &Args, progress: &super::CliProgress) {
+    for m in s.shapes.iter().filter(|m| m.status != "ok") {
+        progress.println(&format!(
+            "sphereshape: study: {} failed: {}",
+            m.path,
+            super::reason(&m.path, m.error.as_deref().unwrap_or("no reason given"))
+        ));
+    }
+    for w in &s.cache_warnings {
+        progress.println(&format!("sphereshape: warning: {w}"));
+    }
+    for n in s.view.orientation.iter().flat_map(|o| &o.notes) {
+        progress.println(&format!("sphereshape: note: view: {n}"));
+    }
+    for m in &s.shapes {
+        if let Some(w) = m.align.as_ref().and_then(|x| x.warning.as_ref()) {
+            progress.println(&format!("sphereshape: warning: {}: {w}", m.name));
+        }
+    }
+    let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
+    println!(
+        "study of {} inputs: {} in shape space, {} failed, K level {}, {:.1} s -> {}/report.html",
+        s.shapes.len(),
+        s.names.len(),
+        s.shapes.len() - s.names.len(),
+        a.level,
+        total,
+        a.out.display()
+    );
+    if let Some(t) = &s.permanova {
+        println!(
+            "groups: {}; PERMANOVA pseudo-F {:.4}, p = {:.4} ({} permutations){}",
+            s.groups
+                .iter()
+                .map(|g| format!("{} ({})", g.name, g.members.len()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            t.pseudo_f,
+            t.p_value,
+            t.permutations,
+            s.nearest_neighbour
+                .as_ref()
+                .map_or(String::new(), |n| format!(
+                    "; leave-one-out nearest neighbour {:.1} %",
+                    100.0 * n.accuracy
+                ))
+        );
+    }
+    if let Some(v) = &s.vertex_tests {
+        for c in &v.contrasts {
+            println!(
+                "where {} and {} differ: {} vertices of {} at family-wise α = {} (T²), {} (normal t), {} (TFCE of T²) -> {}",
+                c.groups[0],
+                c.groups[1],
+                c.hotelling.flagged_fwe,
+                10 * 4usize.pow(a.level) + 2,
+                v.alpha,
+                c.normal.flagged_fwe,
+                c.hotelling.flagged_tfce,
+                c.files[0]
+            );
+        }
+        if let Some(m) = &v.model {
+            println!(
+                "covariates: {} after {}: {} vertices at family-wise α = {} -> {}",
+                m.term,
+                if m.nuisance.is_empty() {
+                    "the intercept".to_string()
+                } else {
+                    m.nuisance.join(", ")
+                },
+                m.vertices_flagged[0],
+                v.alpha,
+                m.files.first().map_or("", String::as_str)
+            );
+        }
+    }
+}
+
+pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let groups = match &a.groups {
+        Some(p) => Some(read_groups_csv(p)?),
+        None => None,
     };
+    let covariates = match &a.covariates {
+        Some(p) => Some(read_covariates_csv(p)?),
+        None => None,
+    };
+    let opts = study_options(&a, groups, covariates);
     opts.validate()?;
     sphereshape::io::prepare_output_dir(&a.out)?;
     match study(&a.inputs, &a.out, &opts, progress) {
         Ok(s) => {
-            for m in s.shapes.iter().filter(|m| m.status != "ok") {
-                progress.println(&format!(
-                    "sphereshape: study: {} failed: {}",
-                    m.path,
-                    super::reason(&m.path, m.error.as_deref().unwrap_or("no reason given"))
-                ));
-            }
-            for w in &s.cache_warnings {
-                progress.println(&format!("sphereshape: warning: {w}"));
-            }
-            for n in s.view.orientation.iter().flat_map(|o| &o.notes) {
-                progress.println(&format!("sphereshape: note: view: {n}"));
-            }
-            for m in &s.shapes {
-                if let Some(w) = m.align.as_ref().and_then(|x| x.warning.as_ref()) {
-                    progress.println(&format!("sphereshape: warning: {}: {w}", m.name));
-                }
-            }
-            let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
-            println!(
-                "study of {} inputs: {} in shape space, {} failed, K level {}, {:.1} s -> {}/report.html",
-                s.shapes.len(),
-                s.names.len(),
-                s.shapes.len() - s.names.len(),
-                a.level,
-                total,
-                a.out.display()
-            );
-            if let Some(t) = &s.permanova {
-                println!(
-                    "groups: {}; PERMANOVA pseudo-F {:.4}, p = {:.4} ({} permutations){}",
-                    s.groups
-                        .iter()
-                        .map(|g| format!("{} ({})", g.name, g.members.len()))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    t.pseudo_f,
-                    t.p_value,
-                    t.permutations,
-                    s.nearest_neighbour
-                        .as_ref()
-                        .map_or(String::new(), |n| format!(
-                            "; leave-one-out nearest neighbour {:.1} %",
-                            100.0 * n.accuracy
-                        ))
-                );
-            }
-            if let Some(v) = &s.vertex_tests {
-                for c in &v.contrasts {
-                    println!(
-                        "where {} and {} differ: {} vertices of {} at family-wise α = {} (T²), {} (normal t), {} (TFCE of T²) -> {}",
-                        c.groups[0],
-                        c.groups[1],
-                        c.hotelling.flagged_fwe,
-                        10 * 4usize.pow(a.level) + 2,
-                        v.alpha,
-                        c.normal.flagged_fwe,
-                        c.hotelling.flagged_tfce,
-                        c.files[0]
-                    );
-                }
-                if let Some(m) = &v.model {
-                    println!(
-                        "covariates: {} after {}: {} vertices at family-wise α = {} -> {}",
-                        m.term,
-                        if m.nuisance.is_empty() {
-                            "the intercept".to_string()
-                        } else {
-                            m.nuisance.join(", ")
-                        },
-                        m.vertices_flagged[0],
-                        v.alpha,
-                        m.files.first().map_or("", String::as_str)
-                    );
-                }
-            }
+            report(&s, &a, progress);
             Ok(ExitCode::SUCCESS)
         }
         Err(sphereshape::pipeline::PipelineError::TooFewInputs { given, .. }) => {
