@@ -37,6 +37,68 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
+/// The variance table as CSV (full precision) and Markdown, and the variance chart, in `out`.
+fn write_variance(
+    out: &std::path::Path,
+    pca: &sphereshape::kendall::TangentPca,
+    cumulative: &[f64],
+    shapes: usize,
+) -> Result<()> {
+    write_atomic(&out.join("variance.csv"), |w| {
+        writeln!(w, "mode,eigenvalue,std_dev,explained,cumulative")?;
+        for (j, cum) in cumulative.iter().enumerate() {
+            writeln!(
+                w,
+                "{},{:?},{:?},{:?},{:?}",
+                j + 1,
+                pca.eigenvalues[j],
+                pca.std_devs[j],
+                pca.explained[j],
+                cum
+            )?;
+        }
+        Ok(())
+    })?;
+    write_atomic(&out.join("variance.md"), |w| {
+        writeln!(
+            w,
+            "| mode | variance | σ (rad) | explained | cumulative |\n|---|---|---|---|---|"
+        )?;
+        for (j, cum) in cumulative.iter().enumerate() {
+            writeln!(
+                w,
+                "| {} | {:.4e} | {:.4} | {:.1} % | {:.1} % |",
+                j + 1,
+                pca.eigenvalues[j],
+                pca.std_devs[j],
+                100.0 * pca.explained[j],
+                100.0 * cum
+            )?;
+        }
+        Ok(())
+    })?;
+    if !pca.explained.is_empty() {
+        let names: Vec<String> = (1..=pca.explained.len()).map(|j| j.to_string()).collect();
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        let pct = |v: &[f64]| v.iter().map(|e| 100.0 * e).collect::<Vec<f64>>();
+        let (each, cum) = (pct(&pca.explained), pct(cumulative));
+        let mut chart = BarChart::categories(
+            format!("tangent PCA of {} shapes: variance explained", shapes),
+            &names,
+            &[("per mode", &each), ("cumulative", &cum)],
+        );
+        chart.x_label = "mode".to_string();
+        chart.y_label = "% of the total variance".to_string();
+        // The cumulative bars reach 100 % on the right; the left is lower.
+        chart.legend = LegendPosition::UpperLeft;
+        let p = out.join("variance.png");
+        chart
+            .write_png(&p, 800, 500)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
+
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let steps: Vec<f64> = a
         .steps
@@ -99,61 +161,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             Some(*c)
         })
         .collect();
-    write_atomic(&a.out.join("variance.csv"), |w| {
-        writeln!(w, "mode,eigenvalue,std_dev,explained,cumulative")?;
-        for (j, cum) in cumulative.iter().enumerate() {
-            writeln!(
-                w,
-                "{},{:?},{:?},{:?},{:?}",
-                j + 1,
-                pca.eigenvalues[j],
-                pca.std_devs[j],
-                pca.explained[j],
-                cum
-            )?;
-        }
-        Ok(())
-    })?;
-    write_atomic(&a.out.join("variance.md"), |w| {
-        writeln!(
-            w,
-            "| mode | variance | σ (rad) | explained | cumulative |\n|---|---|---|---|---|"
-        )?;
-        for (j, cum) in cumulative.iter().enumerate() {
-            writeln!(
-                w,
-                "| {} | {:.4e} | {:.4} | {:.1} % | {:.1} % |",
-                j + 1,
-                pca.eigenvalues[j],
-                pca.std_devs[j],
-                100.0 * pca.explained[j],
-                100.0 * cum
-            )?;
-        }
-        Ok(())
-    })?;
-    if !pca.explained.is_empty() {
-        let names: Vec<String> = (1..=pca.explained.len()).map(|j| j.to_string()).collect();
-        let names: Vec<&str> = names.iter().map(String::as_str).collect();
-        let pct = |v: &[f64]| v.iter().map(|e| 100.0 * e).collect::<Vec<f64>>();
-        let (each, cum) = (pct(&pca.explained), pct(&cumulative));
-        let mut chart = BarChart::categories(
-            format!(
-                "tangent PCA of {} shapes: variance explained",
-                set.clouds.len()
-            ),
-            &names,
-            &[("per mode", &each), ("cumulative", &cum)],
-        );
-        chart.x_label = "mode".to_string();
-        chart.y_label = "% of the total variance".to_string();
-        // The cumulative bars reach 100 % on the right; the left is lower.
-        chart.legend = LegendPosition::UpperLeft;
-        let p = a.out.join("variance.png");
-        chart
-            .write_png(&p, 800, 500)
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
+    write_variance(&a.out, pca, &cumulative, set.clouds.len())?;
     let mut j = run.stats();
     j.inputs = Some(set.names.clone());
     j.mode_meshes = written;
