@@ -366,10 +366,36 @@ pub(super) fn write_report(
     s: &StudySummary,
     viewer: &str,
 ) -> Result<(), PipelineError> {
-    let failed = s.shapes.iter().filter(|m| !m.is_ok()).count();
     let mut foot = Footnotes(Vec::new());
     let rows = member_rows(s, &mut foot);
-    let groups = group_section(s);
+    let parts = Parts {
+        intro: intro(s),
+        groups: group_section(s),
+        rows,
+        foot,
+        sections: picture_sections(s),
+    };
+    let md = markdown(s, &parts);
+    write_atomic(&out.join("report.md"), |w| w.write_all(md.as_bytes()))?;
+    let h = html(out, s, &parts, viewer)?;
+    write_atomic(&out.join("report.html"), |w| w.write_all(h.as_bytes()))?;
+    Ok(())
+}
+
+/// What both forms of the report show: the introduction, the groups, the members' rows and
+/// their footnotes, the pictures' sections.
+struct Parts {
+    intro: String,
+    groups: Option<GroupSection>,
+    rows: Vec<(MemberStatus, [String; 14])>,
+    foot: Footnotes,
+    sections: Vec<(String, String, String)>,
+}
+
+/// The report's introduction: the members, groups, K, the reference, the metric and the time,
+/// and the members whose registration is doubtful, named.
+fn intro(s: &StudySummary) -> String {
+    let failed = s.shapes.iter().filter(|m| !m.is_ok()).count();
     let total: f64 = s.time_s.iter().map(|(_, t)| t).sum();
     let intro = format!(
         "{} members in shape space ({} failed) in {} group(s), remeshed over the icosphere K level {} and aligned to `{}`, {}; {}{} distances in {}. {:.1} s in all",
@@ -394,7 +420,7 @@ pub(super) fn write_report(
             (c < crate::register::confidence::WARN_BELOW).then(|| format!("{} ({c:.2})", m.name))
         })
         .collect();
-    let intro = if s.options.register.is_none() {
+    if s.options.register.is_none() {
         intro
     } else if doubtful.is_empty() {
         format!(
@@ -407,7 +433,18 @@ pub(super) fn write_report(
             crate::register::confidence::WARN_BELOW,
             doubtful.join(", ")
         )
-    };
+    }
+}
+
+/// The report in Markdown.
+fn markdown(s: &StudySummary, parts: &Parts) -> String {
+    let Parts {
+        intro,
+        groups,
+        rows,
+        foot,
+        sections,
+    } = parts;
     let times = s
         .time_s
         .iter()
@@ -439,8 +476,7 @@ pub(super) fn write_report(
     for (n, a) in foot.0.iter().enumerate() {
         let _ = writeln!(md, "\n[{}] {}.", n + 1, a.text);
     }
-    let sections = picture_sections(s);
-    for (file, title, what) in &sections {
+    for (file, title, what) in sections.iter() {
         let _ = writeln!(md, "\n## {title}\n\n![{what}]({file})\n\n{what}.");
     }
     if let Some((a, b, d)) = &s.farthest {
@@ -458,8 +494,23 @@ pub(super) fn write_report(
         "\nVariance explained by the first modes: {}.",
         var.join(", ")
     );
-    write_atomic(&out.join("report.md"), |w| w.write_all(md.as_bytes()))?;
+    md
+}
 
+/// The report in HTML, the pictures inlined and the 3D `viewer` after the groups.
+fn html(
+    out: &Path,
+    s: &StudySummary,
+    parts: &Parts,
+    viewer: &str,
+) -> Result<String, PipelineError> {
+    let Parts {
+        intro,
+        groups,
+        rows,
+        foot,
+        sections,
+    } = parts;
     let mut h = String::new();
     let _ = write!(
         h,
@@ -490,7 +541,7 @@ pub(super) fn write_report(
         let _ = write!(h, "<th>{}</th>", esc(c));
     }
     let _ = writeln!(h, "</tr>");
-    for (status, r) in &rows {
+    for (status, r) in rows.iter() {
         let class = status.as_str();
         let _ = write!(h, "<tr class=\"{class}\">");
         for c in r {
@@ -502,7 +553,7 @@ pub(super) fn write_report(
     for (n, a) in foot.0.iter().enumerate() {
         let _ = writeln!(h, "<p class=\"foot\">[{}] {}.</p>", n + 1, esc(a.text));
     }
-    for (file, title, what) in &sections {
+    for (file, title, what) in sections.iter() {
         let _ = writeln!(
             h,
             "<figure><h2>{}</h2><img src=\"{}\" alt=\"{}\"><figcaption>{}.</figcaption></figure>",
@@ -513,8 +564,7 @@ pub(super) fn write_report(
         );
     }
     let _ = writeln!(h, "</body></html>");
-    write_atomic(&out.join("report.html"), |w| w.write_all(h.as_bytes()))?;
-    Ok(())
+    Ok(h)
 }
 
 /// How the report names the distances' metric (the means, modes and geodesics are Kendall's
