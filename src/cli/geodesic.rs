@@ -97,7 +97,7 @@ fn geodesic_of(
             let faces = set.faces.as_deref().ok_or_else(|| {
                 anyhow::anyhow!("--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
             })?;
-            let mut st = h2_geodesic_stats(&set.clouds[0], &set.clouds[1], faces, &opts, progress)?;
+            let mut st = h2_geodesic_stats(&set.clouds[0], &set.clouds[1], faces, opts, progress)?;
             let frames = st
                 .report
                 .h2

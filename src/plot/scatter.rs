@@ -243,6 +243,62 @@ pub struct ScatterChart {
     pub legend: LegendPosition,
 }
 
+/// Draws every label at its placed box (`boxes`, with whether it needs a leader line from its
+/// marker's rim), in the order of `keys` (series, point, text) and `items` (anchor, marker
+/// radius, text size); returns their boxes.
+#[allow(clippy::type_complexity)]
+fn draw_labels(
+    area: &Area<'_>,
+    boxes: Vec<([i32; 4], bool)>,
+    keys: Vec<(usize, usize, String)>,
+    items: &[((i32, i32), i32, (i32, i32))],
+    style: &TextStyle<'_>,
+) -> Result<Vec<LabelBox>, PlotError> {
+    let mut labels = Vec::with_capacity(boxes.len());
+    for ((b, leader), ((si, pi, text), item)) in boxes.into_iter().zip(keys.into_iter().zip(items))
+    {
+        let anchor = item.0;
+        if leader {
+            // From the marker's rim to the nearest point of the box.
+            let nx = anchor.0.clamp(b[0], b[0] + b[2]);
+            let ny = anchor.1.clamp(b[1], b[1] + b[3]);
+            let (dx, dy) = (f64::from(nx - anchor.0), f64::from(ny - anchor.1));
+            let len = dx.hypot(dy).max(1.0);
+            let r = f64::from(item.1 + 1);
+            let start = (
+                anchor.0 + (dx / len * r).round() as i32,
+                anchor.1 + (dy / len * r).round() as i32,
+            );
+            area.draw(&PathElement::new(
+                vec![start, (nx, ny)],
+                RGBColor(120, 120, 120),
+            ))
+            .map_err(draw_err)?;
+        }
+        area.draw(&Text::new(text.clone(), (b[0], b[1]), style.clone()))
+            .map_err(draw_err)?;
+        labels.push(LabelBox {
+            series: si,
+            point: pi,
+            text,
+            rect: b,
+            anchor,
+            leader,
+        });
+    }
+    Ok(labels)
+}
+
+/// The box (left, top, width, height) of the pixel ranges `xs`, `ys` relative to `base`.
+fn pixel_box(xs: std::ops::Range<i32>, ys: std::ops::Range<i32>, base: (i32, i32)) -> [i32; 4] {
+    [
+        xs.start - base.0,
+        ys.start - base.1,
+        xs.end - xs.start,
+        ys.end - ys.start,
+    ]
+}
+
 impl ScatterChart {
     /// An empty chart with a title and default settings.
     pub fn new(title: impl Into<String>) -> Self {
@@ -334,6 +390,43 @@ impl ScatterChart {
             (false, true) => self.draw_with(area, x0..x1, (y0..y1).log_scale()),
             (true, true) => self.draw_with(area, (x0..x1).log_scale(), (y0..y1).log_scale()),
         }
+    }
+
+    /// Every marker's box in the area's pixels (`to_px`: data to pixels).
+    fn marker_boxes(&self, to_px: &dyn Fn((f64, f64)) -> (i32, i32)) -> Vec<[i32; 4]> {
+        let mut markers = Vec::new();
+        for s in &self.series {
+            let r = s.size as i32;
+            for &p in &s.points {
+                let (x, y) = to_px(p);
+                markers.push([x - r, y - r, 2 * r + 1, 2 * r + 1]);
+            }
+        }
+        markers
+    }
+
+    /// The labels to place: each non-empty label's anchor, marker radius and text size in
+    /// `style`, and its (series, point, text).
+    #[allow(clippy::type_complexity)]
+    fn label_items(
+        &self,
+        area: &Area<'_>,
+        to_px: &dyn Fn((f64, f64)) -> (i32, i32),
+        style: &TextStyle<'_>,
+    ) -> Result<(Vec<LabelItem>, Vec<(usize, usize, String)>), PlotError> {
+        let mut items = Vec::new();
+        let mut keys = Vec::new();
+        for (si, s) in self.series.iter().enumerate() {
+            for (pi, (&p, l)) in s.points.iter().zip(&s.labels).enumerate() {
+                if l.is_empty() {
+                    continue;
+                }
+                let (w, h) = area.estimate_text_size(l, style).map_err(draw_err)?;
+                items.push((to_px(p), s.size as i32, (w as i32, h as i32)));
+                keys.push((si, pi, l.clone()));
+            }
+        }
+        Ok((items, keys))
     }
 
     fn draw_with<X, Y>(&self, area: &Area<'_>, xr: X, yr: Y) -> Result<ScatterLayout, PlotError>
@@ -436,69 +529,14 @@ impl ScatterChart {
             let (x, y) = chart.backend_coord(&p);
             (x - base.0, y - base.1)
         };
-        let mut markers = Vec::new();
-        for s in &self.series {
-            let r = s.size as i32;
-            for &p in &s.points {
-                let (x, y) = to_px(p);
-                markers.push([x - r, y - r, 2 * r + 1, 2 * r + 1]);
-            }
-        }
+        let markers = self.marker_boxes(&to_px);
         let (xs, ys) = chart.plotting_area().get_pixel_range();
-        let plot = [
-            xs.start - base.0,
-            ys.start - base.1,
-            xs.end - xs.start,
-            ys.end - ys.start,
-        ];
+        let plot = pixel_box(xs, ys, base);
         let style = ("sans-serif", 13).into_font().color(&BLACK);
         let legend = self.legend_box(area, plot)?;
-        let mut items = Vec::new();
-        let mut keys = Vec::new();
-        for (si, s) in self.series.iter().enumerate() {
-            for (pi, (&p, l)) in s.points.iter().zip(&s.labels).enumerate() {
-                if l.is_empty() {
-                    continue;
-                }
-                let (w, h) = area.estimate_text_size(l, &style).map_err(draw_err)?;
-                items.push((to_px(p), s.size as i32, (w as i32, h as i32)));
-                keys.push((si, pi, l.clone()));
-            }
-        }
+        let (items, keys) = self.label_items(area, &to_px, &style)?;
         let boxes = place_labels(&items, &markers, legend, plot);
-        let mut labels = Vec::with_capacity(boxes.len());
-        for ((b, leader), ((si, pi, text), item)) in
-            boxes.into_iter().zip(keys.into_iter().zip(&items))
-        {
-            let anchor = item.0;
-            if leader {
-                // From the marker's rim to the nearest point of the box.
-                let nx = anchor.0.clamp(b[0], b[0] + b[2]);
-                let ny = anchor.1.clamp(b[1], b[1] + b[3]);
-                let (dx, dy) = (f64::from(nx - anchor.0), f64::from(ny - anchor.1));
-                let len = dx.hypot(dy).max(1.0);
-                let r = f64::from(item.1 + 1);
-                let start = (
-                    anchor.0 + (dx / len * r).round() as i32,
-                    anchor.1 + (dy / len * r).round() as i32,
-                );
-                area.draw(&PathElement::new(
-                    vec![start, (nx, ny)],
-                    RGBColor(120, 120, 120),
-                ))
-                .map_err(draw_err)?;
-            }
-            area.draw(&Text::new(text.clone(), (b[0], b[1]), style.clone()))
-                .map_err(draw_err)?;
-            labels.push(LabelBox {
-                series: si,
-                point: pi,
-                text,
-                rect: b,
-                anchor,
-                leader,
-            });
-        }
+        let labels = draw_labels(area, boxes, keys, &items, &style)?;
         draw_legend(&mut chart, self.legend)?;
         Ok(ScatterLayout {
             labels,
