@@ -86,8 +86,8 @@ pub struct RegisterOptions {
     /// stage's own winner.
     pub score_candidates: bool,
     /// Add the rotations of a global search over SO(3) of the signatures' correlation
-    /// (`super::global`) to the candidates (default true: on cat-reference → cat-05 every
-    /// candidate of the rigid stage lies in a wrong basin).
+    /// (`super::global`) to the candidates (default true: every rigid candidate can lie in a
+    /// wrong basin, docs/registration.md).
     pub global_search: bool,
     /// Finalists: the best candidate of each basin whose first warp step is within this factor
     /// of the best first step is carried through the whole warp and decided by the

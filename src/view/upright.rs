@@ -10,12 +10,11 @@
 //!   two largest extents (a person from the front, a horse from the side).
 //! - Up is the one of e₁, e₂ with the larger |γ| (the more lopsided: a body over thin legs),
 //!   signed so that γ < 0 along up (the long thin tail, the legs, points down, the bulk is
-//!   up). Measured on the tosca5k humans (up = the person's height, |γ₁| 0.32–0.49 against
-//!   |γ₂| ≤ 0.02 on the standing poses) and the Sumner horses and cat (up = the animal's
-//!   height, the second axis: |γ₂| 0.70–0.81 against |γ₁| ≤ 0.30): docs/results.md.
+//!   up): on people the height, on quadrupeds the second axis (the skewness per shape is in
+//!   docs/results.md).
 //! - The front is the sign of e₃ with γ₃ ≤ 0 (the bulk towards the viewer, the longer tail
-//!   away: the tosca5k humans pooled have γ₃ = +0.23 towards their back, heels and buttocks,
-//!   so they are seen from the front); the side axis is up × front.
+//!   away: heels and buttocks stick out behind a person, who is then seen from the front); the
+//!   side axis is up × front.
 //!
 //! **Ambiguous cases are said, never hidden** ([`Orientation::notes`]): when |γ₁| and |γ₂|
 //! differ by less than `SKEW_MARGIN`, up falls back to e₁ (the longest axis); when an axis's
@@ -31,9 +30,9 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
 /// Two skewnesses closer than this (absolute) do not decide which axis is up, and a skewness
-/// smaller than this does not decide a sign. 0.1 is about a fifth of the humans' |γ₁| and a
-/// seventh of the horses' |γ₂|, and about 5 times the skewness of a mirror-symmetric axis
-/// (≤ 0.02 measured): a margin larger than the noise between poses.
+/// smaller than this does not decide a sign. 0.1 is a small fraction of the skewness along a
+/// body's height and several times that of a mirror-symmetric axis (docs/results.md): a
+/// margin larger than the noise between poses.
 pub(crate) const SKEW_MARGIN: f64 = 0.1;
 
 /// Two standard deviations within this fraction of the larger one are called equal (their
