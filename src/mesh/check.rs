@@ -218,29 +218,7 @@ pub fn check(mesh: &Mesh) -> CheckReport {
     let area = surface_area(mesh);
     let volume = signed_volume(mesh);
 
-    let problems = problems(Found {
-        boundary_edges: &boundary_edges,
-        non_manifold_edges: &non_manifold_edges,
-        non_manifold_vertices: &non_manifold_vertices,
-        inconsistent_edges: &inconsistent_edges,
-        flipped_faces: &flipped_faces,
-        orientable,
-        edge_manifold,
-        components,
-        unreferenced_vertices: &unreferenced_vertices,
-        genus,
-        euler,
-        degenerate_faces: &degenerate_faces,
-        duplicate_faces: &duplicate_faces,
-    });
-    let mut warnings = Vec::new();
-    if problems.is_empty() && volume < 0.0 {
-        warnings.push(format!(
-            "faces are oriented inward (signed volume {volume:e} < 0)"
-        ));
-    }
-
-    CheckReport {
+    let mut report = CheckReport {
         vertices: nv,
         edges,
         faces: nf,
@@ -261,9 +239,17 @@ pub fn check(mesh: &Mesh) -> CheckReport {
         volume,
         bbox_min,
         bbox_max,
-        problems,
-        warnings,
+        problems: Vec::new(),
+        warnings: Vec::new(),
+    };
+    report.problems = problems(&report);
+    if report.problems.is_empty() && report.volume < 0.0 {
+        report.warnings.push(format!(
+            "faces are oriented inward (signed volume {:e} < 0)",
+            report.volume
+        ));
     }
+    report
 }
 
 /// The edges of `faces` by how many faces use them: the count of undirected edges, the boundary
@@ -417,40 +403,25 @@ fn duplicate_faces(faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
     duplicate_faces
 }
 
-/// What [`check`] found, for its list of problems.
-struct Found<'a> {
-    boundary_edges: &'a [[u32; 2]],
-    non_manifold_edges: &'a [[u32; 2]],
-    non_manifold_vertices: &'a [u32],
-    inconsistent_edges: &'a [[u32; 2]],
-    flipped_faces: &'a [u32],
-    orientable: bool,
-    edge_manifold: bool,
-    components: usize,
-    unreferenced_vertices: &'a [u32],
-    genus: Option<i64>,
-    euler: i64,
-    degenerate_faces: &'a [u32],
-    duplicate_faces: &'a [[u32; 2]],
-}
-
 /// Every failure of the check in words, naming element indices.
-fn problems(found: Found) -> Vec<String> {
-    let Found {
+fn problems(r: &CheckReport) -> Vec<String> {
+    let CheckReport {
         boundary_edges,
         non_manifold_edges,
         non_manifold_vertices,
         inconsistent_edges,
         flipped_faces,
         orientable,
-        edge_manifold,
         components,
         unreferenced_vertices,
         genus,
-        euler,
+        euler_characteristic: euler,
         degenerate_faces,
         duplicate_faces,
-    } = found;
+        ..
+    } = r;
+    let (orientable, components, genus, euler) = (*orientable, *components, *genus, *euler);
+    let edge_manifold = non_manifold_edges.is_empty();
     let mut problems = Vec::new();
     if !boundary_edges.is_empty() {
         problems.push(format!(
