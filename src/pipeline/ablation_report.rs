@@ -4,7 +4,7 @@
 //! energy, remesh Hausdorff and share of remesh slivers, also tabulated in `results.md`, see
 //! [`crate::param::pareto`]). Every file is written atomically.
 
-use super::ablation::{guard_name, remesh_terms_name, Ablation};
+use super::ablation::{guard_name, remesh_terms_name, Ablation, AblationRow};
 use super::files::short_names;
 use super::PipelineError;
 use crate::io::atomic::write_atomic;
@@ -25,6 +25,18 @@ pub(crate) fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), IoE
         w.write_all(text.as_bytes())?;
         w.write_all(b"\n")
     })
+}
+
+/// The keys of a row (energy, flatten, guard, remesh terms) joined by `sep`, as every table of
+/// the report lists them.
+fn row_keys(r: &AblationRow, sep: &str) -> String {
+    [
+        r.energy_name.name(),
+        r.flatten.name(),
+        &guard_name(r.max_anisotropy_threshold),
+        &remesh_terms_name(r.remesh_terms),
+    ]
+    .join(sep)
 }
 
 impl Ablation {
@@ -61,13 +73,10 @@ impl Ablation {
                 // A failed combination: its keys and error, the measures empty.
                 writeln!(
                     w,
-                    "{},{},{},{},{},{},failed,{}{}",
+                    "{},{},{},failed,{}{}",
                     r.mesh,
                     r.vertices,
-                    r.energy_name.name(),
-                    r.flatten.name(),
-                    guard_name(r.max_anisotropy_threshold),
-                    remesh_terms_name(r.remesh_terms),
+                    row_keys(r, ","),
                     r.error.as_deref().unwrap_or(""),
                     ",".repeat(
                         7 + names.len()
@@ -82,13 +91,10 @@ impl Ablation {
             };
             write!(
                 w,
-                "{},{},{},{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
+                "{},{},{},ok,,{},{:?},{:?},{:?},{:?},{:?},{:?}",
                 r.mesh,
                 r.vertices,
-                r.energy_name.name(),
-                r.flatten.name(),
-                guard_name(r.max_anisotropy_threshold),
-                remesh_terms_name(r.remesh_terms),
+                row_keys(r, ","),
                 m.flips,
                 m.cover_degree,
                 m.l2_efficiency,
@@ -148,12 +154,9 @@ impl Ablation {
             let Some(m) = &r.metrics else {
                 writeln!(
                     w,
-                    "| {} | {} | {} | {} | {} | failed: {} |{}",
+                    "| {} | {} | failed: {} |{}",
                     r.mesh,
-                    r.energy_name.name(),
-                    r.flatten.name(),
-                    guard_name(r.max_anisotropy_threshold),
-                    remesh_terms_name(r.remesh_terms),
+                    row_keys(r, " | "),
                     r.error.as_deref().unwrap_or("").replace('|', "/"),
                     " |".repeat(3 + names.len() + extra)
                 )?;
@@ -161,12 +164,9 @@ impl Ablation {
             };
             write!(
                 w,
-                "| {} | {} | {} | {} | {} | {} | {:.4} | {:.1} | {:.2} |",
+                "| {} | {} | {} | {:.4} | {:.1} | {:.2} |",
                 r.mesh,
-                r.energy_name.name(),
-                r.flatten.name(),
-                guard_name(r.max_anisotropy_threshold),
-                remesh_terms_name(r.remesh_terms),
+                row_keys(r, " | "),
                 m.flips,
                 m.l2_efficiency,
                 m.max_anisotropy,
@@ -206,12 +206,9 @@ impl Ablation {
                 for (k, e) in l.history.iter().enumerate() {
                     writeln!(
                         w,
-                        "{},{},{},{},{},{},{},{:?}",
+                        "{},{},{},{},{:?}",
                         r.mesh,
-                        r.energy_name.name(),
-                        r.flatten.name(),
-                        guard_name(r.max_anisotropy_threshold),
-                        remesh_terms_name(r.remesh_terms),
+                        row_keys(r, ","),
                         l.vertices,
                         k,
                         e
