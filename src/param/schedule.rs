@@ -12,8 +12,8 @@ use super::{
     check_input, input_frames, metrics, LevelStats, ParamError, ParamOptions, Parametrization,
     PhaseTimes,
 };
-use crate::decimate::{decimate_with_progress, DecimateOptions};
-use crate::mesh::connectivity::Connectivity;
+use crate::decimate::{decimate_with_progress, DecimateOptions, ProgressiveMesh};
+use crate::mesh::connectivity::{Collapse, Connectivity};
 use crate::mesh::Mesh;
 use crate::optim::rng::SplitMix64;
 use crate::progress::{Progress, Silent};
@@ -125,6 +125,219 @@ pub fn parametrize(mesh: &Mesh, opts: &ParamOptions) -> Result<Parametrization, 
     parametrize_with_progress(mesh, opts, &Silent)
 }
 
+/// The state of the coarse-to-fine replay between vertex splits: the current level's
+/// connectivity, map, surface frames (at the level's scale, area 4π) and the records so far.
+struct Replay<'a> {
+    opts: &'a ParamOptions,
+    guard: Option<Guard>,
+    remesh: Option<Prepared>,
+    /// Input positions (#V by 3).
+    x: &'a [[f64; 3]],
+    progress: &'a dyn Progress,
+    conn: Connectivity,
+    sphere: Vec<[f64; 3]>,
+    frames: Vec<SurfaceFrame>,
+    live_faces: Vec<u32>,
+    /// Scale of the current level's positions (its area times s² is 4π at its start).
+    level_scale: f64,
+    /// Total area of the current level's frames.
+    level_area: f64,
+    /// Price of the remesh terms' sliver share for the insertions, linearized at the last
+    /// relaxed map (first at the base tetrahedron).
+    price: f64,
+    levels: Vec<LevelStats>,
+    phases: PhaseTimes,
+    /// Start of the current level.
+    t_level: Instant,
+}
+
+impl<'a> Replay<'a> {
+    /// The base tetrahedron of `pm` embedded on the sphere (rotated by `opts.seed`), its frames
+    /// at area 4π.
+    fn start(
+        mesh: &'a Mesh,
+        opts: &'a ParamOptions,
+        pm: &ProgressiveMesh,
+        progress: &'a dyn Progress,
+        phases: PhaseTimes,
+    ) -> Result<Self, ParamError> {
+        let conn = pm.base_connectivity()?;
+        let mut sphere = vec![[0.0; 3]; mesh.num_vertices()];
+        embed::embed_base(&conn, &mut sphere, seeded_rotation(opts.seed))?;
+        let mut frames = vec![SurfaceFrame::default(); mesh.num_faces()];
+        let live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
+        let x = mesh.positions();
+        let (level_scale, level_area) = rescale_level(&conn, x, &mut frames, &live_faces);
+        Ok(Replay {
+            opts,
+            guard: opts.guard(),
+            remesh: opts.remesh.map(|t| Prepared::new(mesh, t)),
+            x,
+            progress,
+            conn,
+            sphere,
+            frames,
+            live_faces,
+            level_scale,
+            level_area,
+            price: 0.0,
+            levels: Vec::new(),
+            phases,
+            t_level: Instant::now(),
+        })
+    }
+
+    /// The remesh terms' price at the current map (0 without remesh terms).
+    fn price_now(&self) -> f64 {
+        self.remesh.as_ref().map_or(0.0, |r| {
+            r.price_at(
+                &self.conn,
+                &self.sphere,
+                &self.frames,
+                &self.live_faces,
+                self.opts.flatten,
+            )
+        })
+    }
+
+    /// Admits `rec` to the batch, applies it to the connectivity and refreshes the frames of
+    /// its faces.
+    fn split<'r>(
+        &mut self,
+        batcher: &mut batch::Batcher<'r>,
+        rec: &'r Collapse,
+    ) -> Result<(), ParamError> {
+        let active = self.remesh.as_ref().map(|r| r.active(self.price));
+        // Insertions are deferred into a batch of splits that do not interact ([`batch`]).
+        batcher.admit(
+            &batch_shared(self.opts, self.guard, &self.frames, active),
+            &self.conn,
+            &mut self.sphere,
+            rec,
+        )?;
+        self.conn.split(rec)?;
+        self.live_faces.extend_from_slice(&rec.faces_removed);
+        let (x, s) = (self.x, self.level_scale);
+        self.level_area += refresh_frames(&self.conn, x, s, &mut self.frames, &rec.faces_removed);
+        refresh_frames(&self.conn, x, s, &mut self.frames, &rec.faces_changed);
+        batcher.push(batch::Member {
+            rec,
+            inv_area: 1.0 / self.level_area,
+            inv_faces: 1.0 / self.live_faces.len() as f64,
+        });
+        Ok(())
+    }
+
+    /// Inserts the pending batch.
+    fn flush(&mut self, batcher: &mut batch::Batcher) -> Result<(), ParamError> {
+        let active = self.remesh.as_ref().map(|r| r.active(self.price));
+        batcher.flush(
+            &batch_shared(self.opts, self.guard, &self.frames, active),
+            &self.conn,
+            &mut self.sphere,
+        )
+    }
+
+    /// Rescales the current level to area 4π.
+    fn rescale(&mut self) {
+        let (s, a) = rescale_level(&self.conn, self.x, &mut self.frames, &self.live_faces);
+        self.level_scale = s;
+        self.level_area = a;
+    }
+
+    /// Relaxes the current level by at most `sweeps` sweeps (with the finest level's solvers
+    /// and guard pass when `finest`).
+    fn relax(&mut self, sweeps: usize, finest: bool) -> Relaxed {
+        relax_level(
+            self.opts,
+            self.guard,
+            self.remesh.as_ref(),
+            &self.conn,
+            &mut self.sphere,
+            &self.frames,
+            &self.live_faces,
+            self.level_area,
+            sweeps,
+            finest,
+            self.progress,
+        )
+    }
+
+    /// Records the level of `live` vertices relaxed as `relaxed` and starts the next one.
+    fn record(&mut self, live: usize, relaxed: Relaxed) {
+        self.levels
+            .push(LevelStats::of(live, relaxed, self.t_level));
+        self.t_level = Instant::now();
+    }
+
+    /// Replays `collapses` (finest first) coarse to fine, relaxing every time the vertex count
+    /// has grown by [`ParamOptions::growth`] and at the finest level; `t_insert` is the start of
+    /// the insertion phase.
+    fn replay(&mut self, collapses: &[Collapse], t_insert: Instant) -> Result<(), ParamError> {
+        let (opts, progress) = (self.opts, self.progress);
+        let nv = self.sphere.len();
+        let mut next_level = 4.0 * opts.growth;
+        let total = collapses.len();
+        let mut insertion_s = t_insert.elapsed().as_secs_f64();
+        progress.begin("vertex splits", Some(total as u64));
+        let mut splits_open = true;
+        self.price = self.price_now();
+        let mut batcher = batch::Batcher::new(&self.sphere);
+        for (done, rec) in collapses.iter().rev().enumerate() {
+            let t_split = Instant::now();
+            self.split(&mut batcher, rec)?;
+            let live = self.conn.live_vertices();
+            if live as f64 >= next_level || live == nv {
+                self.flush(&mut batcher)?;
+                insertion_s += t_split.elapsed().as_secs_f64();
+                next_level = live as f64 * opts.growth;
+                self.rescale();
+                let finest = live == nv;
+                let sweeps = if finest {
+                    opts.final_sweeps
+                } else {
+                    opts.level_sweeps
+                };
+                if finest {
+                    progress.advance(total as u64);
+                    progress.end();
+                    splits_open = false;
+                } else {
+                    progress.note(&format!("level of {live} vertices"));
+                }
+                let t_relax = Instant::now();
+                let relaxed = self.relax(sweeps, finest);
+                if self.remesh.is_some() {
+                    self.price = self.price_now();
+                }
+                if finest {
+                    self.phases.record_finest(&relaxed);
+                } else {
+                    self.phases.level_sweeps_s += t_relax.elapsed().as_secs_f64();
+                }
+                self.record(live, relaxed);
+                batcher.resync(&self.sphere);
+            } else {
+                insertion_s += t_split.elapsed().as_secs_f64();
+            }
+            if splits_open && (done % 256 == 0 || done + 1 == total) {
+                progress.advance(done as u64 + 1);
+            }
+        }
+        if splits_open {
+            progress.end();
+        }
+        self.phases.insertion_s = insertion_s;
+        if total == 0 {
+            // The input is the tetrahedron itself.
+            let relaxed = self.relax(opts.final_sweeps, true);
+            self.phases.record_finest(&relaxed);
+            self.record(nv, relaxed);
+        }
+        Ok(())
+    }
+}
+
 /// [`parametrize`] reporting its phases to `progress`: "decimation" (collapses), "vertex
 /// splits" (restored vertices, the current level as the note), "final sweeps" (sweeps of the
 /// finest level, the objective as the note), "projected Newton rounds" (with
@@ -142,132 +355,10 @@ pub fn parametrize_with_progress(
     };
     let (pm, dstats) = decimate_with_progress(mesh, &DecimateOptions::default(), progress)?;
     phases.decimation_s = dstats.time_s;
-    let nv = mesh.num_vertices();
-    let x = mesh.positions();
-
     let t_insert = Instant::now();
-    let mut conn = pm.base_connectivity()?;
-    let mut sphere = vec![[0.0; 3]; nv];
-    embed::embed_base(&conn, &mut sphere, seeded_rotation(opts.seed))?;
-    let mut frames = vec![SurfaceFrame::default(); mesh.num_faces()];
-    let guard = opts.guard();
-    let remesh = opts.remesh.map(|t| Prepared::new(mesh, t));
-
-    let mut levels = Vec::new();
-    let mut live_faces: Vec<u32> = conn.live_face_list().iter().map(|(f, _)| *f).collect();
-    let rescale = |conn: &Connectivity, frames: &mut [SurfaceFrame], live: &[u32]| {
-        rescale_level(conn, x, frames, live)
-    };
-    // One level's relaxation: (live faces, their area, the sweeps, whether it is the finest).
-    let relax = |conn: &Connectivity,
-                 sphere: &mut [[f64; 3]],
-                 frames: &[SurfaceFrame],
-                 (live, area, sweeps, finest): (&[u32], f64, usize, bool)| {
-        relax_level(
-            opts,
-            guard,
-            remesh.as_ref(),
-            conn,
-            sphere,
-            frames,
-            live,
-            area,
-            sweeps,
-            finest,
-            progress,
-        )
-    };
-    let (mut level_scale, mut level_area) = rescale(&conn, &mut frames, &live_faces);
-    let mut next_level = 4.0 * opts.growth;
-    let mut t_level = Instant::now();
-    let total = pm.collapses.len();
-    let mut insertion_s = t_insert.elapsed().as_secs_f64();
-    progress.begin("vertex splits", Some(total as u64));
-    let mut splits_open = true;
-
-    // Price of the remesh terms' sliver share for the insertions, linearized at the last relaxed
-    // map (first at the base tetrahedron).
-    let mut price = remesh.as_ref().map_or(0.0, |r| {
-        r.price_at(&conn, &sphere, &frames, &live_faces, opts.flatten)
-    });
-    let mut batcher = batch::Batcher::new(&sphere);
-    for (done, rec) in pm.collapses.iter().rev().enumerate() {
-        let t_split = Instant::now();
-        let active = remesh.as_ref().map(|r| r.active(price));
-        // Insertions are deferred into a batch of splits that do not interact ([`batch`]).
-        batcher.admit(
-            &batch_shared(opts, guard, &frames, active),
-            &conn,
-            &mut sphere,
-            rec,
-        )?;
-        conn.split(rec)?;
-        live_faces.extend_from_slice(&rec.faces_removed);
-        level_area += refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_removed);
-        refresh_frames(&conn, x, level_scale, &mut frames, &rec.faces_changed);
-        batcher.push(batch::Member {
-            rec,
-            inv_area: 1.0 / level_area,
-            inv_faces: 1.0 / live_faces.len() as f64,
-        });
-
-        let live = conn.live_vertices();
-        if live as f64 >= next_level || live == nv {
-            batcher.flush(
-                &batch_shared(opts, guard, &frames, active),
-                &conn,
-                &mut sphere,
-            )?;
-            insertion_s += t_split.elapsed().as_secs_f64();
-            next_level = live as f64 * opts.growth;
-            let (s, a) = rescale(&conn, &mut frames, &live_faces);
-            level_scale = s;
-            level_area = a;
-            let finest = live == nv;
-            let sweeps = if finest {
-                opts.final_sweeps
-            } else {
-                opts.level_sweeps
-            };
-            if finest {
-                progress.advance(total as u64);
-                progress.end();
-                splits_open = false;
-            } else {
-                progress.note(&format!("level of {live} vertices"));
-            }
-            let t_relax = Instant::now();
-            let level = (live_faces.as_slice(), level_area, sweeps, finest);
-            let relaxed = relax(&conn, &mut sphere, &frames, level);
-            if let Some(r) = &remesh {
-                price = r.price_at(&conn, &sphere, &frames, &live_faces, opts.flatten);
-            }
-            if finest {
-                phases.record_finest(&relaxed);
-            } else {
-                phases.level_sweeps_s += t_relax.elapsed().as_secs_f64();
-            }
-            levels.push(LevelStats::of(live, relaxed, t_level));
-            t_level = Instant::now();
-            batcher.resync(&sphere);
-        } else {
-            insertion_s += t_split.elapsed().as_secs_f64();
-        }
-        if splits_open && (done % 256 == 0 || done + 1 == total) {
-            progress.advance(done as u64 + 1);
-        }
-    }
-    if splits_open {
-        progress.end();
-    }
-    phases.insertion_s = insertion_s;
-    if total == 0 {
-        // The input is the tetrahedron itself.
-        let level = (live_faces.as_slice(), level_area, opts.final_sweeps, true);
-        let relaxed = relax(&conn, &mut sphere, &frames, level);
-        phases.record_finest(&relaxed);
-        levels.push(LevelStats::of(nv, relaxed, t_level));
-    }
+    let mut run = Replay::start(mesh, opts, &pm, progress, phases)?;
+    run.replay(&pm.collapses, t_insert)?;
+    let (sphere, levels, mut phases) = (run.sphere, run.levels, run.phases);
     // Final measures on the input scaled to area 4π (level scale of the full mesh).
     let t_metrics = Instant::now();
     let frames = input_frames(mesh);
