@@ -172,7 +172,7 @@ mod tests {
 
     crate::named_enum! {
         /// A test enum.
-        pub enum Colour: "colour", default DarkBlue {
+        pub(crate) enum Colour: "colour", default DarkBlue {
             /// Red.
             Red = "red",
             /// Dark blue.

@@ -47,7 +47,7 @@ pub struct Silent;
 impl Progress for Silent {}
 
 /// Runs `f` inside a phase `name`: `begin`, then `f`, then `end` (also when `f` fails).
-pub fn phase<T>(
+pub(crate) fn phase<T>(
     progress: &dyn Progress,
     name: &str,
     total: Option<u64>,
@@ -96,14 +96,14 @@ impl<'a> StepCounter<'a> {
 /// computation in sequence within one phase (run `j` of `n`-step runs reports through
 /// `Offset::new(progress, j * n)`, and the phase's total is the sum of the runs' steps).
 /// Notes are forwarded; phases begun inside are forwarded unchanged.
-pub struct Offset<'a> {
+pub(crate) struct Offset<'a> {
     progress: &'a dyn Progress,
     by: u64,
 }
 
 impl<'a> Offset<'a> {
     /// `progress` with its counts shifted by `by`.
-    pub fn new(progress: &'a dyn Progress, by: u64) -> Self {
+    pub(crate) fn new(progress: &'a dyn Progress, by: u64) -> Self {
         Offset { progress, by }
     }
 }

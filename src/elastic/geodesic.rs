@@ -237,7 +237,7 @@ pub fn h2_geodesic(
 }
 
 /// [`h2_geodesic`], reporting one phase per stage with its iterations.
-pub fn h2_geodesic_with_progress(
+pub(crate) fn h2_geodesic_with_progress(
     a: &[V3],
     b: &[V3],
     faces: &[[u32; 3]],

@@ -77,7 +77,7 @@ pub fn h2_mean<S: AsRef<[V3]> + Sync>(
 }
 
 /// [`h2_mean`] with progress (one phase per geodesic solve).
-pub fn h2_mean_with_progress<S: AsRef<[V3]> + Sync>(
+pub(crate) fn h2_mean_with_progress<S: AsRef<[V3]> + Sync>(
     shapes: &[S],
     faces: &[[u32; 3]],
     options: &MeanOptions,

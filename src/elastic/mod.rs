@@ -42,11 +42,9 @@ mod report;
 pub(crate) mod srnf;
 
 pub use coefficients::{Coefficients, Preset};
-pub use geodesic::{
-    h2_geodesic, h2_geodesic_with_progress, GeodesicOptions, H2Geodesic, Stage, StopReason,
-};
+pub use geodesic::{h2_geodesic, GeodesicOptions, H2Geodesic, Stage, StopReason};
 pub use h2::{h2_norm2, path_energy};
-pub use mean::{h2_mean, h2_mean_with_progress, H2Mean, MeanOptions};
+pub use mean::{h2_mean, H2Mean, MeanOptions};
 pub use metric::{distance_matrix, distance_matrix_with_progress, Metric};
 pub use reparam::{
     srnf_reparametrize, srnf_reparametrize_surface, srnf_step_objective, ReparamOptions,

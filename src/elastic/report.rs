@@ -83,7 +83,7 @@ pub struct GeodesicReport {
 /// The statistics of a geodesic ([`Stats`] of a [`GeodesicReport`]).
 pub type GeodesicStats = Stats<GeodesicFiles, GeodesicReport>;
 
-/// The H² geodesic of [`super::h2_geodesic_with_progress`], timed, as its statistics (no files
+/// The H² geodesic of `super::h2_geodesic_with_progress`, timed, as its statistics (no files
 /// named; the command line names them). The path is `report.h2`'s `frames`.
 pub fn h2_geodesic_stats(
     a: &[V3],
@@ -119,7 +119,7 @@ pub struct H2MeanReport {
 /// The statistics of an H² mean ([`Stats`] of an [`H2MeanReport`]).
 pub type H2MeanStats = Stats<MeanFiles, H2MeanReport>;
 
-/// The inductive H² mean of [`super::h2_mean_with_progress`], timed, as its statistics (no
+/// The inductive H² mean of `super::h2_mean_with_progress`, timed, as its statistics (no
 /// files named). The mean shape is `report.mean.mean`.
 pub fn h2_mean_stats<S: AsRef<[V3]> + Sync>(
     shapes: &[S],

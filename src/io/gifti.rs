@@ -200,7 +200,7 @@ fn parse_array(path: &Path, index: usize, da: &Node) -> Result<GiftiArray, IoErr
 /// `NIFTI_INTENT_TRIANGLE` array (#F by 3, 0-based). The other arrays of the file, when #V long
 /// and one-dimensional (or #V by 1), are returned in [`LoadedMesh::vertex_properties`] under
 /// their `Name` (or `array<k>`).
-pub fn read_gifti_surface(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_gifti_surface(path: &Path) -> Result<LoadedMesh, IoError> {
     let arrays = read_gifti(path)?;
     gifti_to_mesh(path, &arrays)
 }
@@ -383,7 +383,7 @@ fn check_values(
 
 /// Writes a GIfTI surface (`.surf.gii`) atomically: the positions (#V by 3) and the faces
 /// (#F by 3, `NIFTI_TYPE_INT32`), see the module doc for the storage.
-pub fn write_gifti_surface(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+pub(crate) fn write_gifti_surface(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
     let flat: Vec<f64> = mesh.positions().iter().flatten().copied().collect();
     let (dtype, payload) = float_payload(&flat);
     let mut fb = Vec::with_capacity(mesh.num_faces() * 12);
@@ -421,7 +421,7 @@ pub fn write_gifti_surface(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
 /// Writes per-vertex values as a GIfTI data file (`.func.gii` or `.shape.gii`) atomically: one
 /// `NIFTI_INTENT_SHAPE` array per entry, in key order, named by its key, each `nv` long
 /// (checked: [`IoError::InvalidInput`], nothing written).
-pub fn write_gifti_data(
+pub(crate) fn write_gifti_data(
     path: &Path,
     nv: usize,
     values: &BTreeMap<String, Vec<f64>>,

@@ -32,14 +32,13 @@ use std::path::{Path, PathBuf};
 use crate::mesh::{Mesh, MeshError};
 
 pub use atomic::write_atomic;
-pub use gifti::{read_gifti_data, read_gifti_surface, write_gifti_data, write_gifti_surface};
+pub use gifti::read_gifti_data;
+pub(crate) use gifti::{write_gifti_data, write_gifti_surface};
 pub use npy::{
     read_npy_f64_matrix, read_npy_faces, read_npy_points, write_npy_f64_matrix, write_npy_faces,
     write_npy_positions, FaceDtype,
 };
 pub use ply::write_ply_with_properties;
-pub use vtk::{read_vtk, write_vtk};
-pub use vtp::{read_vtp, write_vtp};
 
 /// Every error of the I/O stage. `Display` is a single line starting with the path.
 ///
@@ -449,7 +448,7 @@ pub(crate) fn one_line(s: &str) -> String {
 /// A CSV field (RFC 4180): the text as is, or, when it holds a comma, a double quote or a line
 /// break, in double quotes with every double quote doubled. So a message with commas stays
 /// one field of a valid CSV.
-pub fn csv_field(s: &str) -> String {
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -24,7 +24,7 @@ use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
 /// Reads a legacy VTK POLYDATA file (see the module doc).
-pub fn read_vtk(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_vtk(path: &Path) -> Result<LoadedMesh, IoError> {
     super::read_with(path, parse_vtk)
 }
 
@@ -480,7 +480,7 @@ fn skip_metadata(c: &mut Cursor<'_>) -> Result<(), IoError> {
 /// Writes a legacy VTK POLYDATA file atomically (see the module doc): binary, double points,
 /// `int` polygons, and `values` (each #V long, names printable ASCII; spaces are written as
 /// `%20` as VTK does) as `double` point-data arrays of a `FIELD`.
-pub fn write_vtk(
+pub(crate) fn write_vtk(
     path: &Path,
     mesh: &Mesh,
     values: &BTreeMap<String, Vec<f64>>,

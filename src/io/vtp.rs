@@ -27,7 +27,7 @@ use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
 /// Reads a VTK XML PolyData file (see the module doc).
-pub fn read_vtp(path: &Path) -> Result<LoadedMesh, IoError> {
+pub(crate) fn read_vtp(path: &Path) -> Result<LoadedMesh, IoError> {
     super::read_with(path, parse_vtp)
 }
 
@@ -507,7 +507,7 @@ fn block(data: &[u8]) -> String {
 }
 
 /// Writes a VTP file atomically (see the module doc); `values` as for [`super::vtk::write_vtk`].
-pub fn write_vtp(
+pub(crate) fn write_vtp(
     path: &Path,
     mesh: &Mesh,
     values: &BTreeMap<String, Vec<f64>>,

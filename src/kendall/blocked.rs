@@ -500,7 +500,7 @@ pub(crate) fn distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
 /// to unit Frobenius norm but not centred, `PreshapeBank::unit_norm`) by the same kernel,
 /// with the same determinism: with `kind` [`Kind::Partial`], entry `[i][j]` is
 /// `min_R ‖x̂_i − R x̂_j‖` (`x̂ = x/‖x‖`), the distance of square-root normal fields.
-pub fn unit_norm_distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
+pub(crate) fn unit_norm_distance_matrix<S: AsRef<[[f64; 3]]> + Sync>(
     fields: &[S],
     group: Group,
     kind: Kind,

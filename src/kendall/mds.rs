@@ -14,7 +14,7 @@ use serde::Serialize;
 
 /// Result of [`classical_mds`].
 #[derive(Debug, Clone, Serialize)]
-pub struct Mds {
+pub(crate) struct Mds {
     /// `k` points of `dims` coordinates, in the matrix's order.
     pub points: Vec<Vec<f64>>,
     /// The eigenvalues of `B` kept, descending.
@@ -27,7 +27,7 @@ pub struct Mds {
 /// Classical MDS of the symmetric `k × k` distance matrix `d` into `dims` dimensions. Errors:
 /// [`KendallError::NoShapes`] for an empty matrix, [`KendallError::SizeMismatch`] for a row of
 /// another length, [`KendallError::NonFinite`] for a non-finite entry.
-pub fn classical_mds(d: &[Vec<f64>], dims: usize) -> Result<Mds, KendallError> {
+pub(crate) fn classical_mds(d: &[Vec<f64>], dims: usize) -> Result<Mds, KendallError> {
     let k = d.len();
     if k == 0 {
         return Err(KendallError::NoShapes);

@@ -27,7 +27,7 @@
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 /// Numbers the energy code is written for: `f64` and the dual numbers of this module.
-pub trait Scalar:
+pub(crate) trait Scalar:
     Copy
     + Add<Output = Self>
     + Sub<Output = Self>
@@ -103,7 +103,7 @@ macro_rules! dual_ops {
             /// The variable number `i` (below the number of variables) with value `x`: gradient
             /// the `i`-th unit vector, Hessian zero.
             #[inline]
-            pub fn var(x: f64, i: usize) -> Self {
+            pub(crate) fn var(x: f64, i: usize) -> Self {
                 let mut d = Self::constant(x);
                 d.g[i] = 1.0;
                 d
@@ -220,7 +220,7 @@ fn atan2_partials(y: f64, x: f64) -> (f64, f64, f64, f64) {
 
 /// Value, gradient `[∂u, ∂w]` and Hessian `[∂uu, ∂uw, ∂ww]` of a function of two variables.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HyperDual2 {
+pub(crate) struct HyperDual2 {
     /// Value.
     pub v: f64,
     /// Gradient.
@@ -327,7 +327,7 @@ dual_ops!([] HyperDual2);
 
 /// First-order dual number in two variables: value and gradient `[∂u, ∂w]`. The L-BFGS stage
 /// needs gradients at every iteration but Hessian blocks only for its preconditioner, which it
-/// refreshes rarely; this type costs about a third of [`HyperDual2`] per operation.
+/// refreshes rarely; this type costs about a third of `HyperDual2` per operation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dual2 {
     /// Value.
@@ -400,7 +400,7 @@ dual_ops!([] Dual2);
 /// inner loop; this general one gives the 6 × 6 Hessian of a face's objective with respect to
 /// the tangent coordinates of its three corners, which the projected Newton solve assembles.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HyperDual<const N: usize> {
+pub(crate) struct HyperDual<const N: usize> {
     /// Value.
     pub v: f64,
     /// Gradient.

@@ -16,5 +16,5 @@ pub mod rng;
 pub(crate) mod tangent;
 pub(crate) mod vector;
 
-pub use dual::{Dual2, HyperDual, HyperDual2, Scalar};
+pub use dual::Dual2;
 pub use rng::SplitMix64;

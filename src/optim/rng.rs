@@ -26,7 +26,7 @@ impl SplitMix64 {
 
     /// Next 64 random bits.
     #[inline]
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(GOLDEN_GAMMA);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -42,7 +42,7 @@ impl SplitMix64 {
 
     /// Uniform in [−1, 1): `2 u − 1` with `u` = [`Self::uniform`].
     #[inline]
-    pub fn symmetric(&mut self) -> f64 {
+    pub(crate) fn symmetric(&mut self) -> f64 {
         self.uniform() * 2.0 - 1.0
     }
 

@@ -34,7 +34,7 @@ impl Energy {
     /// Value of the energy for invariants `f = σ1² + σ2²`, `d = σ1σ2 > 0`; `w6` is the stretch6
     /// compression weight.
     #[inline(always)]
-    pub fn eval<D: Scalar>(self, f: D, d: D, w6: f64) -> D {
+    pub(crate) fn eval<D: Scalar>(self, f: D, d: D, w6: f64) -> D {
         match self {
             Energy::Log2 => {
                 let ld = d.ln();

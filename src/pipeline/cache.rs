@@ -11,7 +11,7 @@
 //! **Integrity.** Every entry starts with the 8 bytes `sscache2` and the SHA-256 of the rest
 //! (32 bytes), checked on every read: an entry that was truncated, damaged on disk or edited
 //! by hand (a single flipped bit anywhere, a low mantissa byte of a cached map included) is
-//! never used. [`Cache::get`] treats it as missing, so the caller recomputes and rewrites it,
+//! never used. `Cache::get` treats it as missing, so the caller recomputes and rewrites it,
 //! and records a warning ([`Cache::warnings`]) that the study prints and keeps in its summary.
 
 use crate::io::atomic::write_atomic;
@@ -47,7 +47,7 @@ fn hex(b: &[u8]) -> String {
 }
 
 /// The key of `stage` over `parts` (content hashes, other keys, options JSON), in order.
-pub fn key(stage: &str, parts: &[&str]) -> Key {
+pub(crate) fn key(stage: &str, parts: &[&str]) -> Key {
     let mut h = Sha256::new();
     h.update(format!(
         "sphereshape {} cache schema {SCHEMA} stage {stage}",
@@ -101,7 +101,7 @@ impl Cache {
 
     /// The entry's bytes, if present and intact (module docs: a damaged entry is `None`, with a
     /// warning in [`Cache::warnings`]).
-    pub fn get(&self, stage: &str, key: &Key, ext: &str) -> Option<Vec<u8>> {
+    pub(crate) fn get(&self, stage: &str, key: &Key, ext: &str) -> Option<Vec<u8>> {
         let path = self.path(stage, key, ext);
         let bytes = std::fs::read(&path).ok()?;
         match verified(&bytes) {
@@ -120,7 +120,13 @@ impl Cache {
 
     /// Stores an entry atomically (a reader or an interrupted run never sees half of it), with
     /// its magic and digest.
-    pub fn put(&self, stage: &str, key: &Key, ext: &str, payload: &[u8]) -> Result<(), IoError> {
+    pub(crate) fn put(
+        &self,
+        stage: &str,
+        key: &Key,
+        ext: &str,
+        payload: &[u8],
+    ) -> Result<(), IoError> {
         let mut bytes = Vec::with_capacity(HEADER + payload.len());
         bytes.extend_from_slice(MAGIC);
         bytes.extend_from_slice(&Sha256::digest(payload));

@@ -98,7 +98,7 @@ impl BarChart {
     /// A histogram over numeric bins: `edges` (n + 1 strictly increasing values, e.g. degrees)
     /// and series `(name, values)` with n values each (counts or fractions, see
     /// [`bin_counts`]). Default layout [`BarLayout::Grouped`]; inputs are checked when drawing
-    /// (or by [`BarChart::validate`]).
+    /// (or by `BarChart::validate`).
     pub fn histogram(title: impl Into<String>, edges: &[f64], series: &[(&str, &[f64])]) -> Self {
         Self::with_bins(title, Bins::Edges(edges.to_vec()), series)
     }
@@ -132,7 +132,7 @@ impl BarChart {
 
     /// Checks the data without drawing: at least one bin and one series, edges finite and
     /// strictly increasing, one value per bin in every series, every value finite.
-    pub fn validate(&self) -> Result<(), PlotError> {
+    pub(crate) fn validate(&self) -> Result<(), PlotError> {
         if let Bins::Edges(e) = &self.bins {
             for (i, &x) in e.iter().enumerate() {
                 finite("bin edges", i, x)?;

@@ -40,7 +40,7 @@ const TOP: i32 = 48;
 
 /// A labelled `k × k` matrix drawn as coloured cells.
 #[derive(Debug, Clone)]
-pub struct HeatMap {
+pub(crate) struct HeatMap {
     /// Title above the map.
     pub title: String,
     /// One label per row (and column), in order.
@@ -55,7 +55,11 @@ pub struct HeatMap {
 
 impl HeatMap {
     /// A heat map of `values` with `labels`.
-    pub fn new(title: impl Into<String>, labels: Vec<String>, values: Vec<Vec<f64>>) -> Self {
+    pub(crate) fn new(
+        title: impl Into<String>,
+        labels: Vec<String>,
+        values: Vec<Vec<f64>>,
+    ) -> Self {
         let annotate = labels.len() <= 12;
         HeatMap {
             title: title.into(),
@@ -67,7 +71,7 @@ impl HeatMap {
     }
 
     /// Checks the data: a non-empty square matrix matching the labels, every value finite.
-    pub fn validate(&self) -> Result<(), PlotError> {
+    pub(crate) fn validate(&self) -> Result<(), PlotError> {
         let k = self.labels.len();
         if k == 0 {
             return Err(PlotError::Empty("heat map without rows".into()));
@@ -88,7 +92,7 @@ impl HeatMap {
     }
 
     /// Writes a PNG about `size` pixels wide (plus room for the colour bar), atomically.
-    pub fn write_png(&self, path: &Path, size: u32) -> Result<(), PlotError> {
+    pub(crate) fn write_png(&self, path: &Path, size: u32) -> Result<(), PlotError> {
         self.validate()?;
         ensure_font()?;
         let (cell, margin) = self.layout(size);

@@ -124,7 +124,7 @@ impl LineChart {
 
     /// Checks the data without drawing: at least one series, every series non-empty, every
     /// coordinate finite, every y positive on a log axis, marker indices in range.
-    pub fn validate(&self) -> Result<(), PlotError> {
+    pub(crate) fn validate(&self) -> Result<(), PlotError> {
         if self.series.is_empty() {
             return Err(PlotError::Empty("line chart without series".into()));
         }

@@ -18,7 +18,7 @@ pub(crate) mod line;
 pub(crate) mod scatter;
 
 pub use bars::{bin_counts, BarChart, BarLayout, BarSeries, Bins};
-pub use heatmap::HeatMap;
+pub(crate) use heatmap::HeatMap;
 pub use line::{LegendPosition, LineChart, LineSeries};
 pub use scatter::{LabelBox, Marker, ScatterChart, ScatterLayout, ScatterSeries};
 
@@ -109,7 +109,7 @@ pub fn palette(i: usize) -> Rgb {
 
 /// One panel of a figure made of several charts side by side (see `render_row`).
 #[derive(Debug, Clone, Copy)]
-pub enum Panel<'a> {
+pub(crate) enum Panel<'a> {
     /// A line chart.
     Line(&'a LineChart),
     /// A histogram / bar chart.

@@ -321,7 +321,7 @@ impl ScatterChart {
     /// Checks the data without drawing: at least one series, every series non-empty, every
     /// coordinate finite (and positive on a log axis), labels empty or one per point, marker
     /// sizes 1–50 px.
-    pub fn validate(&self) -> Result<(), PlotError> {
+    pub(crate) fn validate(&self) -> Result<(), PlotError> {
         if self.series.is_empty() {
             return Err(PlotError::Empty("scatter chart without series".into()));
         }

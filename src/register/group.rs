@@ -66,7 +66,7 @@ impl Default for GroupOptions {
 
 impl GroupOptions {
     /// Checks every option: the pairwise options, K's level, a finite non-negative `tol`.
-    pub fn validate(&self) -> Result<(), crate::options::OptionError> {
+    pub(crate) fn validate(&self) -> Result<(), crate::options::OptionError> {
         self.pairwise.validate()?;
         crate::sphere::icosphere::require_level("level", self.level)?;
         crate::options::require(

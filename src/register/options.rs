@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 /// The registration's rigid-stage options: [`AlignOptions::default`] with 6 refined candidates
 /// instead of 12 (see [`RegisterOptions::align`]).
-pub fn rigid_defaults() -> AlignOptions {
+pub(crate) fn rigid_defaults() -> AlignOptions {
     AlignOptions {
         top: 6,
         ..AlignOptions::default()
@@ -73,7 +73,7 @@ impl Default for UntangleOptions {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RegisterOptions {
-    /// Options of the rigid stage (default [`rigid_defaults`]: [`AlignOptions::default`] with
+    /// Options of the rigid stage (default `rigid_defaults`: [`AlignOptions::default`] with
     /// `top` 6, normal fields on the level-5 icosphere, where the rigid alignment was measured;
     /// every screened candidate is then scored by a warp step, and the global search over SO(3)
     /// supplies the starts the rigid screen misses, so more candidates would only lengthen that

@@ -164,7 +164,7 @@ impl SphereLocator {
     /// make a coordinate that is exactly 0 (query on an edge, as decided by the exact predicate)
     /// come out as −1e-17; those are clamped to 0 before normalizing.
     #[inline]
-    pub fn barycentric(&self, f: u32, p: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn barycentric(&self, f: u32, p: [f64; 3]) -> [f64; 3] {
         let t = self.faces[f as usize];
         let (a, b, c) = (
             self.points[t[0] as usize],

@@ -203,7 +203,7 @@ impl ParametrizedSurface {
 
     /// Surface position at a location.
     #[inline]
-    pub fn position(&self, loc: &Location) -> [f64; 3] {
+    pub(crate) fn position(&self, loc: &Location) -> [f64; 3] {
         interpolate(loc, self.surface.faces(), self.surface.positions())
     }
 
@@ -289,7 +289,7 @@ pub(crate) const HAUSDORFF_WARN_REL: f64 = 0.02;
 impl QualityReport {
     /// Percent of remesh triangles with a min angle below 5°
     /// ([`quality::TriangleQuality::below_5deg_percent`] of the remesh).
-    pub fn remesh_below_5deg_percent(&self) -> f64 {
+    pub(crate) fn remesh_below_5deg_percent(&self) -> f64 {
         self.remesh_quality.below_5deg_percent
     }
 

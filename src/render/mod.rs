@@ -15,7 +15,7 @@ pub use crate::view::camera;
 pub(crate) mod label;
 pub(crate) mod raster;
 pub(crate) mod scene;
-pub use crate::view::upright;
+pub(crate) use crate::view::upright;
 
 pub use crate::texture::Image;
 pub use camera::{Camera, Up, View};

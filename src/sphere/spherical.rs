@@ -6,7 +6,7 @@ use crate::mesh::geometry::{cross, dot, norm, normalize, scale, sub};
 
 /// Great-circle distance `atan2(|a × b|, a · b)` between unit vectors `a` and `b`, in radians.
 #[inline]
-pub fn arc(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(crate) fn arc(a: [f64; 3], b: [f64; 3]) -> f64 {
     norm(cross(a, b)).atan2(dot(a, b))
 }
 

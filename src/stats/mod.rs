@@ -38,12 +38,12 @@ pub use design::{Design, Term};
 pub use fdr::bh_qvalues;
 pub use glm::{linear_model, LinearModel, LinearModelOptions};
 pub use nearest::{leave_one_out_1nn, NearestNeighbour};
+pub(crate) use permanova::permanova_with;
 pub use permanova::{
-    mode_separation, permanova, permanova_with, ModeSeparation, Permanova, PermanovaOptions,
-    Permutations,
+    mode_separation, permanova, ModeSeparation, Permanova, PermanovaOptions, Permutations,
 };
 pub use quality::{model_quality, ModelQuality, QualityOptions};
-pub use robust::{mad, median, outliers, Outlier, OUTLIER_MADS, OUTLIER_MIN_MEMBERS};
+pub use robust::{median, outliers, Outlier};
 pub use tfce::{vertex_areas, Tfce, TfceOptions, TfceScratch};
 pub use vertex::{
     two_sample_tests, vertex_tests, Surface, VertexMap, VertexTestOptions, VertexTests,

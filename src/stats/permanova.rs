@@ -205,7 +205,7 @@ pub fn permanova(
 }
 
 /// [`permanova`] with permutations drawn beforehand (so that several tests share them).
-pub fn permanova_with(
+pub(crate) fn permanova_with(
     d: &[Vec<f64>],
     labels: &[usize],
     perms: &Permutations,

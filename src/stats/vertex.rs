@@ -86,7 +86,7 @@ impl Default for VertexTestOptions {
 
 impl VertexTestOptions {
     /// Rejects `alpha` outside `(0, 1)` and non-finite or negative TFCE exponents.
-    pub fn validate(&self) -> Result<(), OptionError> {
+    pub(crate) fn validate(&self) -> Result<(), OptionError> {
         require(
             self.alpha > 0.0 && self.alpha < 1.0,
             "alpha",

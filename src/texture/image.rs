@@ -44,7 +44,7 @@ impl Image {
 
     /// Sets pixel (x, y); ignored outside the image.
     #[inline]
-    pub fn set(&mut self, x: u32, y: u32, c: [u8; 3]) {
+    pub(crate) fn set(&mut self, x: u32, y: u32, c: [u8; 3]) {
         if x < self.width && y < self.height {
             let i = 3 * (y as usize * self.width as usize + x as usize);
             if let Some(p) = self.rgb.get_mut(i..i + 3) {

@@ -55,14 +55,14 @@ pub struct Frame {
 
 impl Frame {
     /// The side axis `up × front` (screen right at azimuth 0, elevation 0).
-    pub fn side(&self) -> [f64; 3] {
+    pub(crate) fn side(&self) -> [f64; 3] {
         cross(self.up, self.front)
     }
 
     /// The frame of world axis `axis` (0 x, 1 y, 2 z) up, negated when `negative`, with the
     /// cyclic convention y up: front z (side x); z up: front x (side y); x up: front y (side z).
     /// A negative up keeps the front and turns the side.
-    pub fn axis(axis: usize, negative: bool) -> Frame {
+    pub(crate) fn axis(axis: usize, negative: bool) -> Frame {
         let mut up = [0.0; 3];
         up[axis % 3] = if negative { -1.0 } else { 1.0 };
         let mut front = [0.0; 3];

@@ -5,10 +5,10 @@ use crate::io::IoError;
 use std::path::Path;
 
 /// Extensions accepted by [`read_label_map`].
-pub const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
+pub(crate) const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
 
 /// Whether `path` names a label map by its extension (case-insensitive, see
-/// [`LABEL_MAP_EXTENSIONS`]).
+/// `LABEL_MAP_EXTENSIONS`).
 pub fn is_label_map_path(path: &Path) -> bool {
     let s = path.to_string_lossy().to_ascii_lowercase();
     [".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd"]
@@ -17,7 +17,7 @@ pub fn is_label_map_path(path: &Path) -> bool {
 }
 
 /// Reads a label map, choosing the format by extension (see the module doc).
-pub fn read_label_map(path: &Path) -> Result<LabelMap, IoError> {
+pub(crate) fn read_label_map(path: &Path) -> Result<LabelMap, IoError> {
     let s = path.to_string_lossy().to_ascii_lowercase();
     let read = || {
         crate::io::reject_directory(path)?;

@@ -48,7 +48,7 @@ pub struct LabelMap {
 
 impl LabelMap {
     /// World RAS coordinates of a (fractional) voxel index.
-    pub fn world(&self, ijk: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn world(&self, ijk: [f64; 3]) -> [f64; 3] {
         let a = &self.affine;
         std::array::from_fn(|r| a[r][0] * ijk[0] + a[r][1] * ijk[1] + a[r][2] * ijk[2] + a[r][3])
     }

@@ -37,7 +37,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-pub use formats::{is_label_map_path, read_label_map, LABEL_MAP_EXTENSIONS};
+pub use formats::is_label_map_path;
+pub(crate) use formats::read_label_map;
 pub use image::LabelMap;
 
 use crate::decimate::{DecimateError, DecimateOptions};
@@ -102,7 +103,7 @@ impl Default for SurfaceOptions {
 
 impl SurfaceOptions {
     /// Checks the options; the error names the option.
-    pub fn validate(&self) -> Result<(), OptionError> {
+    pub(crate) fn validate(&self) -> Result<(), OptionError> {
         use crate::options::require;
         if let (Some(_), Some(t)) = (self.label, self.threshold) {
             return Err(OptionError::new(
@@ -314,7 +315,7 @@ pub struct LabelSurface {
     pub report: SurfaceReport,
 }
 
-/// Reads a label map ([`read_label_map`]) and runs [`label_surface`].
+/// Reads a label map (`read_label_map`) and runs [`label_surface`].
 pub fn surface_from_file(path: &Path, opts: &SurfaceOptions) -> Result<LabelSurface, VolumeError> {
     opts.validate()?;
     let t0 = Instant::now();

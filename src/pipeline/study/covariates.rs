@@ -105,7 +105,7 @@ pub fn parse_covariates_csv(text: &str, what: &str) -> Result<Covariates, Pipeli
 /// groups or more (`groups`, one per member), then every covariate column in file order
 /// (numeric or categorical, module docs). Errors: a member missing from the table, or a
 /// column of one value ([`PipelineError::Option`] on `covariates`, naming them).
-pub fn design_of(
+pub(crate) fn design_of(
     names: &[String],
     groups: &[String],
     covariates: Option<&Covariates>,

@@ -47,7 +47,10 @@ pub fn read_groups_csv(path: &Path) -> Result<BTreeMap<String, String>, Pipeline
 }
 
 /// [`read_groups_csv`] of the text of a file called `what` in messages.
-pub fn parse_groups_csv(text: &str, what: &str) -> Result<BTreeMap<String, String>, PipelineError> {
+pub(crate) fn parse_groups_csv(
+    text: &str,
+    what: &str,
+) -> Result<BTreeMap<String, String>, PipelineError> {
     let mut table = BTreeMap::new();
     let bad = |line: usize, why: String| -> PipelineError {
         OptionError::new("groups", format!("{what} line {line}"), why).into()

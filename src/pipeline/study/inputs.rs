@@ -31,7 +31,7 @@ pub(super) fn folder_name(p: &Path) -> String {
 /// it contains (sorted by name; `.obj`, `.ply`, `.off`, `.stl`; not recursive), which form the
 /// group named after the folder; a file is its own entry in the group of the folder it is in. A
 /// path that does not exist is kept: it becomes a failed member with the reader's message.
-pub fn expand_inputs_grouped(paths: &[PathBuf]) -> Vec<(PathBuf, String)> {
+pub(crate) fn expand_inputs_grouped(paths: &[PathBuf]) -> Vec<(PathBuf, String)> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
@@ -54,7 +54,7 @@ pub fn expand_inputs_grouped(paths: &[PathBuf]) -> Vec<(PathBuf, String)> {
     out
 }
 
-/// Mesh files among `paths`, with folders expanded ([`expand_inputs_grouped`] without the
+/// Mesh files among `paths`, with folders expanded (`expand_inputs_grouped` without the
 /// groups).
 pub fn expand_inputs(paths: &[PathBuf]) -> Vec<PathBuf> {
     expand_inputs_grouped(paths)

@@ -23,7 +23,7 @@
 //!   groups: their means, dispersion, outliers, PERMANOVA, nearest-neighbour classification);
 //! - `pictures`: every picture (the only file drawing anything; it returns the files written);
 //! - `covariates`: the covariates table from a CSV file ([`read_covariates_csv`]) and the
-//!   design of the members ([`design_of`]);
+//!   design of the members (`design_of`);
 //! - `vertex`: where the groups differ, per vertex (the two-sample tests of every pair of
 //!   groups, with covariates the linear model and PERMANOVA of every term), the model's
 //!   quality and the exports (`pca_scores.csv`, `pca_eigenvalues.csv`, `vertex_tests/`);
@@ -79,12 +79,12 @@ mod upright;
 mod vertex;
 mod viewer;
 
-pub use covariates::{design_of, parse_covariates_csv, read_covariates_csv, Covariates};
-pub use groups::{parse_groups_csv, read_groups_csv};
-pub use inputs::{expand_inputs, expand_inputs_grouped};
+pub use covariates::{parse_covariates_csv, read_covariates_csv, Covariates};
+pub use groups::read_groups_csv;
+pub use inputs::expand_inputs;
 pub use members::{study_members, Members};
-pub use options::{StudyOptions, MEDOID_LEVEL};
-pub use param_stage::{param_cached, param_cached_with, ParamCached};
+pub use options::StudyOptions;
+pub use param_stage::param_cached;
 pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
 };

@@ -51,7 +51,7 @@ pub(super) fn param_member(
 
 /// What [`param_cached`] returns: the parametrization's cache key, the mesh, its sphere points
 /// (`#V by 3`) and its summary.
-pub type ParamCached = (Key, Mesh, Vec<[f64; 3]>, ParamSummary);
+pub(crate) type ParamCached = (Key, Mesh, Vec<[f64; 3]>, ParamSummary);
 
 /// The parametrization of one mesh file through the cache (`cache/param`): its key, sphere
 /// points and report; computed and stored when missing (the stages read, check, param). Used
@@ -67,7 +67,7 @@ pub fn param_cached(
 
 /// [`param_cached`] with the options that make a label-map member's surface (part of its
 /// cache key; a mesh file's key does not depend on them).
-pub fn param_cached_with(
+pub(crate) fn param_cached_with(
     path: &Path,
     cache: &Cache,
     opts: &ParamOptions,

@@ -181,7 +181,7 @@ impl MemberRecord {
 
     /// Marks the member failed with `message` (line breaks collapsed to spaces, so it stays
     /// one line in the report; commas and every other character kept).
-    pub fn fail(&mut self, message: &str) {
+    pub(crate) fn fail(&mut self, message: &str) {
         self.status = MemberStatus::Failed;
         self.error = Some(crate::io::one_line(message));
     }
