@@ -43,7 +43,7 @@
 //! Layout: the options ([`RegisterOptions`], with the untangling's nested as
 //! [`UntangleOptions`]) in `options.rs`, the record ([`Registration`]) and the statistics of the
 //! command line and the Python module ([`RegisterStats`]) in `report.rs`, the pairwise driver
-//! ([`register`], [`register_to`] with a prepared `RegisterTarget`, each with a
+//! ([`register`], [`register_to`] with a prepared [`RegisterTarget`], each with a
 //! `_with_progress` form) in `pairwise.rs`; the rigid starts, their scores, the finalists and the
 //! decision in `candidates.rs`; the finalists' warp and refinement in `finalist.rs`; the
 //! bijective final step and its check in `bijective.rs`; one warp schedule's optimization in
@@ -84,9 +84,10 @@ pub(crate) mod test_support {
     }
 }
 pub use options::{RegisterOptions, StepSpec, UntangleOptions};
-pub(crate) use pairwise::RegisterTarget;
 pub(crate) use pairwise::{flat, register_fields, register_prepared};
-pub use pairwise::{register, register_to, register_to_with_progress, register_with_progress};
+pub use pairwise::{
+    register, register_to, register_to_with_progress, register_with_progress, RegisterTarget,
+};
 pub use report::{
     CandidateScore, FinalStep, RegisterReport, RegisterStats, RegisterTimes, Registration,
 };

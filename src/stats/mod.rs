@@ -43,7 +43,7 @@ pub use permanova::{
     mode_separation, permanova, ModeSeparation, Permanova, PermanovaOptions, Permutations,
 };
 pub use quality::{model_quality, ModelQuality, QualityOptions};
-pub use robust::{median, outliers, Outlier};
+pub use robust::{median, outliers, Outlier, OUTLIER_MADS, OUTLIER_MIN_MEMBERS};
 pub use tfce::{vertex_areas, Tfce, TfceOptions, TfceScratch};
 pub use vertex::{
     two_sample_tests, vertex_tests, Surface, VertexMap, VertexTestOptions, VertexTests,

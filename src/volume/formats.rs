@@ -4,11 +4,11 @@ use super::image::LabelMap;
 use crate::io::IoError;
 use std::path::Path;
 
-/// Extensions accepted by [`read_label_map`].
-pub(crate) const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
+/// Extensions accepted by `read_label_map`.
+pub const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
 
 /// Whether `path` names a label map by its extension (case-insensitive, see
-/// `LABEL_MAP_EXTENSIONS`).
+/// [`LABEL_MAP_EXTENSIONS`]).
 pub fn is_label_map_path(path: &Path) -> bool {
     let s = path.to_string_lossy().to_ascii_lowercase();
     [".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd"]

@@ -37,8 +37,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-pub use formats::is_label_map_path;
 pub(crate) use formats::read_label_map;
+pub use formats::{is_label_map_path, LABEL_MAP_EXTENSIONS};
 pub use image::LabelMap;
 
 use crate::decimate::{DecimateError, DecimateOptions};

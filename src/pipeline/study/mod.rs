@@ -83,7 +83,7 @@ pub use covariates::{parse_covariates_csv, read_covariates_csv, Covariates};
 pub use groups::read_groups_csv;
 pub use inputs::expand_inputs;
 pub use members::{study_members, Members};
-pub use options::StudyOptions;
+pub use options::{StudyOptions, MEDOID_LEVEL};
 pub use param_stage::param_cached;
 pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,

@@ -20,7 +20,7 @@ pub struct StudyOptions {
     pub level: u32,
     /// The member every other is aligned to, by name (file stem) or path. Default `None`: the
     /// medoid of a first rigid pass (every member aligned to the first one that parametrizes,
-    /// remeshed over K of level `MEDOID_LEVEL`, the member with the least sum of Kendall
+    /// remeshed over K of level [`MEDOID_LEVEL`], the member with the least sum of Kendall
     /// distances to the others; ties to the earlier input), so that the reference is a typical
     /// member and never depends on the order of the files.
     pub reference: Option<String>,
@@ -123,7 +123,7 @@ impl Default for StudyOptions {
 
 /// K's level of the first rigid pass that picks the medoid reference (642 points: enough to
 /// rank members by their Kendall distances, a few milliseconds per member to remesh).
-pub(crate) const MEDOID_LEVEL: u32 = 3;
+pub const MEDOID_LEVEL: u32 = 3;
 
 impl StudyOptions {
     /// Rejects out-of-range options (before any work): `level` above
