@@ -7,7 +7,7 @@
 //! `cargo bench --bench align`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sphereshape::align::objective::Evaluator;
+use sphereshape::align::Evaluator;
 use sphereshape::align::{align_to, AlignOptions, AlignTarget};
 use sphereshape::io::read_mesh;
 use sphereshape::param::{parametrize, ParamOptions};

@@ -8,7 +8,7 @@ use sphereshape::kendall::{
     distance, geodesic, karcher_mean, pairwise_distances, preshape, procrustes_mean, tangent_pca,
     Group, Kind, MeanOptions,
 };
-use sphereshape::optim::rng::SplitMix64 as Rng;
+use sphereshape::optim::SplitMix64 as Rng;
 use std::hint::black_box;
 use std::time::Duration;
 

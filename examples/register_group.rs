@@ -12,7 +12,7 @@ use sphereshape::align::{align_to, AlignOptions, AlignTarget};
 use sphereshape::kendall::{aligned_preshape, distance, karcher_mean, Group, Kind, MeanOptions};
 use sphereshape::register::group::{register_group, GroupOptions};
 use sphereshape::remesh::{interpolate, remesh, NormalSource, ParametrizedSurface};
-use sphereshape::sphere::icosphere::icosphere;
+use sphereshape::sphere::icosphere;
 use sphereshape::sphere::rotation::mat_vec;
 
 fn main() {

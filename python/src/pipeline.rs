@@ -250,7 +250,7 @@ pub(crate) fn param_cached(
 ) -> PyResult<(String, String)> {
     let opts: sphereshape::param::ParamOptions = options_or(options, "parametrize options")?;
     detached(py, || {
-        let c = sphereshape::pipeline::cache::Cache::new(cache);
+        let c = sphereshape::pipeline::Cache::new(cache);
         let (k, _, _, summary) =
             sphereshape::pipeline::study::param_cached(&path, &c, &opts).map_err(value)?;
         Ok((k.0, to_json(&summary)?))

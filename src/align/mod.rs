@@ -15,22 +15,23 @@
 //!    (one per antipodal pair) and angles θ uniform in [0, 2π), scored with B's normal field
 //!    tabulated on a cube map (`field::NormalGrid`); the best `top` distinct ones are kept.
 //! 2. **Refinement** (`refine`): geodesic gradient descent from each candidate with the exact
-//!    normal field (B's point locator) and its analytic gradient ([`objective`]); the lowest H
+//!    normal field (B's point locator) and its analytic gradient (`objective`); the lowest H
 //!    wins.
-//! 3. **Evaluation** ([`truth`]): for surfaces sharing one connectivity (pose families), the
+//! 3. **Evaluation** (`truth`): for surfaces sharing one connectivity (pose families), the
 //!    correspondence error of a rotation against the known vertex correspondence, and the oracle
 //!    rotation.
 
 pub(crate) mod coarse;
 pub(crate) mod field;
-pub mod objective;
+pub(crate) mod objective;
 pub(crate) mod refine;
 mod report;
-pub mod truth;
+pub(crate) mod truth;
 
+pub use objective::{Evaluation, Evaluator};
 pub use refine::Method;
 pub use report::{align_stats, align_stats_with_progress, AlignReport, AlignStats};
-pub use truth::{ground_truth, GroundTruth};
+pub use truth::{correspondence_error, ground_truth, oracle_rotation, GroundTruth};
 
 use crate::kendall::KendallError;
 use crate::options::{require, OptionError};

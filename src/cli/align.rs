@@ -8,7 +8,7 @@ use sphereshape::io::write_mesh;
 use sphereshape::procrustes::Group;
 use sphereshape::remesh::{NormalSource, ParametrizedSurface};
 use sphereshape::report::PairFiles;
-use sphereshape::sphere::icosphere::MAX_LEVEL;
+use sphereshape::sphere::MAX_LEVEL;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use sphereshape::decimate::{decimate_with_progress, DecimateOptions, DecimateReport};
-use sphereshape::io::npy::write_npy_f64_matrix;
 use sphereshape::io::write_mesh;
+use sphereshape::io::write_npy_f64_matrix;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

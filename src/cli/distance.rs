@@ -4,7 +4,7 @@
 use super::shapes::{load, ShapeArgs};
 use anyhow::Result;
 use serde::Serialize;
-use sphereshape::io::atomic::write_atomic;
+use sphereshape::io::write_atomic;
 use sphereshape::kendall::{pairwise_distances, Kind};
 use sphereshape::procrustes::Group;
 use std::io::Write;

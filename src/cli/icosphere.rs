@@ -3,7 +3,7 @@
 use anyhow::Result;
 use serde::Serialize;
 use sphereshape::io::write_mesh;
-use sphereshape::sphere::icosphere::{icosphere, MAX_LEVEL};
+use sphereshape::sphere::{icosphere, MAX_LEVEL};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -217,7 +217,7 @@ fn mean_picture(
     solo.frame = Some(whole.frame);
     let common = whole.panels[n - 1].radius;
     let cam = sphereshape::render::Camera::in_frame(&opts.view, &whole.frame);
-    let own = sphereshape::render::camera::normalization_in(&all[n - 1].mesh, &cam).1;
+    let own = sphereshape::view::normalization_in(&all[n - 1].mesh, &cam).1;
     solo.fill = opts.fill * own / common.max(f64::MIN_POSITIVE);
     let mean_img: Image = render(&all[n - 1..], &solo)?.image;
     let mut img = whole.image;

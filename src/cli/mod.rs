@@ -26,7 +26,7 @@ mod view;
 use anyhow::{Context, Result};
 use clap::{CommandFactory, Parser, Subcommand};
 use serde::Serialize;
-use sphereshape::io::atomic::write_atomic;
+use sphereshape::io::write_atomic;
 use sphereshape::io::{read_mesh, IoError};
 use sphereshape::mesh::{Mesh, MeshError};
 use std::path::{Path, PathBuf};

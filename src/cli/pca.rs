@@ -2,7 +2,7 @@
 
 use super::shapes::{load, write_picture, write_preshape_mesh, PictureArgs, ShapeArgs};
 use anyhow::{Context, Result};
-use sphereshape::io::atomic::write_atomic;
+use sphereshape::io::write_atomic;
 use sphereshape::kendall::karcher_pca;
 use sphereshape::plot::{BarChart, LegendPosition};
 use sphereshape::render::Panel;

@@ -7,7 +7,7 @@ use sphereshape::register::truth::ground_truth;
 use sphereshape::register::{register_with_progress, RegisterOptions, StepSpec};
 use sphereshape::remesh::ParametrizedSurface;
 use sphereshape::report::PairFiles;
-use sphereshape::sphere::icosphere::MAX_LEVEL;
+use sphereshape::sphere::MAX_LEVEL;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

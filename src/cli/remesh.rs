@@ -2,10 +2,10 @@
 //! [--normal-source vertex|face] [--json STATS.json] [--no-quality]`.
 
 use anyhow::{Context, Result};
-use sphereshape::io::npy::write_npy_positions;
 use sphereshape::io::write_mesh;
+use sphereshape::io::write_npy_positions;
 use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface, RemeshFiles, RemeshStats};
-use sphereshape::sphere::icosphere::{icosphere, MAX_LEVEL};
+use sphereshape::sphere::{icosphere, MAX_LEVEL};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -72,14 +72,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let r = remesh(&ps, &k, a.normal_source).with_context(context)?;
     let report = r.report(&surface, a.level, a.normal_source, !a.no_quality);
     if let (Some(path), Some(q)) = (&a.histogram, &report.quality) {
-        let pct = |t: &sphereshape::remesh::quality::TriangleQuality| -> Vec<f64> {
+        let pct = |t: &sphereshape::remesh::TriangleQuality| -> Vec<f64> {
             t.min_angle_hist
                 .iter()
                 .map(|&c| 100.0 * c as f64 / t.triangles.max(1) as f64)
                 .collect()
         };
         let (pi, pr) = (pct(&q.input_quality), pct(&q.remesh_quality));
-        let mut chart = sphereshape::plot::bars::BarChart::histogram(
+        let mut chart = sphereshape::plot::BarChart::histogram(
             format!(
                 "min angle per triangle: {} and its remesh over K level {}",
                 a.mesh.display(),

@@ -5,7 +5,7 @@ use serde::Serialize;
 use sphereshape::render::{
     render, Frame, Light, Orientation, Panel, PanelStats, RenderOptions, Up, View,
 };
-use sphereshape::texture::seam::check_unit;
+use sphereshape::texture::check_unit;
 use sphereshape::texture::{read_textured_obj, textured_mesh, Image, Texture};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -3,9 +3,9 @@
 //! view.
 
 use anyhow::{Context, Result};
-use sphereshape::io::npy::write_npy_positions;
 use sphereshape::io::write_mesh;
-use sphereshape::pipeline::shapes::why_not_over_k;
+use sphereshape::io::write_npy_positions;
+use sphereshape::pipeline::why_not_over_k;
 use sphereshape::pipeline::{
     chain_with_progress, load_shapes, shapes_from_chain, ChainOptions, ShapeSet,
 };

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use sphereshape::texture::seam::check_parametrization;
+use sphereshape::texture::check_parametrization;
 use sphereshape::texture::{textured_mesh, write_textured, SeamStats, Texture};
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -13,17 +13,17 @@
 //! module). Every writer goes through [`atomic::write_atomic`], so a target file is either the
 //! old one or the complete new one, never half-written.
 
-pub mod atomic;
-pub mod gifti;
-pub mod npy;
-pub mod obj;
-pub mod off;
-pub mod ply;
+pub(crate) mod atomic;
+pub(crate) mod gifti;
+pub(crate) mod npy;
+pub(crate) mod obj;
+pub(crate) mod off;
+pub(crate) mod ply;
 mod polydata;
-pub mod stl;
+pub(crate) mod stl;
 pub(crate) mod typed;
-pub mod vtk;
-pub mod vtp;
+pub(crate) mod vtk;
+pub(crate) mod vtp;
 pub(crate) mod xml;
 
 use std::collections::BTreeMap;
@@ -35,10 +35,13 @@ pub use atomic::write_atomic;
 pub use gifti::read_gifti_data;
 pub(crate) use gifti::{write_gifti_data, write_gifti_surface};
 pub use npy::{
-    read_npy_f64_matrix, read_npy_faces, read_npy_points, write_npy_f64_matrix, write_npy_faces,
-    write_npy_positions, FaceDtype,
+    parse_npy_f64_matrix, parse_npy_faces, parse_npy_points, read_npy_f64_matrix, read_npy_faces,
+    read_npy_points, write_npy_f64_matrix, write_npy_faces, write_npy_positions, FaceDtype,
 };
-pub use ply::write_ply_with_properties;
+pub use obj::parse_obj;
+pub use off::parse_off;
+pub use ply::{parse_ply, write_ply_with_properties};
+pub use stl::parse_stl;
 
 /// Every error of the I/O stage. `Display` is a single line starting with the path.
 ///

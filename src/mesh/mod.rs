@@ -9,8 +9,10 @@
 pub(crate) mod adjacency;
 pub mod check;
 pub(crate) mod colouring;
-pub mod connectivity;
+pub(crate) mod connectivity;
 pub mod geometry;
+
+pub use connectivity::{Collapse, Connectivity};
 
 use thiserror::Error;
 

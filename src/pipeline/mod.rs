@@ -6,14 +6,14 @@
 //!   ([`crate::align`]) or, optionally, groupwise registration of the family
 //!   ([`crate::register::group`]) → remesh over one icosphere K ([`crate::remesh`]): ordered
 //!   point clouds in correspondence, the input of Kendall shape analysis ([`crate::kendall`]).
-//! - [`shapes`]: shapes in correspondence from meshes sharing one connectivity or `.npy` clouds
+//! - `shapes`: shapes in correspondence from meshes sharing one connectivity or `.npy` clouds
 //!   (with the correspondence check), and recognition of the icosphere K a set of shapes lives
 //!   over.
 //! - `ablation`: the grid energy × flattening × sliver guard of parametrizations over a set of
 //!   meshes, every map scored under every energy and, optionally, by the quality of its remesh
 //!   over K; with its report (tables, convergence curves, charts).
 //! - [`study`](mod@study): a whole collection end to end (per-member stages with an on-disk
-//!   [`cache`], statistics, pictures, a report).
+//!   `cache`, statistics, pictures, a report).
 //! - `recovery`: the rotation-recovery check (a surface against its own parametrization
 //!   turned by a known rotation).
 //!
@@ -41,20 +41,23 @@ mod ablation_pictures {
     }
 }
 mod ablation_report;
-pub mod cache;
+pub(crate) mod cache;
 pub(crate) mod chain;
 mod files;
 pub(crate) mod recovery;
-pub mod shapes;
+pub(crate) mod shapes;
 pub mod study;
 
 pub use ablation::{
     ablate, ablate_with_progress, load_inputs, Ablation, AblationInput, AblationOptions,
     AblationRow, AblationStats, RemeshScore,
 };
+pub use cache::{Cache, Key};
 pub use chain::{chain, chain_with_progress, Chain, ChainMember, ChainOptions};
 pub use recovery::{rotation_recovery, Recovery};
-pub use shapes::{k_level, load_shapes, shapes_from_chain, shapes_from_meshes, ShapeSet};
+pub use shapes::{
+    k_level, load_shapes, shapes_from_chain, shapes_from_meshes, why_not_over_k, ShapeSet,
+};
 pub use study::{study, study_finish, study_members, Members, StudyOptions, StudySummary};
 
 use crate::align::AlignError;

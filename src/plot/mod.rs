@@ -1,4 +1,4 @@
-//! Charts as PNG files: line charts (`mod@line`), histograms / grouped bar charts ([`bars`]) and
+//! Charts as PNG files: line charts (`mod@line`), histograms / grouped bar charts (`bars`) and
 //! scatter charts (`scatter`),
 //! drawn with `plotters` into an in-memory RGB buffer, encoded with `png` and written with
 //! [`write_atomic`], so a reader never sees a half-written picture.
@@ -12,7 +12,7 @@
 //! never panics.
 
 mod axes;
-pub mod bars;
+pub(crate) mod bars;
 pub(crate) mod heatmap;
 pub(crate) mod line;
 pub(crate) mod scatter;

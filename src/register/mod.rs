@@ -20,10 +20,10 @@
 //!    reported as ambiguous, and every result has a `confidence`. This also
 //!    recovers from a rigid winner on the wrong side of a near-symmetric shape and from rigid
 //!    candidates that all lie in wrong basins.
-//! 2. **Features** ([`features`]): heat kernel signatures from the Laplace–Beltrami eigenpairs
+//! 2. **Features** (`features`): heat kernel signatures from the Laplace–Beltrami eigenpairs
 //!    of each surface's cotangent Laplacian, log-standardized per diffusion time. They are
 //!    intrinsic, hence pose-invariant, where normal fields change with every bent leg.
-//! 3. **Warp** ([`warp`], `objective`, `optimize`): coarse to fine, a composition of steps
+//! 3. **Warp** (`warp`, `objective`, `optimize`): coarse to fine, a composition of steps
 //!    normalize(p + Σ c_j e_j(p)) with e_j the tangent fields from gradients of spherical harmonics
 //!    (`harmonics`), each step's coefficients minimizing the feature mismatch over the vertices
 //!    of an icosphere plus a Dirichlet penalty and an area barrier, by L-BFGS whose line search
@@ -53,7 +53,7 @@ mod bijective;
 mod candidates;
 pub(crate) mod confidence;
 pub(crate) mod distortion;
-pub mod features;
+pub(crate) mod features;
 mod finalist;
 pub(crate) mod global;
 pub mod group;
@@ -66,8 +66,8 @@ pub(crate) mod project;
 mod report;
 pub(crate) mod spectral;
 pub mod truth;
-pub mod untangle;
-pub mod warp;
+pub(crate) mod untangle;
+pub(crate) mod warp;
 
 pub(crate) use finalist::FieldPair;
 
@@ -83,6 +83,7 @@ pub(crate) mod test_support {
         (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
     }
 }
+pub use features::{spectrum, Spectrum};
 pub use options::{RegisterOptions, StepSpec, UntangleOptions};
 pub(crate) use pairwise::{flat, register_fields, register_prepared};
 pub use pairwise::{
@@ -91,6 +92,8 @@ pub use pairwise::{
 pub use report::{
     CandidateScore, FinalStep, RegisterReport, RegisterStats, RegisterTimes, Registration,
 };
+pub use untangle::{data_weights, untangle, UntangleStats};
+pub use warp::{Step, Warp};
 
 /// Candidates closer than this (degrees) lie in one basin: only the better is a finalist (the
 /// rigid stage's screened candidates are often within a few degrees of each other).

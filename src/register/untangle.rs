@@ -77,7 +77,7 @@ pub(crate) const MEMORY: usize = 8;
 /// barrier (and a triangle equal to its reference exactly stationary).
 pub(crate) const EPS_MAX: f64 = 0.5;
 
-pub use super::options::UntangleOptions;
+pub(crate) use super::options::UntangleOptions;
 
 /// Outcome of [`untangle`].
 #[derive(Debug, Clone, Serialize)]

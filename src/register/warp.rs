@@ -46,7 +46,7 @@ pub(crate) fn step_apply(step: &Step, p: [f64; 3], scratch: &mut Scratch) -> [f6
 
 /// Unit vector along q (q is p plus a tangent vector, so |q| ≥ 1 and never 0).
 #[inline]
-pub fn normalize(q: [f64; 3]) -> [f64; 3] {
+pub(crate) fn normalize(q: [f64; 3]) -> [f64; 3] {
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
     [q[0] / n, q[1] / n, q[2] / n]
 }

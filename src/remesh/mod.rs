@@ -12,12 +12,13 @@
 //! input) and `quality::triangle_quality` (min-angle histogram, aspect ratios).
 
 pub(crate) mod distance;
-pub mod locate;
-pub mod quality;
+pub(crate) mod locate;
+pub(crate) mod quality;
 
 use crate::mesh::geometry::{add, bbox_diagonal, normalize, scale, triangle_cross, vertex_normals};
 use crate::mesh::{Mesh, MeshError};
-use locate::{LocateCounters, Location, SphereLocator};
+pub use locate::{LocateCounters, Location, SphereLocator};
+pub use quality::TriangleQuality;
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;

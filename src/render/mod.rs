@@ -11,11 +11,10 @@
 //! Lambert + ambient from interpolated vertex normals, optionally textured and wireframed, and
 //! averaged over s × s samples per pixel (`scene`); panels may carry a label (`label`).
 
-pub use crate::view::camera;
 pub(crate) mod label;
 pub(crate) mod raster;
 pub(crate) mod scene;
-pub(crate) use crate::view::upright;
+use crate::view::{camera, upright};
 
 pub use crate::texture::Image;
 pub use camera::{Camera, Up, View};

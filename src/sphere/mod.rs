@@ -1,13 +1,14 @@
 //! Geometry on the unit sphere: the common spherical triangulation K (icosphere), points and
 //! triangles on the sphere, and the admissible moves of a vertex of a spherical triangulation.
 
-pub mod cubemap;
-pub mod icosphere;
+pub(crate) mod cubemap;
+pub(crate) mod icosphere;
 pub mod rotation;
-pub mod spherical;
-pub mod star;
+pub(crate) mod spherical;
+pub(crate) mod star;
 
-pub use icosphere::icosphere;
+pub use icosphere::{icosphere, MAX_LEVEL};
+pub use spherical::{orientation, signed_area, tangent_frame};
 
 use thiserror::Error;
 

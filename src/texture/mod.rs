@@ -8,8 +8,8 @@
 //! triangle wraps around the image; `obj::write_textured` writes the result (with the `pictures`
 //! feature).
 //!
-//! One algorithm per file: `uv` (the equirectangular convention), [`seam`] (vertex splitting),
-//! [`procedural`] (checkerboard, latitude/longitude grid, octants), `image` (RGB image,
+//! One algorithm per file: `uv` (the equirectangular convention), `seam` (vertex splitting),
+//! `procedural` (checkerboard, latitude/longitude grid, octants), `image` (RGB image,
 //! bilinear sampling), `png` (its PNG codec, with the `pictures` feature), `obj` (textured OBJ
 //! writer, with `pictures`, and reader).
 
@@ -17,8 +17,8 @@ pub(crate) mod image;
 pub(crate) mod obj;
 #[cfg(feature = "pictures")]
 pub(crate) mod png;
-pub mod procedural;
-pub mod seam;
+pub(crate) mod procedural;
+pub(crate) mod seam;
 pub(crate) mod uv;
 
 use std::path::PathBuf;
@@ -30,8 +30,11 @@ pub use image::Image;
 #[cfg(feature = "pictures")]
 pub use obj::write_textured;
 pub use obj::{read_textured_obj, TexturedObj};
-pub use procedural::{Procedural, Texture};
-pub use seam::{textured_mesh, SeamStats, TexturedMesh};
+pub use procedural::{Procedural, Texture, OCTANT_COLORS};
+pub use seam::{
+    check_parametrization, check_unit, face_uvs, textured_mesh, FaceUv, SeamStats, TexturedMesh,
+    POLE_EPS,
+};
 pub use uv::{sphere_to_uv, uv_to_sphere};
 
 /// Largest accepted deviation | |s| − 1 | of a sphere point from the unit sphere.

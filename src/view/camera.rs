@@ -3,11 +3,11 @@
 use crate::mesh::geometry::{add, bounding_box, cross, dot, norm, normalize, scale, sub};
 use crate::mesh::Mesh;
 
-pub use super::upright::Frame;
+pub(crate) use super::upright::Frame;
 
 crate::named_enum! {
     /// Which direction points up on screen: the shapes' own upright frame
-    /// ([`super::upright`], the default) or a world axis.
+    /// (`super::upright`, the default) or a world axis.
     pub enum Up: "up", default Auto {
         /// The shapes' principal frame ([`super::upright::principal_orientation`]): up and
         /// front from the shapes, not from their files' axes.

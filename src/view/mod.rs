@@ -1,12 +1,12 @@
 //! How a shape is looked at, with or without the `pictures` feature: the view (azimuth,
-//! elevation, up) and its camera ([`camera`]), and the shapes' own upright frame ([`upright`]:
+//! elevation, up) and its camera (`camera`), and the shapes' own upright frame (`upright`:
 //! principal axes with signs from the third moments), which the renderer, a study's pictures
 //! and its 3D viewer share.
 
-pub mod camera;
+pub(crate) mod camera;
 mod panel;
-pub mod upright;
+pub(crate) mod upright;
 
-pub use camera::{Camera, Up, View};
+pub use camera::{normalization, normalization_in, Camera, Up, View};
 pub use panel::PanelStats;
 pub use upright::{principal_orientation, Frame, Orientation};

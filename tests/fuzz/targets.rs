@@ -13,7 +13,10 @@ use crate::common::npy_bytes;
 use std::sync::OnceLock;
 
 use sphereshape::decimate::{decimate, DecimateOptions, ProgressiveMesh, Record};
-use sphereshape::io::{npy, obj, off, ply, stl, IoError, LoadedMesh};
+use sphereshape::io::{
+    parse_npy_f64_matrix, parse_npy_faces, parse_npy_points, parse_obj, parse_off, parse_ply,
+    parse_stl, write_npy_faces, write_npy_positions, FaceDtype, IoError, LoadedMesh,
+};
 use sphereshape::mesh::Mesh;
 use sphereshape::param::{refine, FinalSolver, ParamError, ParamOptions};
 
@@ -36,10 +39,10 @@ pub const TARGETS: &[&str] = &[
 /// Panics on a contract violation.
 pub fn run(name: &str, data: &[u8]) -> Result<(), String> {
     match name {
-        "obj" => mesh_reader("fuzz.obj", data, obj::parse_obj),
-        "ply_ascii" | "ply_binary" => mesh_reader("fuzz.ply", data, ply::parse_ply),
-        "off" => mesh_reader("fuzz.off", data, off::parse_off),
-        "stl_ascii" | "stl_binary" => mesh_reader("fuzz.stl", data, stl::parse_stl),
+        "obj" => mesh_reader("fuzz.obj", data, parse_obj),
+        "ply_ascii" | "ply_binary" => mesh_reader("fuzz.ply", data, parse_ply),
+        "off" => mesh_reader("fuzz.off", data, parse_off),
+        "stl_ascii" | "stl_binary" => mesh_reader("fuzz.stl", data, parse_stl),
         "npy_points" => npy_points(data),
         "npy_faces" => npy_faces(data),
         "npy_matrix" => npy_matrix(data),
@@ -99,7 +102,7 @@ fn mesh_reader(
 
 fn npy_points(data: &[u8]) -> Result<(), String> {
     let path = Path::new("fuzz_points.npy");
-    match npy::parse_npy_points(path, data) {
+    match parse_npy_points(path, data) {
         Ok(_) => Ok(()),
         Err(e) => Err(check_io_error(path, &e)),
     }
@@ -107,7 +110,7 @@ fn npy_points(data: &[u8]) -> Result<(), String> {
 
 fn npy_faces(data: &[u8]) -> Result<(), String> {
     let path = Path::new("fuzz_faces.npy");
-    match npy::parse_npy_faces(path, data) {
+    match parse_npy_faces(path, data) {
         Ok(faces) => {
             assert!(faces.iter().flatten().all(|&v| v < u32::MAX));
             Ok(())
@@ -118,7 +121,7 @@ fn npy_faces(data: &[u8]) -> Result<(), String> {
 
 fn npy_matrix(data: &[u8]) -> Result<(), String> {
     let path = Path::new("fuzz_matrix.npy");
-    match npy::parse_npy_f64_matrix(path, data) {
+    match parse_npy_f64_matrix(path, data) {
         Ok((shape, values)) => {
             let n = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
             assert_eq!(n, Some(values.len()), "shape {shape:?}");
@@ -193,7 +196,7 @@ fn init_map(data: &[u8]) -> Result<(), String> {
     // What `sphereshape param MESH --init MAP.obj` does: read the map, compare connectivity,
     // then refine (which checks the points: count, unit norm, orientation, cover degree).
     let path = Path::new("fuzz_init.obj");
-    let map = obj::parse_obj(path, data).map_err(|e| check_io_error(path, &e))?;
+    let map = parse_obj(path, data).map_err(|e| check_io_error(path, &e))?;
     let mesh = init_mesh();
     if let Some(diff) = mesh.connectivity_diff(&map.mesh) {
         return Err(diff.to_string());
@@ -281,7 +284,7 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
         );
         put("stl_binary", &format!("ok-{name}.stl"), &binary_stl(mesh));
         let p = tmp.join("p.npy");
-        npy::write_npy_positions(&p, mesh.positions()).unwrap();
+        write_npy_positions(&p, mesh.positions()).unwrap();
         put(
             "npy_points",
             &format!("ok-{name}.npy"),
@@ -292,8 +295,8 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
             &format!("ok-{name}.npy"),
             &fs::read(&p).unwrap(),
         );
-        for (dtype, tag) in [(npy::FaceDtype::I64, "i8"), (npy::FaceDtype::U32, "u4")] {
-            npy::write_npy_faces(&p, mesh.faces(), dtype).unwrap();
+        for (dtype, tag) in [(FaceDtype::I64, "i8"), (FaceDtype::U32, "u4")] {
+            write_npy_faces(&p, mesh.faces(), dtype).unwrap();
             put(
                 "npy_faces",
                 &format!("ok-{name}-{tag}.npy"),

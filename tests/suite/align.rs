@@ -1,13 +1,14 @@
 //! Alignment of parametrizations by their normal fields: gradient, rotation recovery, the inner
 //! Procrustes, ground truth.
 
-use sphereshape::align::objective::Evaluator;
+use sphereshape::align::Evaluator;
 use sphereshape::align::{
-    align_to, truth, AlignError, AlignOptions, AlignResult, AlignTarget, Select,
+    align_to, correspondence_error, oracle_rotation, AlignError, AlignOptions, AlignResult,
+    AlignTarget, Select,
 };
 use sphereshape::io::read_mesh;
 use sphereshape::mesh::Mesh;
-use sphereshape::optim::rng::{SplitMix64, GOLDEN_GAMMA};
+use sphereshape::optim::{SplitMix64, GOLDEN_GAMMA};
 use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
 use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface, Remesh};
@@ -160,16 +161,16 @@ fn the_inner_procrustes_absorbs_a_rigid_motion_of_b() {
     assert!(!res.reflection);
     // Ground truth (same connectivity): the oracle is R_true and its error is ~0, far below
     // the identity's.
-    let oracle = truth::oracle_rotation(&pa, &pb).unwrap();
+    let oracle = oracle_rotation(&pa, &pb).unwrap();
     assert!(rotation_distance(&oracle, &r_true).to_degrees() < 1e-6);
-    let e_id = truth::correspondence_error(
+    let e_id = correspondence_error(
         &pa,
         &pb,
         k.positions(),
         &sphereshape::sphere::rotation::IDENTITY,
     )
     .unwrap();
-    let e_al = truth::correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
+    let e_al = correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
     assert!(e_al < 1e-4 && e_id > 0.1, "aligned {e_al}, identity {e_id}");
 }
 
@@ -208,7 +209,7 @@ fn mismatched_connectivity_is_an_error_for_ground_truth() {
     let b = icosphere(3).unwrap();
     let pa = ParametrizedSurface::new(a.clone(), &a).unwrap();
     let pb = ParametrizedSurface::new(b.clone(), &b).unwrap();
-    assert!(truth::oracle_rotation(&pa, &pb).is_err());
+    assert!(oracle_rotation(&pa, &pb).is_err());
     let k = icosphere(1).unwrap();
     let e = align_by_h(&[[0.0, 0.0, 1.0]], k.positions(), &pb).unwrap_err();
     assert!(e.to_string().contains("normals"), "{e}");
@@ -260,9 +261,9 @@ fn spot_arap_alignment_snapshot() {
     // The default rule (balanced) needs A's surface points too.
     let ra = remesh(&pa, &k, NormalSource::Vertex).unwrap();
     let res = align_to(&target_of(&ra, &k, true), &pb, &AlignOptions::default()).unwrap();
-    let oracle = truth::oracle_rotation(&pa, &pb).unwrap();
-    let e_al = truth::correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
-    let e_or = truth::correspondence_error(&pa, &pb, k.positions(), &oracle).unwrap();
+    let oracle = oracle_rotation(&pa, &pb).unwrap();
+    let e_al = correspondence_error(&pa, &pb, k.positions(), &res.rotation).unwrap();
+    let e_or = correspondence_error(&pa, &pb, k.positions(), &oracle).unwrap();
     assert!(e_al <= 1.5 * e_or, "aligned {e_al} vs oracle {e_or}");
     let n = k.num_vertices() as f64;
     let snap = AlignSnapshot {

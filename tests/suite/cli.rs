@@ -327,7 +327,7 @@ fn decimate_writes_level_stats_and_record() {
     let k = sphereshape::io::read_mesh(&input).unwrap().mesh;
     let pm = sphereshape::decimate::ProgressiveMesh::from_record(k, record).unwrap();
     assert_eq!(pm.base_vertices(), 4);
-    let (shape, table) = sphereshape::io::npy::read_npy_f64_matrix(&npy).unwrap();
+    let (shape, table) = sphereshape::io::read_npy_f64_matrix(&npy).unwrap();
     assert_eq!(shape, vec![638, 4]);
     assert_eq!(table[0] as u32, pm.collapses[0].removed);
 }
@@ -876,9 +876,9 @@ fn remesh_writes_ordered_points_normals_and_quality_stats() {
     let r = sphereshape::io::read_mesh(&out).unwrap().mesh;
     let k = sphereshape::sphere::icosphere(3).unwrap();
     assert_eq!(r.faces(), k.faces());
-    let pts = sphereshape::io::npy::read_npy_points(&npy).unwrap();
+    let pts = sphereshape::io::read_npy_points(&npy).unwrap();
     assert_eq!(pts.as_slice(), r.positions());
-    let nrm = sphereshape::io::npy::read_npy_points(&normals).unwrap();
+    let nrm = sphereshape::io::read_npy_points(&normals).unwrap();
     assert_eq!(nrm.len(), k.num_vertices());
     for n in &nrm {
         assert!((sphereshape::mesh::geometry::norm(*n) - 1.0).abs() < 1e-12);

@@ -3,8 +3,8 @@
 use sphereshape::decimate::{decimate, DecimateOptions, ProgressiveMesh, Record};
 use sphereshape::io::read_mesh;
 use sphereshape::mesh::check::DEGENERATE_REL;
-use sphereshape::mesh::connectivity::Connectivity;
 use sphereshape::mesh::geometry::{dot, norm, sub, triangle_cross};
+use sphereshape::mesh::Connectivity;
 use sphereshape::mesh::Mesh;
 use sphereshape::shapes::{bumpy_blob, peanut};
 

@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sphereshape::io::{
-    self, npy, obj, off, ply, read_mesh, read_npy_f64_matrix, read_npy_faces, read_npy_points, stl,
-    write_atomic, write_mesh, write_npy_f64_matrix, write_npy_faces, write_npy_positions,
-    write_ply_with_properties, FaceDtype, IoError, LoadedMesh,
+    self, parse_obj, parse_off, parse_ply, parse_stl, read_mesh, read_npy_f64_matrix,
+    read_npy_faces, read_npy_points, write_atomic, write_mesh, write_npy_f64_matrix,
+    write_npy_faces, write_npy_positions, write_ply_with_properties, FaceDtype, IoError,
+    LoadedMesh,
 };
 use sphereshape::mesh::Mesh;
 
@@ -250,7 +251,7 @@ fn quads_are_fan_triangulated_in_place() {
 #[test]
 fn pentagon_fan_and_relative_indices() {
     let text = "v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 1 0\nf 1 2 3 4 5\nf -1 -2 -3\n";
-    let loaded = obj::parse_obj(Path::new("penta.obj"), text.as_bytes()).expect("parse");
+    let loaded = parse_obj(Path::new("penta.obj"), text.as_bytes()).expect("parse");
     assert_eq!(
         loaded.mesh.faces(),
         &[[0, 1, 2], [0, 2, 3], [0, 3, 4], [4, 3, 2]]
@@ -261,7 +262,7 @@ fn pentagon_fan_and_relative_indices() {
 #[test]
 fn obj_ignores_w_and_colours_and_allows_forward_references() {
     let text = "f 1 2 3\nv 0 0 0 1.0\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0 2\n";
-    let m = obj::parse_obj(Path::new("fwd.obj"), text.as_bytes())
+    let m = parse_obj(Path::new("fwd.obj"), text.as_bytes())
         .expect("parse")
         .mesh;
     assert_eq!(
@@ -293,7 +294,7 @@ fn ply_ascii_with_extra_properties_and_other_elements() {
                 element material 1\nproperty float red\n\
                 element face 1\nproperty list uchar uint vertex_index\nend_header\n\
                 7 0 0 0 0.25 1 5\n8 1 0 0 0.5 0\n9 0 1 0 0.75 2 1 2\n0.5\n3 0 1 2\n";
-    let loaded = ply::parse_ply(Path::new("t.ply"), text.as_bytes()).expect("parse");
+    let loaded = parse_ply(Path::new("t.ply"), text.as_bytes()).expect("parse");
     assert_eq!(loaded.mesh.faces(), &[[0, 1, 2]]);
     assert_eq!(loaded.mesh.positions()[2], [0.0, 1.0, 0.0]);
     assert_eq!(loaded.vertex_properties["red"], vec![7.0, 8.0, 9.0]);
@@ -304,13 +305,13 @@ fn ply_ascii_with_extra_properties_and_other_elements() {
 #[test]
 fn off_variants_and_counts_on_header_line() {
     let coff = "COFF 3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n3 0 1 2\n";
-    let m = off::parse_off(Path::new("c.off"), coff.as_bytes()).expect("COFF");
+    let m = parse_off(Path::new("c.off"), coff.as_bytes()).expect("COFF");
     assert_eq!(m.mesh.faces(), &[[0, 1, 2]]);
     assert_eq!(m.mesh.positions()[1], [1.0, 0.0, 0.0]);
     let noff = "NOFF\n3 1\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1 # comment\n3 0 1 2\n";
-    assert!(off::parse_off(Path::new("n.off"), noff.as_bytes()).is_ok());
+    assert!(parse_off(Path::new("n.off"), noff.as_bytes()).is_ok());
     let four = "4OFF\n3 1 0\n";
-    let e = off::parse_off(Path::new("4.off"), four.as_bytes()).expect_err("4OFF");
+    let e = parse_off(Path::new("4.off"), four.as_bytes()).expect_err("4OFF");
     assert_contains(&e.to_string(), &["4.off:1:", "not supported"]);
 }
 
@@ -318,12 +319,12 @@ fn off_variants_and_counts_on_header_line() {
 fn stl_binary_with_solid_header_and_ascii_with_bare_solid() {
     let mut bytes = std::fs::read(fixture("cube_binary.stl")).expect("read");
     bytes[..12].copy_from_slice(b"solid binary");
-    let m = stl::parse_stl(Path::new("s.stl"), &bytes).expect("binary with solid header");
+    let m = parse_stl(Path::new("s.stl"), &bytes).expect("binary with solid header");
     assert_eq!(m.mesh.num_vertices(), 8);
 
     let text = std::fs::read_to_string(fixture("cube_ascii.stl")).expect("read");
     let bare = text.replacen("solid cube\n", "solid\n", 1);
-    let m = stl::parse_stl(Path::new("b.stl"), bare.as_bytes()).expect("bare solid");
+    let m = parse_stl(Path::new("b.stl"), bare.as_bytes()).expect("bare solid");
     assert_eq!(m.mesh.num_faces(), 12);
 }
 
@@ -332,7 +333,7 @@ fn stl_merges_negative_zero_with_zero() {
     let text = std::fs::read_to_string(fixture("cube_ascii.stl")).expect("read");
     // One corner of the origin written as -0: still the same vertex.
     let changed = text.replacen("vertex 0 0 0", "vertex -0 0 -0", 1);
-    let m = stl::parse_stl(Path::new("z.stl"), changed.as_bytes()).expect("parse");
+    let m = parse_stl(Path::new("z.stl"), changed.as_bytes()).expect("parse");
     assert_eq!(m.mesh.num_vertices(), 8);
 }
 
@@ -770,10 +771,10 @@ fn obj_error_messages() {
         ("v 0 0 0\n\u{0}\u{ff}", "t.obj:2: unknown OBJ statement"),
     ];
     for (text, fragment) in cases {
-        let e = obj::parse_obj(Path::new("t.obj"), text.as_bytes()).expect_err(text);
+        let e = parse_obj(Path::new("t.obj"), text.as_bytes()).expect_err(text);
         assert_contains(&e.to_string(), &[fragment]);
     }
-    let e = obj::parse_obj(Path::new("t.obj"), b"v 0 0 0\n\xff\xfe\n").expect_err("utf8");
+    let e = parse_obj(Path::new("t.obj"), b"v 0 0 0\n\xff\xfe\n").expect_err("utf8");
     assert_contains(&e.to_string(), &["t.obj:2: invalid UTF-8"]);
 }
 
@@ -839,7 +840,7 @@ fn ply_error_messages() {
         ),
     ];
     for (text, fragment) in cases {
-        let e = ply::parse_ply(Path::new("t.ply"), text.as_bytes()).expect_err(&text);
+        let e = parse_ply(Path::new("t.ply"), text.as_bytes()).expect_err(&text);
         assert_contains(&e.to_string(), &[fragment]);
     }
     // Binary NaN coordinates reach Mesh::new, whose error names the vertex.
@@ -850,7 +851,7 @@ fn ply_error_messages() {
         .expect("header")
         + 11;
     bin[data + 8..data + 16].copy_from_slice(&f64::NAN.to_be_bytes());
-    let e = ply::parse_ply(Path::new("t.ply"), &bin).expect_err("nan");
+    let e = parse_ply(Path::new("t.ply"), &bin).expect_err("nan");
     assert_contains(
         &e.to_string(),
         &["t.ply: vertex 0 has a non-finite coordinate NaN"],
@@ -902,7 +903,7 @@ fn off_and_stl_error_messages() {
         ),
     ];
     for (text, fragment) in off_cases {
-        let e = off::parse_off(Path::new("t.off"), text.as_bytes()).expect_err(text);
+        let e = parse_off(Path::new("t.off"), text.as_bytes()).expect_err(text);
         assert_contains(&e.to_string(), &[fragment]);
     }
 
@@ -925,13 +926,13 @@ fn off_and_stl_error_messages() {
         ),
     ];
     for (bytes, fragment) in stl_cases {
-        let e = stl::parse_stl(Path::new("t.stl"), &bytes).expect_err(fragment);
+        let e = parse_stl(Path::new("t.stl"), &bytes).expect_err(fragment);
         assert_contains(&e.to_string(), &[fragment]);
     }
     // NaN in a binary STL reaches Mesh::new, whose error names the vertex.
     let mut bin = std::fs::read(fixture("cube_binary.stl")).expect("read");
     bin[84 + 12..84 + 16].copy_from_slice(&f32::NAN.to_le_bytes());
-    let e = stl::parse_stl(Path::new("t.stl"), &bin).expect_err("nan");
+    let e = parse_stl(Path::new("t.stl"), &bin).expect_err("nan");
     assert_contains(
         &e.to_string(),
         &["t.stl: vertex 0 has a non-finite coordinate NaN"],
@@ -944,10 +945,10 @@ fn off_and_stl_error_messages() {
 fn malformed_inputs_never_panic() {
     type Parser = fn(&Path, &[u8]) -> Result<LoadedMesh, IoError>;
     let parsers: [(&str, Parser); 4] = [
-        ("obj", obj::parse_obj),
-        ("ply", ply::parse_ply),
-        ("off", off::parse_off),
-        ("stl", stl::parse_stl),
+        ("obj", parse_obj),
+        ("ply", parse_ply),
+        ("off", parse_off),
+        ("stl", parse_stl),
     ];
     let mut rng = Rng(2024);
     let mut runs = 0usize;
@@ -1058,7 +1059,7 @@ fn public_api_is_reachable_through_io() {
     // The re-exports at the module root are the format modules' functions.
     let dir = TempDir::new();
     let p = dir.path("F.npy");
-    npy::write_npy_faces(&p, &[[0, 1, 2]], FaceDtype::U32).expect("write");
+    write_npy_faces(&p, &[[0, 1, 2]], FaceDtype::U32).expect("write");
     assert_eq!(io::read_npy_faces(&p).expect("read"), vec![[0, 1, 2]]);
     assert_eq!(io::READ_EXTENSIONS, "obj, ply, off, stl, gii, vtk, vtp");
     assert_eq!(io::WRITE_EXTENSIONS, "obj, ply, off, gii, vtk, vtp");

@@ -15,7 +15,7 @@ use sphereshape::kendall::{
     log_aligned, log_map, normalization, orthogonal_fit, pairwise_distances, preshape,
     procrustes_mean, tangent_pca, Group, KendallError, Kind, MeanMethod, MeanOptions, MeanStatus,
 };
-use sphereshape::optim::rng::SplitMix64 as Rng;
+use sphereshape::optim::SplitMix64 as Rng;
 use std::path::{Path, PathBuf};
 
 use crate::clouds::{add_quadratic_field, fibonacci_sphere};

@@ -10,8 +10,8 @@ use crate::common::{path_args, run};
 
 use sphereshape::io::{read_npy_points, write_mesh, write_npy_positions};
 use sphereshape::mesh::Mesh;
-use sphereshape::sphere::icosphere::icosphere;
-use sphereshape::texture::seam::POLE_EPS;
+use sphereshape::sphere::icosphere;
+use sphereshape::texture::POLE_EPS;
 use sphereshape::texture::{read_textured_obj, uv_to_sphere, Image};
 
 const BG: [u8; 3] = [255, 255, 255];

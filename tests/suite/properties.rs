@@ -27,7 +27,7 @@ use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
 use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface};
 use sphereshape::sphere::rotation::{mat_vec, quaternion_to_matrix, rotation_distance, Mat3};
-use sphereshape::sphere::spherical::{orientation, signed_area};
+use sphereshape::sphere::{orientation, signed_area};
 use std::f64::consts::PI;
 
 // ------------------------------------------------------------------------------------------

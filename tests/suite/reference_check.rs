@@ -1,8 +1,8 @@
 //! Cross-check of `check` against trimesh and pymeshlab, through the `.npy` written by
 //! `validation/check_reference.py` (run by `validation/test_all.sh` before `cargo test`).
 
-use sphereshape::io::npy::read_npy_f64_matrix;
 use sphereshape::io::read_mesh;
+use sphereshape::io::read_npy_f64_matrix;
 use sphereshape::mesh::check::check;
 use std::path::PathBuf;
 

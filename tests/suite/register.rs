@@ -3,19 +3,19 @@
 //! flipped targets, groupwise registration, options and CLI errors.
 
 use crate::common::{assert_keys, small_register_options};
-use sphereshape::mesh::connectivity::Connectivity;
+use sphereshape::mesh::Connectivity;
 use sphereshape::mesh::Mesh;
 use sphereshape::param::parametrize;
-use sphereshape::register::features::spectrum;
 use sphereshape::register::group::{register_group, GroupOptions};
+use sphereshape::register::spectrum;
 use sphereshape::register::truth::score;
-use sphereshape::register::untangle::{data_weights, untangle, UntangleOptions};
-use sphereshape::register::warp::{Step, Warp};
+use sphereshape::register::{data_weights, untangle, UntangleOptions};
 use sphereshape::register::{register, RegisterOptions, Registration};
+use sphereshape::register::{Step, Warp};
 use sphereshape::remesh::ParametrizedSurface;
-use sphereshape::sphere::icosphere::icosphere;
+use sphereshape::sphere::icosphere;
 use sphereshape::sphere::rotation::{mat_vec, quaternion_to_matrix};
-use sphereshape::sphere::spherical::{orientation, signed_area};
+use sphereshape::sphere::{orientation, signed_area};
 
 /// Flipped faces (exact test), cover degree and worst |‖s‖ − 1| of a map.
 fn check_map(faces: &[[u32; 3]], s: &[[f64; 3]]) -> (usize, f64, f64) {

@@ -6,7 +6,7 @@ use sphereshape::io::read_mesh;
 use sphereshape::mesh::geometry::{cross, dot, norm, normalize, sub, vertex_normals};
 use sphereshape::mesh::Mesh;
 use sphereshape::param::{parametrize, ParamOptions};
-use sphereshape::remesh::locate::SphereLocator;
+use sphereshape::remesh::SphereLocator;
 use sphereshape::remesh::{
     quality_report, remesh, NormalSource, ParametrizedSurface, Remesh, RemeshError,
 };

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use sphereshape::mesh::Mesh;
 use sphereshape::render::{render, Light, Panel, RenderError, RenderOptions, Up, View};
 use sphereshape::sphere::icosphere;
-use sphereshape::texture::procedural::OCTANT_COLORS;
+use sphereshape::texture::OCTANT_COLORS;
 use sphereshape::texture::{textured_mesh, Image, Procedural, Texture};
 
 const BG: [u8; 3] = [255, 255, 255];

@@ -533,7 +533,7 @@ fn vertex_tests_covariates_and_exports_are_written_and_listed() {
         sphereshape::pipeline::study::CONTRAST_COLUMNS.join(",")
     );
     assert_eq!(header.lines().count(), 1 + 162);
-    let (shape, _) = sphereshape::io::npy::read_npy_f64_matrix(&out.join(&c.files[1])).unwrap();
+    let (shape, _) = sphereshape::io::read_npy_f64_matrix(&out.join(&c.files[1])).unwrap();
     assert_eq!(shape, vec![162, 25]);
     let m = v.model.as_ref().unwrap();
     assert_eq!(m.term, "age");

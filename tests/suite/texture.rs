@@ -6,9 +6,9 @@ use sphereshape::mesh::geometry::{dot, norm, normalize, sub};
 use sphereshape::mesh::Mesh;
 use sphereshape::shapes::bumpy_blob;
 use sphereshape::sphere::icosphere;
-use sphereshape::sphere::spherical::tangent_frame;
-use sphereshape::texture::procedural::OCTANT_COLORS;
-use sphereshape::texture::seam::{check_parametrization, face_uvs};
+use sphereshape::sphere::tangent_frame;
+use sphereshape::texture::OCTANT_COLORS;
+use sphereshape::texture::{check_parametrization, face_uvs};
 use sphereshape::texture::{
     read_textured_obj, sphere_to_uv, textured_mesh, uv_to_sphere, write_textured, Procedural,
     TextureError,

@@ -32,7 +32,7 @@
 //! - `viewer`: the 3D viewer of `report.html` (three.js, inline; plain data in, HTML out);
 //! - `report`: `report.md` and `report.html`.
 //!
-//! **Cache** ([`crate::pipeline::cache`]): the parametrization of a member is keyed by the
+//! **Cache** (`crate::pipeline::cache`): the parametrization of a member is keyed by the
 //! content hash of its file and the parametrization options; its alignment by its own and the
 //! reference's parametrization keys and the alignment options; its remesh by its
 //! parametrization key, its rotation and K's level. Rerunning a study recomputes nothing that
