@@ -19,7 +19,7 @@ pub fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 /// `s * a`.
 #[inline]
-pub fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 

@@ -152,7 +152,7 @@ pub struct AblationRow {
 
 impl AblationRow {
     /// `energy flatten guard remesh-terms`, the label of the combination in charts and tables.
-    pub fn label(&self) -> String {
+    pub(crate) fn label(&self) -> String {
         format!(
             "{} {} {} {}",
             self.energy_name,
@@ -236,7 +236,7 @@ impl Ablation {
     }
 
     /// Rows that failed.
-    pub fn failed(&self) -> usize {
+    pub(crate) fn failed(&self) -> usize {
         self.rows.iter().filter(|r| r.metrics.is_none()).count()
     }
 

@@ -88,14 +88,14 @@ impl Cache {
     }
 
     /// The damaged entries met so far (each recomputed), sorted, one sentence each.
-    pub fn warnings(&self) -> Vec<String> {
+    pub(crate) fn warnings(&self) -> Vec<String> {
         let mut w = self.damaged.lock().map(|v| v.clone()).unwrap_or_default();
         w.sort();
         w
     }
 
     /// The path of an entry.
-    pub fn path(&self, stage: &str, key: &Key, ext: &str) -> PathBuf {
+    pub(crate) fn path(&self, stage: &str, key: &Key, ext: &str) -> PathBuf {
         self.root.join(stage).join(format!("{}.{ext}", key.0))
     }
 

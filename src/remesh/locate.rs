@@ -137,7 +137,7 @@ impl SphereLocator {
     }
 
     /// The faces of the parametrization (#F by 3).
-    pub fn faces(&self) -> &[[u32; 3]] {
+    pub(crate) fn faces(&self) -> &[[u32; 3]] {
         &self.faces
     }
 

@@ -210,7 +210,7 @@ impl ParametrizedSurface {
 
     /// Unit surface normal at a location, from `source`.
     #[inline]
-    pub fn normal(&self, loc: &Location, source: NormalSource) -> [f64; 3] {
+    pub(crate) fn normal(&self, loc: &Location, source: NormalSource) -> [f64; 3] {
         let n = match source {
             NormalSource::Vertex => interpolate(loc, self.surface.faces(), &self.vertex_normals),
             NormalSource::Face => {
@@ -297,7 +297,7 @@ impl QualityReport {
     /// Warnings for a person when the remesh is poor: many slivers
     /// (`SLIVER_WARN_PERCENT`) or a large distance to the input (`HAUSDORFF_WARN_REL`),
     /// each with what helps. Empty for a good remesh.
-    pub fn warnings(&self) -> Vec<String> {
+    pub(crate) fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         let slivers = self.remesh_below_5deg_percent();
         if slivers >= SLIVER_WARN_PERCENT {
@@ -360,7 +360,7 @@ pub struct RemeshReport {
     /// Seconds to compute the quality report.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quality_time_s: Option<f64>,
-    /// Warnings about a poor remesh ([`QualityReport::warnings`]).
+    /// Warnings about a poor remesh (`QualityReport::warnings`).
     pub warnings: Vec<String>,
 }
 

@@ -54,7 +54,7 @@ impl LabelMap {
     }
 
     /// Voxel sizes in mm: the lengths of the affine's columns.
-    pub fn spacing(&self) -> [f64; 3] {
+    pub(crate) fn spacing(&self) -> [f64; 3] {
         std::array::from_fn(|c| {
             (0..3)
                 .map(|r| self.affine[r][c] * self.affine[r][c])

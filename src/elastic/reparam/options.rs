@@ -76,7 +76,7 @@ impl Default for ReparamOptions {
 
 impl ReparamOptions {
     /// Checks every option.
-    pub fn check(&self) -> Result<(), ElasticError> {
+    pub(crate) fn check(&self) -> Result<(), ElasticError> {
         use crate::options::require;
         require(
             !self.schedule.is_empty(),
@@ -200,7 +200,7 @@ pub struct ReparamSummary {
 
 impl Reparametrization {
     /// The summary of the record.
-    pub fn summary(&self) -> ReparamSummary {
+    pub(crate) fn summary(&self) -> ReparamSummary {
         ReparamSummary {
             distance_before: self.distance_before,
             distance: self.distance,

@@ -54,7 +54,7 @@ pub struct Members {
     pub k: Mesh,
     /// Seconds per stage: param, reference, align, register, remesh.
     pub times: Vec<(String, f64)>,
-    /// Damaged cache entries that were met and recomputed ([`Cache::warnings`]).
+    /// Damaged cache entries that were met and recomputed (`Cache::warnings`).
     #[serde(default)]
     pub cache_warnings: Vec<String>,
 }
@@ -77,7 +77,7 @@ impl Members {
     }
 
     /// The names of the good members, in order.
-    pub fn names(&self) -> Vec<String> {
+    pub(crate) fn names(&self) -> Vec<String> {
         self.good
             .iter()
             .map(|&i| self.records[i].name.clone())
