@@ -35,10 +35,12 @@ pub(crate) const ALIGN_AMBIGUOUS: Advice = Advice {
 /// Many slivers in a remesh ([`crate::remesh::QualityReport::warnings`]).
 pub(crate) const REMESH_SLIVERS: Advice = Advice {
     kind: "remesh-slivers",
-    text: "A parametrization with a higher price on slivers helps (`--remesh-terms sliver=0.6` \
-           or `--max-anisotropy 10`, flags of param and study), at some cost in distortion",
+    text: "A parametrization with a higher price on slivers helps (`--remesh-terms sliver=0.6`, \
+           a flag of param, study and of remesh without a sphere, or `--max-anisotropy 10`, a \
+           flag of param and study), at some cost in distortion",
     flags: &[
         ("param", "--remesh-terms sliver=0.6"),
+        ("remesh", "--remesh-terms sliver=0.6"),
         ("param", "--max-anisotropy 10"),
         ("study", "--remesh-terms sliver=0.6"),
         ("study", "--max-anisotropy 10"),

@@ -118,10 +118,10 @@ if [ -f "$data/MANIFEST.md" ]; then
     "$venv/bin/python" validation/remesh_reference.py --mesh "$data/fixtures/$m.obj" --sphere "validation/out/param/$m.obj" \
       --k validation/out/remesh/k5.obj --remesh "validation/out/remesh/${m}_k5.obj" --name "${m}_k5" --out validation/out/remesh
   done
-  # The remesh target case: paper/bunny_hr over K level 6 (time and Hausdorff printed by the CLI).
-  target/release/sphereshape param "$data/paper/bunny_hr.obj" -o validation/out/remesh/bunny_hr_sphere.obj
-  target/release/sphereshape remesh "$data/paper/bunny_hr.obj" validation/out/remesh/bunny_hr_sphere.obj --level 6 \
-    -o validation/out/remesh/bunny_hr_k6.obj
+  # The remesh target case: paper/bunny_hr over K level 6 the README's way, through the map
+  # `remesh` makes for it (time and Hausdorff printed by the CLI), checked with libigl.
+  target/release/sphereshape remesh "$data/paper/bunny_hr.obj" --level 6 \
+    --sphere-out validation/out/remesh/bunny_hr_sphere.obj -o validation/out/remesh/bunny_hr_k6.obj
   "$venv/bin/python" validation/remesh_reference.py --mesh "$data/paper/bunny_hr.obj" --sphere validation/out/remesh/bunny_hr_sphere.obj \
     --k validation/out/remesh/k6.obj --remesh validation/out/remesh/bunny_hr_k6.obj --name bunny_hr_k6 --out validation/out/remesh
 fi

@@ -60,6 +60,7 @@ __all__ = [
     "icosphere",
     "parametrize",
     "remesh",
+    "remesh_surface",
     "align",
     "register",
     "register_group",
@@ -263,8 +264,9 @@ def parametrize(
     ``over_relaxation`` (1.6), ``stretch6_weight`` (1/3), ``lbfgs_warmup_sweeps``,
     ``lbfgs_iterations``, ``remesh`` (default ``None``: the pure energy, whose maps of
     different poses correspond; a dict adds the remesh-aware terms, ``{}`` with their defaults
-    ``{"feature_weight": 0.045, "sliver_weight": 0.33, "sliver_knee": 8.0, "sliver_epsilon":
-    0.005}``, missing keys taking these values; see docs/parametrization-quality.md).
+    ``{"feature_weight": 0.06, "sliver_weight": 0.4, "sliver_knee": 8.0, "sliver_epsilon":
+    0.005}``, missing keys taking these values, the map :func:`remesh_surface` makes; see
+    docs/parametrization-quality.md).
 
     Returns ``(S, stats)``: ``S`` ``#V by 3`` unit sphere points in the input's vertex order
     (every spherical triangle positively oriented by the exact predicate, cover degree 1), and
@@ -330,6 +332,40 @@ def _pairwise(
         _opts(options), bool(ground_truth),
     )
     return sb, json.loads(stats)
+
+
+def remesh_surface(
+    V: ArrayLike,
+    F: ArrayLike,
+    level: int = 6,
+    normals: str = "vertex",
+    quality: bool = True,
+    param: Optional[Dict[str, Any]] = None,
+) -> Tuple[np.ndarray, np.ndarray, Dict[str, Any]]:
+    """Remeshes one surface over the icosphere K of ``level`` through a map made for remeshing
+    (the Rust ``pipeline::remesh_surface``; ``sphereshape remesh MESH --level L`` without a
+    sphere): :func:`parametrize` with the remesh-aware terms (a curvature-weighted stretch and a
+    price on the predicted share of remesh slivers), then :func:`remesh` of that map. Its
+    remeshes have fewer slivers and a smaller Hausdorff distance than those of
+    :func:`parametrize`'s default map, which is made for correspondence (its maps of two poses
+    correspond; see docs/parametrization-quality.md).
+
+    ``param``: options of :func:`parametrize` read over the remeshing defaults (``{"seed": 1}``
+    keeps the remesh-aware terms, ``{"remesh": None}`` drops them, ``{"remesh":
+    {"sliver_weight": 0.6}}`` changes one weight). ``normals``: ``"vertex"`` or ``"face"``.
+
+    Returns ``(P, S, stats)``: ``P`` ``#K by 3`` in K's vertex order (K's faces are
+    ``icosphere(level)[1]``), ``S`` the map made (``#V by 3`` unit points, bijective), and the
+    stats of ``sphereshape remesh`` without a sphere: the remesh's keys, ``parametrization``
+    (the stats of :func:`parametrize`) and ``stats["normals"]`` (``#K by 3``).
+    """
+    o: Dict[str, Any] = {"level": int(level), "normals": normals, "quality": bool(quality)}
+    if param is not None:
+        o["param"] = dict(param)
+    p, n, sphere, stats = _rs.remesh_surface(_points(V, "V"), _faces(F, "F"), _opts(o))
+    st = json.loads(stats)
+    st["normals"] = n
+    return p, sphere, st
 
 
 def align(

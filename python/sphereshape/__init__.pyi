@@ -26,6 +26,7 @@ __all__ = [
     "icosphere",
     "parametrize",
     "remesh",
+    "remesh_surface",
     "align",
     "register",
     "register_group",
@@ -98,6 +99,14 @@ def remesh(
     normal_source: str = "vertex",
     quality: bool = True,
 ) -> Tuple[_F64, _Stats]: ...
+def remesh_surface(
+    V: ArrayLike,
+    F: ArrayLike,
+    level: int = 6,
+    normals: str = "vertex",
+    quality: bool = True,
+    param: Optional[Dict[str, Any]] = None,
+) -> Tuple[_F64, _F64, _Stats]: ...
 def align(
     VA: ArrayLike,
     FA: ArrayLike,

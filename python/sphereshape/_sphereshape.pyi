@@ -18,6 +18,7 @@ __all__ = [
     "icosphere",
     "parametrize",
     "remesh",
+    "remesh_surface",
     "align",
     "register",
     "register_group",
@@ -83,6 +84,7 @@ def parametrize(v: _F64, f: _I64, options: str, init: Optional[_F64] = None) -> 
 def remesh(
     v: _F64, f: _I64, s: _F64, level: int, normal_source: str = "vertex", quality: bool = True
 ) -> Tuple[_F64, _F64, str]: ...
+def remesh_surface(v: _F64, f: _I64, options: str) -> Tuple[_F64, _F64, _F64, str]: ...
 def align(
     va: _F64, fa: _I64, sa: _F64, vb: _F64, fb: _I64, sb: _F64, options: str, ground_truth: bool = False
 ) -> Tuple[_F64, str]: ...

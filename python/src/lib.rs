@@ -33,6 +33,7 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(surfaces::icosphere, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::parametrize, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::remesh, m)?)?;
+    m.add_function(wrap_pyfunction!(surfaces::remesh_surface, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::align, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::register, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::register_group, m)?)?;

@@ -264,6 +264,7 @@ pub(crate) fn default_options() -> PyResult<String> {
         "parametrize": sphereshape::param::ParamOptions::default(),
         "align": sphereshape::align::AlignOptions::default(),
         "chain": sphereshape::pipeline::ChainOptions::default(),
+        "remesh_surface": sphereshape::pipeline::SurfaceRemeshOptions::default(),
         "register": sphereshape::register::RegisterOptions::default(),
         "register_group": sphereshape::register::group::GroupOptions::default(),
         "ablate": sphereshape::pipeline::AblationOptions::default(),

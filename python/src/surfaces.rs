@@ -132,6 +132,46 @@ pub(crate) fn remesh<'py>(
     Ok((points_array(py, &p), points_array(py, &n), stats))
 }
 
+/// The remesh's points, its normals, the map made for it and the stats JSON.
+pub(crate) type SurfaceRemeshOut<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    String,
+);
+
+#[pyfunction]
+#[pyo3(signature = (v, f, options))]
+pub(crate) fn remesh_surface<'py>(
+    py: Python<'py>,
+    v: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    options: &str,
+) -> PyResult<SurfaceRemeshOut<'py>> {
+    let m = mesh_of(&v, &f, "mesh")?;
+    let opts: sphereshape::pipeline::SurfaceRemeshOptions =
+        options_or(options, "remesh_surface options")?;
+    let (p, n, s, stats) = detached(py, || {
+        let r = sphereshape::pipeline::remesh_surface(&m, &opts).map_err(value)?;
+        let stats = to_json(&sphereshape::report::Stats::<
+            sphereshape::remesh::RemeshFiles,
+            _,
+        >::new(r.report))?;
+        Ok((
+            r.remesh.mesh.positions().to_vec(),
+            r.remesh.normals,
+            r.parametrization.sphere,
+            stats,
+        ))
+    })?;
+    Ok((
+        points_array(py, &p),
+        points_array(py, &n),
+        points_array(py, &s),
+        stats,
+    ))
+}
+
 #[pyfunction]
 #[pyo3(signature = (va, fa, sa, vb, fb, sb, options, ground_truth=false))]
 #[allow(clippy::too_many_arguments)]

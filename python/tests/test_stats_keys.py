@@ -22,6 +22,7 @@ import sphereshape as ss
 # line writes them to results.json).
 PYTHON_ONLY = {
     "remesh": {"normals"},
+    "remesh_surface": {"normals"},
     "pca": {"mean", "modes"},
     "ablate": {"rows"},
     "mean --metric h2": {"mean"},
@@ -126,6 +127,21 @@ def test_remesh_keys(inputs, cli):
     )
     _, p = ss.remesh(V, F, S, 2)
     assert_same_keys("remesh", c, p)
+
+
+def test_remesh_surface_keys(inputs, cli):
+    """``remesh MESH`` without a sphere (the map made for the remesh) and ``remesh_surface``:
+    the remesh's keys plus the map's ``parametrization``, and the same map bit for bit."""
+    d = inputs["dir"]
+    V, F, _ = inputs["blob"]
+    c = cli_json(cli, d / "rs.json", "remesh", d / "blob.obj", "--level", "2", "-o", d / "rs.obj",
+                 "--sphere-out", d / "rs_sphere.obj")
+    P, S, p = ss.remesh_surface(V, F, level=2)
+    assert_same_keys("remesh_surface", c, p)
+    assert p["parametrization"]["options"]["remesh"] is not None
+    assert c["sphere"].endswith("rs_sphere.obj") and p["sphere"] is None
+    np.testing.assert_array_equal(ss.read_mesh(d / "rs_sphere.obj")[0], S)
+    np.testing.assert_array_equal(ss.read_mesh(d / "rs.obj")[0], P)
 
 
 def pair_args(d):

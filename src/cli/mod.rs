@@ -168,7 +168,7 @@ pub fn run() -> ExitCode {
         Command::Decimate(a) => decimate::run(a, &progress),
         Command::Icosphere(a) => icosphere::run(a),
         Command::Param(a) => param::run(a, &progress),
-        Command::Remesh(a) => remesh::run(a),
+        Command::Remesh(a) => remesh::run(a, &progress),
         Command::Align(a) => align::run(a, &progress),
         Command::Register(a) => register::run(a, &progress),
         Command::Demo(a) => demo::run(a, &progress),

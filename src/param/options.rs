@@ -115,9 +115,11 @@ pub struct ParamOptions {
     pub seed: u64,
     /// Remesh-aware terms added to the energy at every level ([`RemeshTerms`]). Default `None`:
     /// the pure energy (with the guard), which depends on the metric only, so the maps of two
-    /// poses of one shape correspond (registration, chains and studies rely on it).
-    /// `Some(RemeshTerms::default())` remeshes a single surface over K with fewer slivers and a
-    /// smaller Hausdorff distance (docs/parametrization-quality.md).
+    /// poses of one shape correspond (registration, alignment, chains and studies rely on it).
+    /// `Some(RemeshTerms::default())` ([`ParamOptions::for_remeshing`], what
+    /// `crate::pipeline::remesh_surface` and `remesh` without a map use) remeshes a single
+    /// surface over K with fewer slivers and a smaller Hausdorff distance than the Praun–Hoppe
+    /// map's (docs/parametrization-quality.md).
     pub remesh: Option<RemeshTerms>,
 }
 
@@ -147,6 +149,18 @@ impl Default for ParamOptions {
 }
 
 impl ParamOptions {
+    /// The options of a map made for remeshing one surface over K: the defaults with the
+    /// remesh-aware terms at theirs (`remesh: Some(RemeshTerms::default())`). Its remeshes over K
+    /// level 6 beat the Praun–Hoppe map's in Hausdorff distance and slivers at a lower log²
+    /// energy (docs/parametrization-quality.md); its maps of two poses correspond less well than
+    /// the defaults', so it is not the map of the correspondence stages.
+    pub fn for_remeshing() -> Self {
+        ParamOptions {
+            remesh: Some(RemeshTerms::default()),
+            ..ParamOptions::default()
+        }
+    }
+
     /// Rejects out-of-range options: `growth > 1`, weights ≥ 0, over-relaxation in (0, 2),
     /// `max_anisotropy > 1` when given, `tol` finite and ≥ 0, the remesh terms' ranges
     /// ([`RemeshTerms::validate`]). Zero sweeps or rounds are allowed (that stage is skipped).

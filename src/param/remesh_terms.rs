@@ -78,12 +78,13 @@ pub(crate) const FEATURE_POWER: i32 = 2;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RemeshTerms {
-    /// Weight μ of the curvature-weighted stretch F. Default 0.045: a smaller Hausdorff distance
-    /// while the log² energy stays below the Praun–Hoppe map's (docs/parametrization-quality.md,
-    /// "Why the remesh-aware defaults").
+    /// Weight μ of the curvature-weighted stretch F. Default 0.06: a smaller Hausdorff distance
+    /// than the Praun–Hoppe map's on the four meshes while the log² energy stays below that
+    /// map's (docs/parametrization-quality.md, "Why the remesh-aware defaults").
     pub feature_weight: f64,
-    /// Weight λ of the sliver share, in units of the energy (`2λ√(S + ε)`). Default 0.33: fewer
-    /// remesh slivers than the Praun–Hoppe map at a lower log² energy on the meshes measured.
+    /// Weight λ of the sliver share, in units of the energy (`2λ√(S + ε)`). Default 0.4: fewer
+    /// remesh slivers than the Praun–Hoppe map at a lower log² energy on the meshes measured
+    /// (hammer's thin handle is the limit on both counts).
     pub sliver_weight: f64,
     /// Knee τ_k of the sliver step on Γ/γ. Default 8: below the ≈ 13 where the affine pullback of
     /// an equilateral triangle first has a 5° angle, since K triangles straddling a bend lose a
@@ -96,8 +97,8 @@ pub struct RemeshTerms {
 impl Default for RemeshTerms {
     fn default() -> Self {
         RemeshTerms {
-            feature_weight: 0.045,
-            sliver_weight: 0.33,
+            feature_weight: 0.06,
+            sliver_weight: 0.4,
             sliver_knee: 8.0,
             sliver_epsilon: 0.005,
         }

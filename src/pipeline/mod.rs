@@ -14,6 +14,8 @@
 //!   over K; with its report (tables, convergence curves, charts).
 //! - [`study`](mod@study): a whole collection end to end (per-member stages with an on-disk
 //!   `cache`, statistics, pictures, a report).
+//! - `surface`: one surface remeshed over K through a map made for remeshing (the
+//!   parametrization with the remesh-aware terms, then its remesh), [`remesh_surface`].
 //! - `recovery`: the rotation-recovery check (a surface against its own parametrization
 //!   turned by a known rotation).
 //!
@@ -47,6 +49,7 @@ mod files;
 pub(crate) mod recovery;
 pub(crate) mod shapes;
 pub mod study;
+pub(crate) mod surface;
 
 pub use ablation::{
     ablate, ablate_with_progress, load_inputs, Ablation, AblationInput, AblationOptions,
@@ -59,6 +62,10 @@ pub use shapes::{
     k_level, load_shapes, shapes_from_chain, shapes_from_meshes, why_not_over_k, ShapeSet,
 };
 pub use study::{study, study_finish, study_members, Members, StudyOptions, StudySummary};
+pub use surface::{
+    remesh_surface, remesh_surface_with_progress, SurfaceRemesh, SurfaceRemeshOptions,
+    SurfaceRemeshReport,
+};
 
 use crate::align::AlignError;
 use crate::io::IoError;

@@ -850,6 +850,76 @@ fn shape_space_subcommands_on_a_pose_family() {
     crate::common::assert_mentions(&err, &["--chain", "spot_low"]);
 }
 
+/// `remesh MESH` without a sphere makes the map for the remesh itself: bit for bit the map of
+/// `param --remesh-terms on` and the remesh through it, with that map's stats under
+/// `parametrization`; the map-only flags are refused beside a given sphere.
+#[test]
+fn remesh_without_a_sphere_makes_the_remesh_aware_map() {
+    let d = tmpdir("remesh-own-map");
+    let (input, _) = blob_and_sphere(&d);
+    let (out, map) = (d.join("own_k3.obj"), d.join("own_sphere.obj"));
+    run_ok(args![
+        "remesh",
+        &input,
+        "--level",
+        "3",
+        "-o",
+        &out,
+        "--sphere-out",
+        &map
+    ]);
+    let on = d.join("on_sphere.obj");
+    run_ok(args!["param", &input, "--remesh-terms", "on", "-o", &on]);
+    let read = |p: &std::path::Path| sphereshape::io::read_mesh(p).unwrap().mesh;
+    assert_eq!(read(&map).positions(), read(&on).positions());
+    let via = d.join("via_k3.obj");
+    run_ok(args!["remesh", &input, &on, "--level", "3", "-o", &via]);
+    assert_eq!(read(&out).positions(), read(&via).positions());
+    let s = read_json(&d.join("own_k3.json"));
+    let t = read_json(&d.join("via_k3.json"));
+    for k in ["hausdorff_rel", "below_5deg_percent", "k_vertices"] {
+        assert_eq!(s[k], t[k], "{k}");
+    }
+    let p = &s["parametrization"];
+    assert_eq!(p["flips"], 0);
+    assert!(p["options"]["remesh"]["sliver_weight"].as_f64().unwrap() > 0.0);
+    assert!(s["sphere"].as_str().unwrap().ends_with("own_sphere.obj"));
+    assert!(t.get("parametrization").is_none());
+    // `--remesh-terms none` gives `param`'s default map.
+    let none = d.join("none_sphere.obj");
+    run_ok(args![
+        "remesh",
+        &input,
+        "--level",
+        "3",
+        "-o",
+        d.join("none_k3.obj"),
+        "--remesh-terms",
+        "none",
+        "--sphere-out",
+        &none
+    ]);
+    let def = d.join("default_sphere.obj");
+    run_ok(args!["param", &input, "-o", &def]);
+    assert_eq!(read(&none).positions(), read(&def).positions());
+    // With a sphere, the map-only flags are bad usage: exit 2, nothing written.
+    let never = d.join("never_k3.obj");
+    let o = run(args![
+        "remesh",
+        &input,
+        &on,
+        "--level",
+        "3",
+        "-o",
+        &never,
+        "--remesh-terms",
+        "on"
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("without SPHERE"));
+    assert!(!never.exists());
+}
+
 #[test]
 fn remesh_writes_ordered_points_normals_and_quality_stats() {
     let d = tmpdir("remesh");

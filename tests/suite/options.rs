@@ -50,6 +50,7 @@ fn every_operations_options_deserialize_round_trip_and_refuse_unknown_names() {
     contract::<register::UntangleOptions>("register.untangle");
     contract::<register::group::GroupOptions>("register_group");
     contract::<pipeline::ChainOptions>("chain");
+    contract::<pipeline::SurfaceRemeshOptions>("remesh_surface");
     contract::<pipeline::AblationOptions>("ablate");
     contract::<pipeline::StudyOptions>("study");
     contract::<kendall::MeanOptions>("mean");
