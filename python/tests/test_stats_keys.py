@@ -338,6 +338,9 @@ def real_stats(inputs, cli):
     for command, (args, path) in runs.items():
         cli(*args)
         out[command] = json.loads(path.read_text())
+    # The remesh without a sphere, through the map made for it.
+    cli("remesh", b, "--level", "2", "-o", d / "rown.obj", "--sphere-out", d / "rown_sphere.obj")
+    out["remesh MESH"] = json.loads((d / "rown.json").read_text())
     # The geodesic between two remeshes over K, textured through K, under both metrics.
     cli("remesh", p, ps, "--level", "2", "-o", d / "rp.obj")
     cli("geodesic", d / "rb.obj", d / "rp.obj", "--frames", "3", "--texture", "checkerboard", "-o", d / "geo")

@@ -22,8 +22,10 @@ fn argv(cmd: &clap::Command, name: &str, args: &str) -> Vec<String> {
         if a.is_positional() {
             v.extend((0..n).map(|i| format!("input{i}.obj")));
         } else if let Some(l) = a.get_long() {
+            // A required number (remesh's `--level`) gets a number, anything else a file name.
+            let value = if l == "level" { "3" } else { "out.obj" };
             v.push(format!("--{l}"));
-            v.extend((0..n).map(|_| "out.obj".to_string()));
+            v.extend((0..n).map(|_| value.to_string()));
         }
     }
     v.extend(args.split_whitespace().map(String::from));
