@@ -328,6 +328,21 @@ def test_the_report_viewer_turns_the_shapes_in_webgl(failures_study):
     write_png(ARTIFACTS / "report_viewer.png", np.ascontiguousarray(part))
 
 
+def test_the_report_viewer_opens_framed_and_resets_to_its_first_frame(failures_study):
+    """validation/viewer_framing.py (its own probe, from the page's public hooks): the first
+    frame's shape fills 90 % of the canvas along the side it fills first (the viewer fits the
+    projected bounding box to 0.90; pixels of the antialiased silhouette may add a few), a drag
+    and a wheel turn change it, and a double click returns to the very same pixels."""
+    out, _, _, _ = failures_study
+    r = subprocess.run([sys.executable, str(ROOT / "validation" / "viewer_framing.py"),
+                        str(out / "report.html"), "--min-fill", "0.8"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, (r.stdout, r.stderr)
+    found = json.loads(r.stdout.strip().splitlines()[-1])
+    assert 0.88 <= found["fill_limiting_side"] <= 0.92, found
+    assert found["turned_changed"] > 0 and found["reset_differs"] == 0, found
+
+
 def test_the_study_on_dask_equals_the_in_process_study(cluster, data, tmp_path):
     ins = study_inputs(data, tmp_path)[:3]
     a = ss.study(ins, tmp_path / "a", level=3)
