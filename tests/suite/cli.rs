@@ -170,6 +170,19 @@ fn a_torus_is_exit_1_everywhere_and_unreadable_input_exit_2() {
         ("check", args![&torus]),
         ("decimate", args![&torus, "-o", d.join("t1.obj")]),
         ("param", args![&torus, "-o", d.join("t2.obj")]),
+        // remesh without a sphere parametrizes the surface itself.
+        (
+            "remesh",
+            args![
+                &torus,
+                "--level",
+                "2",
+                "-o",
+                d.join("t4.obj"),
+                "--sphere-out",
+                d.join("t5.obj")
+            ],
+        ),
         (
             "ablate",
             [
@@ -190,9 +203,16 @@ fn a_torus_is_exit_1_everywhere_and_unreadable_input_exit_2() {
             assert!(err.contains("genus 1"), "{sub}: {err}");
         }
     }
-    assert!(!d.join("t1.obj").exists() && !d.join("t2.obj").exists());
-    for sub in ["decimate", "param"] {
-        let o = run(args![sub, &garbage, "-o", d.join("g.obj")]);
+    for t in ["t1.obj", "t2.obj", "t4.obj", "t5.obj", "t4.json"] {
+        assert!(!d.join(t).exists(), "{t} written");
+    }
+    for sub in ["decimate", "param", "remesh"] {
+        let level: Vec<std::ffi::OsString> = if sub == "remesh" {
+            args!["--level", "2"]
+        } else {
+            Vec::new()
+        };
+        let o = run([args![sub, &garbage, "-o", d.join("g.obj")], level].concat());
         assert_eq!(o.status.code(), Some(2), "{sub}");
     }
     // remesh with a sphere that is not a parametrization of the mesh: exit 2 (bad input).
