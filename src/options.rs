@@ -167,6 +167,26 @@ macro_rules! named_enum {
     };
 }
 
+/// Reads a nested options object over `base` instead of over its type's `Default`: the fields
+/// given replace `base`'s, the rest keep `base`'s values, with the type's own checks of names and
+/// types. For a stage whose nested options have defaults of their own (the registration's rigid
+/// alignment, the remesh's parametrization), used as `#[serde(deserialize_with = ...)]`.
+pub(crate) fn over_base<'de, D, T>(d: D, base: T, what: &str) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::Serialize + serde::de::DeserializeOwned,
+{
+    use serde::de::Error;
+    use serde::Deserialize;
+    use serde_json::{Map, Value};
+    let given = Map::<String, Value>::deserialize(d)?;
+    let Value::Object(mut fields) = serde_json::to_value(base).map_err(D::Error::custom)? else {
+        return Err(D::Error::custom(format!("{what} are not a JSON object")));
+    };
+    fields.extend(given);
+    serde_json::from_value(Value::Object(fields)).map_err(D::Error::custom)
+}
+
 #[cfg(test)]
 mod tests {
 

@@ -87,7 +87,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         super::check_outputs(p, sphereshape::io::WRITE_EXTENSIONS, None)?;
     }
     let surface = super::load_mesh(&a.mesh)?;
-    let mut files = RemeshFiles {
+    let files = RemeshFiles {
         input: Some(a.mesh.display().to_string()),
         sphere: a
             .sphere
@@ -111,7 +111,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             let report = r.report(&surface, a.level, a.normal_source, !a.no_quality);
             write_outputs(&a, &r, &report)?;
             let mut stats = RemeshStats::new(report);
-            stats.files = std::mem::take(&mut files);
+            stats.files = files;
             super::write_json(&stats_path, &stats)?;
             (r, stats.report)
         }
@@ -146,7 +146,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 p.time_s
             );
             let mut stats = sphereshape::report::Stats::new(s.report);
-            stats.files = std::mem::take(&mut files);
+            stats.files = files;
             super::write_json(&stats_path, &stats)?;
             (s.remesh, stats.report.remesh)
         }

@@ -258,7 +258,7 @@ mod tests {
 
     #[test]
     fn one_varying_vertex_matches_the_promoted_evaluation() {
-        use crate::param::HyperDual2;
+        use crate::optim::dual::HyperDual2;
         // Seeded LCG points: small, medium and large triangles, every varying position j.
         let mut state = 0x2545_f491_4f6c_dd1d_u64;
         let mut rnd = || {

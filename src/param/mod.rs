@@ -50,9 +50,6 @@ pub use energy::Energy;
 pub use flatten::Flatten;
 pub use metrics::MapMetrics;
 pub use options::{FinalSolver, ParamOptions, LBFGS_PATIENCE};
-// The tests of `remesh_terms` name the hyper-dual numbers through the stage.
-#[cfg(test)]
-use crate::optim::dual::HyperDual2;
 pub use refine::{refine, refine_with_progress};
 pub use remesh_terms::RemeshTerms;
 pub use report::{ParamFiles, ParamReport, ParamStats};

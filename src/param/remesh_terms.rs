@@ -421,7 +421,7 @@ mod tests {
 
     #[test]
     fn sliver_step_is_c1_at_the_knee_and_saturates() {
-        use crate::param::HyperDual2;
+        use crate::optim::dual::HyperDual2;
         let tk = 0.5 * (8.0 + 1.0 / 8.0);
         assert_eq!(sliver_step(tk * 0.999, tk), 0.0);
         assert_eq!(sliver_step(tk, tk), 0.0);

@@ -49,18 +49,7 @@ pub struct SurfaceRemeshOptions {
 fn param_over_remeshing_defaults<'de, D: serde::Deserializer<'de>>(
     d: D,
 ) -> Result<ParamOptions, D::Error> {
-    use serde::de::Error;
-    use serde_json::{Map, Value};
-    let given = Map::<String, Value>::deserialize(d)?;
-    let Value::Object(mut base) =
-        serde_json::to_value(ParamOptions::for_remeshing()).map_err(D::Error::custom)?
-    else {
-        return Err(D::Error::custom(
-            "the remeshing defaults are not a JSON object",
-        ));
-    };
-    base.extend(given);
-    serde_json::from_value(Value::Object(base)).map_err(D::Error::custom)
+    crate::options::over_base(d, ParamOptions::for_remeshing(), "the remeshing defaults")
 }
 
 impl Default for SurfaceRemeshOptions {

@@ -22,16 +22,7 @@ pub(crate) fn rigid_defaults() -> AlignOptions {
 fn align_over_rigid_defaults<'de, D: serde::Deserializer<'de>>(
     d: D,
 ) -> Result<AlignOptions, D::Error> {
-    use serde::de::Error;
-    use serde_json::{Map, Value};
-    let given = Map::<String, Value>::deserialize(d)?;
-    let Value::Object(mut base) =
-        serde_json::to_value(rigid_defaults()).map_err(D::Error::custom)?
-    else {
-        return Err(D::Error::custom("the rigid defaults are not a JSON object"));
-    };
-    base.extend(given);
-    serde_json::from_value(Value::Object(base)).map_err(D::Error::custom)
+    crate::options::over_base(d, rigid_defaults(), "the rigid defaults")
 }
 
 /// One warp step of the schedule: harmonic degree and penalty weight.

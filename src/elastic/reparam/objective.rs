@@ -63,6 +63,22 @@ pub(crate) struct StepEval {
     pub located: Vec<u32>,
 }
 
+impl StepEval {
+    /// A trial refused (a face turned over, or no orthogonal fit): E = +∞ and no gradient, with
+    /// the samples it was evaluated at.
+    fn refused(flips: usize, points: Vec<V3>, positions: Vec<V3>, located: Vec<u32>) -> Self {
+        StepEval {
+            value: f64::INFINITY,
+            data: f64::INFINITY,
+            grad: Vec::new(),
+            flips,
+            points,
+            positions,
+            located,
+        }
+    }
+}
+
 /// The field `n/√|n|` of one face, and `n`.
 #[inline]
 pub(crate) fn face_field(x: &[V3], f: [u32; 3]) -> (V3, V3) {
@@ -375,31 +391,13 @@ impl<'a> StepObjective<'a> {
             .count();
         let penalty = self.penalty(c, None);
         if flips > 0 {
-            return StepEval {
-                value: f64::INFINITY,
-                data: f64::INFINITY,
-                grad: Vec::new(),
-                flips,
-                points,
-                positions,
-                located,
-            };
+            return StepEval::refused(flips, points, positions, located);
         }
         let (fields, m, nq2) = self.fields_and_scatter(&positions);
         let sigma = self.qa_norm * nq2.sqrt();
         let fit = match orthogonal_fit(&m.map(|r| r.map(|x| x / sigma)), self.group) {
             Ok(f) => f,
-            Err(_) => {
-                return StepEval {
-                    value: f64::INFINITY,
-                    data: f64::INFINITY,
-                    grad: Vec::new(),
-                    flips,
-                    points,
-                    positions,
-                    located,
-                }
-            }
+            Err(_) => return StepEval::refused(flips, points, positions, located),
         };
         let o = fit.rotation;
         let cc = fit.trace;
