@@ -251,9 +251,8 @@ pub(crate) fn param_cached(
     let opts: sphereshape::param::ParamOptions = options_or(options, "parametrize options")?;
     detached(py, || {
         let c = sphereshape::pipeline::Cache::new(cache);
-        let (k, _, _, summary) =
-            sphereshape::pipeline::study::param_cached(&path, &c, &opts).map_err(value)?;
-        Ok((k.0, to_json(&summary)?))
+        let p = sphereshape::pipeline::study::param_cached(&path, &c, &opts).map_err(value)?;
+        Ok((p.key.0, to_json(&p.summary)?))
     })
 }
 

@@ -11,6 +11,8 @@ pub mod check;
 pub(crate) mod colouring;
 pub(crate) mod connectivity;
 pub mod geometry;
+pub(crate) mod moments;
+pub mod pose;
 
 pub use connectivity::{Collapse, Connectivity};
 

@@ -24,7 +24,8 @@
 //! shapes may turn the view: said. Only the unambiguous cases are invariant under rotation
 //! beyond rounding.
 
-use crate::mesh::geometry::{cross, dot, normalize, sub};
+use crate::mesh::geometry::{cross, dot, normalize};
+use crate::mesh::moments::{moments, odd_moments, Moments};
 use crate::mesh::Mesh;
 use nalgebra::{Matrix3, SymmetricEigen};
 use serde::{Deserialize, Serialize};
@@ -89,94 +90,6 @@ pub struct Orientation {
     pub ambiguous: bool,
     /// The ambiguities, in words.
     pub notes: Vec<String>,
-}
-
-/// Centroid and covariance of one mesh's surface.
-struct Moments {
-    centroid: [f64; 3],
-    cov: Matrix3<f64>,
-}
-
-/// Exact area-weighted centroid and covariance of the surface: over a triangle of area A with
-/// corners a, b, c, ∫ x dA = A (a + b + c) / 3 and ∫ x xᵀ dA = A/12 (Σᵢ vᵢvᵢᵀ + (Σᵢ vᵢ)(Σᵢ vᵢ)ᵀ).
-fn moments(mesh: &Mesh) -> Option<Moments> {
-    let p = mesh.positions();
-    // Shift by the first vertex so that large coordinates do not cancel.
-    let o = *p.first()?;
-    let mut area = 0.0;
-    let mut first = [0.0; 3];
-    let mut second = Matrix3::<f64>::zeros();
-    for f in mesh.faces() {
-        let v = f.map(|i| sub(p[i as usize], o));
-        let a = 0.5 * crate::mesh::geometry::norm(cross(sub(v[1], v[0]), sub(v[2], v[0])));
-        // Degenerate (or NaN) triangles carry no area.
-        if a.is_nan() || a <= 0.0 {
-            continue;
-        }
-        let s = [0, 1, 2].map(|k| v[0][k] + v[1][k] + v[2][k]);
-        area += a;
-        for k in 0..3 {
-            first[k] += a * s[k] / 3.0;
-        }
-        for i in 0..3 {
-            for j in 0..3 {
-                let vv: f64 = v.iter().map(|w| w[i] * w[j]).sum();
-                second[(i, j)] += a / 12.0 * (vv + s[i] * s[j]);
-            }
-        }
-    }
-    if area.is_nan() || area <= 0.0 {
-        return None;
-    }
-    let m = first.map(|x| x / area);
-    let mut cov = second / area;
-    for i in 0..3 {
-        for j in 0..3 {
-            cov[(i, j)] -= m[i] * m[j];
-        }
-    }
-    Some(Moments {
-        centroid: [0, 1, 2].map(|k| m[k] + o[k]),
-        cov,
-    })
-}
-
-/// ∫ tᵏ dA / A over the surface for t = (x − c)·axis, k = 3 and 5, exact per triangle:
-/// ∫_T t³ dA = A/10 h₃(t_a, t_b, t_c) and ∫_T t⁵ dA = A/21 h₅ (hₖ the complete homogeneous
-/// symmetric polynomial of the corner values; ∫_T tᵏ = 2A k! 2! / (k + 2)! hₖ).
-fn odd_moments(mesh: &Mesh, c: [f64; 3], axis: [f64; 3]) -> (f64, f64) {
-    let p = mesh.positions();
-    let (mut area, mut m3, mut m5) = (0.0, 0.0, 0.0);
-    for f in mesh.faces() {
-        let v = f.map(|i| p[i as usize]);
-        let a = 0.5 * crate::mesh::geometry::norm(cross(sub(v[1], v[0]), sub(v[2], v[0])));
-        // Degenerate (or NaN) triangles carry no area.
-        if a.is_nan() || a <= 0.0 {
-            continue;
-        }
-        let t = v.map(|w| dot(sub(w, c), axis));
-        let (mut h3, mut h5) = (0.0, 0.0);
-        for i in 0..=5usize {
-            for j in 0..=(5 - i) {
-                let k = 5 - i - j;
-                h5 += t[0].powi(i as i32) * t[1].powi(j as i32) * t[2].powi(k as i32);
-                if i + j <= 3 {
-                    let k3 = 3 - i - j;
-                    h3 += t[0].powi(i as i32) * t[1].powi(j as i32) * t[2].powi(k3 as i32);
-                }
-            }
-        }
-        // h3 loops over i + j <= 3 once per (i, j) inside the h5 loop, which visits every
-        // (i, j) with i + j <= 5, so every (i, j, 3 − i − j) is counted exactly once.
-        area += a;
-        m3 += a / 10.0 * h3;
-        m5 += a / 21.0 * h5;
-    }
-    if area > 0.0 {
-        (m3 / area, m5 / area)
-    } else {
-        (0.0, 0.0)
-    }
 }
 
 /// The upright frame of a family of meshes (see the module doc): the moments of all of them
@@ -284,6 +197,7 @@ pub fn principal_orientation(meshes: &[&Mesh]) -> Option<Orientation> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::geometry::sub;
     use crate::sphere::icosphere;
 
     /// An ellipsoid with semi-axes (1, 3, 0.5), wider on its +y half (the bulk up, γ < 0

@@ -650,20 +650,38 @@ fn pictures_do_not_change_when_every_input_is_turned_by_one_rotation() {
 }
 
 #[test]
-fn a_study_s_view_turns_with_its_inputs() {
+fn a_study_of_inputs_each_turned_and_moved_is_the_same_study() {
     use sphereshape::pipeline::{study, StudyOptions};
     use sphereshape::progress::Silent;
+    use sphereshape::view::{Up, View};
     let d = crate::common::tmpdir("pictures", "study_turned");
-    let turn = seeded_rotation(7);
+    // Each member its own rigid motion: the turn of seed 7 + its index, and a shift.
+    let turn = |member: usize| seeded_rotation(7 + member as u64);
+    let shift = [12.5, -3.0, 40.0];
     let mut runs = Vec::new();
-    for (tag, r) in [("plain", None), ("turned", Some(turn))] {
+    for (tag, r, up) in [
+        ("plain", None, Up::Auto),
+        ("turned", Some(()), Up::Auto),
+        ("turned_y", Some(()), Up::Y),
+    ] {
         let mut folders = Vec::new();
-        for (group, squashes) in [("tall", [1.0, 0.9]), ("flat", [0.6, 0.5])] {
+        for (gi, (group, squashes)) in [("tall", [1.0, 0.9]), ("flat", [0.6, 0.5])]
+            .into_iter()
+            .enumerate()
+        {
             let g = d.join(tag).join(group);
             std::fs::create_dir_all(&g).unwrap();
             for (i, &s) in squashes.iter().enumerate() {
                 let m = lopsided(3, s);
-                let m = r.map_or(m.clone(), |r| rotated(&m, r));
+                let m = r.map_or(m.clone(), |()| {
+                    let t = rotated(&m, turn(2 * gi + i));
+                    let moved = t
+                        .positions()
+                        .iter()
+                        .map(|p| [0, 1, 2].map(|k| p[k] + shift[k]))
+                        .collect();
+                    t.with_positions(moved).unwrap()
+                });
                 write_mesh(&g.join(format!("{group}{i}.obj")), &m).unwrap();
             }
             folders.push(g);
@@ -673,6 +691,10 @@ fn a_study_s_view_turns_with_its_inputs() {
             register: None,
             vertex_tests: None,
             model_quality: None,
+            view: View {
+                up,
+                ..View::default()
+            },
             ..StudyOptions::default()
         };
         let out = d.join(tag).join("out");
@@ -680,27 +702,51 @@ fn a_study_s_view_turns_with_its_inputs() {
         runs.push((out, s));
     }
     let (a, b) = (&runs[0], &runs[1]);
-    // The view turns with the inputs: the turned study's frame is the plain one's turned, to
-    // within what the members' own pipeline (parametrization, alignment over K of level 3)
-    // changes in the mean when the inputs turn (its distances move by up to 0.04 here).
-    let (fa, fb) = (a.1.view.frame, b.1.view.frame);
-    let apply =
-        |v: [f64; 3]| [0, 1, 2].map(|i| turn[i][0] * v[0] + turn[i][1] * v[1] + turn[i][2] * v[2]);
-    let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-    assert!(dot(apply(fa.up), fb.up) > 0.99, "{fa:?} {fb:?}");
-    assert!(dot(apply(fa.front), fb.front) > 0.99, "{fa:?} {fb:?}");
-    let (oa, ob) = (
-        a.1.view.orientation.as_ref().unwrap(),
-        b.1.view.orientation.as_ref().unwrap(),
-    );
-    assert_eq!((oa.up_axis, oa.ambiguous), (ob.up_axis, ob.ambiguous));
-    // So the untextured mean draws the same within a few edge pixels.
-    let ia = Image::read_png(&a.0.join("mean.png")).unwrap();
-    let ib = Image::read_png(&b.0.join("mean.png")).unwrap();
-    let (big, _) = image_difference(&ia, &ib);
-    assert!(big < 0.02, "mean.png: {big}");
-    let j = crate::common::read_json(&a.0.join("summary.json"));
+    // Every member is put in its canonical pose before anything: the turned and moved study is
+    // the same study, to the bit: distances, mean, view, and every picture's bytes.
+    assert_eq!(a.1.distances, b.1.distances);
+    assert_eq!(a.1.view, b.1.view);
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert_eq!(read(&a.0.join("mean.npy")), read(&b.0.join("mean.npy")));
+    let mut pngs = 0;
+    for entry in std::fs::read_dir(&a.0).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "png") {
+            let q = b.0.join(p.file_name().unwrap());
+            assert!(read(&p) == read(&q), "{} differs", p.display());
+            pngs += 1;
+        }
+    }
+    assert!(pngs >= 5, "{pngs} pictures");
+    // The recorded poses are the turn: Q_turned R = Q_plain, and the centroids moved with it.
+    let j = crate::common::read_json(&b.0.join("summary.json"));
     crate::common::assert_keys(&j["view"], &["view", "frame", "orientation"]);
+    for (member, (ra, rb)) in a.1.shapes.iter().zip(&b.1.shapes).enumerate() {
+        let turn = turn(member);
+        let (pa, pb) = (ra.pose.as_ref().unwrap(), rb.pose.as_ref().unwrap());
+        for i in 0..3 {
+            for (k, &want) in pa.rotation[i].iter().enumerate() {
+                let qr: f64 = (0..3).map(|m| pb.rotation[i][m] * turn[m][k]).sum();
+                assert!((qr - want).abs() < 1e-9, "{}", ra.name);
+            }
+            let c: f64 = (0..3).map(|m| turn[i][m] * pa.centroid[m]).sum::<f64>() + shift[i];
+            assert!((c - pb.centroid[i]).abs() < 1e-9, "{}", ra.name);
+        }
+    }
+    // A world axis is the reference file's: up y draws the files' y up, so the study's up is
+    // the reference's pose applied to the file's y axis.
+    let (c, reference) = (&runs[2].1, runs[2].1.reference.clone().unwrap());
+    let pose = c
+        .shapes
+        .iter()
+        .find(|m| m.name == reference)
+        .and_then(|m| m.pose.as_ref())
+        .unwrap();
+    let up = c.view.frame.up;
+    for (i, &u) in up.iter().enumerate() {
+        assert!((u - pose.rotation[i][1]).abs() < 1e-12, "{up:?}");
+    }
+    assert!(c.view.orientation.is_none());
 }
 
 /// Every `--up` value the docs show parses, every file the upright docs name exists, and the

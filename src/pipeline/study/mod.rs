@@ -84,7 +84,7 @@ pub use groups::read_groups_csv;
 pub use inputs::expand_inputs;
 pub use members::{study_members, Members};
 pub use options::{StudyOptions, MEDOID_LEVEL};
-pub use param_stage::param_cached;
+pub use param_stage::{param_cached, ParamCached};
 pub use records::{
     AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
 };

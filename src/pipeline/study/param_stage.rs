@@ -4,6 +4,7 @@
 use super::records::{MemberRecord, ParamSummary};
 use super::work::*;
 use crate::io::read_mesh;
+use crate::mesh::pose::{in_canonical_pose, Pose};
 use crate::mesh::Mesh;
 use crate::param::{parametrize, ParamOptions, ParamReport};
 use crate::pipeline::cache::{file_hash, key, Cache, Key};
@@ -12,15 +13,29 @@ use crate::sphere::rotation::IDENTITY;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Stage *read*: the mesh of a member file; a label map gives its surface with `surface`.
+/// Part of every parametrization key: the map is of the member in its canonical pose.
+const POSED: &str = "canonical pose";
+
+/// Stage *read*: the mesh of a member file (a label map gives its surface with `surface`),
+/// moved into its canonical pose ([`crate::mesh::pose`]), so that nothing a study computes
+/// depends on the frame of the member's file; and the pose (`None`, the mesh as read, when no
+/// triangle has positive area: the check or the parametrization then says why).
 pub(super) fn read_member(
     path: &Path,
     surface: &crate::volume::SurfaceOptions,
-) -> Result<Mesh, PipelineError> {
-    if crate::volume::is_label_map_path(path) {
-        return Ok(crate::volume::surface_from_file(path, surface)?.mesh);
+) -> Result<(Mesh, Option<Pose>), PipelineError> {
+    let mesh = if crate::volume::is_label_map_path(path) {
+        crate::volume::surface_from_file(path, surface)?.mesh
+    } else {
+        read_mesh(path)?.mesh
+    };
+    match in_canonical_pose(&mesh) {
+        Some(posed) => {
+            let (m, pose) = posed?;
+            Ok((m, Some(pose)))
+        }
+        None => Ok((mesh, None)),
     }
-    Ok(read_mesh(path)?.mesh)
 }
 
 /// Stage *check*: the member must be a closed, oriented genus-0 manifold.
@@ -49,12 +64,23 @@ pub(super) fn param_member(
     Ok((p.sphere, summary))
 }
 
-/// What [`param_cached`] returns: the parametrization's cache key, the mesh, its sphere points
-/// (`#V by 3`) and its summary.
-pub(crate) type ParamCached = (Key, Mesh, Vec<[f64; 3]>, ParamSummary);
+/// What [`param_cached`] returns.
+#[derive(Debug, Clone)]
+pub struct ParamCached {
+    /// The parametrization's cache key.
+    pub key: Key,
+    /// The member's mesh, in its canonical pose.
+    pub mesh: Mesh,
+    /// That pose (`None` when no triangle has positive area).
+    pub pose: Option<Pose>,
+    /// Its sphere points (`#V by 3`).
+    pub sphere: Vec<[f64; 3]>,
+    /// Its summary.
+    pub summary: ParamSummary,
+}
 
-/// The parametrization of one mesh file through the cache (`cache/param`): its key, sphere
-/// points and report; computed and stored when missing (the stages read, check, param). Used
+/// The parametrization of one mesh file through the cache (`cache/param`), in the mesh's
+/// canonical pose: its key, posed mesh, pose, sphere points and report; computed and stored when missing (the stages read, check, param). Used
 /// by [`study_members`](super::study_members) and by distributed runners that parametrize the members elsewhere (the
 /// same key, the same bytes).
 pub fn param_cached(
@@ -77,19 +103,26 @@ pub(crate) fn param_cached_with(
     let opts_json = serde_json::to_string(opts).unwrap_or_default();
     let k = if crate::volume::is_label_map_path(path) {
         let surface_json = serde_json::to_string(surface).unwrap_or_default();
-        key("param", &[&hash, &opts_json, &surface_json])
+        key("param", &[POSED, &hash, &opts_json, &surface_json])
     } else {
-        key("param", &[&hash, &opts_json])
+        key("param", &[POSED, &hash, &opts_json])
     };
-    let mesh = read_member(path, surface)?;
+    let (mesh, pose) = read_member(path, surface)?;
     let mark = |s: &mut ParamSummary| s.cached = true;
+    let done = |sphere, summary| ParamCached {
+        key: k.clone(),
+        mesh: mesh.clone(),
+        pose: pose.clone(),
+        sphere,
+        summary,
+    };
     if let Some((s, summary)) = cache_get(cache, "param", &k, mesh.num_vertices(), mark) {
-        return Ok((k, mesh, s, summary));
+        return Ok(done(s, summary));
     }
     check_member(&mesh)?;
     let (sphere, summary) = param_member(&mesh, opts)?;
     cache_put(cache, "param", &k, &sphere, &summary)?;
-    Ok((k, mesh, sphere, summary))
+    Ok(done(sphere, summary))
 }
 
 /// Every member through [`param_cached`], `jobs` at a time (phase "param"); failures marked
@@ -109,13 +142,14 @@ pub(super) fn param_stage(
     let mut work = Vec::with_capacity(paths.len());
     for (rec, (res, dt)) in records.iter_mut().zip(params) {
         match res {
-            Ok((k, mesh, sphere, summary)) => {
-                rec.time_s += if summary.cached { 0.0 } else { dt };
-                rec.param = Some(summary);
+            Ok(p) => {
+                rec.time_s += if p.summary.cached { 0.0 } else { dt };
+                rec.param = Some(p.summary);
+                rec.pose = p.pose;
                 work.push(Work {
-                    mesh: Some(mesh),
-                    param_key: Some(k),
-                    sphere: Some(sphere),
+                    mesh: Some(p.mesh),
+                    param_key: Some(p.key),
+                    sphere: Some(p.sphere),
                     rotation: IDENTITY,
                     cloud: None,
                 });

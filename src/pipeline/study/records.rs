@@ -146,6 +146,10 @@ pub struct MemberRecord {
     /// The library's message when failed (on one line; commas and all else kept).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The canonical pose it was moved into before anything was computed
+    /// ([`crate::mesh::pose`]): a posed point y is the file's point c + Qᵀ y.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<crate::mesh::pose::Pose>,
     /// Its parametrization.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub param: Option<ParamSummary>,
@@ -171,6 +175,7 @@ impl MemberRecord {
             group,
             status: MemberStatus::Ok,
             error: None,
+            pose: None,
             param: None,
             align: None,
             register: None,

@@ -2,12 +2,15 @@
 //! view ([`StudyOptions::view`]); with up `auto` (the default) in the upright frame of the
 //! Karcher mean at the mean size over K ([`crate::view::principal_orientation`]). Every
 //! member, mode and geodesic frame is pictured aligned onto the mean, so one frame serves them
-//! all and they compare side by side; the frame depends on the shapes only, so a study of
-//! inputs all turned by one rotation draws the same pictures.
+//! all and they compare side by side; the frame depends on the shapes only, and every member
+//! is in its canonical pose ([`crate::mesh::pose`]), so a study of inputs all turned by one
+//! rotation draws the same pictures, to the pixel. A world axis (`--up y`) is the reference
+//! file's axis, carried into the study's frame by the reference's pose.
 
 use super::finish::Statistics;
 use super::members::Members;
 use super::options::StudyOptions;
+use crate::mesh::geometry::dot;
 use crate::mesh::Mesh;
 use crate::pipeline::PipelineError;
 use crate::view::{principal_orientation, Frame, Orientation, View};
@@ -34,9 +37,18 @@ pub(super) fn study_view(
 ) -> Result<StudyView, PipelineError> {
     let view = opts.view;
     if let Some(frame) = view.up.axis_frame() {
+        // A world axis is the reference file's: the study works in the reference's canonical
+        // pose, whose rotation Q takes the file's axes to the study's.
+        let pose = members
+            .reference
+            .and_then(|r| members.records[r].pose.as_ref());
+        let turn = |v: [f64; 3]| pose.map_or(v, |p| [0, 1, 2].map(|i| dot(p.rotation[i], v)));
         return Ok(StudyView {
             view,
-            frame,
+            frame: Frame {
+                up: turn(frame.up),
+                front: turn(frame.front),
+            },
             orientation: None,
         });
     }
