@@ -196,16 +196,10 @@ fn parse_array(path: &Path, index: usize, da: &Node) -> Result<GiftiArray, IoErr
     })
 }
 
-/// Reads a GIfTI surface: the `NIFTI_INTENT_POINTSET` array (#V by 3) and the
+/// The surface of decoded GIfTI arrays: the `NIFTI_INTENT_POINTSET` array (#V by 3) and the
 /// `NIFTI_INTENT_TRIANGLE` array (#F by 3, 0-based). The other arrays of the file, when #V long
 /// and one-dimensional (or #V by 1), are returned in [`LoadedMesh::vertex_properties`] under
 /// their `Name` (or `array<k>`).
-pub(crate) fn read_gifti_surface(path: &Path) -> Result<LoadedMesh, IoError> {
-    let arrays = read_gifti(path)?;
-    gifti_to_mesh(path, &arrays)
-}
-
-/// The mesh of decoded GIfTI arrays (see [`read_gifti_surface`]).
 pub(crate) fn gifti_to_mesh(path: &Path, arrays: &[GiftiArray]) -> Result<LoadedMesh, IoError> {
     let find = |intent: &str| arrays.iter().position(|a| a.intent == intent);
     let Some(ip) = find("NIFTI_INTENT_POINTSET") else {

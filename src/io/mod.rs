@@ -207,32 +207,53 @@ pub(crate) const VALUE_EXTENSIONS: &str = "ply, vtk, vtp";
 /// Reads a mesh, choosing the format by extension (case-insensitive): obj, ply, off, stl,
 /// gii (a GIfTI surface, `.surf.gii`, also gzipped as `.gii.gz`), vtk (legacy POLYDATA), vtp.
 ///
-/// The whole file is read into memory first. See the format modules for what each accepts.
+/// The whole file is read into memory first, then given to [`parse_mesh`]. See the format
+/// modules for what each accepts.
 pub fn read_mesh(path: &Path) -> Result<LoadedMesh, IoError> {
     reject_directory(path)?;
+    // The extension is checked before the file is read, so an unsupported one is said first.
+    parse_format(path)?;
+    parse_mesh(path, &read_bytes(path)?)
+}
+
+/// Parses a mesh file's content held in memory, in the format `path`'s extension names (as
+/// [`read_mesh`]; `path` is otherwise only used in error messages). A gzipped GIfTI
+/// (`.gii.gz`, or `.gii` content starting with the gzip magic) is inflated first.
+pub fn parse_mesh(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
+    match parse_format(path)? {
+        "gii" => {
+            let bytes = maybe_gunzip(path, bytes.to_vec())?;
+            gifti::gifti_to_mesh(path, &gifti::parse_gifti(path, &bytes)?)
+        }
+        "obj" => obj::parse_obj(path, bytes),
+        "ply" => ply::parse_ply(path, bytes),
+        "off" => off::parse_off(path, bytes),
+        "stl" => stl::parse_stl(path, bytes),
+        "vtk" => vtk::parse_vtk(path, bytes),
+        _ => vtp::parse_vtp(path, bytes),
+    }
+}
+
+/// The reader format of `path` by its extension (`.gii.gz` is `gii`), or the error naming the
+/// supported ones.
+fn parse_format(path: &Path) -> Result<&'static str, IoError> {
     let ext = extension(path);
-    if ext == "gz"
+    let gii_gz = ext == "gz"
         && path
             .to_string_lossy()
             .to_ascii_lowercase()
-            .ends_with(".gii.gz")
-    {
-        return gifti::read_gifti_surface(path);
+            .ends_with(".gii.gz");
+    if gii_gz {
+        return Ok("gii");
     }
-    match ext.as_str() {
-        "obj" => obj::read_obj(path),
-        "ply" => ply::read_ply(path),
-        "off" => off::read_off(path),
-        "stl" => stl::read_stl(path),
-        "gii" => gifti::read_gifti_surface(path),
-        "vtk" => vtk::read_vtk(path),
-        "vtp" => vtp::read_vtp(path),
-        other => Err(IoError::UnsupportedExtension {
+    ["obj", "ply", "off", "stl", "gii", "vtk", "vtp"]
+        .into_iter()
+        .find(|&f| f == ext)
+        .ok_or_else(|| IoError::UnsupportedExtension {
             path: path.to_path_buf(),
-            extension: other.to_string(),
+            extension: ext,
             supported: READ_EXTENSIONS,
-        }),
-    }
+        })
 }
 
 /// Writes a mesh atomically, choosing the format by extension (case-insensitive): obj, ply

@@ -31,11 +31,6 @@ const IGNORED: &[&str] = &[
     "ctech", "stech", "call", "csh",
 ];
 
-/// Reads an OBJ file (see the module doc for the accepted subset).
-pub(crate) fn read_obj(path: &Path) -> Result<LoadedMesh, IoError> {
-    super::read_with(path, parse_obj)
-}
-
 /// Parses OBJ content held in memory; `path` is only used in error messages.
 pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let text = decode_nonempty_text(path, bytes)?;

@@ -16,11 +16,6 @@ use super::{vertex_index, without_values};
 use super::{IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
-/// Reads an OFF file (see the module doc for the accepted variants).
-pub(crate) fn read_off(path: &Path) -> Result<LoadedMesh, IoError> {
-    super::read_with(path, parse_off)
-}
-
 /// Parses OFF content held in memory; `path` is only used in error messages.
 pub fn parse_off(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     let text = decode_nonempty_text(path, bytes)?;

@@ -188,11 +188,6 @@ macro_rules! property_access {
 
 property_access!(VertexRow, FaceRow, Skip);
 
-/// Reads a PLY file (see the module doc for what is accepted).
-pub(crate) fn read_ply(path: &Path) -> Result<LoadedMesh, IoError> {
-    super::read_with(path, parse_ply)
-}
-
 fn scalar_size(t: &ScalarType) -> u64 {
     match t {
         ScalarType::Char | ScalarType::UChar => 1,

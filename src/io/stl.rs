@@ -26,11 +26,6 @@ use std::path::Path;
 
 use super::{build_mesh, check_not_empty, IoError, LoadedMesh};
 
-/// Reads an ascii or binary STL file (see the module doc for detection and merging).
-pub(crate) fn read_stl(path: &Path) -> Result<LoadedMesh, IoError> {
-    super::read_with(path, parse_stl)
-}
-
 /// Parses STL content held in memory; `path` is only used in error messages.
 pub fn parse_stl(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     check_not_empty(path, bytes)?;

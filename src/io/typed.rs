@@ -99,10 +99,12 @@ pub(crate) fn inflate(data: &[u8], packing: Packing, cap: usize) -> Result<Vec<u
     let mut out = Vec::new();
     let limit = cap as u64 + 1;
     let res = match packing {
-        Packing::Zlib => flate2::read::ZlibDecoder::new(data)
+        // The `bufread` decoders read the slice in place: the `read` ones would add a 32 KiB
+        // buffer to the decoder's own state (a 32 KiB window and its Huffman tables).
+        Packing::Zlib => flate2::bufread::ZlibDecoder::new(data)
             .take(limit)
             .read_to_end(&mut out),
-        Packing::Gzip => flate2::read::MultiGzDecoder::new(data)
+        Packing::Gzip => flate2::bufread::MultiGzDecoder::new(data)
             .take(limit)
             .read_to_end(&mut out),
     };

@@ -23,11 +23,6 @@ use super::typed::{decode, DType};
 use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
-/// Reads a legacy VTK POLYDATA file (see the module doc).
-pub(crate) fn read_vtk(path: &Path) -> Result<LoadedMesh, IoError> {
-    super::read_with(path, parse_vtk)
-}
-
 struct Cursor<'a> {
     path: &'a Path,
     b: &'a [u8],
@@ -443,6 +438,13 @@ impl CellSection<'_> {
     fn classic(&self, c: &mut Cursor<'_>) -> Result<CellLists, IoError> {
         let (k, ncells, size) = (self.k, self.ncells, self.size);
         let flat = c.values(size, DType::I32, k)?;
+        // Every cell spends one number on its corner count, so a count beyond the list's size
+        // is corrupt (and would otherwise size the offsets before anything is checked).
+        if ncells > flat.len() {
+            return Err(c.err(format!(
+                "{k}: {ncells} cells cannot fit in a list of {size} numbers"
+            )));
+        }
         let mut offsets = Vec::with_capacity(ncells + 1);
         let mut conn = Vec::with_capacity(size);
         let mut i = 0usize;
@@ -451,12 +453,14 @@ impl CellSection<'_> {
             let cnt = *flat
                 .get(i)
                 .ok_or_else(|| c.err(format!("{k}: cell {cell} beyond the list size {size}")))?;
-            if cnt.is_nan() || cnt < 0.0 || cnt.fract() != 0.0 || i + 1 + cnt as usize > flat.len()
-            {
+            // `flat.get(i)` succeeded, so `len - i - 1` does not underflow; comparing against
+            // it (not `i + 1 + m`) keeps a huge count from wrapping around.
+            let m = cnt as usize;
+            if cnt.is_nan() || cnt < 0.0 || cnt.fract() != 0.0 || m > flat.len() - i - 1 {
                 return Err(c.err(format!("{k}: cell {cell} has a bad corner count {cnt}")));
             }
-            conn.extend_from_slice(&flat[i + 1..i + 1 + cnt as usize]);
-            i += 1 + cnt as usize;
+            conn.extend_from_slice(&flat[i + 1..i + 1 + m]);
+            i += 1 + m;
             offsets.push(conn.len() as f64);
         }
         Ok((offsets, conn))

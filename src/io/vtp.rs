@@ -26,11 +26,6 @@ use super::xml::{escape, parse, Node};
 use super::{atomic, build_mesh, check_not_empty, quote, IoError, LoadedMesh};
 use crate::mesh::Mesh;
 
-/// Reads a VTK XML PolyData file (see the module doc).
-pub(crate) fn read_vtp(path: &Path) -> Result<LoadedMesh, IoError> {
-    super::read_with(path, parse_vtp)
-}
-
 struct Ctx<'a> {
     path: &'a Path,
     big: bool,

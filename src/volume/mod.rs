@@ -38,7 +38,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 pub(crate) use formats::read_label_map;
-pub use formats::{is_label_map_path, LABEL_MAP_EXTENSIONS};
+pub use formats::{is_label_map_path, parse_label_map, LABEL_MAP_EXTENSIONS};
 pub use image::LabelMap;
 
 use crate::decimate::{DecimateError, DecimateOptions};

@@ -82,10 +82,98 @@ const MAX_INPUT_TIME: std::time::Duration = if cfg!(debug_assertions) {
     std::time::Duration::from_secs(1)
 };
 
+/// Largest expansion of a deflate stream (RFC 1951: 258 bytes from a 2-bit code, about 1032 to
+/// 1): what the compressed targets' inputs can at most inflate to, per byte.
+const DEFLATE_MAX_RATIO: usize = 1032;
+
+/// Bytes the gzip and zlib streams inside `data` inflate to, found independently of the
+/// readers: a stream may start at any offset of the raw bytes or of any base64 run (GIfTI's
+/// `GZipBase64Binary`, VTK XML's inline and appended blocks), each inflated until it ends or
+/// breaks. Overlapping candidates are all counted, so this bounds what the input holds from
+/// above.
+fn inflated_bytes(data: &[u8]) -> usize {
+    let mut total = streams_in(data);
+    let is_b64 = |c: &u8| c.is_ascii_alphanumeric() || matches!(c, b'+' | b'/' | b'=');
+    let mut i = 0;
+    while i < data.len() {
+        let run = data[i..].iter().take_while(|c| is_b64(c)).count();
+        if run >= 8 {
+            use base64::Engine;
+            let text = &data[i..i + run];
+            // Undecodable tails (a run cut by a mutation) still hide streams: decode the
+            // longest prefix of whole quads.
+            let whole = &text[..text.len() / 4 * 4];
+            if let Ok(bytes) = base64::engine::general_purpose::STANDARD.decode(whole) {
+                total += streams_in(&bytes);
+            }
+        }
+        i += run.max(1);
+    }
+    total
+}
+
+/// Inflated bytes of every gzip (1f 8b) or zlib (a valid CMF/FLG pair) stream start in `b`.
+fn streams_in(b: &[u8]) -> usize {
+    use std::io::Read;
+    let cap = (DEFLATE_MAX_RATIO * b.len()) as u64;
+    let mut total = 0;
+    for i in 0..b.len().saturating_sub(1) {
+        let (c, f) = (b[i], b[i + 1]);
+        let gzip = c == 0x1f && f == 0x8b;
+        let zlib = c & 0x0f == 8 && (u16::from(c) << 8 | u16::from(f)) % 31 == 0 && f & 0x20 == 0;
+        if !(gzip || zlib) {
+            continue;
+        }
+        let mut reader: Box<dyn Read> = if gzip {
+            Box::new(flate2::read::MultiGzDecoder::new(&b[i..]).take(cap))
+        } else {
+            Box::new(flate2::read::ZlibDecoder::new(&b[i..]).take(cap))
+        };
+        let mut chunk = [0u8; 1 << 14];
+        while let Ok(n) = reader.read(&mut chunk) {
+            if n == 0 {
+                break;
+            }
+            total += n;
+        }
+    }
+    total
+}
+
+/// Bytes a DEFLATE decoder holds however short its stream: miniz_oxide's 32 KiB window, its
+/// Huffman tables and flate2's gzip and zlib wrappers, measured once by the same allocator
+/// (one decoder of each kind on a stream that breaks after its header). A compressed target's
+/// reader may hold this on top of its bounds: the decoder's state does not grow with the
+/// input, but it alone exceeds [`ALLOC_SLACK`]'s share.
+fn inflate_state() -> usize {
+    static STATE: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *STATE.get_or_init(|| {
+        use std::io::Read;
+        let (_, peak) = alloc::measure(&[], usize::MAX, "", || {
+            let mut out = Vec::new();
+            let gz: &[u8] = &[0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 0xff, 0x05];
+            let _ = flate2::bufread::MultiGzDecoder::new(gz).read_to_end(&mut out);
+            let zlib: &[u8] = &[0x78, 0x9c, 0x05];
+            let _ = flate2::bufread::ZlibDecoder::new(zlib).read_to_end(&mut out);
+        });
+        peak
+    })
+}
+
 /// Runs one input under the allocation and time bounds; returns the outcome and the peak bytes
-/// held. A panic or a breach saves the input under `target/fuzz-failures/` first.
+/// held. A panic or a breach saves the input under `target/fuzz-failures/` first. A reader of
+/// a compressed format may also hold one decoder's state ([`inflate_state`]) and
+/// [`ALLOC_FACTOR`] bytes per byte its streams inflate to
+/// ([`inflated_bytes`], counted only when the plain bound is exceeded).
 fn run_one(target: &str, data: &[u8]) -> (Result<(), String>, usize) {
-    let limit = ALLOC_FACTOR * data.len() + ALLOC_SLACK;
+    let compressed = targets::COMPRESSED.contains(&target);
+    let plain =
+        ALLOC_FACTOR * data.len() + ALLOC_SLACK + if compressed { inflate_state() } else { 0 };
+    let limit = if compressed {
+        plain + ALLOC_FACTOR * DEFLATE_MAX_RATIO * data.len()
+    } else {
+        plain
+    };
     let save_to = failure_path(target, data);
     let start = std::time::Instant::now();
     let result = std::panic::catch_unwind(|| {
@@ -99,6 +187,15 @@ fn run_one(target: &str, data: &[u8]) -> (Result<(), String>, usize) {
     }
     match result {
         Ok((outcome, peak)) => {
+            let limit = if peak > plain && compressed {
+                plain + ALLOC_FACTOR * inflated_bytes(data)
+            } else {
+                plain
+            };
+            if peak > limit {
+                let _ = std::fs::create_dir_all(Path::new(&save_to).parent().unwrap());
+                let _ = std::fs::write(&save_to, data);
+            }
             assert!(
                 peak <= limit,
                 "{target}: the reader held {peak} bytes for a {}-byte input (limit {limit}); \
@@ -159,6 +256,12 @@ fn fuzz(target: &str) {
             }
         });
     let runs = runs.into_inner();
+    if targets::COMPRESSED.contains(&target) {
+        eprintln!(
+            "fuzz {target}: one decoder's state: {} bytes",
+            inflate_state()
+        );
+    }
     eprintln!(
         "fuzz {target}: {} corpus files, {runs} random inputs, {} accepted; peak held: max \
          {} bytes, max {:.2} bytes per input byte (inputs >= 2 KiB)",
@@ -206,6 +309,45 @@ fuzz_tests! {
     npy_matrix => "npy_matrix",
     record => "record",
     init_map => "init_map",
+    gifti => "gifti",
+    vtk => "vtk",
+    vtp => "vtp",
+    nifti => "nifti",
+    nrrd => "nrrd",
+    metaimage => "metaimage",
+}
+
+/// Replays every input saved under `target/fuzz-failures/<target>/` and prints what each
+/// gives (the reader's outcome, or the panic's message), without the allocation and time
+/// bounds: `cargo test --release --test fuzz -- --ignored replay_failures --nocapture`.
+#[test]
+#[ignore]
+fn replay_failures() {
+    let dir = common::root().join("target/fuzz-failures");
+    for target in targets::TARGETS {
+        let Ok(entries) = std::fs::read_dir(dir.join(target)) else {
+            continue;
+        };
+        let mut files: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).collect();
+        files.sort();
+        for path in files {
+            let data = std::fs::read(&path).unwrap();
+            eprintln!("{target} {}:", path.display());
+            let outcome = std::panic::catch_unwind(|| targets::run(target, &data));
+            let said = match outcome {
+                Ok(Ok(())) => "accepted".to_string(),
+                Ok(Err(e)) => format!("refused: {e}"),
+                Err(p) => format!(
+                    "PANIC: {}",
+                    p.downcast_ref::<String>()
+                        .map(String::as_str)
+                        .or_else(|| p.downcast_ref::<&str>().copied())
+                        .unwrap_or("(no message)")
+                ),
+            };
+            println!("{target} {}: {said}", path.display());
+        }
+    }
 }
 
 /// Rewrites the corpus seeds (`ok-*` and `fixture-*`) of `fixtures/fuzz/` from `fixtures/io` and

@@ -14,11 +14,12 @@ use std::sync::OnceLock;
 
 use sphereshape::decimate::{decimate, DecimateOptions, ProgressiveMesh, Record};
 use sphereshape::io::{
-    parse_npy_f64_matrix, parse_npy_faces, parse_npy_points, parse_obj, parse_off, parse_ply,
-    parse_stl, write_npy_faces, write_npy_positions, FaceDtype, IoError, LoadedMesh,
+    parse_mesh, parse_npy_f64_matrix, parse_npy_faces, parse_npy_points, parse_obj, parse_off,
+    parse_ply, parse_stl, write_npy_faces, write_npy_positions, FaceDtype, IoError, LoadedMesh,
 };
 use sphereshape::mesh::Mesh;
 use sphereshape::param::{refine, FinalSolver, ParamError, ParamOptions};
+use sphereshape::volume::parse_label_map;
 
 /// Every target, by the name of its corpus folder `fixtures/fuzz/<name>/`.
 pub const TARGETS: &[&str] = &[
@@ -33,7 +34,17 @@ pub const TARGETS: &[&str] = &[
     "npy_matrix",
     "record",
     "init_map",
+    "gifti",
+    "vtk",
+    "vtp",
+    "nifti",
+    "nrrd",
+    "metaimage",
 ];
+
+/// The targets whose formats carry compressed data (gzip or zlib streams, raw or in base64):
+/// what they hold is bounded by what their streams inflate to, not by the input's size alone.
+pub const COMPRESSED: &[&str] = &["gifti", "vtp", "nifti", "nrrd", "metaimage"];
 
 /// Runs target `name` on `data`; `Ok(())` for `Ok` results, `Err(message)` for typed errors.
 /// Panics on a contract violation.
@@ -48,6 +59,12 @@ pub fn run(name: &str, data: &[u8]) -> Result<(), String> {
         "npy_matrix" => npy_matrix(data),
         "record" => record(data),
         "init_map" => init_map(data),
+        "gifti" => mesh_reader("fuzz.gii", data, parse_mesh),
+        "vtk" => mesh_reader("fuzz.vtk", data, parse_mesh),
+        "vtp" => mesh_reader("fuzz.vtp", data, parse_mesh),
+        "nifti" => label_map("fuzz.nii", data),
+        "nrrd" => label_map("fuzz.nrrd", data),
+        "metaimage" => label_map("fuzz.mha", data),
         other => panic!("unknown fuzz target {other}"),
     }
 }
@@ -96,6 +113,34 @@ fn mesh_reader(
             }
             Ok(())
         }
+        Err(e) => Err(check_io_error(path, &e)),
+    }
+}
+
+/// What a fuzzed header's detached data file reads as: nothing is read from disk while fuzzing.
+const NOT_READ: &str = "detached data files are not read while fuzzing";
+
+fn label_map(file: &str, data: &[u8]) -> Result<(), String> {
+    let path = Path::new(file);
+    let refuse = |p: &Path| -> Result<Vec<u8>, IoError> {
+        Err(IoError::Format {
+            path: p.to_path_buf(),
+            message: NOT_READ.to_string(),
+        })
+    };
+    match parse_label_map(path, data, &refuse) {
+        Ok(m) => {
+            let n = m.dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+            assert_eq!(n, Some(m.values.len()), "dims {:?}", m.dims);
+            assert!(
+                m.affine.iter().flatten().all(|x| x.is_finite()),
+                "{:?}",
+                m.affine
+            );
+            Ok(())
+        }
+        // The refusal of a detached data file names that file: the reader passed it on.
+        Err(e) if e.to_string().ends_with(NOT_READ) => Err(e.to_string()),
         Err(e) => Err(check_io_error(path, &e)),
     }
 }
@@ -335,6 +380,66 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
         &npy_bytes(">f8", false, "(1, 3)", &[0u8; 24]),
     );
 
+    // The mesh formats with values (GIfTI, legacy VTK, XML PolyData) by the library's writers,
+    // and hand-written ASCII variants.
+    for (name, mesh) in &small {
+        put(
+            "gifti",
+            &format!("ok-{name}.surf.gii"),
+            &written("m.gii", mesh),
+        );
+        put(
+            "vtk",
+            &format!("ok-{name}-binary.vtk"),
+            &written("m.vtk", mesh),
+        );
+        put("vtp", &format!("ok-{name}.vtp"), &written("m.vtp", mesh));
+    }
+    put("vtk", "ok-tetra-ascii.vtk", ASCII_VTK.as_bytes());
+    put("gifti", "ok-tetra-ascii.surf.gii", ASCII_GIFTI.as_bytes());
+    put("vtp", "ok-tetra-ascii.vtp", ASCII_VTP.as_bytes());
+    // Label maps: a 5 × 4 × 3 block with a 3 × 2 × 1 core of label 2, raw and compressed.
+    let voxels: Vec<u8> = (0..60)
+        .map(|v: usize| {
+            let (i, j, k) = (v % 5, (v / 5) % 4, v / 20);
+            2 * u8::from((1..4).contains(&i) && (1..3).contains(&j) && k == 1)
+        })
+        .collect();
+    let nii = nifti_bytes([5, 4, 3], &voxels);
+    put("nifti", "ok-block.nii", &nii);
+    put("nifti", "ok-block.nii.gz", &gzip(&nii));
+    let nrrd = "NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 5 4 3\nspace directions: (0,0.5,0) (-0.5,0,0) (0,0,2)\nspace origin: (10,20,30)\nencoding: raw\n\n";
+    put(
+        "nrrd",
+        "ok-block-raw.nrrd",
+        &[nrrd.as_bytes(), &voxels].concat(),
+    );
+    let gz = nrrd.replace("encoding: raw", "encoding: gzip");
+    put(
+        "nrrd",
+        "ok-block-gzip.nrrd",
+        &[gz.as_bytes(), &gzip(&voxels)].concat(),
+    );
+    let ascii = nrrd.replace("encoding: raw", "encoding: ascii");
+    let text: Vec<String> = voxels.iter().map(|v| v.to_string()).collect();
+    put(
+        "nrrd",
+        "ok-block-ascii.nrrd",
+        format!("{ascii}{}\n", text.join(" ")).as_bytes(),
+    );
+    let mha = "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nTransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 1 2 3\nElementSpacing = 0.5 0.5 2\nDimSize = 5 4 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n";
+    put(
+        "metaimage",
+        "ok-block.mha",
+        &[mha.as_bytes(), &voxels].concat(),
+    );
+    let z = mha.replace("ElementType", "CompressedData = True\nElementType");
+    put(
+        "metaimage",
+        "ok-block-zlib.mha",
+        &[z.as_bytes(), &zlib(&voxels)].concat(),
+    );
+
     for (level, mesh) in record_meshes().iter().enumerate() {
         let (pm, _) = decimate(mesh, &DecimateOptions::default()).unwrap();
         let json = serde_json::to_vec(&pm.record()).unwrap();
@@ -349,6 +454,75 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
     let k = sphereshape::sphere::icosphere(1).unwrap();
     put("init_map", "ok-icosphere1.obj", &written("k.obj", &k));
     let _ = fs::remove_dir_all(&tmp);
+}
+
+/// A tetrahedron as legacy ASCII VTK POLYDATA with a point-data scalar.
+const ASCII_VTK: &str = "# vtk DataFile Version 3.0\ntetra\nASCII\nDATASET POLYDATA\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nPOLYGONS 4 16\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\nPOINT_DATA 4\nSCALARS d double 1\nLOOKUP_TABLE default\n0.5 1 2 3\n";
+
+/// A tetrahedron as a GIfTI surface with ASCII-encoded arrays.
+const ASCII_GIFTI: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<GIFTI Version="1.0" NumberOfDataArrays="2">
+<DataArray Intent="NIFTI_INTENT_POINTSET" DataType="NIFTI_TYPE_FLOAT32" ArrayIndexingOrder="RowMajorOrder" Dimensionality="2" Dim0="4" Dim1="3" Encoding="ASCII" Endian="LittleEndian" ExternalFileName="" ExternalFileOffset="">
+<Data>0 0 0 1 0 0 0 1 0 0 0 1</Data>
+</DataArray>
+<DataArray Intent="NIFTI_INTENT_TRIANGLE" DataType="NIFTI_TYPE_INT32" ArrayIndexingOrder="RowMajorOrder" Dimensionality="2" Dim0="4" Dim1="3" Encoding="ASCII" Endian="LittleEndian" ExternalFileName="" ExternalFileOffset="">
+<Data>0 2 1 0 1 3 0 3 2 1 2 3</Data>
+</DataArray>
+</GIFTI>
+"#;
+
+/// A tetrahedron as VTK XML PolyData with ASCII arrays and a point-data array.
+const ASCII_VTP: &str = r#"<?xml version="1.0"?>
+<VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">
+<PolyData>
+<Piece NumberOfPoints="4" NumberOfPolys="4">
+<PointData><DataArray type="Float64" Name="d" format="ascii">0.5 1 2 3</DataArray></PointData>
+<Points><DataArray type="Float32" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0 0 0 1</DataArray></Points>
+<Polys>
+<DataArray type="Int32" Name="connectivity" format="ascii">0 2 1 0 1 3 0 3 2 1 2 3</DataArray>
+<DataArray type="Int32" Name="offsets" format="ascii">3 6 9 12</DataArray>
+</Polys>
+</Piece>
+</PolyData>
+</VTKFile>
+"#;
+
+/// A NIfTI-1 single file (`n+1`) of uint8 `voxels` over `dims`, 1 mm, identity sform.
+fn nifti_bytes(dims: [i16; 3], voxels: &[u8]) -> Vec<u8> {
+    let mut h = vec![0u8; 352];
+    h[0..4].copy_from_slice(&348i32.to_le_bytes());
+    let dim: [i16; 8] = [3, dims[0], dims[1], dims[2], 1, 1, 1, 1];
+    for (k, d) in dim.iter().enumerate() {
+        h[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
+    }
+    h[70..72].copy_from_slice(&2i16.to_le_bytes());
+    h[72..74].copy_from_slice(&8i16.to_le_bytes());
+    for k in 0..8 {
+        h[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes());
+    }
+    h[108..112].copy_from_slice(&352f32.to_le_bytes());
+    h[254..256].copy_from_slice(&1i16.to_le_bytes());
+    for r in 0..3 {
+        let o = 280 + 16 * r + 4 * r;
+        h[o..o + 4].copy_from_slice(&1f32.to_le_bytes());
+    }
+    h[344..348].copy_from_slice(b"n+1\0");
+    h.extend_from_slice(voxels);
+    h
+}
+
+fn gzip(data: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    e.write_all(data).unwrap();
+    e.finish().unwrap()
+}
+
+fn zlib(data: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+    e.write_all(data).unwrap();
+    e.finish().unwrap()
 }
 
 fn ascii_ply(mesh: &Mesh) -> String {

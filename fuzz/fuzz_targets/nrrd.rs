@@ -1,0 +1,9 @@
+//! cargo-fuzz target `nrrd` (see tests/fuzz/targets.rs).
+#![no_main]
+
+#[path = "../../tests/fuzz/targets.rs"]
+mod targets;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let _ = targets::run("nrrd", data);
+});
