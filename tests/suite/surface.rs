@@ -1,8 +1,9 @@
 //! `sphereshape surface` and label maps where meshes are read: the surface of a label of a
 //! NIfTI file written by hand (its documented stats keys, a closed genus-0 mesh of the
 //! ellipsoid's volume), the same surface through `param --label`, a torus refused with exit 1,
-//! malformed and truncated files refused with exit 2 and nothing written, and a study of label
-//! maps writing its mean with per-vertex values as VTP, VTK and GIfTI beside the OBJ.
+//! malformed and truncated files refused with exit 2 and nothing written (the fuzz corpus's
+//! refused inputs among them), and a study of label maps writing its mean with per-vertex
+//! values as VTP, VTK and GIfTI beside the OBJ.
 
 use crate::common::{read_json, run, run_fails, run_ok, stderr};
 use std::io::Write;
@@ -268,4 +269,87 @@ fn a_study_of_label_maps_writes_its_mean_with_values_as_vtp_vtk_and_gifti() {
     // The mean of distances is at most their root mean square, and the shapes differ.
     assert!(mean.iter().zip(rms).all(|(m, r)| *m <= r * (1.0 + 1e-12)));
     assert!(mean.iter().sum::<f64>() > 0.0);
+}
+
+/// The fuzz corpus's readers through the command line: every file of `fixtures/fuzz/` that a
+/// mesh or label-map reader refuses (its `crash-*`, `alloc-*` and `fixture-*` inputs, and every
+/// seed cut to a quarter, a half and all but its last byte) makes `param` (a mesh) or
+/// `surface` (a label map) exit 2 with one line naming the file, and write nothing.
+#[test]
+fn every_refused_fuzz_input_exits_2_naming_the_file_and_writes_nothing() {
+    let d = tmpdir("fuzz_corpus");
+    let corpus = crate::common::root().join("fixtures/fuzz");
+    let targets = [
+        "obj",
+        "off",
+        "ply_ascii",
+        "ply_binary",
+        "stl_ascii",
+        "stl_binary",
+        "gifti",
+        "vtk",
+        "vtp",
+        "nifti",
+        "nrrd",
+        "metaimage",
+    ];
+    let (mut refused, mut seen) = (0, 0);
+    for target in targets {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(corpus.join(target))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        for file in files {
+            let name = file.file_name().unwrap().to_string_lossy().into_owned();
+            let bytes = std::fs::read(&file).unwrap();
+            let mut inputs = vec![(name.clone(), bytes.clone())];
+            if name.starts_with("ok-") {
+                for (cut, len) in [
+                    ("quarter", bytes.len() / 4),
+                    ("half", bytes.len() / 2),
+                    ("last", bytes.len() - 1),
+                ] {
+                    inputs.push((format!("cut-{cut}-{name}"), bytes[..len].to_vec()));
+                }
+            }
+            for (name, bytes) in inputs {
+                seen += 1;
+                let path = d.join(&name);
+                let label_map = sphereshape::volume::is_label_map_path(&path);
+                let parsed = if label_map {
+                    let no_file = |p: &Path| -> Result<Vec<u8>, sphereshape::io::IoError> {
+                        panic!("{}: reads {}", name, p.display())
+                    };
+                    sphereshape::volume::parse_label_map(&path, &bytes, &no_file).err()
+                } else {
+                    sphereshape::io::parse_mesh(&path, &bytes).err()
+                };
+                let Some(error) = parsed else { continue };
+                refused += 1;
+                std::fs::write(&path, &bytes).unwrap();
+                let out = d.join("out.obj");
+                let o = if label_map {
+                    run(args!["surface", &path, "--label", "1", "-o", &out])
+                } else {
+                    run(args!["param", &path, "-o", &out])
+                };
+                let err = stderr(&o);
+                assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+                assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+                assert!(err.contains(&error.to_string()), "{name}: {err} / {error}");
+                assert_eq!(err.matches(&path.display().to_string()).count(), 1, "{err}");
+                let left: Vec<_> = std::fs::read_dir(&d)
+                    .unwrap()
+                    .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.starts_with("out"))
+                    .collect();
+                assert!(left.is_empty(), "{name}: wrote {left:?}");
+                std::fs::remove_file(&path).unwrap();
+            }
+        }
+    }
+    // The cut seeds alone are 3 per seed; most are refused (a cut binary file always is).
+    assert!(refused >= seen / 2, "{refused} of {seen} refused");
+    eprintln!("{refused} of {seen} corpus inputs refused, each with exit 2");
 }
