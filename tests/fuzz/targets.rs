@@ -9,7 +9,15 @@
 
 use std::path::Path;
 
-use crate::common::npy_bytes;
+// The hand-made files come through the harness's `common` in `cargo test`, and by path in the
+// `cargo fuzz` crate (which builds with `--cfg fuzzing` and has no `common`).
+#[cfg(not(fuzzing))]
+use crate::common::{nifti_u8, npy_bytes};
+#[cfg(fuzzing)]
+#[path = "../suite/file_bytes.rs"]
+mod file_bytes;
+#[cfg(fuzzing)]
+use file_bytes::{nifti_u8, npy_bytes};
 use std::sync::OnceLock;
 
 use sphereshape::decimate::{decimate, DecimateOptions, ProgressiveMesh, Record};
@@ -405,7 +413,7 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
             2 * u8::from((1..4).contains(&i) && (1..3).contains(&j) && k == 1)
         })
         .collect();
-    let nii = nifti_bytes([5, 4, 3], &voxels);
+    let nii = nifti_u8([5, 4, 3], [0.0; 3], &voxels);
     put("nifti", "ok-block.nii", &nii);
     put("nifti", "ok-block.nii.gz", &gzip(&nii));
     let nrrd = "NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 5 4 3\nspace directions: (0,0.5,0) (-0.5,0,0) (0,0,2)\nspace origin: (10,20,30)\nencoding: raw\n\n";
@@ -486,30 +494,6 @@ const ASCII_VTP: &str = r#"<?xml version="1.0"?>
 </PolyData>
 </VTKFile>
 "#;
-
-/// A NIfTI-1 single file (`n+1`) of uint8 `voxels` over `dims`, 1 mm, identity sform.
-fn nifti_bytes(dims: [i16; 3], voxels: &[u8]) -> Vec<u8> {
-    let mut h = vec![0u8; 352];
-    h[0..4].copy_from_slice(&348i32.to_le_bytes());
-    let dim: [i16; 8] = [3, dims[0], dims[1], dims[2], 1, 1, 1, 1];
-    for (k, d) in dim.iter().enumerate() {
-        h[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
-    }
-    h[70..72].copy_from_slice(&2i16.to_le_bytes());
-    h[72..74].copy_from_slice(&8i16.to_le_bytes());
-    for k in 0..8 {
-        h[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes());
-    }
-    h[108..112].copy_from_slice(&352f32.to_le_bytes());
-    h[254..256].copy_from_slice(&1i16.to_le_bytes());
-    for r in 0..3 {
-        let o = 280 + 16 * r + 4 * r;
-        h[o..o + 4].copy_from_slice(&1f32.to_le_bytes());
-    }
-    h[344..348].copy_from_slice(b"n+1\0");
-    h.extend_from_slice(voxels);
-    h
-}
 
 fn gzip(data: &[u8]) -> Vec<u8> {
     use std::io::Write;

@@ -4,6 +4,10 @@
 
 use std::path::PathBuf;
 
+#[path = "file_bytes.rs"]
+mod file_bytes;
+pub use file_bytes::{nifti_u8, npy_bytes};
+
 /// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -200,25 +204,6 @@ pub fn assert_keys(v: &serde_json::Value, keys: &[&str]) {
 
 /// The `ablate` options of a single combination: the log2 energy, exp flattening, guard 50.
 pub const ONE_ABLATION: [&str; 6] = ["--energies", "log2", "--flatten", "exp", "--guards", "50"];
-
-/// A `.npy` file (version 1.0) built by hand as NumPy writes it: the given descr, order and
-/// shape text around `data`.
-pub fn npy_bytes(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!(
-        "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
-        if fortran { "True" } else { "False" }
-    );
-    // Pad so that the data start at a multiple of 64 bytes, newline-terminated (npy format 1.0).
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(data);
-    out
-}
 
 /// Asserts that `text` mentions every one of `words`.
 pub fn assert_mentions(text: &str, words: &[&str]) {

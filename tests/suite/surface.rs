@@ -16,48 +16,15 @@ fn tmpdir(name: &str) -> PathBuf {
 /// A single-file NIfTI-1 (uint8, little endian) with 1 mm voxels and the sform translation
 /// `origin`; voxel (i, j, k) holds `label(i, j, k)`.
 fn nifti(dims: [usize; 3], origin: [f32; 3], label: impl Fn([f64; 3]) -> u8) -> Vec<u8> {
-    let mut h = vec![0u8; 352];
-    h[0..4].copy_from_slice(&348i32.to_le_bytes());
-    let dim: [i16; 8] = [
-        3,
-        dims[0] as i16,
-        dims[1] as i16,
-        dims[2] as i16,
-        1,
-        1,
-        1,
-        1,
-    ];
-    for (k, d) in dim.iter().enumerate() {
-        h[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
-    }
-    h[70..72].copy_from_slice(&2i16.to_le_bytes());
-    h[72..74].copy_from_slice(&8i16.to_le_bytes());
-    for k in 0..8 {
-        h[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes());
-    }
-    h[108..112].copy_from_slice(&352f32.to_le_bytes());
-    h[254..256].copy_from_slice(&1i16.to_le_bytes());
-    for (r, &o_r) in origin.iter().enumerate() {
-        for c in 0..4 {
-            let x = if c == 3 {
-                o_r
-            } else {
-                f32::from(u8::from(r == c))
-            };
-            let o = 280 + 16 * r + 4 * c;
-            h[o..o + 4].copy_from_slice(&x.to_le_bytes());
-        }
-    }
-    h[344..348].copy_from_slice(b"n+1\0");
+    let mut voxels = Vec::with_capacity(dims.iter().product());
     for k in 0..dims[2] {
         for j in 0..dims[1] {
             for i in 0..dims[0] {
-                h.push(label([i as f64, j as f64, k as f64]));
+                voxels.push(label([i as f64, j as f64, k as f64]));
             }
         }
     }
-    h
+    crate::common::nifti_u8(dims, origin, &voxels)
 }
 
 /// An ellipsoid of semi-axes `s` (mm) at the centre of a 1 mm grid, label 2, with a 2³ box of
@@ -279,22 +246,17 @@ fn a_study_of_label_maps_writes_its_mean_with_values_as_vtp_vtk_and_gifti() {
 fn every_refused_fuzz_input_exits_2_naming_the_file_and_writes_nothing() {
     let d = tmpdir("fuzz_corpus");
     let corpus = crate::common::root().join("fixtures/fuzz");
-    let targets = [
-        "obj",
-        "off",
-        "ply_ascii",
-        "ply_binary",
-        "stl_ascii",
-        "stl_binary",
-        "gifti",
-        "vtk",
-        "vtp",
-        "nifti",
-        "nrrd",
-        "metaimage",
-    ];
+    // Every corpus folder but those of the non-file inputs (npy arrays, the collapse record
+    // and the --init map, read by other commands).
+    let mut targets: Vec<String> = std::fs::read_dir(&corpus)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|t| !t.starts_with("npy_") && t != "record" && t != "init_map")
+        .collect();
+    targets.sort();
+    assert_eq!(targets.len(), 12, "{targets:?}");
     let (mut refused, mut seen) = (0, 0);
-    for target in targets {
+    for target in &targets {
         let mut files: Vec<PathBuf> = std::fs::read_dir(corpus.join(target))
             .unwrap()
             .map(|e| e.unwrap().path())
