@@ -15,6 +15,10 @@ Rust code:
 3. Per-vertex values: a study of three label maps writes its mean as `.vtp`, `.vtk` and
    `.surf.gii` + `.func.gii`: vtk's own readers (vtkXMLPolyDataReader, vtkPolyDataReader) and
    nibabel read the same points, faces and values.
+4. The worked example of docs/label-maps.md: fsaverage5's left white and pial surfaces through
+   `param --values` (a `.func.gii` per-vertex distortion map, equal to the reference's
+   area-weighted vertex means to 1e-10), both maps and FreeSurfer's own sphere scored by
+   param_reference.py's formulas, and the white surface remeshed over K level 5 as GIfTI.
 
 Prints one line per check and `FAIL ...` for each failed one; exit 1 on any failure.
 Usage: python validation/medical_io_check.py [--bin target/release/sphereshape] [--out DIR]
@@ -34,6 +38,8 @@ import numpy as np
 import SimpleITK as sitk
 import vtk
 from vtk.util.numpy_support import vtk_to_numpy
+
+import param_reference as pr
 
 FAILS = []
 
@@ -113,6 +119,68 @@ def fsaverage_gifti(bin_, out):
     inverse[ids] = np.arange(len(ids))
     check(np.array_equal(np.sort(np.sort(inverse[f0], 1), 0), np.sort(np.sort(f1, 1), 0))
           or np.array_equal(f1, f0), "fsaverage5 white: every face after the round trip")
+
+
+def map_distortion(X, F, S):
+    """Per-face (log2 energy, angle distortion, ln area ratio, area) of the map S of (X, F), by
+    param_reference's contract (surface scaled to area 4 pi, exponential-map flattening), and
+    the per-vertex area-weighted means of the first three (the documented meaning of
+    `param --values`)."""
+    A0 = 0.5 * np.linalg.norm(np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]), axis=1)
+    Xs = X * np.sqrt(4 * np.pi / A0.sum())
+    Md, Ms, _ = pr.frames(Xs[F], S[F], "exp")
+    d, f, s1, s2, logs = pr.invariants(*pr.jacobian(Md, Ms))
+    face = np.stack([pr.per_triangle_energies(d, f, logs, 0.0)["log2"], (s1 / s2 + s2 / s1) / 2, np.log(d)], 1)
+    a = Ms[0] * Ms[2] / 2
+    w = np.zeros(len(X))
+    vert = np.zeros((len(X), 3))
+    for k in range(3):
+        np.add.at(w, F[:, k], a)
+        np.add.at(vert, F[:, k], a[:, None] * face)
+    flips = int(pr.flip_mask(S[F])[0].sum())
+    return face, a, vert / w[:, None], flips
+
+
+def fsaverage_maps(bin_, out):
+    """The worked example of docs/label-maps.md: fsaverage5's left white and pial surfaces
+    parametrized by `param` (with `--values`), both maps and FreeSurfer's own sphere scored by
+    the same formulas, the white surface remeshed over K level 5, GIfTI out."""
+    import nilearn
+
+    data = pathlib.Path(nilearn.__file__).parent / "datasets/data/fsaverage5"
+    fs_sphere = nib.GiftiImage.from_bytes(gzip.decompress((data / "sphere_left.gii.gz").read_bytes()))
+    S_fs = fs_sphere.get_arrays_from_intent("NIFTI_INTENT_POINTSET")[0].data.astype(np.float64)
+    S_fs /= np.linalg.norm(S_fs, axis=1, keepdims=True)
+    for name in ["white", "pial"]:
+        img = nib.GiftiImage.from_bytes(gzip.decompress((data / f"{name}_left.gii.gz").read_bytes()))
+        surf = out / f"{name}.surf.gii"
+        nib.save(img, str(surf))
+        X, F = gifti_mesh(surf)
+        sphere = out / f"{name}_sphere.surf.gii"
+        values = out / f"{name}_distortion.func.gii"
+        t = run(bin_, "param", surf, "-o", sphere, "--values", values)
+        S, _ = gifti_mesh(sphere)
+        ours_face, a, ours_vert, ours_flips = map_distortion(X, F, S / np.linalg.norm(S, axis=1, keepdims=True))
+        fs_face, a_fs, _, fs_flips = map_distortion(X, F, S_fs)
+        mean = lambda face, a, k: float((face[:, k] * a).sum() / a.sum())
+        print(f"     fsaverage5 {name}: param {t:.2f} s; log2 energy {mean(ours_face, a, 0):.4f} against "
+              f"FreeSurfer's sphere {mean(fs_face, a_fs, 0):.4f}; mean angle distortion "
+              f"{mean(ours_face, a, 1):.4f} against {mean(fs_face, a_fs, 1):.4f}; mean |ln area ratio| "
+              f"{float((np.abs(ours_face[:, 2]) * a).sum() / a.sum()):.4f} against "
+              f"{float((np.abs(fs_face[:, 2]) * a_fs).sum() / a_fs.sum()):.4f}; flips {ours_flips} against {fs_flips}")
+        check(ours_flips == 0, f"fsaverage5 {name}: param's map has 0 flips")
+        check(mean(ours_face, a, 0) < mean(fs_face, a_fs, 0),
+              f"fsaverage5 {name}: param's map has a lower log2 energy than FreeSurfer's sphere")
+        got = nib.load(str(values))
+        arrays = {d.meta.get("Name", ""): np.asarray(d.data, dtype=np.float64) for d in got.darrays}
+        for k, key in enumerate(["log2_energy", "angle_distortion", "log_area_ratio"]):
+            ref = ours_vert[:, k]
+            err = np.abs(arrays[key] - ref).max() / max(np.abs(ref).max(), 1e-300) if key in arrays else np.inf
+            check(err < 1e-10, f"fsaverage5 {name}: --values {key} (nibabel) equals the reference per vertex ({err:.1e} relative)")
+    k5 = out / "white_k5.surf.gii"
+    t = run(bin_, "remesh", out / "white.surf.gii", out / "white_sphere.surf.gii", "--level", 5, "-o", k5)
+    V5, F5 = gifti_mesh(k5)
+    check(len(V5) == 10242 and len(F5) == 20480, f"fsaverage5 white: remesh over K level 5 read by nibabel ({len(V5)} vertices, {t:.2f} s)")
 
 
 SEMI = np.array([30.0, 20.0, 15.0])
@@ -247,6 +315,7 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     t = time.perf_counter()
     fsaverage_gifti(a.bin, out)
+    fsaverage_maps(a.bin, out)
     label_maps(a.bin, out)
     study_values(a.bin, out)
     print(f"medical_io_check: {len(FAILS)} failed, {time.perf_counter() - t:.1f} s")

@@ -175,7 +175,8 @@ def main():
             hits[k] += int(v)
         hits["any"] += int(any(f.values()))
     print(f"null: {a.splits} random splits of {n} poses, {a.null_permutations} permutations each ({time.perf_counter() - t:.1f} s): splits with a vertex flagged: " + ", ".join(f"{k} {v}" for k, v in hits.items()))
-    limit = 0.05 * a.splits + 4 * np.sqrt(0.05 * 0.95 * a.splits)
+    # The promise: family-wise error 5 % with its Monte Carlo margin, 5 + 4 of 100 splits.
+    limit = (0.05 + 0.04) * a.splits
     for k in ("T²", "normal t", "TFCE T²", "TFCE t"):
         line(hits[k] <= limit, f"target (null, {k}): at most {limit:.1f} of {a.splits} splits flag a vertex ({hits[k]})")
 

@@ -59,6 +59,7 @@ __all__ = [
     "decimate",
     "icosphere",
     "parametrize",
+    "vertex_distortion",
     "remesh",
     "remesh_surface",
     "align",
@@ -281,6 +282,18 @@ def parametrize(
         _points(V, "V"), _faces(F, "F"), _opts(o), None if init is None else _points(init, "init")
     )
     return s, json.loads(stats)
+
+
+def vertex_distortion(V: ArrayLike, F: ArrayLike, S: ArrayLike) -> Dict[str, np.ndarray]:
+    """The per-vertex distortion of the sphere map ``S`` (``#V by 3``, unit points) of the
+    surface ``(V, F)``, as ``sphereshape param --values`` writes it: a dict of ``#V`` arrays
+    ``log2_energy`` (ln²σ1 + ln²σ2), ``angle_distortion`` ((σ1/σ2 + σ2/σ1)/2, 1 when conformal)
+    and ``log_area_ratio`` (ln σ1σ2, > 0 where the map enlarges), each the area-weighted mean of
+    the vertex's faces (σ1 ≥ σ2 the singular values of a face's surface → sphere Jacobian, the
+    surface scaled to area 4π, exponential-map flattening). Any map may be measured, e.g.
+    FreeSurfer's sphere; ``S`` off the unit sphere by more than 1e-6 raises ``ValueError``."""
+    a, b, c = _rs.vertex_distortion(_points(V, "V"), _faces(F, "F"), _points(S, "S"))
+    return {"log2_energy": a, "angle_distortion": b, "log_area_ratio": c}
 
 
 def remesh(

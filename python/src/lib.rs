@@ -32,6 +32,7 @@ fn _sphereshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(surfaces::decimate, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::icosphere, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::parametrize, m)?)?;
+    m.add_function(wrap_pyfunction!(surfaces::vertex_distortion, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::remesh, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::remesh_surface, m)?)?;
     m.add_function(wrap_pyfunction!(surfaces::align, m)?)?;

@@ -2,7 +2,7 @@
 //! and register (pairwise and groupwise).
 
 use crate::convert::*;
-use numpy::{PyArray2, PyArray3, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
@@ -99,6 +99,31 @@ pub(crate) fn parametrize<'py>(
         Ok((r.sphere, stats))
     })?;
     Ok((points_array(py, &sphere), stats))
+}
+
+pub(crate) type Distortion<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+#[pyfunction]
+pub(crate) fn vertex_distortion<'py>(
+    py: Python<'py>,
+    v: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray2<'_, i64>,
+    s: PyReadonlyArray2<'_, f64>,
+) -> PyResult<Distortion<'py>> {
+    let m = mesh_of(&v, &f, "mesh")?;
+    let sphere = points(&s.as_array(), "S")?;
+    let d = detached(py, || {
+        sphereshape::param::vertex_distortion(&m, &sphere).map_err(value)
+    })?;
+    Ok((
+        d.log2_energy.into_pyarray(py),
+        d.angle_distortion.into_pyarray(py),
+        d.log_area_ratio.into_pyarray(py),
+    ))
 }
 
 pub(crate) type RemeshOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, String);

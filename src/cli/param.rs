@@ -92,6 +92,13 @@ pub struct Args {
     /// runs (its sweeps, the optional L-BFGS stage and the final guard pass).
     #[arg(long)]
     init: Option<PathBuf>,
+    /// Also write the map's per-vertex distortion (`log2_energy` ln²σ1 + ln²σ2,
+    /// `angle_distortion` (σ1/σ2 + σ2/σ1)/2, `log_area_ratio` ln σ1σ2: each the area-weighted
+    /// mean of the vertex's faces) to this file: .func.gii or .shape.gii (GIfTI data arrays, for
+    /// freeview and Workbench beside a .surf.gii), or .vtk, .vtp, .ply (MESH with the values as
+    /// point data, for ParaView and 3D Slicer).
+    #[arg(long)]
+    values: Option<PathBuf>,
 }
 
 /// `--max-anisotropy`: a threshold or none.
@@ -120,6 +127,16 @@ pub(super) fn parse_remesh_terms(s: &str) -> Result<RemeshArg, String> {
 pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path =
         super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+    if let Some(v) = &a.values {
+        super::check_out(v, sphereshape::io::VERTEX_VALUE_EXTENSIONS)
+            .map_err(|e| anyhow::anyhow!("--values: {e}"))?;
+        if v == &a.out || v == &stats_path {
+            anyhow::bail!(
+                "--values {}: the same file as another output; give another name",
+                v.display()
+            );
+        }
+    }
     let opts = ParamOptions {
         energy: a.energy,
         flatten: a.flatten,
@@ -158,12 +175,23 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     }
     .with_context(|| format!("parametrizing {}", a.mesh.display()))?;
     let out_mesh = mesh.with_positions(result.sphere.clone())?;
+    let values = match &a.values {
+        Some(_) => Some(sphereshape::param::vertex_distortion(
+            &mesh,
+            &result.sphere,
+        )?),
+        None => None,
+    };
     write_mesh(&a.out, &out_mesh)?;
+    if let (Some(path), Some(v)) = (&a.values, &values) {
+        sphereshape::io::write_vertex_values(path, &mesh, &v.by_name())?;
+    }
     let mut stats = ParamStats::new(result.report(mesh.num_faces(), &opts));
     stats.files = ParamFiles {
         input: Some(a.mesh.display().to_string()),
         output: Some(a.out.display().to_string()),
         init: a.init.as_ref().map(|p| p.display().to_string()),
+        values: a.values.as_ref().map(|p| p.display().to_string()),
     };
     super::write_json(&stats_path, &stats)?;
     let m = &result.metrics;

@@ -297,6 +297,26 @@ pub(crate) fn write_mesh_with_values(
     }
 }
 
+/// Extensions [`write_vertex_values`] accepts.
+pub const VERTEX_VALUE_EXTENSIONS: &str = "gii, ply, vtk, vtp";
+
+/// Writes per-vertex values (each #V long, in key order) of `mesh` atomically, by extension:
+/// gii (a GIfTI data file, `.func.gii` or `.shape.gii`: one array per value, for the mesh's
+/// `.surf.gii`), or ply, vtk, vtp (the mesh with the values as point data, as
+/// `write_mesh_with_values`). Bad names or lengths are [`IoError::InvalidInput`], nothing
+/// written.
+pub fn write_vertex_values(
+    path: &Path,
+    mesh: &Mesh,
+    values: &BTreeMap<String, Vec<f64>>,
+) -> Result<(), IoError> {
+    if extension(path) == "gii" {
+        gifti::write_gifti_data(path, mesh.num_vertices(), values)
+    } else {
+        write_mesh_with_values(path, mesh, values)
+    }
+}
+
 /// Gunzips the content of a `.gz` file (the whole file, gzip members concatenated), bounded by
 /// [`GUNZIP_CAP`]; other files are returned as they are.
 pub(crate) fn maybe_gunzip(path: &Path, bytes: Vec<u8>) -> Result<Vec<u8>, IoError> {

@@ -3,7 +3,7 @@
 //! its file used.
 //!
 //! **The rule** ([`canonical_pose`]). From the exact area-weighted moments of the surface
-//! ([`super::moments`]): the centroid c moves to the origin; the principal axes e₁, e₂, e₃ of
+//! (`mesh::moments`, exact per triangle): the centroid c moves to the origin; the principal axes e₁, e₂, e₃ of
 //! the covariance (by decreasing extent) become x, y, z, each of e₁, e₂ signed so that the
 //! surface's third moment along it is positive (its fifth when the third is within
 //! `SIGN_FLOOR` of 0), and e₃ = e₁ × e₂, so the pose is a proper rotation (a shape is never

@@ -3,6 +3,7 @@
 
 use super::energy::{anisotropy, Energy};
 use super::flatten::{invariants, Flatten, SurfaceFrame};
+use super::ParamError;
 use crate::sphere::spherical::{orientation, signed_area};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -85,4 +86,83 @@ pub(crate) fn measure(
         mean_abs_log_area_ratio: logarea / area,
         max_anisotropy: maxan,
     }
+}
+
+/// Per-vertex distortion of a spherical map, each #V long: at every vertex, the area-weighted
+/// mean over its faces of the face's value (surface scaled to area 4π, exponential-map
+/// flattening, as [`MapMetrics`]); σ1 ≥ σ2 are the singular values of the surface → sphere
+/// Jacobian of a face.
+#[derive(Debug, Clone, Serialize)]
+pub struct VertexDistortion {
+    /// ln²σ1 + ln²σ2: the symmetric log² energy density (0 for an isometry).
+    pub log2_energy: Vec<f64>,
+    /// (σ1/σ2 + σ2/σ1)/2 (1 for a conformal map).
+    pub angle_distortion: Vec<f64>,
+    /// ln(σ1σ2), the log of the face's sphere area over its surface area: > 0 where the map
+    /// enlarges, < 0 where it shrinks, 0 for an area-preserving map.
+    pub log_area_ratio: Vec<f64>,
+}
+
+impl VertexDistortion {
+    /// The three maps by name (`log2_energy`, `angle_distortion`, `log_area_ratio`), as the
+    /// mesh writers with values take them.
+    pub fn by_name(&self) -> BTreeMap<String, Vec<f64>> {
+        [
+            ("log2_energy", &self.log2_energy),
+            ("angle_distortion", &self.angle_distortion),
+            ("log_area_ratio", &self.log_area_ratio),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect()
+    }
+}
+
+/// The per-vertex distortion ([`VertexDistortion`]) of the map `sphere` (#V by 3, unit points
+/// in the vertex order of `mesh`) of `mesh`: where a map stretches, shears or shrinks, to paint
+/// on the surface (e.g. `param --values`). Any map may be measured (FreeSurfer's sphere, another
+/// tool's); a flipped face counts with its measured values. Errors: a map of the wrong size, or
+/// a point off the unit sphere by more than 1e-6.
+pub fn vertex_distortion(
+    mesh: &crate::mesh::Mesh,
+    sphere: &[[f64; 3]],
+) -> Result<VertexDistortion, ParamError> {
+    let n = mesh.num_vertices();
+    if sphere.len() != n {
+        return Err(ParamError::MapSize {
+            got: sphere.len(),
+            expected: n,
+        });
+    }
+    // 1e-6: maps read from float32 files (GIfTI, FreeSurfer's) are unit to about 1e-7.
+    let norm = crate::mesh::geometry::norm;
+    // `e < 1e-6` is false for NaN, so a NaN point is refused too.
+    let on_sphere = |p: &[f64; 3]| (norm(*p) - 1.0).abs() < 1e-6;
+    if let Some((v, p)) = sphere.iter().enumerate().find(|(_, p)| !on_sphere(p)) {
+        return Err(ParamError::MapNotUnit {
+            vertex: v as u32,
+            norm: norm(*p),
+        });
+    }
+    let s = (4.0 * PI / crate::mesh::geometry::surface_area(mesh)).sqrt();
+    let x = mesh.positions();
+    let (mut w, mut sums) = (vec![0.0; n], vec![[0.0; 3]; n]);
+    for f in mesh.faces() {
+        let fr = SurfaceFrame::new(f.map(|v| x[v as usize].map(|t| t * s)));
+        let p = f.map(|v| sphere[v as usize]);
+        let (ff, d): (f64, f64) = invariants(p, &fr, Flatten::Exp);
+        let values = [Energy::Log2.eval(ff, d, 0.0), ff / (2.0 * d), d.ln()];
+        for &v in f {
+            w[v as usize] += fr.area;
+            for k in 0..3 {
+                sums[v as usize][k] += fr.area * values[k];
+            }
+        }
+    }
+    let column = |k: usize| -> Vec<f64> { (0..n).map(|v| sums[v][k] / w[v]).collect() };
+    Ok(VertexDistortion {
+        log2_energy: column(0),
+        angle_distortion: column(1),
+        log_area_ratio: column(2),
+    })
 }

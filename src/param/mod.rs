@@ -48,7 +48,7 @@ mod tests;
 pub(crate) use crate::optim::dual::Scalar;
 pub use energy::Energy;
 pub use flatten::Flatten;
-pub use metrics::MapMetrics;
+pub use metrics::{vertex_distortion, MapMetrics, VertexDistortion};
 pub use options::{FinalSolver, ParamOptions, LBFGS_PATIENCE};
 pub use refine::{refine, refine_with_progress};
 pub use remesh_terms::RemeshTerms;
@@ -115,6 +115,23 @@ pub enum ParamError {
     /// The initial map of [`refine`] covers the sphere more than once.
     #[error("initial map has cover degree {0} (must be 1)")]
     InitCover(f64),
+    /// The sphere map given to [`vertex_distortion`] has the wrong number of points.
+    #[error("the sphere map has {got} points, the mesh has {expected} vertices")]
+    MapSize {
+        /// Points in the map.
+        got: usize,
+        /// Vertices of the mesh.
+        expected: usize,
+    },
+    /// A point of the sphere map given to [`vertex_distortion`] is not a finite point on the
+    /// unit sphere.
+    #[error("sphere map point {vertex} has norm {norm} (must be 1 within 1e-6)")]
+    MapNotUnit {
+        /// Offending vertex.
+        vertex: u32,
+        /// Its norm.
+        norm: f64,
+    },
 }
 
 impl ParamError {

@@ -73,6 +73,9 @@ pub struct ParamFiles {
     /// The file of the initial map refined, if any (then `levels` has one entry and no
     /// decimation ran).
     pub init: Option<String>,
+    /// The per-vertex distortion file (`param --values`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub values: Option<String>,
 }
 
 /// The statistics of a parametrization as the command line writes them and the Python module

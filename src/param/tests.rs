@@ -336,3 +336,56 @@ fn closed_form_face_jets_match_the_dual_numbers() {
     assert_eq!(checked, 3 * 7 * surf.num_faces());
     eprintln!("largest deviation {worst:e} of the scale over {checked} faces");
 }
+
+/// `vertex_distortion`: the vertex means, weighted by the vertices' face areas, re-aggregate
+/// to the map's area-weighted means (`MapMetrics`), to rounding; a uniform scaling of the
+/// surface changes nothing (the surface is scaled to area 4π); a map of the wrong size or off
+/// the sphere (NaN included) is refused with the offending vertex.
+#[test]
+fn vertex_distortion_reaggregates_to_the_map_means_and_refuses_bad_maps() {
+    let (surf, sphere, _, _) = blob_and_map([0.05, 0.04, 0.03]);
+    let m = super::metrics::measure_map(&surf, &sphere);
+    let v = super::vertex_distortion(&surf, &sphere).unwrap();
+    let s2 = 4.0 * std::f64::consts::PI / crate::mesh::geometry::surface_area(&surf);
+    let mut w = vec![0.0; surf.num_vertices()];
+    for f in surf.faces() {
+        let fr = SurfaceFrame::new(f.map(|i| surf.positions()[i as usize]));
+        for &i in f {
+            w[i as usize] += fr.area * s2;
+        }
+    }
+    let mean = |x: &[f64]| -> f64 {
+        x.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>() / w.iter().sum::<f64>()
+    };
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(rel(mean(&v.log2_energy), m.energies["log2"]) < 1e-12);
+    assert!(rel(mean(&v.angle_distortion), m.mean_angle_distortion) < 1e-12);
+    assert!(v.angle_distortion.iter().all(|&a| a >= 1.0));
+    // The area ratios are of the surface scaled to 4π: their face-area-weighted mean of ln
+    // is at most 0 (Jensen), and is not 0 for this map.
+    assert!(mean(&v.log_area_ratio) < 0.0);
+    let scaled = surf
+        .with_positions(
+            surf.positions()
+                .iter()
+                .map(|p| p.map(|t| 3.0 * t))
+                .collect(),
+        )
+        .unwrap();
+    let v3 = super::vertex_distortion(&scaled, &sphere).unwrap();
+    for (a, b) in v.log2_energy.iter().zip(&v3.log2_energy) {
+        assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3));
+    }
+    let short = &sphere[..sphere.len() - 1];
+    let e = super::vertex_distortion(&surf, short).unwrap_err();
+    assert!(matches!(e, super::ParamError::MapSize { got, expected } if got + 1 == expected));
+    let mut bad = sphere.clone();
+    bad[17] = [f64::NAN, 0.0, 0.0];
+    let e = super::vertex_distortion(&surf, &bad).unwrap_err();
+    assert!(
+        matches!(e, super::ParamError::MapNotUnit { vertex: 17, .. }),
+        "{e}"
+    );
+    bad[17] = [1.0 + 1e-5, 0.0, 0.0];
+    assert!(super::vertex_distortion(&surf, &bad).is_err());
+}

@@ -1525,3 +1525,59 @@ fn a_study_names_each_failed_member_once_and_counts_its_stages_to_the_end() {
     // The stages' counters (param, align, remesh) end at their totals.
     assert!(assert_phases_complete(&err) >= 3, "{err}");
 }
+
+/// `param --values`: the map's per-vertex distortion as GIfTI data (read back with the
+/// library's reader: the three named arrays, #V each, equal to `param::vertex_distortion` of
+/// the written map) and as VTK XML point data; the stats name the file; a values file of
+/// another format, or the same file as the output, is refused with exit 2 before any work.
+#[test]
+fn param_values_writes_the_per_vertex_distortion() {
+    let d = tmpdir("param_values");
+    let input = blob(&d);
+    let out = d.join("s.obj");
+    let gii = d.join("s_distortion.func.gii");
+    run_ok(args!["param", &input, "-o", &out, "--values", &gii]);
+    let stats = read_json(&d.join("s.json"));
+    assert_eq!(stats["values"], gii.display().to_string());
+    let arrays = sphereshape::io::read_gifti_data(&gii).unwrap();
+    let mesh = sphereshape::io::read_mesh(&input).unwrap().mesh;
+    let sphere = sphereshape::io::read_mesh(&out).unwrap().mesh;
+    let expect = sphereshape::param::vertex_distortion(&mesh, sphere.positions())
+        .unwrap()
+        .by_name();
+    assert_eq!(
+        arrays.keys().collect::<Vec<_>>(),
+        expect.keys().collect::<Vec<_>>()
+    );
+    for (k, v) in &expect {
+        assert_eq!(v.len(), mesh.num_vertices());
+        let got = &arrays[k];
+        let err = got
+            .iter()
+            .zip(v)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1e-3))
+            .fold(0.0, f64::max);
+        // GIfTI data are float32 unless lossless.
+        assert!(err < 1e-6, "{k}: {err}");
+    }
+    let vtp = d.join("s_distortion.vtp");
+    run_ok(args!["param", &input, "-o", &out, "--values", &vtp]);
+    let loaded = sphereshape::io::read_mesh(&vtp).unwrap();
+    assert_eq!(loaded.mesh.positions(), mesh.positions());
+    assert_eq!(
+        loaded.vertex_properties["log2_energy"],
+        expect["log2_energy"]
+    );
+    let out2 = d.join("t.obj");
+    run_fails(
+        args!["param", &input, "-o", &out2, "--values", d.join("v.obj")],
+        2,
+        "v.obj",
+    );
+    run_fails(
+        args!["param", &input, "-o", &out2, "--values", &out2],
+        2,
+        "--values",
+    );
+    assert!(!out2.exists());
+}
