@@ -44,7 +44,7 @@ pub(crate) struct GiftiArray {
 /// Reads every data array of a GIfTI file (see the module doc for what is accepted).
 pub(crate) fn read_gifti(path: &Path) -> Result<Vec<GiftiArray>, IoError> {
     let bytes = super::read_bytes(path)?;
-    let bytes = super::maybe_gunzip(path, bytes)?;
+    let bytes = super::maybe_gunzip(path, &bytes)?;
     parse_gifti(path, &bytes)
 }
 

@@ -222,7 +222,7 @@ pub fn read_mesh(path: &Path) -> Result<LoadedMesh, IoError> {
 pub fn parse_mesh(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, IoError> {
     match parse_format(path)? {
         "gii" => {
-            let bytes = maybe_gunzip(path, bytes.to_vec())?;
+            let bytes = maybe_gunzip(path, bytes)?;
             gifti::gifti_to_mesh(path, &gifti::parse_gifti(path, &bytes)?)
         }
         "obj" => obj::parse_obj(path, bytes),
@@ -318,12 +318,16 @@ pub fn write_vertex_values(
 }
 
 /// Gunzips the content of a `.gz` file (the whole file, gzip members concatenated), bounded by
-/// [`GUNZIP_CAP`]; other files are returned as they are.
-pub(crate) fn maybe_gunzip(path: &Path, bytes: Vec<u8>) -> Result<Vec<u8>, IoError> {
+/// [`GUNZIP_CAP`]; other content is borrowed as it is (not copied).
+pub(crate) fn maybe_gunzip<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+) -> Result<std::borrow::Cow<'a, [u8]>, IoError> {
     if !bytes.starts_with(&[0x1f, 0x8b]) {
-        return Ok(bytes);
+        return Ok(std::borrow::Cow::Borrowed(bytes));
     }
-    typed::inflate(&bytes, typed::Packing::Gzip, GUNZIP_CAP)
+    typed::inflate(bytes, typed::Packing::Gzip, GUNZIP_CAP)
+        .map(std::borrow::Cow::Owned)
         .map_err(|e| IoError::format(path, format!("gzip: {e}")))
 }
 

@@ -97,3 +97,23 @@ pub(crate) fn odd_moments(mesh: &Mesh, c: [f64; 3], axis: [f64; 3]) -> (f64, f64
         (0.0, 0.0)
     }
 }
+
+/// The principal axes of a covariance `cov` (unit vectors, by decreasing eigenvalue) and their
+/// extents √λ (an eigenvalue below 0 by rounding counts as 0).
+pub(crate) fn principal_axes(cov: Matrix3<f64>) -> ([[f64; 3]; 3], [f64; 3]) {
+    let e = nalgebra::SymmetricEigen::new(cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| e.eigenvalues[j].total_cmp(&e.eigenvalues[i]));
+    let axes = order.map(|i| {
+        let c = e.eigenvectors.column(i);
+        [c[0], c[1], c[2]]
+    });
+    (axes, order.map(|i| e.eigenvalues[i].max(0.0).sqrt()))
+}
+
+/// The third and fifth moments `(m3, m5)` along an axis of extent σ as skewness-like ratios
+/// (m3/σ³, m5/σ⁵), scale-free; σ = 0 is taken as the smallest positive float.
+pub(crate) fn standardized(m3: f64, m5: f64, extent: f64) -> (f64, f64) {
+    let s = extent.max(f64::MIN_POSITIVE);
+    (m3 / s.powi(3), m5 / s.powi(5))
+}

@@ -2,9 +2,9 @@
 //! itself, so that every result computed in that pose is the same, bit for bit, whatever frame
 //! its file used.
 //!
-//! **The rule** ([`canonical_pose`]). From the exact area-weighted moments of the surface
-//! (`mesh::moments`, exact per triangle): the centroid c moves to the origin; the principal axes e₁, e₂, e₃ of
-//! the covariance (by decreasing extent) become x, y, z, each of e₁, e₂ signed so that the
+//! **The rule** ([`canonical_pose`]). From the area-weighted moments of the surface, exact
+//! per triangle (`mesh::moments`): the centroid c moves to the origin; the principal axes e₁,
+//! e₂, e₃ of the covariance (by decreasing extent) become x, y, z, each of e₁, e₂ signed so that the
 //! surface's third moment along it is positive (its fifth when the third is within
 //! `SIGN_FLOOR` of 0), and e₃ = e₁ × e₂, so the pose is a proper rotation (a shape is never
 //! mirrored). A point x goes to Q (x − c), Q the matrix of rows e₁, e₂, e₃.
@@ -26,11 +26,10 @@
 //! valid rigid motion, but a turned copy may pose differently (each result is valid, not the
 //! same bits).
 
-use super::moments::{moments, odd_moments};
+use super::moments::{moments, odd_moments, principal_axes, standardized};
 use super::Mesh;
 use super::MeshError;
 use crate::mesh::geometry::{cross, dot, norm};
-use nalgebra::SymmetricEigen;
 use serde::{Deserialize, Serialize};
 
 /// The exponent offset of the rounding quantum below the shape's scale: 2⁻²⁴ ≈ 6e-8, a 32-bit
@@ -64,11 +63,16 @@ pub struct Pose {
 }
 
 impl Pose {
-    /// The posed, rounded point of a file point `x`.
+    /// A direction of the file's frame in the posed frame: Q v (no shift, no rounding).
+    pub fn rotate(&self, v: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|i| dot(self.rotation[i], v))
+    }
+
+    /// The posed, rounded point of a file point `x`: Q (x − c), rounded to multiples of q.
     pub fn apply(&self, x: [f64; 3]) -> [f64; 3] {
-        let d = [0, 1, 2].map(|k| x[k] - self.centroid[k]);
         let q = self.quantum;
-        [0, 1, 2].map(|i| (dot(self.rotation[i], d) / q).round() * q)
+        self.rotate([0, 1, 2].map(|k| x[k] - self.centroid[k]))
+            .map(|y| (y / q).round() * q)
     }
 
     /// The file point of a posed point `y`: c + Qᵀ y (to within the rounding of [`Pose::apply`]).
@@ -82,14 +86,7 @@ impl Pose {
 /// area.
 pub fn canonical_pose(mesh: &Mesh) -> Option<Pose> {
     let m = moments(mesh)?;
-    let e = SymmetricEigen::new(m.cov);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| e.eigenvalues[j].total_cmp(&e.eigenvalues[i]));
-    let mut axes = order.map(|i| {
-        let c = e.eigenvectors.column(i);
-        [c[0], c[1], c[2]]
-    });
-    let extents = order.map(|i| e.eigenvalues[i].max(0.0).sqrt());
+    let (mut axes, extents) = principal_axes(m.cov);
     let rms = extents.iter().map(|s| s * s).sum::<f64>().sqrt();
     if !(rms > 0.0 && rms.is_finite()) {
         return None;
@@ -106,8 +103,7 @@ pub fn canonical_pose(mesh: &Mesh) -> Option<Pose> {
     }
     for k in 0..2 {
         let (m3, m5) = odd_moments(mesh, m.centroid, axes[k]);
-        let s = extents[k].max(f64::MIN_POSITIVE);
-        let (g3, g5) = (m3 / s.powi(3), m5 / s.powi(5));
+        let (g3, g5) = standardized(m3, m5, extents[k]);
         let sign = if g3.abs() >= SIGN_FLOOR {
             g3
         } else {

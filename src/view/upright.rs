@@ -25,9 +25,9 @@
 //! beyond rounding.
 
 use crate::mesh::geometry::{cross, dot, normalize};
-use crate::mesh::moments::{moments, odd_moments, Moments};
+use crate::mesh::moments::{moments, odd_moments, principal_axes, standardized, Moments};
 use crate::mesh::Mesh;
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
 /// Two skewnesses closer than this (absolute) do not decide which axis is up, and a skewness
@@ -108,14 +108,7 @@ pub fn principal_orientation(meshes: &[&Mesh]) -> Option<Orientation> {
     let cov = ms
         .iter()
         .fold(Matrix3::zeros(), |acc, (_, m)| acc + m.cov / n);
-    let e = SymmetricEigen::new(cov);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| e.eigenvalues[j].total_cmp(&e.eigenvalues[i]));
-    let mut axes = order.map(|i| {
-        let c = e.eigenvectors.column(i);
-        [c[0], c[1], c[2]]
-    });
-    let extents = order.map(|i| e.eigenvalues[i].max(0.0).sqrt());
+    let (mut axes, extents) = principal_axes(cov);
     let mut notes = Vec::new();
     // Pooled odd moments along each axis, normalized into skewness; the fifth decides a sign
     // the third leaves open.
@@ -130,9 +123,7 @@ pub fn principal_orientation(meshes: &[&Mesh]) -> Option<Orientation> {
     let mut fifth = [0.0; 3];
     for k in 0..3 {
         let (m3, m5) = odd(axes[k]);
-        let s = extents[k].max(f64::MIN_POSITIVE);
-        skew[k] = m3 / s.powi(3);
-        fifth[k] = m5 / s.powi(5);
+        (skew[k], fifth[k]) = standardized(m3, m5, extents[k]);
     }
     for (k, name) in [(0usize, "1 and 2"), (1, "2 and 3")] {
         if extents[k] > 0.0 && extents[k] - extents[k + 1] < EXTENT_MARGIN * extents[k] {

@@ -10,10 +10,7 @@ pub const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
 /// Whether `path` names a label map by its extension (case-insensitive, see
 /// [`LABEL_MAP_EXTENSIONS`]).
 pub fn is_label_map_path(path: &Path) -> bool {
-    let s = path.to_string_lossy().to_ascii_lowercase();
-    [".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd"]
-        .iter()
-        .any(|e| s.ends_with(e))
+    format_of(path).is_ok()
 }
 
 /// Reads a label map, choosing the format by extension (see the module doc); a detached data
@@ -36,7 +33,7 @@ pub fn parse_label_map(
 ) -> Result<LabelMap, IoError> {
     let map = match format_of(path)? {
         Format::Nifti => {
-            let bytes = crate::io::maybe_gunzip(path, bytes.to_vec())?;
+            let bytes = crate::io::maybe_gunzip(path, bytes)?;
             super::nifti::parse_nifti(path, &bytes)?
         }
         Format::Nrrd => super::nrrd::parse_nrrd(path, bytes, data_file)?,

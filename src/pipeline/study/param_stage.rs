@@ -80,9 +80,10 @@ pub struct ParamCached {
 }
 
 /// The parametrization of one mesh file through the cache (`cache/param`), in the mesh's
-/// canonical pose: its key, posed mesh, pose, sphere points and report; computed and stored when missing (the stages read, check, param). Used
-/// by [`study_members`](super::study_members) and by distributed runners that parametrize the members elsewhere (the
-/// same key, the same bytes).
+/// canonical pose: its key, posed mesh, pose, sphere points and report; computed and stored
+/// when missing (the stages read, check, param). Used by
+/// [`study_members`](super::study_members) and by distributed runners that parametrize the
+/// members elsewhere (the same key, the same bytes).
 pub fn param_cached(
     path: &Path,
     cache: &Cache,
@@ -109,20 +110,22 @@ pub(crate) fn param_cached_with(
     };
     let (mesh, pose) = read_member(path, surface)?;
     let mark = |s: &mut ParamSummary| s.cached = true;
-    let done = |sphere, summary| ParamCached {
-        key: k.clone(),
-        mesh: mesh.clone(),
-        pose: pose.clone(),
+    let (sphere, summary) = match cache_get(cache, "param", &k, mesh.num_vertices(), mark) {
+        Some(hit) => hit,
+        None => {
+            check_member(&mesh)?;
+            let (sphere, summary) = param_member(&mesh, opts)?;
+            cache_put(cache, "param", &k, &sphere, &summary)?;
+            (sphere, summary)
+        }
+    };
+    Ok(ParamCached {
+        key: k,
+        mesh,
+        pose,
         sphere,
         summary,
-    };
-    if let Some((s, summary)) = cache_get(cache, "param", &k, mesh.num_vertices(), mark) {
-        return Ok(done(s, summary));
-    }
-    check_member(&mesh)?;
-    let (sphere, summary) = param_member(&mesh, opts)?;
-    cache_put(cache, "param", &k, &sphere, &summary)?;
-    Ok(done(sphere, summary))
+    })
 }
 
 /// Every member through [`param_cached`], `jobs` at a time (phase "param"); failures marked

@@ -10,7 +10,6 @@
 use super::finish::Statistics;
 use super::members::Members;
 use super::options::StudyOptions;
-use crate::mesh::geometry::dot;
 use crate::mesh::Mesh;
 use crate::pipeline::PipelineError;
 use crate::view::{principal_orientation, Frame, Orientation, View};
@@ -42,7 +41,7 @@ pub(super) fn study_view(
         let pose = members
             .reference
             .and_then(|r| members.records[r].pose.as_ref());
-        let turn = |v: [f64; 3]| pose.map_or(v, |p| [0, 1, 2].map(|i| dot(p.rotation[i], v)));
+        let turn = |v: [f64; 3]| pose.map_or(v, |p| p.rotate(v));
         return Ok(StudyView {
             view,
             frame: Frame {
