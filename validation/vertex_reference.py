@@ -10,6 +10,9 @@ statsmodels, never from the Rust code:
 - TFCE (Smith & Nichols 2009, H = 2, E = 1, extents the vertex areas): the integral as a sum over
   the distinct values with one ``scipy.sparse.csgraph.connected_components`` per value, to 1e-10;
 - Procrustes coordinates (orthogonal Procrustes by numpy's SVD, mean-size scaling): to 1e-10;
+- local frames (``local_radius``): every member's point after the rigid fit (numpy's SVD, proper
+  rotation) of its geodesic neighbourhood (scipy's Dijkstra on the mean's edges, weights
+  ``a_w (1 − (d/ρ)²)²``, ``ρ = r √area``) onto the mean's, and T² and t on them: to 1e-10;
 - the linear model (statsmodels OLS: the term's coefficient and t; F by ``compare_f_test``): to
   1e-10, Freedman–Lane p-values within Monte Carlo error;
 - PERMANOVA with covariates (Gower's centred matrix and hat matrices: sequential and marginal
@@ -190,6 +193,43 @@ def check_vertex():
            f"max rel {rel(got, np.array(ref)):.2e}; mean {rel(gmean, np.mean(sizes) * m0):.2e}")
 
 
+def local_frames(P, M, F, r):
+    """Every member's point at every vertex after the weighted rigid fit of its geodesic
+    neighbourhood onto the mean's (P: N × V × 3, M: V × 3)."""
+    from scipy.sparse.csgraph import dijkstra
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    w = np.linalg.norm(M[e[:, 0]] - M[e[:, 1]], axis=1)
+    G = sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(len(M), len(M))).tocsr()
+    a = vertex_areas(M, F)
+    rho = r * np.sqrt(a.sum())
+    D = dijkstra(G, directed=False, limit=rho)
+    out = np.empty_like(P)
+    for v in range(len(M)):
+        idx = np.where(D[v] < rho)[0]
+        wt = a[idx] * (1 - (D[v, idx] / rho) ** 2) ** 2
+        cm = wt @ M[idx] / wt.sum()
+        for i in range(len(P)):
+            ci = wt @ P[i, idx] / wt.sum()
+            H = (wt[:, None] * (M[idx] - cm)).T @ (P[i, idx] - ci)
+            U, _, Vt = np.linalg.svd(H)
+            R = U @ np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+            out[i, v] = cm + R @ (P[i, v] - ci)
+    return out
+
+
+def check_local_frames():
+    V, F, pts, groups = planted(level=2)
+    labels = np.array([0 if g == "a" else 1 for g in groups])
+    r0 = ss.vertex_tests(pts, F, groups, permutations=0, tfce=False)
+    r1 = ss.vertex_tests(pts, F, groups, permutations=0, tfce=False, local_radius=0.3)
+    ref = local_frames(r0["points"], r0["mean"], F, 0.3)
+    report("local frames (r = 0.3) vs numpy SVD and scipy Dijkstra", rel(r1["points"], ref) < 1e-10,
+           f"max rel {rel(r1['points'], ref):.2e}")
+    t2, t = statistics(ref, labels, vertex_normals(r0["mean"], F))
+    report("T² and t in local frames", rel(r1["hotelling"]["statistic"], t2) < 1e-10 and rel(r1["normal"]["statistic"], t) < 1e-10,
+           f"max rel {max(rel(r1['hotelling']['statistic'], t2), rel(r1['normal']['statistic'], t)):.2e}")
+
+
 def design_matrix(cols):
     X = [np.ones(len(next(iter(cols.values()))))]
     spans = {}
@@ -345,6 +385,7 @@ def check_quality():
 
 def main():
     check_vertex()
+    check_local_frames()
     check_linear_model()
     check_adonis()
     check_quality()

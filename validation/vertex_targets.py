@@ -1,6 +1,8 @@
 """The measured targets of the per-vertex tests (docs/results.md), on a study's arrays (the
 members remeshed over K, ``members/*.npy``, of a study of the 11 horse poses of
-family/sumner_horse_closed: one connectivity, so no registration is needed):
+family/sumner_horse_closed with the study's defaults, registration included: the poses share
+one connectivity, but the study never reads it, so the members' correspondence over K is the
+registration's, and its error is the noise floor of every per-vertex test):
 
 1. planted effect: the 11 poses against the same 11 with a smooth bump, a displacement along
    each member's own vertex normals of 2 % of √area at a point on the side of a leg, fading to 0
@@ -17,8 +19,11 @@ family/sumner_horse_closed: one connectivity, so no registration is needed):
 4. time: 10,000 permutations of the two-sample tests over K with the 22 members of 1., and the
    same run with one thread (``RAYON_NUM_THREADS=1`` in a subprocess) compared bit for bit.
 
+With ``--local-radius R`` every test runs in local frames (``local_radius=R``: each member's
+point after the rigid fit of its geodesic neighbourhood of radius R √area onto the mean's).
+
 Usage: python validation/vertex_targets.py --study DIR [--permutations 10000] [--splits 100]
-       [--null-permutations 999] [--skip-time]
+       [--null-permutations 999] [--skip-time] [--local-radius R]
 Prints one line per figure; exits 1 if a target is missed (FAIL lines).
 """
 
@@ -106,6 +111,7 @@ def main():
     ap.add_argument("--null-permutations", type=int, default=999)
     ap.add_argument("--splits", type=int, default=100)
     ap.add_argument("--skip-time", action="store_true")
+    ap.add_argument("--local-radius", type=float, default=None)
     ap.add_argument("--child", help=argparse.SUPPRESS)
     a = ap.parse_args()
     names, clouds, level = load(a.study)
@@ -116,13 +122,13 @@ def main():
     groups = ["plain"] * len(clouds) + ["bumped"] * len(planted)
     if a.child:
         # One thread, the same run as the parent's timing: the hash of every p-value map.
-        r = ss.vertex_tests(members, F, groups, permutations=a.permutations, seed=0)
+        r = ss.vertex_tests(members, F, groups, permutations=a.permutations, seed=0, local_radius=a.local_radius)
         print(digest(r))
         return
 
     print(f"study {a.study}: {len(clouds)} members over K level {level} ({len(F) // 2 + 2} vertices); bump at vertex {src}")
     t = time.perf_counter()
-    r = ss.vertex_tests(members, F, groups, permutations=a.permutations, seed=0)
+    r = ss.vertex_tests(members, F, groups, permutations=a.permutations, seed=0, local_radius=a.local_radius)
     elapsed = time.perf_counter() - t
     mean = r["mean"]
     d = geodesic_from(mean, F, src)
@@ -151,7 +157,8 @@ def main():
         line(t_tfce <= 10.0, f"target: ≤ 10 s for 10,000 permutations ({t_tfce:.2f} s with TFCE)")
         env = dict(os.environ, RAYON_NUM_THREADS="1")
         out = subprocess.run(
-            [sys.executable, __file__, "--study", str(a.study), "--permutations", str(a.permutations), "--child", "1"],
+            [sys.executable, __file__, "--study", str(a.study), "--permutations", str(a.permutations), "--child", "1"]
+            + (["--local-radius", str(a.local_radius)] if a.local_radius else []),
             env=env, capture_output=True, text=True, check=True,
         ).stdout.split()[-1]
         line(out == h1, f"bitwise equal on 1 thread and {os.cpu_count()}: {out[:16]} vs {h1[:16]}")
@@ -164,7 +171,7 @@ def main():
     for s in range(a.splits):
         lab = np.array(["a"] * (n // 2) + ["b"] * (n - n // 2))
         rng.shuffle(lab)
-        rr = ss.vertex_tests(clouds, F, list(lab), permutations=a.null_permutations, seed=s)
+        rr = ss.vertex_tests(clouds, F, list(lab), permutations=a.null_permutations, seed=s, local_radius=a.local_radius)
         f = {
             "T²": (rr["hotelling"]["p_fwe"] <= 0.05).any(),
             "normal t": (rr["normal"]["p_fwe"] <= 0.05).any(),
@@ -185,7 +192,7 @@ def main():
     age = rng.uniform(0, 1, 2 * n)
     cov_members = [bumped(X, F, src, 0.04 * age[i]) for i, X in enumerate(clouds + clouds)]
     cov_groups = ["a"] * n + ["b"] * n
-    rc = ss.vertex_tests(cov_members, F, cov_groups, permutations=0, tfce=False)
+    rc = ss.vertex_tests(cov_members, F, cov_groups, permutations=0, tfce=False, local_radius=a.local_radius)
     P = rc["points"]
     y = np.einsum("ivk,vk->iv", P - rc["mean"][None], rc["normals"])
     design = {"group": cov_groups, "age": age}

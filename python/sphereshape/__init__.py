@@ -1062,13 +1062,15 @@ def study(
 
 
 
-def _vertex_options(permutations: Any, seed: Any, alpha: Any, tfce: Any, scale: Any) -> str:
+def _vertex_options(permutations: Any, seed: Any, alpha: Any, tfce: Any, scale: Any, local_radius: Any) -> str:
     t: Any = _UNSET
     if tfce is False or tfce is None:
         t = None
     elif isinstance(tfce, dict):
         t = tfce
-    return _opts({"permutations": permutations, "seed": seed, "alpha": alpha, "tfce": t, "scale": scale})
+    return _opts(
+        {"permutations": permutations, "seed": seed, "alpha": alpha, "tfce": t, "scale": scale, "local_radius": local_radius}
+    )
 
 
 def _vertex_arrays(d: Dict[str, Any]) -> Dict[str, Any]:
@@ -1093,6 +1095,7 @@ def two_sample_tests(
     alpha: float = _UNSET,
     tfce: Any = _UNSET,
     scale: bool = _UNSET,
+    local_radius: Optional[float] = _UNSET,
 ) -> Dict[str, Any]:
     """Per-vertex two-sample tests (docs/study.md, "Where do the groups differ") on members
     already in correspondence and aligned (``points``: ``N`` arrays ``#V by 3``, e.g. from
@@ -1103,11 +1106,14 @@ def two_sample_tests(
     seed 0; bitwise the same on any number of threads): uncorrected ``p``, max-statistic
     family-wise ``p_fwe``, Benjamini–Hochberg ``q`` and threshold-free cluster enhancement
     ``tfce`` with its family-wise ``p_tfce`` (``tfce=False`` skips it; a dict ``{"h": 2, "e": 1}``
-    sets its exponents). Returns a dict: ``hotelling`` and ``normal`` (each with those numpy
+    sets its exponents). ``local_radius=r`` (in ``(0, 1]``, e.g. 0.16) tests every vertex in its
+    local frame: each member's point after the rigid fit of its geodesic neighbourhood of radius
+    ``r √area`` onto the mean's (what moves a region rigidly is no difference); default
+    ``None``, the given positions. Returns a dict: ``hotelling`` and ``normal`` (each with those numpy
     arrays, ``null_max``, ``flagged_fwe``, ``flagged_q``, ``flagged_tfce`` at ``alpha``, default
     0.05), ``difference`` (``#V by 3``, b − a), ``effect`` (its normal component), ``normals``,
     ``areas``, ``sizes``, ``degenerate``, ``group_names``, ``permutations``, ``seed``."""
-    o = _vertex_options(permutations, seed, alpha, tfce, scale)
+    o = _vertex_options(permutations, seed, alpha, tfce, scale, local_radius)
     d = json.loads(
         _rs.two_sample_tests(_clouds(points), _points(mean, "mean"), _faces(faces, "faces"), [str(g) for g in groups], o)
     )
@@ -1124,13 +1130,14 @@ def vertex_tests(
     alpha: float = _UNSET,
     tfce: Any = _UNSET,
     scale: bool = _UNSET,
+    local_radius: Optional[float] = _UNSET,
 ) -> Dict[str, Any]:
     """:func:`two_sample_tests` on raw clouds in correspondence (``N`` arrays ``#V by 3``, e.g.
     a study's ``members/*.npy``, any pose): they are put in Procrustes coordinates around their
     Karcher mean in ``group`` first (scaled to the mean centroid size; ``scale=False`` keeps
     each member's size), as the study does. Returns the same dict plus ``mean`` and ``points``
-    (the aligned members, ``N by #V by 3``)."""
-    o = _vertex_options(permutations, seed, alpha, tfce, scale)
+    (the aligned members, ``N by #V by 3``; in their local frames with ``local_radius``)."""
+    o = _vertex_options(permutations, seed, alpha, tfce, scale, local_radius)
     d = json.loads(_rs.vertex_tests(_clouds(clouds), _faces(faces, "faces"), [str(g) for g in groups], group, o))
     return _vertex_arrays(d)
 

@@ -286,6 +286,7 @@ def two_sample_tests(
     alpha: float = ...,
     tfce: Any = ...,
     scale: bool = ...,
+    local_radius: Optional[float] = ...,
 ) -> _Stats: ...
 def vertex_tests(
     clouds: Sequence[ArrayLike],
@@ -297,6 +298,7 @@ def vertex_tests(
     alpha: float = ...,
     tfce: Any = ...,
     scale: bool = ...,
+    local_radius: Optional[float] = ...,
 ) -> _Stats: ...
 def procrustes_coordinates(
     clouds: Sequence[ArrayLike], mean: ArrayLike, group: str = "o3", scale: bool = True

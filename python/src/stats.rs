@@ -90,8 +90,7 @@ pub(crate) fn vertex_tests(
     let f = self::faces(&faces.as_array(), "faces")?;
     detached(py, || {
         let (labels, names) = two_groups(&groups)?;
-        let s = sphereshape::stats::Surface::of_clouds(&c, &f, g, opts.scale).map_err(value)?;
-        let r = sphereshape::stats::two_sample_tests(&s, &labels, &opts).map_err(value)?;
+        let (r, s) = sphereshape::stats::vertex_tests(&c, &f, &labels, g, &opts).map_err(value)?;
         let mut j = serde_json::to_value(&r).map_err(value)?;
         j["group_names"] = serde_json::json!(names);
         j["mean"] = serde_json::json!(s.mean);

@@ -95,3 +95,33 @@ def test_model_quality_curves():
     assert len(q["compactness"]) == 11 and abs(q["compactness"][-1] - 1) < 1e-12
     assert len(q["generalization"]) == 10
     assert all(np.diff(q["generalization"]) <= 1e-12)
+
+
+def test_local_frames_find_a_bump_behind_an_articulation():
+    # Every member's upper cap (z > 0.2) turned rigidly about (0, 0, 0.2) by its own random
+    # rotation (0.2 to 0.8 rad about a random horizontal axis, both groups), group b with a bump
+    # of 0.03 at the north pole: in the global frame the cap's spread hides the bump; in local
+    # frames of radius 0.15 √area it is found, and nothing is flagged on the far side.
+    V, F = ss.icosphere(3)
+    rng = np.random.default_rng(5)
+    ang = np.arccos(np.clip(V[:, 2], -1, 1))
+    bump = np.where(ang < 0.35, 0.5 * (1 + np.cos(np.pi * ang / 0.35)), 0.0)
+    clouds = []
+    for i in range(12):
+        X = V * (1 + 0.03 * bump * (i >= 6))[:, None]
+        a, phi = rng.uniform(0.2, 0.8), rng.uniform(0, 2 * np.pi)
+        K = np.array([[0, 0, np.sin(phi)], [0, 0, -np.cos(phi)], [-np.sin(phi), np.cos(phi), 0]])
+        R = np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+        up, o = X[:, 2] > 0.2, np.array([0, 0, 0.2])
+        X[up] = (X[up] - o) @ R.T + o
+        clouds.append(X + 0.002 * rng.standard_normal(V.shape))
+    groups = ["a"] * 6 + ["b"] * 6
+    g = ss.vertex_tests(clouds, F, groups, permutations=499, seed=1, tfce=False)
+    loc = ss.vertex_tests(clouds, F, groups, permutations=499, seed=1, tfce=False, local_radius=0.15)
+    assert g["local_radius"] is None and loc["local_radius"] == 0.15
+    near, far = ang < 0.15, V[:, 2] < -0.6
+    assert (loc["hotelling"]["p_fwe"][near] <= 0.05).all()
+    assert (loc["hotelling"]["p_fwe"][far] > 0.05).all()
+    assert (g["hotelling"]["p_fwe"][near] > 0.05).all()
+    with pytest.raises(ss.SphereshapeError, match="local_radius"):
+        ss.vertex_tests(clouds, F, groups, permutations=9, local_radius=1.5)

@@ -110,6 +110,13 @@ pub struct Args {
     /// member keeps its centroid size) instead of scaling every member to the mean size.
     #[arg(long)]
     form: bool,
+    /// Test every vertex in its local frame: each member's point after the rigid fit of its
+    /// geodesic neighbourhood of radius R·√area onto the mean's, so that a region moved
+    /// rigidly (an articulated leg, a turned head) is no difference; e.g. 0.16 for bodies in
+    /// different poses; R about twice the extent of the effects sought (docs/study.md).
+    /// Default: the positions after one global Procrustes fit.
+    #[arg(long, value_name = "R")]
+    local_radius: Option<f64>,
     /// Skip the model's compactness, generalization and specificity.
     #[arg(long)]
     no_model_quality: bool,
@@ -143,6 +150,7 @@ fn study_options(
             VertexTestOptions::default().tfce
         },
         scale: !a.form,
+        local_radius: a.local_radius,
         ..VertexTestOptions::default()
     });
     StudyOptions {

@@ -45,6 +45,7 @@ pub use permanova::{
 pub use quality::{model_quality, ModelQuality, QualityOptions};
 pub use robust::{median, outliers, Outlier, OUTLIER_MADS, OUTLIER_MIN_MEMBERS};
 pub use tfce::{vertex_areas, Tfce, TfceOptions, TfceScratch};
+pub(crate) use vertex::tests_of;
 pub use vertex::{
     two_sample_tests, vertex_tests, Surface, VertexMap, VertexTestOptions, VertexTests,
 };
@@ -145,6 +146,16 @@ pub enum StatsError {
         len: usize,
         /// Modes of the first member.
         modes: usize,
+    },
+    /// The local frame of member `member` at vertex `vertex` could not be fitted.
+    #[error("the local frame of member {member} at vertex {vertex} could not be fitted: {source}")]
+    LocalFrame {
+        /// The member.
+        member: usize,
+        /// The vertex of K.
+        vertex: usize,
+        /// Why the rigid fit failed (non-finite points).
+        source: crate::procrustes::ProcrustesError,
     },
 }
 

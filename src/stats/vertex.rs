@@ -14,6 +14,11 @@
 //!   `sᵢ = ⟨xᵢ − x̄, ν⟩`: `t = (s̄_b − s̄_a) / √(σ²_pooled (1/n_a + 1/n_b))`, positive where group
 //!   b lies outside group a.
 //!
+//! With [`VertexTestOptions::local_radius`] every member's point at a vertex is first
+//! re-expressed in its local frame ([`Surface::localized`]: the rigid fit of the member's
+//! geodesic neighbourhood of the vertex onto the mean's), so that what moves a region rigidly,
+//! such as an articulated limb, is no difference.
+//!
 //! **Inference** (T. E. Nichols & A. P. Holmes, "Nonparametric permutation tests for
 //! functional neuroimaging", Hum. Brain Mapp. 15, 2002): `P` seeded label permutations (the
 //! same streams as [`super::Permutations`]); the uncorrected p-value
@@ -70,6 +75,12 @@ pub struct VertexTestOptions {
     /// Procrustes with scale (default true: every member scaled to the mean centroid size, a
     /// test of shape); false keeps each member's size (a test of form).
     pub scale: bool,
+    /// Local frames (module `local` docs): `Some(r)` re-expresses every member's point at a
+    /// vertex after the rigid fit of its geodesic neighbourhood of radius `r √area` (of the
+    /// mean) onto the mean's, so that what moves a region rigidly (articulation, a turned
+    /// limb) is not a difference; `None` (default) tests the positions after the one global
+    /// Procrustes fit. `r` in `(0, 1]`; 0.16 suits articulated bodies (docs/study.md).
+    pub local_radius: Option<f64>,
 }
 
 impl Default for VertexTestOptions {
@@ -80,13 +91,18 @@ impl Default for VertexTestOptions {
             alpha: 0.05,
             tfce: Some(TfceOptions::default()),
             scale: true,
+            local_radius: None,
         }
     }
 }
 
 impl VertexTestOptions {
-    /// Rejects `alpha` outside `(0, 1)` and non-finite or negative TFCE exponents.
+    /// Rejects `alpha` outside `(0, 1)`, non-finite or negative TFCE exponents and a local
+    /// radius outside `(0, 1]`.
     pub(crate) fn validate(&self) -> Result<(), OptionError> {
+        if let Some(r) = self.local_radius {
+            require(r > 0.0 && r <= 1.0, "local_radius", r, "must be in (0, 1]")?;
+        }
         require(
             self.alpha > 0.0 && self.alpha < 1.0,
             "alpha",
@@ -181,6 +197,24 @@ impl Surface {
         let (points, m) = crate::kendall::procrustes_coordinates(clouds, &mean.mean, group, scale)?;
         Surface::new(points, m, faces.to_vec())
     }
+
+    /// The same surface data with every member's points in local frames of radius
+    /// `radius · √area` (module `local` docs; the mean, normals and areas unchanged). Errors:
+    /// [`StatsError::Option`] for a radius outside `(0, 1]`, [`StatsError::LocalFrame`].
+    pub fn localized(&self, radius: f64) -> Result<Self, StatsError> {
+        require(
+            radius > 0.0 && radius <= 1.0,
+            "local_radius",
+            radius,
+            "must be in (0, 1]",
+        )?;
+        let points =
+            local::local_points(&self.points, &self.mean, &self.faces, &self.areas, radius)?;
+        Ok(Surface {
+            points,
+            ..self.clone()
+        })
+    }
 }
 
 /// One per-vertex statistic with its permutation inference.
@@ -225,6 +259,8 @@ pub struct VertexTests {
     pub seed: u64,
     /// The level of the flagged counts.
     pub alpha: f64,
+    /// The radius of the local frames (`None`: the global Procrustes frame).
+    pub local_radius: Option<f64>,
     /// Hotelling's T² of the 3-D displacement.
     pub hotelling: VertexMap,
     /// Student's t of the displacement along the mean's normal.
@@ -339,15 +375,31 @@ fn two_group_sizes(labels: &[usize], n: usize) -> Result<(usize, usize), StatsEr
 }
 
 /// Per-vertex two-sample tests of the groups `labels` (0 = a, 1 = b; one per member) on the
-/// surface data `surface` (module docs), with `opts.permutations` seeded permutations. Errors:
+/// surface data `surface` (module docs; in local frames first with `opts.local_radius`, see
+/// [`Surface::localized`]), with `opts.permutations` seeded permutations. Errors:
 /// [`StatsError::LabelCount`]; [`StatsError::TooFewGroups`] unless both groups are present and
-/// there are at least 5 members (Hotelling's T² in 3-D needs `n − 2 ≥ 3`); [`StatsError::Option`].
+/// there are at least 5 members (Hotelling's T² in 3-D needs `n − 2 ≥ 3`); [`StatsError::Option`];
+/// [`StatsError::LocalFrame`].
 pub fn two_sample_tests(
     surface: &Surface,
     labels: &[usize],
     opts: &VertexTestOptions,
 ) -> Result<VertexTests, StatsError> {
     opts.validate()?;
+    two_group_sizes(labels, surface.points.len())?;
+    match opts.local_radius {
+        Some(r) => tests_of(&surface.localized(r)?, labels, opts),
+        None => tests_of(surface, labels, opts),
+    }
+}
+
+/// [`two_sample_tests`] on surface data already in the frames `opts` asks for (the study
+/// localizes its members once for all its contrasts and models).
+pub(crate) fn tests_of(
+    surface: &Surface,
+    labels: &[usize],
+    opts: &VertexTestOptions,
+) -> Result<VertexTests, StatsError> {
     let n = surface.points.len();
     let (na, nb) = two_group_sizes(labels, n)?;
     let nv = surface.mean.len();
@@ -416,6 +468,7 @@ pub fn two_sample_tests(
         permutations: opts.permutations,
         seed: opts.seed,
         alpha,
+        local_radius: opts.local_radius,
         hotelling,
         normal,
         difference,
@@ -426,20 +479,27 @@ pub fn two_sample_tests(
 
 /// [`two_sample_tests`] on raw clouds: `clouds` (`N`, each `#V by 3`, in correspondence, any
 /// pose) put in Procrustes coordinates around their Karcher mean in `group`
-/// ([`Surface::of_clouds`], with `opts.scale`), over `faces`, tested by `labels` (0/1).
+/// ([`Surface::of_clouds`], with `opts.scale`), in local frames with `opts.local_radius`
+/// ([`Surface::localized`]), over `faces`, tested by `labels` (0/1). Returns the tests and the
+/// surface data they were computed on.
 pub fn vertex_tests(
     clouds: &[Vec<[f64; 3]>],
     faces: &[[u32; 3]],
     labels: &[usize],
     group: Group,
     opts: &VertexTestOptions,
-) -> Result<VertexTests, StatsError> {
+) -> Result<(VertexTests, Surface), StatsError> {
     opts.validate()?;
-    let surface = Surface::of_clouds(clouds, faces, group, opts.scale)?;
-    two_sample_tests(&surface, labels, opts)
+    two_group_sizes(labels, clouds.len())?;
+    let mut surface = Surface::of_clouds(clouds, faces, group, opts.scale)?;
+    if let Some(r) = opts.local_radius {
+        surface = surface.localized(r)?;
+    }
+    Ok((tests_of(&surface, labels, opts)?, surface))
 }
 
 mod kernel;
+mod local;
 mod whiten;
 
 #[cfg(test)]

@@ -294,6 +294,18 @@ fn outputs_and_options_are_checked_before_any_work() {
             args!["render", &big, "-o", d.join("nodir/p.png")],
             "does not exist",
         ),
+        (
+            args![
+                "study",
+                &big,
+                &big,
+                "--local-radius",
+                "1.5",
+                "-o",
+                d.join("st")
+            ],
+            "local_radius",
+        ),
     ];
     for (args, needle) in cases {
         let t = Instant::now();

@@ -16,7 +16,7 @@ use crate::options::OptionError;
 use crate::pipeline::files::{file_stem, write_text};
 use crate::pipeline::PipelineError;
 use crate::stats::{
-    adonis, linear_model, model_quality, two_sample_tests, Adonis, LinearModel, LinearModelOptions,
+    adonis, linear_model, model_quality, tests_of, Adonis, LinearModel, LinearModelOptions,
     ModelQuality, PermanovaOptions, SumsOfSquares, Surface, VertexMap, VertexTests,
 };
 use serde::Serialize;
@@ -217,9 +217,15 @@ pub(super) fn vertex_stage(
     let vt = opts.vertex_tests.unwrap_or_default();
     let (points, mean_at) =
         crate::kendall::procrustes_coordinates(&members.clouds, mean, opts.group, vt.scale)?;
-    let surface = Surface::new(points, mean_at, members.k.faces().to_vec())?;
+    let mut surface = Surface::new(points, mean_at, members.k.faces().to_vec())?;
+    // Local frames once, for every contrast and the models (each member's fit is its own).
     let n = names.len();
     let a = group_names.len();
+    let tested = (opts.vertex_tests.is_some() && a >= 2) || opts.covariates.is_some();
+    if let (Some(r), true) = (vt.local_radius, tested) {
+        vt.validate()?;
+        surface = surface.localized(r)?;
+    }
     let mut contrasts = Vec::new();
     if let Some(vo) = &opts.vertex_tests {
         vo.validate()?;
@@ -241,7 +247,7 @@ pub(super) fn vertex_stage(
                     ..surface.clone()
                 };
                 let l: Vec<usize> = idx.iter().map(|&i| usize::from(labels[i] == gb)).collect();
-                let tests = two_sample_tests(&sub, &l, vo)?;
+                let tests = tests_of(&sub, &l, vo)?;
                 let stem = format!(
                     "vertex_tests/{}_vs_{}",
                     file_stem(&group_names[ga]),
@@ -473,6 +479,8 @@ pub struct VertexTestsSummary {
     pub alpha: f64,
     /// The TFCE exponents `[H, E]`, if any.
     pub tfce: Option<[f64; 2]>,
+    /// The radius of the local frames in √area (`None`: the global frame).
+    pub local_radius: Option<f64>,
     /// Every pair of groups.
     pub contrasts: Vec<ContrastSummary>,
     /// With covariates: the model of the tested term.
@@ -496,12 +504,18 @@ pub(super) fn summarize(opts: &StudyOptions, v: &VertexStatistics) -> VertexTest
     };
     VertexTestsSummary {
         alignment: format!(
-            "every member's pre-shape aligned onto the Karcher mean's by orthogonal Procrustes in {}, {}",
+            "every member's pre-shape aligned onto the Karcher mean's by orthogonal Procrustes in {}, {}{}",
             opts.group,
             if vt.scale {
                 "scaled to the members' mean centroid size (shape)"
             } else {
                 "at its own centroid size (form)"
+            },
+            match vt.local_radius {
+                Some(r) => format!(
+                    "; then at every vertex in its local frame: the rigid fit of its geodesic neighbourhood of radius {r} √area onto the mean's"
+                ),
+                None => String::new(),
             }
         ),
         statistics: "Hotelling's T² of the 3-D displacement and Student's t of the displacement along the mean's normal; permutation p, max-statistic family-wise p, Benjamini–Hochberg q, TFCE".into(),
@@ -509,6 +523,7 @@ pub(super) fn summarize(opts: &StudyOptions, v: &VertexStatistics) -> VertexTest
         seed: vt.seed,
         alpha: vt.alpha,
         tfce: vt.tfce.map(|t| [t.h, t.e]),
+        local_radius: vt.local_radius,
         contrasts: v
             .contrasts
             .iter()

@@ -227,3 +227,105 @@ fn ten_thousand_permutations_over_k_level_5() {
         );
     }
 }
+
+/// K level `level` with the cap `z > 0.2` turned rigidly by `angle` about the x axis through
+/// `(0, 0, 0.2)`: a hinge, piecewise rigid.
+fn hinged(level: u32, angle: f64) -> Vec<[f64; 3]> {
+    let k = crate::sphere::icosphere(level).unwrap();
+    let (c, s) = (angle.cos(), angle.sin());
+    k.positions()
+        .iter()
+        .map(|&[x, y, z]| {
+            if z > 0.2 {
+                let (y0, z0) = (y, z - 0.2);
+                [x, c * y0 - s * z0, s * y0 + c * z0 + 0.2]
+            } else {
+                [x, y, z]
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn local_frames_take_out_a_rigid_hinge_away_from_the_joint() {
+    // Members: the sphere and itself hinged by 0.2 to 0.8 rad. In local frames of radius 0.1 √A
+    // (≈ 0.35 on the unit sphere) every vertex whose neighbourhood lies on one side of the
+    // joint (|z − 0.2| > 0.45) is back on the mean to rounding, though the cap moved by up to
+    // 0.64 in the global frame; at the joint the hinge remains a difference.
+    let k = crate::sphere::icosphere(4).unwrap();
+    let (sphere, faces) = (k.positions().to_vec(), k.faces().to_vec());
+    let members: Vec<Vec<[f64; 3]>> = [0.0, 0.2, 0.4, 0.6, 0.8]
+        .iter()
+        .map(|&a| hinged(4, a))
+        .collect();
+    let s = Surface::new(members.clone(), sphere.clone(), faces).unwrap();
+    let l = s.localized(0.1).unwrap();
+    let (mut far, mut joint, mut moved) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, m) in l.points.iter().enumerate() {
+        for (v, x) in m.iter().enumerate() {
+            let d = crate::mesh::geometry::norm(crate::mesh::geometry::sub(*x, sphere[v]));
+            let g =
+                crate::mesh::geometry::norm(crate::mesh::geometry::sub(members[i][v], sphere[v]));
+            if (sphere[v][2] - 0.2).abs() > 0.45 {
+                far = far.max(d);
+                moved = moved.max(g);
+            } else if (sphere[v][2] - 0.2).abs() < 0.02 {
+                joint = joint.max(d);
+            }
+        }
+    }
+    assert!(far < 1e-12, "away from the joint: {far}");
+    assert!(moved > 0.5, "the cap moved in the global frame: {moved}");
+    assert!(joint > 1e-3, "the joint's own bend remains: {joint}");
+}
+
+#[test]
+fn local_frames_are_invariant_to_each_members_rigid_motion_and_checked() {
+    let (s, labels) = planted(2, 4, 4, 0.2, 3);
+    let l = s.localized(0.3).unwrap();
+    // Each member moved rigidly on its own: the same local points.
+    let moved: Vec<Vec<[f64; 3]>> = s
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let (c, sn) = ((0.3 * i as f64).cos(), (0.3 * i as f64).sin());
+            p.iter()
+                .map(|&[x, y, z]| [c * x - sn * y + 1.5, sn * x + c * y - 2.0, z + i as f64])
+                .collect()
+        })
+        .collect();
+    let lm = Surface::new(moved, s.mean.clone(), s.faces.clone())
+        .unwrap()
+        .localized(0.3)
+        .unwrap();
+    let mut dev = 0.0f64;
+    for (a, b) in l.points.iter().zip(&lm.points) {
+        for (x, y) in a.iter().zip(b) {
+            dev = dev.max(crate::mesh::geometry::norm(crate::mesh::geometry::sub(
+                *x, *y,
+            )));
+        }
+    }
+    assert!(dev < 1e-12, "{dev}");
+    // The option runs the same frames inside the tests, and the record says so.
+    let opts = VertexTestOptions {
+        permutations: 0,
+        tfce: None,
+        local_radius: Some(0.3),
+        ..VertexTestOptions::default()
+    };
+    let a = two_sample_tests(&s, &labels, &opts).unwrap();
+    let b = tests_of(&l, &labels, &opts).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.local_radius, Some(0.3));
+    // A radius outside (0, 1] is refused, by name.
+    for bad in [0.0, -0.1, 1.5, f64::NAN] {
+        let o = VertexTestOptions {
+            local_radius: Some(bad),
+            ..opts
+        };
+        let e = two_sample_tests(&s, &labels, &o).unwrap_err().to_string();
+        assert!(e.contains("local_radius"), "{e}");
+    }
+}
