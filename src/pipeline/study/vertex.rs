@@ -219,176 +219,26 @@ pub(super) fn vertex_stage(
         crate::kendall::procrustes_coordinates(&members.clouds, mean, opts.group, vt.scale)?;
     let mut surface = Surface::new(points, mean_at, members.k.faces().to_vec())?;
     // Local frames once, for every contrast and the models (each member's fit is its own).
-    let n = names.len();
-    let a = group_names.len();
-    let tested = (opts.vertex_tests.is_some() && a >= 2) || opts.covariates.is_some();
+    let tested =
+        (opts.vertex_tests.is_some() && group_names.len() >= 2) || opts.covariates.is_some();
     if let (Some(r), true) = (vt.local_radius, tested) {
         vt.validate()?;
         surface = surface.localized(r)?;
     }
-    let mut contrasts = Vec::new();
-    if let Some(vo) = &opts.vertex_tests {
-        vo.validate()?;
-        let dir = out.join("vertex_tests");
-        for ga in 0..a {
-            for gb in ga + 1..a {
-                let idx: Vec<usize> = (0..n)
-                    .filter(|&i| labels[i] == ga || labels[i] == gb)
-                    .collect();
-                if idx.len() < 5 {
-                    continue;
-                }
-                std::fs::create_dir_all(&dir).map_err(|error| crate::io::IoError::Io {
-                    path: dir.clone(),
-                    error,
-                })?;
-                let sub = Surface {
-                    points: idx.iter().map(|&i| surface.points[i].clone()).collect(),
-                    ..surface.clone()
-                };
-                let l: Vec<usize> = idx.iter().map(|&i| usize::from(labels[i] == gb)).collect();
-                let tests = tests_of(&sub, &l, vo)?;
-                let stem = format!(
-                    "vertex_tests/{}_vs_{}",
-                    file_stem(&group_names[ga]),
-                    file_stem(&group_names[gb])
-                );
-                let cols: Vec<String> = CONTRAST_COLUMNS.iter().map(|c| c.to_string()).collect();
-                let files = write_table(out, &stem, &cols, &contrast_rows(&surface, &tests), true)?;
-                contrasts.push(Contrast {
-                    groups: [group_names[ga].clone(), group_names[gb].clone()],
-                    tests,
-                    files: [files[0].clone(), files[1].clone()],
-                });
-            }
-        }
-    }
+    let contrasts = match &opts.vertex_tests {
+        Some(vo) => contrasts_of(out, &surface, labels, group_names, vo)?,
+        None => Vec::new(),
+    };
     let (model, adonis_tables) = match &opts.covariates {
         None => (None, None),
         Some(c) => {
             let design = design_of(&names, &groups, Some(c))?;
-            let want = opts.test.clone().unwrap_or_else(|| "group".into());
-            let term = design.term(&want).ok_or_else(|| {
-                OptionError::new(
-                    "test",
-                    &want,
-                    format!(
-                        "is not a term of the design; the terms are {}",
-                        design
-                            .terms
-                            .iter()
-                            .map(|t| t.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?;
-            let lo = LinearModelOptions {
-                permutations: vt_perm(opts),
-                seed: opts.permanova.seed,
-                alpha: vt.alpha,
-            };
-            // The normal displacement of every member at every vertex.
-            let y: Vec<Vec<f64>> = surface
-                .points
-                .iter()
-                .map(|p| {
-                    (0..p.len())
-                        .map(|v| {
-                            let (x, m, nu) = (p[v], surface.mean[v], surface.normals[v]);
-                            (x[0] - m[0]) * nu[0] + (x[1] - m[1]) * nu[1] + (x[2] - m[2]) * nu[2]
-                        })
-                        .collect()
-                })
-                .collect();
-            let per_vertex = linear_model(&y, &design, term, &lo)?;
-            let modes = if pca.scores.first().is_some_and(|r| !r.is_empty()) {
-                Some(linear_model(&pca.scores, &design, term, &lo)?)
-            } else {
-                None
-            };
-            let dir = out.join("vertex_tests");
-            std::fs::create_dir_all(&dir).map_err(|error| crate::io::IoError::Io {
-                path: dir.clone(),
-                error,
-            })?;
-            let tname = file_stem(&design.terms[term].name);
-            let coef_cols = |lm: &LinearModel| -> Vec<String> {
-                (0..lm.df_term)
-                    .map(|j| format!("coefficient_{j}"))
-                    .collect()
-            };
-            let rows_of = |lm: &LinearModel, first: &[Vec<f64>]| -> Vec<Vec<f64>> {
-                (0..lm.responses)
-                    .map(|k| {
-                        let mut r = first[k].clone();
-                        r.extend(&lm.coefficients[k]);
-                        r.extend([lm.statistic[k], lm.p[k], lm.p_fwe[k], lm.q[k]]);
-                        r
-                    })
-                    .collect()
-            };
-            let mut cols: Vec<String> = ["vertex", "mean_x", "mean_y", "mean_z"]
-                .map(String::from)
-                .to_vec();
-            cols.extend(coef_cols(&per_vertex));
-            let stat = if per_vertex.is_t { "t" } else { "f" };
-            cols.extend([stat, "p", "p_fwe", "q"].map(String::from));
-            let first: Vec<Vec<f64>> = (0..surface.mean.len())
-                .map(|v| {
-                    let m = surface.mean[v];
-                    vec![v as f64, m[0], m[1], m[2]]
-                })
-                .collect();
-            let mut files = write_table(
-                out,
-                &format!("vertex_tests/model_{tname}"),
-                &cols,
-                &rows_of(&per_vertex, &first),
-                true,
-            )?;
-            if let Some(md) = &modes {
-                let mut cols = vec!["mode".to_string()];
-                cols.extend(coef_cols(md));
-                cols.extend([stat, "p", "p_fwe", "q"].map(String::from));
-                let first: Vec<Vec<f64>> =
-                    (0..md.responses).map(|j| vec![(j + 1) as f64]).collect();
-                files.extend(write_table(
-                    out,
-                    &format!("vertex_tests/model_{tname}_modes"),
-                    &cols,
-                    &rows_of(md, &first),
-                    false,
-                )?);
-            }
-            let po = PermanovaOptions {
-                permutations: vt_perm(opts),
-                seed: opts.permanova.seed,
-            };
-            let ad = [
-                adonis(distances, &design, SumsOfSquares::Sequential, &po)?,
-                adonis(distances, &design, SumsOfSquares::Marginal, &po)?,
-            ];
-            let nuisance = design
-                .terms
-                .iter()
-                .enumerate()
-                .filter(|&(k, _)| k != term)
-                .map(|(_, t)| t.name.clone())
-                .collect();
-            (
-                Some(Model {
-                    nuisance,
-                    vertices: per_vertex,
-                    modes,
-                    files,
-                }),
-                Some(ad),
-            )
+            let (m, ad) = covariate_model(out, opts, &design, &surface, pca, distances)?;
+            (Some(m), Some(ad))
         }
     };
     let quality = match &opts.model_quality {
-        Some(q) if n >= 3 => Some(model_quality(&surface.points, q)?),
+        Some(q) if names.len() >= 3 => Some(model_quality(&surface.points, q)?),
         _ => None,
     };
     Ok(VertexStatistics {
@@ -399,6 +249,197 @@ pub(super) fn vertex_stage(
         quality,
         exports,
     })
+}
+
+/// The two-sample tests of every pair of groups with at least 5 members between them, each
+/// written to `vertex_tests/A_vs_B.csv` and `.npy`.
+fn contrasts_of(
+    out: &Path,
+    surface: &Surface,
+    labels: &[usize],
+    group_names: &[String],
+    vo: &crate::stats::VertexTestOptions,
+) -> Result<Vec<Contrast>, PipelineError> {
+    vo.validate()?;
+    let dir = out.join("vertex_tests");
+    let a = group_names.len();
+    let mut contrasts = Vec::new();
+    for ga in 0..a {
+        for gb in ga + 1..a {
+            let idx: Vec<usize> = (0..labels.len())
+                .filter(|&i| labels[i] == ga || labels[i] == gb)
+                .collect();
+            if idx.len() < 5 {
+                continue;
+            }
+            std::fs::create_dir_all(&dir).map_err(|error| crate::io::IoError::Io {
+                path: dir.clone(),
+                error,
+            })?;
+            let sub = Surface {
+                points: idx.iter().map(|&i| surface.points[i].clone()).collect(),
+                ..surface.clone()
+            };
+            let l: Vec<usize> = idx.iter().map(|&i| usize::from(labels[i] == gb)).collect();
+            let tests = tests_of(&sub, &l, vo)?;
+            let stem = format!(
+                "vertex_tests/{}_vs_{}",
+                file_stem(&group_names[ga]),
+                file_stem(&group_names[gb])
+            );
+            let cols: Vec<String> = CONTRAST_COLUMNS.iter().map(|c| c.to_string()).collect();
+            let files = write_table(out, &stem, &cols, &contrast_rows(surface, &tests), true)?;
+            contrasts.push(Contrast {
+                groups: [group_names[ga].clone(), group_names[gb].clone()],
+                tests,
+                files: [files[0].clone(), files[1].clone()],
+            });
+        }
+    }
+    Ok(contrasts)
+}
+
+/// With covariates: the linear model of the tested term (`--test`, default the groups) per
+/// vertex (the normal displacement) and per principal mode, written to
+/// `vertex_tests/model_TERM.csv` (and `_modes`), and PERMANOVA of every term on `distances`.
+fn covariate_model(
+    out: &Path,
+    opts: &StudyOptions,
+    design: &crate::stats::Design,
+    surface: &Surface,
+    pca: &TangentPca,
+    distances: &[Vec<f64>],
+) -> Result<(Model, [Adonis; 2]), PipelineError> {
+    let want = opts.test.clone().unwrap_or_else(|| "group".into());
+    let term = design.term(&want).ok_or_else(|| {
+        OptionError::new(
+            "test",
+            &want,
+            format!(
+                "is not a term of the design; the terms are {}",
+                design
+                    .terms
+                    .iter()
+                    .map(|t| t.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    })?;
+    let lo = LinearModelOptions {
+        permutations: vt_perm(opts),
+        seed: opts.permanova.seed,
+        alpha: opts.vertex_tests.unwrap_or_default().alpha,
+    };
+    // The normal displacement of every member at every vertex.
+    let y: Vec<Vec<f64>> = surface
+        .points
+        .iter()
+        .map(|p| {
+            (0..p.len())
+                .map(|v| {
+                    let (x, m, nu) = (p[v], surface.mean[v], surface.normals[v]);
+                    (x[0] - m[0]) * nu[0] + (x[1] - m[1]) * nu[1] + (x[2] - m[2]) * nu[2]
+                })
+                .collect()
+        })
+        .collect();
+    let per_vertex = linear_model(&y, design, term, &lo)?;
+    let modes = if pca.scores.first().is_some_and(|r| !r.is_empty()) {
+        Some(linear_model(&pca.scores, design, term, &lo)?)
+    } else {
+        None
+    };
+    let tname = file_stem(&design.terms[term].name);
+    let files = write_model_tables(out, &tname, surface, &per_vertex, modes.as_ref())?;
+    let po = PermanovaOptions {
+        permutations: vt_perm(opts),
+        seed: opts.permanova.seed,
+    };
+    let ad = [
+        adonis(distances, design, SumsOfSquares::Sequential, &po)?,
+        adonis(distances, design, SumsOfSquares::Marginal, &po)?,
+    ];
+    let nuisance = design
+        .terms
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| k != term)
+        .map(|(_, t)| t.name.clone())
+        .collect();
+    Ok((
+        Model {
+            nuisance,
+            vertices: per_vertex,
+            modes,
+            files,
+        },
+        ad,
+    ))
+}
+
+/// `vertex_tests/model_TERM.csv` and `.npy` (vertex, mean, coefficients, statistic, p, p_fwe,
+/// q) and, with the modes' model, `vertex_tests/model_TERM_modes.csv`; the files written.
+fn write_model_tables(
+    out: &Path,
+    tname: &str,
+    surface: &Surface,
+    per_vertex: &LinearModel,
+    modes: Option<&LinearModel>,
+) -> Result<Vec<String>, PipelineError> {
+    let dir = out.join("vertex_tests");
+    std::fs::create_dir_all(&dir).map_err(|error| crate::io::IoError::Io {
+        path: dir.clone(),
+        error,
+    })?;
+    let coef_cols = |lm: &LinearModel| -> Vec<String> {
+        (0..lm.df_term)
+            .map(|j| format!("coefficient_{j}"))
+            .collect()
+    };
+    let rows_of = |lm: &LinearModel, first: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        (0..lm.responses)
+            .map(|k| {
+                let mut r = first[k].clone();
+                r.extend(&lm.coefficients[k]);
+                r.extend([lm.statistic[k], lm.p[k], lm.p_fwe[k], lm.q[k]]);
+                r
+            })
+            .collect()
+    };
+    let mut cols: Vec<String> = ["vertex", "mean_x", "mean_y", "mean_z"]
+        .map(String::from)
+        .to_vec();
+    cols.extend(coef_cols(per_vertex));
+    let stat = if per_vertex.is_t { "t" } else { "f" };
+    cols.extend([stat, "p", "p_fwe", "q"].map(String::from));
+    let first: Vec<Vec<f64>> = (0..surface.mean.len())
+        .map(|v| {
+            let m = surface.mean[v];
+            vec![v as f64, m[0], m[1], m[2]]
+        })
+        .collect();
+    let mut files = write_table(
+        out,
+        &format!("vertex_tests/model_{tname}"),
+        &cols,
+        &rows_of(per_vertex, &first),
+        true,
+    )?;
+    if let Some(md) = modes {
+        let mut cols = vec!["mode".to_string()];
+        cols.extend(coef_cols(md));
+        cols.extend([stat, "p", "p_fwe", "q"].map(String::from));
+        let first: Vec<Vec<f64>> = (0..md.responses).map(|j| vec![(j + 1) as f64]).collect();
+        files.extend(write_table(
+            out,
+            &format!("vertex_tests/model_{tname}_modes"),
+            &cols,
+            &rows_of(md, &first),
+            false,
+        )?);
+    }
+    Ok(files)
 }
 
 /// The permutations of the covariate tests: the per-vertex tests' count.
