@@ -73,6 +73,32 @@ impl TangentPca {
     }
 }
 
+/// The unit principal direction `Σₐ wₐ logₐ / ‖·‖` of the Gram eigenvector `w`, its sign fixed
+/// by the largest-magnitude coordinate (positive), the eigenvector's own sign being arbitrary.
+fn mode_of(logs: &[Vec<[f64; 3]>], w: &[f64]) -> Vec<[f64; 3]> {
+    let mut e = vec![[0.0f64; 3]; logs.first().map_or(0, |v| v.len())];
+    for (v, &wa) in logs.iter().zip(w) {
+        for (x, y) in e.iter_mut().zip(v) {
+            for c in 0..3 {
+                x[c] += wa * y[c];
+            }
+        }
+    }
+    let (mut big, mut sign) = (0.0f64, 1.0f64);
+    for x in &e {
+        for &v in x {
+            if v.abs() > big {
+                big = v.abs();
+                sign = v.signum();
+            }
+        }
+    }
+    let s = sign / norm(&e);
+    e.iter_mut()
+        .for_each(|x| x.iter_mut().for_each(|v| *v *= s));
+    e
+}
+
 /// Tangent PCA of `k` configurations (each `n by 3`, in correspondence) at the configuration
 /// `mean` (normally [`crate::kendall::MeanResult::mean`]; normalised to a pre-shape here), with
 /// alignment in `group`. See the module docs for the method.
@@ -167,32 +193,7 @@ pub fn tangent_pca<S: AsRef<[[f64; 3]]> + Sync>(
 
     let modes: Vec<Vec<[f64; 3]>> = kept
         .par_iter()
-        .map(|&j| {
-            let col = eig.eigenvectors.column(j);
-            let mut e = vec![[0.0f64; 3]; n];
-            for (a, v) in logs.iter().enumerate() {
-                let w = col[a];
-                for (x, y) in e.iter_mut().zip(v) {
-                    for c in 0..3 {
-                        x[c] += w * y[c];
-                    }
-                }
-            }
-            // The eigenvector's sign is arbitrary; fix it by the largest-magnitude coordinate.
-            let (mut big, mut sign) = (0.0f64, 1.0f64);
-            for x in &e {
-                for &v in x {
-                    if v.abs() > big {
-                        big = v.abs();
-                        sign = v.signum();
-                    }
-                }
-            }
-            let s = sign / norm(&e);
-            e.iter_mut()
-                .for_each(|x| x.iter_mut().for_each(|v| *v *= s));
-            e
-        })
+        .map(|&j| mode_of(&logs, eig.eigenvectors.column(j).as_slice()))
         .collect();
     let eigenvalues: Vec<f64> = kept.iter().map(|&j| eig.eigenvalues[j]).collect();
     let std_devs = eigenvalues.iter().map(|l| l.sqrt()).collect();

@@ -96,6 +96,46 @@ fn centred_eigen(k: &DMatrix<f64>, idx: &[usize]) -> Result<(Vec<f64>, Vec<Vec<f
     ))
 }
 
+/// The leave-one-out reconstruction errors (generalization, module docs) from the members'
+/// Gram matrix `k`: `errs[m][i]`, member `i` left out and rebuilt from `m + 1` modes of the
+/// others, RMS per vertex (`inv_v = 1 / #V`). With `r = x_i − x̄_O` and
+/// `e_j = Σ_a α_a (x_a − x̄_O) / √λ_j`, `⟨r, e_j⟩` needs only inner products.
+fn leave_one_out_errors(k: &DMatrix<f64>, inv_v: f64) -> Result<Vec<Vec<f64>>, StatsError> {
+    let n = k.nrows();
+    let modes_g = n - 2;
+    let mut errs = vec![Vec::with_capacity(n); modes_g];
+    for i in 0..n {
+        let others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
+        let no = others.len() as f64;
+        let (l, v) = centred_eigen(k, &others)?;
+        // Inner products of the centred others with x_i, and |x_i − x̄_O|².
+        let mean_k = |a: usize| others.iter().map(|&b| k[(a, b)]).sum::<f64>() / no;
+        let kbar = others.iter().map(|&a| mean_k(a)).sum::<f64>() / no;
+        let ri: Vec<f64> = others
+            .iter()
+            .map(|&a| k[(a, i)] - mean_k(a) - mean_k(i) + kbar)
+            .collect();
+        let rr = k[(i, i)] - 2.0 * mean_k(i) + kbar;
+        let mut res = rr;
+        for m in 0..modes_g {
+            if m < l.len() {
+                let c: f64 = v[m].iter().zip(&ri).map(|(a, b)| a * b).sum::<f64>() / l[m].sqrt();
+                res -= c * c;
+            }
+            errs[m].push((res.max(0.0) * inv_v).sqrt());
+        }
+    }
+    Ok(errs)
+}
+
+/// The mean of `x` and its standard error (`sd / √len`, the sd with `len − 1`).
+fn mean_se(x: &[f64]) -> (f64, f64) {
+    let c = x.len() as f64;
+    let m = x.iter().sum::<f64>() / c;
+    let var = x.iter().map(|y| (y - m) * (y - m)).sum::<f64>() / (c - 1.0).max(1.0);
+    (m, (var / c).sqrt())
+}
+
 /// Compactness, generalization and specificity of the linear model of `points` (`N ≥ 3`
 /// members in Procrustes coordinates, `#V by 3` each; module docs). Errors:
 /// [`StatsError::TooFewGroups`] for fewer than 3 members, [`StatsError::CloudSize`].
@@ -142,36 +182,7 @@ pub fn model_quality(
         })
         .collect();
 
-    // Generalization: ⟨r, e_j⟩ with r = x_i − x̄_O and e_j = Σ_a α_a (x_a − x̄_O) / √λ_j.
-    let modes_g = n - 2;
-    let mut errs = vec![Vec::with_capacity(n); modes_g];
-    for i in 0..n {
-        let others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
-        let no = others.len() as f64;
-        let (l, v) = centred_eigen(&k, &others)?;
-        // Inner products of the centred others with x_i, and |x_i − x̄_O|².
-        let mean_k = |a: usize| others.iter().map(|&b| k[(a, b)]).sum::<f64>() / no;
-        let kbar = others.iter().map(|&a| mean_k(a)).sum::<f64>() / no;
-        let ri: Vec<f64> = others
-            .iter()
-            .map(|&a| k[(a, i)] - mean_k(a) - mean_k(i) + kbar)
-            .collect();
-        let rr = k[(i, i)] - 2.0 * mean_k(i) + kbar;
-        let mut res = rr;
-        for m in 0..modes_g {
-            if m < l.len() {
-                let c: f64 = v[m].iter().zip(&ri).map(|(a, b)| a * b).sum::<f64>() / l[m].sqrt();
-                res -= c * c;
-            }
-            errs[m].push((res.max(0.0) * inv_v).sqrt());
-        }
-    }
-    let mean_se = |x: &[f64]| {
-        let c = x.len() as f64;
-        let m = x.iter().sum::<f64>() / c;
-        let var = x.iter().map(|y| (y - m) * (y - m)).sum::<f64>() / (c - 1.0).max(1.0);
-        (m, (var / c).sqrt())
-    };
+    let errs = leave_one_out_errors(&k, inv_v)?;
     let (generalization, generalization_se) = errs.iter().map(|e| mean_se(e)).unzip();
 
     // Specificity: scores of the members on the full model's modes, s_ij = √λ_j α_j[i].
