@@ -86,3 +86,10 @@ pub mod stats;
 pub mod texture;
 pub mod view;
 pub mod volume;
+
+#[cfg(feature = "cli")]
+mod cli;
+/// The `sphereshape` command line (the binary's whole code; not a library interface).
+#[cfg(feature = "cli")]
+#[doc(hidden)]
+pub use cli::run as run_cli;

@@ -1,7 +1,5 @@
 //! The `sphereshape` command-line tool; see `sphereshape --help`.
 
-mod cli;
-
 fn main() -> std::process::ExitCode {
     // Die quietly on a closed pipe (`sphereshape ... | head`) like other Unix tools, instead of
     // panicking in println!: Rust ignores SIGPIPE by default.
@@ -10,5 +8,5 @@ fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    cli::run()
+    sphereshape::run_cli()
 }

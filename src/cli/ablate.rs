@@ -1,19 +1,19 @@
 //! `sphereshape ablate MESH... --energies E,... --flatten F,... --guards G,... -o DIR`: the
-//! ablation grid of [`sphereshape::pipeline::ablation`] and its report.
+//! ablation grid of [`crate::pipeline::ablation`] and its report.
 //!
 //! Exit code: 0 when at least one combination succeeded (and no map has a flip), 1 when a
 //! successful map has a flip (cannot happen by construction; a tripwire), 2 when every
 //! combination failed.
 
+use crate::param::{Energy, Flatten, ParamOptions, RemeshTerms};
+use crate::pipeline::{ablate_with_progress, load_inputs, AblationOptions};
 use anyhow::Result;
-use sphereshape::param::{Energy, Flatten, ParamOptions, RemeshTerms};
-use sphereshape::pipeline::{ablate_with_progress, load_inputs, AblationOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `ablate`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Input meshes (closed genus-0 surfaces).
     #[arg(required = true)]
     meshes: Vec<PathBuf>,
@@ -76,8 +76,8 @@ fn parse_terms(s: &str) -> Result<TermsArg, String> {
         .map_err(|e| e.to_string())
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    sphereshape::io::prepare_output_dir(&a.out)?;
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    crate::io::prepare_output_dir(&a.out)?;
     let stats_path = super::dir_stats_path(&a.out, a.json.clone());
     super::check_out(&stats_path, "json")?;
     let opts = AblationOptions {

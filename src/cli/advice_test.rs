@@ -1,5 +1,5 @@
 //! Every remedy a message suggests can be followed as printed: each `(command, arguments)` of
-//! [`sphereshape::advice::ALL`] parses with this command line's own parser, every `--flag` in a
+//! [`crate::advice::ALL`] parses with this command line's own parser, every `--flag` in a
 //! string of the library is one of those, and every `--flag` in a string of a command's module
 //! is one of that command's (or a global) flags.
 
@@ -36,7 +36,7 @@ fn argv(cmd: &clap::Command, name: &str, args: &str) -> Vec<String> {
 fn every_remedy_parses_with_the_command_it_names() {
     let root = Cli::command();
     let mut checked = 0;
-    for a in sphereshape::advice::ALL {
+    for a in crate::advice::ALL {
         for (name, args) in a.flags {
             let cmd = root
                 .find_subcommand(name)
@@ -124,7 +124,7 @@ fn every_flag_a_message_names_is_accepted_where_it_is_shown() {
             .collect()
     };
     let any_command: BTreeSet<String> = root.get_subcommands().flat_map(flags_of).collect();
-    let advised: BTreeSet<String> = sphereshape::advice::ALL
+    let advised: BTreeSet<String> = crate::advice::ALL
         .iter()
         .flat_map(|a| a.flags.iter())
         .filter_map(|(_, args)| args.split_whitespace().next().map(String::from))

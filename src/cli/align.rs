@@ -1,20 +1,20 @@
 //! `sphereshape align A A_SPHERE B B_SPHERE --level L -o ALIGNED_B_SPHERE [--json STATS]
 //! [--axes-level S] [--angles R] [--top K] [--reflections yes|no] [--ground-truth]`.
 
+use crate::align::Method;
+use crate::align::{align_stats_with_progress, AlignOptions, Select};
+use crate::io::write_mesh;
+use crate::procrustes::Group;
+use crate::remesh::{NormalSource, ParametrizedSurface};
+use crate::report::PairFiles;
+use crate::sphere::MAX_LEVEL;
 use anyhow::{Context, Result};
-use sphereshape::align::Method;
-use sphereshape::align::{align_stats_with_progress, AlignOptions, Select};
-use sphereshape::io::write_mesh;
-use sphereshape::procrustes::Group;
-use sphereshape::remesh::{NormalSource, ParametrizedSurface};
-use sphereshape::report::PairFiles;
-use sphereshape::sphere::MAX_LEVEL;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `align`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Surface A (the reference).
     a: PathBuf,
     /// A's spherical parametrization (`sphereshape param A -o A_SPHERE`).
@@ -76,9 +76,8 @@ pub struct Args {
     ground_truth: bool,
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     let opts = AlignOptions {
         level: a.level,
         axes_level: a.axes_level,

@@ -1,13 +1,13 @@
 //! `sphereshape check MESH [--json PATH|-]`.
 
+use crate::mesh::check::check;
 use anyhow::Result;
-use sphereshape::mesh::check::check;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `check`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Mesh file (.obj, .ply, .off, .stl).
     mesh: PathBuf,
     /// Also write the full report as JSON (all element indices included) to PATH, or to stdout
@@ -16,7 +16,7 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let to_stdout = a.json.as_deref() == Some(std::path::Path::new("-"));
     if let (Some(p), false) = (&a.json, to_stdout) {
         super::check_out(p, "json")?;

@@ -1,15 +1,15 @@
 //! `sphereshape decimate MESH --vertices N -o OUT [--json STATS] [--record REC.json]`.
 
+use crate::decimate::{decimate_with_progress, DecimateOptions, DecimateReport};
+use crate::io::write_mesh;
+use crate::io::write_npy_f64_matrix;
 use anyhow::{Context, Result};
-use sphereshape::decimate::{decimate_with_progress, DecimateOptions, DecimateReport};
-use sphereshape::io::write_mesh;
-use sphereshape::io::write_npy_f64_matrix;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `decimate`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Input mesh: closed, connected, consistently oriented genus-0 surface.
     mesh: PathBuf,
     /// Number of vertices of the output level (4 = the tetrahedron). A closed genus-0 mesh with
@@ -43,9 +43,8 @@ pub struct Args {
     area_weighted: bool,
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     if let Some(p) = &a.record {
         super::check_out(p, "json")?;
     }

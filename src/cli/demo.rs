@@ -1,27 +1,27 @@
 //! `sphereshape demo`: the whole pipeline on built-in generated shapes, a summary table, a
 //! picture that shows every stage, and where to look next.
 
+use crate::align::AlignOptions;
+use crate::decimate::{decimate, DecimateOptions};
+use crate::io::write_mesh;
+use crate::kendall::{distance, geodesic, Kind};
+use crate::mesh::check::check;
+use crate::mesh::Mesh;
+use crate::pipeline::{chain_with_progress, rotation_recovery, ChainOptions};
+use crate::procrustes::Group;
+use crate::remesh::{quality_report, ParametrizedSurface};
+use crate::render::{render, Panel, RenderOptions, View};
+use crate::shapes::{bumpy_blob, peanut, torus};
+use crate::sphere::rotation::exp_so3;
+use crate::texture::{textured_mesh, Texture, TexturedMesh};
 use anyhow::Result;
 use serde::Serialize;
-use sphereshape::align::AlignOptions;
-use sphereshape::decimate::{decimate, DecimateOptions};
-use sphereshape::io::write_mesh;
-use sphereshape::kendall::{distance, geodesic, Kind};
-use sphereshape::mesh::check::check;
-use sphereshape::mesh::Mesh;
-use sphereshape::pipeline::{chain_with_progress, rotation_recovery, ChainOptions};
-use sphereshape::procrustes::Group;
-use sphereshape::remesh::{quality_report, ParametrizedSurface};
-use sphereshape::render::{render, Panel, RenderOptions, View};
-use sphereshape::shapes::{bumpy_blob, peanut, torus};
-use sphereshape::sphere::rotation::exp_so3;
-use sphereshape::texture::{textured_mesh, Texture, TexturedMesh};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `demo`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Output folder for the meshes, the picture and the summary JSON.
     #[arg(short = 'o', long, default_value = "demo_out")]
     out: PathBuf,
@@ -156,7 +156,7 @@ fn check_and_decimate(
 /// summary; its sphere and remesh written to `out`.
 fn measure_members(
     good: &[(String, Mesh)],
-    chain: &sphereshape::pipeline::Chain,
+    chain: &crate::pipeline::Chain,
     summaries: &mut [ShapeSummary],
     out: &std::path::Path,
 ) -> Result<()> {
@@ -239,10 +239,10 @@ fn demo_study(out: &std::path::Path, level: u32, progress: &super::CliProgress) 
         out.join("torus.obj"),
     ];
     let study_dir = out.join("study");
-    let st = sphereshape::pipeline::study(
+    let st = crate::pipeline::study(
         &members,
         &study_dir,
-        &sphereshape::pipeline::StudyOptions {
+        &crate::pipeline::StudyOptions {
             level: DEMO_K_LEVEL,
             ..Default::default()
         },
@@ -257,9 +257,9 @@ fn demo_study(out: &std::path::Path, level: u32, progress: &super::CliProgress) 
     Ok(())
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let t0 = std::time::Instant::now();
-    sphereshape::io::prepare_output_dir(&a.out)?;
+    crate::io::prepare_output_dir(&a.out)?;
     let shapes: Vec<(&str, Mesh)> = vec![
         ("blob", bumpy_blob(a.level)),
         ("peanut", bent_peanut(a.level)),
@@ -331,7 +331,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
 fn picture(
     path: &std::path::Path,
     good: &[(String, Mesh)],
-    chain: &sphereshape::pipeline::Chain,
+    chain: &crate::pipeline::Chain,
 ) -> Result<()> {
     let tex = Texture::from_arg("checkerboard")?;
     let (a_name, a_mesh) = &good[0];
@@ -358,7 +358,7 @@ fn picture(
     // points, so a square stays on the same part along the path.
     let clouds = chain.clouds();
     let g = geodesic(&clouds[0], &clouds[1], Group::O3)?;
-    let scale = sphereshape::kendall::normalization(&clouds[0])?.size;
+    let scale = crate::kendall::normalization(&clouds[0])?.size;
     let k = &chain.k;
     let (k_tex, _) = textured_mesh(k, k.positions())?;
     let (_, uvs, uv_faces) = k_tex.into_parts();

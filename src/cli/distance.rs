@@ -2,18 +2,18 @@
 //! [--kind riemannian|full|partial] -o D.csv [--json D.json]`.
 
 use super::shapes::{load, ShapeArgs};
+use crate::io::write_atomic;
+use crate::kendall::{pairwise_distances, Kind};
+use crate::procrustes::Group;
 use anyhow::Result;
 use serde::Serialize;
-use sphereshape::io::write_atomic;
-use sphereshape::kendall::{pairwise_distances, Kind};
-use sphereshape::procrustes::Group;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `distance`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Shapes in correspondence: meshes sharing one connectivity, or `.npy` clouds (#points by
     /// 3); with `--chain L`, raw meshes of any connectivity.
     #[arg(required = true, num_args = 2..)]
@@ -40,12 +40,12 @@ pub struct Args {
 struct Json<'a> {
     inputs: &'a [String],
     matrix: &'a [Vec<f64>],
-    metric: sphereshape::elastic::Metric,
+    metric: crate::elastic::Metric,
     group: Group,
     /// Kendall's distance kind (null for srnf and h2).
     kind: Option<Kind>,
     /// The H² coefficients (null but for h2).
-    coefficients: Option<sphereshape::elastic::Coefficients>,
+    coefficients: Option<crate::elastic::Coefficients>,
     time_s: f64,
 }
 
@@ -58,25 +58,25 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path = super::check_outputs(&a.out, "csv", a.json.clone())?;
     let set = load(&a.inputs, &a.shape, progress)?;
     let t = std::time::Instant::now();
-    use sphereshape::elastic::Metric;
+    use crate::elastic::Metric;
     let metric = a.metric.metric;
     if metric != Metric::Kendall && a.kind != Kind::Riemannian {
         anyhow::bail!("--kind is a Kendall distance; --metric {metric} has one distance");
     }
     let geo = a
         .metric
-        .geodesic_options(sphereshape::elastic::GeodesicOptions::default())?;
+        .geodesic_options(crate::elastic::GeodesicOptions::default())?;
     let m = match metric {
         Metric::Kendall => pairwise_distances(&set.clouds, a.shape.group(), a.kind)?,
         _ => {
             let faces = set.faces.as_deref().ok_or_else(|| {
                 anyhow::anyhow!("--metric {metric} needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
             })?;
-            sphereshape::elastic::distance_matrix_with_progress(
+            crate::elastic::distance_matrix_with_progress(
                 &set.clouds,
                 Some(faces),
                 metric,

@@ -3,21 +3,21 @@
 //! geodesic, Kendall's Λ(t) or the H² path of least energy, as meshes, arrays and one PNG strip.
 
 use super::shapes::{load, require_k, write_picture, write_preshape_mesh, PictureArgs, ShapeArgs};
-use anyhow::{Context, Result};
-use sphereshape::elastic::{
+use crate::elastic::{
     h2_geodesic_stats, GeodesicOptions, GeodesicReport, GeodesicStats, KendallLength, Metric, Strip,
 };
-use sphereshape::io::write_npy_positions;
-use sphereshape::kendall::geodesic;
-use sphereshape::mesh::Mesh;
-use sphereshape::render::Panel;
-use sphereshape::texture::{textured_mesh, write_textured, Texture, TexturedMesh};
+use crate::io::write_npy_positions;
+use crate::kendall::geodesic;
+use crate::mesh::Mesh;
+use crate::render::Panel;
+use crate::texture::{textured_mesh, write_textured, Texture, TexturedMesh};
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `geodesic`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// First shape (mesh or `.npy` cloud): Λ(0).
     a: PathBuf,
     /// Second shape, in correspondence with the first: Λ(1) is its optimally aligned pre-shape.
@@ -70,7 +70,7 @@ fn options(a: &Args) -> Result<GeodesicOptions> {
 
 /// The frames and the record of the geodesic under `metric` (Kendall's or H²'s; SRNF has none).
 fn geodesic_of(
-    set: &sphereshape::pipeline::ShapeSet,
+    set: &crate::pipeline::ShapeSet,
     opts: &GeodesicOptions,
     metric: Metric,
     progress: &super::CliProgress,
@@ -114,13 +114,13 @@ fn geodesic_of(
 
 /// H² frames are at unit area: the scale that shows and writes them at the inputs' mean
 /// √area (none for Kendall's).
-fn h2_scale(stats: &GeodesicStats, set: &sphereshape::pipeline::ShapeSet) -> Option<f64> {
+fn h2_scale(stats: &GeodesicStats, set: &crate::pipeline::ShapeSet) -> Option<f64> {
     match (&stats.report.h2, &set.faces) {
         (Some(_), Some(f)) => {
             let s: f64 = set
                 .clouds
                 .iter()
-                .map(|c| sphereshape::elastic::geodesic::area(c, f).sqrt())
+                .map(|c| crate::elastic::geodesic::area(c, f).sqrt())
                 .sum();
             Some(s / set.clouds.len() as f64)
         }
@@ -174,13 +174,13 @@ fn summary_line(
     )
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let opts = options(&a)?;
     let n_frames = opts.frames;
     // Before any work, so a bad texture name, an unwritable folder or a non-K input fails at
     // once.
     let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
-    sphereshape::io::prepare_output_dir(&a.out)?;
+    crate::io::prepare_output_dir(&a.out)?;
     let stats_path = super::dir_stats_path(&a.out, a.json.clone());
     super::check_out(&stats_path, "json")?;
     let set = load(&[a.a.clone(), a.b.clone()], &a.shape, progress)?;
@@ -223,7 +223,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
             }
             _ if h2_scale.is_some() => {
                 let mesh = mesh_of(f).context("faces")??;
-                sphereshape::io::write_mesh(&p, &mesh)?;
+                crate::io::write_mesh(&p, &mesh)?;
                 panels.push(Panel::new(mesh));
             }
             _ => {
@@ -253,7 +253,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     stats.files.k_level = k.as_ref().map(|(l, _)| *l);
     stats.files.texture = a.texture.clone();
     // The peak memory after the frames and the picture, not only the geodesic's.
-    stats.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
+    stats.peak_memory_bytes = crate::report::peak_memory_bytes();
     super::write_json(&stats_path, &stats)?;
     println!("{}", summary_line(&stats, &opts, n_frames, &a));
     Ok(ExitCode::SUCCESS)

@@ -1,15 +1,15 @@
 //! `sphereshape icosphere --level L -o OUT`.
 
+use crate::io::write_mesh;
+use crate::sphere::{icosphere, MAX_LEVEL};
 use anyhow::Result;
 use serde::Serialize;
-use sphereshape::io::write_mesh;
-use sphereshape::sphere::{icosphere, MAX_LEVEL};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `icosphere`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Subdivision level L (0..=8): 10·4^L + 2 vertices, 20·4^L faces.
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=MAX_LEVEL as i64))]
     level: u32,
@@ -30,9 +30,8 @@ struct Stats {
     time_s: f64,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     let t = std::time::Instant::now();
     let m = icosphere(a.level)?;
     let time_s = t.elapsed().as_secs_f64();

@@ -2,17 +2,17 @@
 //! [--metric kendall|h2] [--options MEAN.json]`.
 
 use super::shapes::{load, write_preshape_mesh, PictureArgs, ShapeArgs};
+use crate::io::write_npy_positions;
+use crate::kendall::{aligned_preshape, mean_stats, MeanMethod, MeanOptions, MeanResult};
+use crate::pipeline::ShapeSet;
+use crate::render::{render, Image, Panel};
 use anyhow::{bail, Context, Result};
-use sphereshape::io::write_npy_positions;
-use sphereshape::kendall::{aligned_preshape, mean_stats, MeanMethod, MeanOptions, MeanResult};
-use sphereshape::pipeline::ShapeSet;
-use sphereshape::render::{render, Image, Panel};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `mean`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Shapes in correspondence: meshes sharing one connectivity, or `.npy` clouds (#points by 3).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
@@ -56,7 +56,7 @@ pub struct Args {
     picture: PictureArgs,
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let stats_path = super::check_outputs(&a.out, "obj, ply, off, npy", a.json.clone())?;
     if let Some(p) = &a.npy {
         super::check_out(p, "npy")?;
@@ -66,8 +66,8 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     }
     let set = load(&a.inputs, &a.shape, progress)?;
     match a.metric.metric {
-        sphereshape::elastic::Metric::Kendall => {}
-        sphereshape::elastic::Metric::H2 => return h2_mean(&a, &set, &stats_path, progress),
+        crate::elastic::Metric::Kendall => {}
+        crate::elastic::Metric::H2 => return h2_mean(&a, &set, &stats_path, progress),
         m => bail!("--metric {m}: the mean is computed under --metric kendall or --metric h2"),
     }
     if set.faces.is_none() && a.png.is_some() {
@@ -96,7 +96,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let (iterations, gradient_norm, max_distance) = (r.iterations, r.gradient_norm, r.max_distance);
     j.files.inputs = Some(set.names.clone());
     j.files.png = a.png.as_ref().map(|p| p.display().to_string());
-    j.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
+    j.peak_memory_bytes = crate::report::peak_memory_bytes();
     super::write_json(&stats_path, &j)?;
     println!(
         "{} mean of {} shapes: {} iterations, tangent-mean norm {:.3e}, max ρ to the mean {:.4}, {:.4} s -> {}",
@@ -118,7 +118,7 @@ fn h2_mean(
     stats_path: &std::path::Path,
     progress: &super::CliProgress,
 ) -> Result<ExitCode> {
-    use sphereshape::elastic::{geodesic::area, h2_mean_stats, MeanOptions};
+    use crate::elastic::{geodesic::area, h2_mean_stats, MeanOptions};
     let faces = set.faces.as_deref().ok_or_else(|| {
         anyhow::anyhow!(
             "--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds"
@@ -140,7 +140,7 @@ fn h2_mean(
         .sum::<f64>()
         / set.clouds.len() as f64;
     let m = &stats.report.mean;
-    let mesh = sphereshape::mesh::Mesh::new(
+    let mesh = crate::mesh::Mesh::new(
         m.mean.iter().map(|p| p.map(|x| x * scale)).collect(),
         faces.to_vec(),
     )?;
@@ -150,7 +150,7 @@ fn h2_mean(
     {
         write_npy_positions(&a.out, &m.mean)?;
     } else {
-        sphereshape::io::write_mesh(&a.out, &mesh)?;
+        crate::io::write_mesh(&a.out, &mesh)?;
     }
     if let Some(p) = &a.npy {
         write_npy_positions(p, &m.mean)?;
@@ -161,7 +161,7 @@ fn h2_mean(
     }
     stats.files.inputs = Some(set.names.clone());
     stats.files.png = a.png.as_ref().map(|p| p.display().to_string());
-    stats.peak_memory_bytes = sphereshape::report::peak_memory_bytes();
+    stats.peak_memory_bytes = crate::report::peak_memory_bytes();
     super::write_json(stats_path, &stats)?;
     let (m, time_s) = (&stats.report.mean, stats.report.time_s);
     println!(
@@ -182,7 +182,7 @@ fn h2_mean(
 
 /// The inputs aligned onto the mean, then the mean, in one row at one scale. The mean is
 /// rendered apart with its own colour and blitted into the last panel's rectangle, which
-/// [`sphereshape::render::grid_layout`] places exactly where a single render would.
+/// [`crate::render::grid_layout`] places exactly where a single render would.
 fn mean_picture(
     path: &std::path::Path,
     set: &ShapeSet,
@@ -190,7 +190,7 @@ fn mean_picture(
     picture: &PictureArgs,
 ) -> Result<()> {
     let n = set.clouds.len() + 1;
-    let mesh_of = |p: &[[f64; 3]]| -> Result<sphereshape::mesh::Mesh> {
+    let mesh_of = |p: &[[f64; 3]]| -> Result<crate::mesh::Mesh> {
         Ok(set.mesh_of(p).context("shapes without faces")??)
     };
     let mut panels = Vec::with_capacity(n);
@@ -200,7 +200,7 @@ fn mean_picture(
     }
     let mean_panel = Panel::new(mesh_of(&r.mean)?);
     let opts = picture.options(n as u32, 1);
-    let rects = sphereshape::render::grid_layout(n, opts.columns, opts.width, opts.height);
+    let rects = crate::render::grid_layout(n, opts.columns, opts.width, opts.height);
     // The mean is drawn alone with its fill shrunk by its bounding radius over the common one,
     // which gives it the same pixels per unit as the inputs.
     let mut all = panels.clone();
@@ -216,8 +216,8 @@ fn mean_picture(
     // The mean in the frame of the whole row, not its own.
     solo.frame = Some(whole.frame);
     let common = whole.panels[n - 1].radius;
-    let cam = sphereshape::render::Camera::in_frame(&opts.view, &whole.frame);
-    let own = sphereshape::view::normalization_in(&all[n - 1].mesh, &cam).1;
+    let cam = crate::render::Camera::in_frame(&opts.view, &whole.frame);
+    let own = crate::view::normalization_in(&all[n - 1].mesh, &cam).1;
     solo.fill = opts.fill * own / common.max(f64::MIN_POSITIVE);
     let mean_img: Image = render(&all[n - 1..], &solo)?.image;
     let mut img = whole.image;

@@ -23,24 +23,24 @@ mod surface;
 mod texture;
 mod view;
 
+use crate::io::write_atomic;
+use crate::io::{read_mesh, IoError};
+use crate::mesh::{Mesh, MeshError};
 use anyhow::{Context, Result};
 use clap::{CommandFactory, Parser, Subcommand};
 use serde::Serialize;
-use sphereshape::io::write_atomic;
-use sphereshape::io::{read_mesh, IoError};
-use sphereshape::mesh::{Mesh, MeshError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-pub use progress::CliProgress;
+pub(crate) use progress::CliProgress;
 
-/// The clap parser of a named option value ([`sphereshape::options::NamedEnum`]): the possible
+/// The clap parser of a named option value ([`crate::options::NamedEnum`]): the possible
 /// values (listed by `--help` and in clap's error for a wrong one) are the names of
-/// [`NamedEnum::ALL`](sphereshape::options::NamedEnum::ALL), so the library's one table serves
+/// [`NamedEnum::ALL`](crate::options::NamedEnum::ALL), so the library's one table serves
 /// the command line too without the library depending on clap.
-pub fn named<E>() -> impl clap::builder::TypedValueParser<Value = E>
+pub(crate) fn named<E>() -> impl clap::builder::TypedValueParser<Value = E>
 where
-    E: sphereshape::options::NamedEnum + Send + Sync,
+    E: crate::options::NamedEnum + Send + Sync,
 {
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(E::ALL.iter().map(|e| e.name()))
@@ -48,7 +48,7 @@ where
 }
 
 /// Exit codes, the same for every subcommand.
-pub const EXIT_CODES: &str = "\
+pub(crate) const EXIT_CODES: &str = "\
 Exit codes (every subcommand):
   0  success
   1  the input was read but is not a closed, connected, outward-oriented genus-0 2-manifold
@@ -138,7 +138,7 @@ enum Command {
 }
 
 /// Entry point: runs the subcommand, prints errors as one line, maps outcomes to exit codes
-/// ([`EXIT_CODES`]).
+/// (`EXIT_CODES`).
 pub fn run() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -239,7 +239,7 @@ pub(crate) fn reason<'a>(path: &str, error: &'a str) -> std::borrow::Cow<'a, str
 
 /// Every subcommand's name, for tests and documentation (asked from clap, not listed by hand).
 #[allow(dead_code)]
-pub fn subcommand_names() -> Vec<String> {
+pub(crate) fn subcommand_names() -> Vec<String> {
     Cli::command()
         .get_subcommands()
         .map(|c| c.get_name().to_string())
@@ -248,9 +248,9 @@ pub fn subcommand_names() -> Vec<String> {
 
 /// 1 when the error says the input is not a closed, outward-oriented genus-0 manifold, else 2.
 fn exit_code(e: &anyhow::Error) -> u8 {
-    use sphereshape::decimate::DecimateError;
-    use sphereshape::param::ParamError;
-    use sphereshape::pipeline::PipelineError;
+    use crate::decimate::DecimateError;
+    use crate::param::ParamError;
+    use crate::pipeline::PipelineError;
     let invalid = e.chain().any(|c| {
         c.downcast_ref::<MeshError>()
             .is_some_and(MeshError::is_invalid_surface)
@@ -260,10 +260,10 @@ fn exit_code(e: &anyhow::Error) -> u8 {
                 .is_some_and(ParamError::is_invalid_surface)
             || c.downcast_ref::<PipelineError>()
                 .is_some_and(PipelineError::is_invalid_surface)
-            || c.downcast_ref::<sphereshape::register::RegisterError>()
-                .is_some_and(sphereshape::register::RegisterError::is_failed_check)
-            || c.downcast_ref::<sphereshape::volume::VolumeError>()
-                .is_some_and(sphereshape::volume::VolumeError::is_invalid_surface)
+            || c.downcast_ref::<crate::register::RegisterError>()
+                .is_some_and(crate::register::RegisterError::is_failed_check)
+            || c.downcast_ref::<crate::volume::VolumeError>()
+                .is_some_and(crate::volume::VolumeError::is_invalid_surface)
     });
     if invalid {
         1
@@ -273,8 +273,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
 }
 
 /// A label-map error as one line naming `path` once (a read error names it already).
-pub(crate) fn volume_error(path: &Path, e: sphereshape::volume::VolumeError) -> anyhow::Error {
-    if matches!(e, sphereshape::volume::VolumeError::Io(_)) {
+pub(crate) fn volume_error(path: &Path, e: crate::volume::VolumeError) -> anyhow::Error {
+    if matches!(e, crate::volume::VolumeError::Io(_)) {
         e.into()
     } else {
         anyhow::Error::new(e).context(path.display().to_string())
@@ -292,12 +292,12 @@ pub(crate) fn label() -> Option<f64> {
 /// Reads a mesh file (OBJ, PLY, OFF, STL, GIfTI, VTK, VTP) into the validated mesh type, or the
 /// surface of `--label` of a label map with `surface`'s defaults.
 pub(crate) fn load_mesh(path: &Path) -> Result<Mesh> {
-    if sphereshape::volume::is_label_map_path(path) {
-        let opts = sphereshape::volume::SurfaceOptions {
+    if crate::volume::is_label_map_path(path) {
+        let opts = crate::volume::SurfaceOptions {
             label: label(),
             ..Default::default()
         };
-        return Ok(sphereshape::volume::surface_from_file(path, &opts)
+        return Ok(crate::volume::surface_from_file(path, &opts)
             .map_err(|e| volume_error(path, e))?
             .mesh);
     }
@@ -306,7 +306,7 @@ pub(crate) fn load_mesh(path: &Path) -> Result<Mesh> {
 
 /// Checks an output file before any work (known extension, writable folder).
 pub(crate) fn check_out(path: &Path, supported: &'static str) -> Result<(), IoError> {
-    sphereshape::io::check_output(path, supported)
+    crate::io::check_output(path, supported)
 }
 
 /// Writes `value` as pretty JSON, atomically. Floats keep full precision (serde_json prints the
@@ -369,8 +369,8 @@ mod advice_test;
 #[cfg(test)]
 mod tests {
     use super::named;
+    use crate::param::Energy;
     use clap::builder::TypedValueParser;
-    use sphereshape::param::Energy;
     use std::ffi::OsStr;
 
     #[test]

@@ -1,17 +1,17 @@
 //! `sphereshape param MESH -o OUT [--energy E] [--flatten F] [--init MAP] [--json STATS]`.
 
-use anyhow::{Context, Result};
-use sphereshape::io::write_mesh;
-use sphereshape::param::{
+use crate::io::write_mesh;
+use crate::param::{
     parametrize_with_progress, refine_with_progress, Energy, FinalSolver, Flatten, ParamFiles,
     ParamOptions, ParamStats, RemeshTerms,
 };
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `param`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Input mesh: closed, connected, outward-oriented genus-0 surface.
     mesh: PathBuf,
     /// Output mesh: same vertex order and faces as MESH, vertices on the unit sphere (.obj with
@@ -124,11 +124,10 @@ pub(super) fn parse_remesh_terms(s: &str) -> Result<RemeshArg, String> {
         .map_err(|e| e.to_string())
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     if let Some(v) = &a.values {
-        super::check_out(v, sphereshape::io::VERTEX_VALUE_EXTENSIONS)
+        super::check_out(v, crate::io::VERTEX_VALUE_EXTENSIONS)
             .map_err(|e| anyhow::anyhow!("--values: {e}"))?;
         if v == &a.out || v == &stats_path {
             anyhow::bail!(
@@ -176,15 +175,12 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     .with_context(|| format!("parametrizing {}", a.mesh.display()))?;
     let out_mesh = mesh.with_positions(result.sphere.clone())?;
     let values = match &a.values {
-        Some(_) => Some(sphereshape::param::vertex_distortion(
-            &mesh,
-            &result.sphere,
-        )?),
+        Some(_) => Some(crate::param::vertex_distortion(&mesh, &result.sphere)?),
         None => None,
     };
     write_mesh(&a.out, &out_mesh)?;
     if let (Some(path), Some(v)) = (&a.values, &values) {
-        sphereshape::io::write_vertex_values(path, &mesh, &v.by_name())?;
+        crate::io::write_vertex_values(path, &mesh, &v.by_name())?;
     }
     let mut stats = ParamStats::new(result.report(mesh.num_faces(), &opts));
     stats.files = ParamFiles {

@@ -1,18 +1,18 @@
 //! `sphereshape pca INPUTS... --modes k -o DIR`: tangent PCA at the Fréchet mean.
 
 use super::shapes::{load, write_picture, write_preshape_mesh, PictureArgs, ShapeArgs};
+use crate::io::write_atomic;
+use crate::kendall::karcher_pca;
+use crate::plot::{BarChart, LegendPosition};
+use crate::render::Panel;
 use anyhow::{Context, Result};
-use sphereshape::io::write_atomic;
-use sphereshape::kendall::karcher_pca;
-use sphereshape::plot::{BarChart, LegendPosition};
-use sphereshape::render::Panel;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `pca`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Shapes in correspondence: meshes sharing one connectivity, or `.npy` clouds (#points by 3).
     #[arg(required = true, num_args = 2..)]
     inputs: Vec<PathBuf>,
@@ -40,7 +40,7 @@ pub struct Args {
 /// The variance table as CSV (full precision) and Markdown, and the variance chart, in `out`.
 fn write_variance(
     out: &std::path::Path,
-    pca: &sphereshape::kendall::TangentPca,
+    pca: &crate::kendall::TangentPca,
     cumulative: &[f64],
     shapes: usize,
 ) -> Result<()> {
@@ -99,7 +99,7 @@ fn write_variance(
     Ok(())
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let steps: Vec<f64> = a
         .steps
         .split(',')
@@ -112,7 +112,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     if let Some(s) = steps.iter().find(|s| !s.is_finite()) {
         anyhow::bail!("--steps: {s} is not a finite number");
     }
-    sphereshape::io::prepare_output_dir(&a.out)?;
+    crate::io::prepare_output_dir(&a.out)?;
     let stats_path = super::dir_stats_path(&a.out, a.json.clone());
     super::check_out(&stats_path, "json")?;
     let set = load(&a.inputs, &a.shape, progress)?;

@@ -2,8 +2,8 @@
 //! phase, nested phases below their parent), and one line per finished phase with its time when
 //! stderr is not a terminal (so logs show where the time went). `--quiet` shows neither.
 
+use crate::progress::Progress;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sphereshape::progress::Progress;
 use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -17,7 +17,7 @@ struct Phase {
 }
 
 /// The command line's [`Progress`].
-pub struct CliProgress {
+pub(crate) struct CliProgress {
     quiet: bool,
     terminal: bool,
     multi: MultiProgress,
@@ -26,7 +26,7 @@ pub struct CliProgress {
 
 impl CliProgress {
     /// Progress on stderr; nothing at all when `quiet`.
-    pub fn new(quiet: bool) -> Self {
+    pub(crate) fn new(quiet: bool) -> Self {
         let terminal = std::io::stderr().is_terminal();
         let target = if quiet || !terminal {
             ProgressDrawTarget::hidden()
@@ -42,12 +42,12 @@ impl CliProgress {
     }
 
     /// Prints a line on stderr without tearing the bars.
-    pub fn println(&self, line: &str) {
+    pub(crate) fn println(&self, line: &str) {
         self.multi.suspend(|| eprintln!("{line}"));
     }
 
     /// Removes any bar left open (after an error).
-    pub fn clear(&self) {
+    pub(crate) fn clear(&self) {
         let mut stack = self.stack.lock().unwrap_or_else(|p| p.into_inner());
         for p in stack.drain(..) {
             p.bar.finish_and_clear();

@@ -1,19 +1,19 @@
 //! `sphereshape register A A_SPHERE B B_SPHERE --level L -o B_REGISTERED_SPHERE [--json STATS]
 //! [--ground-truth]`.
 
+use crate::io::write_mesh;
+use crate::register::truth::ground_truth;
+use crate::register::{register_with_progress, RegisterOptions, StepSpec};
+use crate::remesh::ParametrizedSurface;
+use crate::report::PairFiles;
+use crate::sphere::MAX_LEVEL;
 use anyhow::{bail, Context, Result};
-use sphereshape::io::write_mesh;
-use sphereshape::register::truth::ground_truth;
-use sphereshape::register::{register_with_progress, RegisterOptions, StepSpec};
-use sphereshape::remesh::ParametrizedSurface;
-use sphereshape::report::PairFiles;
-use sphereshape::sphere::MAX_LEVEL;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `register`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Surface A (the reference).
     a: PathBuf,
     /// A's spherical parametrization.
@@ -129,9 +129,8 @@ fn options(a: &Args) -> Result<RegisterOptions> {
     Ok(o)
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     let opts = options(&a)?;
     let pa = ParametrizedSurface::new(super::load_mesh(&a.a)?, &super::load_mesh(&a.a_sphere)?)
         .with_context(|| format!("{} with {}", a.a.display(), a.a_sphere.display()))?;

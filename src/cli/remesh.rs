@@ -1,23 +1,23 @@
 //! `sphereshape remesh MESH [SPHERE] --level L -o OUT [--npy POINTS.npy] [--normals N.npy]
 //! [--normal-source vertex|face] [--json STATS.json] [--no-quality]`; without SPHERE the map is
-//! made for the remesh ([`sphereshape::pipeline::remesh_surface`], `--remesh-terms`,
+//! made for the remesh ([`crate::pipeline::remesh_surface`], `--remesh-terms`,
 //! `--sphere-out`).
 
-use anyhow::{Context, Result};
-use sphereshape::io::write_mesh;
-use sphereshape::io::write_npy_positions;
-use sphereshape::param::ParamOptions;
-use sphereshape::pipeline::{remesh_surface_with_progress, SurfaceRemeshOptions};
-use sphereshape::remesh::{
+use crate::io::write_mesh;
+use crate::io::write_npy_positions;
+use crate::param::ParamOptions;
+use crate::pipeline::{remesh_surface_with_progress, SurfaceRemeshOptions};
+use crate::remesh::{
     remesh, NormalSource, ParametrizedSurface, Remesh, RemeshFiles, RemeshReport, RemeshStats,
 };
-use sphereshape::sphere::{icosphere, MAX_LEVEL};
+use crate::sphere::{icosphere, MAX_LEVEL};
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `remesh`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// The input surface (closed genus-0 mesh).
     mesh: PathBuf,
     /// Its spherical parametrization, used as it is (e.g. `register`'s output, or `sphereshape
@@ -65,7 +65,7 @@ pub struct Args {
     no_quality: bool,
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     if a.no_quality && a.histogram.is_some() {
         anyhow::bail!("--histogram needs the quality report (drop --no-quality)");
     }
@@ -75,8 +75,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
              the remesh); with SPHERE the given map is used as it is"
         );
     }
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     for p in [&a.npy, &a.normals].into_iter().flatten() {
         super::check_out(p, "npy")?;
     }
@@ -84,7 +83,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
         super::check_out(p, "png")?;
     }
     if let Some(p) = &a.sphere_out {
-        super::check_outputs(p, sphereshape::io::WRITE_EXTENSIONS, None)?;
+        super::check_outputs(p, crate::io::WRITE_EXTENSIONS, None)?;
     }
     let surface = super::load_mesh(&a.mesh)?;
     let files = RemeshFiles {
@@ -130,7 +129,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 .with_context(|| format!("remeshing {}", a.mesh.display()))?;
             write_outputs(&a, &s.remesh, &s.report.remesh)?;
             if let Some(p) = &a.sphere_out {
-                let map = sphereshape::mesh::Mesh::new(
+                let map = crate::mesh::Mesh::new(
                     s.parametrization.sphere.clone(),
                     surface.faces().to_vec(),
                 )?;
@@ -145,7 +144,7 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
                 p.metrics.cover_degree,
                 p.time_s
             );
-            let mut stats = sphereshape::report::Stats::new(s.report);
+            let mut stats = crate::report::Stats::new(s.report);
             stats.files = files;
             super::write_json(&stats_path, &stats)?;
             (s.remesh, stats.report.remesh)
@@ -161,14 +160,14 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
 /// The remesh, its point and normal arrays and the histogram picture.
 fn write_outputs(a: &Args, r: &Remesh, report: &RemeshReport) -> Result<()> {
     if let (Some(path), Some(q)) = (&a.histogram, &report.quality) {
-        let pct = |t: &sphereshape::remesh::TriangleQuality| -> Vec<f64> {
+        let pct = |t: &crate::remesh::TriangleQuality| -> Vec<f64> {
             t.min_angle_hist
                 .iter()
                 .map(|&c| 100.0 * c as f64 / t.triangles.max(1) as f64)
                 .collect()
         };
         let (pi, pr) = (pct(&q.input_quality), pct(&q.remesh_quality));
-        let mut chart = sphereshape::plot::BarChart::histogram(
+        let mut chart = crate::plot::BarChart::histogram(
             format!(
                 "min angle per triangle: {} and its remesh over K level {}",
                 a.mesh.display(),

@@ -1,18 +1,18 @@
 //! `sphereshape render MESH... -o OUT.png [--texture T] [--wireframe] [--view AZ,EL] [--size WxH]`.
 
-use anyhow::{bail, Context, Result};
-use serde::Serialize;
-use sphereshape::render::{
+use crate::render::{
     render, Frame, Light, Orientation, Panel, PanelStats, RenderOptions, Up, View,
 };
-use sphereshape::texture::check_unit;
-use sphereshape::texture::{read_textured_obj, textured_mesh, Image, Texture};
+use crate::texture::check_unit;
+use crate::texture::{read_textured_obj, textured_mesh, Image, Texture};
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `render`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Meshes (OBJ, PLY, OFF, STL; an OBJ with `vt` and `mtllib`/`map_Kd` is drawn textured),
     /// one panel each, left to right.
     #[arg(required = true)]
@@ -138,7 +138,7 @@ fn load_panel(
     Ok((Panel::textured(tm, t.clone()), arg.map(str::to_string)))
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let stats_path = super::check_outputs(&a.out, "png", a.json.clone())?;
     let t0 = std::time::Instant::now();
     let texture = a.texture.as_deref().map(Texture::from_arg).transpose()?;
@@ -227,7 +227,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 "sphereshape: note: {}: wireframe left out, its edges are {:.1} px long on screen (at least {} needed); use a larger --size or a coarser mesh",
                 p.display(),
                 st.median_edge_px,
-                sphereshape::render::MIN_WIRE_EDGE_PX
+                crate::render::MIN_WIRE_EDGE_PX
             );
         }
     }

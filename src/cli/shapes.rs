@@ -2,90 +2,90 @@
 //! meshes through the chain with `--chain L`), and pictures of pre-shapes with one scale and one
 //! view.
 
-use anyhow::{Context, Result};
-use sphereshape::io::write_mesh;
-use sphereshape::io::write_npy_positions;
-use sphereshape::pipeline::why_not_over_k;
-use sphereshape::pipeline::{
+use crate::io::write_mesh;
+use crate::io::write_npy_positions;
+use crate::pipeline::why_not_over_k;
+use crate::pipeline::{
     chain_with_progress, load_shapes, shapes_from_chain, ChainOptions, ShapeSet,
 };
-use sphereshape::procrustes::Group;
-use sphereshape::render::{render, Panel, RenderOptions, Rendered, Up, View};
-use sphereshape::sphere::icosphere;
+use crate::procrustes::Group;
+use crate::render::{render, Panel, RenderOptions, Rendered, Up, View};
+use crate::sphere::icosphere;
+use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
 /// Options shared by the shape-space subcommands.
 #[derive(clap::Args)]
-pub struct ShapeArgs {
+pub(crate) struct ShapeArgs {
     /// Orthogonal group quotiented out: o3 (rotations and reflections, as Mio, Bowers et al.)
     /// or so3 (rotations only). Default o3 (with `--options`: the file's `group`, o3 when it
     /// has none).
     #[arg(long, value_parser = super::named::<Group>())]
-    pub group: Option<Group>,
+    pub(crate) group: Option<Group>,
     /// Mesh giving the faces when every input is an `.npy` cloud.
     #[arg(long)]
-    pub template: Option<PathBuf>,
+    pub(crate) template: Option<PathBuf>,
     /// Inputs are raw closed genus-0 meshes of any connectivity: parametrize each (`param`
     /// defaults), align each parametrization to the first input's (`align` defaults, on K of
     /// level min(L, 5)), remesh each over the icosphere K of level L, then analyse the remeshes.
     #[arg(long, value_name = "L", value_parser = clap::value_parser!(u32).range(1..=8))]
-    pub chain: Option<u32>,
+    pub(crate) chain: Option<u32>,
     /// With `--chain`: also write, per input, its sphere (`NAME_sphere.obj`), aligned sphere
     /// (`NAME_aligned_sphere.obj`) and remesh over K (`NAME_kL.obj`, `NAME_kL.npy`) into DIR.
     #[arg(long, value_name = "DIR", requires = "chain")]
-    pub chain_dir: Option<PathBuf>,
+    pub(crate) chain_dir: Option<PathBuf>,
     /// With `--chain`: register the family groupwise after the alignment (every member
     /// registered to the first, then to the family's evolving Karcher mean; `register`
     /// defaults) and remesh each input through its registered map (also written as
     /// `NAME_registered_sphere.obj` with `--chain-dir`).
     #[arg(long, requires = "chain")]
-    pub register: bool,
+    pub(crate) register: bool,
 }
 
 impl ShapeArgs {
     /// The group: `--group`, or the library's default (o3).
-    pub fn group(&self) -> Group {
+    pub(crate) fn group(&self) -> Group {
         self.group.unwrap_or_default()
     }
 }
 
 /// The shape metric and the H² options shared by `geodesic`, `distance`, `mean` and `study`.
 #[derive(clap::Args, Clone)]
-pub struct MetricArgs {
+pub(crate) struct MetricArgs {
     /// Shape metric: kendall (Kendall's shape space of the point clouds), srnf (square-root
     /// normal fields, distances only) or h2 (the second-order Sobolev elastic metric; needs
     /// the shapes' faces). See docs/elastic.md.
-    #[arg(long, value_parser = super::named::<sphereshape::elastic::Metric>(), default_value_t = sphereshape::elastic::Metric::Kendall)]
-    pub metric: sphereshape::elastic::Metric,
+    #[arg(long, value_parser = super::named::<crate::elastic::Metric>(), default_value_t = crate::elastic::Metric::Kendall)]
+    pub(crate) metric: crate::elastic::Metric,
     /// H² coefficients: a preset (stretch, second-order, bend, first-order, h1) or six numbers
     /// a0,a1,b1,c1,d1,a2 (default: the options' `coefficients`, the stretch preset).
     #[arg(long)]
-    pub coefficients: Option<String>,
+    pub(crate) coefficients: Option<String>,
     /// H²: a stage of path straightening stops when the energy fell by less than this,
     /// relative, over the options' `window` iterations (default: the options' `tolerance`,
     /// 1e-7).
     #[arg(long)]
-    pub tolerance: Option<f64>,
+    pub(crate) tolerance: Option<f64>,
     /// H²: iterations per stage at most (default: the options' `max_iterations`, 5000).
     #[arg(long)]
-    pub max_iterations: Option<usize>,
+    pub(crate) max_iterations: Option<usize>,
     /// srnf and h2 on shapes over the icosphere K: compare the shapes as parametrized, without
     /// the default search over reparametrizations of the second shape of every pair (B's
     /// sphere map composed with a flip-free warp minimizing the SRNF distance; docs/elastic.md).
     #[arg(long)]
-    pub no_reparam: bool,
+    pub(crate) no_reparam: bool,
 }
 
 impl MetricArgs {
     /// The H² geodesic options: `base` (the library's defaults, or an options file) with these
     /// flags over it, checked.
-    pub fn geodesic_options(
+    pub(crate) fn geodesic_options(
         &self,
-        base: sphereshape::elastic::GeodesicOptions,
-    ) -> Result<sphereshape::elastic::GeodesicOptions> {
+        base: crate::elastic::GeodesicOptions,
+    ) -> Result<crate::elastic::GeodesicOptions> {
         let mut o = base;
         if let Some(c) = &self.coefficients {
-            o.coefficients = sphereshape::elastic::Coefficients::parse(c)?;
+            o.coefficients = crate::elastic::Coefficients::parse(c)?;
         }
         if let Some(t) = self.tolerance {
             o.tolerance = t;
@@ -101,7 +101,7 @@ impl MetricArgs {
 
 /// Options of type `T` from a JSON file (any subset of its fields, the others at the library's
 /// defaults; an unknown name is an error), or the defaults without a file.
-pub fn options_file<T: serde::de::DeserializeOwned + Default>(
+pub(crate) fn options_file<T: serde::de::DeserializeOwned + Default>(
     path: Option<&std::path::Path>,
     what: &str,
 ) -> Result<T> {
@@ -114,7 +114,7 @@ pub fn options_file<T: serde::de::DeserializeOwned + Default>(
 
 /// Loads the inputs as shapes in correspondence: files (meshes of one connectivity, `.npy`
 /// clouds), or with `--chain L` raw meshes through the pipeline first.
-pub fn load(
+pub(crate) fn load(
     inputs: &[PathBuf],
     args: &ShapeArgs,
     progress: &super::CliProgress,
@@ -128,7 +128,7 @@ pub fn load(
         );
     }
     if let Some(d) = &args.chain_dir {
-        sphereshape::io::prepare_output_dir(d)?;
+        crate::io::prepare_output_dir(d)?;
     }
     let mut meshes = Vec::with_capacity(inputs.len());
     for p in inputs {
@@ -139,11 +139,11 @@ pub fn load(
         level,
         register: args
             .register
-            .then(sphereshape::register::group::GroupOptions::default),
+            .then(crate::register::group::GroupOptions::default),
         ..ChainOptions::default()
     };
     let chain = chain_with_progress(&meshes, &opts, progress).map_err(|e| match e {
-        sphereshape::pipeline::PipelineError::Input { index, source, .. } => {
+        crate::pipeline::PipelineError::Input { index, source, .. } => {
             anyhow::anyhow!(
                 "{}",
                 super::about(&inputs[index].display().to_string(), &source.to_string())
@@ -206,7 +206,11 @@ pub fn load(
 }
 
 /// Writes a pre-shape as a mesh at the inputs' mean size, or explains why it cannot.
-pub fn write_preshape_mesh(path: &Path, preshape: &[[f64; 3]], set: &ShapeSet) -> Result<()> {
+pub(crate) fn write_preshape_mesh(
+    path: &Path,
+    preshape: &[[f64; 3]],
+    set: &ShapeSet,
+) -> Result<()> {
     let Some(mesh) = set.mesh_of(preshape) else {
         anyhow::bail!(
             "{}: the inputs have no faces (all .npy); give --template MESH to write meshes",
@@ -219,7 +223,7 @@ pub fn write_preshape_mesh(path: &Path, preshape: &[[f64; 3]], set: &ShapeSet) -
 
 /// The icosphere K (level and mesh) the shapes live over, or the one-line error of a feature
 /// (`what`) that needs shapes remeshed over K.
-pub fn require_k(set: &ShapeSet, what: &str) -> Result<(u32, sphereshape::mesh::Mesh)> {
+pub(crate) fn require_k(set: &ShapeSet, what: &str) -> Result<(u32, crate::mesh::Mesh)> {
     let points = set.clouds.first().map_or(0, |c| c.len());
     match set.k_level() {
         Some(l) => Ok((l, icosphere(l)?)),
@@ -232,24 +236,24 @@ pub fn require_k(set: &ShapeSet, what: &str) -> Result<(u32, sphereshape::mesh::
 
 /// Picture options shared by `geodesic`, `pca` and `mean` (the same meaning as in `render`).
 #[derive(clap::Args, Clone)]
-pub struct PictureArgs {
+pub(crate) struct PictureArgs {
     /// Camera azimuth,elevation in degrees of the picture (one fixed view for every panel),
     /// measured in the up frame (`--up`).
     #[arg(long, default_value = "30,20", value_parser = super::view::parse_view, allow_hyphen_values = true)]
-    pub view: (f64, f64),
+    pub(crate) view: (f64, f64),
     /// Up in the picture: auto (the shapes' own upright frame, one for every panel, as
     /// `render --up auto`) or a world axis x, y, z, -x, -y, -z.
     #[arg(long, value_parser = super::named::<Up>(), default_value_t = Up::Auto, allow_hyphen_values = true)]
-    pub up: Up,
+    pub(crate) up: Up,
     /// Picture size WxH (default: 320 × 320 per panel).
     #[arg(long, value_parser = super::parse_size)]
-    pub size: Option<(u32, u32)>,
+    pub(crate) size: Option<(u32, u32)>,
 }
 
 impl PictureArgs {
     /// Render options for `columns × rows` panels, all at one scale (the largest bounding
     /// sphere), so growth and shrinkage along a path stay visible.
-    pub fn options(&self, columns: u32, rows: u32) -> RenderOptions {
+    pub(crate) fn options(&self, columns: u32, rows: u32) -> RenderOptions {
         let (width, height) = self.size.unwrap_or((320 * columns, 320 * rows));
         RenderOptions {
             width,
@@ -267,7 +271,7 @@ impl PictureArgs {
 }
 
 /// Renders the panels (row-major, `columns` per row) and writes the PNG atomically.
-pub fn write_picture(
+pub(crate) fn write_picture(
     path: &Path,
     panels: &[Panel],
     columns: u32,

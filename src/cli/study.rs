@@ -1,25 +1,25 @@
 //! `sphereshape study INPUTS... -o DIR [--level L] [--groups CSV] [--reference NAME]
 //! [--group o3|so3] [--jobs N] ...`: a whole collection end to end
-//! ([`sphereshape::pipeline::study`]).
+//! ([`crate::pipeline::study`]).
 //!
 //! Exit code: 0 when at least two members went through (a failed member is listed in the
 //! summary and the report with its reason), 1 when fewer did, 2 for bad options or an output
 //! folder that cannot be written.
 
 use super::param::{parse_guard, parse_remesh_terms, Guard, RemeshArg};
+use crate::align::{AlignOptions, Select};
+use crate::param::{Energy, ParamOptions};
+use crate::pipeline::study::{read_covariates_csv, read_groups_csv};
+use crate::pipeline::{study, StudyOptions};
+use crate::procrustes::Group;
+use crate::stats::{PermanovaOptions, QualityOptions, VertexTestOptions};
 use anyhow::Result;
-use sphereshape::align::{AlignOptions, Select};
-use sphereshape::param::{Energy, ParamOptions};
-use sphereshape::pipeline::study::{read_covariates_csv, read_groups_csv};
-use sphereshape::pipeline::{study, StudyOptions};
-use sphereshape::procrustes::Group;
-use sphereshape::stats::{PermanovaOptions, QualityOptions, VertexTestOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `study`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Mesh files or folders of them (OBJ, PLY, OFF, STL): any connectivity; a file that cannot
     /// be read or is not a closed genus-0 surface is listed as failed and the study goes on.
     /// Each folder is a group (named after the folder; a file given by itself is in the group of
@@ -62,8 +62,8 @@ pub struct Args {
     /// Metric of the distance matrix (PERMANOVA, nearest neighbours, outliers, MDS): kendall,
     /// srnf (square-root normal fields) or h2 (elastic, one path-straightening solve per pair);
     /// the means and modes stay Kendall's (docs/elastic.md).
-    #[arg(long, value_parser = super::named::<sphereshape::elastic::Metric>(), default_value_t = sphereshape::elastic::Metric::Kendall)]
-    metric: sphereshape::elastic::Metric,
+    #[arg(long, value_parser = super::named::<crate::elastic::Metric>(), default_value_t = crate::elastic::Metric::Kendall)]
+    metric: crate::elastic::Metric,
     /// With --metric srnf or h2: compare the members as registered, without the default search
     /// over reparametrizations of every pair (docs/elastic.md).
     #[arg(long)]
@@ -123,15 +123,15 @@ pub struct Args {
     view: (f64, f64),
     /// Up in the pictures and the viewer: auto (the Karcher mean's upright frame, one for every
     /// picture; `summary.json` `view` records it) or a world axis x, y, z, -x, -y, -z.
-    #[arg(long, value_parser = super::named::<sphereshape::view::Up>(), default_value_t = sphereshape::view::Up::Auto, allow_hyphen_values = true)]
-    up: sphereshape::view::Up,
+    #[arg(long, value_parser = super::named::<crate::view::Up>(), default_value_t = crate::view::Up::Auto, allow_hyphen_values = true)]
+    up: crate::view::Up,
 }
 
 /// The study's options from the flags (the groups and covariates already read).
 fn study_options(
     a: &Args,
     groups: Option<std::collections::BTreeMap<String, String>>,
-    covariates: Option<sphereshape::pipeline::study::Covariates>,
+    covariates: Option<crate::pipeline::study::Covariates>,
 ) -> StudyOptions {
     let defaults = StudyOptions::default();
     let vertex_tests = (!a.no_vertex_tests).then(|| VertexTestOptions {
@@ -159,7 +159,7 @@ fn study_options(
         metric: a.metric,
         reparametrize: !a.no_reparam,
         quality: !a.no_quality,
-        register: (!a.no_register).then(sphereshape::register::group::GroupOptions::default),
+        register: (!a.no_register).then(crate::register::group::GroupOptions::default),
         param: ParamOptions {
             energy: a.energy,
             max_anisotropy: a.max_anisotropy.0,
@@ -170,7 +170,7 @@ fn study_options(
             select: a.select,
             ..defaults.align.clone()
         },
-        surface: sphereshape::volume::SurfaceOptions {
+        surface: crate::volume::SurfaceOptions {
             label: super::label(),
             ..Default::default()
         },
@@ -178,7 +178,7 @@ fn study_options(
         covariates,
         test: Some(a.test.clone()),
         model_quality: (!a.no_model_quality).then(QualityOptions::default),
-        view: sphereshape::view::View {
+        view: crate::view::View {
             azimuth_deg: a.view.0,
             elevation_deg: a.view.1,
             up: a.up,
@@ -189,7 +189,7 @@ fn study_options(
 
 /// What the command prints after a study: the failed members, the cache's and the view's
 /// notes, the alignment warnings, the summary line, the group test and the vertex tests.
-fn report(s: &sphereshape::pipeline::StudySummary, a: &Args, progress: &super::CliProgress) {
+fn report(s: &crate::pipeline::StudySummary, a: &Args, progress: &super::CliProgress) {
     for m in s.shapes.iter().filter(|m| m.status != "ok") {
         progress.println(&format!(
             "sphereshape: study: {} failed: {}",
@@ -268,7 +268,7 @@ fn report(s: &sphereshape::pipeline::StudySummary, a: &Args, progress: &super::C
     }
 }
 
-pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
+pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let groups = match &a.groups {
         Some(p) => Some(read_groups_csv(p)?),
         None => None,
@@ -279,13 +279,13 @@ pub fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     };
     let opts = study_options(&a, groups, covariates);
     opts.validate()?;
-    sphereshape::io::prepare_output_dir(&a.out)?;
+    crate::io::prepare_output_dir(&a.out)?;
     match study(&a.inputs, &a.out, &opts, progress) {
         Ok(s) => {
             report(&s, &a, progress);
             Ok(ExitCode::SUCCESS)
         }
-        Err(sphereshape::pipeline::PipelineError::TooFewInputs { given, .. }) => {
+        Err(crate::pipeline::PipelineError::TooFewInputs { given, .. }) => {
             eprintln!(
                 "sphereshape: study: only {given} member(s) went through, at least 2 are needed; see {}/summary.json",
                 a.out.display()

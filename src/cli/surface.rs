@@ -1,15 +1,15 @@
 //! `sphereshape surface SEG [--label N | --threshold T] -o OUT [--close R] [--smooth N]
 //! [--vertices N] [--space ras|lps] [--json STATS]`.
 
+use crate::io::write_mesh;
+use crate::volume::{surface_from_file, Space, SurfaceFiles, SurfaceOptions, SurfaceStats};
 use anyhow::Result;
-use sphereshape::io::write_mesh;
-use sphereshape::volume::{surface_from_file, Space, SurfaceFiles, SurfaceOptions, SurfaceStats};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `surface` (the label is the global `--label N`).
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Label map: NIfTI-1/2 (.nii, .nii.gz), NRRD (.nrrd, .nhdr) or MetaImage (.mha, .mhd).
     seg: PathBuf,
     /// Output mesh (.obj, .ply, .off, .gii, .vtk, .vtp), world millimetres.
@@ -37,9 +37,8 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
-    let stats_path =
-        super::check_outputs(&a.out, sphereshape::io::WRITE_EXTENSIONS, a.json.clone())?;
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
+    let stats_path = super::check_outputs(&a.out, crate::io::WRITE_EXTENSIONS, a.json.clone())?;
     let opts = SurfaceOptions {
         label: super::label(),
         threshold: a.threshold,

@@ -1,15 +1,15 @@
 //! `sphereshape texture MESH SPHERE -o OUT.obj [--texture T] [--resolution WxH] [--json STATS]`.
 
+use crate::texture::check_parametrization;
+use crate::texture::{textured_mesh, write_textured, SeamStats, Texture};
 use anyhow::{Context, Result};
 use serde::Serialize;
-use sphereshape::texture::check_parametrization;
-use sphereshape::texture::{textured_mesh, write_textured, SeamStats, Texture};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `texture`.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Surface mesh (OBJ, PLY, OFF, STL).
     mesh: PathBuf,
     /// Its parametrization: same vertex order and faces, points on the unit sphere (the output
@@ -47,7 +47,7 @@ struct Stats {
     time_s: f64,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let stats_path = super::check_outputs(&a.out, "obj", a.json.clone())?;
     let t = std::time::Instant::now();
     let mesh = super::load_mesh(&a.mesh)?;

@@ -14,7 +14,7 @@ pub(crate) fn parse_view(s: &str) -> Result<(f64, f64), String> {
 }
 
 /// Prints the upright rule's ambiguities (`--up auto`) as notes on stderr.
-pub(crate) fn print_view_notes(o: Option<&sphereshape::render::Orientation>) {
+pub(crate) fn print_view_notes(o: Option<&crate::render::Orientation>) {
     for n in o.map(|o| o.notes.as_slice()).unwrap_or_default() {
         eprintln!("sphereshape: note: view: {n}");
     }
