@@ -25,7 +25,7 @@ pub struct OptionError {
 
 impl OptionError {
     /// An option `option` whose `value` is not allowed, with the rule it breaks.
-    pub fn new(
+    pub(crate) fn new(
         option: &'static str,
         value: impl std::fmt::Display,
         reason: impl Into<String>,

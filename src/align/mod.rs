@@ -28,9 +28,10 @@ pub(crate) mod refine;
 mod report;
 pub(crate) mod truth;
 
-pub use objective::{Evaluation, Evaluator};
 pub use refine::Method;
-pub use report::{align_stats, align_stats_with_progress, AlignReport, AlignStats};
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use report::align_stats_with_progress;
+pub use report::{align_stats, AlignReport, AlignStats};
 pub use truth::{correspondence_error, ground_truth, oracle_rotation, GroundTruth};
 
 use crate::kendall::KendallError;
@@ -40,6 +41,7 @@ use crate::progress::{Progress, Silent};
 use crate::remesh::{NormalSource, ParametrizedSurface, RemeshError};
 use crate::sphere::rotation::{rotation_distance, Mat3, IDENTITY};
 use crate::sphere::SphereError;
+pub use objective::{Evaluation, Evaluator};
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;

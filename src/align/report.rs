@@ -49,7 +49,7 @@ pub fn align_stats(
 }
 
 /// [`align_stats`] reporting the phases of `align_to_with_progress` to `progress`.
-pub fn align_stats_with_progress(
+pub(crate) fn align_stats_with_progress(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,
     opts: &AlignOptions,

@@ -9,7 +9,8 @@ pub(crate) mod progressive;
 pub(crate) mod quadric;
 pub(crate) mod record;
 
-pub use progressive::{decimate, decimate_with_progress};
+pub use progressive::decimate;
+pub(crate) use progressive::decimate_with_progress;
 pub use record::{Level, ProgressiveMesh, Record};
 
 use crate::mesh::MeshError;
@@ -49,7 +50,8 @@ pub enum DecimateError {
 
 impl DecimateError {
     /// Whether the input is not a closed genus-0 manifold (see [`MeshError::is_invalid_surface`]).
-    pub fn is_invalid_surface(&self) -> bool {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn is_invalid_surface(&self) -> bool {
         matches!(self, DecimateError::Input(e) if e.is_invalid_surface())
     }
 }

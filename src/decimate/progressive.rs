@@ -280,7 +280,7 @@ pub fn decimate(
 }
 
 /// [`decimate`] reporting the phase "decimation" to `progress` (one step per collapse).
-pub fn decimate_with_progress(
+pub(crate) fn decimate_with_progress(
     mesh: &Mesh,
     opts: &DecimateOptions,
     progress: &dyn Progress,

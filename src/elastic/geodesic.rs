@@ -180,7 +180,7 @@ pub(crate) fn unit_area(q: &[V3], faces: &[[u32; 3]]) -> Vec<V3> {
 }
 
 /// Total area of `q` on `faces`.
-pub fn area(q: &[V3], faces: &[[u32; 3]]) -> f64 {
+pub(crate) fn area(q: &[V3], faces: &[[u32; 3]]) -> f64 {
     faces.iter().map(|f| face_area(q, f)).sum()
 }
 

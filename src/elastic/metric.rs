@@ -48,7 +48,7 @@ pub fn distance_matrix<S: AsRef<[V3]> + Sync>(
 }
 
 /// [`distance_matrix`] with progress (a phase of one step per pair for `h2`).
-pub fn distance_matrix_with_progress<S: AsRef<[V3]> + Sync>(
+pub(crate) fn distance_matrix_with_progress<S: AsRef<[V3]> + Sync>(
     shapes: &[S],
     faces: Option<&[[u32; 3]]>,
     metric: Metric,

@@ -45,7 +45,8 @@ pub use coefficients::{Coefficients, Preset};
 pub use geodesic::{h2_geodesic, GeodesicOptions, H2Geodesic, Stage, StopReason};
 pub use h2::{h2_norm2, path_energy};
 pub use mean::{h2_mean, H2Mean, MeanOptions};
-pub use metric::{distance_matrix, distance_matrix_with_progress, Metric};
+pub(crate) use metric::distance_matrix_with_progress;
+pub use metric::{distance_matrix, Metric};
 pub use reparam::{
     srnf_reparametrize, srnf_reparametrize_surface, srnf_step_objective, ReparamOptions,
     ReparamStep, Reparametrization,

@@ -298,14 +298,16 @@ pub(crate) fn write_mesh_with_values(
 }
 
 /// Extensions [`write_vertex_values`] accepts.
-pub const VERTEX_VALUE_EXTENSIONS: &str = "gii, ply, vtk, vtp";
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) const VERTEX_VALUE_EXTENSIONS: &str = "gii, ply, vtk, vtp";
 
 /// Writes per-vertex values (each #V long, in key order) of `mesh` atomically, by extension:
 /// gii (a GIfTI data file, `.func.gii` or `.shape.gii`: one array per value, for the mesh's
 /// `.surf.gii`), or ply, vtk, vtp (the mesh with the values as point data, as
 /// `write_mesh_with_values`). Bad names or lengths are [`IoError::InvalidInput`], nothing
 /// written.
-pub fn write_vertex_values(
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) fn write_vertex_values(
     path: &Path,
     mesh: &Mesh,
     values: &BTreeMap<String, Vec<f64>>,
@@ -346,7 +348,7 @@ pub(crate) fn reject_directory(path: &Path) -> Result<(), IoError> {
 /// `supported` (comma-separated, case-insensitive; empty accepts any), it is not a directory, and
 /// its folder exists and accepts a new file (probed by creating and removing a temporary file,
 /// as [`atomic::write_atomic`] will). Errors name the path and say what is wrong.
-pub fn check_output(path: &Path, supported: &'static str) -> Result<(), IoError> {
+pub(crate) fn check_output(path: &Path, supported: &'static str) -> Result<(), IoError> {
     if path.is_dir() {
         return Err(IoError::format(
             path,

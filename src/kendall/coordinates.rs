@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 /// What [`procrustes_coordinates`] returns: the members in Procrustes coordinates (`k`, each
 /// `n by 3`) and the mean at the members' mean centroid size (`n by 3`).
-pub type ProcrustesCoordinates = (Vec<Vec<[f64; 3]>>, Vec<[f64; 3]>);
+pub(crate) type ProcrustesCoordinates = (Vec<Vec<[f64; 3]>>, Vec<[f64; 3]>);
 
 /// The members `clouds` (`k`, each `n by 3`) in Procrustes coordinates around `mean` (`n by 3`,
 /// any scale: its pre-shape is used), and the mean at the members' mean centroid size (module

@@ -203,7 +203,7 @@ pub fn log_aligned(
 /// `log_P(Q) = (ρ/sin ρ)(Q − cP)`, `c = ⟨P, Q⟩`, `ρ = atan2(‖Q − cP‖, c)`; exactly 0 for `Q = P`.
 ///
 /// Errors: [`KendallError::NotPreShape`] (either input off the sphere by more than
-/// [`PRESHAPE_TOL`]; `shape` 0 or 1), [`KendallError::SizeMismatch`], [`KendallError::CutLocus`]
+/// `PRESHAPE_TOL`; `shape` 0 or 1), [`KendallError::SizeMismatch`], [`KendallError::CutLocus`]
 /// for `Q ≈ −P` (`c < 0` and `‖Q − cP‖ < 1e-8`), where the log is undefined.
 pub fn log_map(p: &[[f64; 3]], q: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, KendallError> {
     check_preshape(p, 0)?;
@@ -237,7 +237,7 @@ pub fn log_map(p: &[[f64; 3]], q: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, KendallE
 /// Errors: [`KendallError::NotPreShape`] for `p` (`shape = 0`); [`KendallError::NonFinite`],
 /// [`KendallError::Empty`], [`KendallError::SizeMismatch`] for `v` (`shape = 1`);
 /// [`KendallError::NotTangent`] when `v` has a centroid or a component along `P` larger than
-/// [`PRESHAPE_TOL`] × `max(1, ‖v‖)`.
+/// `PRESHAPE_TOL` × `max(1, ‖v‖)`.
 pub fn exp_map(p: &[[f64; 3]], v: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, KendallError> {
     check_preshape(p, 0)?;
     check_finite(v, 1)?;

@@ -52,15 +52,15 @@ pub use align::{
 };
 pub use blocked::distance_block;
 pub(crate) use blocked::unit_norm_distance_matrix;
-pub use coordinates::{procrustes_coordinates, ProcrustesCoordinates};
+pub use coordinates::procrustes_coordinates;
 pub use distance::{distance, pairwise_distances, Kind};
 pub use geodesic::{exp_map, geodesic, log_aligned, log_map, Geodesic};
 pub(crate) use mds::{classical_mds, Mds};
 pub use mean::{karcher_mean, procrustes_mean, MeanMethod, MeanOptions, MeanResult, MeanStatus};
 pub use pca::{tangent_pca, TangentPca};
-pub use preshape::PRESHAPE_TOL;
+pub(crate) use preshape::PRESHAPE_TOL;
 pub use preshape::{normalization, preshape, Normalization};
-pub use report::{karcher_pca, mean_stats, KarcherPca, MeanReport, MeanStats, PcaStats};
+pub use report::{karcher_pca, mean_stats, KarcherPca, MeanReport, PcaStats};
 
 use thiserror::Error;
 
@@ -114,7 +114,7 @@ pub enum KendallError {
         got: usize,
     },
     /// A cloud that must be a pre-shape is not centred or not of unit norm within
-    /// [`PRESHAPE_TOL`].
+    /// `PRESHAPE_TOL`.
     #[error(
         "cloud {shape} is not a pre-shape: centroid norm {centroid_norm:e}, Frobenius norm {norm} \
          (tolerance {PRESHAPE_TOL:e}); normalise it with kendall::preshape"
@@ -128,7 +128,7 @@ pub enum KendallError {
         norm: f64,
     },
     /// A tangent vector is not tangent to the pre-shape sphere at its base point (not centred, or
-    /// not orthogonal to the base point) within [`PRESHAPE_TOL`] relative to its norm.
+    /// not orthogonal to the base point) within `PRESHAPE_TOL` relative to its norm.
     #[error(
         "vector {shape} is not tangent at the base point: centroid norm {centroid_norm:e}, \
          inner product with the base point {inner:e}"

@@ -19,7 +19,7 @@ use serde::Serialize;
 /// [`preshape`] output is within ~`1e-15` of both; `1e-10` accepts pre-shapes that went through
 /// arithmetic (sums of geodesic points, file round trips in f64) while still rejecting raw
 /// configurations, whose norm is almost never 1 to ten digits.
-pub const PRESHAPE_TOL: f64 = 1e-10;
+pub(crate) const PRESHAPE_TOL: f64 = 1e-10;
 
 /// A cloud is degenerate when its RMS distance to the centroid is at most this fraction of its
 /// largest coordinate magnitude. Centring rounds each coordinate to about `1.1e-16` of that

@@ -22,7 +22,7 @@ pub struct MeanReport {
 
 /// The statistics of a mean shape ([`Stats`] of a [`MeanReport`]; the files are the inputs'
 /// names and the picture, `None` for clouds given as arrays, from Python).
-pub type MeanStats = Stats<MeanFiles, MeanReport>;
+pub(crate) type MeanStats = Stats<MeanFiles, MeanReport>;
 
 /// The `method` mean of `shapes` in `group` ([`karcher_mean`] or [`procrustes_mean`]), timed
 /// (the inputs' names are `None`; the command line names them).

@@ -15,7 +15,6 @@ pub(crate) mod moments;
 pub mod pose;
 
 pub use connectivity::{Collapse, Connectivity};
-
 use thiserror::Error;
 
 /// Errors of the mesh core: malformed data handed to [`Mesh::new`], or a surface that is not a
@@ -89,7 +88,8 @@ impl MeshError {
     /// Whether the error says that a mesh read fine but is not a closed, connected,
     /// consistently oriented genus-0 2-manifold (exit code 1 of the command line), rather
     /// than malformed data.
-    pub fn is_invalid_surface(&self) -> bool {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn is_invalid_surface(&self) -> bool {
         matches!(self, MeshError::NotSphere(_))
     }
 }

@@ -64,18 +64,18 @@ pub struct Pose {
 
 impl Pose {
     /// A direction of the file's frame in the posed frame: Q v (no shift, no rounding).
-    pub fn rotate(&self, v: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn rotate(&self, v: [f64; 3]) -> [f64; 3] {
         [0, 1, 2].map(|i| dot(self.rotation[i], v))
     }
 
     /// The posed, rounded point of a file point `x`: Q (x − c), rounded to multiples of q.
-    pub fn apply(&self, x: [f64; 3]) -> [f64; 3] {
+    pub(crate) fn apply(&self, x: [f64; 3]) -> [f64; 3] {
         let q = self.quantum;
         self.rotate([0, 1, 2].map(|k| x[k] - self.centroid[k]))
             .map(|y| (y / q).round() * q)
     }
 
-    /// The file point of a posed point `y`: c + Qᵀ y (to within the rounding of [`Pose::apply`]).
+    /// The file point of a posed point `y`: c + Qᵀ y (to within the rounding of `Pose::apply`).
     pub fn unapply(&self, y: [f64; 3]) -> [f64; 3] {
         let r = &self.rotation;
         [0, 1, 2].map(|k| self.centroid[k] + r[0][k] * y[0] + r[1][k] * y[1] + r[2][k] * y[2])
@@ -133,7 +133,7 @@ pub fn canonical_pose(mesh: &Mesh) -> Option<Pose> {
 
 /// `mesh` moved into its canonical pose ([`canonical_pose`]), and the pose; `None` when no
 /// triangle has positive area.
-pub fn in_canonical_pose(mesh: &Mesh) -> Option<Result<(Mesh, Pose), MeshError>> {
+pub(crate) fn in_canonical_pose(mesh: &Mesh) -> Option<Result<(Mesh, Pose), MeshError>> {
     let pose = canonical_pose(mesh)?;
     let posed = mesh.positions().iter().map(|&x| pose.apply(x)).collect();
     Some(mesh.with_positions(posed).map(|m| (m, pose)))

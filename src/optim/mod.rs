@@ -8,6 +8,8 @@
 //! same IEEE operations in the same order wherever a stage's results are pinned bit for bit.
 
 pub(crate) mod atan;
+pub use dual::Dual2;
+pub use rng::{SplitMix64, GOLDEN_GAMMA};
 pub(crate) mod cholesky;
 pub(crate) mod dual;
 pub(crate) mod eigen;
@@ -15,6 +17,3 @@ pub(crate) mod lbfgs;
 pub(crate) mod rng;
 pub(crate) mod tangent;
 pub(crate) mod vector;
-
-pub use dual::Dual2;
-pub use rng::{SplitMix64, GOLDEN_GAMMA};

@@ -49,8 +49,10 @@ pub(crate) use crate::optim::dual::Scalar;
 pub use energy::Energy;
 pub use flatten::Flatten;
 pub use metrics::{vertex_distortion, MapMetrics, VertexDistortion};
-pub use options::{FinalSolver, ParamOptions, LBFGS_PATIENCE};
-pub use refine::{refine, refine_with_progress};
+pub use options::{FinalSolver, ParamOptions};
+pub use refine::refine;
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use refine::refine_with_progress;
 pub use remesh_terms::RemeshTerms;
 pub use report::{ParamFiles, ParamReport, ParamStats};
 pub use schedule::{parametrize, parametrize_with_progress};
@@ -137,7 +139,8 @@ pub enum ParamError {
 impl ParamError {
     /// Whether the input is not a closed, outward-oriented genus-0 manifold (see
     /// [`MeshError::is_invalid_surface`]; an inward-oriented surface counts too).
-    pub fn is_invalid_surface(&self) -> bool {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn is_invalid_surface(&self) -> bool {
         match self {
             ParamError::Input(e) => e.is_invalid_surface(),
             ParamError::Decimate(e) => e.is_invalid_surface(),

@@ -52,7 +52,7 @@ pub(crate) const LBFGS_MEMORY: usize = 8;
 /// The L-BFGS stage stops after this many consecutive iterations that each lower the objective
 /// by less than [`ParamOptions::tol`] (relative): single iterations can stall on one vertex held
 /// at a barrier while the rest still has room to move.
-pub const LBFGS_PATIENCE: usize = 3;
+pub(crate) const LBFGS_PATIENCE: usize = 3;
 
 /// Vertices with an incident triangle whose `t = f/(2d)` exceeds this fraction of the guard's
 /// `t_τ` are held out of the L-BFGS variables and take one Newton step after each L-BFGS
@@ -99,7 +99,7 @@ pub struct ParamOptions {
     /// Rounds of the projected Newton stage ([`FinalSolver::ProjectedNewton`]); it also stops
     /// when a round gains less than [`ParamOptions::tol`]. Default 8 (later rounds are cheap).
     pub newton_rounds: usize,
-    /// Iteration cap of the L-BFGS stage, which also stops after [`LBFGS_PATIENCE`] iterations
+    /// Iteration cap of the L-BFGS stage, which also stops after `LBFGS_PATIENCE` iterations
     /// in a row each gaining less than [`ParamOptions::tol`] (relative). Default 200.
     pub lbfgs_iterations: usize,
     /// A level's sweeps stop when one sweep lowers the objective by less than this fraction.

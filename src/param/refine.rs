@@ -33,7 +33,7 @@ pub fn refine(
 }
 
 /// [`refine`] reporting its phases ("final sweeps") to `progress`.
-pub fn refine_with_progress(
+pub(crate) fn refine_with_progress(
     mesh: &Mesh,
     init: &[[f64; 3]],
     opts: &ParamOptions,

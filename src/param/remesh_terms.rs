@@ -109,7 +109,8 @@ impl RemeshTerms {
     /// Parses a specification: `none` (no remesh terms: the pure energy), `on`
     /// ([`RemeshTerms::default`]), or `key=value` pairs joined by `:` overriding the defaults,
     /// keys `feature`, `sliver`, `knee`, `epsilon` (e.g. `feature=0.03:knee=10`).
-    pub fn parse_spec(s: &str) -> Result<Option<RemeshTerms>, OptionError> {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn parse_spec(s: &str) -> Result<Option<RemeshTerms>, OptionError> {
         let s = s.trim();
         if s == "none" {
             return Ok(None);

@@ -117,7 +117,7 @@ pub(crate) fn remesh_score(
 /// One combination on one mesh.
 #[derive(Debug, Clone, Serialize)]
 pub struct AblationRow {
-    /// The mesh's name (its path for [`load_inputs`]).
+    /// The mesh's name (its path for `load_inputs`).
     pub mesh: String,
     /// Its vertex count (0 when it did not load).
     pub vertices: usize,
@@ -241,7 +241,8 @@ impl Ablation {
     }
 
     /// Flipped triangles summed over the successful maps (0 by construction: a tripwire).
-    pub fn flips(&self) -> usize {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn flips(&self) -> usize {
         self.rows
             .iter()
             .filter_map(|r| r.metrics.as_ref())
@@ -251,7 +252,7 @@ impl Ablation {
 }
 
 /// A mesh to ablate: its name and the mesh, or why it could not be loaded.
-pub type AblationInput = (String, Result<Mesh, String>);
+pub(crate) type AblationInput = (String, Result<Mesh, String>);
 
 /// The ablation grid over `inputs` (see the module documentation).
 pub fn ablate(inputs: &[AblationInput], opts: &AblationOptions) -> Result<Ablation, PipelineError> {
@@ -260,7 +261,8 @@ pub fn ablate(inputs: &[AblationInput], opts: &AblationOptions) -> Result<Ablati
 
 /// Loads mesh files as ablation inputs: a file that does not load becomes an input whose rows
 /// fail with its error, so the others still run.
-pub fn load_inputs(paths: &[PathBuf]) -> Vec<AblationInput> {
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) fn load_inputs(paths: &[PathBuf]) -> Vec<AblationInput> {
     paths
         .iter()
         .map(|p| {

@@ -109,7 +109,7 @@ pub struct Chain {
 
 impl Chain {
     /// The remeshed point clouds (#K by 3 each), in input order.
-    pub fn clouds(&self) -> Vec<Vec<[f64; 3]>> {
+    pub(crate) fn clouds(&self) -> Vec<Vec<[f64; 3]>> {
         self.members
             .iter()
             .map(|m| m.remesh.mesh.positions().to_vec())

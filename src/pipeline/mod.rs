@@ -51,21 +51,21 @@ pub(crate) mod shapes;
 pub mod study;
 pub(crate) mod surface;
 
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use ablation::load_inputs;
 pub use ablation::{
-    ablate, ablate_with_progress, load_inputs, Ablation, AblationInput, AblationOptions,
-    AblationRow, AblationStats, RemeshScore,
+    ablate, ablate_with_progress, Ablation, AblationOptions, AblationRow, AblationStats,
+    RemeshScore,
 };
-pub use cache::{Cache, Key};
 pub use chain::{chain, chain_with_progress, Chain, ChainMember, ChainOptions};
 pub use recovery::{rotation_recovery, Recovery};
-pub use shapes::{
-    k_level, load_shapes, shapes_from_chain, shapes_from_meshes, why_not_over_k, ShapeSet,
-};
+pub use shapes::{k_level, load_shapes, shapes_from_meshes, ShapeSet};
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use shapes::{shapes_from_chain, why_not_over_k};
 pub use study::{study, study_finish, study_members, Members, StudyOptions, StudySummary};
-pub use surface::{
-    remesh_surface, remesh_surface_with_progress, SurfaceRemesh, SurfaceRemeshOptions,
-    SurfaceRemeshReport,
-};
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use surface::remesh_surface_with_progress;
+pub use surface::{remesh_surface, SurfaceRemesh, SurfaceRemeshOptions, SurfaceRemeshReport};
 
 use crate::align::AlignError;
 use crate::io::IoError;
@@ -75,6 +75,7 @@ use crate::options::OptionError;
 use crate::param::ParamError;
 use crate::remesh::RemeshError;
 use crate::sphere::SphereError;
+pub use cache::{Cache, Key};
 use thiserror::Error;
 
 /// Errors of the pipeline: a stage's error, or one about a particular input (its index and
@@ -164,7 +165,8 @@ pub enum PipelineError {
 impl PipelineError {
     /// Whether an input is not a closed, outward-oriented genus-0 manifold (see
     /// [`MeshError::is_invalid_surface`]).
-    pub fn is_invalid_surface(&self) -> bool {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn is_invalid_surface(&self) -> bool {
         match self {
             PipelineError::Mesh(e) => e.is_invalid_surface(),
             PipelineError::Param(e) => e.is_invalid_surface(),

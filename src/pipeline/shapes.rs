@@ -37,7 +37,8 @@ impl ShapeSet {
 
     /// The mesh of a pre-shape (#points by 3) over the shared faces, scaled by the mean size.
     /// `None` when the shapes have no faces (all `.npy` without a template).
-    pub fn mesh_of(&self, preshape: &[[f64; 3]]) -> Option<Result<Mesh, PipelineError>> {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn mesh_of(&self, preshape: &[[f64; 3]]) -> Option<Result<Mesh, PipelineError>> {
         let faces = self.faces.as_ref()?;
         let pos = preshape
             .iter()
@@ -57,7 +58,8 @@ pub fn k_level(points: usize, faces: Option<&[[u32; 3]]>) -> Option<u32> {
 
 /// Why shapes are not over K (the sentence after "but"), for messages of features that need
 /// shapes remeshed over K.
-pub fn why_not_over_k(points: usize, faces: Option<&[[u32; 3]]>) -> String {
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) fn why_not_over_k(points: usize, faces: Option<&[[u32; 3]]>) -> String {
     match (0..=MAX_LEVEL).find(|&l| icosphere_vertex_count(l) == points) {
         None => format!("they have {points} points, not 10·4^L + 2 for any level L ≤ {MAX_LEVEL}"),
         Some(l) if faces.is_some() => {
@@ -85,7 +87,11 @@ pub fn shapes_from_meshes(meshes: &[Mesh], names: &[String]) -> Result<ShapeSet,
 }
 
 /// Shapes from the remeshes of a [`Chain`] (K's faces).
-pub fn shapes_from_chain(chain: &Chain, names: &[String]) -> Result<ShapeSet, PipelineError> {
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) fn shapes_from_chain(
+    chain: &Chain,
+    names: &[String],
+) -> Result<ShapeSet, PipelineError> {
     finish(
         names_or_default(names, chain.members.len()),
         chain.clouds(),

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct SurfaceRemeshOptions {
     /// Level L of the icosphere K (10·4^L + 2 points, at most
-    /// [`MAX_LEVEL`](crate::sphere::icosphere::MAX_LEVEL)). Default 6 (40,962 points), the level
+    /// `MAX_LEVEL`). Default 6 (40,962 points), the level
     /// of the remesh comparison with the Praun–Hoppe map.
     pub level: u32,
     /// The parametrization. Default [`ParamOptions::for_remeshing`]: `param`'s defaults with the
@@ -104,7 +104,7 @@ pub fn remesh_surface(
 }
 
 /// [`remesh_surface`] reporting the parametrization's phases to `progress`.
-pub fn remesh_surface_with_progress(
+pub(crate) fn remesh_surface_with_progress(
     mesh: &Mesh,
     opts: &SurfaceRemeshOptions,
     progress: &dyn Progress,

@@ -85,7 +85,7 @@ pub enum PlotError {
 }
 
 /// An RGB colour, 8 bits per channel.
-pub type Rgb = [u8; 3];
+pub(crate) type Rgb = [u8; 3];
 
 /// Default series colours (the Tableau 10 palette, chosen to stay distinct side by side), used in
 /// order and cycled when there are more series; see [`palette`].

@@ -83,7 +83,6 @@ pub(crate) mod test_support {
         (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
     }
 }
-pub use features::{spectrum, Spectrum};
 pub use options::{RegisterOptions, StepSpec, UntangleOptions};
 pub(crate) use pairwise::{flat, register_fields, register_prepared};
 pub use pairwise::{
@@ -120,6 +119,7 @@ use crate::align::AlignError;
 use crate::options::OptionError;
 use crate::remesh::RemeshError;
 use crate::sphere::SphereError;
+pub use features::{spectrum, Spectrum};
 use thiserror::Error;
 
 /// Errors of the registration stage.
@@ -174,7 +174,8 @@ pub enum RegisterError {
 impl RegisterError {
     /// Whether the error is a result failing its own check (flipped face, cover degree), the
     /// command line's exit code 1; every other error is bad input or options (exit 2).
-    pub fn is_failed_check(&self) -> bool {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn is_failed_check(&self) -> bool {
         matches!(
             self,
             RegisterError::Flipped { .. } | RegisterError::CoverDegree { .. }

@@ -190,7 +190,7 @@ impl ParametrizedSurface {
     }
 
     /// The surface with its [`Parametrization`](crate::param::Parametrization).
-    pub fn from_parametrization(
+    pub(crate) fn from_parametrization(
         surface: Mesh,
         parametrization: &crate::param::Parametrization,
     ) -> Result<Self, RemeshError> {

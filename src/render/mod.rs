@@ -18,9 +18,8 @@ use crate::view::{camera, upright};
 
 pub use crate::texture::Image;
 pub use camera::{Camera, Up, View};
-pub use scene::{
-    grid_layout, render, Light, Panel, PanelStats, RenderOptions, Rendered, MIN_WIRE_EDGE_PX,
-};
+pub(crate) use scene::MIN_WIRE_EDGE_PX;
+pub use scene::{grid_layout, render, Light, Panel, PanelStats, RenderOptions, Rendered};
 pub use upright::{principal_orientation, Frame, Orientation};
 
 /// Errors of the renderer.

@@ -34,7 +34,7 @@ pub struct Panel {
 
 impl Panel {
     /// The panel with a label drawn at its top.
-    pub fn labelled(mut self, label: impl Into<String>) -> Self {
+    pub(crate) fn labelled(mut self, label: impl Into<String>) -> Self {
         self.label = Some(label.into());
         self
     }
@@ -148,7 +148,7 @@ impl Default for RenderOptions {
 /// pixels): with the default line width of 1 px, shorter edges would paint every pixel of the
 /// surface in the line colour and hide the shape (bunny_hr's 60k triangles in a 300-pixel
 /// panel: median edge 1.1 px).
-pub const MIN_WIRE_EDGE_PX: f64 = 3.0;
+pub(crate) const MIN_WIRE_EDGE_PX: f64 = 3.0;
 
 /// Label text height as a fraction of the panel's smaller side, within [12, 28] pixels.
 const LABEL_SIZE_FRACTION: f32 = 0.06;

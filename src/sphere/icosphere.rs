@@ -14,7 +14,7 @@ use crate::options::{require, OptionError};
 use std::collections::HashMap;
 
 /// Largest supported level: 10·4^8 + 2 = 655,362 vertices (≈ 30 MB of positions and faces).
-pub const MAX_LEVEL: u32 = 8;
+pub(crate) const MAX_LEVEL: u32 = 8;
 
 /// Checks an option that names an icosphere level: `level` ≤ [`MAX_LEVEL`], or the
 /// [`OptionError`] `option NAME = L: must be at most 8` (the bound formatted from
@@ -33,7 +33,7 @@ pub(crate) fn icosphere_vertex_count(level: u32) -> usize {
     10 * 4usize.pow(level) + 2
 }
 
-/// The unit icosphere at subdivision level `level` (0..=[`MAX_LEVEL`]), faces oriented
+/// The unit icosphere at subdivision level `level` (0..=`MAX_LEVEL`), faces oriented
 /// outward (det[a, b, c] > 0), vertex order as described in the module docs.
 pub fn icosphere(level: u32) -> Result<Mesh, SphereError> {
     if level > MAX_LEVEL {

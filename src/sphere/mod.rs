@@ -7,9 +7,11 @@ pub mod rotation;
 pub(crate) mod spherical;
 pub(crate) mod star;
 
-pub use icosphere::{icosphere, MAX_LEVEL};
-pub use spherical::{orientation, signed_area, tangent_frame};
+pub use icosphere::icosphere;
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use icosphere::MAX_LEVEL;
 
+pub use spherical::{orientation, signed_area, tangent_frame};
 use thiserror::Error;
 
 /// Errors of the sphere-geometry stage.

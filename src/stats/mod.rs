@@ -35,7 +35,6 @@ pub(crate) mod vertex;
 
 pub use adonis::{adonis, Adonis, AdonisTerm, SumsOfSquares};
 pub use design::{Design, Term};
-pub use fdr::bh_qvalues;
 pub use glm::{linear_model, LinearModel, LinearModelOptions};
 pub use nearest::{leave_one_out_1nn, NearestNeighbour};
 pub(crate) use permanova::permanova_with;
@@ -43,12 +42,14 @@ pub use permanova::{
     mode_separation, permanova, ModeSeparation, Permanova, PermanovaOptions, Permutations,
 };
 pub use quality::{model_quality, ModelQuality, QualityOptions};
-pub use robust::{median, outliers, Outlier, OUTLIER_MADS, OUTLIER_MIN_MEMBERS};
+pub(crate) use robust::median;
+pub use robust::{outliers, Outlier};
 pub use tfce::{vertex_areas, Tfce, TfceOptions, TfceScratch};
 pub use vertex::{
     two_sample_tests, vertex_tests, Surface, VertexMap, VertexTestOptions, VertexTests,
 };
 
+pub use fdr::bh_qvalues;
 use thiserror::Error;
 
 /// Errors of the group statistics.

@@ -96,7 +96,7 @@ pub struct Permutations {
 impl Permutations {
     /// `opts.permutations` seeded shuffles of `labels` (module docs); the same on any number of
     /// threads.
-    pub fn new(labels: &[usize], opts: &PermanovaOptions) -> Self {
+    pub(crate) fn new(labels: &[usize], opts: &PermanovaOptions) -> Self {
         let out = (0..opts.permutations)
             .into_par_iter()
             .map(|k| {

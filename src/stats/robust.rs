@@ -13,16 +13,16 @@
 use serde::{Deserialize, Serialize};
 
 /// `k` of the outlier rule (module docs).
-pub const OUTLIER_MADS: f64 = 3.0;
+pub(crate) const OUTLIER_MADS: f64 = 3.0;
 
 /// The normal consistency factor of the MAD, `1/Φ⁻¹(3/4)`.
 pub(crate) const MAD_TO_SD: f64 = 1.482_602_218_505_602;
 
 /// The smallest group that gets an outlier rule (module docs).
-pub const OUTLIER_MIN_MEMBERS: usize = 4;
+pub(crate) const OUTLIER_MIN_MEMBERS: usize = 4;
 
 /// The median of `x` (the mean of the two middle values for an even count); NaN when empty.
-pub fn median(x: &[f64]) -> f64 {
+pub(crate) fn median(x: &[f64]) -> f64 {
     if x.is_empty() {
         return f64::NAN;
     }
@@ -57,7 +57,7 @@ pub struct Outlier {
 }
 
 /// The outliers among `distances` (one group's members' distances to their mean) by the rule of
-/// the module docs; none for fewer than [`OUTLIER_MIN_MEMBERS`] members. When the MAD is 0
+/// the module docs; none for fewer than `OUTLIER_MIN_MEMBERS` members. When the MAD is 0
 /// (more than half the members at one distance) every member beyond that distance is flagged
 /// only if it is beyond it by more than 1e-12 relative, so exact copies are never outliers.
 pub fn outliers(distances: &[f64]) -> Vec<Outlier> {

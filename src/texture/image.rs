@@ -22,7 +22,7 @@ pub struct Image {
 impl Image {
     /// A `width × height` image filled with `color`; error for a zero dimension or one above
     /// `MAX_DIMENSION`.
-    pub fn new(width: u32, height: u32, color: [u8; 3]) -> Result<Self, TextureError> {
+    pub(crate) fn new(width: u32, height: u32, color: [u8; 3]) -> Result<Self, TextureError> {
         check_size(width, height)?;
         let n = width as usize * height as usize;
         let mut rgb = Vec::with_capacity(3 * n);
@@ -54,7 +54,8 @@ impl Image {
     }
 
     /// Copies `src` into this image with its top-left corner at (x0, y0), clipped.
-    pub fn blit(&mut self, src: &Image, x0: u32, y0: u32) {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn blit(&mut self, src: &Image, x0: u32, y0: u32) {
         for y in 0..src.height {
             for x in 0..src.width {
                 if let Some(c) = src.get(x, y) {

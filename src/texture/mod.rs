@@ -31,9 +31,10 @@ pub use image::Image;
 pub use obj::write_textured;
 pub use obj::{read_textured_obj, TexturedObj};
 pub use procedural::{Procedural, Texture, OCTANT_COLORS};
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use seam::check_unit;
 pub use seam::{
-    check_parametrization, check_unit, face_uvs, textured_mesh, FaceUv, SeamStats, TexturedMesh,
-    POLE_EPS,
+    check_parametrization, face_uvs, textured_mesh, FaceUv, SeamStats, TexturedMesh, POLE_EPS,
 };
 pub use uv::{sphere_to_uv, uv_to_sphere};
 

@@ -181,7 +181,8 @@ impl Texture {
 
     /// Colour at texture coordinates (u, v), channels in [0, 255].
     #[inline]
-    pub fn sample(&self, u: f64, v: f64) -> [f64; 3] {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn sample(&self, u: f64, v: f64) -> [f64; 3] {
         match self {
             Texture::Image(img) => img.sample_bilinear(u, v),
             Texture::Procedural(p) => p.color_uv(u, v).map(f64::from),
@@ -189,7 +190,8 @@ impl Texture {
     }
 
     /// The texture as an image: itself, or the procedural one sampled at `resolution`.
-    pub fn to_image(&self, resolution: (u32, u32)) -> Result<Image, TextureError> {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn to_image(&self, resolution: (u32, u32)) -> Result<Image, TextureError> {
         match self {
             Texture::Image(img) => Ok(img.clone()),
             Texture::Procedural(p) => p.image(resolution.0, resolution.1),

@@ -39,7 +39,7 @@ pub const POLE_EPS: f64 = 1e-9;
 /// A mesh with per-corner texture coordinates (OBJ `f v/vt`): `uvs` is #T by 2 (u, v), and
 /// `uv_faces` (#F by 3) gives for each corner of each face its index into `uvs`.
 ///
-/// Built through [`TexturedMesh::new`], which checks the UV data against the mesh.
+/// Built through `TexturedMesh::new`, which checks the UV data against the mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TexturedMesh {
     mesh: Mesh,
@@ -49,7 +49,7 @@ pub struct TexturedMesh {
 
 impl TexturedMesh {
     /// Validating constructor: one UV face per mesh face, UV indices in range, finite UVs.
-    pub fn new(
+    pub(crate) fn new(
         mesh: Mesh,
         uvs: Vec<[f64; 2]>,
         uv_faces: Vec<[u32; 3]>,
@@ -114,7 +114,8 @@ impl TexturedMesh {
     }
 
     /// The parts: (mesh, uvs, uv_faces).
-    pub fn into_parts(self) -> (Mesh, Vec<[f64; 2]>, Vec<[u32; 3]>) {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn into_parts(self) -> (Mesh, Vec<[f64; 2]>, Vec<[u32; 3]>) {
         (self.mesh, self.uvs, self.uv_faces)
     }
 }
@@ -155,7 +156,7 @@ pub fn check_parametrization(mesh: &Mesh, sphere: &Mesh) -> Result<(), TextureEr
 }
 
 /// Error for the first point farther than `UNIT_TOLERANCE` from the unit sphere.
-pub fn check_unit(points: &[[f64; 3]]) -> Result<(), TextureError> {
+pub(crate) fn check_unit(points: &[[f64; 3]]) -> Result<(), TextureError> {
     match points.iter().position(|&p| !on_unit_sphere(p)) {
         Some(vertex) => Err(TextureError::NotOnSphere {
             vertex,

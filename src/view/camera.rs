@@ -84,13 +84,13 @@ pub struct Camera {
 
 impl Camera {
     /// The camera of a [`View`] whose up is a world axis; with [`Up::Auto`] the frame y up
-    /// (use [`Camera::in_frame`] with the shapes' frame instead).
+    /// (use `Camera::in_frame` with the shapes' frame instead).
     pub fn new(view: &View) -> Self {
         Camera::in_frame(view, &view.up.axis_frame().unwrap_or(Frame::axis(1, false)))
     }
 
     /// The camera of a view's azimuth and elevation in `frame` (its up ignored).
-    pub fn in_frame(view: &View, frame: &Frame) -> Self {
+    pub(crate) fn in_frame(view: &View, frame: &Frame) -> Self {
         let a = view.azimuth_deg.to_radians();
         let e = view.elevation_deg.clamp(-89.9, 89.9).to_radians();
         let (u, f, s) = (frame.up, frame.front, frame.side());
@@ -103,6 +103,7 @@ impl Camera {
 
     /// Camera coordinates `(x right, y up, depth towards the viewer)` of a world point.
     #[inline]
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
     pub(crate) fn to_camera(self, p: [f64; 3]) -> [f64; 3] {
         [dot(p, self.right), dot(p, self.up), dot(p, self.toward)]
     }
@@ -119,7 +120,8 @@ pub fn normalization(mesh: &Mesh) -> ([f64; 3], f64) {
 /// [`normalization`] with the bounding box taken in the camera's axes (right, up, toward)
 /// instead of the world's: the centre and radius then turn with the scene, so a picture does
 /// not change when the shapes and the camera's frame are turned together.
-pub fn normalization_in(mesh: &Mesh, cam: &Camera) -> ([f64; 3], f64) {
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) fn normalization_in(mesh: &Mesh, cam: &Camera) -> ([f64; 3], f64) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for &p in mesh.positions() {

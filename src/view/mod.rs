@@ -7,6 +7,8 @@ pub(crate) mod camera;
 mod panel;
 pub(crate) mod upright;
 
-pub use camera::{normalization, normalization_in, Camera, Up, View};
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use camera::normalization_in;
+pub use camera::{normalization, Camera, Up, View};
 pub use panel::PanelStats;
 pub use upright::{principal_orientation, Frame, Orientation};

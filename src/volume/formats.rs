@@ -5,10 +5,10 @@ use crate::io::IoError;
 use std::path::Path;
 
 /// Extensions accepted by `read_label_map`.
-pub const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
+pub(crate) const LABEL_MAP_EXTENSIONS: &str = "nii, nii.gz, nrrd, nhdr, mha, mhd";
 
 /// Whether `path` names a label map by its extension (case-insensitive, see
-/// [`LABEL_MAP_EXTENSIONS`]).
+/// `LABEL_MAP_EXTENSIONS`).
 pub fn is_label_map_path(path: &Path) -> bool {
     format_of(path).is_ok()
 }
@@ -23,7 +23,7 @@ pub(crate) fn read_label_map(path: &Path) -> Result<LabelMap, IoError> {
 }
 
 /// Parses a label map's file content held in memory, in the format `path`'s extension names
-/// ([`LABEL_MAP_EXTENSIONS`]; `path` is otherwise only used in error messages and to resolve
+/// (`LABEL_MAP_EXTENSIONS`; `path` is otherwise only used in error messages and to resolve
 /// a detached data file). A detached header's data file (`.nhdr`, `.mhd`) is read through
 /// `data_file`, given the data file's path; a gzipped NIfTI is inflated first.
 pub fn parse_label_map(

@@ -1,7 +1,7 @@
 //! Label maps to surfaces: a segmentation (NIfTI-1/2, NRRD, MetaImage) to the closed genus-0
 //! surface of one label, in world coordinates.
 //!
-//! [`label_surface`] (or [`surface_from_file`]) runs, in order:
+//! [`label_surface`] (or `surface_from_file`) runs, in order:
 //! 1. selection: the voxels equal to [`SurfaceOptions::label`] (default: every non-zero
 //!    voxel), or at least [`SurfaceOptions::threshold`] (probability maps, templates);
 //! 2. optional morphological closing by a (2r+1)³ box ([`SurfaceOptions::closing`] = r voxels,
@@ -38,7 +38,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 pub(crate) use formats::read_label_map;
-pub use formats::{is_label_map_path, parse_label_map, LABEL_MAP_EXTENSIONS};
+pub use formats::{is_label_map_path, parse_label_map};
 pub use image::LabelMap;
 
 use crate::decimate::{DecimateError, DecimateOptions};
@@ -229,7 +229,8 @@ pub enum VolumeError {
 
 impl VolumeError {
     /// Whether the label was read but its surface is not genus 0 (exit code 1).
-    pub fn is_invalid_surface(&self) -> bool {
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
+    pub(crate) fn is_invalid_surface(&self) -> bool {
         matches!(self, VolumeError::Genus { .. })
     }
 }
@@ -277,7 +278,7 @@ pub struct SurfaceReport {
     pub centroid: [f64; 3],
     /// Coordinates (`ras` or `lps`).
     pub space: Space,
-    /// Wall time, s (reading the file included when it was read by [`surface_from_file`]).
+    /// Wall time, s (reading the file included when it was read by `surface_from_file`).
     pub time_s: f64,
     /// Wall time of each step, s.
     pub phase_s: SurfacePhases,
@@ -316,7 +317,10 @@ pub struct LabelSurface {
 }
 
 /// Reads a label map (`read_label_map`) and runs [`label_surface`].
-pub fn surface_from_file(path: &Path, opts: &SurfaceOptions) -> Result<LabelSurface, VolumeError> {
+pub(crate) fn surface_from_file(
+    path: &Path,
+    opts: &SurfaceOptions,
+) -> Result<LabelSurface, VolumeError> {
     opts.validate()?;
     let t0 = Instant::now();
     let map = read_label_map(path)?;
@@ -665,7 +669,8 @@ fn locate_handles(g: &grid::Grid, to_world: &dyn Fn([i64; 3]) -> [f64; 3]) -> Ve
 
 /// The files of a [`label_surface`] run from the command line.
 #[derive(Debug, Clone, Default, Serialize)]
-pub struct SurfaceFiles {
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) struct SurfaceFiles {
     /// The label map read.
     pub input: Option<String>,
     /// The surface written.
@@ -674,7 +679,8 @@ pub struct SurfaceFiles {
 
 /// The stats of `sphereshape surface` (and of Python's `label_surface`): the files, the
 /// [`SurfaceReport`] and the peak memory.
-pub type SurfaceStats = crate::report::Stats<SurfaceFiles, SurfaceReport>;
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) type SurfaceStats = crate::report::Stats<SurfaceFiles, SurfaceReport>;
 
 #[cfg(test)]
 mod tests;

@@ -31,7 +31,8 @@ fn missing(v: &str) -> bool {
 /// The covariates table of the CSV file `path` (module docs). Errors: the file cannot be read
 /// ([`PipelineError::Io`]); no header, a row of another width, a missing value, a name given
 /// twice ([`PipelineError::Option`] on `covariates`, with the line, the member and the column).
-pub fn read_covariates_csv(path: &Path) -> Result<Covariates, PipelineError> {
+#[cfg_attr(not(feature = "cli"), allow(dead_code))]
+pub(crate) fn read_covariates_csv(path: &Path) -> Result<Covariates, PipelineError> {
     let text = std::fs::read_to_string(path).map_err(|error| IoError::Io {
         path: path.to_path_buf(),
         error,
@@ -39,7 +40,7 @@ pub fn read_covariates_csv(path: &Path) -> Result<Covariates, PipelineError> {
     parse_covariates_csv(&text, &path.display().to_string())
 }
 
-/// [`read_covariates_csv`] of the text of a file called `what` in messages.
+/// `read_covariates_csv` of the text of a file called `what` in messages.
 pub fn parse_covariates_csv(text: &str, what: &str) -> Result<Covariates, PipelineError> {
     let bad = |line: usize, why: String| -> PipelineError {
         OptionError::new("covariates", format!("{what} line {line}"), why).into()

@@ -22,7 +22,7 @@
 //! - `finish`: the statistics stages (distances CSV, size, mean, PCA, MDS, farthest pair, the
 //!   groups: their means, dispersion, outliers, PERMANOVA, nearest-neighbour classification);
 //! - `pictures`: every picture (the only file drawing anything; it returns the files written);
-//! - `covariates`: the covariates table from a CSV file ([`read_covariates_csv`]) and the
+//! - `covariates`: the covariates table from a CSV file (`read_covariates_csv`) and the
 //!   design of the members (`design_of`);
 //! - `vertex`: where the groups differ, per vertex (the two-sample tests of every pair of
 //!   groups, with covariates the linear model and PERMANOVA of every term), the model's
@@ -79,23 +79,25 @@ mod upright;
 mod vertex;
 mod viewer;
 
-pub use covariates::{parse_covariates_csv, read_covariates_csv, Covariates};
+#[cfg_attr(not(feature = "cli"), allow(unused_imports))]
+pub(crate) use covariates::read_covariates_csv;
+pub use covariates::{parse_covariates_csv, Covariates};
 pub use groups::read_groups_csv;
 pub use inputs::expand_inputs;
 pub use members::{study_members, Members};
-pub use options::{StudyOptions, MEDOID_LEVEL};
+pub use options::StudyOptions;
 pub use param_stage::{param_cached, ParamCached};
-pub use records::{
-    AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
-};
 pub use summary::{GroupSummary, NearestSummary, OutlierSummary, PcaSummary, StudySummary};
-pub use upright::StudyView;
-pub use vertex::{ContrastSummary, MapSummary, ModelSummary, VertexTestsSummary, CONTRAST_COLUMNS};
 
 use super::PipelineError;
 use crate::progress::Progress;
+pub use records::{
+    AlignSummary, MemberRecord, MemberStatus, ParamSummary, RegisterSummary, RemeshSummary,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+pub use upright::StudyView;
+pub use vertex::{ContrastSummary, MapSummary, ModelSummary, VertexTestsSummary, CONTRAST_COLUMNS};
 
 /// The statistics, pictures and report of a study over the good `members`, given their distance
 /// matrix `distances` (over `members.names()`; from [`crate::kendall::pairwise_distances`] or

@@ -20,7 +20,7 @@ pub struct StudyOptions {
     pub level: u32,
     /// The member every other is aligned to, by name (file stem) or path. Default `None`: the
     /// medoid of a first rigid pass (every member aligned to the first one that parametrizes,
-    /// remeshed over K of level [`MEDOID_LEVEL`], the member with the least sum of Kendall
+    /// remeshed over K of level `MEDOID_LEVEL`, the member with the least sum of Kendall
     /// distances to the others; ties to the earlier input), so that the reference is a typical
     /// member and never depends on the order of the files.
     pub reference: Option<String>,
@@ -74,7 +74,7 @@ pub struct StudyOptions {
     /// skips them. Their permutations also serve the covariate tests.
     pub vertex_tests: Option<VertexTestOptions>,
     /// Covariates of the members (from `--covariates FILE.csv`,
-    /// [`super::read_covariates_csv`]); default `None`. With them the study fits the linear
+    /// `read_covariates_csv`); default `None`. With them the study fits the linear
     /// model of the tested term per vertex and per mode (the other terms as nuisance,
     /// Freedman–Lane permutations) and PERMANOVA of every term.
     pub covariates: Option<super::Covariates>,
@@ -123,11 +123,11 @@ impl Default for StudyOptions {
 
 /// K's level of the first rigid pass that picks the medoid reference (642 points: enough to
 /// rank members by their Kendall distances, a few milliseconds per member to remesh).
-pub const MEDOID_LEVEL: u32 = 3;
+pub(crate) const MEDOID_LEVEL: u32 = 3;
 
 impl StudyOptions {
     /// Rejects out-of-range options (before any work): `level` above
-    /// [`crate::sphere::icosphere::MAX_LEVEL`], fewer than 2 geodesic frames, and the
+    /// `MAX_LEVEL`, fewer than 2 geodesic frames, and the
     /// parametrization's and alignment's own checks.
     pub fn validate(&self) -> Result<(), OptionError> {
         crate::sphere::icosphere::require_level("level", self.level)?;

@@ -168,7 +168,7 @@ pub struct MemberRecord {
 
 impl MemberRecord {
     /// A member of `group` not yet through any stage: status ok, nothing recorded.
-    pub fn new(name: String, path: String, group: String) -> Self {
+    pub(crate) fn new(name: String, path: String, group: String) -> Self {
         MemberRecord {
             name,
             path,
