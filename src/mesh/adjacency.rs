@@ -28,6 +28,30 @@ pub(crate) fn vertex_face_csr(nv: usize, faces: &[[u32; 3]]) -> (Vec<u32>, Vec<u
     (offsets, faces_of)
 }
 
+/// Vertex → neighbouring vertices (every edge of `faces` both ways, each once) in compressed
+/// form for `nv` vertices: the neighbours of `v` are `next[start[v]..start[v + 1]]`, in
+/// increasing order. O(E log E) by sorting the directed edges.
+pub(crate) fn vertex_vertex_csr(nv: usize, faces: &[[u32; 3]]) -> (Vec<usize>, Vec<u32>) {
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(faces.len() * 6);
+    for f in faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            pairs.push((a, b));
+            pairs.push((b, a));
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut start = vec![0usize; nv + 1];
+    for &(a, _) in &pairs {
+        start[a as usize + 1] += 1;
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    (start, pairs.into_iter().map(|p| p.1).collect())
+}
+
 /// Face-to-face and vertex-to-face adjacency of a closed oriented 2-manifold triangle mesh.
 ///
 /// `neighbors[f][i]` is the face across the edge of face `f` *opposite corner i*, i.e. the edge

@@ -93,26 +93,10 @@ impl Tfce {
     /// The graph of `faces` over `vertices` vertices with the vertex `areas` (`#V`). Faces with
     /// an index out of range are skipped by the caller's check ([`super::StatsError`]).
     pub fn new(vertices: usize, faces: &[[u32; 3]], areas: Vec<f64>, opts: TfceOptions) -> Self {
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(faces.len() * 6);
-        for f in faces {
-            for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                pairs.push((a, b));
-                pairs.push((b, a));
-            }
-        }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut start = vec![0usize; vertices + 1];
-        for &(a, _) in &pairs {
-            start[a as usize + 1] += 1;
-        }
-        for v in 0..vertices {
-            start[v + 1] += start[v];
-        }
+        let (start, next) = crate::mesh::adjacency::vertex_vertex_csr(vertices, faces);
         Tfce {
             start,
-            next: pairs.into_iter().map(|p| p.1).collect(),
+            next,
             area: areas,
             opts,
         }

@@ -15,7 +15,7 @@
 //!   b lies outside group a.
 //!
 //! With [`VertexTestOptions::local_radius`] every member's point at a vertex is first
-//! re-expressed in its local frame ([`Surface::localized`]: the rigid fit of the member's
+//! re-expressed in its local frame (`Surface::localized`: the rigid fit of the member's
 //! geodesic neighbourhood of the vertex onto the mean's), so that what moves a region rigidly,
 //! such as an articulated limb, is no difference.
 //!
@@ -186,7 +186,7 @@ impl Surface {
     /// The members of `clouds` (any pose, scale and position; `#V by 3` each, in
     /// correspondence) in Procrustes coordinates around their Karcher mean in `group`
     /// ([`crate::kendall::procrustes_coordinates`]), over `faces`.
-    pub fn of_clouds(
+    pub(crate) fn of_clouds(
         clouds: &[Vec<[f64; 3]>],
         faces: &[[u32; 3]],
         group: Group,
@@ -201,7 +201,7 @@ impl Surface {
     /// The same surface data with every member's points in local frames of radius
     /// `radius · √area` (module `local` docs; the mean, normals and areas unchanged). Errors:
     /// [`StatsError::Option`] for a radius outside `(0, 1]`, [`StatsError::LocalFrame`].
-    pub fn localized(&self, radius: f64) -> Result<Self, StatsError> {
+    pub(crate) fn localized(&self, radius: f64) -> Result<Self, StatsError> {
         require(
             radius > 0.0 && radius <= 1.0,
             "local_radius",
@@ -376,7 +376,7 @@ fn two_group_sizes(labels: &[usize], n: usize) -> Result<(usize, usize), StatsEr
 
 /// Per-vertex two-sample tests of the groups `labels` (0 = a, 1 = b; one per member) on the
 /// surface data `surface` (module docs; in local frames first with `opts.local_radius`, see
-/// [`Surface::localized`]), with `opts.permutations` seeded permutations. Errors:
+/// `Surface::localized`), with `opts.permutations` seeded permutations. Errors:
 /// [`StatsError::LabelCount`]; [`StatsError::TooFewGroups`] unless both groups are present and
 /// there are at least 5 members (Hotelling's T² in 3-D needs `n − 2 ≥ 3`); [`StatsError::Option`];
 /// [`StatsError::LocalFrame`].
@@ -479,8 +479,8 @@ pub(crate) fn tests_of(
 
 /// [`two_sample_tests`] on raw clouds: `clouds` (`N`, each `#V by 3`, in correspondence, any
 /// pose) put in Procrustes coordinates around their Karcher mean in `group`
-/// ([`Surface::of_clouds`], with `opts.scale`), in local frames with `opts.local_radius`
-/// ([`Surface::localized`]), over `faces`, tested by `labels` (0/1). Returns the tests and the
+/// (`Surface::of_clouds`, with `opts.scale`), in local frames with `opts.local_radius`
+/// (`Surface::localized`), over `faces`, tested by `labels` (0/1). Returns the tests and the
 /// surface data they were computed on.
 pub fn vertex_tests(
     clouds: &[Vec<[f64; 3]>],

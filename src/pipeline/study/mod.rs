@@ -45,6 +45,7 @@ mod finish;
 mod groups;
 mod inputs;
 mod members;
+mod model;
 mod options;
 mod param_stage;
 #[cfg(feature = "pictures")]
@@ -75,6 +76,7 @@ mod pictures {
 mod records;
 mod report;
 mod summary;
+mod tables;
 mod upright;
 mod vertex;
 mod viewer;

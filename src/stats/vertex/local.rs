@@ -43,34 +43,14 @@ struct Graph {
 
 impl Graph {
     fn new(mean: &[[f64; 3]], faces: &[[u32; 3]]) -> Self {
-        let nv = mean.len();
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(6 * faces.len());
-        for f in faces {
-            for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                pairs.push((a, b));
-                pairs.push((b, a));
+        let (start, next) = crate::mesh::adjacency::vertex_vertex_csr(mean.len(), faces);
+        let mut adj = Vec::with_capacity(next.len());
+        for v in 0..mean.len() {
+            for &w in &next[start[v]..start[v + 1]] {
+                let d = crate::mesh::geometry::sub(mean[v], mean[w as usize]);
+                adj.push((w, crate::mesh::geometry::norm(d)));
             }
         }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut start = vec![0usize; nv + 1];
-        for &(a, _) in &pairs {
-            start[a as usize + 1] += 1;
-        }
-        for v in 0..nv {
-            start[v + 1] += start[v];
-        }
-        let adj = pairs
-            .iter()
-            .map(|&(a, b)| {
-                let (p, q) = (mean[a as usize], mean[b as usize]);
-                (
-                    b,
-                    crate::mesh::geometry::norm(crate::mesh::geometry::sub(p, q)),
-                )
-            })
-            .collect();
         Graph { start, adj }
     }
 }
