@@ -101,7 +101,7 @@ impl VertexTestOptions {
     /// radius outside `(0, 1]`.
     pub(crate) fn validate(&self) -> Result<(), OptionError> {
         if let Some(r) = self.local_radius {
-            require(r > 0.0 && r <= 1.0, "local_radius", r, "must be in (0, 1]")?;
+            check_local_radius(r)?;
         }
         require(
             self.alpha > 0.0 && self.alpha < 1.0,
@@ -115,6 +115,13 @@ impl VertexTestOptions {
         }
         Ok(())
     }
+}
+
+/// A local-frame radius (in √area of the mean) must lie in `(0, 1]`: 1 already reaches the
+/// whole of a sphere from any vertex (its geodesic diameter is 0.89 √area), so a larger radius
+/// is no longer local.
+fn check_local_radius(r: f64) -> Result<(), OptionError> {
+    require(r > 0.0 && r <= 1.0, "local_radius", r, "must be in (0, 1]")
 }
 
 /// The surface data of the per-vertex tests: every member in Procrustes coordinates over K and
@@ -202,12 +209,7 @@ impl Surface {
     /// `radius · √area` (module `local` docs; the mean, normals and areas unchanged). Errors:
     /// [`StatsError::Option`] for a radius outside `(0, 1]`, [`StatsError::LocalFrame`].
     pub(crate) fn localized(&self, radius: f64) -> Result<Self, StatsError> {
-        require(
-            radius > 0.0 && radius <= 1.0,
-            "local_radius",
-            radius,
-            "must be in (0, 1]",
-        )?;
+        check_local_radius(radius)?;
         let points =
             local::local_points(&self.points, &self.mean, &self.faces, &self.areas, radius)?;
         Ok(Surface {

@@ -178,7 +178,6 @@ pub(super) fn vertex_stage(
     let tested =
         (opts.vertex_tests.is_some() && group_names.len() >= 2) || opts.covariates.is_some();
     if let (Some(r), true) = (vt.local_radius, tested) {
-        vt.validate()?;
         surface = surface.localized(r)?;
     }
     let contrasts = match &opts.vertex_tests {

@@ -5,10 +5,10 @@
 //! with everything that moves the region rigidly: an articulated leg, a bent arm or a turned
 //! head sweeps its vertices by a large fraction of the size, and a test of a 2 % bump drowns in
 //! it. A per-vertex rigid fit of a geodesic neighbourhood removes what is locally a rigid
-//! motion and keeps what changes the neighbourhood's shape: the analogue, for positions, of the
-//! local reference frames used for articulated shapes (e.g. the per-part frames of
-//! Sorkine & Alexa, "As-rigid-as-possible surface modeling", SGP 2007, there for deformation
-//! energies). The fit does not see the labels, so the members stay exchangeable and every
+//! motion and keeps what changes the neighbourhood's shape: the analogue, for the positions of
+//! a population, of the best rotation fitted to each vertex's cell in as-rigid-as-possible
+//! deformation (Sorkine & Alexa, "As-rigid-as-possible surface modeling", SGP 2007), here on a
+//! wider, weighted neighbourhood. The fit does not see the labels, so the members stay exchangeable and every
 //! permutation p-value keeps its meaning.
 //!
 //! **Formula.** With the mean `m` over K, its vertex areas `a_w`, its total area `A`, and the
