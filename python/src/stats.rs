@@ -112,27 +112,10 @@ pub(crate) fn tfce<'py>(
 ) -> PyResult<Vec<f64>> {
     let v = self::points(&vertices.as_array(), "vertices")?;
     let f = self::faces(&faces.as_array(), "faces")?;
-    let _ = py;
-    if values.len() != v.len() {
-        return Err(
-            Failure::Value(format!("values: {} for {} vertices", values.len(), v.len())).into(),
-        );
-    }
-    if let Some(i) = f.iter().flatten().find(|&&i| i as usize >= v.len()) {
-        return Err(
-            Failure::Value(format!("faces: vertex {i} beyond {} vertices", v.len())).into(),
-        );
-    }
-    let areas = sphereshape::stats::vertex_areas(&v, &f);
-    let t =
-        sphereshape::stats::Tfce::new(v.len(), &f, areas, sphereshape::stats::TfceOptions { h, e });
-    let mut out = vec![0.0; v.len()];
-    t.enhance(
-        &values,
-        &mut out,
-        &mut sphereshape::stats::TfceScratch::default(),
-    );
-    Ok(out)
+    let opts = sphereshape::stats::TfceOptions { h, e };
+    detached(py, || {
+        sphereshape::stats::tfce(&values, &v, &f, &opts).map_err(value)
+    })
 }
 
 #[pyfunction]

@@ -68,6 +68,14 @@ def test_bad_input_is_an_error():
         ss.vertex_tests(clouds, F, groups, alpha=2.0)
     with pytest.raises(ss.SphereshapeError):
         ss.two_sample_tests(clouds, V[:10], F, groups)
+    with pytest.raises(ss.SphereshapeError, match=f"{len(V) - 1} values for a mesh of {len(V)}"):
+        ss.tfce(np.ones(len(V) - 1), V, F)
+    bad = F.copy()
+    bad[3, 1] = len(V)
+    with pytest.raises(ss.SphereshapeError, match=f"face 3 has vertex {len(V)}"):
+        ss.tfce(np.ones(len(V)), V, bad)
+    with pytest.raises(ss.SphereshapeError, match="tfce.e"):
+        ss.tfce(np.ones(len(V)), V, F, e=0.0)
 
 
 def test_linear_model_and_adonis_on_arrays():

@@ -44,7 +44,7 @@ pub use permanova::{
 pub use quality::{model_quality, ModelQuality, QualityOptions};
 pub(crate) use robust::median;
 pub use robust::{outliers, Outlier};
-pub use tfce::{vertex_areas, Tfce, TfceOptions, TfceScratch};
+pub use tfce::{tfce, TfceOptions};
 pub(crate) use vertex::tests_of;
 pub use vertex::{
     two_sample_tests, vertex_tests, Surface, VertexMap, VertexTestOptions, VertexTests,
@@ -52,6 +52,21 @@ pub use vertex::{
 
 pub use fdr::bh_qvalues;
 use thiserror::Error;
+
+/// Every index of `faces` names one of `vertices` vertices. Error: [`StatsError::Face`] with the
+/// first face that does not.
+pub(crate) fn check_faces(faces: &[[u32; 3]], vertices: usize) -> Result<(), StatsError> {
+    for (face, f) in faces.iter().enumerate() {
+        if let Some(&index) = f.iter().find(|&&i| i as usize >= vertices) {
+            return Err(StatsError::Face {
+                face,
+                index,
+                vertices,
+            });
+        }
+    }
+    Ok(())
+}
 
 /// Errors of the group statistics.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -105,6 +120,14 @@ pub enum StatsError {
         len: usize,
         /// The mean's points.
         expected: usize,
+    },
+    /// `len` per-vertex values were given for a mesh of `vertices` vertices.
+    #[error("{len} values for a mesh of {vertices} vertices")]
+    ValueCount {
+        /// The number of values given.
+        len: usize,
+        /// The number of vertices of the mesh.
+        vertices: usize,
     },
     /// Face `face` has the vertex index `index`, beyond the `vertices` vertices.
     #[error("face {face} has vertex {index}, but the mesh has {vertices} vertices")]

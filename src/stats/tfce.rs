@@ -29,6 +29,8 @@
 //! The order is total (`|f|` descending, then the vertex index), so the result does not depend
 //! on threads.
 
+use super::{check_faces, StatsError};
+use crate::options::{require, OptionError};
 use serde::{Deserialize, Serialize};
 
 /// Options of the enhancement.
@@ -47,11 +49,55 @@ impl Default for TfceOptions {
     }
 }
 
+impl TfceOptions {
+    /// Rejects a negative or non-finite `h` and a non-positive or non-finite `e`.
+    pub(crate) fn validate(&self) -> Result<(), OptionError> {
+        require(
+            self.h.is_finite() && self.h >= 0.0,
+            "tfce.h",
+            self.h,
+            "must be ≥ 0",
+        )?;
+        require(
+            self.e.is_finite() && self.e > 0.0,
+            "tfce.e",
+            self.e,
+            "must be > 0",
+        )
+    }
+}
+
+/// The threshold-free cluster enhancement of `values` (`#V`, any sign; zeros and non-finite
+/// values are left out of every cluster and enhanced to 0) over the triangle mesh `positions`
+/// (`#V by 3`) and `faces` (`#F by 3`), with each vertex's extent a third of the area of its
+/// faces (module docs: Smith & Nichols 2009, exact integral, `H = 2`, `E = 1` by default).
+/// Errors: [`StatsError::ValueCount`], [`StatsError::Face`], [`StatsError::Option`].
+pub fn tfce(
+    values: &[f64],
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    opts: &TfceOptions,
+) -> Result<Vec<f64>, StatsError> {
+    opts.validate()?;
+    let nv = positions.len();
+    if values.len() != nv {
+        return Err(StatsError::ValueCount {
+            len: values.len(),
+            vertices: nv,
+        });
+    }
+    check_faces(faces, nv)?;
+    let t = Tfce::new(nv, faces, vertex_areas(positions, faces), *opts);
+    let mut out = vec![0.0; nv];
+    t.enhance(values, &mut out, &mut TfceScratch::default());
+    Ok(out)
+}
+
 /// The graph of a triangle mesh with vertex areas, for [`Tfce::enhance`]: the edges in
 /// compressed rows (each vertex's neighbours in increasing order) and each vertex's area (a
 /// third of the area of its faces).
 #[derive(Debug, Clone)]
-pub struct Tfce {
+pub(crate) struct Tfce {
     start: Vec<usize>,
     next: Vec<u32>,
     area: Vec<f64>,
@@ -71,7 +117,7 @@ struct Node {
 /// Scratch space of one enhancement (reused across the permutations of one thread, so a map
 /// allocates nothing once the first has sized it).
 #[derive(Debug, Default, Clone)]
-pub struct TfceScratch {
+pub(crate) struct TfceScratch {
     /// The nonzero vertices with `|f|`, in decreasing `|f|`, ties by increasing index.
     order: Vec<(f64, u32)>,
     /// The same before the sort, and the buckets' starts of the sort.
@@ -89,10 +135,22 @@ pub struct TfceScratch {
 /// whose values crowd into few buckets) by the library's sort.
 const INSERTION: usize = 16;
 
+/// A vertex's neighbours are tested in groups of this many (one group for the icosphere's
+/// valences of 5 and 6).
+const GATHER: usize = 8;
+
+/// How many vertices ahead of the sweep their rows are read ([`Tfce::sweep`]).
+const AHEAD: usize = 4;
+
 impl Tfce {
     /// The graph of `faces` over `vertices` vertices with the vertex `areas` (`#V`). Faces with
     /// an index out of range are skipped by the caller's check ([`super::StatsError`]).
-    pub fn new(vertices: usize, faces: &[[u32; 3]], areas: Vec<f64>, opts: TfceOptions) -> Self {
+    pub(crate) fn new(
+        vertices: usize,
+        faces: &[[u32; 3]],
+        areas: Vec<f64>,
+        opts: TfceOptions,
+    ) -> Self {
         let (start, next) = crate::mesh::adjacency::vertex_vertex_csr(vertices, faces);
         Tfce {
             start,
@@ -102,13 +160,8 @@ impl Tfce {
         }
     }
 
-    /// The number of vertices.
-    pub fn vertices(&self) -> usize {
-        self.area.len()
-    }
-
     /// The enhanced map of `f` (`#V`, any sign) into `out` (module docs).
-    pub fn enhance(&self, f: &[f64], out: &mut [f64], s: &mut TfceScratch) {
+    pub(crate) fn enhance(&self, f: &[f64], out: &mut [f64], s: &mut TfceScratch) {
         self.sweep(f, s);
         out.iter_mut().for_each(|x| *x = 0.0);
         let TfceScratch { order, nodes, .. } = s;
@@ -156,10 +209,11 @@ impl Tfce {
     }
 
     /// Adds to root `r`'s potential the piece of its integral from the height it has reached
-    /// down to the height whose `h^{H+1}` is `hpow`. Closing twice at the same height adds 0.
+    /// down to the height whose `h^{H+1}` is `hpow`, times `H + 1` (the potentials are kept in
+    /// that unit and [`Tfce::value`] divides once). Closing twice at the same height adds 0.
     fn close(&self, nodes: &mut [Node], r: usize, hpow: f64) {
         let n = &mut nodes[r];
-        let piece = self.pow_e(n.ext) * (n.last - hpow) / (self.opts.h + 1.0);
+        let piece = self.pow_e(n.ext) * (n.last - hpow);
         n.pot += piece;
         n.last = hpow;
     }
@@ -177,7 +231,7 @@ impl Tfce {
             x = p;
         }
         self.close(nodes, x, 0.0);
-        sum + nodes[x].pot
+        (sum + nodes[x].pot) / (self.opts.h + 1.0)
     }
 
     /// Puts the nonzero finite vertices of `f` in `s.order` (decreasing `|f|`, ties by
@@ -243,6 +297,26 @@ impl Tfce {
         }
     }
 
+    /// Joins the clusters of roots `a` and `b` at the height whose `h^{H+1}` is `hpow`, both
+    /// closed down to it first; returns the new root. The larger cluster stays the root (ties:
+    /// the lower index), so paths stay short.
+    fn union(&self, nodes: &mut [Node], a: usize, b: usize, hpow: f64) -> usize {
+        self.close(nodes, a, hpow);
+        self.close(nodes, b, hpow);
+        let (root, child) =
+            if (nodes[a].ext, std::cmp::Reverse(a)) >= (nodes[b].ext, std::cmp::Reverse(b)) {
+                (a, b)
+            } else {
+                (b, a)
+            };
+        let (rp, cext) = (nodes[root].pot, nodes[child].ext);
+        let c = &mut nodes[child];
+        c.parent = root as u32;
+        c.pot -= rp;
+        nodes[root].ext += cext;
+        root
+    }
+
     /// The sweep of the module docs over `f`: afterwards `s.order` lists the added vertices,
     /// `s.leaves` the local maxima and `s.nodes` the forest (roots not yet closed at 0).
     ///
@@ -254,9 +328,11 @@ impl Tfce {
     /// 330 KB), so memory bandwidth (≈ 0.1 ms per map at 10 GB/s) is not the bound. The bound
     /// is the latency of the dependent loads: about 10⁵ loads per map at ≈ 4 ns each from the
     /// second-level cache, ≈ 0.4 ms per map if they were serialized, and the branches on the
-    /// neighbours' states, which no ordering makes predictable. The measured time per map
-    /// (docs/results.md, "Per-vertex group tests") is within 1.5× of that figure; a
-    /// breadth-first renumbering of the vertices for locality did not change it.
+    /// neighbours' states, which no ordering makes predictable. Hence the neighbours of the
+    /// same sign are gathered without a branch and each row is read a few vertices ahead of
+    /// its turn; the measured time per map (docs/results.md, "Per-vertex group tests") is
+    /// within 1.2× of that figure for the sweep, the sort a quarter of it. A breadth-first
+    /// renumbering of the vertices for locality did not change it.
     fn sweep(&self, f: &[f64], s: &mut TfceScratch) {
         let n = self.area.len();
         // Reset the states the previous sweep set (its `order`), or size the scratch.
@@ -279,7 +355,17 @@ impl Tfce {
             leaves,
             ..
         } = s;
-        for &(h, v32) in order.iter() {
+        for (i, &(h, v32)) in order.iter().enumerate() {
+            // The row and the value of the vertex `AHEAD` places on, read now and not waited
+            // for: a prefetch without `unsafe`, so that they are in the first-level cache when
+            // that vertex's turn comes (the branches on the neighbours' states keep the
+            // processor from reading that far ahead itself). A few vertices ahead: far enough for
+            // the loads to land, near enough that the rows are still cached.
+            if let Some(&(_, u)) = order.get(i + AHEAD) {
+                let u = u as usize;
+                std::hint::black_box(self.next[self.start[u]]);
+                std::hint::black_box(f[u]);
+            }
             let v = v32 as usize;
             let hpow = self.pow_h(h);
             let sign = if f[v] > 0.0 { 1u8 } else { 2u8 };
@@ -292,31 +378,22 @@ impl Tfce {
             };
             let mut rv = v;
             let mut leaf = true;
-            for &w in &self.next[self.start[v]..self.start[v + 1]] {
-                if state[w as usize] != sign {
-                    continue;
+            for chunk in self.next[self.start[v]..self.start[v + 1]].chunks(GATHER) {
+                // The neighbours of the same sign already added, gathered without a branch:
+                // whether a neighbour is in is a coin flip that no branch predictor learns.
+                let mut same = [0u32; GATHER];
+                let mut k = 0;
+                for &w in chunk {
+                    same[k] = w;
+                    k += (state[w as usize] == sign) as usize;
                 }
-                leaf = false;
-                let a = find(nodes, w as usize);
-                if a == rv {
-                    continue;
+                leaf &= k == 0;
+                for &w in &same[..k] {
+                    let a = find(nodes, w as usize);
+                    if a != rv {
+                        rv = self.union(nodes, a, rv, hpow);
+                    }
                 }
-                self.close(nodes, a, hpow);
-                self.close(nodes, rv, hpow);
-                // The larger cluster stays the root (ties: the lower index), so paths stay short.
-                let (root, child) = if (nodes[a].ext, std::cmp::Reverse(a))
-                    >= (nodes[rv].ext, std::cmp::Reverse(rv))
-                {
-                    (a, rv)
-                } else {
-                    (rv, a)
-                };
-                let (rp, cext) = (nodes[root].pot, nodes[child].ext);
-                let c = &mut nodes[child];
-                c.parent = root as u32;
-                c.pot -= rp;
-                nodes[root].ext += cext;
-                rv = root;
             }
             if leaf {
                 leaves.push(v32);
@@ -347,7 +424,7 @@ fn find(nodes: &mut [Node], mut v: usize) -> usize {
 }
 
 /// The vertex areas of a mesh: a third of the area of each face to each of its corners (`#V`).
-pub fn vertex_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
+pub(crate) fn vertex_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
     let mut a = vec![0.0; positions.len()];
     for f in faces {
         let [p, q, r] = f.map(|i| positions[i as usize]);
@@ -535,6 +612,53 @@ mod tests {
         t.enhance(&f, &mut out, &mut TfceScratch::default());
         assert!(out[16] > 2.0 * out[3], "{} {}", out[16], out[3]);
         assert_eq!(out[8], 0.0);
+    }
+
+    #[test]
+    fn the_entry_point_is_the_enhancement_and_refuses_bad_input_by_name() {
+        let k = crate::sphere::icosphere(2).unwrap();
+        let n = k.num_vertices();
+        let mut rng = crate::optim::rng::SplitMix64::new(13);
+        let f: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        let o = TfceOptions::default();
+        let got = tfce(&f, k.positions(), k.faces(), &o).unwrap();
+        let t = Tfce::new(n, k.faces(), vertex_areas(k.positions(), k.faces()), o);
+        assert_eq!(got, brute_bits(&t, &f, o));
+        assert_eq!(
+            tfce(&f[1..], k.positions(), k.faces(), &o),
+            Err(StatsError::ValueCount {
+                len: n - 1,
+                vertices: n
+            })
+        );
+        let mut faces = k.faces().to_vec();
+        faces[9][2] = n as u32;
+        assert_eq!(
+            tfce(&f, k.positions(), &faces, &o),
+            Err(StatsError::Face {
+                face: 9,
+                index: n as u32,
+                vertices: n
+            })
+        );
+        for bad in [
+            TfceOptions { h: -1.0, e: 1.0 },
+            TfceOptions { h: 2.0, e: 0.0 },
+        ] {
+            let e = tfce(&f, k.positions(), k.faces(), &bad).unwrap_err();
+            assert!(matches!(e, StatsError::Option(_)), "{e}");
+        }
+    }
+
+    /// The union–find enhancement itself (what [`tfce`] must return bit for bit).
+    fn brute_bits(t: &Tfce, f: &[f64], o: TfceOptions) -> Vec<f64> {
+        let mut out = vec![0.0; f.len()];
+        t.enhance(f, &mut out, &mut TfceScratch::default());
+        let b = brute(t, f, o);
+        for (x, y) in out.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-12 * y.abs().max(1.0), "{x} {y}");
+        }
+        out
     }
 
     #[test]

@@ -110,8 +110,7 @@ impl VertexTestOptions {
             "must be in (0, 1)",
         )?;
         if let Some(t) = self.tfce {
-            require(t.h.is_finite() && t.h >= 0.0, "tfce.h", t.h, "must be ≥ 0")?;
-            require(t.e.is_finite() && t.e > 0.0, "tfce.e", t.e, "must be > 0")?;
+            t.validate()?;
         }
         Ok(())
     }
@@ -156,15 +155,7 @@ impl Surface {
                 expected: nv,
             });
         }
-        for (face, f) in faces.iter().enumerate() {
-            if let Some(&index) = f.iter().find(|&&i| i as usize >= nv) {
-                return Err(StatsError::Face {
-                    face,
-                    index,
-                    vertices: nv,
-                });
-            }
-        }
+        super::check_faces(&faces, nv)?;
         let mesh_normals = {
             let mut n = vec![[0.0f64; 3]; nv];
             for f in &faces {
