@@ -25,7 +25,12 @@ fn benches(c: &mut Criterion) {
         return;
     };
     let surf = m.mesh;
-    let p = parametrize(&surf, &ParamOptions::default()).expect("genus 0");
+    let p = parametrize(
+        &surf,
+        &ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .expect("genus 0");
     let sphere = surf.with_positions(p.sphere).expect("same size");
     let r_true = exp_so3([0.9, -1.4, 0.6]);
     let rotated = sphere

@@ -24,7 +24,12 @@ fn benches(c: &mut Criterion) {
         g.throughput(Throughput::Elements(mesh.num_vertices() as u64));
         g.bench_function(name, |b| {
             b.iter(|| {
-                let r = parametrize(black_box(&mesh), &ParamOptions::default()).expect("genus 0");
+                let r = parametrize(
+                    black_box(&mesh),
+                    &ParamOptions::default(),
+                    &sphereshape::progress::Silent,
+                )
+                .expect("genus 0");
                 black_box(r.metrics.flips)
             })
         });
@@ -38,7 +43,12 @@ fn benches(c: &mut Criterion) {
         return;
     };
     let mesh = m.mesh;
-    let r = parametrize(&mesh, &ParamOptions::default()).expect("genus 0");
+    let r = parametrize(
+        &mesh,
+        &ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .expect("genus 0");
     let mut g = c.benchmark_group("param_sweep");
     g.throughput(Throughput::Elements(mesh.num_vertices() as u64));
     for sweeps in [0usize, 1] {

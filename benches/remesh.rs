@@ -19,7 +19,12 @@ fn benches(c: &mut Criterion) {
         return;
     };
     let surf = m.mesh;
-    let p = parametrize(&surf, &ParamOptions::default()).expect("genus 0");
+    let p = parametrize(
+        &surf,
+        &ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .expect("genus 0");
     let sphere = surf.with_positions(p.sphere).expect("same size");
     let k = icosphere(6).expect("level 6");
     let mut g = c.benchmark_group("remesh_bunny_hr_level6");

@@ -80,7 +80,12 @@ fn main() {
     let chain_mean = karcher_mean(&chain, Group::O3, &mo).unwrap();
     let chain_s = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
-    let g = register_group(&members, &GroupOptions::default()).unwrap();
+    let g = register_group(
+        &members,
+        &GroupOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
     let group_s = t1.elapsed().as_secs_f64();
     let d_chain_reg =
         distance(&g.chain_mean, &true_mean.mean, Group::O3, Kind::Riemannian).unwrap();

@@ -1,7 +1,9 @@
 //! Optional progress reporting for long computations.
 //!
-//! Every long entry point has a plain form (`parametrize(&mesh, &opts)`) that reports nothing,
-//! and a `_with_progress` form taking a `&dyn Progress`. A computation announces its phases in
+//! The long entry points (`param::parametrize`, `register::register`, `register::register_to`,
+//! `register::group::register_group`, `pipeline::chain`, `pipeline::ablate`, `pipeline::study`)
+//! take a `&dyn Progress` as their last argument; [`Silent`] reports nothing
+//! (`parametrize(&mesh, &opts, &Silent)`). A computation announces its phases in
 //! order (`begin`), moves within a phase (`advance`, `note`) and closes it (`end`); phases do not
 //! nest within one computation, but a pipeline announces its own phase and the stages it calls
 //! announce theirs inside it, so an implementation may keep a stack. Implementations decide what

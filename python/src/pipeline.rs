@@ -30,7 +30,7 @@ pub(crate) fn chain<'py>(
         ms.push(mesh_of(v, f, &format!("mesh {i}"))?);
     }
     let c = detached(py, || {
-        sphereshape::pipeline::chain(&ms, &opts).map_err(value)
+        sphereshape::pipeline::chain(&ms, &opts, &sphereshape::progress::Silent).map_err(value)
     })?;
     let mut members = Vec::with_capacity(c.members.len());
     let mut stats = Vec::with_capacity(c.members.len());
@@ -97,7 +97,8 @@ pub(crate) fn ablate(
         if let Some(d) = &out {
             sphereshape::io::prepare_output_dir(d)?;
         }
-        let a = sphereshape::pipeline::ablate(&inputs, &opts).map_err(value)?;
+        let a = sphereshape::pipeline::ablate(&inputs, &opts, &sphereshape::progress::Silent)
+            .map_err(value)?;
         let pictures = match &out {
             Some(d) => a.write_report(d).map_err(value)?,
             None => Vec::new(),

@@ -89,7 +89,7 @@ pub(crate) fn parametrize<'py>(
     };
     let (sphere, stats) = detached(py, || {
         let r = match &init {
-            None => sphereshape::param::parametrize(&m, &opts),
+            None => sphereshape::param::parametrize(&m, &opts, &sphereshape::progress::Silent),
             Some(s) => sphereshape::param::refine(&m, s, &opts),
         }
         .map_err(value)?;
@@ -241,7 +241,9 @@ pub(crate) fn register<'py>(
     let (sphere, stats) = detached(py, || {
         opts.validate().map_err(value)?;
         let (pa, pb) = pair_surfaces(a, sa, b, sb)?;
-        let mut r = sphereshape::register::register(&pa, &pb, &opts).map_err(value)?;
+        let mut r =
+            sphereshape::register::register(&pa, &pb, &opts, &sphereshape::progress::Silent)
+                .map_err(value)?;
         let truth = if ground_truth {
             Some(sphereshape::register::truth::ground_truth(&pa, &pb, &r).map_err(value)?)
         } else {
@@ -285,7 +287,12 @@ pub(crate) fn register_group<'py>(
             .enumerate()
             .map(|(i, (m, s))| surface(m, s, Some(&format!("member {i}"))))
             .collect::<R<_>>()?;
-        sphereshape::register::group::register_group(&surfaces, &opts).map_err(value)
+        sphereshape::register::group::register_group(
+            &surfaces,
+            &opts,
+            &sphereshape::progress::Silent,
+        )
+        .map_err(value)
     })?;
     let stats = serde_json::json!({
         "record": g,

@@ -6,7 +6,7 @@
 //! combination failed.
 
 use crate::param::{Energy, Flatten, ParamOptions, RemeshTerms};
-use crate::pipeline::{ablate_with_progress, load_inputs, AblationOptions};
+use crate::pipeline::{ablate, load_inputs, AblationOptions};
 use anyhow::Result;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -90,7 +90,7 @@ pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     };
     let t = std::time::Instant::now();
     let inputs = load_inputs(&a.meshes);
-    let ablation = ablate_with_progress(&inputs, &opts, progress)?;
+    let ablation = ablate(&inputs, &opts, progress)?;
     // A mesh that cannot be read fails every combination with one error: said once.
     let unreadable = |name: &str| inputs.iter().any(|(n, m)| n == name && m.is_err());
     for (name, m) in &inputs {

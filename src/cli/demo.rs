@@ -7,7 +7,7 @@ use crate::io::write_mesh;
 use crate::kendall::{distance, geodesic, Kind};
 use crate::mesh::check::check;
 use crate::mesh::Mesh;
-use crate::pipeline::{chain_with_progress, rotation_recovery, ChainOptions};
+use crate::pipeline::{chain, rotation_recovery, ChainOptions};
 use crate::procrustes::Group;
 use crate::remesh::{quality_report, ParametrizedSurface};
 use crate::render::{render, Panel, RenderOptions, View};
@@ -272,7 +272,7 @@ pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let (mut summaries, good) = check_and_decimate(&shapes, &a.out)?;
     // The pipeline on the genus-0 shapes: parametrize, align to the first, remesh over K.
     let meshes: Vec<Mesh> = good.iter().map(|(_, m)| m.clone()).collect();
-    let chain = chain_with_progress(
+    let chain = chain(
         &meshes,
         &ChainOptions {
             level: DEMO_K_LEVEL,

@@ -2,8 +2,8 @@
 
 use crate::io::write_mesh;
 use crate::param::{
-    parametrize_with_progress, refine_with_progress, Energy, FinalSolver, Flatten, ParamFiles,
-    ParamOptions, ParamStats, RemeshTerms,
+    parametrize, refine_with_progress, Energy, FinalSolver, Flatten, ParamFiles, ParamOptions,
+    ParamStats, RemeshTerms,
 };
 use anyhow::{Context, Result};
 use std::path::PathBuf;
@@ -159,7 +159,7 @@ pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     opts.validate()?;
     let mesh = super::load_mesh(&a.mesh)?;
     let result = match &a.init {
-        None => parametrize_with_progress(&mesh, &opts, progress),
+        None => parametrize(&mesh, &opts, progress),
         Some(path) => {
             let init = super::load_mesh(path)?;
             if let Some(d) = mesh.connectivity_diff(&init) {

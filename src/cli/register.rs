@@ -3,7 +3,7 @@
 
 use crate::io::write_mesh;
 use crate::register::truth::ground_truth;
-use crate::register::{register_with_progress, RegisterOptions, StepSpec};
+use crate::register::{register, RegisterOptions, StepSpec};
 use crate::remesh::ParametrizedSurface;
 use crate::report::PairFiles;
 use crate::sphere::MAX_LEVEL;
@@ -137,7 +137,7 @@ pub(crate) fn run(a: Args, progress: &super::CliProgress) -> Result<ExitCode> {
     let b_sphere = super::load_mesh(&a.b_sphere)?;
     let pb = ParametrizedSurface::new(super::load_mesh(&a.b)?, &b_sphere)
         .with_context(|| format!("{} with {}", a.b.display(), a.b_sphere.display()))?;
-    let result = register_with_progress(&pa, &pb, &opts, progress)?;
+    let result = register(&pa, &pb, &opts, progress)?;
     let ground_truth = if a.ground_truth {
         Some(ground_truth(&pa, &pb, &result)?)
     } else {

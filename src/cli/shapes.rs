@@ -5,9 +5,7 @@
 use crate::io::write_mesh;
 use crate::io::write_npy_positions;
 use crate::pipeline::why_not_over_k;
-use crate::pipeline::{
-    chain_with_progress, load_shapes, shapes_from_chain, ChainOptions, ShapeSet,
-};
+use crate::pipeline::{chain, load_shapes, shapes_from_chain, ChainOptions, ShapeSet};
 use crate::procrustes::Group;
 use crate::render::{render, Panel, RenderOptions, Rendered, Up, View};
 use crate::sphere::icosphere;
@@ -142,7 +140,7 @@ pub(crate) fn load(
             .then(crate::register::group::GroupOptions::default),
         ..ChainOptions::default()
     };
-    let chain = chain_with_progress(&meshes, &opts, progress).map_err(|e| match e {
+    let chain = chain(&meshes, &opts, progress).map_err(|e| match e {
         crate::pipeline::PipelineError::Input { index, source, .. } => {
             anyhow::anyhow!(
                 "{}",

@@ -55,7 +55,7 @@ pub use refine::refine;
 pub(crate) use refine::refine_with_progress;
 pub use remesh_terms::RemeshTerms;
 pub use report::{ParamFiles, ParamReport, ParamStats};
-pub use schedule::{parametrize, parametrize_with_progress};
+pub use schedule::parametrize;
 
 use crate::decimate::DecimateError;
 use crate::mesh::geometry::surface_area;

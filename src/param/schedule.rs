@@ -16,7 +16,7 @@ use crate::decimate::{decimate_with_progress, DecimateOptions, ProgressiveMesh};
 use crate::mesh::connectivity::{Collapse, Connectivity};
 use crate::mesh::Mesh;
 use crate::optim::rng::SplitMix64;
-use crate::progress::{Progress, Silent};
+use crate::progress::Progress;
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -109,20 +109,6 @@ fn batch_shared<'a>(
         omega: opts.over_relaxation,
         remesh,
     }
-}
-
-/// Parametrizes a closed, connected, outward-oriented genus-0 `mesh` (#V by 3 positions, #F
-/// faces) over the unit sphere: the returned [`Parametrization::sphere`] (#V by 3, unit norm,
-/// the input's vertex order) is a bijective map (every spherical triangle positively oriented
-/// by the exact predicate, cover degree 1) minimizing `opts.energy` (default: the symmetric log²
-/// energy with exponential-map flattening and the Γ/γ ≤ 50 sliver guard). See the module
-/// documentation of [`crate::param`] for the method.
-///
-/// Errors: [`ParamError::Input`] when the mesh is not a closed genus-0 manifold (the message
-/// names the problem, e.g. "genus 1"), [`ParamError::InwardOrientation`],
-/// [`ParamError::Option`] for an out-of-range option.
-pub fn parametrize(mesh: &Mesh, opts: &ParamOptions) -> Result<Parametrization, ParamError> {
-    parametrize_with_progress(mesh, opts, &Silent)
 }
 
 /// The state of the coarse-to-fine replay between vertex splits: the current level's
@@ -338,11 +324,22 @@ impl<'a> Replay<'a> {
     }
 }
 
-/// [`parametrize`] reporting its phases to `progress`: "decimation" (collapses), "vertex
-/// splits" (restored vertices, the current level as the note), "final sweeps" (sweeps of the
-/// finest level, the objective as the note), "projected Newton rounds" (with
+/// Parametrizes a closed, connected, outward-oriented genus-0 `mesh` (#V by 3 positions, #F
+/// faces) over the unit sphere: the returned [`Parametrization::sphere`] (#V by 3, unit norm,
+/// the input's vertex order) is a bijective map (every spherical triangle positively oriented
+/// by the exact predicate, cover degree 1) minimizing `opts.energy` (default: the symmetric log²
+/// energy with exponential-map flattening and the Γ/γ ≤ 50 sliver guard). See the module
+/// documentation of [`crate::param`] for the method.
+///
+/// Errors: [`ParamError::Input`] when the mesh is not a closed genus-0 manifold (the message
+/// names the problem, e.g. "genus 1"), [`ParamError::InwardOrientation`],
+/// [`ParamError::Option`] for an out-of-range option.
+///
+/// Reports its phases to `progress`: "decimation" (collapses), "vertex splits" (restored
+/// vertices, the current level as the note), "final sweeps" (sweeps of the finest level, the
+/// objective as the note), "projected Newton rounds" (with
 /// [`FinalSolver::ProjectedNewton`](super::FinalSolver::ProjectedNewton), one step per round).
-pub fn parametrize_with_progress(
+pub fn parametrize(
     mesh: &Mesh,
     opts: &ParamOptions,
     progress: &dyn Progress,

@@ -254,11 +254,6 @@ impl Ablation {
 /// A mesh to ablate: its name and the mesh, or why it could not be loaded.
 pub(crate) type AblationInput = (String, Result<Mesh, String>);
 
-/// The ablation grid over `inputs` (see the module documentation).
-pub fn ablate(inputs: &[AblationInput], opts: &AblationOptions) -> Result<Ablation, PipelineError> {
-    ablate_with_progress(inputs, opts, &Silent)
-}
-
 /// Loads mesh files as ablation inputs: a file that does not load becomes an input whose rows
 /// fail with its error, so the others still run.
 #[cfg_attr(not(feature = "cli"), allow(dead_code))]
@@ -274,9 +269,11 @@ pub(crate) fn load_inputs(paths: &[PathBuf]) -> Vec<AblationInput> {
         .collect()
 }
 
-/// [`ablate`] reporting one phase "ablation" (one step per combination, the combination as the
-/// note) to `progress`.
-pub fn ablate_with_progress(
+/// The ablation grid over `inputs` (see the module documentation).
+///
+/// Reports one phase "ablation" (one step per combination, the combination as the note) to
+/// `progress`.
+pub fn ablate(
     inputs: &[AblationInput],
     opts: &AblationOptions,
     progress: &dyn Progress,
@@ -331,7 +328,7 @@ pub fn ablate_with_progress(
                     // A file that cannot be read fails every combination with its own error
                     // (which names the file); a failed parametrization names the combination.
                     let run = loaded.as_ref().map_err(|e| e.clone()).and_then(|mesh| {
-                        parametrize(mesh, &popts).map_err(|e| {
+                        parametrize(mesh, &popts, &Silent).map_err(|e| {
                             format!(
                                 "{name} with {energy}/{flatten}: {}",
                                 one_line(&e.to_string())

@@ -11,9 +11,9 @@
 use super::PipelineError;
 use crate::align::{align_to_with_progress, AlignOptions, AlignResult, AlignTarget};
 use crate::mesh::Mesh;
-use crate::param::{parametrize_with_progress, ParamOptions, Parametrization};
-use crate::progress::{Progress, Silent};
-use crate::register::group::{register_group_with_progress, GroupOptions, GroupRegistration};
+use crate::param::{parametrize, ParamOptions, Parametrization};
+use crate::progress::Progress;
+use crate::register::group::{register_group, GroupOptions, GroupRegistration};
 use crate::remesh::{remesh, NormalSource, ParametrizedSurface, Remesh};
 use crate::sphere::icosphere;
 use crate::sphere::rotation::{mat_t_vec, Mat3, IDENTITY};
@@ -122,13 +122,10 @@ impl Chain {
 /// is parametrized (`opts.param`), its parametrization aligned to the first input's
 /// (`opts.align`, on K of level `min(opts.level, opts.align.level)`) and remeshed over K of
 /// level `opts.level`. Errors name the input ([`PipelineError::Input`]).
-pub fn chain(meshes: &[Mesh], opts: &ChainOptions) -> Result<Chain, PipelineError> {
-    chain_with_progress(meshes, opts, &Silent)
-}
-
-/// [`chain`] reporting each member as a phase "member i/n" (inside which the stages report
-/// their own phases) to `progress`.
-pub fn chain_with_progress(
+///
+/// Reports each member as a phase "member i/n" (inside which the stages report their own
+/// phases) to `progress`.
+pub fn chain(
     meshes: &[Mesh],
     opts: &ChainOptions,
     progress: &dyn Progress,
@@ -174,7 +171,7 @@ pub fn chain_with_progress(
                 .zip(&members)
                 .map(|(m, c)| ParametrizedSurface::from_points(m.clone(), c.aligned_sphere()))
                 .collect::<Result<_, _>>()?;
-            let r = register_group_with_progress(&surfaces, &g, progress)?;
+            let r = register_group(&surfaces, &g, progress)?;
             for ((member, ps), sphere) in members.iter_mut().zip(&surfaces).zip(&r.spheres) {
                 let reg = ParametrizedSurface::from_points(ps.surface.clone(), sphere.clone())?;
                 member.remesh = remesh(&reg, &k, opts.normals)?;
@@ -202,7 +199,7 @@ fn run_member(
     progress: &dyn Progress,
 ) -> Result<ChainMember, PipelineError> {
     let t0 = Instant::now();
-    let parametrization = parametrize_with_progress(mesh, &opts.param, progress)?;
+    let parametrization = parametrize(mesh, &opts.param, progress)?;
     let ps = ParametrizedSurface::from_parametrization(mesh.clone(), &parametrization)?;
     let (rotation, alignment) = match target {
         None => {

@@ -53,11 +53,8 @@ pub(crate) mod surface;
 
 #[cfg_attr(not(feature = "cli"), allow(unused_imports))]
 pub(crate) use ablation::load_inputs;
-pub use ablation::{
-    ablate, ablate_with_progress, Ablation, AblationOptions, AblationRow, AblationStats,
-    RemeshScore,
-};
-pub use chain::{chain, chain_with_progress, Chain, ChainMember, ChainOptions};
+pub use ablation::{ablate, Ablation, AblationOptions, AblationRow, AblationStats, RemeshScore};
+pub use chain::{chain, Chain, ChainMember, ChainOptions};
 pub use recovery::{rotation_recovery, Recovery};
 pub use shapes::{k_level, load_shapes, shapes_from_meshes, ShapeSet};
 #[cfg_attr(not(feature = "cli"), allow(unused_imports))]

@@ -17,7 +17,7 @@
 use super::PipelineError;
 use crate::mesh::Mesh;
 use crate::options::OptionError;
-use crate::param::{parametrize_with_progress, ParamOptions, Parametrization};
+use crate::param::{parametrize, ParamOptions, Parametrization};
 use crate::progress::{Progress, Silent};
 use crate::remesh::{remesh, NormalSource, ParametrizedSurface, Remesh, RemeshReport};
 use crate::sphere::icosphere::{icosphere, require_level};
@@ -111,7 +111,7 @@ pub(crate) fn remesh_surface_with_progress(
 ) -> Result<SurfaceRemesh, PipelineError> {
     opts.validate()?;
     let k = icosphere(opts.level)?;
-    let p = parametrize_with_progress(mesh, &opts.param, progress)?;
+    let p = parametrize(mesh, &opts.param, progress)?;
     let surface = ParametrizedSurface::from_parametrization(mesh.clone(), &p)?;
     let r = remesh(&surface, &k, opts.normals)?;
     let report = SurfaceRemeshReport {

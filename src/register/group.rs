@@ -180,15 +180,6 @@ fn mean_of(
     Ok((pss, clouds, mean))
 }
 
-/// Registers every member to the family's evolving template (see the module documentation).
-/// `members`: the surfaces with their parametrizations (any connectivity each).
-pub fn register_group(
-    members: &[ParametrizedSurface],
-    opts: &GroupOptions,
-) -> Result<GroupRegistration, RegisterError> {
-    register_group_with_progress(members, opts, &Silent)
-}
-
 /// Every member's eigenpairs, in parallel, one progress step each ("eigenpairs").
 fn spectra(
     members: &[ParametrizedSurface],
@@ -288,9 +279,12 @@ fn to_template(
         .collect()
 }
 
-/// [`register_group`] reporting its phases ("eigenpairs", "chain", "round 1", ...) to
-/// `progress`, one step per member.
-pub fn register_group_with_progress(
+/// Registers every member to the family's evolving template (see the module documentation).
+/// `members`: the surfaces with their parametrizations (any connectivity each).
+///
+/// Reports its phases ("eigenpairs", "chain", "round 1", ...) to `progress`, one step per
+/// member.
+pub fn register_group(
     members: &[ParametrizedSurface],
     opts: &GroupOptions,
     progress: &dyn Progress,

@@ -78,16 +78,19 @@ pub(crate) mod test_support {
 
     /// A surface with its default parametrization, and the sphere points.
     pub(crate) fn surface(mesh: crate::mesh::Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
-        let p = crate::param::parametrize(&mesh, &crate::param::ParamOptions::default()).unwrap();
+        let p = crate::param::parametrize(
+            &mesh,
+            &crate::param::ParamOptions::default(),
+            &crate::progress::Silent,
+        )
+        .unwrap();
         let sm = mesh.with_positions(p.sphere.clone()).unwrap();
         (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
     }
 }
 pub use options::{RegisterOptions, StepSpec, UntangleOptions};
 pub(crate) use pairwise::{flat, register_fields, register_prepared};
-pub use pairwise::{
-    register, register_to, register_to_with_progress, register_with_progress, RegisterTarget,
-};
+pub use pairwise::{register, register_to, RegisterTarget};
 pub use report::{
     CandidateScore, FinalStep, RegisterReport, RegisterStats, RegisterTimes, Registration,
 };

@@ -13,7 +13,7 @@ use super::spectral::SpectralPair;
 use super::{RegisterError, RegisterOptions, RegisterTimes, Registration};
 use super::{AMBIGUITY_MARGIN, MISMATCH_WARNING};
 use crate::align::{align_to_with_progress, AlignTarget};
-use crate::progress::{phase, Progress, Silent};
+use crate::progress::{phase, Progress};
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::icosphere::icosphere;
 use crate::sphere::rotation::{rotation_distance, Mat3};
@@ -76,18 +76,10 @@ impl<'a> RegisterTarget<'a> {
 /// Registers B onto A (see the [module documentation](super)): returns B's registered sphere
 /// points and the record. `a`, `b`: surfaces with their parametrizations (any connectivity
 /// each).
+///
+/// Reports its phases ("eigenpairs", "rigid alignment", "rigid candidates", "warp",
+/// "untangling", "check") to `progress`. A's and B's eigenpairs are computed in parallel.
 pub fn register(
-    a: &ParametrizedSurface,
-    b: &ParametrizedSurface,
-    opts: &RegisterOptions,
-) -> Result<Registration, RegisterError> {
-    register_with_progress(a, b, opts, &Silent)
-}
-
-/// [`register`] reporting its phases ("eigenpairs", "rigid alignment", "rigid candidates",
-/// "warp", "untangling", "check") to `progress`. A's and B's eigenpairs are computed in
-/// parallel.
-pub fn register_with_progress(
     a: &ParametrizedSurface,
     b: &ParametrizedSurface,
     opts: &RegisterOptions,
@@ -113,16 +105,9 @@ pub fn register_with_progress(
 
 /// Registers B onto a prepared target (A's features computed once for many B, e.g. a family
 /// registered to one reference); otherwise as [`register`].
+///
+/// Reports its phases (those of [`register`]) to `progress`.
 pub fn register_to(
-    target: &RegisterTarget,
-    b: &ParametrizedSurface,
-    opts: &RegisterOptions,
-) -> Result<Registration, RegisterError> {
-    register_to_with_progress(target, b, opts, &Silent)
-}
-
-/// [`register_to`] reporting its phases (those of [`register_with_progress`]) to `progress`.
-pub fn register_to_with_progress(
     target: &RegisterTarget,
     b: &ParametrizedSurface,
     opts: &RegisterOptions,

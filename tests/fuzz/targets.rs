@@ -455,7 +455,12 @@ pub fn write_seed_corpus(io_fixtures: &Path, dir: &Path) {
     }
 
     let mesh = init_mesh();
-    let map = sphereshape::param::parametrize(mesh, &ParamOptions::default()).unwrap();
+    let map = sphereshape::param::parametrize(
+        mesh,
+        &ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
     let sphere = mesh.with_positions(map.sphere.clone()).unwrap();
     put("init_map", "ok-blob1-map.obj", &written("s.obj", &sphere));
     // The level-1 icosphere has the blob's connectivity and is a bijective map of it too.

@@ -52,7 +52,12 @@ fn target_of(ra: &Remesh, k: &Mesh, positions: bool) -> AlignTarget {
 }
 
 fn param(surf: &Mesh) -> Mesh {
-    let p = parametrize(surf, &ParamOptions::default()).unwrap();
+    let p = parametrize(
+        surf,
+        &ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
     surf.with_positions(p.sphere).unwrap()
 }
 

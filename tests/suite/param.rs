@@ -12,7 +12,7 @@ use sphereshape::sphere::icosphere;
 #[test]
 fn icosphere_onto_itself_has_near_zero_energy() {
     let k = icosphere(3).unwrap();
-    let r = parametrize(&k, &ParamOptions::default()).unwrap();
+    let r = parametrize(&k, &ParamOptions::default(), &sphereshape::progress::Silent).unwrap();
     assert_eq!(r.metrics.flips, 0);
     assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9);
     // K's flat faces differ from their exp-flattened spherical triangles by a log² energy of
@@ -42,7 +42,7 @@ fn lbfgs_final_stage_is_bijective_and_independent_of_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| parametrize(&m, &opts).unwrap())
+            .install(|| parametrize(&m, &opts, &sphereshape::progress::Silent).unwrap())
     };
     let (a, b) = (run(1), run(3));
     let bits = |r: &sphereshape::param::Parametrization| {
@@ -61,6 +61,7 @@ fn lbfgs_final_stage_is_bijective_and_independent_of_the_thread_count() {
             final_solver: FinalSolver::Newton,
             ..Default::default()
         },
+        &sphereshape::progress::Silent,
     )
     .unwrap();
     let last =
@@ -86,13 +87,14 @@ fn projected_newton_rounds_lower_the_objective_below_the_sweeps() {
         remesh: None,
         ..Default::default()
     };
-    let pn = parametrize(&m, &pure).unwrap();
+    let pn = parametrize(&m, &pure, &sphereshape::progress::Silent).unwrap();
     let sweeps = parametrize(
         &m,
         &ParamOptions {
             final_solver: FinalSolver::Newton,
             ..pure.clone()
         },
+        &sphereshape::progress::Silent,
     )
     .unwrap();
     let last =
@@ -117,7 +119,9 @@ fn default_output_is_independent_of_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| parametrize(&m, &ParamOptions::default()).unwrap())
+            .install(|| {
+                parametrize(&m, &ParamOptions::default(), &sphereshape::progress::Silent).unwrap()
+            })
     };
     let bits = |r: &sphereshape::param::Parametrization| {
         r.sphere
@@ -133,8 +137,8 @@ fn default_output_is_independent_of_the_thread_count() {
 #[test]
 fn output_is_deterministic_and_rejects_bad_input() {
     let m = bumpy_blob(3);
-    let a = parametrize(&m, &ParamOptions::default()).unwrap();
-    let b = parametrize(&m, &ParamOptions::default()).unwrap();
+    let a = parametrize(&m, &ParamOptions::default(), &sphereshape::progress::Silent).unwrap();
+    let b = parametrize(&m, &ParamOptions::default(), &sphereshape::progress::Silent).unwrap();
     assert_eq!(
         a.sphere
             .iter()
@@ -152,19 +156,28 @@ fn output_is_deterministic_and_rejects_bad_input() {
             seed: 7,
             ..Default::default()
         },
+        &sphereshape::progress::Silent,
     )
     .unwrap();
     assert_eq!(seeded.metrics.flips, 0);
     assert_ne!(seeded.sphere[0], a.sphere[0]);
     assert!(matches!(
-        parametrize(&torus(16, 8), &ParamOptions::default()),
+        parametrize(
+            &torus(16, 8),
+            &ParamOptions::default(),
+            &sphereshape::progress::Silent
+        ),
         Err(ParamError::Input(_))
     ));
     let (p, f) = m.into_parts();
     let inward =
         sphereshape::mesh::Mesh::new(p, f.iter().map(|t| [t[0], t[2], t[1]]).collect()).unwrap();
     assert!(matches!(
-        parametrize(&inward, &ParamOptions::default()),
+        parametrize(
+            &inward,
+            &ParamOptions::default(),
+            &sphereshape::progress::Silent
+        ),
         Err(ParamError::InwardOrientation(_))
     ));
 }
@@ -178,6 +191,7 @@ fn refine_descends_from_another_energy_and_rejects_bad_maps() {
             energy: Energy::Stretch,
             ..Default::default()
         },
+        &sphereshape::progress::Silent,
     )
     .unwrap();
     let r = refine(&m, &stretch.sphere, &ParamOptions::default()).unwrap();
@@ -192,7 +206,7 @@ fn refine_descends_from_another_energy_and_rejects_bad_maps() {
         remesh: None,
         ..Default::default()
     };
-    let base = parametrize(&m, &pure).unwrap();
+    let base = parametrize(&m, &pure, &sphereshape::progress::Silent).unwrap();
     let again = refine(&m, &base.sphere, &pure).unwrap();
     let e0 = base.metrics.energies["log2"];
     let e1 = again.metrics.energies["log2"];
@@ -239,7 +253,7 @@ fn fixtures_are_bijective_under_every_energy_with_snapshots() {
                 energy,
                 ..Default::default()
             };
-            let r = parametrize(&mesh, &opts).unwrap();
+            let r = parametrize(&mesh, &opts, &sphereshape::progress::Silent).unwrap();
             let m = &r.metrics;
             assert_eq!(m.flips, 0, "{name} {energy:?}");
             assert!(
@@ -282,8 +296,12 @@ fn every_shared_genus0_mesh_is_parametrized_bijectively() {
             continue;
         }
         let mesh = read_mesh(&path).unwrap().mesh;
-        let r =
-            parametrize(&mesh, &ParamOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let r = parametrize(
+            &mesh,
+            &ParamOptions::default(),
+            &sphereshape::progress::Silent,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(r.metrics.flips, 0, "{name}");
         assert!(
             (r.metrics.cover_degree - 1.0).abs() < 1e-9,
@@ -381,7 +399,7 @@ fn remesh_terms_cut_the_slivers_and_the_distance_of_the_remesh() {
                     seed,
                     ..Default::default()
                 };
-                let r = parametrize(&mesh, &opts).unwrap();
+                let r = parametrize(&mesh, &opts, &sphereshape::progress::Silent).unwrap();
                 assert_eq!(r.metrics.flips, 0, "{name}");
                 assert!((r.metrics.cover_degree - 1.0).abs() < 1e-9, "{name}");
                 let ps = ParametrizedSurface::from_points(mesh.clone(), r.sphere).unwrap();

@@ -67,7 +67,9 @@ impl Recorder {
 }
 
 fn parametrized(mesh: sphereshape::mesh::Mesh) -> ParametrizedSurface {
-    let p = sphereshape::param::parametrize(&mesh, &Default::default()).unwrap();
+    let p =
+        sphereshape::param::parametrize(&mesh, &Default::default(), &sphereshape::progress::Silent)
+            .unwrap();
     let s = mesh.with_positions(p.sphere).unwrap();
     ParametrizedSurface::new(mesh, &s).unwrap()
 }
@@ -76,7 +78,7 @@ fn parametrized(mesh: sphereshape::mesh::Mesh) -> ParametrizedSurface {
 fn parametrization_phases_end_at_their_totals() {
     let rec = Recorder::default();
     let mesh = sphereshape::shapes::bumpy_blob(3);
-    sphereshape::param::parametrize_with_progress(&mesh, &Default::default(), &rec).unwrap();
+    sphereshape::param::parametrize(&mesh, &Default::default(), &rec).unwrap();
     let names = rec.assert_complete("parametrize");
     // The final sweeps converge before their bound; the Newton rounds follow.
     for want in [
@@ -98,7 +100,7 @@ fn pairwise_and_groupwise_registration_phases_end_at_their_totals() {
     let b = parametrized(sphereshape::shapes::bumpy_blob(2));
     let c = parametrized(sphereshape::shapes::peanut(3));
     let rec = Recorder::default();
-    sphereshape::register::register_with_progress(&a, &b, &small_register_options(), &rec).unwrap();
+    sphereshape::register::register(&a, &b, &small_register_options(), &rec).unwrap();
     let names = rec.assert_complete("register");
     assert!(names.iter().any(|n| n == "warp"), "{names:?}");
 
@@ -110,7 +112,7 @@ fn pairwise_and_groupwise_registration_phases_end_at_their_totals() {
         max_rounds: 1,
         ..GroupOptions::default()
     };
-    sphereshape::register::group::register_group_with_progress(&[a, b, c], &opts, &rec).unwrap();
+    sphereshape::register::group::register_group(&[a, b, c], &opts, &rec).unwrap();
     let names = rec.assert_complete("register_group");
     for want in ["eigenpairs", "chain", "round 1"] {
         assert!(
@@ -122,7 +124,7 @@ fn pairwise_and_groupwise_registration_phases_end_at_their_totals() {
 
 #[test]
 fn chain_ablation_and_study_phases_end_at_their_totals() {
-    use sphereshape::pipeline::{ablate_with_progress, chain_with_progress, study};
+    use sphereshape::pipeline::{ablate, chain, study};
     let meshes = [
         sphereshape::shapes::peanut(2),
         sphereshape::shapes::bumpy_blob(2),
@@ -133,7 +135,7 @@ fn chain_ablation_and_study_phases_end_at_their_totals() {
         level: 2,
         ..Default::default()
     };
-    chain_with_progress(&meshes, &opts, &rec).unwrap();
+    chain(&meshes, &opts, &rec).unwrap();
     rec.assert_complete("chain");
 
     let rec = Recorder::default();
@@ -148,7 +150,7 @@ fn chain_ablation_and_study_phases_end_at_their_totals() {
         guards: vec![Some(50.0)],
         ..Default::default()
     };
-    ablate_with_progress(&inputs, &opts, &rec).unwrap();
+    ablate(&inputs, &opts, &rec).unwrap();
     rec.assert_complete("ablate");
 
     let d = crate::common::tmpdir("progress", "study");

@@ -325,7 +325,7 @@ proptest! {
     /// The parametrization is bijective: no face flipped (exact predicate), cover degree 1.
     #[test]
     fn param_is_bijective(s in surfaces(20..=400, 8, 4)) {
-        let r = parametrize(&s.mesh, &ParamOptions::default()).unwrap();
+        let r = parametrize(&s.mesh, &ParamOptions::default(), &sphereshape::progress::Silent).unwrap();
         let (flips, degree) = flips_and_degree(s.mesh.faces(), &r.sphere);
         prop_assert_eq!(flips, 0);
         // The degree of a flip-free closed map is an integer; the rounding of the sum of at most

@@ -61,7 +61,12 @@ fn known_map(s: &[[f64; 3]]) -> Vec<[f64; 3]> {
 
 fn surface(mesh: Mesh) -> (ParametrizedSurface, Vec<[f64; 3]>) {
     // The maps a family is registered from: the chain's (the pure log² energy).
-    let p = parametrize(&mesh, &sphereshape::param::ParamOptions::default()).unwrap();
+    let p = parametrize(
+        &mesh,
+        &sphereshape::param::ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
     let sm = mesh.with_positions(p.sphere.clone()).unwrap();
     (ParametrizedSurface::new(mesh, &sm).unwrap(), p.sphere)
 }
@@ -92,7 +97,13 @@ fn recovers_a_known_reparametrization() {
     let b =
         ParametrizedSurface::new(mesh.clone(), &mesh.with_positions(sb.clone()).unwrap()).unwrap();
     let before = score(&a, &b, &sb).unwrap();
-    let r = register(&a, &b, &RegisterOptions::default()).unwrap();
+    let r = register(
+        &a,
+        &b,
+        &RegisterOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
     assert_bijective(&mesh, &r);
     let after = score(&a, &b, &r.sphere).unwrap();
     eprintln!(
@@ -123,7 +134,15 @@ fn bijective_and_thread_count_independent() {
                 .num_threads(t)
                 .build()
                 .unwrap()
-                .install(|| register(&a, &b, &small_register_options()).unwrap())
+                .install(|| {
+                    register(
+                        &a,
+                        &b,
+                        &small_register_options(),
+                        &sphereshape::progress::Silent,
+                    )
+                    .unwrap()
+                })
         })
         .collect();
     for r in &runs {
@@ -309,7 +328,7 @@ fn groupwise_members_are_bijective() {
         max_rounds: 1,
         ..GroupOptions::default()
     };
-    let g = register_group(&[a, b], &opts).unwrap();
+    let g = register_group(&[a, b], &opts, &sphereshape::progress::Silent).unwrap();
     assert_eq!(g.flips, 0);
     assert_eq!(g.spheres.len(), 2);
     assert_eq!(g.rounds.len(), 2);
@@ -319,7 +338,11 @@ fn groupwise_members_are_bijective() {
         assert!((degree - 1.0).abs() < 1e-9);
     }
     assert!(g.rounds[1].mean_change.is_finite());
-    let one = register_group(std::slice::from_ref(&surface(mesh).0), &opts);
+    let one = register_group(
+        std::slice::from_ref(&surface(mesh).0),
+        &opts,
+        &sphereshape::progress::Silent,
+    );
     assert!(matches!(
         one,
         Err(sphereshape::register::RegisterError::TooFewMembers(1))
@@ -472,7 +495,7 @@ fn chain_with_registration_remeshes_through_bijective_maps() {
         }),
         ..ChainOptions::default()
     };
-    let c = chain(&meshes, &opts).unwrap();
+    let c = chain(&meshes, &opts, &sphereshape::progress::Silent).unwrap();
     let g = c.registration.as_ref().expect("the registration's record");
     assert_eq!(g.flips, 0);
     for (mesh, m) in meshes.iter().zip(&c.members) {
@@ -492,7 +515,7 @@ fn chain_with_registration_remeshes_through_bijective_maps() {
     // The non-reference member's map was moved by the warp.
     assert_ne!(c.members[1].final_sphere(), c.members[1].aligned_sphere());
     // One input cannot be registered groupwise: refused before any work.
-    let one = chain(&meshes[..1], &opts);
+    let one = chain(&meshes[..1], &opts, &sphereshape::progress::Silent);
     assert!(
         matches!(
             one,

@@ -16,7 +16,12 @@ use sphereshape::sphere::icosphere;
 /// A real (optimized, non-trivial) parametrization of a small generated surface.
 fn blob_with_param() -> (Mesh, Mesh) {
     let surf = bumpy_blob(2);
-    let p = parametrize(&surf, &ParamOptions::default()).unwrap();
+    let p = parametrize(
+        &surf,
+        &ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
     let sphere = surf.with_positions(p.sphere).unwrap();
     (surf, sphere)
 }
@@ -209,7 +214,12 @@ fn fixture_remesh_quality_snapshot() {
         let surf = read_mesh(&data.join(format!("fixtures/{name}.obj")))
             .unwrap()
             .mesh;
-        let p = parametrize(&surf, &ParamOptions::default()).unwrap();
+        let p = parametrize(
+            &surf,
+            &ParamOptions::default(),
+            &sphereshape::progress::Silent,
+        )
+        .unwrap();
         let sphere = surf.with_positions(p.sphere).unwrap();
         let level = 4;
         let r = remesh_pair(

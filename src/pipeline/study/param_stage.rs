@@ -49,7 +49,7 @@ pub(super) fn param_member(
     mesh: &Mesh,
     opts: &ParamOptions,
 ) -> Result<(Vec<[f64; 3]>, ParamSummary), PipelineError> {
-    let p = parametrize(mesh, opts)?;
+    let p = parametrize(mesh, opts, &crate::progress::Silent)?;
     let r: ParamReport = p.report(mesh.num_faces(), opts);
     let summary = ParamSummary {
         vertices: r.vertices,

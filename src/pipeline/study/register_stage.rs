@@ -4,7 +4,7 @@ use super::records::{MemberRecord, RegisterSummary};
 use super::work::*;
 use crate::pipeline::cache::{key, points_from_bytes, points_to_bytes, Key};
 use crate::pipeline::PipelineError;
-use crate::register::group::{register_group_with_progress, GroupOptions, MemberCheck};
+use crate::register::group::{register_group, GroupOptions, MemberCheck};
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::rotation::{mat_vec, IDENTITY};
 use rayon::prelude::*;
@@ -71,7 +71,7 @@ pub(super) fn register_stage(
                     w.surface(s.k, aligned)
                 })
                 .collect::<Result<_, _>>()?;
-            let r = register_group_with_progress(&surfaces, &g, s.progress)?;
+            let r = register_group(&surfaces, &g, s.progress)?;
             for (j, (sphere, check)) in r.spheres.iter().zip(&r.members).enumerate() {
                 s.cache
                     .put("register", &member_key(j), "bin", &points_to_bytes(sphere))?;
