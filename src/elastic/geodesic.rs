@@ -457,6 +457,38 @@ pub(crate) fn solve_path(
     })
 }
 
+/// The backtracking (Armijo) search along `d` (the interior frames' direction) from the path
+/// `full` (`t` frames of `n` points) with energy and slope `(e, slope)`: up to 30 halvings from
+/// a unit step; the accepted path, its energy and its gradient, or `None`. Counts the energy
+/// evaluations in `evaluations`.
+fn line_search(
+    full: &[V3],
+    d: &[V3],
+    (n, t): (usize, usize),
+    faces: &[[u32; 3]],
+    c: &Coefficients,
+    (e, slope): (f64, f64),
+    evaluations: &mut usize,
+) -> Option<(Vec<V3>, f64, Vec<V3>)> {
+    let mut step = 1.0;
+    for _ in 0..30 {
+        let mut trial = full.to_vec();
+        for (x, dv) in trial[n..(t - 1) * n].iter_mut().zip(d) {
+            for k in 0..3 {
+                x[k] += step * dv[k];
+            }
+        }
+        let mut tg = vec![[0.0; 3]; full.len()];
+        let te = path_energy(&trial, n, faces, c, Some(&mut tg), None);
+        *evaluations += 1;
+        if armijo(e, te, step, slope) {
+            return Some((trial, te, tg));
+        }
+        step *= 0.5;
+    }
+    None
+}
+
 /// One stage: L-BFGS over the interior shapes of `path`.
 fn minimize(
     path: &mut [Vec<V3>],
@@ -508,24 +540,7 @@ fn minimize(
             stop = StopReason::Stationary;
             break;
         }
-        let mut step = 1.0;
-        let mut accepted = None;
-        for _ in 0..30 {
-            let mut trial = full.clone();
-            for (x, dv) in trial[n..(t - 1) * n].iter_mut().zip(&d) {
-                for k in 0..3 {
-                    x[k] += step * dv[k];
-                }
-            }
-            let mut tg = vec![[0.0; 3]; full.len()];
-            let te = path_energy(&trial, n, faces, &c, Some(&mut tg), None);
-            evaluations += 1;
-            if armijo(e, te, step, slope) {
-                accepted = Some((trial, te, tg));
-                break;
-            }
-            step *= 0.5;
-        }
+        let accepted = line_search(&full, &d, (n, t), faces, &c, (e, slope), &mut evaluations);
         let Some((trial, te, tg)) = accepted else {
             if mem.is_empty() {
                 stop = StopReason::Stationary;

@@ -55,18 +55,16 @@ struct Step<'a> {
     h: &'a [V3],
 }
 
-/// Energy of one step, and when `grad` is given, `∂/∂base` and `∂/∂h` added into it (`#V` each).
-/// Returns `+∞` when a face of `base` has no area (the metric is undefined there).
-fn step_energy(
-    s: &Step,
+/// Pass 1 of [`step_energy`]: the lumped vertex areas `m` (a third of each face's area,
+/// `√D/2`, to each corner) and, for the Laplacian term (`second`), `y = L h` with the cotangent
+/// Laplacian `L` of `base` (unnormalized: `m` divides later). `None` when a face has no area.
+fn areas_and_laplacian(
+    base: &[V3],
+    h: &[V3],
     faces: &[[u32; 3]],
-    c: &Coefficients,
-    mut grad: Option<(&mut [V3], &mut [V3])>,
-) -> f64 {
-    let n = s.base.len();
-    let (base, h) = (s.base, s.h);
-    let second = c.a2 > 0.0;
-    // Pass 1: lumped areas and, for the Laplacian term, y = L h.
+    second: bool,
+) -> Option<(Vec<f64>, Vec<V3>)> {
+    let n = base.len();
     let mut m = vec![0.0; n];
     let mut y = if second {
         vec![[0.0; 3]; n]
@@ -78,7 +76,7 @@ fn step_energy(
         let (e1, e2) = (sub(base[j], base[i]), sub(base[k], base[i]));
         let (g11, g12, g22, d) = gram(e1, e2);
         if d.is_nan() || d <= 0.0 {
-            return f64::INFINITY;
+            return None;
         }
         let sd = d.sqrt();
         let third = sd / 6.0;
@@ -95,9 +93,69 @@ fn step_energy(
             }
         }
     }
-    // Vertex terms and their adjoints.
+    Some((m, y))
+}
+
+/// The adjoints one face of [`step_energy`] accumulates into: of `D`, of the Gram entries
+/// `g11, g12, g22` and of `h` at its three corners.
+struct Adjoints<'a> {
+    d: &'a mut f64,
+    g: [&'a mut f64; 3],
+    h: &'a mut [V3; 3],
+}
+
+/// The Laplacian term's adjoints on the face `corner` (`i, j, k`) with Gram entries `gram`
+/// and `(√D, D^{3/2})`, from `ybar = ∂E/∂y`: `y_u += w cot (h_v − h_u)`, `y_v −= w cot (h_v −
+/// h_u)`, `w = 1/(2√D)`; edge jk is opposite i, ki opposite j, ij opposite k.
+fn laplacian_adjoint(
+    corner: [usize; 3],
+    (g11, g12, g22): (f64, f64, f64),
+    (sd, d32): (f64, f64),
+    h: &[V3],
+    ybar: &[V3],
+    adj: &mut Adjoints,
+) {
+    let w = 0.5 / sd;
+    for (lu, lv, which) in [(1usize, 2usize, 0usize), (2, 0, 1), (0, 1, 2)] {
+        let (u, v) = (corner[lu], corner[lv]);
+        let cot = [g12, g11 - g12, g22 - g12][which];
+        let duv = sub(h[v], h[u]);
+        let yd = sub(ybar[u], ybar[v]);
+        // ∂E/∂(w cot), then through w = 1/(2√D) and the cotangent's numerator.
+        let wcb = dot(yd, duv);
+        let cotb = w * wcb;
+        *adj.d += -0.25 * cot * wcb / d32;
+        match which {
+            0 => *adj.g[1] += cotb,
+            1 => {
+                *adj.g[0] += cotb;
+                *adj.g[1] -= cotb;
+            }
+            _ => {
+                *adj.g[2] += cotb;
+                *adj.g[1] -= cotb;
+            }
+        }
+        let t = w * cot;
+        axpy(&mut adj.h[lv], t, yd);
+        axpy(&mut adj.h[lu], -t, yd);
+    }
+}
+
+/// The vertex terms of [`step_energy`]: `Σ_v a0 m_v |h_v|² + a2 |y_v|²/m_v` over the lumped
+/// areas `m` and `y = L h` (pass 1), and with `gh` (`∂/∂h`, added into) their adjoints of `m`
+/// and `y` for pass 2 (empty without a gradient).
+fn vertex_terms(
+    h: &[V3],
+    (m, y): (&[f64], &[V3]),
+    c: &Coefficients,
+    mut gh: Option<&mut [V3]>,
+) -> (f64, Vec<f64>, Vec<V3>) {
+    let n = h.len();
+    let second = c.a2 > 0.0;
+    let with_grad = gh.is_some();
     let mut energy = 0.0;
-    let (mut mbar, mut ybar) = if grad.is_some() {
+    let (mut mbar, mut ybar) = if with_grad {
         (
             vec![0.0; n],
             if second {
@@ -115,17 +173,34 @@ fn step_energy(
         if second {
             let yy = dot(y[v], y[v]);
             energy += c.a2 * yy / m[v];
-            if grad.is_some() {
+            if with_grad {
                 ybar[v] = y[v].map(|t| 2.0 * c.a2 * t / m[v]);
                 mbar[v] = c.a0 * hh - c.a2 * yy / (m[v] * m[v]);
             }
-        } else if grad.is_some() {
+        } else if with_grad {
             mbar[v] = c.a0 * hh;
         }
-        if let Some((_, gh)) = grad.as_mut() {
+        if let Some(gh) = gh.as_mut() {
             axpy(&mut gh[v], 2.0 * c.a0 * m[v], h[v]);
         }
     }
+    (energy, mbar, ybar)
+}
+
+/// Energy of one step, and when `grad` is given, `∂/∂base` and `∂/∂h` added into it (`#V` each).
+/// Returns `+∞` when a face of `base` has no area (the metric is undefined there).
+fn step_energy(
+    s: &Step,
+    faces: &[[u32; 3]],
+    c: &Coefficients,
+    mut grad: Option<(&mut [V3], &mut [V3])>,
+) -> f64 {
+    let (base, h) = (s.base, s.h);
+    let second = c.a2 > 0.0;
+    let Some((m, y)) = areas_and_laplacian(base, h, faces, second) else {
+        return f64::INFINITY;
+    };
+    let (mut energy, mbar, ybar) = vertex_terms(h, (&m, &y), c, grad.as_mut().map(|g| &mut *g.1));
     // Pass 2: first-order face terms, and the adjoints of everything that depends on faces.
     let (ab, a1, c1, d1) = (c.a1 + c.b1, c.a1, c.c1, c.d1);
     for f in faces {
@@ -174,34 +249,12 @@ fn step_energy(
         // Adjoints of h at the face's corners (local 0, 1, 2 = i, j, k).
         let mut hb = [[0.0; 3]; 3];
         if second {
-            // y_u += w cot (h_v − h_u), y_v −= w cot (h_v − h_u), w = 1/(2√D); edge jk is
-            // opposite i, ki opposite j, ij opposite k.
-            let w = 0.5 / sd;
-            let corner = [i, j, k];
-            for (lu, lv, which) in [(1usize, 2usize, 0usize), (2, 0, 1), (0, 1, 2)] {
-                let (u, v) = (corner[lu], corner[lv]);
-                let cot = [g12, g11 - g12, g22 - g12][which];
-                let duv = sub(h[v], h[u]);
-                let yd = sub(ybar[u], ybar[v]);
-                // ∂E/∂(w cot), then through w = 1/(2√D) and the cotangent's numerator.
-                let wcb = dot(yd, duv);
-                let cotb = w * wcb;
-                dbar += -0.25 * cot * wcb / d32;
-                match which {
-                    0 => g12b += cotb,
-                    1 => {
-                        g11b += cotb;
-                        g12b -= cotb;
-                    }
-                    _ => {
-                        g22b += cotb;
-                        g12b -= cotb;
-                    }
-                }
-                let t = w * cot;
-                axpy(&mut hb[lv], t, yd);
-                axpy(&mut hb[lu], -t, yd);
-            }
+            let mut adj = Adjoints {
+                d: &mut dbar,
+                g: [&mut g11b, &mut g12b, &mut g22b],
+                h: &mut hb,
+            };
+            laplacian_adjoint([i, j, k], (g11, g12, g22), (sd, d32), h, &ybar, &mut adj);
         }
         g11b += dbar * g22;
         g22b += dbar * g11;

@@ -29,6 +29,13 @@ impl Cholesky {
     /// entries are out of range.
     pub(crate) fn new(n: usize, upper: &[Triplet<usize, usize, f64>]) -> Option<Self> {
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, upper).ok()?;
+        Self::of_upper(a)
+    }
+
+    /// Factors the matrix whose upper triangle is `a` (square). `None` when it is not positive
+    /// definite. For a caller that frees its triplets before the factorization, the memory peak.
+    pub(crate) fn of_upper(a: SparseColMat<usize, f64>) -> Option<Self> {
+        let n = a.nrows();
         let symbolic = factorize_symbolic_cholesky(
             a.symbolic(),
             Side::Upper,

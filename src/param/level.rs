@@ -90,101 +90,33 @@ pub(crate) fn relax_level(
     }
     let use_lbfgs = polish && opts.final_solver == FinalSolver::Lbfgs;
     let use_newton = polish && opts.final_solver == FinalSolver::ProjectedNewton;
-    let mut last_moving = order.len();
     let max_sweeps = if use_lbfgs {
         max_sweeps.min(opts.lbfgs_warmup_sweeps)
     } else {
         max_sweeps
     };
     let t_sweeps = Instant::now();
-    if polish {
-        progress.begin("final sweeps", Some(max_sweeps as u64));
-    }
-    for s in 0..max_sweeps {
-        // A vertex whose step gains less than a tol-share of the objective is converged.
-        let threshold = opts.tol * history[history.len() - 1] / order.len() as f64;
-        let dec = sweep(
-            &params,
-            conn,
-            sphere,
-            &classes,
-            &mut active,
-            threshold,
-            opts.over_relaxation,
-        );
-        // Vertices of a colour class share no face, so the objective falls by exactly the
-        // sum of their decreases (up to rounding): no need to re-evaluate it.
-        let e = history[history.len() - 1] - dec;
-        history.push(e);
-        if polish {
-            progress.advance(s as u64 + 1);
-            progress.note(&format!("objective {e:.6}"));
-        }
-        let moving = active.iter().filter(|&&a| a).count();
-        if dec <= opts.tol * e || moving == 0 {
-            break;
-        }
-        // With the Newton rounds to follow, the sweeps hand over once their active set is small
-        // and has stopped shrinking (see NEWTON_SHARE).
-        if use_newton
-            && moving as f64 <= NEWTON_SHARE * order.len() as f64
-            && moving as f64 >= NEWTON_PLATEAU * last_moving as f64
-        {
-            break;
-        }
-        last_moving = moving;
-    }
-    if polish {
-        // Converged or handed over to the Newton rounds: the remaining sweeps are not needed.
-        progress.advance(max_sweeps as u64);
-        progress.end();
-    }
+    let stage = Sweeps {
+        classes: &classes,
+        vertices: order.len(),
+        max_sweeps,
+        polish,
+        use_newton,
+        progress,
+    };
+    sweep_stage(
+        opts,
+        &params,
+        conn,
+        sphere,
+        &mut active,
+        &mut history,
+        stage,
+    );
     let sweeps_s = t_sweeps.elapsed().as_secs_f64();
     let t_lbfgs = Instant::now();
     if use_lbfgs {
-        let mut stiff = vec![false; conn.num_vertex_slots()];
-        if let Some(g) = guard {
-            for &f in live {
-                let c = conn.face(f);
-                let p = c.map(|v| sphere[v as usize]);
-                let (ff, d) = flatten::invariants(p, &frames[f as usize], opts.flatten);
-                if ff / (2.0 * d) > LBFGS_GUARD_FREEZE * g.t_max {
-                    for v in c {
-                        stiff[v as usize] = true;
-                    }
-                }
-            }
-        }
-        let free: Vec<u32> = order
-            .iter()
-            .copied()
-            .filter(|&v| !stiff[v as usize])
-            .collect();
-        let frozen: Vec<Vec<u32>> = classes
-            .iter()
-            .map(|c| {
-                c.iter()
-                    .copied()
-                    .filter(|&v| stiff[v as usize])
-                    .collect::<Vec<u32>>()
-            })
-            .filter(|c| !c.is_empty())
-            .collect();
-        let h = lbfgs::lbfgs(
-            &params,
-            conn,
-            sphere,
-            &free,
-            live,
-            &frozen,
-            &lbfgs::LbfgsOptions {
-                max_iters: opts.lbfgs_iterations,
-                memory: LBFGS_MEMORY,
-                tol: opts.tol,
-                patience: LBFGS_PATIENCE,
-                omega: opts.over_relaxation,
-            },
-        );
+        let h = lbfgs_stage(opts, &params, conn, sphere, live, &order, &classes);
         history.extend_from_slice(&h[1..]);
     }
     let lbfgs_s = t_lbfgs.elapsed().as_secs_f64();
@@ -215,27 +147,168 @@ pub(crate) fn relax_level(
             opts.over_relaxation,
         );
     }
-    let pure = Params {
-        guard: None,
-        remesh: None,
-        ..params
-    };
-    let energy = total_objective(
-        &Objective {
-            params: &pure,
-            conn,
-            sphere,
-        },
-        live,
-    );
     Relaxed {
-        energy,
+        energy: pure_energy(&params, conn, sphere, live),
         history,
         sweeps_s,
         lbfgs_s,
         newton_s,
         polish_s: t_polish.elapsed().as_secs_f64(),
     }
+}
+
+/// The energy alone (no guard, no remesh terms) of `params` over the faces `live`: what a
+/// level reports.
+fn pure_energy(params: &Params, conn: &Connectivity, sphere: &[[f64; 3]], live: &[u32]) -> f64 {
+    let pure = Params {
+        guard: None,
+        remesh: None,
+        ..*params
+    };
+    total_objective(
+        &Objective {
+            params: &pure,
+            conn,
+            sphere,
+        },
+        live,
+    )
+}
+
+/// The sweep stage of one level: its colour classes, the number of live vertices, the most
+/// sweeps, whether it is the finest level (`polish`: reported as "final sweeps") and whether
+/// the projected Newton rounds follow.
+struct Sweeps<'a> {
+    classes: &'a [Vec<u32>],
+    vertices: usize,
+    max_sweeps: usize,
+    polish: bool,
+    use_newton: bool,
+    progress: &'a dyn Progress,
+}
+
+/// Newton sweeps over the colour classes until a sweep gains less than `opts.tol` (relative),
+/// no vertex moves, the Newton rounds take over (an active set small and no longer shrinking,
+/// [`NEWTON_SHARE`], [`NEWTON_PLATEAU`]) or `stage.max_sweeps` ran; appends each sweep's
+/// objective to `history`.
+fn sweep_stage(
+    opts: &ParamOptions,
+    params: &Params,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    active: &mut Vec<bool>,
+    history: &mut Vec<f64>,
+    stage: Sweeps,
+) {
+    let Sweeps {
+        classes,
+        vertices,
+        max_sweeps,
+        polish,
+        use_newton,
+        progress,
+    } = stage;
+    let mut last_moving = vertices;
+    if polish {
+        progress.begin("final sweeps", Some(max_sweeps as u64));
+    }
+    for s in 0..max_sweeps {
+        // A vertex whose step gains less than a tol-share of the objective is converged.
+        let threshold = opts.tol * history[history.len() - 1] / vertices as f64;
+        let dec = sweep(
+            params,
+            conn,
+            sphere,
+            classes,
+            active,
+            threshold,
+            opts.over_relaxation,
+        );
+        // Vertices of a colour class share no face, so the objective falls by exactly the
+        // sum of their decreases (up to rounding): no need to re-evaluate it.
+        let e = history[history.len() - 1] - dec;
+        history.push(e);
+        if polish {
+            progress.advance(s as u64 + 1);
+            progress.note(&format!("objective {e:.6}"));
+        }
+        let moving = active.iter().filter(|&&a| a).count();
+        if dec <= opts.tol * e || moving == 0 {
+            break;
+        }
+        // With the Newton rounds to follow, the sweeps hand over once their active set is small
+        // and has stopped shrinking (see NEWTON_SHARE).
+        if use_newton
+            && moving as f64 <= NEWTON_SHARE * vertices as f64
+            && moving as f64 >= NEWTON_PLATEAU * last_moving as f64
+        {
+            break;
+        }
+        last_moving = moving;
+    }
+    if polish {
+        // Converged or handed over to the Newton rounds: the remaining sweeps are not needed.
+        progress.advance(max_sweeps as u64);
+        progress.end();
+    }
+}
+
+/// The finest level's L-BFGS stage ([`FinalSolver::Lbfgs`]) over the live vertices `order`
+/// (colour classes `classes`): the vertices of faces near the guard's bound (above
+/// `LBFGS_GUARD_FREEZE` of it) are frozen and relaxed by sweeps only; returns the stage's
+/// objective history (its first entry the start).
+fn lbfgs_stage(
+    opts: &ParamOptions,
+    params: &Params,
+    conn: &Connectivity,
+    sphere: &mut [[f64; 3]],
+    live: &[u32],
+    order: &[u32],
+    classes: &[Vec<u32>],
+) -> Vec<f64> {
+    let mut stiff = vec![false; conn.num_vertex_slots()];
+    if let Some(g) = params.guard {
+        for &f in live {
+            let c = conn.face(f);
+            let p = c.map(|v| sphere[v as usize]);
+            let (ff, d) = flatten::invariants(p, &params.frames[f as usize], opts.flatten);
+            if ff / (2.0 * d) > LBFGS_GUARD_FREEZE * g.t_max {
+                for v in c {
+                    stiff[v as usize] = true;
+                }
+            }
+        }
+    }
+    let free: Vec<u32> = order
+        .iter()
+        .copied()
+        .filter(|&v| !stiff[v as usize])
+        .collect();
+    let frozen: Vec<Vec<u32>> = classes
+        .iter()
+        .map(|c| {
+            c.iter()
+                .copied()
+                .filter(|&v| stiff[v as usize])
+                .collect::<Vec<u32>>()
+        })
+        .filter(|c| !c.is_empty())
+        .collect();
+    lbfgs::lbfgs(
+        params,
+        conn,
+        sphere,
+        &free,
+        live,
+        &frozen,
+        &lbfgs::LbfgsOptions {
+            max_iters: opts.lbfgs_iterations,
+            memory: LBFGS_MEMORY,
+            tol: opts.tol,
+            patience: LBFGS_PATIENCE,
+            omega: opts.over_relaxation,
+        },
+    )
 }
 
 /// The projected Newton rounds of the finest level ([`FinalSolver::ProjectedNewton`]): each

@@ -23,17 +23,12 @@ use super::flatten::Flatten;
 use super::lbfgs::{feasible, total_objective_fixed};
 use super::objective::{Objective, Params};
 use crate::mesh::connectivity::Connectivity;
+use crate::optim::cholesky::Cholesky;
 use crate::optim::dual::{HyperDual, Scalar};
 use crate::optim::lbfgs::{armijo, backtrack};
 use crate::optim::tangent::lift;
 use crate::sphere::spherical::tangent_frame;
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering,
-};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Par, Side};
 use nalgebra::{Matrix6, SymmetricEigen};
 use rayon::prelude::*;
 
@@ -175,6 +170,67 @@ fn face_terms_body(obj: &Objective, f: u32, frame: [Option<([f64; 3], [f64; 3])>
     }
 }
 
+/// The joint gradient (`2n`: tangent coordinates of the free vertices, `slot[v]` their index,
+/// `FIXED` for the others) and the upper triangle of the joint Hessian as triplets, summed
+/// over the faces `faces` from their projected terms `terms` (consumed: freed here).
+fn assemble(
+    conn: &Connectivity,
+    faces: &[u32],
+    terms: Vec<FaceTerms>,
+    slot: &[u32],
+    n: usize,
+) -> (Vec<f64>, Vec<Triplet<usize, usize, f64>>) {
+    let mut grad = vec![0.0; 2 * n];
+    let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(faces.len() * 21);
+    for (&f, t) in faces.iter().zip(&terms) {
+        // Row of local variable 2k + d (corner k, coordinate d) in the joint system, if free.
+        let c = conn.face(f);
+        let row: [Option<usize>; 6] = std::array::from_fn(|i| {
+            let s = slot[c[i / 2] as usize];
+            (s != FIXED).then(|| 2 * s as usize + i % 2)
+        });
+        for (i, ri) in row.iter().enumerate() {
+            let Some(ra) = *ri else { continue };
+            grad[ra] += t.g[i];
+            for (j, rj) in row.iter().enumerate() {
+                if let Some(rb) = *rj {
+                    if ra <= rb {
+                        trip.push(Triplet::new(ra, rb, t.h[i][j]));
+                    }
+                }
+            }
+        }
+    }
+    (grad, trip)
+}
+
+/// The Newton direction `−H⁻¹ g` for the gradient `grad` (`2n`) and the upper triangle of the
+/// projected Hessian `trip` (triplets, repeated entries summed), shifted by `SHIFT` times its
+/// largest diagonal entry so the sparse Cholesky factorization (faer, AMD ordering) exists.
+/// `None` when the diagonal is not positive and finite or the factorization fails.
+fn newton_direction(mut trip: Vec<Triplet<usize, usize, f64>>, grad: &[f64]) -> Option<Vec<f64>> {
+    let n = grad.len() / 2;
+    let mut diag = vec![0.0; 2 * n];
+    for t in &trip {
+        if t.row == t.col {
+            diag[t.row] += t.val;
+        }
+    }
+    let top = diag.iter().fold(0.0_f64, |a, &b| a.max(b));
+    if !(top > 0.0 && top.is_finite()) {
+        return None;
+    }
+    for i in 0..2 * n {
+        trip.push(Triplet::new(i, i, SHIFT * top));
+    }
+    let h = SparseColMat::<usize, f64>::try_new_from_triplets(2 * n, 2 * n, &trip).ok()?;
+    drop(trip);
+    let chol = Cholesky::of_upper(h)?;
+    let mut step: Vec<f64> = grad.iter().map(|g| -g).collect();
+    chol.solve_in_place(&mut step, &mut chol.scratch());
+    Some(step)
+}
+
 /// Runs up to `iterations` projected Newton iterations on the vertices `verts` (the others
 /// fixed) over the objective of `params`; stops early when the line search fails (no admissible
 /// step lowers the objective). Returns the total decrease of the objective.
@@ -231,84 +287,15 @@ pub(crate) fn projected_newton(
                 face_terms(&obj, f, fr)
             })
             .collect();
-        let mut grad = vec![0.0; 2 * n];
-        let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(faces.len() * 21);
-        for (&f, t) in faces.iter().zip(&terms) {
-            // Row of local variable 2k + d (corner k, coordinate d) in the joint system, if free.
-            let c = conn.face(f);
-            let row: [Option<usize>; 6] = std::array::from_fn(|i| {
-                let s = slot[c[i / 2] as usize];
-                (s != FIXED).then(|| 2 * s as usize + i % 2)
-            });
-            for (i, ri) in row.iter().enumerate() {
-                let Some(ra) = *ri else { continue };
-                grad[ra] += t.g[i];
-                for (j, rj) in row.iter().enumerate() {
-                    if let Some(rb) = *rj {
-                        if ra <= rb {
-                            trip.push(Triplet::new(ra, rb, t.h[i][j]));
-                        }
-                    }
-                }
-            }
-        }
-        // The per-face terms are in the triplets now; free them before the factorization, the
-        // stage's memory peak.
-        drop(terms);
+        // The per-face terms are in the triplets afterwards and freed before the factorization,
+        // the stage's memory peak.
+        let (grad, trip) = assemble(conn, &faces, terms, &slot, n);
         if grad.iter().any(|g| !g.is_finite()) {
             break;
         }
-        let mut diag = vec![0.0; 2 * n];
-        for t in &trip {
-            if t.row == t.col {
-                diag[t.row] += t.val;
-            }
-        }
-        let top = diag.iter().fold(0.0_f64, |a, &b| a.max(b));
-        if !(top > 0.0 && top.is_finite()) {
-            break;
-        }
-        for i in 0..2 * n {
-            trip.push(Triplet::new(i, i, SHIFT * top));
-        }
-        let Ok(h) = SparseColMat::<usize, f64>::try_new_from_triplets(2 * n, 2 * n, &trip) else {
+        let Some(step) = newton_direction(trip, &grad) else {
             break;
         };
-        drop(trip);
-        let Ok(symbolic) = factorize_symbolic_cholesky(
-            h.symbolic(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        ) else {
-            break;
-        };
-        let mut values = vec![0.0; symbolic.len_val()];
-        let mut mem = MemBuffer::new(
-            symbolic
-                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
-        );
-        if symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                h.as_ref(),
-                Side::Upper,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .is_err()
-        {
-            break;
-        }
-        let mut step: Vec<f64> = grad.iter().map(|g| -g).collect();
-        {
-            let llt = faer::sparse::linalg::cholesky::LltRef::new(&symbolic, &values);
-            let col = faer::MatMut::from_column_major_slice_mut(&mut step, 2 * n, 1);
-            llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
-        }
         let slope: f64 = grad.iter().zip(&step).map(|(g, d)| g * d).sum();
         // Written so that NaN fails too.
         if slope.is_nan() || slope >= 0.0 {

@@ -388,25 +388,7 @@ fn render_panel(
         });
     }
     let covered = depth.iter().filter(|d| d.is_finite()).count() as u64;
-    let mut img = Image {
-        width: pw,
-        height: ph,
-        rgb: vec![0; 3 * pw as usize * ph as usize],
-    };
-    let inv = 1.0 / f64::from(s * s);
-    for y in 0..ph {
-        for x in 0..pw {
-            let mut acc = [0.0; 3];
-            for dy in 0..s {
-                let row = (y * s + dy) as usize * sw as usize;
-                for dx in 0..s {
-                    let c = color[row + (x * s + dx) as usize];
-                    acc = [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]];
-                }
-            }
-            img.set(x, y, acc.map(|a| (a * inv).round().clamp(0.0, 255.0) as u8));
-        }
-    }
+    let mut img = downsample(&color, pw, ph, s);
     if let Some(text) = &panel.label {
         let size = (LABEL_SIZE_FRACTION * pw.min(ph) as f32).clamp(12.0, 28.0);
         let w = super::label::text_width(text, size);
@@ -429,6 +411,32 @@ fn render_panel(
         wireframe_omitted,
     };
     (img, stats, covered)
+}
+
+/// The `pw` by `ph` image of the supersampled colours `color` (`pw·s` by `ph·s`, rows first):
+/// each pixel the mean of its `s` by `s` samples, rounded.
+fn downsample(color: &[[f64; 3]], pw: u32, ph: u32, s: u32) -> Image {
+    let sw = pw * s;
+    let mut img = Image {
+        width: pw,
+        height: ph,
+        rgb: vec![0; 3 * pw as usize * ph as usize],
+    };
+    let inv = 1.0 / f64::from(s * s);
+    for y in 0..ph {
+        for x in 0..pw {
+            let mut acc = [0.0; 3];
+            for dy in 0..s {
+                let row = (y * s + dy) as usize * sw as usize;
+                for dx in 0..s {
+                    let c = color[row + (x * s + dx) as usize];
+                    acc = [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]];
+                }
+            }
+            img.set(x, y, acc.map(|a| (a * inv).round().clamp(0.0, 255.0) as u8));
+        }
+    }
+    img
 }
 
 /// Median over faces of the screen length (in samples) of each face's first edge: a cheap,
