@@ -1,6 +1,6 @@
 //! Benchmarks of the per-vertex group tests at the size of their target: 22 members over K
 //! level 5 (10,242 vertices), two groups of 11. The members are an ellipsoid deformed by a
-//! random smooth (quadratic) field each, with a small smooth bump on half of them, so the maps
+//! random smooth field each (three waves), with a small smooth bump on half of them, so the maps
 //! the permutations enhance have the smooth, clustered structure of real shape data.
 //! Figures for the real horses are in docs/results.md ("Per-vertex group tests").
 

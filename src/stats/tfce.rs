@@ -331,7 +331,7 @@ impl Tfce {
     /// neighbours' states, which no ordering makes predictable. Hence the neighbours of the
     /// same sign are gathered without a branch and each row is read a few vertices ahead of
     /// its turn; the measured time per map (docs/results.md, "Per-vertex group tests") is
-    /// within 1.2× of that figure for the sweep, the sort a quarter of it. A breadth-first
+    /// within 1.1× of that figure for the sweep, the sort a quarter of it. A breadth-first
     /// renumbering of the vertices for locality did not change it.
     fn sweep(&self, f: &[f64], s: &mut TfceScratch) {
         let n = self.area.len();
@@ -361,9 +361,10 @@ impl Tfce {
             // that vertex's turn comes (the branches on the neighbours' states keep the
             // processor from reading that far ahead itself). A few vertices ahead: far enough for
             // the loads to land, near enough that the rows are still cached.
+            // (`get`: the last vertex's row may be empty, its start the end of the rows.)
             if let Some(&(_, u)) = order.get(i + AHEAD) {
                 let u = u as usize;
-                std::hint::black_box(self.next[self.start[u]]);
+                std::hint::black_box(self.next.get(self.start[u]).copied());
                 std::hint::black_box(f[u]);
             }
             let v = v32 as usize;
@@ -648,6 +649,28 @@ mod tests {
             let e = tfce(&f, k.positions(), k.faces(), &bad).unwrap_err();
             assert!(matches!(e, StatsError::Option(_)), "{e}");
         }
+    }
+
+    #[test]
+    fn a_vertex_in_no_face_is_its_own_cluster_of_no_extent() {
+        // The last vertex is in no face: its row of neighbours is empty and ends the rows,
+        // so the sweep must not read past them when it looks ahead.
+        let k = crate::sphere::icosphere(1).unwrap();
+        let mut positions = k.positions().to_vec();
+        positions.push([2.0, 0.0, 0.0]);
+        let n = positions.len();
+        let mut rng = crate::optim::rng::SplitMix64::new(14);
+        let mut f: Vec<f64> = (0..n).map(|_| rng.range(0.5, 1.5)).collect();
+        f[n - 1] = 0.1; // the smallest value: last in the order
+        let got = tfce(&f, &positions, k.faces(), &TfceOptions::default()).unwrap();
+        assert_eq!(got[n - 1], 0.0);
+        let t = Tfce::new(
+            n,
+            k.faces(),
+            vertex_areas(&positions, k.faces()),
+            TfceOptions::default(),
+        );
+        assert_eq!(got, brute_bits(&t, &f, TfceOptions::default()));
     }
 
     /// The union–find enhancement itself (what [`tfce`] must return bit for bit).
