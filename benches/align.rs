@@ -6,32 +6,21 @@
 //!
 //! `cargo bench --bench align`.
 
+mod shared;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use sphereshape::align::Evaluator;
 use sphereshape::align::{align_to, AlignOptions, AlignTarget};
-use sphereshape::io::read_mesh;
-use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
 use sphereshape::remesh::{NormalSource, ParametrizedSurface};
 use sphereshape::sphere::icosphere;
 use sphereshape::sphere::rotation::{exp_so3, mat_t_vec};
 use std::hint::black_box;
-use std::path::Path;
 
 fn benches(c: &mut Criterion) {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    let Ok(m) = read_mesh(&data.join("paper/spot_hr.obj")) else {
-        eprintln!("SKIPPED align bench: ../shared/data/paper/spot_hr.obj not found");
+    let Some((surf, sphere)) = shared::parametrized("paper/spot_hr.obj", "align bench") else {
         return;
     };
-    let surf = m.mesh;
-    let p = parametrize(
-        &surf,
-        &ParamOptions::default(),
-        &sphereshape::progress::Silent,
-    )
-    .expect("genus 0");
-    let sphere = surf.with_positions(p.sphere).expect("same size");
     let r_true = exp_so3([0.9, -1.4, 0.6]);
     let rotated = sphere
         .with_positions(

@@ -4,28 +4,17 @@
 //!
 //! `cargo bench --bench remesh`.
 
+mod shared;
+
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sphereshape::io::read_mesh;
-use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::remesh::{quality_report, remesh, NormalSource, ParametrizedSurface};
 use sphereshape::sphere::icosphere;
 use std::hint::black_box;
-use std::path::Path;
 
 fn benches(c: &mut Criterion) {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    let Ok(m) = read_mesh(&data.join("paper/bunny_hr.obj")) else {
-        eprintln!("SKIPPED remesh bench: ../shared/data/paper/bunny_hr.obj not found");
+    let Some((surf, sphere)) = shared::parametrized("paper/bunny_hr.obj", "remesh bench") else {
         return;
     };
-    let surf = m.mesh;
-    let p = parametrize(
-        &surf,
-        &ParamOptions::default(),
-        &sphereshape::progress::Silent,
-    )
-    .expect("genus 0");
-    let sphere = surf.with_positions(p.sphere).expect("same size");
     let k = icosphere(6).expect("level 6");
     let mut g = c.benchmark_group("remesh_bunny_hr_level6");
     g.sample_size(20);

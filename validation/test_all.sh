@@ -53,9 +53,9 @@ MATURIN_PEP517_ARGS="--features cli" "$venv/bin/pip" install --quiet --disable-p
 echo "installed in $((SECONDS - t0)) s; import time: $("$venv/bin/python" -c 'import time; t = time.perf_counter(); import sphereshape; print(f"{time.perf_counter() - t:.3f} s")')"
 
 step "python module: type stubs against the installed module (mypy.stubtest)"
-# Every public name of sphereshape, sphereshape.distributed and the compiled
-# sphereshape._sphereshape has a stub with the runtime's signature, and every stub a runtime
-# name. Run outside the repository so that the installed package is the one checked.
+# The annotated sources of sphereshape and sphereshape.distributed type-check (mypy builds them
+# as their own stubs), and every name of the compiled sphereshape._sphereshape has a stub in
+# _sphereshape.pyi with the runtime's signature, and every stub a runtime name. Run outside the repository so that the installed package is the one checked.
 (cd "$venv" && "$venv/bin/python" -m mypy.stubtest sphereshape) || { echo "FAIL: mypy.stubtest sphereshape"; exit 1; }
 
 data=$root/../shared/data

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -176,7 +176,17 @@ def _opts(d: Dict[str, Any]) -> str:
     return json.dumps({k: v for k, v in d.items() if v is not _UNSET}, allow_nan=False)
 
 
-class _Unset:
+# A keyword left at `_UNSET` takes the library's default (see `defaults()`): its type stands for
+# every parameter's type, so that the annotations stay those of the values a caller passes
+# (`Any` as a base class is what type checkers read; at runtime it is a plain object, as Python
+# before 3.11 cannot subclass `Any`).
+if TYPE_CHECKING:
+    _Default = Any
+else:
+    _Default = object
+
+
+class _Unset(_Default):
     def __repr__(self) -> str:
         return "<library default>"
 
@@ -772,8 +782,8 @@ def geodesic(
         raise SphereshapeError("metric='kendall' needs t (a time or a sequence of times)")
     scalar = np.ndim(t) == 0
     ts = [float(x) for x in np.atleast_1d(np.asarray(t, dtype=np.float64))]
-    frames, _rho = _rs.geodesic(_points(X, "X"), _points(Y, "Y"), ts, group)
-    return frames[0] if scalar else frames
+    path, _rho = _rs.geodesic(_points(X, "X"), _points(Y, "Y"), ts, group)
+    return path[0] if scalar else path
 
 
 def pca(clouds: Sequence[ArrayLike], group: str = "o3") -> Dict[str, Any]:

@@ -87,8 +87,8 @@ def distance_matrix(
         raise ValueError(f"block must be at least 1, got {block}")
     # Arrays go to the workers once (a future per cloud); paths travel as they are.
     items: List[Any] = []
-    arrays = [i for i, c in enumerate(clouds) if isinstance(c, np.ndarray)]
-    scattered = client.scatter([_points(clouds[i], f"cloud {i}") for i in arrays]) if arrays else []
+    arrays = {i: c for i, c in enumerate(clouds) if isinstance(c, np.ndarray)}
+    scattered = client.scatter([_points(c, f"cloud {i}") for i, c in arrays.items()]) if arrays else []
     by_index = dict(zip(arrays, scattered))
     for i, c in enumerate(clouds):
         items.append(by_index.get(i, os.fspath(c) if not isinstance(c, np.ndarray) else c))

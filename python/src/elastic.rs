@@ -122,12 +122,7 @@ pub(crate) fn h2_geodesic<'py>(
         let mut st =
             sphereshape::elastic::h2_geodesic_stats(&x, &y, &t, &o, &sphereshape::progress::Silent)
                 .map_err(value)?;
-        let frames = st
-            .report
-            .h2
-            .as_mut()
-            .map(|g| std::mem::take(&mut g.frames))
-            .unwrap_or_default();
+        let frames = st.report.take_frames();
         Ok((frames, to_json(&st)?))
     })?;
     Ok((clouds_array(py, &fr), stats))

@@ -98,12 +98,7 @@ fn geodesic_of(
                 anyhow::anyhow!("--metric h2 needs the shapes' faces: give meshes, or --template MESH with .npy clouds")
             })?;
             let mut st = h2_geodesic_stats(&set.clouds[0], &set.clouds[1], faces, opts, progress)?;
-            let frames = st
-                .report
-                .h2
-                .as_mut()
-                .map(|g| std::mem::take(&mut g.frames))
-                .unwrap_or_default();
+            let frames = st.report.take_frames();
             (frames, st)
         }
         Metric::Srnf => anyhow::bail!(

@@ -199,15 +199,7 @@ pub(crate) fn aligned_endpoints(
     faces: &[[u32; 3]],
     group: Group,
 ) -> Result<Endpoints, ElasticError> {
-    check_shape(a, faces, 0)?;
-    check_shape(b, faces, 1)?;
-    if a.len() != b.len() {
-        return Err(ElasticError::SizeMismatch {
-            shape: 1,
-            expected: a.len(),
-            got: b.len(),
-        });
-    }
+    super::check_shapes(&[a, b], faces)?;
     let (pa, pb) = (unit_area(a, faces), unit_area(b, faces));
     let mut m = [[0.0; 3]; 3];
     for (x, y) in pa.iter().zip(&pb) {

@@ -84,17 +84,8 @@ pub(crate) fn h2_mean_with_progress<S: AsRef<[V3]> + Sync>(
     progress: &dyn Progress,
 ) -> Result<H2Mean, ElasticError> {
     options.validate()?;
-    let first = shapes.first().ok_or(ElasticError::NoShapes)?.as_ref();
-    for (i, s) in shapes.iter().enumerate() {
-        super::check_shape(s.as_ref(), faces, i)?;
-        if s.as_ref().len() != first.len() {
-            return Err(ElasticError::SizeMismatch {
-                shape: i,
-                expected: first.len(),
-                got: s.as_ref().len(),
-            });
-        }
-    }
+    super::check_shapes(shapes, faces)?;
+    let first = shapes[0].as_ref();
     let mut mean = super::geodesic::unit_area(first, faces);
     let mut step_energies = Vec::new();
     let mut converged = true;

@@ -79,28 +79,10 @@ pub(crate) fn distance_matrix_with_progress<S: AsRef<[V3]> + Sync>(
             }
             let o = GeodesicOptions { group, ..*geodesic };
             o.validate()?;
-            let pairs: Vec<(usize, usize)> = (0..k)
-                .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
-                .collect();
-            progress.begin("H² distances", Some(pairs.len() as u64));
-            let steps = StepCounter::new(progress);
-            let d: Result<Vec<f64>, ElasticError> = pairs
-                .par_iter()
-                .map(|&(i, j)| {
-                    let g = h2_geodesic(shapes[i].as_ref(), shapes[j].as_ref(), faces, &o)
-                        .map_err(|e| renumber(e, i, j))?;
-                    steps.step();
-                    Ok(g.distance)
-                })
-                .collect();
-            progress.end();
-            let d = d?;
-            let mut m = vec![vec![0.0; k]; k];
-            for (&(i, j), &x) in pairs.iter().zip(&d) {
-                m[i][j] = x;
-                m[j][i] = x;
-            }
-            Ok(m)
+            pairwise_matrix(k, "H² distances", progress, |i, j| {
+                let g = h2_geodesic(shapes[i].as_ref(), shapes[j].as_ref(), faces, &o)?;
+                Ok(g.distance)
+            })
         }
     }
 }
@@ -115,45 +97,48 @@ fn srnf_reparametrized_matrix<S: AsRef<[V3]> + Sync>(
     group: Group,
     progress: &dyn Progress,
 ) -> Result<Vec<Vec<f64>>, ElasticError> {
+    super::check_shapes(shapes, faces)?;
     let k = shapes.len();
-    if k == 0 {
-        return Err(ElasticError::NoShapes);
-    }
-    let n = shapes[0].as_ref().len();
-    for (i, s) in shapes.iter().enumerate() {
-        if s.as_ref().len() != n {
-            return Err(ElasticError::SizeMismatch {
-                shape: i,
-                expected: n,
-                got: s.as_ref().len(),
-            });
-        }
-        super::check_shape(s.as_ref(), faces, i)?;
-    }
     let o = super::reparam::ReparamOptions {
         group,
         ..Default::default()
     };
-    let pairs: Vec<(usize, usize)> = (0..k)
-        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
-        .collect();
-    progress.begin(
+    pairwise_matrix(
+        k,
         "SRNF distances modulo reparametrization",
-        Some(pairs.len() as u64),
-    );
-    let steps = StepCounter::new(progress);
-    let d: Result<Vec<f64>, ElasticError> = pairs
-        .par_iter()
-        .map(|&(i, j)| {
+        progress,
+        |i, j| {
             let r = super::reparam::srnf_reparametrize(
                 shapes[i].as_ref(),
                 shapes[j].as_ref(),
                 faces,
                 &o,
-            )
-            .map_err(|e| renumber(e, i, j))?;
-            steps.step();
+            )?;
             Ok(r.distance)
+        },
+    )
+}
+
+/// The symmetric `k by k` matrix of `distance(i, j)` over the pairs `i < j` (zero diagonal),
+/// the pairs in parallel, a progress step each; a pair's error names the pair's indices
+/// ([`renumber`]). Each entry is computed alone, so the matrix is the same for any thread count.
+fn pairwise_matrix(
+    k: usize,
+    label: &str,
+    progress: &dyn Progress,
+    distance: impl Fn(usize, usize) -> Result<f64, ElasticError> + Sync,
+) -> Result<Vec<Vec<f64>>, ElasticError> {
+    let pairs: Vec<(usize, usize)> = (0..k)
+        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+        .collect();
+    progress.begin(label, Some(pairs.len() as u64));
+    let steps = StepCounter::new(progress);
+    let d: Result<Vec<f64>, ElasticError> = pairs
+        .par_iter()
+        .map(|&(i, j)| {
+            let x = distance(i, j).map_err(|e| renumber(e, i, j))?;
+            steps.step();
+            Ok(x)
         })
         .collect();
     progress.end();

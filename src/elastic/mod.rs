@@ -176,6 +176,28 @@ pub fn check_shape(q: &[[f64; 3]], faces: &[[u32; 3]], shape: usize) -> Result<(
     Ok(())
 }
 
+/// Checks shapes that share `faces`: at least one, each of the first one's vertex count
+/// (`SizeMismatch` names the first that is not) and each valid as [`check_shape`] (the error
+/// names its index in `shapes`).
+pub(crate) fn check_shapes<S: AsRef<[[f64; 3]]>>(
+    shapes: &[S],
+    faces: &[[u32; 3]],
+) -> Result<(), ElasticError> {
+    let n = shapes.first().ok_or(ElasticError::NoShapes)?.as_ref().len();
+    for (i, s) in shapes.iter().enumerate() {
+        let s = s.as_ref();
+        if s.len() != n {
+            return Err(ElasticError::SizeMismatch {
+                shape: i,
+                expected: n,
+                got: s.len(),
+            });
+        }
+        check_shape(s, faces, i)?;
+    }
+    Ok(())
+}
+
 /// Checks a path of `T` shapes stored one after the other (`T·#V` positions).
 pub fn check_path(path: &[[f64; 3]], n: usize, faces: &[[u32; 3]]) -> Result<(), ElasticError> {
     if n == 0 || !path.len().is_multiple_of(n) || path.len() < 2 * n {

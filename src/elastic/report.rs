@@ -80,6 +80,17 @@ pub struct GeodesicReport {
     pub time_s: f64,
 }
 
+impl GeodesicReport {
+    /// Moves the H² path's frames out (`T` shapes of `#V by 3`; empty for Kendall),
+    /// leaving the report with its figures, as it is written.
+    pub fn take_frames(&mut self) -> Vec<Vec<V3>> {
+        self.h2
+            .as_mut()
+            .map(|g| std::mem::take(&mut g.frames))
+            .unwrap_or_default()
+    }
+}
+
 /// The statistics of a geodesic ([`Stats`] of a [`GeodesicReport`]).
 pub type GeodesicStats = Stats<GeodesicFiles, GeodesicReport>;
 

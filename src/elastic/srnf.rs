@@ -70,15 +70,7 @@ pub fn srnf_distance(
     faces: &[[u32; 3]],
     group: Group,
 ) -> Result<SrnfDistance, ElasticError> {
-    super::check_shape(a, faces, 0)?;
-    super::check_shape(b, faces, 1)?;
-    if a.len() != b.len() {
-        return Err(ElasticError::SizeMismatch {
-            shape: 1,
-            expected: a.len(),
-            got: b.len(),
-        });
-    }
+    super::check_shapes(&[a, b], faces)?;
     let (qa, qb) = (srnf_field(a, faces), srnf_field(b, faces));
     let na: f64 = qa
         .iter()
@@ -131,26 +123,11 @@ pub fn srnf_distance_matrix<S: AsRef<[V3]> + Sync>(
     faces: &[[u32; 3]],
     group: Group,
 ) -> Result<Vec<Vec<f64>>, ElasticError> {
-    if shapes.is_empty() {
-        return Err(ElasticError::NoShapes);
-    }
-    let n = shapes[0].as_ref().len();
+    super::check_shapes(shapes, faces)?;
     let fields: Vec<Vec<V3>> = shapes
         .par_iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let s = s.as_ref();
-            if s.len() != n {
-                return Err(ElasticError::SizeMismatch {
-                    shape: i,
-                    expected: n,
-                    got: s.len(),
-                });
-            }
-            super::check_shape(s, faces, i)?;
-            Ok(srnf_field(s, faces))
-        })
-        .collect::<Result<_, _>>()?;
+        .map(|s| srnf_field(s.as_ref(), faces))
+        .collect();
     Ok(unit_norm_distance_matrix(&fields, group, Kind::Partial)?)
 }
 

@@ -149,7 +149,9 @@ pub(crate) fn preshape_maps<S: AsRef<[[f64; 3]]> + Sync>(
         .collect()
 }
 
-/// The per-shape fit used by [`fit_all`] and [`rotate_all`].
+/// The per-shape fit of [`fit_each`]: [`fit_mapped`] (exact residuals and `ρ`), or the one-pass
+/// [`fit_rotation`] (`ρ` from `√(1 − c²)`, exact enough for the Karcher weights
+/// `ρ/sin ρ ≈ 1 + ρ²/6`; [`tangent_combination`] then supplies exact residuals).
 type FitFn =
     fn(&[[f64; 3]], Affine, &[[f64; 3]], Affine, Group) -> Result<(Fitted, f64, f64), KendallError>;
 
@@ -176,17 +178,6 @@ pub(crate) fn fit_all<S: AsRef<[[f64; 3]]> + Sync>(
     group: Group,
 ) -> Result<Vec<Fitted>, KendallError> {
     fit_each(mu, shapes, maps, group, fit_mapped)
-}
-
-/// [`fit_all`] with the one-pass [`fit_rotation`]: `ρ` from `√(1 − c²)`, exact enough for the
-/// Karcher weights `ρ/sin ρ ≈ 1 + ρ²/6`; [`tangent_combination`] then supplies exact residuals.
-fn rotate_all<S: AsRef<[[f64; 3]]> + Sync>(
-    mu: &[[f64; 3]],
-    shapes: &[S],
-    maps: &[Affine],
-    group: Group,
-) -> Result<Vec<Fitted>, KendallError> {
-    fit_each(mu, shapes, maps, group, fit_rotation)
 }
 
 /// `out = (1/r) Σᵢ wᵢ (Q̂ᵢ − cᵢ μ)` with `Q̂ᵢ`, `cᵢ` from `fits`, in parallel over blocks of
@@ -279,7 +270,7 @@ fn initial_mean<S: AsRef<[[f64; 3]]> + Sync>(
     if shapes.len() == 1 {
         return Ok(mu0);
     }
-    let mut fits = rotate_all(&mu0, shapes, maps, group)?;
+    let mut fits = fit_each(&mu0, shapes, maps, group, fit_rotation)?;
     let mut g = vec![[0.0; 3]; mu0.len()];
     let ones = vec![1.0; shapes.len()];
     tangent_combination(&mu0, shapes, &mut fits, &ones, &mut g);
@@ -339,7 +330,7 @@ pub fn karcher_mean<S: AsRef<[[f64; 3]]> + Sync>(
     let mut cand_grad = vec![[0.0; 3]; n];
     let eval =
         |mu: &[[f64; 3]], out: &mut [[f64; 3]]| -> Result<(Vec<Fitted>, f64), KendallError> {
-            let mut fits = rotate_all(mu, shapes, &maps, group)?;
+            let mut fits = fit_each(mu, shapes, &maps, group, fit_rotation)?;
             let w: Vec<f64> = fits.iter().map(|f| x_over_sin(f.rho)).collect();
             let g = tangent_combination(mu, shapes, &mut fits, &w, out);
             Ok((fits, g))
@@ -415,7 +406,7 @@ pub fn procrustes_mean<S: AsRef<[[f64; 3]]> + Sync>(
     let mut iterations = 0usize;
     let r = shapes.len() as f64;
     loop {
-        let mut fits = rotate_all(&mu, shapes, &maps, group)?;
+        let mut fits = fit_each(&mu, shapes, &maps, group, fit_rotation)?;
         let c: Vec<f64> = fits.iter().map(Fitted::cos).collect();
         let gnorm = tangent_combination(&mu, shapes, &mut fits, &c, &mut g);
         let status = if gnorm <= opts.tol {

@@ -103,6 +103,34 @@ impl<E: Coord> Memory<E> {
         self.pairs.push_back(Pair { s, y, rho });
     }
 
+    /// Offers the pair `(s, y)`: stores it (as [`Memory::push`]) when the curvature condition
+    /// `⟨s, y⟩ > 1e-12 ‖s‖ ‖y‖` holds, so that `ρ` stays finite and the two-loop recursion
+    /// positive definite (the factor is the relative rounding level of the inner products in
+    /// f64, with margin); returns whether it was stored.
+    pub(crate) fn offer(&mut self, s: Vec<E>, y: Vec<E>) -> bool {
+        let keep = field_dot(&s, &y) > 1e-12 * field_dot(&y, &y).sqrt() * field_dot(&s, &s).sqrt();
+        if keep {
+            self.push(s, y);
+        }
+        keep
+    }
+
+    /// Offers the step from `x` to `x_new`, whose gradients are `g` and `g_new`:
+    /// [`Memory::offer`] of `s = x_new − x`, `y = g_new − g`.
+    pub(crate) fn offer_step(&mut self, x_new: &[E], x: &[E], g_new: &[E], g: &[E]) -> bool {
+        let diff = |a: &[E], b: &[E]| -> Vec<E> {
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| {
+                    let mut d = *p;
+                    E::axpy(&mut d, -1.0, q);
+                    d
+                })
+                .collect()
+        };
+        self.offer(diff(x_new, x), diff(g_new, g))
+    }
+
     /// The newest pair `(s, y)`.
     pub(crate) fn last(&self) -> Option<(&[E], &[E])> {
         self.pairs.back().map(|p| (&p.s[..], &p.y[..]))

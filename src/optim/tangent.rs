@@ -27,7 +27,7 @@
 use super::dual::Scalar;
 use super::eigen::sym2_abs_inverse;
 use super::lbfgs::{armijo, backtrack, Memory};
-use super::vector::{dot, field_dot, project, retract};
+use super::vector::{dot, project, retract};
 
 /// Eigenvalue floor of the block preconditioner, relative to the block's largest magnitude:
 /// a block with a (near-)zero curvature direction would otherwise ask that vertex for a huge
@@ -205,10 +205,7 @@ pub(crate) fn minimize(
             let gn = new_loc[i].grad;
             y.push([0, 1, 2].map(|t| gn[t] - go[t]));
         }
-        let sy = field_dot(&s, &y);
-        if sy > 1e-12 * (field_dot(&s, &s) * field_dot(&y, &y)).sqrt() {
-            mem.push(s, y);
-        }
+        mem.offer(s, y);
         loc = new_loc;
         let stop = prob.converged(e0, e1);
         e0 = e1;

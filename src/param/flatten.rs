@@ -10,6 +10,7 @@
 
 use super::Scalar;
 use crate::mesh::geometry::{cross as cross64, dot as dot64, norm as norm64, sub as sub64};
+use std::ops::{Add, Mul, Sub};
 
 crate::named_enum! {
     /// How a spherical triangle is flattened to measure its distortion.
@@ -62,12 +63,22 @@ fn upper(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f64, f64) {
 fn sub<D: Scalar>(a: [D; 3], b: [D; 3]) -> [D; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+/// `a · b`, for dual numbers against dual numbers (`A = B`) or against constants (`B = f64`).
 #[inline(always)]
-fn dot<D: Scalar>(a: [D; 3], b: [D; 3]) -> D {
+fn dot<A, B>(a: [A; 3], b: [B; 3]) -> A
+where
+    A: Copy + Mul<B, Output = A> + Add<Output = A>,
+    B: Copy,
+{
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// `a × b`, with the operand types of [`dot`].
 #[inline(always)]
-fn cross<D: Scalar>(a: [D; 3], b: [D; 3]) -> [D; 3] {
+fn cross<A, B>(a: [A; 3], b: [B; 3]) -> [A; 3]
+where
+    A: Copy + Mul<B, Output = A> + Sub<Output = A>,
+    B: Copy,
+{
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -121,18 +132,6 @@ pub(crate) fn sphere_edges<D: Scalar>(p: [[D; 3]; 3], flatten: Flatten) -> (usiz
 }
 
 #[inline(always)]
-fn dot_vc<V: Scalar>(a: [V; 3], b: [f64; 3]) -> V {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline(always)]
-fn cross_vc<V: Scalar>(a: [V; 3], b: [f64; 3]) -> [V; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline(always)]
 fn arc64(a: [f64; 3], b: [f64; 3]) -> f64 {
     crate::optim::atan::atan2(norm64(cross64(a, b)), dot64(a, b))
 }
@@ -158,7 +157,7 @@ pub(crate) fn sphere_edges_one<V: Scalar>(
     }
     let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
     // The arc between the fixed vertices does not vary; the two at j do.
-    let arc_v = |q: [f64; 3]| norm(cross_vc(pv, q)).atan2(dot_vc(pv, q));
+    let arc_v = |q: [f64; 3]| norm(cross(pv, q)).atan2(dot(pv, q));
     let mut l = [V::cst(0.0); 3];
     l[j] = V::cst(arc64(p[j1], p[j2]));
     l[j1] = arc_v(p[j2]);
@@ -174,7 +173,7 @@ pub(crate) fn sphere_edges_one<V: Scalar>(
     // Tangent vectors at the start vertex toward k1 and k2, then cos and sin of their angle.
     let (cos, sin) = if k == j {
         let tangent = |q: [f64; 3]| {
-            let s = dot_vc(pv, q);
+            let s = dot(pv, q);
             [0, 1, 2].map(|i| -(pv[i] * s - q[i]))
         };
         let (tb, tc) = (tangent(p[k1]), tangent(p[k2]));
@@ -184,17 +183,17 @@ pub(crate) fn sphere_edges_one<V: Scalar>(
         let a = p[k];
         let fixed = |q: [f64; 3]| sub64(q, crate::mesh::geometry::scale(a, dot64(a, q)));
         // The varying one of the two tangents, pv − a (a·pv), is linear in pv.
-        let s = dot_vc(pv, a);
+        let s = dot(pv, a);
         let tv = [0, 1, 2].map(|i| pv[i] - s * a[i]);
         if j == k1 {
             let tc = fixed(p[k2]);
             let inv = (norm(tv) * norm64(tc)).recip();
-            (dot_vc(tv, tc) * inv, norm(cross_vc(tv, tc)) * inv)
+            (dot(tv, tc) * inv, norm(cross(tv, tc)) * inv)
         } else {
             let tb = fixed(p[k1]);
             let inv = (norm(tv) * norm64(tb)).recip();
             // cross(tb, tv) = −cross(tv, tb): same norm.
-            (dot_vc(tv, tb) * inv, norm(cross_vc(tv, tb)) * inv)
+            (dot(tv, tb) * inv, norm(cross(tv, tb)) * inv)
         }
     };
     (k, l1, l2 * cos, l2 * sin)

@@ -448,6 +448,14 @@ mod tests {
         (0..n as u32 - 2).map(|i| [i, i + 1, i + 2]).collect()
     }
 
+    /// Asserts that the enhanced map `out` equals the brute-force integral `b` to 1e-12
+    /// (relative above 1): the two sum the same slabs in other orders.
+    fn assert_matches_brute(out: &[f64], b: &[f64]) {
+        for (v, (x, y)) in out.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= 1e-12 * y.abs().max(1.0), "{v}: {x} {y}");
+        }
+    }
+
     /// The integral by brute force: for each threshold between distinct values, the
     /// components of the vertices at or above it (breadth-first search), as the reference does.
     fn brute(t: &Tfce, f: &[f64], o: TfceOptions) -> Vec<f64> {
@@ -518,15 +526,8 @@ mod tests {
                 let mut out = vec![0.0; n];
                 t.enhance(&f, &mut out, &mut s);
                 let b = brute(&t, &f, o);
-                for v in 0..n {
-                    assert!(
-                        (out[v] - b[v]).abs() <= 1e-12 * b[v].abs().max(1.0),
-                        "{v}: {} {}",
-                        out[v],
-                        b[v]
-                    );
-                    assert!(out[v] * f[v] >= 0.0);
-                }
+                assert_matches_brute(&out, &b);
+                assert!(out.iter().zip(&f).all(|(x, y)| x * y >= 0.0));
             }
         }
     }
@@ -584,14 +585,7 @@ mod tests {
                 assert!(want > 0.0);
                 assert!((got - want).abs() <= 1e-12 * want, "{got} {want}");
                 let b = brute(&t, &f, o);
-                for v in 0..n {
-                    assert!(
-                        (out[v] - b[v]).abs() <= 1e-12 * b[v].abs().max(1.0),
-                        "{v}: {} {}",
-                        out[v],
-                        b[v]
-                    );
-                }
+                assert_matches_brute(&out, &b);
             }
             assert_eq!(t.enhance_max(&vec![0.0; n], &mut s), 0.0);
         }

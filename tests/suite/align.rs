@@ -1,6 +1,7 @@
 //! Alignment of parametrizations by their normal fields: gradient, rotation recovery, the inner
 //! Procrustes, ground truth.
 
+use crate::common::default_sphere;
 use sphereshape::align::Evaluator;
 use sphereshape::align::{
     align_to, correspondence_error, oracle_rotation, AlignError, AlignOptions, AlignResult,
@@ -9,7 +10,6 @@ use sphereshape::align::{
 use sphereshape::io::read_mesh;
 use sphereshape::mesh::Mesh;
 use sphereshape::optim::{SplitMix64, GOLDEN_GAMMA};
-use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::procrustes::Group;
 use sphereshape::remesh::{remesh, NormalSource, ParametrizedSurface, Remesh};
 use sphereshape::shapes::bumpy_blob;
@@ -51,16 +51,6 @@ fn target_of(ra: &Remesh, k: &Mesh, positions: bool) -> AlignTarget {
     }
 }
 
-fn param(surf: &Mesh) -> Mesh {
-    let p = parametrize(
-        surf,
-        &ParamOptions::default(),
-        &sphereshape::progress::Silent,
-    )
-    .unwrap();
-    surf.with_positions(p.sphere).unwrap()
-}
-
 /// B = A with its sphere points s replaced by R_trueᵀ s: then φ_B,R(p) = φ_B(Rᵀp) =
 /// φ_A(R_true Rᵀ p) equals φ_A exactly at R = R_true, which alignment must recover.
 fn rotated_sphere(sphere: &Mesh, r_true: &Mat3) -> Mesh {
@@ -95,7 +85,7 @@ fn recover(surf_a: &Mesh, sphere: &Mesh, surf_b: &Mesh, r_true: &Mat3, level: u3
 #[test]
 fn analytic_gradient_matches_finite_differences() {
     let surf = bumpy_blob(3);
-    let sphere = param(&surf);
+    let sphere = default_sphere(&surf);
     let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
     let k = icosphere(4).unwrap();
     let na = remesh(&pa, &k, NormalSource::Vertex).unwrap().normals;
@@ -128,7 +118,7 @@ fn analytic_gradient_matches_finite_differences() {
 #[test]
 fn recovers_a_known_rotation_of_a_generated_surface() {
     let surf = bumpy_blob(3);
-    let sphere = param(&surf);
+    let sphere = default_sphere(&surf);
     for seed in [1, 2, 3] {
         let r_true = seeded_rotation(seed);
         let (err, _) = recover(&surf, &sphere, &surf, &r_true, 4);
@@ -140,7 +130,7 @@ fn recovers_a_known_rotation_of_a_generated_surface() {
 fn the_inner_procrustes_absorbs_a_rigid_motion_of_b() {
     // B is A rotated in space by Q (and its sphere rotated by R_true): R̂ = R_true and U = Q.
     let surf = bumpy_blob(3);
-    let sphere = param(&surf);
+    let sphere = default_sphere(&surf);
     let q = seeded_rotation(42);
     let moved = surf
         .with_positions(
@@ -198,7 +188,7 @@ fn rotation_recovery_on_the_fixtures_and_paper_meshes() {
     .enumerate()
     {
         let surf = read_mesh(&data.join(format!("{name}.obj"))).unwrap().mesh;
-        let sphere = param(&surf);
+        let sphere = default_sphere(&surf);
         let r_true = seeded_rotation(100 + i as u64);
         let (err, t) = recover(&surf, &sphere, &surf, &r_true, 5);
         eprintln!("{name}: recovered within {err:.2e}° in {t:.3} s");
@@ -223,7 +213,7 @@ fn mismatched_connectivity_is_an_error_for_ground_truth() {
 #[test]
 fn alignment_is_the_same_on_one_and_two_threads() {
     let surf = bumpy_blob(3);
-    let sphere = param(&surf);
+    let sphere = default_sphere(&surf);
     let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
     let pb = ParametrizedSurface::new(surf, &rotated_sphere(&sphere, &seeded_rotation(9))).unwrap();
     let k = icosphere(4).unwrap();
@@ -260,8 +250,8 @@ fn spot_arap_alignment_snapshot() {
     let load = |n: &str| read_mesh(&fam.join(format!("{n}.obj"))).unwrap().mesh;
     let a = load("spot-arap-00-reference");
     let b = load("spot-arap-03-head-down");
-    let pa = ParametrizedSurface::new(a.clone(), &param(&a)).unwrap();
-    let pb = ParametrizedSurface::new(b.clone(), &param(&b)).unwrap();
+    let pa = ParametrizedSurface::new(a.clone(), &default_sphere(&a)).unwrap();
+    let pb = ParametrizedSurface::new(b.clone(), &default_sphere(&b)).unwrap();
     let k = icosphere(4).unwrap();
     // The default rule (balanced) needs A's surface points too.
     let ra = remesh(&pa, &k, NormalSource::Vertex).unwrap();
@@ -287,7 +277,7 @@ fn spot_arap_alignment_snapshot() {
 #[test]
 fn shape_selection_recovers_a_known_rotation_and_needs_positions() {
     let surf = bumpy_blob(3);
-    let sphere = param(&surf);
+    let sphere = default_sphere(&surf);
     let pa = ParametrizedSurface::new(surf.clone(), &sphere).unwrap();
     let r_true = seeded_rotation(5);
     let pb = ParametrizedSurface::new(surf, &rotated_sphere(&sphere, &r_true)).unwrap();

@@ -1,21 +1,10 @@
 //! `check` on synthetic bad inputs and on every mesh of `../shared/data`.
 
+use crate::common::octahedron;
 use sphereshape::io::read_mesh;
 use sphereshape::mesh::check::{check, CheckReport};
 use sphereshape::mesh::{Mesh, MeshError};
 use sphereshape::shapes::{bumpy_blob, torus};
-
-fn octahedron() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-    let p = vec![
-        [1.0, 0.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, -1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [0.0, 0.0, -1.0],
-    ];
-    (p, crate::common::OCTAHEDRON_FACES.to_vec())
-}
 
 /// Asserts that one of the report's problems mentions `text`.
 fn assert_problem(r: &CheckReport, text: &str) {

@@ -1064,15 +1064,16 @@ fn ablate_writes_tables_convergence_csv_and_png_plots() {
         "-o",
         &out
     ]);
-    for f in [
-        "results.csv",
-        "results.json",
-        "results.md",
-        "convergence.csv",
-        "stats.json",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
+    crate::common::assert_files(
+        &out,
+        &[
+            "results.csv",
+            "results.json",
+            "results.md",
+            "convergence.csv",
+            "stats.json",
+        ],
+    );
     assert_eq!(read_json(&out.join("stats.json"))["runs"], 8);
     for (f, size) in [
         ("convergence_blob_1.png", (1200, 800)),

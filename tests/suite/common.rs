@@ -140,6 +140,42 @@ pub const OCTAHEDRON_FACES: [[u32; 3]; 8] = [
     [0, 3, 5],
 ];
 
+/// Asserts that every one of `files` (relative to `dir`) is a file.
+pub fn assert_files(dir: &std::path::Path, files: &[&str]) {
+    for f in files {
+        assert!(
+            dir.join(f).is_file(),
+            "{} is not a file",
+            dir.join(f).display()
+        );
+    }
+}
+
+/// `surf` at its default parametrization's sphere points (the same faces).
+pub fn default_sphere(surf: &sphereshape::mesh::Mesh) -> sphereshape::mesh::Mesh {
+    let p = sphereshape::param::parametrize(
+        surf,
+        &sphereshape::param::ParamOptions::default(),
+        &sphereshape::progress::Silent,
+    )
+    .unwrap();
+    surf.with_positions(p.sphere).unwrap()
+}
+
+/// The octahedron with vertices ±x, ±y, ±z (in that order) and [`OCTAHEDRON_FACES`]: one face
+/// per octant, of normal `(sx, sy, sz)/2` for the octant of signs `(sx, sy, sz)`.
+pub fn octahedron() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let p = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    (p, OCTAHEDRON_FACES.to_vec())
+}
+
 /// `../shared/data` for the test `$test`, or `return` from it after [`shared_data`]'s SKIPPED
 /// line: `let data = shared_data_or_return!("my_test");`.
 #[macro_export]

@@ -16,34 +16,6 @@ use sphereshape::progress::Silent;
 
 type V3 = [f64; 3];
 
-/// The octahedron with vertices ±e_i and its 8 faces, one per sign pattern `(sx, sy, sz)`,
-/// oriented outward (face `(sx e1, sy e2, sz e3)` has the normal `(sx, sy, sz)/2` when
-/// `sx sy sz > 0`; the other four are listed in the other order).
-fn octahedron() -> (Vec<V3>, Vec<[u32; 3]>) {
-    let v = vec![
-        [1.0, 0.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, -1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [0.0, 0.0, -1.0],
-    ];
-    let mut f = Vec::new();
-    for sx in [0u32, 1] {
-        for sy in [0u32, 1] {
-            for sz in [0u32, 1] {
-                let (x, y, z) = (sx, 2 + sy, 4 + sz);
-                if (sx + sy + sz) % 2 == 0 {
-                    f.push([x, y, z]);
-                } else {
-                    f.push([x, z, y]);
-                }
-            }
-        }
-    }
-    (v, f)
-}
-
 /// The icosphere of level 1 (42 vertices, 80 faces) deformed by a smooth bump of amplitude
 /// `amp` along `dir`, stretched by `stretch` in x: shapes with no symmetry, every face of
 /// positive area.
@@ -87,7 +59,7 @@ fn srnf_distance_of_a_stretched_octahedron_is_the_closed_form() {
     // (1, s, s). The optimal rotation is the identity: M = Σ q̂_A q̂_Bᵀ sums the eight sign
     // patterns, whose off-diagonal terms cancel, leaving a positive diagonal, whose best
     // orthogonal fit is I in SO(3) and in O(3). So d = ‖q̂_A − q̂_B‖ = √(2 − 2c).
-    let (a, f) = octahedron();
+    let (a, f) = crate::common::octahedron();
     for s in [0.5, 2.0, 3.0] {
         let b: Vec<V3> = a.iter().map(|p| [s * p[0], p[1], p[2]]).collect();
         let c = (1.0 + 2.0 * s) / (3.0 * (1.0 + 2.0 * s * s)).sqrt();

@@ -358,14 +358,15 @@ fn ablate_records_failed_combinations_and_keeps_going() {
     assert!(std::fs::read_to_string(out.join("results.md"))
         .unwrap()
         .contains("failed:"));
-    for f in [
-        "results.json",
-        "convergence.csv",
-        "summary.png",
-        "convergence_blob.png",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
+    crate::common::assert_files(
+        &out,
+        &[
+            "results.json",
+            "convergence.csv",
+            "summary.png",
+            "convergence_blob.png",
+        ],
+    );
     let o = ablate(&[&ring], &dir.join("all_failed"));
     assert_eq!(o.status.code(), Some(2));
     assert!(dir.join("all_failed").join("results.csv").is_file());

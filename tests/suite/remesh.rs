@@ -5,7 +5,6 @@ use serde::Serialize;
 use sphereshape::io::read_mesh;
 use sphereshape::mesh::geometry::{cross, dot, norm, normalize, sub, vertex_normals};
 use sphereshape::mesh::Mesh;
-use sphereshape::param::{parametrize, ParamOptions};
 use sphereshape::remesh::SphereLocator;
 use sphereshape::remesh::{
     quality_report, remesh, NormalSource, ParametrizedSurface, Remesh, RemeshError,
@@ -16,13 +15,7 @@ use sphereshape::sphere::icosphere;
 /// A real (optimized, non-trivial) parametrization of a small generated surface.
 fn blob_with_param() -> (Mesh, Mesh) {
     let surf = bumpy_blob(2);
-    let p = parametrize(
-        &surf,
-        &ParamOptions::default(),
-        &sphereshape::progress::Silent,
-    )
-    .unwrap();
-    let sphere = surf.with_positions(p.sphere).unwrap();
+    let sphere = crate::common::default_sphere(&surf);
     (surf, sphere)
 }
 
@@ -214,13 +207,7 @@ fn fixture_remesh_quality_snapshot() {
         let surf = read_mesh(&data.join(format!("fixtures/{name}.obj")))
             .unwrap()
             .mesh;
-        let p = parametrize(
-            &surf,
-            &ParamOptions::default(),
-            &sphereshape::progress::Silent,
-        )
-        .unwrap();
-        let sphere = surf.with_positions(p.sphere).unwrap();
+        let sphere = crate::common::default_sphere(&surf);
         let level = 4;
         let r = remesh_pair(
             &surf,

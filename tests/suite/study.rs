@@ -67,24 +67,25 @@ fn failures_are_isolated_and_the_outputs_written() {
     }
     assert!(m[0][2] < m[0][1] && m[0][2] < m[1][2], "{m:?}");
     assert_eq!(s.farthest.as_ref().unwrap().2, m[0][1].max(m[1][2]));
-    for f in [
-        "summary.json",
-        "distances.csv",
-        "mean.obj",
-        "mean.npy",
-        "report.md",
-        "report.html",
-        "thumbnails.png",
-        "distances.png",
-        "mds.png",
-        "mean.png",
-        "pca_modes.png",
-        "pca_variance.png",
-        "geodesic.png",
-        "members/blob_k3.npy",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
+    crate::common::assert_files(
+        &out,
+        &[
+            "summary.json",
+            "distances.csv",
+            "mean.obj",
+            "mean.npy",
+            "report.md",
+            "report.html",
+            "thumbnails.png",
+            "distances.png",
+            "mds.png",
+            "mean.png",
+            "pca_modes.png",
+            "pca_variance.png",
+            "geodesic.png",
+            "members/blob_k3.npy",
+        ],
+    );
     let j = read_json(&out.join("summary.json"));
     assert_keys(
         &j,
@@ -191,14 +192,15 @@ fn folders_are_groups_and_the_groups_are_compared() {
     assert!(a.dispersion_mean < s.group_mean_distances[0][1] / 2.0);
     assert!(b.dispersion_mean < s.group_mean_distances[0][1] / 2.0);
     assert_eq!(s.group_geodesic.as_ref().unwrap().0, "blobs");
-    for f in [
-        "group_means/blobs.obj",
-        "group_means/peanuts.obj",
-        "group_means.png",
-        "group_geodesic.png",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
+    crate::common::assert_files(
+        &out,
+        &[
+            "group_means/blobs.obj",
+            "group_means/peanuts.obj",
+            "group_means.png",
+            "group_geodesic.png",
+        ],
+    );
     let j = read_json(&out.join("summary.json"));
     assert_keys(
         &j,

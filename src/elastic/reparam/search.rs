@@ -100,12 +100,8 @@ pub(crate) fn minimize_step(
             mem.clear();
             continue;
         };
-        let s: Vec<f64> = trial.iter().zip(&c).map(|(a, b)| a - b).collect();
-        let y: Vec<f64> = ev.grad.iter().zip(&cur.grad).map(|(a, b)| a - b).collect();
         let rel = (cur.value - ev.value) / cur.value.abs().max(1e-300);
-        if field_dot(&s, &y) > 1e-12 * field_dot(&y, &y).sqrt() * field_dot(&s, &s).sqrt() {
-            mem.push(s, y);
-        }
+        mem.offer_step(&trial, &c, &ev.grad, &cur.grad);
         c = trial;
         cur = ev;
         st.iterations += 1;

@@ -438,13 +438,6 @@ fn intro(s: &StudySummary) -> String {
 
 /// The report in Markdown.
 fn markdown(s: &StudySummary, parts: &Parts) -> String {
-    let Parts {
-        intro,
-        groups,
-        rows,
-        foot,
-        sections,
-    } = parts;
     let times = s
         .time_s
         .iter()
@@ -454,10 +447,11 @@ fn markdown(s: &StudySummary, parts: &Parts) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Study of {} shapes\n\n{intro} ({times}).\n",
-        s.shapes.len()
+        "# Study of {} shapes\n\n{} ({times}).\n",
+        s.shapes.len(),
+        parts.intro
     );
-    if let Some(g) = &groups {
+    if let Some(g) = &parts.groups {
         let _ = writeln!(md, "## Groups\n");
         for p in &g.paragraphs {
             let _ = writeln!(md, "{p}\n");
@@ -471,12 +465,12 @@ fn markdown(s: &StudySummary, parts: &Parts) -> String {
     }
     let _ = writeln!(md, "## Members\n");
     let head: Vec<String> = HEADERS.iter().map(|h| h.to_string()).collect();
-    let cells: Vec<Vec<String>> = rows.iter().map(|(_, r)| r.to_vec()).collect();
+    let cells: Vec<Vec<String>> = parts.rows.iter().map(|(_, r)| r.to_vec()).collect();
     md_table(&mut md, &head, &cells);
-    for (n, a) in foot.0.iter().enumerate() {
+    for (n, a) in parts.foot.0.iter().enumerate() {
         let _ = writeln!(md, "\n[{}] {}.", n + 1, a.text);
     }
-    for (file, title, what) in sections.iter() {
+    for (file, title, what) in parts.sections.iter() {
         let _ = writeln!(md, "\n## {title}\n\n![{what}]({file})\n\n{what}.");
     }
     if let Some((a, b, d)) = &s.farthest {
