@@ -25,7 +25,8 @@ mirror images, a rough (random-vertex) shape and a random smooth tangent vector 
   along 3 random smooth directions of the whole path against a 4-point central difference
   (error O(eps^4)) of the reference path_energy: 1e-6;
 * srnf_step_objective (one warp step of the SRNF reparametrization, its value and exact
-  gradient; harmonic steps of degree 3 and 4 and a free-form step) against
+  gradient; harmonic steps of degree 3 and 4 and two free-form steps, the second with two
+  faces shrunk to about 4 % of their area so that the area barrier acts) against
   elastic_reference.reparam_objective on K of level 2: 1e-10;
 * invariances through sphereshape: every shape of the path (and both endpoints of a 2-shape
   path) moved by the same rigid motion, and the path read backwards, leave path_energy
@@ -309,10 +310,22 @@ def main(argv=None):
     BS = warp / np.linalg.norm(warp, axis=1)[:, None]
     base = Vr + 0.05 * np.einsum("j,nji->ni", rng.normal(size=16) / 4, ref.tangent_fields(2, Vr))
     base /= np.linalg.norm(base, axis=1)[:, None]
-    for degree, lam, group in ((3, 1e-3, "so3"), (4, 0.0, "o3"), (0, 1e-3, "o3")):
+    # The last case shrinks two faces' corners 80 % toward their centroids (area ratio about
+    # 0.04), so that the free-form step's area barrier acts on them.
+    shrunk = 0.0 * base
+    for f in Fr[[0, len(Fr) // 2]]:
+        shrunk[f] = 0.8 * (base[f].mean(axis=0) - base[f])
+    for degree, lam, group, shrink in ((3, 1e-3, "so3", False), (4, 0.0, "o3", False),
+                                       (0, 1e-3, "o3", False), (0, 1e-3, "so3", True)):
         nb = 3 * len(Vr) if degree == 0 else 2 * degree * (degree + 2)
         c = (0.002 if degree == 0 else 0.01) * rng.normal(size=nb)
         case = f"degree {degree}, lambda {lam:g}, {group}"
+        if shrink:
+            c = c + shrunk.ravel()
+            barrier = ref.area_barrier(Fr, base, base + shrunk)[0]
+            case += f", area barrier {barrier:.3g}"
+            if not barrier > 0.0:
+                table.fail("reparam", f"srnf_step_objective {case}", "the barrier is not active")
         e_ref, g_ref = ref.reparam_objective(A, Fr, BV, Fr, BS, base, degree, lam, c, group)
         res = call(table, "reparam", f"srnf_step_objective {case}", ss.srnf_step_objective,
                    A, Fr, BV, Fr, BS, base, degree, lam, c, group)

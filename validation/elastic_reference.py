@@ -285,6 +285,36 @@ def locate_brute(S, FB, P):
     return np.where(ok.any(axis=1), ok.argmax(axis=1), -1)
 
 
+# The free-form step's area barrier (docs/elastic.md): beta * ln^2(r_f / tau) for every face of
+# F whose area ratio r_f (flat area of the displaced points over that of the base points, along
+# the face's direction) lies in (0, tau).
+BARRIER_RATIO = 0.25
+BARRIER_WEIGHT = 1e-4
+
+
+def area_barrier(F, base, X, beta=BARRIER_WEIGHT, tau=BARRIER_RATIO):
+    """Value of the area barrier at the displaced points X (#N, 3) over the base points base
+    (#N, 3) on faces F, and its gradient in X (#N, 3)."""
+    Fa, Fb, Fc = F[:, 0], F[:, 1], F[:, 2]
+    nf = base[Fa] + base[Fb] + base[Fc]
+    nf = nf / np.linalg.norm(nf, axis=1)[:, None]
+
+    def area2(P):
+        return np.einsum("fi,fi->f", nf, np.cross(P[Fb] - P[Fa], P[Fc] - P[Fa]))
+
+    r = area2(X) / area2(base)
+    on = (r > 0.0) & (r < tau)
+    t = np.log(np.where(on, r, tau) / tau)
+    value = beta * float(np.sum(t * t))
+    # d beta t^2 / d(2A) = 2 beta t / (2A); d(2A)/dX_a = n x (X_c - X_b), cyclically.
+    w = np.where(on, 2.0 * beta * t / np.where(on, area2(X), 1.0), 0.0)[:, None]
+    G = np.zeros_like(X)
+    np.add.at(G, Fa, w * np.cross(nf, X[Fc] - X[Fb]))
+    np.add.at(G, Fb, w * np.cross(nf, X[Fa] - X[Fc]))
+    np.add.at(G, Fc, w * np.cross(nf, X[Fb] - X[Fa]))
+    return value, G
+
+
 def reparam_objective(A, F, BV, BF, BS, base, degree, lam, c, group="so3", located=None):
     """Objective and gradient of one warp step of the SRNF reparametrization (docs/elastic.md):
 
@@ -292,6 +322,9 @@ def reparam_objective(A, F, BV, BF, BS, base, degree, lam, c, group="so3", locat
         spherical triangle by central-projection barycentric coordinates lambda_i = w_i / s,
         w_i = r_i . p, r = (b x c, c x a, a x b)),
         E(c) = 2 - 2 tr(O^T M) / (|q_A| |q_x|) + lam sum_j l_j (l_j + 1) c_j^2,
+
+    (free-form steps, degree 0: lam times the Dirichlet sum over F's edges instead of the
+    spectral penalty, plus the area barrier of the displaced points u_v + d_v),
 
     M = sum_f q_A,f q_x,f^T over F, O its orthogonal Procrustes fit. A (#N, 3) on F; B's surface
     BV (#VB, 3), faces BF, sphere map BS (#VB, 3); base (#N, 3) the unit points u_v. Returns
@@ -339,7 +372,8 @@ def reparam_objective(A, F, BV, BF, BS, base, degree, lam, c, group="so3", locat
         ed = np.unique(ed, axis=0)
         C3 = c.reshape(-1, 3)
         diff = C3[ed[:, 0]] - C3[ed[:, 1]]
-        value = 2.0 - 2.0 * ct + lam * float(np.sum(diff * diff))
+        barrier, gbar = area_barrier(F, base, wt)
+        value = 2.0 - 2.0 * ct + lam * float(np.sum(diff * diff)) + barrier
     else:
         pen = lam * field_degrees(degree) * (field_degrees(degree) + 1)
         value = 2.0 - 2.0 * ct + float(np.sum(pen * c * c))
@@ -361,6 +395,7 @@ def reparam_objective(A, F, BV, BF, BS, base, degree, lam, c, group="so3", locat
     gp = (np.einsum("nk,nki->ni", pg, r) - np.einsum("nk,nk->n", pg, lamb)[:, None] * rr) / s[:, None]
     gu = (gp - np.einsum("ni,ni->n", p, gp)[:, None] * p) / ln[:, None]
     if degree == 0:
+        gu = gu + gbar
         G = gu - np.einsum("ni,ni->n", gu, base)[:, None] * base
         np.add.at(G, ed[:, 0], 2.0 * lam * diff)
         np.add.at(G, ed[:, 1], -2.0 * lam * diff)
@@ -811,6 +846,23 @@ def self_test():
               - reparam_objective(A, F, BV, F, BS, V, 3, 1e-3, c0 - h * d)[0]) / (2 * h)
         worst = max(worst, abs(fd - g0 @ d) / max(abs(g0 @ d), 1e-3))
     check("reparametrization step: |central difference - gradient| / |gradient|", worst, 1e-5)
+    # A free-form step with two faces shrunk 80 % toward their centroids: the area barrier acts.
+    c0 = 0.002 * rng.normal(size=V.shape)
+    for f in F[[0, len(F) // 2]]:
+        c0[f] = 0.8 * (V[f].mean(axis=0) - V[f])
+    barrier = area_barrier(F, V, V + c0 - np.einsum("ni,ni->n", c0, V)[:, None] * V)[0]
+    check("free-form step: the area barrier's value", barrier, 1e-4, ">=")
+    c0 = c0.ravel()
+    e0, g0 = reparam_objective(A, F, BV, F, BS, V, 0, 1e-3, c0)
+    worst = 0.0
+    for _ in range(3):
+        d = rng.normal(size=c0.size)
+        h = 1e-6
+        fd = (reparam_objective(A, F, BV, F, BS, V, 0, 1e-3, c0 + h * d)[0]
+              - reparam_objective(A, F, BV, F, BS, V, 0, 1e-3, c0 - h * d)[0]) / (2 * h)
+        worst = max(worst, abs(fd - g0 @ d) / max(abs(g0 @ d), 1e-3))
+    check("free-form step with the area barrier: |central difference - gradient| / |gradient|",
+          worst, 1e-5)
 
     failed = results.count(False)
     print(f"elastic reference self-test: {len(results) - failed} of {len(results)} checks passed")

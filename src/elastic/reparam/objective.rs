@@ -17,6 +17,28 @@ pub(crate) const CHUNK: usize = 256;
 /// The free-form step's Dirichlet weight μ = `FREE_WEIGHT` · λ.
 pub(crate) const FREE_WEIGHT: f64 = 1.0;
 
+/// The area ratio τ below which the free-form step's area barrier acts: a face may shrink to a
+/// quarter of its area at the step's start before the barrier resists.
+pub(crate) const BARRIER_RATIO: f64 = 0.25;
+/// The barrier's weight β: a face's share of the data term at K level 5 is about 1e-5 (squared
+/// distances of 0.1–0.3 over 20,480 faces), so a face at `r = τ/e` costs ten times what its
+/// data could gain by collapsing.
+pub(crate) const BARRIER_WEIGHT: f64 = 1e-4;
+
+/// The direction of face `f` of `p`: the normalized sum of its corners (outward on the sphere).
+fn face_direction(p: &[V3], f: [u32; 3]) -> V3 {
+    let [a, b, c] = f.map(|v| p[v as usize]);
+    let s = [a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2]];
+    let l = dot(s, s).sqrt();
+    [s[0] / l, s[1] / l, s[2] / l]
+}
+
+/// Twice the flat area of face `f` of `p` along the direction `n` (negative when turned over).
+fn flat_area2(p: &[V3], f: [u32; 3], n: V3) -> f64 {
+    let [a, b, c] = f.map(|v| p[v as usize]);
+    dot(n, cross(sub(b, a), sub(c, a)))
+}
+
 /// One step's problem on K of level `l`.
 pub(crate) struct StepObjective<'a> {
     /// B's surface and the locator of its sphere map.
@@ -42,6 +64,9 @@ pub(crate) struct StepObjective<'a> {
     /// K's edges of the level (free-form steps) and the weight μ of their Dirichlet term.
     pub(crate) edges: Vec<[u32; 2]>,
     pub(crate) mu: f64,
+    /// Free-form steps: twice the flat area of each face at the base points, along the face's
+    /// direction (the area barrier's reference).
+    pub(crate) base_area: Vec<f64>,
 }
 
 /// One evaluation of a step's objective.
@@ -123,6 +148,14 @@ impl<'a> StepObjective<'a> {
             field_count(degree)
         };
         let edges = if free { edges_of(faces) } else { Vec::new() };
+        let base_area = if free {
+            faces
+                .iter()
+                .map(|f| flat_area2(base, *f, face_direction(base, *f)))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let e: Vec<V3> = if free {
             Vec::new()
         } else {
@@ -158,11 +191,12 @@ impl<'a> StepObjective<'a> {
             free,
             edges,
             mu: lambda * FREE_WEIGHT,
+            base_area,
         }
     }
 
-    /// The regularizer: `Σ_j pen_j c_j²` (harmonic) or `μ Σ_edges |d_i − d_j|²` (free-form),
-    /// and its gradient added into `g` when given.
+    /// The regularizer: `Σ_j pen_j c_j²` (harmonic) or `μ Σ_edges |d_i − d_j|²` plus the area
+    /// barrier (free-form), and its gradient added into `g` when given.
     pub(crate) fn penalty(&self, c: &[f64], g: Option<&mut [f64]>) -> f64 {
         if !self.free {
             let v = c.iter().zip(&self.pen).map(|(x, w)| w * x * x).sum();
@@ -173,8 +207,9 @@ impl<'a> StepObjective<'a> {
             }
             return v;
         }
-        let mut v = 0.0;
         let mut g = g;
+        let barrier = self.area_barrier(c, g.as_deref_mut());
+        let mut v = 0.0;
         for &[i, j] in &self.edges {
             let (i, j) = (3 * i as usize, 3 * j as usize);
             for d in 0..3 {
@@ -186,7 +221,49 @@ impl<'a> StepObjective<'a> {
                 }
             }
         }
-        self.mu * v
+        self.mu * v + barrier
+    }
+
+    /// The free-form step's area barrier: `β Σ_f ln²(r_f / τ)` over the faces whose area
+    /// ratio `r_f` (the flat area of the displaced points `u_v + P_v c_v` over the base's) fell
+    /// below `τ`, zero elsewhere (continuous with its gradient). The data term of the SRNF can
+    /// lower itself by collapsing a face, and a collapsed face stops the search: every later
+    /// trial turns it over. Its gradient is added into `g` when given.
+    pub(crate) fn area_barrier(&self, c: &[f64], g: Option<&mut [f64]>) -> f64 {
+        let beta = BARRIER_WEIGHT;
+        let x: Vec<V3> = (0..self.base.len())
+            .map(|v| {
+                let d = self.displacement(v, c);
+                let u = self.base[v];
+                [u[0] + d[0], u[1] + d[1], u[2] + d[2]]
+            })
+            .collect();
+        let mut v = 0.0;
+        let mut g = g;
+        for (f, &a0) in self.faces.iter().zip(&self.base_area) {
+            let n = face_direction(self.base, *f);
+            let a = flat_area2(&x, *f, n);
+            let r = a / a0;
+            if r >= BARRIER_RATIO || r <= 0.0 {
+                continue;
+            }
+            let t = (r / BARRIER_RATIO).ln();
+            v += beta * t * t;
+            if let Some(g) = g.as_deref_mut() {
+                // d(2A)/dx_0 = n × (x_2 − x_1), cyclically; through x_v = u_v + P_v c_v.
+                let w = 2.0 * beta * t / a;
+                let [i, j, k] = f.map(|q| q as usize);
+                for (p, (q0, q1)) in [(i, (k, j)), (j, (i, k)), (k, (j, i))] {
+                    let da = cross(n, sub(x[q0], x[q1]));
+                    let u = self.base[p];
+                    let s = dot(da, u);
+                    for d in 0..3 {
+                        g[3 * p + d] += w * (da[d] - s * u[d]);
+                    }
+                }
+            }
+        }
+        v
     }
 
     /// The displacement `Σ_j d_j e_j(u_v)` of point v.

@@ -57,16 +57,35 @@ fn step_gradient_matches_finite_differences() {
     let bpos: Vec<V3> = shape(kp).iter().map(|p| [p[0], 1.1 * p[1], p[2]]).collect();
     let b = ParametrizedSurface::from_points(Mesh::new(bpos, k.faces().to_vec()).unwrap(), sigma)
         .unwrap();
-    for degree in [3, 0] {
+    // The last case shrinks two faces' corners 80 % toward their centroids (area ratio
+    // about 0.04), so that the free-form step's area barrier acts.
+    for (degree, shrink) in [(3, false), (0, false), (0, true)] {
         let mut rng = SplitMix64::new(3);
         let nb = if degree == 0 {
             3 * kp.len()
         } else {
             field_count(degree)
         };
-        let c: Vec<f64> = (0..nb)
+        let mut c: Vec<f64> = (0..nb)
             .map(|_| if degree == 0 { 0.002 } else { 0.01 } * rng.normal())
             .collect();
+        if shrink {
+            for f in [k.faces()[0], k.faces()[100]] {
+                let m = f.iter().fold([0.0; 3], |m, &v| {
+                    let p = kp[v as usize];
+                    [m[0] + p[0] / 3.0, m[1] + p[1] / 3.0, m[2] + p[2] / 3.0]
+                });
+                for v in f.map(|v| v as usize) {
+                    for d in 0..3 {
+                        c[3 * v + d] = 0.8 * (m[d] - kp[v][d]);
+                    }
+                }
+            }
+            let qa = field(&a, k.faces());
+            let prob = StepObjective::new(&b, k.faces(), &qa, kp, 0, 1e-3, Group::SO3, Vec::new());
+            let barrier = prob.area_barrier(&c, None);
+            assert!(barrier > 1e-4, "the barrier is not active: {barrier}");
+        }
         let (e0, g) =
             srnf_step_objective(&a, k.faces(), &b, kp, degree, 1e-3, Group::SO3, &c).unwrap();
         assert!(e0.is_finite() && e0 > 0.01, "{e0}");
