@@ -47,12 +47,13 @@ fn main() {
     );
     for s in &r.steps {
         println!(
-            "  level {} degree {:>2}: {:>4} iterations, {:>4} evaluations, {:>3} flip rejections, {} fine halvings, d² {:.5} -> {:.5}",
+            "  level {} degree {:>2}: {:>4} iterations, {:>4} evaluations, {:>3} flip rejections ({} turned at the start), {} fine halvings, d² {:.5} -> {:.5}",
             s.level,
             s.degree,
             s.iterations,
             s.evaluations,
             s.flip_rejections,
+            s.turned_at_start,
             s.fine_halvings,
             s.start,
             s.end

@@ -52,13 +52,14 @@ mod options;
 mod search;
 
 use super::ElasticError;
+use crate::mesh::geometry::dot;
 use crate::mesh::Mesh;
 use crate::procrustes::Group;
 use crate::register::harmonics::field_count;
 use crate::register::warp::Warp;
 use crate::remesh::ParametrizedSurface;
 use crate::sphere::icosphere::icosphere;
-use objective::StepObjective;
+use objective::{face_field, StepObjective};
 use search::*;
 
 pub use options::*;
@@ -137,8 +138,17 @@ pub fn srnf_reparametrize_surface(
         let (mut c, ev, st) = minimize_step(&prob, opts, l, spec.degree);
         let free = prob.free;
         if !ev.value.is_finite() && st.iterations == 0 {
-            // The start itself is undefined (a face of B ∘ γ of no area on this level).
-            return Err(ElasticError::ZeroArea { shape: 1, face: 0 });
+            // The start itself is undefined: a face of B ∘ γ of no area on this level (the
+            // smallest one is named).
+            let face = kl
+                .faces()
+                .iter()
+                .map(|&f| face_field(&ev.positions, f).1)
+                .map(|n| dot(n, n))
+                .enumerate()
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .map_or(0, |(i, _)| i);
+            return Err(ElasticError::ZeroArea { shape: 1, face });
         }
         let mut st = st;
         hint[..nl].copy_from_slice(&ev.located);

@@ -33,6 +33,12 @@ fn face_direction(p: &[V3], f: [u32; 3]) -> V3 {
     [s[0] / l, s[1] / l, s[2] / l]
 }
 
+/// Whether face `f` of the unit points `p` is turned over on the sphere (or degenerate): the
+/// exact orientation test.
+fn turned_over(p: &[V3], f: [u32; 3]) -> bool {
+    orientation(p[f[0] as usize], p[f[1] as usize], p[f[2] as usize]) <= 0
+}
+
 /// Twice the flat area of face `f` of `p` along the direction `n` (negative when turned over).
 fn flat_area2(p: &[V3], f: [u32; 3], n: V3) -> f64 {
     let [a, b, c] = f.map(|v| p[v as usize]);
@@ -50,7 +56,9 @@ pub(crate) struct StepObjective<'a> {
     pub(crate) qa_norm: f64,
     /// Base points u_v (the current warp at K's points), #N.
     pub(crate) base: &'a [V3],
-    /// Fields e_j(u_v), #N·nb.
+    /// The gradient fields t_k(u_v) of the pairs (t_k, u_v × t_k), #N·nb/2: the rotated
+    /// fields are applied through the cross product, which halves the bytes every evaluation
+    /// streams (the rows are 20 MB at level 5, degree 8).
     pub(crate) e: Vec<V3>,
     /// Number of coefficients.
     pub nb: usize,
@@ -67,6 +75,12 @@ pub(crate) struct StepObjective<'a> {
     /// Free-form steps: twice the flat area of each face at the base points, along the face's
     /// direction (the area barrier's reference).
     pub(crate) base_area: Vec<f64>,
+    /// Faces of the level already turned over at the base points: a warp that is flip-free on
+    /// a finer level of K can turn a coarser level's triangle over (its corners are not a face
+    /// of the finer triangulation). They are exempt from the step's flip test, which refuses a
+    /// trial only for turning over a face that was not; K's finest level, which bounds the
+    /// bijection, is tested in full when the step is applied.
+    pub(crate) turned: Vec<bool>,
 }
 
 /// One evaluation of a step's objective.
@@ -148,6 +162,15 @@ impl<'a> StepObjective<'a> {
             field_count(degree)
         };
         let edges = if free { edges_of(faces) } else { Vec::new() };
+        // The points of c = 0 exactly as `warp_and_sample` forms them.
+        let start: Vec<V3> = base
+            .iter()
+            .map(|&u| {
+                let len = dot(u, u).sqrt();
+                u.map(|t| t / len)
+            })
+            .collect();
+        let turned: Vec<bool> = faces.iter().map(|&f| turned_over(&start, f)).collect();
         let base_area = if free {
             faces
                 .iter()
@@ -163,7 +186,7 @@ impl<'a> StepObjective<'a> {
                 .flat_map_iter(|&p| {
                     let (mut out, mut y, mut g) = (Vec::new(), Vec::new(), Vec::new());
                     fields_into(degree, p, &mut out, &mut y, &mut g);
-                    out
+                    out.into_iter().step_by(2)
                 })
                 .collect()
         };
@@ -192,7 +215,13 @@ impl<'a> StepObjective<'a> {
             edges,
             mu: lambda * FREE_WEIGHT,
             base_area,
+            turned,
         }
+    }
+
+    /// Faces of the level turned over at the step's start (exempt from its flip test).
+    pub(crate) fn turned_at_start(&self) -> usize {
+        self.turned.iter().filter(|&&t| t).count()
     }
 
     /// The regularizer: `Σ_j pen_j c_j²` (harmonic) or `μ Σ_edges |d_i − d_j|²` plus the area
@@ -240,7 +269,11 @@ impl<'a> StepObjective<'a> {
             .collect();
         let mut v = 0.0;
         let mut g = g;
-        for (f, &a0) in self.faces.iter().zip(&self.base_area) {
+        for ((f, &a0), &turned) in self.faces.iter().zip(&self.base_area).zip(&self.turned) {
+            if turned || a0 <= 0.0 {
+                // Turned over at the start: no reference area (exempt from the flip test too).
+                continue;
+            }
             let n = face_direction(self.base, *f);
             let a = flat_area2(&x, *f, n);
             let r = a / a0;
@@ -266,7 +299,7 @@ impl<'a> StepObjective<'a> {
         v
     }
 
-    /// The displacement `Σ_j d_j e_j(u_v)` of point v.
+    /// The displacement `Σ_j d_j e_j(u_v)` of point v: `Σ_k d_2k t_k + u × Σ_k d_2k+1 t_k`.
     pub(crate) fn displacement(&self, v: usize, d: &[f64]) -> V3 {
         if self.free {
             let u = self.base[v];
@@ -274,14 +307,17 @@ impl<'a> StepObjective<'a> {
             let s = dot(x, u);
             return [x[0] - s * u[0], x[1] - s * u[1], x[2] - s * u[2]];
         }
-        let row = &self.e[v * self.nb..(v + 1) * self.nb];
-        let mut t = [0.0; 3];
-        for (c, e) in d.iter().zip(row) {
-            t[0] += c * e[0];
-            t[1] += c * e[1];
-            t[2] += c * e[2];
+        let h = self.nb / 2;
+        let row = &self.e[v * h..(v + 1) * h];
+        let (mut a, mut r) = ([0.0; 3], [0.0; 3]);
+        for (c, e) in d.chunks_exact(2).zip(row) {
+            for k in 0..3 {
+                a[k] += c[0] * e[k];
+                r[k] += c[1] * e[k];
+            }
         }
-        t
+        let ur = cross(self.base[v], r);
+        [a[0] + ur[0], a[1] + ur[1], a[2] + ur[2]]
     }
 
     /// Per point of K: the warped point p = normalize(u + Σ c_j e_j(u)), B's surface point
@@ -424,9 +460,13 @@ impl<'a> StepObjective<'a> {
                         }
                         continue;
                     }
-                    let row = &self.e[v * self.nb..(v + 1) * self.nb];
-                    for (gj, e) in g.iter_mut().zip(row) {
-                        *gj += dot(*e, gu);
+                    // ∂/∂d_2k = t_k · gu, ∂/∂d_2k+1 = (u × t_k) · gu = t_k · (gu × u).
+                    let h = self.nb / 2;
+                    let row = &self.e[v * h..(v + 1) * h];
+                    let gr = cross(gu, self.base[v]);
+                    for (gj, e) in g.chunks_exact_mut(2).zip(row) {
+                        gj[0] += dot(*e, gu);
+                        gj[1] += dot(*e, gr);
                     }
                 }
                 g
@@ -458,13 +498,8 @@ impl<'a> StepObjective<'a> {
         let flips = self
             .faces
             .par_iter()
-            .filter(|f| {
-                orientation(
-                    points[f[0] as usize],
-                    points[f[1] as usize],
-                    points[f[2] as usize],
-                ) <= 0
-            })
+            .zip(&self.turned)
+            .filter(|(&f, &turned)| !turned && turned_over(&points, f))
             .count();
         let penalty = self.penalty(c, None);
         if flips > 0 {

@@ -133,6 +133,10 @@ pub struct ReparamStepStats {
     pub evaluations: usize,
     /// Trials refused because a face of the samples' triangulation turned over.
     pub flip_rejections: usize,
+    /// Faces of the samples' triangulation already turned over at the step's start (a warp
+    /// flip-free on a finer level can turn a coarser level's triangle over); exempt from the
+    /// flip test, which refuses only new ones.
+    pub turned_at_start: usize,
     /// Halvings of the accepted step for flips on the finest K.
     pub fine_halvings: usize,
     /// Squared distance on the step's level at its start and end (penalty excluded).

@@ -45,6 +45,7 @@ pub(crate) fn minimize_step(
         iterations: 0,
         evaluations: 1,
         flip_rejections: 0,
+        turned_at_start: prob.turned_at_start(),
         fine_halvings: 0,
         start: cur.data,
         end: cur.data,

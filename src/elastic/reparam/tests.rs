@@ -169,3 +169,35 @@ fn recovers_a_known_diffeomorphism() {
         }
     }
 }
+
+/// A free-form step whose start has a face of its level turned over (a warp flip-free on a
+/// finer level of K can leave one on a coarser level) starts from a finite objective, exempts
+/// that face from the flip test and still descends.
+#[test]
+fn a_step_starts_from_a_turned_face() {
+    let k = icosphere(3).unwrap();
+    let kp = k.positions();
+    let a = shape(kp);
+    let bpos: Vec<V3> = shape(kp).iter().map(|p| [p[0], 1.1 * p[1], p[2]]).collect();
+    let b =
+        ParametrizedSurface::from_points(Mesh::new(bpos, k.faces().to_vec()).unwrap(), kp.to_vec())
+            .unwrap();
+    // Vertex 0 pushed past its first neighbour turns the faces beyond over.
+    let f0 = k.faces().iter().find(|f| f.contains(&0)).unwrap();
+    let n = *f0.iter().find(|&&v| v != 0).unwrap() as usize;
+    let mut base = kp.to_vec();
+    let w = [0, 1, 2].map(|d| 2.2 * kp[n][d] - 1.2 * kp[0][d]);
+    let l = dot(w, w).sqrt();
+    base[0] = w.map(|t| t / l);
+    let turned = count_flips(&base, k.faces());
+    assert!(turned > 0);
+    let qa = field(&a, k.faces());
+    let prob = StepObjective::new(&b, k.faces(), &qa, &base, 0, 1e-3, Group::SO3, Vec::new());
+    assert_eq!(prob.turned_at_start(), turned);
+    let opts = ReparamOptions::default();
+    let (_, ev, st) = minimize_step(&prob, &opts, 3, 0);
+    assert_eq!(st.turned_at_start, turned);
+    assert!(st.start.is_finite(), "{}", st.start);
+    assert!(st.iterations > 0 && st.end < 0.9 * st.start, "{st:?}");
+    assert_eq!(ev.flips, 0);
+}
