@@ -178,7 +178,7 @@ fn group_section(s: &StudySummary) -> Option<GroupSection> {
     if let Some(t) = &s.permanova {
         paragraphs.push(format!(
             "Do the groups differ? PERMANOVA (Anderson 2001) on the {} distances: pseudo-F = {:.4}, {}, seed {}; the grouping explains R² = {:.1} % of the squared distances.",
-            metric_name(s.options.metric),
+            metric_name(s.options.metric, s.options.reparametrize),
             t.pseudo_f,
             p_text(t.p_value, t.p_standard_error, t.permutations),
             t.seed,
@@ -406,7 +406,7 @@ fn intro(s: &StudySummary) -> String {
         s.reference.as_deref().unwrap_or("–"),
         if s.reference_rule.is_empty() { "no member parametrized" } else { s.reference_rule.as_str() },
         if s.options.register.is_some() { "registered groupwise into dense correspondence; " } else { "" },
-        metric_name(s.options.metric),
+        metric_name(s.options.metric, s.options.reparametrize),
         s.options.group,
         total
     );
@@ -561,16 +561,38 @@ fn html(
     Ok(h)
 }
 
-/// How the report names the distances' metric (the means, modes and geodesics are Kendall's
-/// whatever it is).
-fn metric_name(m: crate::elastic::Metric) -> &'static str {
+/// How the report names the distances' metric, and for the elastic ones whether the pairs were
+/// compared modulo reparametrization (the means, modes and geodesics are Kendall's whatever it
+/// is).
+fn metric_name(m: crate::elastic::Metric, reparametrize: bool) -> String {
+    let modulo = if reparametrize {
+        "modulo reparametrization"
+    } else {
+        "as parametrized"
+    };
     match m {
-        crate::elastic::Metric::Kendall => "Kendall",
+        crate::elastic::Metric::Kendall => "Kendall".to_string(),
         crate::elastic::Metric::Srnf => {
-            "SRNF (square-root normal field; means and modes in Kendall's space)"
+            format!("SRNF (square-root normal field, {modulo}; means and modes in Kendall's space)")
         }
-        crate::elastic::Metric::H2 => {
-            "H² (elastic, default coefficients; means and modes in Kendall's space)"
-        }
+        crate::elastic::Metric::H2 => format!(
+            "H² (elastic, default coefficients, {modulo}; means and modes in Kendall's space)"
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::metric_name;
+    use crate::elastic::Metric;
+
+    /// The report says whether elastic distances were taken modulo reparametrization.
+    #[test]
+    fn the_metric_names_the_reparametrization() {
+        assert_eq!(metric_name(Metric::Kendall, true), "Kendall");
+        assert!(metric_name(Metric::Srnf, true).contains("modulo reparametrization"));
+        assert!(metric_name(Metric::H2, true).contains("modulo reparametrization"));
+        assert!(metric_name(Metric::Srnf, false).contains("as parametrized"));
+        assert!(metric_name(Metric::H2, false).contains("as parametrized"));
     }
 }
