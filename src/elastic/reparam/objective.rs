@@ -72,9 +72,9 @@ pub(crate) struct StepObjective<'a> {
     /// K's edges of the level (free-form steps) and the weight μ of their Dirichlet term.
     pub(crate) edges: Vec<[u32; 2]>,
     pub(crate) mu: f64,
-    /// Free-form steps: twice the flat area of each face at the base points, along the face's
-    /// direction (the area barrier's reference).
-    pub(crate) base_area: Vec<f64>,
+    /// Free-form steps: each face's direction (the normalized sum of its base points) and twice
+    /// its flat area at the base points along it (the area barrier's reference).
+    pub(crate) base_area: Vec<(V3, f64)>,
     /// Faces of the level already turned over at the base points: a warp that is flip-free on
     /// a finer level of K can turn a coarser level's triangle over (its corners are not a face
     /// of the finer triangulation). They are exempt from the step's flip test, which refuses a
@@ -174,7 +174,10 @@ impl<'a> StepObjective<'a> {
         let base_area = if free {
             faces
                 .iter()
-                .map(|f| flat_area2(base, *f, face_direction(base, *f)))
+                .map(|&f| {
+                    let n = face_direction(base, f);
+                    (n, flat_area2(base, f, n))
+                })
                 .collect()
         } else {
             Vec::new()
@@ -269,12 +272,11 @@ impl<'a> StepObjective<'a> {
             .collect();
         let mut v = 0.0;
         let mut g = g;
-        for ((f, &a0), &turned) in self.faces.iter().zip(&self.base_area).zip(&self.turned) {
+        for ((f, &(n, a0)), &turned) in self.faces.iter().zip(&self.base_area).zip(&self.turned) {
             if turned || a0 <= 0.0 {
                 // Turned over at the start: no reference area (exempt from the flip test too).
                 continue;
             }
-            let n = face_direction(self.base, *f);
             let a = flat_area2(&x, *f, n);
             let r = a / a0;
             if r >= BARRIER_RATIO || r <= 0.0 {
@@ -501,7 +503,6 @@ impl<'a> StepObjective<'a> {
             .zip(&self.turned)
             .filter(|(&f, &turned)| !turned && turned_over(&points, f))
             .count();
-        let penalty = self.penalty(c, None);
         if flips > 0 {
             return StepEval::refused(flips, points, positions, located);
         }
@@ -514,9 +515,8 @@ impl<'a> StepObjective<'a> {
         let o = fit.rotation;
         let cc = fit.trace;
         let data = 2.0 - 2.0 * cc;
-        let value = data + penalty;
         let mut out = StepEval {
-            value,
+            value: data,
             data,
             grad: Vec::new(),
             flips,
@@ -524,12 +524,14 @@ impl<'a> StepObjective<'a> {
             positions,
             located,
         };
+        // The penalty once per evaluation: its value, and its gradient added into the data's.
         if !grad {
+            out.value += self.penalty(c, None);
             return out;
         }
         let gx = self.position_gradient(&fields, &out.positions, o, cc, sigma, nq2);
         let mut g = self.coefficient_gradient(&out.points, &out.located, &per, &gx);
-        self.penalty(c, Some(&mut g));
+        out.value += self.penalty(c, Some(&mut g));
         out.grad = g;
         out
     }
